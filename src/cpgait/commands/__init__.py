@@ -1,0 +1,1 @@
+"""Sub-commands of the ``cpgait`` CLI, one module each (see :mod:`cpgait.cli`)."""

@@ -1,0 +1,55 @@
+"""Argument helpers shared by the sub-commands: output folders, number parsing."""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+from ..errors import CpgaitError, check_finite
+
+
+def prepare_out_dir(path: str | os.PathLike, force: bool) -> Path:
+    """Check that ``path`` can be written; return it as a Path, without creating anything.
+
+    Refuses an existing folder unless ``force`` (then it is emptied only when the run starts
+    writing, see :func:`create_out_dir`), and an unwritable parent. Call this during argument
+    validation so that nothing is written when any argument is invalid.
+    """
+    out = Path(path)
+    if out.exists():
+        if not out.is_dir():
+            raise CpgaitError(f"--out {str(out)!r} exists and is not a folder")
+        if any(out.iterdir()) and not force:
+            raise CpgaitError(f"--out {str(out)!r} already exists and is not empty; pass --force to overwrite it")
+    parent = out.resolve().parent
+    probe = parent
+    while not probe.exists():
+        probe = probe.parent
+    if not os.access(probe, os.W_OK):
+        raise CpgaitError(f"--out {str(out)!r} is not writable (no write permission in {str(probe)!r})")
+    return out
+
+
+def create_out_dir(out: Path, force: bool) -> Path:
+    """Create the folder checked by :func:`prepare_out_dir` (emptying it first if ``force``)."""
+    if out.exists() and force:
+        shutil.rmtree(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise CpgaitError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
+    return out
+
+
+def parse_float_pair(name: str, text: str) -> tuple[float, float]:
+    """Parse ``"X,Y"`` into two finite floats, or raise naming the flag."""
+    parts = text.split(",")
+    if len(parts) != 2:
+        raise CpgaitError(f"{name} = {text!r} is not of the form X,Y")
+    try:
+        a, b = float(parts[0]), float(parts[1])
+    except ValueError:
+        raise CpgaitError(f"{name} = {text!r} is not of the form X,Y with two numbers") from None
+    check_finite(name, (a, b))
+    return a, b
