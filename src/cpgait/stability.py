@@ -1,0 +1,524 @@
+"""Static stability geometry and the pressure-centre reference generators (chapter section 5.1).
+
+Everything here is a pure function of foot positions on the ground plane, ``xy`` in metres in
+one common frame (world or body; the functions do not care, as long as the point and the feet
+share it).
+
+Support polygon and margins
+    :func:`support_polygon`           convex hull of the feet in support, counter-clockwise
+    :func:`static_stability_margin`   McGhee & Frank (1968) static stability margin (SSM)
+    :func:`longitudinal_stability_margin`  McGhee & Frank's longitudinal margin (along x)
+    :func:`ssm_series`                the SSM over a time series / batch, vectorised
+
+Pressure-centre reference generators (PCRG), chapter section 5.1
+    :func:`balanced_forces_point`     Eq. 5.1, force-weighted mean of the feet (BFP);
+                                      also the measured centre of pressure (COP), see
+                                      :func:`centre_of_pressure`
+    :func:`area_centroid`             Eq. 5.2, centroid of the polygon's area (AC)
+    :func:`contour_centroid`          Eq. 5.3 (with DESIGN.md's erratum), centroid of the
+                                      polygon's perimeter (CC)
+    :func:`pcrg_reference`, :func:`pcrg_reference_batch`  the reference of a PCRG kind
+
+Sign convention of the margins: positive when the point is inside the support polygon, negative
+outside, zero on the boundary. With fewer than three feet down (or all of them on one line) the
+"polygon" has no interior, so the margin is minus the distance from the point to the support
+segment (two feet, or collinear feet) or to the single foot; it is never positive. With no foot
+down the margin is the constant :data:`NO_SUPPORT_SSM_M` (-1 m): finite, so the mean over a run
+stays finite, and more negative than any margin of a robot whose feet span less than a metre, so a
+run that loses all support shows it in both the mean and the minimum. Every margin function takes
+``no_support=`` to pick another value.
+
+Degenerate geometry is decided with a tolerance relative to the size of the foot set: two feet
+closer than 1e-9 times the bounding-box diagonal are one foot, three feet whose cross product is
+below 1e-10 times the squared diagonal are collinear.
+
+The single-step functions are plain Python on at most a few vertices (a few microseconds for six
+legs; the controller calls them every step); :func:`ssm_series` and :func:`pcrg_reference_batch`
+run the same geometry vectorised over any leading axes (time or a batch of robots).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .errors import CpgaitError, check_choice, check_finite, check_shape
+
+__all__ = [
+    "NO_SUPPORT_SSM_M", "PCRG_KINDS", "support_polygon", "static_stability_margin",
+    "longitudinal_stability_margin", "ssm_series", "balanced_forces_point", "centre_of_pressure",
+    "area_centroid", "contour_centroid", "pcrg_reference", "pcrg_reference_batch",
+]
+
+NO_SUPPORT_SSM_M: float = -1.0
+"""Margin [m] reported when no foot is in support (see the module docstring)."""
+
+PCRG_KINDS: tuple[str, ...] = ("bfp", "ac", "cc", "none")
+"""PCRG kinds of section 5.1: balanced forces point, area centroid, contour centroid, and no control."""
+
+_REFERENCE_KINDS = PCRG_KINDS[:3]
+
+_CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
+_DUP_TOL2 = 1e-18    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2
+_T_TOL = 1e-9        # slack of the "on the segment" parameter in the batched hull test
+_CHUNK = 4096        # rows per chunk of the batched geometry (bounds the (chunk, n, n, n) temporaries)
+
+
+# ----------------------------------------------------------------------------------------------
+# single-step geometry in plain Python (few vertices: faster than numpy's per-call overhead)
+
+def _tolerances(pts) -> tuple[float, float]:
+    """(cross tolerance, squared coincidence tolerance) for a list of (x, y) tuples."""
+    xs = [p[0] for p in pts]
+    ys = [p[1] for p in pts]
+    diag2 = (max(xs) - min(xs)) ** 2 + (max(ys) - min(ys)) ** 2
+    return _CROSS_TOL * diag2, _DUP_TOL2 * diag2
+
+
+def _hull_py(pts: list) -> list:
+    """Andrew's monotone chain: CCW hull of (x, y) tuples without collinear or repeated vertices."""
+    if not pts:
+        return []
+    tol, dup2 = _tolerances(pts)
+    kept = []
+    for p in sorted(pts):
+        if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > dup2 for q in kept):
+            kept.append(p)
+    if len(kept) <= 2:
+        return kept
+
+    def turn(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for p in kept:
+        while len(lower) >= 2 and turn(lower[-2], lower[-1], p) <= tol:
+            lower.pop()
+        lower.append(p)
+    upper: list = []
+    for p in reversed(kept):
+        while len(upper) >= 2 and turn(upper[-2], upper[-1], p) <= tol:
+            upper.pop()
+        upper.append(p)
+    return lower[:-1] + upper[:-1]
+
+
+def _seg_dist(px, py, ax, ay, bx, by) -> float:
+    ex, ey = bx - ax, by - ay
+    l2 = ex * ex + ey * ey
+    t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
+    return math.hypot(px - ax - t * ex, py - ay - t * ey)
+
+
+def _area2_py(poly: list) -> float:
+    """Twice the signed area (shoelace), coordinates taken relative to the first vertex."""
+    x0, y0 = poly[0]
+    s = 0.0
+    for i in range(1, len(poly) - 1):
+        ax, ay = poly[i][0] - x0, poly[i][1] - y0
+        bx, by = poly[i + 1][0] - x0, poly[i + 1][1] - y0
+        s += ax * by - ay * bx
+    return s
+
+
+def _ssm_py(px: float, py: float, poly: list, no_support: float) -> float:
+    """SSM of the point for a convex polygon given as a CCW list of tuples (see module docstring)."""
+    m = len(poly)
+    if m == 0:
+        return no_support
+    if m == 1:
+        return -math.hypot(px - poly[0][0], py - poly[0][1])
+    degenerate = m == 2 or _area2_py(poly) <= _tolerances(poly)[0]
+    inside = not degenerate
+    line_min = math.inf
+    seg_min = math.inf
+    for i in range(m):
+        ax, ay = poly[i]
+        bx, by = poly[(i + 1) % m]
+        seg_min = min(seg_min, _seg_dist(px, py, ax, ay, bx, by))
+        if inside:
+            ex, ey = bx - ax, by - ay
+            c = ex * (py - ay) - ey * (px - ax)
+            if c < 0.0:
+                inside = False
+            else:
+                line_min = min(line_min, c / math.hypot(ex, ey))
+    return line_min if inside else -seg_min
+
+
+def _contour_centroid_py(poly: list) -> tuple[float, float]:
+    m = len(poly)
+    x0, y0 = poly[0]
+    sl = sx = sy = 0.0
+    for i in range(m if m > 1 else 0):
+        ax, ay = poly[i]
+        bx, by = poly[(i + 1) % m]
+        length = math.hypot(bx - ax, by - ay)
+        sl += length
+        sx += length * (0.5 * (ax + bx) - x0)
+        sy += length * (0.5 * (ay + by) - y0)
+    if sl == 0.0:
+        return (sum(p[0] for p in poly) / m, sum(p[1] for p in poly) / m)
+    return (x0 + sx / sl, y0 + sy / sl)
+
+
+def _area_centroid_py(poly: list) -> tuple[float, float]:
+    m = len(poly)
+    if m < 3:
+        return _contour_centroid_py(poly)
+    x0, y0 = poly[0]
+    s = sx = sy = 0.0
+    for i in range(1, m - 1):
+        ax, ay = poly[i][0] - x0, poly[i][1] - y0
+        bx, by = poly[i + 1][0] - x0, poly[i + 1][1] - y0
+        c = ax * by - ay * bx
+        s += c
+        sx += c * (ax + bx)
+        sy += c * (ay + by)
+    if abs(s) <= _tolerances(poly)[0]:
+        return _contour_centroid_py(_hull_py(poly))
+    return (x0 + sx / (3.0 * s), y0 + sy / (3.0 * s))
+
+
+def _finite(name: str, arr: np.ndarray) -> None:
+    # np.isfinite(...).all() is ~4x cheaper than errors.check_finite on the per-step hot path
+    if not np.isfinite(arr).all():
+        raise CpgaitError(f"{name} holds NaN or inf; finite values are required")
+
+
+def _as_polygon(polygon) -> list:
+    """Validate an (m, 2) vertex array and return it as a CCW list of tuples."""
+    arr = np.asarray(polygon, dtype=float)
+    if arr.size == 0:
+        return []
+    if arr.ndim != 2 or arr.shape[1] != 2:
+        raise CpgaitError(f"polygon has shape {arr.shape}; expected (m, 2)")
+    _finite("polygon", arr)
+    poly = [tuple(p) for p in arr.tolist()]
+    if len(poly) >= 3 and _area2_py(poly) < 0.0:
+        poly.reverse()
+    return poly
+
+
+def _as_point(name: str, point_xy) -> tuple[float, float]:
+    arr = np.asarray(point_xy, dtype=float)
+    if arr.shape != (2,):
+        raise CpgaitError(f"{name} has shape {arr.shape}; expected (2,)")
+    _finite(name, arr)
+    x, y = arr.tolist()
+    return x, y
+
+
+def _feet_and_mask(feet_xy, in_support):
+    feet = np.asarray(feet_xy, dtype=float)
+    if feet.ndim != 2 or feet.shape[1] != 2:
+        raise CpgaitError(f"feet_xy has shape {feet.shape}; expected (n_legs, 2)")
+    _finite("feet_xy", feet)
+    mask = np.asarray(in_support, dtype=bool)
+    if mask.shape != feet.shape[:1]:
+        raise CpgaitError(f"in_support has shape {mask.shape}; expected ({feet.shape[0]},)")
+    return feet, mask
+
+
+# ----------------------------------------------------------------------------------------------
+# public single-step API
+
+def support_polygon(feet_xy, in_support) -> np.ndarray:
+    """Convex support polygon of the feet in support.
+
+    feet_xy: (n_legs, 2) foot positions [m]; in_support: (n_legs,) bool.
+    Returns the hull vertices (m, 2) [m], counter-clockwise, without repeated or collinear
+    vertices: m = 0 with no foot down, 1 for one foot (or coincident feet), 2 for two feet or any
+    number of collinear feet (the two end points of the support segment), otherwise >= 3.
+    """
+    feet, mask = _feet_and_mask(feet_xy, in_support)
+    hull = _hull_py([tuple(p) for p, s in zip(feet.tolist(), mask.tolist()) if s])
+    return np.array(hull, dtype=float).reshape(-1, 2)
+
+
+def static_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
+    """Static stability margin (McGhee & Frank, 1968) of a point for a convex support polygon.
+
+    point_xy: (2,) [m], the vertical projection of the COG or a measured COP.
+    polygon: (m, 2) [m] convex polygon vertices in order (either orientation), e.g. the output of
+    :func:`support_polygon`. Returns [m]: the smallest distance to the polygon's edges when the
+    point is inside, minus the distance to the polygon when outside; for m = 1 or 2 (or collinear
+    vertices) minus the distance to the foot / support segment; ``no_support`` for m = 0.
+    """
+    px, py = _as_point("point_xy", point_xy)
+    return _ssm_py(px, py, _as_polygon(polygon), float(no_support))
+
+
+def longitudinal_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
+    """Longitudinal stability margin (McGhee & Frank, 1968): the margin along the x axis.
+
+    point_xy: (2,) [m]; polygon: (m, 2) [m] convex, either orientation.
+    The line through the point parallel to x cuts the polygon in an interval [x_rear, x_front];
+    the margin is min(x_front - x, x - x_rear) [m]: positive inside, negative (minus the distance
+    along x to the nearest end) outside. When that line misses the polygon there is no
+    longitudinal distance, and the margin falls back to minus the Euclidean distance to the
+    polygon (so it is finite and negative). ``no_support`` for m = 0.
+    """
+    px, py = _as_point("point_xy", point_xy)
+    poly = _as_polygon(polygon)
+    m = len(poly)
+    if m == 0:
+        return float(no_support)
+    xs = [p[0] for p in poly if p[1] == py]
+    for i in range(m if m > 1 else 0):
+        (ax, ay), (bx, by) = poly[i], poly[(i + 1) % m]
+        if (ay - py) * (by - py) < 0.0:
+            xs.append(ax + (py - ay) * (bx - ax) / (by - ay))
+    if not xs:   # the point is outside: minus its distance to the polygon
+        return _ssm_py(px, py, poly, float(no_support))
+    return min(px - min(xs), max(xs) - px)
+
+
+def balanced_forces_point(feet_xy, forces) -> np.ndarray:
+    """Balanced forces point, Eq. 5.1: r = sum_i f_i r_i / sum_i f_i.
+
+    feet_xy: (..., n_legs, 2) foot positions [m]; forces: (..., n_legs) normal forces [N] (any
+    consistent unit; only ratios matter). Returns (..., 2) [m]. Negative forces (sensor noise) count
+    as zero, so legs in transfer, with zero force, drop out and the point lies in the convex hull of
+    the loaded feet. When every force is zero there is no weighting to apply: the documented
+    fallback is the plain mean of all the feet (no error, so a control loop survives a moment
+    without contact). With reference forces this is the BFP reference; with measured forces it is
+    the measured centre of pressure (:func:`centre_of_pressure` is the same function).
+    """
+    feet = np.asarray(feet_xy, dtype=float)
+    f = np.asarray(forces, dtype=float)
+    if feet.ndim < 2 or feet.shape[-1] != 2:
+        raise CpgaitError(f"feet_xy has shape {feet.shape}; expected (..., n_legs, 2)")
+    if f.shape[-1:] != feet.shape[-2:-1]:
+        raise CpgaitError(f"forces has shape {f.shape}; expected (..., {feet.shape[-2]})")
+    _finite("feet_xy", feet)
+    _finite("forces", f)
+    f = np.maximum(f, 0.0)
+    total = f.sum(axis=-1, keepdims=True)
+    if total.min(initial=1.0) > 0.0:
+        w = f / total
+    else:
+        w = np.where(total > 0.0, f / np.where(total > 0.0, total, 1.0), 1.0 / f.shape[-1])
+    return np.matmul(w[..., None, :], feet)[..., 0, :]
+
+
+centre_of_pressure = balanced_forces_point
+"""Measured centre of pressure: Eq. 5.1 with measured foot forces (the same function as the BFP)."""
+
+
+def area_centroid(polygon) -> np.ndarray:
+    """Area centroid of a polygon, Eq. 5.2 (shoelace formula).
+
+    polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. Degenerate polygons: a segment
+    (m = 2, or collinear vertices) gives its midpoint, a single point itself.
+    """
+    poly = _as_polygon(polygon)
+    if not poly:
+        raise CpgaitError("polygon has no vertices; area_centroid needs at least one")
+    return np.array(_area_centroid_py(poly))
+
+
+def contour_centroid(polygon) -> np.ndarray:
+    """Contour centroid, Eq. 5.3 as corrected in DESIGN.md: (closed integral of r dl) / (closed integral of dl).
+
+    The centroid of the polygon's perimeter: each edge's midpoint weighted by its length.
+    polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. A segment (m = 2; its contour
+    runs there and back) gives its midpoint, a single point itself.
+    """
+    poly = _as_polygon(polygon)
+    if not poly:
+        raise CpgaitError("polygon has no vertices; contour_centroid needs at least one")
+    return np.array(_contour_centroid_py(poly))
+
+
+def _check_kind(kind: str) -> str:
+    if kind == "none":
+        raise CpgaitError("pcrg kind 'none' means no force control and has no reference; "
+                          f"known reference kinds: {', '.join(_REFERENCE_KINDS)}")
+    return check_choice("pcrg kind", kind, _REFERENCE_KINDS)
+
+
+def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarray:
+    """Pressure-centre reference of one PCRG (chapter section 5.1) for one robot at one step.
+
+    kind: "bfp" (Eq. 5.1), "ac" (Eq. 5.2) or "cc" (Eq. 5.3).
+    feet_xy: (n_legs, 2) [m]; ref_forces: (n_legs,) referential leg forces [N];
+    in_support: optional (n_legs,) bool, legs outside it count as zero force.
+    Returns the reference point (2,) [m].
+
+    BFP weighs the feet by their reference forces. AC and CC use the support polygon "identified
+    by the referential leg forces": the hull of the legs whose reference force is > 0. With no
+    such leg both fall back, like the BFP, to all the feet (their hull). "none" (no control) has no
+    reference and raises :class:`CpgaitError`, as does an unknown kind.
+    """
+    _check_kind(kind)
+    feet = np.asarray(feet_xy, dtype=float)
+    f = np.asarray(ref_forces, dtype=float)
+    if feet.ndim != 2 or feet.shape[1] != 2:
+        raise CpgaitError(f"feet_xy has shape {feet.shape}; expected (n_legs, 2)")
+    if f.shape != feet.shape[:1]:
+        raise CpgaitError(f"ref_forces has shape {f.shape}; expected ({feet.shape[0]},)")
+    if in_support is not None:
+        mask = np.asarray(in_support, dtype=bool)
+        if mask.shape != f.shape:
+            raise CpgaitError(f"in_support has shape {mask.shape}; expected ({feet.shape[0]},)")
+        f = np.where(mask, f, 0.0)
+    if kind == "bfp":
+        return balanced_forces_point(feet, f)
+    _finite("feet_xy", feet)
+    _finite("ref_forces", f)
+    pts = feet.tolist()
+    sel = [tuple(p) for p, fi in zip(pts, f.tolist()) if fi > 0.0] or [tuple(p) for p in pts]
+    hull = _hull_py(sel)
+    c = _area_centroid_py(hull) if kind == "ac" else _contour_centroid_py(hull)
+    return np.array(c)
+
+
+# ----------------------------------------------------------------------------------------------
+# batched geometry: hull edges as an (n, n) boolean matrix per row, no ordering needed
+
+def _hull_edges(p: np.ndarray, active: np.ndarray):
+    """Directed hull edges of the active points of every row.
+
+    p: (B, n, 2) points, already centred per row; active: (B, n) bool.
+    Returns (edges (B, n, n) bool: i -> j is a CCW hull edge, or one of the two directions of a
+    support segment; d (B, n, n, 2) = p_j - p_i; tol (B,) cross tolerance; active without
+    duplicates (B, n)).
+    """
+    a3 = active[..., None]
+    lo = np.where(a3, p, np.inf).min(axis=1)
+    hi = np.where(a3, p, -np.inf).max(axis=1)
+    diag2 = np.where(active.any(axis=1), np.sum((hi - lo) ** 2, axis=-1), 0.0)
+    tol = _CROSS_TOL * diag2
+    d = p[:, None, :, :] - p[:, :, None, :]                       # d[b, i, j] = p_j - p_i
+    d2 = np.einsum("bijk,bijk->bij", d, d)
+    n = p.shape[1]
+    earlier = np.tril(np.ones((n, n), dtype=bool), -1)            # [k, k'] : k' < k
+    dup = np.any(earlier & active[:, None, :] & (d2 <= _DUP_TOL2 * diag2[:, None, None]), axis=-1)
+    act = active & ~dup
+    dx, dy = d[..., 0], d[..., 1]
+    # cross(p_j - p_i, p_k - p_i) and the parameter of p_k along i -> j, indexed [b, i, j, k]
+    cross = dx[:, :, :, None] * dy[:, :, None, :] - dy[:, :, :, None] * dx[:, :, None, :]
+    dot = dx[:, :, :, None] * dx[:, :, None, :] + dy[:, :, :, None] * dy[:, :, None, :]
+    with np.errstate(invalid="ignore", divide="ignore"):
+        t = dot / d2[..., None]
+    tk = tol[:, None, None, None]
+    ok = (cross > tk) | ((np.abs(cross) <= tk) & (t >= -_T_TOL) & (t <= 1.0 + _T_TOL))
+    ok |= ~act[:, None, None, :]
+    edges = ok.all(axis=-1) & act[:, :, None] & act[:, None, :] & (d2 > _DUP_TOL2 * diag2[:, None, None])
+    return edges, d, tol, act
+
+
+def _centre(p: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """(B, 2) mean of the active points of each row (zero for a row without any)."""
+    cnt = active.sum(axis=1)
+    s = np.einsum("bi,bij->bj", active.astype(float), p)
+    return s / np.maximum(cnt, 1)[:, None]
+
+
+def _ssm_rows(q: np.ndarray, p: np.ndarray, active: np.ndarray, no_support: float) -> np.ndarray:
+    """SSM for B rows: q (B, 2), p (B, n, 2), active (B, n) -> (B,)."""
+    ref = _centre(p, active)
+    p = p - ref[:, None, :]
+    q = q - ref
+    edges, d, tol, act = _hull_edges(p, active)
+    rq = q[:, None, :] - p                                        # (B, n, 2) q - p_i
+    pdist = np.where(act, np.hypot(rq[..., 0], rq[..., 1]), np.inf).min(axis=1)
+    area2 = np.where(edges, p[:, :, None, 0] * p[:, None, :, 1] - p[:, :, None, 1] * p[:, None, :, 0],
+                     0.0).sum(axis=(1, 2))
+    ex, ey = d[..., 0], d[..., 1]
+    rx, ry = rq[:, :, None, 0], rq[:, :, None, 1]                 # broadcast over j
+    length = np.hypot(ex, ey)
+    safe = np.where(edges, length, 1.0)
+    c = ex * ry - ey * rx
+    line = np.where(edges, c / safe, np.inf).min(axis=(1, 2))
+    inside = np.where(edges, c >= 0.0, True).all(axis=(1, 2))
+    tt = np.clip((rx * ex + ry * ey) / safe ** 2, 0.0, 1.0)
+    seg = np.where(edges, np.hypot(rx - tt * ex, ry - tt * ey), np.inf).min(axis=(1, 2))
+    degenerate = area2 <= tol
+    out = np.where(degenerate | ~inside, -np.minimum(seg, pdist), line)
+    return np.where(act.any(axis=1), out, no_support)
+
+
+def _centroids_rows(kind: str, p: np.ndarray, active: np.ndarray) -> np.ndarray:
+    """AC or CC of the hull of the active points of B rows: p (B, n, 2), active (B, n) -> (B, 2)."""
+    ref = _centre(p, active)
+    p = p - ref[:, None, :]
+    edges, d, tol, act = _hull_edges(p, active)
+    pi, pj = p[:, :, None, :], p[:, None, :, :]
+    mid = 0.5 * (pi + pj)
+    length = np.where(edges, np.hypot(d[..., 0], d[..., 1]), 0.0)
+    sl = length.sum(axis=(1, 2))
+    cc = np.einsum("bij,bijk->bk", length, mid) / np.where(sl > 0.0, sl, 1.0)[:, None]
+    cc = np.where((sl > 0.0)[:, None], cc, _centre(p, act))
+    if kind == "cc":
+        return cc + ref
+    cr = np.where(edges, pi[..., 0] * pj[..., 1] - pi[..., 1] * pj[..., 0], 0.0)
+    s = cr.sum(axis=(1, 2))
+    ok = s > tol
+    ac = np.einsum("bij,bijk->bk", cr, pi + pj) / (3.0 * np.where(ok, s, 1.0))[:, None]
+    return np.where(ok[:, None], ac, cc) + ref
+
+
+def _chunked(fn, n_rows: int, *arrays):
+    return np.concatenate([fn(*(a[s:s + _CHUNK] for a in arrays))
+                           for s in range(0, max(n_rows, 1), _CHUNK)], axis=0)
+
+
+def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM_M) -> np.ndarray:
+    """Static stability margin over a time series or a batch, vectorised.
+
+    point_xy: (..., 2) [m]; feet_xy: (..., n_legs, 2) [m]; in_support: (..., n_legs) bool, with the
+    same leading shape (typically (T,)). Returns (...) [m], element-wise equal to
+    ``static_stability_margin(point_xy[t], support_polygon(feet_xy[t], in_support[t]))``.
+    """
+    q = np.asarray(point_xy, dtype=float)
+    feet = np.asarray(feet_xy, dtype=float)
+    mask = np.asarray(in_support, dtype=bool)
+    check_shape("feet_xy", feet, (None, 2))
+    lead = feet.shape[:-2]
+    n = feet.shape[-2]
+    if q.shape != lead + (2,):
+        raise CpgaitError(f"point_xy has shape {q.shape}; expected {lead + (2,)}")
+    if mask.shape != lead + (n,):
+        raise CpgaitError(f"in_support has shape {mask.shape}; expected {lead + (n,)}")
+    check_finite("point_xy", q)
+    check_finite("feet_xy", feet)
+    rows = int(np.prod(lead, dtype=int))
+    if rows == 0:
+        return np.zeros(lead)
+    out = _chunked(lambda a, b, c: _ssm_rows(a, b, c, float(no_support)), rows,
+                   q.reshape(rows, 2), feet.reshape(rows, n, 2), mask.reshape(rows, n))
+    return out.reshape(lead)
+
+
+def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarray:
+    """:func:`pcrg_reference` over any leading axes (a batch of robots or time), vectorised.
+
+    feet_xy: (..., n_legs, 2) [m]; ref_forces: (..., n_legs); in_support: optional (..., n_legs)
+    bool. Returns (..., 2) [m], row-wise equal to :func:`pcrg_reference`.
+    """
+    _check_kind(kind)
+    feet = np.asarray(feet_xy, dtype=float)
+    f = np.asarray(ref_forces, dtype=float)
+    check_shape("feet_xy", feet, (None, 2))
+    lead, n = feet.shape[:-2], feet.shape[-2]
+    if f.shape != lead + (n,):
+        raise CpgaitError(f"ref_forces has shape {f.shape}; expected {lead + (n,)}")
+    if in_support is not None:
+        mask = np.asarray(in_support, dtype=bool)
+        if mask.shape != f.shape:
+            raise CpgaitError(f"in_support has shape {mask.shape}; expected {f.shape}")
+        f = np.where(mask, f, 0.0)
+    if kind == "bfp":
+        return balanced_forces_point(feet, f)
+    check_finite("feet_xy", feet)
+    check_finite("ref_forces", f)
+    rows = int(np.prod(lead, dtype=int))
+    if rows == 0:
+        return np.zeros(lead + (2,))
+    active = (f > 0.0).reshape(rows, n)
+    active |= ~active.any(axis=1, keepdims=True)                  # no loaded leg: all the feet
+    out = _chunked(lambda a, b: _centroids_rows(kind, a, b), rows, feet.reshape(rows, n, 2), active)
+    return out.reshape(lead + (2,))
