@@ -320,7 +320,7 @@ def area_centroid(polygon) -> np.ndarray:
 
 
 def contour_centroid(polygon) -> np.ndarray:
-    """Contour centroid, Eq. 5.3 as corrected in DESIGN.md: (closed integral of r dl) / (closed integral of dl).
+    """Contour centroid, Eq. 5.3 as corrected in DESIGN.md: (contour integral of r dl) / (of dl).
 
     The centroid of the polygon's perimeter: each edge's midpoint weighted by its length.
     polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. A segment (m = 2; its contour

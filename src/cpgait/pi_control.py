@@ -1,0 +1,139 @@
+"""The PI loop on the displacement factor (chapter section 5.1, Figure 13).
+
+The force-based control scheme compares the measured centre of pressure (Eq. 5.1 with measured
+foot forces) with the PCRG reference, one error signal per axis (x, y), and a
+Proportional-Integral controller turns each error into the displacement factor DF, the 2-D offset
+of every foot target. Which sign of DF moves the COP towards the reference is the pipeline's
+business; this module only implements
+
+    u = clip(kp * e + ki * I, out_min, out_max),   I <- I + e * dt   (with anti-windup)
+
+with e = reference - measured [m], I the integral of the error [m s] and u the DF [m].
+
+Anti-windup is conditional integration plus clamping: while the error pushes the output into a
+limit, the integral advances only as far as needed to reach that limit (and never past it or
+backwards), and the integral term
+``ki * I`` alone is kept within [min(out_min, 0), max(out_max, 0)]. So with an unreachable
+reference the integral stays bounded and the loop leaves saturation as soon as the error changes
+sign. With ``ki = 0``
+on an axis the integral there is left unchanged.
+
+The core is the pure function :func:`pi_step`, vectorised over the last axis (x, y, or any
+number of axes) and any leading batch axes; :class:`PIController` is a small stateful wrapper.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import CpgaitError, check_positive
+
+__all__ = ["PIParams", "pi_step", "PIController"]
+
+Scalars = float | tuple[float, ...]
+
+
+def _per_axis(name: str, value, nonneg: bool = False) -> Scalars:
+    """Validate a scalar or a 1-D sequence of finite numbers; return a float or a tuple of floats."""
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise CpgaitError(f"{name} = {value!r} is not a number or a sequence of numbers") from None
+    if arr.ndim > 1 or arr.size == 0:
+        raise CpgaitError(f"{name} = {value!r} must be a number or a 1-D sequence (one per axis)")
+    if not np.isfinite(arr).all():
+        raise CpgaitError(f"{name} = {value!r} is not finite; a finite number is required")
+    if nonneg and (arr < 0).any():
+        raise CpgaitError(f"{name} = {value!r} is negative; a value >= 0 is required")
+    return float(arr) if arr.ndim == 0 else tuple(arr.tolist())
+
+
+@dataclass(frozen=True)
+class PIParams:
+    """Gains and limits of the PI loop on the displacement factor (Figure 13).
+
+    kp: proportional gain [1] (DF metres per metre of COP error), >= 0.
+    ki: integral gain [1/s], >= 0.
+    out_min, out_max: output limits [m], out_min < out_max.
+    dt: control period [s], > 0.
+    Each of kp, ki, out_min, out_max is a scalar or a tuple with one value per axis (x, y); they
+    broadcast against the error's last axis.
+    """
+
+    kp: Scalars
+    ki: Scalars
+    out_min: Scalars
+    out_max: Scalars
+    dt: float
+
+    def __post_init__(self):
+        for name in ("kp", "ki"):
+            object.__setattr__(self, name, _per_axis(name, getattr(self, name), nonneg=True))
+        for name in ("out_min", "out_max"):
+            object.__setattr__(self, name, _per_axis(name, getattr(self, name)))
+        object.__setattr__(self, "dt", check_positive("dt", self.dt))
+        try:
+            lo, hi = np.broadcast_arrays(np.asarray(self.out_min), np.asarray(self.out_max))
+            np.broadcast_shapes(np.shape(self.kp), np.shape(self.ki), lo.shape)
+        except ValueError:
+            raise CpgaitError(f"kp, ki, out_min, out_max have per-axis lengths that do not match: "
+                              f"{self.kp!r}, {self.ki!r}, {self.out_min!r}, {self.out_max!r}") from None
+        if not (lo < hi).all():
+            raise CpgaitError(f"out_min = {self.out_min!r} must be below out_max = {self.out_max!r}")
+
+
+def pi_step(params: PIParams, integral, error):
+    """One step of the PI controller with anti-windup (see the module docstring).
+
+    params: :class:`PIParams`. integral: (..., n_axes) integral of the error [m s] (start at zeros).
+    error: (..., n_axes) reference - measured [m], same shape as ``integral``.
+    Returns (output (..., n_axes) [m], clamped to [out_min, out_max]; new_integral (..., n_axes)).
+    Pure: the inputs are not modified.
+    """
+    e = np.asarray(error, dtype=float)
+    i0 = np.asarray(integral, dtype=float)
+    if e.shape != i0.shape:
+        raise CpgaitError(f"error has shape {e.shape} but integral has shape {i0.shape}; they must match")
+    if not np.isfinite(e).all():
+        raise CpgaitError("error holds NaN or inf; a finite error is required")
+    kp, ki = np.asarray(params.kp), np.asarray(params.ki)
+    lo, hi = np.asarray(params.out_min), np.asarray(params.out_max)
+    has_i = ki > 0.0
+    safe_ki = np.where(has_i, ki, 1.0)
+    i1 = i0 + e * params.dt
+    u1 = kp * e + ki * i1
+    up, down = (u1 > hi) & (e > 0.0), (u1 < lo) & (e < 0.0)
+    # integrate only as far as the limit (never past it, never backwards)
+    i_lim = (np.where(up, hi, lo) - kp * e) / safe_ki
+    i_sat = np.clip(i_lim, np.minimum(i0, i1), np.maximum(i0, i1))
+    i_new = np.where(up | down, i_sat, i1)
+    i_new = np.where(has_i, i_new, i0)
+    i_lo, i_hi = np.minimum(lo, 0.0) / safe_ki, np.maximum(hi, 0.0) / safe_ki
+    i_new = np.where(has_i, np.clip(i_new, i_lo, i_hi), i_new)
+    out = np.clip(kp * e + ki * i_new, lo, hi)
+    return out, i_new
+
+
+class PIController:
+    """Stateful convenience wrapper around :func:`pi_step`.
+
+    ``PIController(params, shape=(2,))``; ``step(error) -> output``; ``reset()`` zeroes the
+    integral; ``integral`` is the current state (a copy is never needed: steps do not mutate it).
+    ``shape`` may carry leading batch axes, e.g. ``(n_robots, 2)``.
+    """
+
+    def __init__(self, params: PIParams, shape: tuple[int, ...] = (2,)):
+        if not isinstance(params, PIParams):
+            raise CpgaitError(f"params = {params!r} is not a PIParams")
+        self.params = params
+        self.shape = tuple(int(s) for s in shape)
+        self.integral = np.zeros(self.shape)
+
+    def reset(self) -> None:
+        self.integral = np.zeros(self.shape)
+
+    def step(self, error) -> np.ndarray:
+        out, self.integral = pi_step(self.params, self.integral, error)
+        return out
