@@ -1,0 +1,259 @@
+"""Robot descriptions: the 3-DOF leg (:class:`LegSpec`), servos (:class:`ServoSpec`) and the whole
+robot (:class:`RobotSpec`), frozen and validated on construction.
+
+Frames (DESIGN.md section 3): the **body frame** has x forward, y left, z up, origin at the body's
+geometric centre. Leg ``i`` is mounted at ``mount_xyz_m[i]`` with its coxa pointing along
+``mount_yaw_rad[i]`` at coxa angle 0; its **hip frame** is the body frame moved there and turned by
+that yaw (see :mod:`cpgait.kinematics` for the joint convention). Legs are ordered as
+:func:`cpgait.legs.leg_names`: even indices left (y > 0), odd right, front to back.
+
+The **neutral stance** is the standing posture gaits are planned around: the body origin
+``stance_height_m`` above flat ground, every foot on the ground ``foot_reach_m`` out from its coxa axis
+along the mount direction. Its joint angles (``neutral_q()``) are the MuJoCo ``home`` keyframe.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import kinematics
+from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+from ..legs import JOINTS, check_leg_count, leg_names, leg_side
+
+
+def _triple(name: str, value) -> tuple[float, float, float]:
+    try:
+        vals = tuple(float(v) for v in value)
+    except (TypeError, ValueError):
+        raise CpgaitError(f"{name} = {value!r} is not a list of 3 numbers (coxa, femur, tibia)") from None
+    if len(vals) != 3:
+        raise CpgaitError(f"{name} = {value!r} has {len(vals)} values; 3 are required (coxa, femur, tibia)")
+    check_finite(name, vals)
+    return vals
+
+
+@dataclass(frozen=True)
+class LegSpec:
+    """One 3-DOF leg: link lengths [m], joint limits [rad] and the knee branch.
+
+    ``coxa_m``, ``femur_m``, ``tibia_m`` are the chapter's L1, L2, L3 (33, 70, 113 mm for the Lynxmotion
+    leg, section 3.1). ``lower_rad`` / ``upper_rad`` are (coxa, femur, tibia) limits in the convention of
+    :mod:`cpgait.kinematics` (tibia relative to femur, all zero = leg stretched horizontally).
+    ``knee = "up"`` (default) keeps the knee above the femur-joint -> foot line, the chapter's
+    reptile-like sprawled posture (Fig. 3); it needs tibia angles < 0.
+    """
+
+    coxa_m: float = 0.033
+    femur_m: float = 0.070
+    tibia_m: float = 0.113
+    lower_rad: tuple[float, float, float] = (-math.pi / 2, -math.pi / 2, math.radians(-170.0))
+    upper_rad: tuple[float, float, float] = (math.pi / 2, math.pi / 2, math.radians(-10.0))
+    knee: str = "up"
+
+    def __post_init__(self):
+        for f in ("coxa_m", "femur_m", "tibia_m"):
+            object.__setattr__(self, f, check_positive(f"leg.{f}", getattr(self, f)))
+        lo = _triple("leg.lower_rad", self.lower_rad)
+        hi = _triple("leg.upper_rad", self.upper_rad)
+        for j, name in enumerate(JOINTS):
+            if not lo[j] < hi[j]:
+                raise CpgaitError(f"leg {name} limits: lower = {math.degrees(lo[j]):g} deg is not below "
+                                  f"upper = {math.degrees(hi[j]):g} deg; lower < upper is required")
+            for side, v in (("lower_rad", lo[j]), ("upper_rad", hi[j])):
+                check_range(f"leg.{side}[{name}]", v, -math.pi, math.pi)
+        object.__setattr__(self, "lower_rad", lo)
+        object.__setattr__(self, "upper_rad", hi)
+        check_choice("leg.knee", self.knee, ("up", "down"))
+
+    @property
+    def reach_m(self) -> float:
+        """Maximum horizontal reach from the coxa axis, leg stretched out [m]."""
+        return self.coxa_m + self.femur_m + self.tibia_m
+
+
+@dataclass(frozen=True)
+class ServoSpec:
+    """Joint actuator, the same at every joint (values for the physics backend).
+
+    Default: Hitec HS-485HB at 6 V, the Lynxmotion kit's servo (datasheet: 6.0 kg·cm = 0.588 N·m stall
+    torque, 0.18 s/60° = 5.82 rad/s no-load speed, 45 g). The smaller HS-422 is 0.40 N·m, 6.5 rad/s.
+    """
+
+    model: str = "HS-485HB"
+    stall_torque_nm: float = 0.588
+    speed_rad_s: float = 5.82
+    mass_kg: float = 0.045
+
+    def __post_init__(self):
+        if not isinstance(self.model, str):
+            raise CpgaitError(f"servo.model = {self.model!r} is not a string")
+        for f in ("stall_torque_nm", "speed_rad_s", "mass_kg"):
+            object.__setattr__(self, f, check_positive(f"servo.{f}", getattr(self, f)))
+
+
+def evenly_spaced_mounts(n_legs: int, body_length_m: float, body_width_m: float, *,
+                         corner_splay_rad: float = math.pi / 4, mount_z_m: float = 0.0):
+    """Mounts of an ``n_legs`` robot spaced evenly along the body's long sides.
+
+    Pair ``k`` (0 = front) sits at ``x = L/2 - k L/(pairs-1)``, ``y = ±W/2``, ``z = mount_z_m``: the
+    front and hind pairs at the body's corners, middle pairs between them. Middle legs point straight
+    sideways (yaw ±90°); corner legs are splayed ``corner_splay_rad`` from the sideways direction
+    towards the front (front pair) or back (hind pair). Returns ``xyz (n, 3)`` [m], ``yaw (n,)`` [rad].
+    """
+    n = check_leg_count(n_legs)
+    length = check_positive("body_length_m", body_length_m)
+    width = check_positive("body_width_m", body_width_m)
+    splay = check_range("corner_splay_rad", corner_splay_rad, 0.0, math.pi / 2)
+    pairs = n // 2
+    xyz = np.zeros((n, 3))
+    yaw = np.zeros(n)
+    for k in range(pairs):
+        x = length / 2 - k * length / (pairs - 1)
+        turn = splay if k == 0 else (-splay if k == pairs - 1 else 0.0)   # towards +x at the front
+        for i, side in ((2 * k, 1), (2 * k + 1, -1)):
+            xyz[i] = (x, side * width / 2, mount_z_m)
+            yaw[i] = side * (math.pi / 2 - turn)
+    return xyz, yaw
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """A legged robot with ``n_legs`` identical 3-DOF legs (any even number >= 4).
+
+    Fields (SI units): ``name``, ``description`` (one line), ``n_legs``; body box ``body_length_m`` (x) ×
+    ``body_width_m`` (y) × ``body_thickness_m`` (z), centred on the body-frame origin; ``mount_xyz_m``
+    ``(n_legs, 3)`` coxa-axis positions and ``mount_yaw_rad`` ``(n_legs,)`` coxa directions at angle 0;
+    ``leg``; the neutral stance ``stance_height_m`` (body origin above flat ground) and ``foot_reach_m``
+    (coxa axis -> foot, horizontally along the mount direction); masses ``body_mass_kg`` (chassis,
+    electronics, battery and the coxa servos), ``coxa_mass_kg``, ``femur_mass_kg``, ``tibia_mass_kg``
+    (per link, each link carrying the servo that drives the next joint); ``servo``.
+
+    Validation: leg count, positive sizes and masses, left legs at y > 0 and right legs at y < 0, pairs
+    ordered front to back, the body clear of the ground, and the neutral stance inside every leg's
+    workspace and joint limits.
+    """
+
+    name: str
+    description: str
+    n_legs: int
+    body_length_m: float
+    body_width_m: float
+    body_thickness_m: float
+    mount_xyz_m: tuple
+    mount_yaw_rad: tuple
+    leg: LegSpec
+    stance_height_m: float
+    foot_reach_m: float
+    body_mass_kg: float
+    coxa_mass_kg: float
+    femur_mass_kg: float
+    tibia_mass_kg: float
+    servo: ServoSpec = field(default_factory=ServoSpec)
+
+    def __post_init__(self):
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise CpgaitError(f"name = {self.name!r} is not allowed; a non-empty string is required")
+        if not isinstance(self.description, str):
+            raise CpgaitError(f"description = {self.description!r} is not a string")
+        n = check_leg_count(self.n_legs)
+        object.__setattr__(self, "n_legs", n)
+        for f in ("body_length_m", "body_width_m", "body_thickness_m", "stance_height_m", "foot_reach_m",
+                  "body_mass_kg", "coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"):
+            object.__setattr__(self, f, check_positive(f, getattr(self, f)))
+        if not isinstance(self.leg, LegSpec):
+            raise CpgaitError(f"leg = {self.leg!r} is not a LegSpec")
+        if not isinstance(self.servo, ServoSpec):
+            raise CpgaitError(f"servo = {self.servo!r} is not a ServoSpec")
+        xyz = self._mount_array("mount_xyz_m", self.mount_xyz_m, (n, 3))
+        yaw = self._mount_array("mount_yaw_rad", self.mount_yaw_rad, (n,))
+        object.__setattr__(self, "mount_xyz_m", tuple(tuple(float(v) for v in row) for row in xyz))
+        object.__setattr__(self, "mount_yaw_rad", tuple(float(v) for v in yaw))
+        names = leg_names(n)
+        for i in range(n):
+            if leg_side(i) * xyz[i, 1] <= 0:
+                side = "left" if leg_side(i) > 0 else "right"
+                need = "y > 0" if leg_side(i) > 0 else "y < 0"
+                raise CpgaitError(f"mount_xyz_m of leg {names[i]} has y = {xyz[i, 1]:g} m; a {side} leg "
+                                  f"needs {need}")
+        for i in range(n - 2):
+            if xyz[i + 2, 0] > xyz[i, 0]:
+                raise CpgaitError(f"mount_xyz_m of leg {names[i + 2]} (x = {xyz[i + 2, 0]:g} m) is in front "
+                                  f"of leg {names[i]} (x = {xyz[i, 0]:g} m); legs go front to back")
+        if self.stance_height_m <= self.body_thickness_m / 2:
+            raise CpgaitError(f"stance_height_m = {self.stance_height_m:g} leaves the body on the ground; "
+                              f"more than body_thickness_m / 2 = {self.body_thickness_m / 2:g} is required")
+        try:
+            kinematics.check_reachable(self, self.neutral_feet_body(), what="neutral stance foot")
+        except kinematics.WorkspaceError as exc:
+            raise CpgaitError(f"stance_height_m / foot_reach_m: {exc}") from None
+
+    @staticmethod
+    def _mount_array(name, value, shape):
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError):
+            raise CpgaitError(f"{name} = {value!r} is not an array of numbers of shape {shape}") from None
+        if arr.shape != shape:
+            raise CpgaitError(f"{name} has shape {arr.shape}; {shape} (one per leg) is required")
+        check_finite(name, arr)
+        return arr
+
+    # ---- derived quantities ---------------------------------------------------------------
+
+    @property
+    def leg_names(self) -> tuple[str, ...]:
+        """Leg names in order, e.g. ``('LF', 'RF', 'LH', 'RH')``."""
+        return leg_names(self.n_legs)
+
+    @property
+    def leg_mass_kg(self) -> float:
+        """Mass of one leg's moving links [kg]."""
+        return self.coxa_mass_kg + self.femur_mass_kg + self.tibia_mass_kg
+
+    @property
+    def total_mass_kg(self) -> float:
+        """Body plus all legs [kg]."""
+        return self.body_mass_kg + self.n_legs * self.leg_mass_kg
+
+    def leg_index(self, name: str) -> int:
+        """0-based index of the leg called ``name``."""
+        check_choice("leg", name, self.leg_names)
+        return self.leg_names.index(name)
+
+    def mounts(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(mount_xyz (n_legs, 3) [m], mount_yaw (n_legs,) [rad])`` as arrays."""
+        return np.array(self.mount_xyz_m), np.array(self.mount_yaw_rad)
+
+    def mount_transforms(self) -> np.ndarray:
+        """Homogeneous transforms ``(n_legs, 4, 4)`` mapping hip-frame points to the body frame."""
+        xyz, yaw = self.mounts()
+        t = np.zeros((self.n_legs, 4, 4))
+        c, s = np.cos(yaw), np.sin(yaw)
+        t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1] = c, -s, s, c
+        t[:, 2, 2] = t[:, 3, 3] = 1.0
+        t[:, :3, 3] = xyz
+        return t
+
+    def neutral_feet_hip(self) -> np.ndarray:
+        """Neutral-stance foot positions ``(n_legs, 3)`` [m], each in its own hip frame."""
+        xyz, _ = self.mounts()
+        out = np.zeros((self.n_legs, 3))
+        out[:, 0] = self.foot_reach_m
+        out[:, 2] = -self.stance_height_m - xyz[:, 2]
+        return out
+
+    def neutral_feet_body(self) -> np.ndarray:
+        """Neutral-stance foot positions ``(n_legs, 3)`` [m] in the body frame (z = -stance_height_m)."""
+        return kinematics.body_from_hip(self, self.neutral_feet_hip())
+
+    def neutral_q(self) -> np.ndarray:
+        """Joint angles ``(n_legs, 3)`` [rad] of the neutral stance (knee branch of ``leg``)."""
+        return kinematics.ik_hip(self.leg, self.neutral_feet_hip(), leg_name="(neutral)")
+
+    def replace(self, **changes) -> "RobotSpec":
+        """A copy with some fields changed (validated again)."""
+        return dataclasses.replace(self, **changes)
