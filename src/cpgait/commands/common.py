@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 import shutil
+import tempfile
 from pathlib import Path
 
 from ..errors import CpgaitError, check_finite
@@ -26,8 +27,10 @@ def prepare_out_dir(path: str | os.PathLike, force: bool) -> Path:
     probe = parent
     while not probe.exists():
         probe = probe.parent
-    if not os.access(probe, os.W_OK):
-        raise CpgaitError(f"--out {str(out)!r} is not writable (no write permission in {str(probe)!r})")
+    try:  # os.access is not enough (root, read-only mounts, /proc): really try
+        os.rmdir(tempfile.mkdtemp(prefix=".cpgait-probe-", dir=probe))
+    except OSError:
+        raise CpgaitError(f"--out {str(out)!r} is not writable (cannot create anything in {str(probe)!r})") from None
     return out
 
 

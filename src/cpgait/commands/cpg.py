@@ -1,0 +1,100 @@
+"""``cpgait cpg``: run the temporal subsystem alone and write its oscillator outputs and gait diagram."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..errors import CpgaitError, check_positive, check_range
+from ..gaits import gait_names, get_gait
+from ..legs import check_leg_count, leg_names
+from ..temporal.schedule import GaitChange, GaitSchedule
+from ..temporal.sources import SOURCE_KINDS, make_source
+from .common import create_out_dir, prepare_out_dir
+
+NAME = "cpg"
+HELP = "run the temporal subsystem (ACPO / UV / ramp / CTRNN) and write oscillators.csv and phases.png"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--gait", default="wave", help=f"gait name ({', '.join(gait_names())}); default wave")
+    p.add_argument("--beta", type=float, default=None, help="support factor in (0, 1); default: the gait's (wave 0.75)")
+    p.add_argument("--frequency", type=float, default=1.0, help="stepping frequency [Hz], default 1")
+    p.add_argument("--legs", type=int, default=4, help="number of legs, even and >= 4; default 4")
+    p.add_argument("--duration", type=float, default=10.0, help="duration [s], default 10")
+    p.add_argument("--dt", type=float, default=0.01, help="control period [s], default 0.01")
+    p.add_argument("--temporal", default="acpo", choices=SOURCE_KINDS, help="temporal source, default acpo")
+    p.add_argument("--topology", default="all", choices=("all", "ladder"),
+                   help="ACPO coupling: all-to-all (Eq. 1.5) or ladder (Fig. 12); default all")
+    p.add_argument("--coupling", type=float, default=4.0, help="ACPO total coupling per node [1/s], default 4")
+    p.add_argument("--normalise", action="store_true", help="normalise the ACPO vectors' magnitude (section 4.2)")
+    p.add_argument("--switch-to", default=None, metavar="GAIT", help="gait to switch to at --switch-at")
+    p.add_argument("--switch-at", type=float, default=None, metavar="S", help="time of the gait switch [s]")
+    p.add_argument("--switch-beta", type=float, default=None, help="beta after the switch (default: unchanged if valid)")
+    p.add_argument("--transition", type=float, default=0.0, metavar="S",
+                   help="soft transition time over which the target phases are blended [s], default 0")
+    p.add_argument("--init", default="random", choices=("random", "locked"),
+                   help="initial oscillator states: random (seeded) or already locked; default random")
+    p.add_argument("--seed", type=int, default=0, help="seed of the random initial states, default 0")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+
+
+def build_schedule(args, n_legs: int) -> tuple[GaitSchedule, float]:
+    """Validate the gait arguments and return the schedule and the initial beta."""
+    gait = get_gait(args.gait)
+    beta = gait.check(gait.default_beta if args.beta is None else args.beta, n_legs)
+    initial = tuple(gait.offsets(beta, n_legs))
+    changes = ()
+    if (args.switch_to is None) != (args.switch_at is None):
+        raise CpgaitError("--switch-to and --switch-at must be given together")
+    if args.switch_to is not None:
+        new = get_gait(args.switch_to)
+        check_range("--switch-at", args.switch_at, 0.0, args.duration)
+        if args.switch_beta is not None:
+            beta2 = new.check(args.switch_beta, n_legs)
+        else:
+            lo, hi = new.beta_range
+            beta2 = beta if lo <= beta <= hi else new.default_beta
+            new.check(beta2, n_legs)
+        changes = (GaitChange(args.switch_at, tuple(new.offsets(beta2, n_legs)), args.transition, beta2, new.name),)
+    return GaitSchedule(initial, changes), beta
+
+
+def run(args) -> int:
+    from ..io import columns_per_leg, write_csv
+    from ..plots import plot_phases
+    from ..temporal.run import run_cpg
+
+    n = check_leg_count(args.legs)
+    check_positive("--frequency", args.frequency)
+    check_positive("--duration", args.duration)
+    check_positive("--dt", args.dt)
+    check_range("--dt", args.dt, hi=args.duration / 2)
+    check_range("--transition", args.transition, lo=0.0)
+    check_positive("--coupling", args.coupling)
+    schedule, beta = build_schedule(args, n)
+    source = make_source(args.temporal, args.frequency, topology=args.topology, coupling=args.coupling,
+                         normalised=args.normalise)
+    if schedule.changes and not source.coupled:
+        raise CpgaitError(f"a gait change needs coupled oscillators (--temporal acpo); {args.temporal!r} is free-running")
+    out = prepare_out_dir(args.out, args.force)
+
+    rng = np.random.default_rng(args.seed) if args.init == "random" else None
+    trace = run_cpg(source, schedule, beta, args.duration, args.dt, rng)
+    names = leg_names(n)
+    cols = {"t": trace.t}
+    comps = ("x", "y")[: trace.signal.shape[-1]]
+    for j, c in enumerate(comps):
+        cols.update(columns_per_leg(c, names, trace.signal[..., j]))
+    cols.update(columns_per_leg("phase", names, trace.phase))
+    cols.update(columns_per_leg("cphase", names, trace.cphase))
+    cols.update(columns_per_leg("stance", names, trace.stance))
+
+    create_out_dir(out, args.force)
+    write_csv(out / "oscillators.csv", cols)
+    title = f"{args.temporal} {args.gait} beta={beta:g} f={args.frequency:g} Hz, {n} legs"
+    if schedule.changes:
+        title += f"; switch to {args.switch_to} at {args.switch_at:g} s"
+    plot_phases(out / "phases.png", trace.t, trace.signal, trace.phase, trace.stance, names, title)
+    print(f"wrote {out / 'oscillators.csv'} and {out / 'phases.png'}")
+    return 0

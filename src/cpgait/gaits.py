@@ -1,0 +1,150 @@
+"""Gaits as phase relations between legs (sections 4.1 and 5.1, Fig. 12).
+
+A gait is a vector of per-leg phase offsets: the phase lag of each leg behind leg 1 (LF), in
+cycles, in [0, 1). The temporal subsystem locks its oscillators to those offsets; the support
+factor beta (how long each foot is down, as a fraction of the cycle) is applied afterwards by the
+companding curve (Eq. 4.1), so one offset pattern serves a range of beta.
+
+The *wave gait* family works for any even number of legs (DESIGN.md section 3): successive
+ipsilateral legs, front to back, lag by beta; contralateral legs differ by half a cycle.
+beta = 0.75 gives the quadruped crawl and beta = 0.5 the hexapod tripod.
+Offsets of the other gaits are in leg order of :func:`cpgait.legs.leg_names`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from .companding import check_beta
+from .errors import CpgaitError, check_choice
+from .legs import check_leg_count, leg_names
+
+
+def wave_offsets(beta: float, n_legs: int) -> np.ndarray:
+    """Wave-gait offsets ``(n_legs,)`` in [0, 1): left leg of pair k lags ``k * beta``; right = left + 0.5."""
+    n = check_leg_count(n_legs)
+    pairs = np.arange(n // 2)
+    left = np.mod(pairs * beta, 1.0)
+    out = np.empty(n)
+    out[0::2] = left
+    out[1::2] = np.mod(left + 0.5, 1.0)
+    return out
+
+
+def _fixed(*offsets: float) -> Callable[[float, int], np.ndarray]:
+    table = np.array(offsets, dtype=float)
+
+    def offsets_fn(beta: float, n_legs: int) -> np.ndarray:
+        return table.copy()
+
+    return offsets_fn
+
+
+@dataclass(frozen=True)
+class GaitSpec:
+    """A named gait.
+
+    Attributes:
+        name: registry key.
+        description: one line for ``cpgait gaits``.
+        beta_range: (lo, hi), the support factors the gait is meant for (inclusive).
+        default_beta: the beta used when none is given.
+        legs: the leg counts it is defined for; ``None`` means any even number >= 4.
+        offsets_fn: ``(beta, n_legs) -> (n_legs,)`` phase lags behind LF, in cycles.
+    """
+
+    name: str
+    description: str
+    beta_range: tuple[float, float]
+    default_beta: float
+    legs: tuple[int, ...] | None
+    offsets_fn: Callable[[float, int], np.ndarray] = field(repr=False)
+
+    def check(self, beta: float, n_legs: int) -> float:
+        """Validate ``beta`` and ``n_legs`` for this gait; returns beta as float."""
+        n = check_leg_count(n_legs)
+        if self.legs is not None and n not in self.legs:
+            allowed = ", ".join(str(k) for k in self.legs)
+            raise CpgaitError(f"gait {self.name!r} is defined for {allowed} legs, not legs = {n}")
+        b = check_beta(beta)
+        lo, hi = self.beta_range
+        if not lo <= b <= hi:
+            raise CpgaitError(f"beta = {b:g} is outside the range [{lo:g}, {hi:g}] of gait {self.name!r}")
+        return b
+
+    def offsets(self, beta: float | None = None, n_legs: int = 4) -> np.ndarray:
+        """Validated per-leg offsets ``(n_legs,)`` in [0, 1) for this beta (default: ``default_beta``)."""
+        b = self.check(self.default_beta if beta is None else beta, n_legs)
+        return np.mod(np.asarray(self.offsets_fn(b, n_legs), dtype=float), 1.0)
+
+
+_GAITS: dict[str, GaitSpec] = {}
+
+
+def register_gait(spec: GaitSpec) -> GaitSpec:
+    """Add a gait to the registry (a new gait is one call; names must be unique)."""
+    if spec.name in _GAITS:
+        raise CpgaitError(f"gait {spec.name!r} is already registered")
+    _GAITS[spec.name] = spec
+    return spec
+
+
+def get_gait(name: str) -> GaitSpec:
+    """The registered gait called ``name``; an unknown name lists the known ones."""
+    check_choice("gait", name, _GAITS)
+    return _GAITS[name]
+
+
+def gait_names() -> tuple[str, ...]:
+    """Names of every registered gait, in registration order."""
+    return tuple(_GAITS)
+
+
+def gait_offsets(name: str, beta: float | None, n_legs: int) -> np.ndarray:
+    """Shorthand: ``get_gait(name).offsets(beta, n_legs)``."""
+    return get_gait(name).offsets(beta, n_legs)
+
+
+def gait_table(name: str, beta: float | None, n_legs: int) -> dict[str, float]:
+    """Offsets by leg name, for reports."""
+    return dict(zip(leg_names(n_legs), gait_offsets(name, beta, n_legs).tolist()))
+
+
+# --- the registry ---------------------------------------------------------------------------
+# Quadruped offsets are in the order LF RF LH RH, hexapod ones in LF RF LM RM LH RH.
+register_gait(GaitSpec(
+    "wave", "wave gait, any even leg count: ipsilateral legs lag by beta front to back, "
+    "contralateral by 0.5 (beta 0.75 = quadruped crawl, 0.5 = hexapod tripod)",
+    (0.5, 0.98), 0.75, None, wave_offsets))
+register_gait(GaitSpec(
+    "crawl", "quadruped crawl: LF, RH, RF, LH in turn, one foot in the air at a time (wave gait)",
+    (0.75, 0.98), 0.75, (4,), wave_offsets))
+register_gait(GaitSpec(
+    "trot", "quadruped trot: diagonal pairs (LF+RH, RF+LH) in phase, the pairs half a cycle apart",
+    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.5, 0.0)))
+register_gait(GaitSpec(
+    "pace", "quadruped pace: lateral pairs (LF+LH, RF+RH) in phase, the pairs half a cycle apart",
+    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.0, 0.5)))
+register_gait(GaitSpec(
+    "bound", "quadruped bound: the front pair and the hind pair each in phase, half a cycle apart",
+    (0.3, 0.7), 0.5, (4,), _fixed(0.0, 0.0, 0.5, 0.5)))
+register_gait(GaitSpec(
+    "transverse_gallop", "quadruped transverse gallop: LF, RF, then LH, RH (leads on the same "
+    "side; offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.5, 0.6)))
+register_gait(GaitSpec(
+    "rotary_gallop", "quadruped rotary gallop: LF, RF, then RH, LH (footfalls go round the body; "
+    "offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.6, 0.5)))
+register_gait(GaitSpec(
+    "tripod", "hexapod tripod: LF+RM+LH and RF+LM+RH alternate, three feet always down",
+    (0.5, 0.7), 0.5, (6,), _fixed(0.0, 0.5, 0.5, 0.0, 0.0, 0.5)))
+register_gait(GaitSpec(
+    "tetrapod", "hexapod tetrapod: diagonal leg pairs (LF+RM, LH+RF, LM+RH) step in turn, "
+    "four feet always down", (0.667, 0.85), 0.667, (6,),
+    _fixed(0.0, 1 / 3, 2 / 3, 0.0, 1 / 3, 2 / 3)))
+register_gait(GaitSpec(
+    "ripple", "hexapod ripple: a wave on each side, the sides half a cycle apart (wave gait "
+    "offsets at beta = 2/3)", (0.6, 0.85), 0.667, (6,),
+    lambda beta, n: wave_offsets(2 / 3, n)))

@@ -1,0 +1,66 @@
+"""Writing results: CSV tables with named columns and JSON metrics (the only file writer of the library)."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Mapping, Sequence
+
+import numpy as np
+
+
+def write_csv(path: Path, columns: Mapping[str, np.ndarray], precision: int = 6) -> None:
+    """Write equal-length 1-D columns as a CSV with a header row (bools as 0/1)."""
+    names = list(columns)
+    arrays = [np.asarray(columns[n]) for n in names]
+    lengths = {a.shape[0] for a in arrays}
+    if len(lengths) != 1:
+        raise ValueError(f"columns of unequal length: {sorted(lengths)}")
+    data = np.column_stack([a.astype(float) for a in arrays])
+    fmt = [("%d" if a.dtype == bool or np.issubdtype(a.dtype, np.integer) else f"%.{precision}g") for a in arrays]
+    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)
+
+
+def read_csv(path: Path) -> dict[str, np.ndarray]:
+    """Read a CSV written by :func:`write_csv` into columns."""
+    with open(path) as f:
+        names = f.readline().strip().split(",")
+    data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    return {n: data[:, i] for i, n in enumerate(names)}
+
+
+def _jsonable(obj):
+    if isinstance(obj, Mapping):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return _jsonable(obj.tolist())
+    if isinstance(obj, (np.bool_, bool)):
+        return bool(obj)
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, (float, np.floating)):
+        f = float(obj)
+        return f if math.isfinite(f) else None
+    if isinstance(obj, Path):
+        return str(obj)
+    return obj
+
+
+def write_json(path: Path, obj) -> None:
+    """Write ``obj`` as indented JSON; numpy scalars and arrays become plain numbers and lists, NaN becomes null."""
+    Path(path).write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
+
+
+def columns_per_leg(prefix: str, names: Sequence[str], values: np.ndarray, suffixes: Sequence[str] = ()) -> dict:
+    """Columns ``{prefix}_{leg}`` from ``values`` ``(T, N)``, or ``{prefix}_{leg}_{suffix}`` from ``(T, N, k)``."""
+    out = {}
+    for i, leg in enumerate(names):
+        if suffixes:
+            for j, s in enumerate(suffixes):
+                out[f"{prefix}_{leg}_{s}"] = values[:, i, j]
+        else:
+            out[f"{prefix}_{leg}"] = values[:, i]
+    return out

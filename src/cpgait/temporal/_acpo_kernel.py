@@ -1,0 +1,106 @@
+"""Numba kernels for the ACPO RK4 step (the fast path of :mod:`.acpo`).
+
+Compiled on first use and cached on disk (``cache=True``), so later imports cost a few tens of
+milliseconds. A single network runs through the serial kernel (no threading overhead, ~1-3 us);
+a batch of networks runs through the ``parallel=True`` kernel, one network per thread iteration.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit, prange
+
+#: batch size from which the threaded kernel is used.
+PARALLEL_MIN_BATCH = 256
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _deriv(q, r0, om, g, wc, ws, out):
+    n = q.shape[0]
+    for i in range(n):
+        x = q[i, 0]
+        y = q[i, 1]
+        r = np.sqrt(x * x + y * y)
+        if r < 1e-12:
+            r = 1e-12
+        a = g * (r0 / r - 1.0)
+        px = 0.0
+        py = 0.0
+        for j in range(n):
+            c = wc[i, j]
+            s = ws[i, j]
+            xj = q[j, 0]
+            yj = q[j, 1]
+            px += c * xj - s * yj
+            py += s * xj + c * yj
+        out[i, 0] = a * x - om * y + px
+        out[i, 1] = a * y + om * x + py
+
+
+@njit(cache=True, fastmath=True, inline="always")
+def _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp):
+    n = q.shape[0]
+    _deriv(q, r0, om, g, wc, ws, k1)
+    for i in range(n):
+        for d in range(2):
+            tmp[i, d] = q[i, d] + 0.5 * dt * k1[i, d]
+    _deriv(tmp, r0, om, g, wc, ws, k2)
+    for i in range(n):
+        for d in range(2):
+            tmp[i, d] = q[i, d] + 0.5 * dt * k2[i, d]
+    _deriv(tmp, r0, om, g, wc, ws, k3)
+    for i in range(n):
+        for d in range(2):
+            tmp[i, d] = q[i, d] + dt * k3[i, d]
+    _deriv(tmp, r0, om, g, wc, ws, k4)
+    for i in range(n):
+        for d in range(2):
+            out[i, d] = q[i, d] + dt / 6.0 * (k1[i, d] + 2.0 * k2[i, d] + 2.0 * k3[i, d] + k4[i, d])
+
+
+@njit(cache=True)
+def _step_single(q, dt, r0, om, g, wc, ws):
+    n = q.shape[0]
+    out = np.empty_like(q)
+    k1 = np.empty((n, 2))
+    k2 = np.empty((n, 2))
+    k3 = np.empty((n, 2))
+    k4 = np.empty((n, 2))
+    tmp = np.empty((n, 2))
+    _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp)
+    return out
+
+
+def _batch_body(q, dt, r0, om, g, wc, ws):
+    b_n, n = q.shape[0], q.shape[1]
+    out = np.empty_like(q)
+    shared = wc.shape[0] == 1
+    n_chunks = min(b_n, 64)
+    for c in prange(n_chunks):  # scratch allocated once per chunk, not once per network
+        k1 = np.empty((n, 2))
+        k2 = np.empty((n, 2))
+        k3 = np.empty((n, 2))
+        k4 = np.empty((n, 2))
+        tmp = np.empty((n, 2))
+        for b in range(c * b_n // n_chunks, (c + 1) * b_n // n_chunks):
+            gb = 0 if shared else b
+            _rk4_one(q[b], dt, r0, om, g, wc[gb], ws[gb], out[b], k1, k2, k3, k4, tmp)
+    return out
+
+
+_step_batch_serial = njit(cache=True)(_batch_body)
+_step_batch_parallel = njit(cache=True, parallel=True)(_batch_body)
+
+
+def rk4_step(q, dt, r0, om, g, wc, ws):
+    """Dispatch on shape: ``q`` ``(N, 2)`` with ``wc``/``ws`` ``(N, N)``, or ``(B, N, 2)`` with ``(N, N)`` or ``(B, N, N)``."""
+    q = np.ascontiguousarray(q, dtype=np.float64)
+    wc = np.ascontiguousarray(wc, dtype=np.float64)
+    ws = np.ascontiguousarray(ws, dtype=np.float64)
+    if q.ndim == 2:
+        return _step_single(q, dt, r0, om, g, wc, ws)
+    if wc.ndim == 2:
+        wc = wc[None]
+        ws = ws[None]
+    kernel = _step_batch_parallel if q.shape[0] >= PARALLEL_MIN_BATCH else _step_batch_serial
+    return kernel(q, dt, r0, om, g, wc, ws)

@@ -1,0 +1,76 @@
+"""Gait changes at run time: a schedule of phase-offset targets with optional soft transitions.
+
+The ACPO network's differential form keeps every node's phase continuous even when the target
+offsets jump (section 4.1: "there will be always a continuous trajectory for the phase component
+of q vector, even for abrupt phase reference changes"). A soft transition additionally blends the
+targets over ``transition_s``: each leg's offset moves along the shorter arc from the old target
+to the new one, so the blended targets stay a consistent gait at every instant.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import CpgaitError, check_range
+
+
+def blend_offsets(old: np.ndarray, new: np.ndarray, s: float) -> np.ndarray:
+    """Offsets a fraction ``s`` in [0, 1] of the way from ``old`` to ``new`` along the shorter arc, in [0, 1)."""
+    d = np.mod(np.asarray(new) - np.asarray(old) + 0.5, 1.0) - 0.5
+    return np.mod(np.asarray(old) + s * d, 1.0)
+
+
+@dataclass(frozen=True)
+class GaitChange:
+    """At ``t_s`` [s] switch the targets to ``offsets`` ``(N,)``, blended over ``transition_s`` [s]."""
+
+    t_s: float
+    offsets: tuple[float, ...]
+    transition_s: float = 0.0
+    beta: float | None = None
+    gait: str | None = None
+
+    def __post_init__(self):
+        check_range("switch time", self.t_s, lo=0.0)
+        check_range("transition time", self.transition_s, lo=0.0)
+
+
+@dataclass(frozen=True)
+class GaitSchedule:
+    """Initial offsets and a time-ordered list of :class:`GaitChange`."""
+
+    initial: tuple[float, ...]
+    changes: tuple[GaitChange, ...] = ()
+
+    def __post_init__(self):
+        times = [c.t_s for c in self.changes]
+        if times != sorted(times):
+            raise CpgaitError("gait changes must be given in time order")
+        for c in self.changes:
+            if len(c.offsets) != len(self.initial):
+                raise CpgaitError(f"a gait change at t = {c.t_s:g} s has {len(c.offsets)} offsets, "
+                                  f"the robot has {len(self.initial)} legs")
+
+    def offsets_at(self, t: float) -> np.ndarray:
+        """Target offsets ``(N,)`` at time ``t`` [s]."""
+        cur = np.asarray(self.initial, dtype=float)
+        for c in self.changes:
+            if t < c.t_s:
+                break
+            new = np.asarray(c.offsets, dtype=float)
+            if c.transition_s > 0.0 and t < c.t_s + c.transition_s:
+                return blend_offsets(cur, new, (t - c.t_s) / c.transition_s)
+            cur = new
+        return cur
+
+    def beta_at(self, t: float, beta0: float) -> float:
+        """The support factor in force at ``t`` (changes with a ``beta`` take effect at their time)."""
+        b = beta0
+        for c in self.changes:
+            if t < c.t_s:
+                break
+            if c.beta is not None:
+                b = c.beta
+        return b
