@@ -30,6 +30,7 @@ Every number below is either the chapter's or a documented choice for a real Lyn
 from __future__ import annotations
 
 import math
+from importlib import resources
 
 from ..errors import CpgaitError, check_choice, check_positive
 from ..legs import check_leg_count
@@ -119,14 +120,37 @@ def builtin_robot(name: str) -> RobotSpec:
     return _CACHE[name]
 
 
+def _examples_dir():
+    return resources.files("cpgait") / "data" / "robots"
+
+
+def example_robots() -> tuple[str, ...]:
+    """Names of the example robot files shipped in ``cpgait/data/robots/`` (e.g. ``octopod``)."""
+    try:
+        entries = [e.name for e in _examples_dir().iterdir()]
+    except (FileNotFoundError, NotADirectoryError):
+        return ()
+    return tuple(sorted(n[:-5] for n in entries if n.endswith(".toml")))
+
+
+def example_robot_path(name: str):
+    """Path of the shipped example file ``name.toml``."""
+    check_choice("example robot", name, example_robots())
+    return _examples_dir() / f"{name}.toml"
+
+
 def get_robot(name_or_path) -> RobotSpec:
-    """A built-in robot by name, or a robot loaded from a ``.toml`` file path."""
+    """A robot by built-in name (``quadruped``, ``hexapod``), by shipped example name (``octopod``),
+    or loaded from a ``.toml`` file path."""
     if isinstance(name_or_path, RobotSpec):
         return name_or_path
     text = str(name_or_path)
     if text in _BUILTINS:
         return builtin_robot(text)
+    from .toml_io import load_robot_toml
     if text.lower().endswith(".toml"):
-        from .toml_io import load_robot_toml
         return load_robot_toml(text)
-    raise CpgaitError(f"unknown robot {text!r}; known: {', '.join(_BUILTINS)}, or a path to a .toml file")
+    if text in example_robots():
+        return load_robot_toml(example_robot_path(text))
+    known = list(_BUILTINS) + [n for n in example_robots() if n not in _BUILTINS]
+    raise CpgaitError(f"unknown robot {text!r}; known: {', '.join(known)}, or a path to a .toml file")
