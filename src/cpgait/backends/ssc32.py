@@ -22,8 +22,9 @@ since power-up: the board cannot know where they are) go to the stance directly,
 pose: the stance pose reached within the speed limit, or ``P0`` on every channel when the
 calibration's ``safe_mode = "off"``; then it closes the port. Every read has a timeout.
 
-Every ``heartbeat_s`` seconds :meth:`~Ssc32Backend.apply` also asks ``QP`` of the first channel:
-no answer within the timeout, or 0 (the board reset, e.g. a servo-power brown-out), stops the run.
+Every ``heartbeat_s`` seconds :meth:`~Ssc32Backend.apply` first asks ``QP`` of the first channel:
+no answer within the timeout, or 0 (the board reset, e.g. a servo-power brown-out: its next move
+would jump at full speed), stops the run before that step's move is sent.
 """
 
 from __future__ import annotations
@@ -245,11 +246,14 @@ class Ssc32Backend:
 
     def apply(self, q_ref: np.ndarray) -> np.ndarray:
         """Send one control step: ``q_ref`` ``(n_legs, 3)`` [rad]; return the pulses sent ``(n_legs, 3)`` int."""
+        if self.closed:
+            raise CpgaitError(f"SSC-32 backend stopped ({self.stop_reason}); nothing was sent")
         pulses = self.limit(q_ref)
+        now = self._clock() - self._t0
+        if self.heartbeat_s and now - self._t_heartbeat >= self.heartbeat_s:
+            self._t_heartbeat = now
+            self._heartbeat()  # before the move: a board that reset must not get it (it would jump)
         self._send(pulses, self.period_ms)
-        if self.heartbeat_s and self._t_last - self._t_heartbeat >= self.heartbeat_s:
-            self._t_heartbeat = self._t_last
-            self._heartbeat()
         return pulses
 
     def read(self, query: bool = False) -> Ssc32State:
