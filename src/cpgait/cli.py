@@ -19,6 +19,7 @@ COMMAND_MODULES = [
     "cpg",
     "gaits",
     "robots",
+    "train",
 ]
 
 

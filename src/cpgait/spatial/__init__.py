@@ -1,9 +1,12 @@
 """The spatial subsystem: where each foot goes (DESIGN.md section 1).
 
 * :mod:`cpgait.spatial.trajectories` - parametric foot paths (Model 3, shapes of section 3.1).
-* :mod:`cpgait.spatial.ffnn` - the feed-forward network of Models 1 and 2 and its training.
+* :mod:`cpgait.spatial.ffnn` - the feed-forward network of Models 1 and 2 (pure math);
+  :mod:`cpgait.spatial.training` - its targets and training methods (numba kernel in ``_ffnn_kernel``);
+  :mod:`cpgait.spatial.ffnn_io` - its ``.npz`` weights files.
 """
 
+from .ffnn import FFNN, INPUT_KINDS, OUTPUTS
 from .trajectories import (
     SHAPES,
     SUPPORT_END,
@@ -15,6 +18,9 @@ from .trajectories import (
 )
 
 __all__ = [
+    "FFNN",
+    "INPUT_KINDS",
+    "OUTPUTS",
     "SHAPES",
     "SUPPORT_END",
     "FootPath",

@@ -296,5 +296,4 @@ def check_compatible(net: FFNN, *, what: str = "weights", **expected) -> None:
         if key not in have:
             raise CpgaitError(f"unknown FFNN field {key!r}; known: {', '.join(have)}")
         if want is not None and have[key] != want:
-            raise CpgaitError(f"{what}: {key} is {have[key]!r} but {want!r} is required "
-                              f"(the network was trained for another {key.replace('n_', '').replace('_', ' ')})")
+            raise CpgaitError(f"{what} was trained with {key} = {have[key]!r}; this use needs {key} = {want!r}")

@@ -284,15 +284,28 @@ def _record_steps(total: int, n: int) -> np.ndarray:
 
 def train(ts: TrainingSet, config: TrainConfig, *, input_kind: str, input_norm: str = "raw",
           output_range=None, robot: str | None = None, leg: str | None = None,
-          progress: Callable[[int], None] | None = None, extra_record: dict | None = None) -> F.FFNN:
+          progress: Callable[[int], None] | None = None, extra_record: dict | None = None,
+          init: F.FFNN | None = None) -> F.FFNN:
     """Train a network on ``ts``; returns it with its ``training`` record.
+
+    init: continue from this network (its weights and scalings) instead of a fresh seeded one; it must
+    match the configuration, input kind and normalisation, robot and leg (else :class:`CpgaitError`).
 
     progress: called with the number of iterations done since the last call (a tqdm ``update``).
     The record holds the configuration, ``lms_pct`` (final, on the training points), ``iterations_run``,
     ``seconds``, ``loss_curve = {"iteration": [...], "lms_pct": [...]}`` and ``extra_record``.
     """
-    net = initial_network(ts, config, input_kind=input_kind, input_norm=input_norm,
-                          output_range=output_range, robot=robot, leg=leg)
+    if init is None:
+        net = initial_network(ts, config, input_kind=input_kind, input_norm=input_norm,
+                              output_range=output_range, robot=robot, leg=leg)
+    else:
+        F.check_compatible(init, what="initial network", n_hidden=config.hidden, output=config.output_layer,
+                           input_kind=input_kind, input_norm=input_norm, has_mode=ts.mode is not None,
+                           robot=robot, leg=leg)
+        if ts.mode is not None and (ts.mode.min() < init.mode_range[0] or ts.mode.max() > init.mode_range[1]):
+            raise CpgaitError(f"initial network: mode range {init.mode_range} does not cover the training "
+                              f"modes [{ts.mode.min():g}, {ts.mode.max():g}]")
+        net = init
     x = net.network_input(ts.ref, ts.mode)
     x = np.ascontiguousarray(x.reshape(-1, net.n_inputs))
     t = np.ascontiguousarray((ts.q - net.out_offset) / net.out_scale)
