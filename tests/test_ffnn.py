@@ -113,6 +113,17 @@ def test_online_training_on_ik_targets_within_2_percent(robot_targets):
     assert T.ripple_pct(net, jt) < 2.5
 
 
+def test_closed_2d_references_train_faster_than_the_ramp(robot_targets):
+    """Fig. 5: the UV vector converges fastest, the ramp (discontinuous at the cycle's end) slowest."""
+    _, jt = robot_targets
+    lms = {}
+    for kind in ("uv", "ramp"):
+        cfg = T.TrainConfig(method="batch", hidden=18, iterations=300, target_lms_pct=0.0, seed=0)
+        net = T.train(T.training_set(jt, kind, n_points=1000), cfg, input_kind=kind)
+        lms[kind] = net.training["lms_pct"]
+    assert lms["uv"] < lms["ramp"]
+
+
 def test_ripple_for_k25_falls_with_iterations(robot_targets):
     """Table 1 / Fig. 8 at reduced size: NN4 (K = 25, 2M) vs NN5 (K = 25, 8M), here 50k vs 200k."""
     spec, jt = robot_targets

@@ -137,7 +137,8 @@ def run(args) -> int:
                       sampling=config.sampling, rng=rng, mode_values=modes)
     extra = {"shapes": shapes, "mode_values": modes, "stroke_m": paths[0].stroke_m,
              "step_height_m": paths[0].step_height_m, "beta": args.beta, "robot": spec.name, "leg": leg,
-             "resumed_from": args.resume}
+             "resumed_from": args.resume,
+             "ctrnn_pacemaker": "BEER_1995_OSCILLATOR at 1 Hz" if args.input == "ctrnn" else None}
     unit = "epochs" if args.method == "batch" else ("it" if args.method == "online" else "steps")
     with tqdm(total=config.iterations, unit=unit, disable=args.no_progress, file=sys.stderr,
               unit_scale=args.method == "online", desc=f"train {args.method} K={config.hidden}") as bar:
