@@ -157,3 +157,10 @@ def test_integral_does_not_grow_while_saturated_in_the_direction_of_the_error():
     out, new = pi_step(params, integral, -error)
     np.testing.assert_allclose(new, integral + error * -DT)
     assert np.all(np.abs(out) < 0.1)
+
+
+def test_an_integral_beyond_the_limits_is_pulled_back():
+    params = PIParams(kp=0.0, ki=2.0, out_min=-0.5, out_max=0.5, dt=DT)
+    out, new = pi_step(params, np.array([3.0, -3.0]), np.zeros(2))   # e.g. restored from elsewhere
+    np.testing.assert_array_equal(new, [0.25, -0.25])                # ki * I within the limits
+    np.testing.assert_array_equal(out, [0.5, -0.5])

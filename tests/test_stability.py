@@ -91,6 +91,13 @@ def test_ssm_series_equals_single_step_including_degenerate_rows():
     mask[20:30] = False
     mask[20:30, [1, 4]] = True                          # 2 feet
     feet[30:40, :, 1] = 0.5 * feet[30:40, :, 0] + 0.1   # all feet collinear
+    feet[40:50, :, 0] = 0.05                            # all feet on a vertical line
+    feet[50:60, 1] = feet[50:60, 0]                     # coincident feet
+    mask[50:60, :2] = True
+    feet[60:70, 2:4, 0] = feet[60:70, 0:1, 0]           # ties for the lowest x
+    feet[70:80, :3] = [[0.0, 0.0], [0.2, 0.0], [0.1, 0.0]]   # a collinear vertex on an edge
+    feet[70:80, 3] = [0.1, 0.2]
+    mask[70:80, :4] = True
     points = rng.normal(scale=0.2, size=(T, 2))
     series = st.ssm_series(points, feet, mask)
     single = np.array([st.static_stability_margin(points[t], st.support_polygon(feet[t], mask[t]))
@@ -258,6 +265,8 @@ def test_pcrg_reference_batch_equals_single_step():
     ref[5:10, 0] = 1.0                                        # one loaded leg
     ref[10:15] = 0.0
     ref[10:15, [0, 3]] = 1.0                                  # two loaded legs
+    feet[15:20, :, 1] = 2.0 * feet[15:20, :, 0]               # collinear feet
+    feet[20:25, 2] = feet[20:25, 1]                           # coincident feet
     for kind in ("bfp", "ac", "cc"):
         batch = st.pcrg_reference_batch(kind, feet, ref)
         single = np.array([st.pcrg_reference(kind, feet[b], ref[b]) for b in range(B)])
@@ -281,3 +290,29 @@ def test_pcrg_kinds_and_errors():
         st.static_stability_margin([0.0, np.nan], feet)
     with pytest.raises(CpgaitError, match="polygon"):
         st.area_centroid(np.zeros((0, 2)))
+
+
+def test_vectorised_paths_agree_on_grid_feet_full_of_ties():
+    """Feet on a 3 x 3 grid: many coincident, collinear and tied configurations."""
+    rng = np.random.default_rng(10)
+    T = 2000
+    feet = 0.1 * rng.integers(0, 3, size=(T, 6, 2)).astype(float)
+    mask = rng.random((T, 6)) < 0.7
+    points = 0.1 * rng.integers(-1, 4, size=(T, 2)).astype(float)
+    series = st.ssm_series(points, feet, mask)
+    single = np.array([st.static_stability_margin(points[t], st.support_polygon(feet[t], mask[t]))
+                       for t in range(T)])
+    np.testing.assert_allclose(series, single, atol=1e-12)
+    for t in range(0, T, 4):   # and against shapely, degenerate hulls included
+        if not mask[t].any():
+            assert single[t] == st.NO_SUPPORT_SSM_M
+            continue
+        hull = MultiPoint([tuple(p) for p in feet[t][mask[t]]]).convex_hull
+        pt = points[t]
+        want = _shapely_ssm(hull, pt) if isinstance(hull, Polygon) else -hull.distance(Point(*pt))
+        assert single[t] == pytest.approx(want, abs=1e-12)
+    forces = mask * rng.uniform(1.0, 2.0, (T, 6))
+    for kind in ("ac", "cc"):
+        batch = st.pcrg_reference_batch(kind, feet, forces)
+        one = np.array([st.pcrg_reference(kind, feet[t], forces[t]) for t in range(T)])
+        np.testing.assert_allclose(batch, one, atol=1e-12)

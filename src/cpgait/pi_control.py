@@ -82,6 +82,14 @@ class PIParams:
                               f"{self.kp!r}, {self.ki!r}, {self.out_min!r}, {self.out_max!r}") from None
         if not (lo < hi).all():
             raise CpgaitError(f"out_min = {self.out_min!r} must be below out_max = {self.out_max!r}")
+        # derived arrays for pi_step (not fields: equality and hashing see only the parameters)
+        kp, ki = np.asarray(self.kp), np.asarray(self.ki)
+        has_i = ki > 0.0
+        safe_ki = np.where(has_i, ki, 1.0)
+        i_lo = np.where(has_i, np.minimum(lo, 0.0) / safe_ki, -np.inf)
+        i_hi = np.where(has_i, np.maximum(hi, 0.0) / safe_ki, np.inf)
+        object.__setattr__(self, "_arrays", (kp, ki, np.asarray(self.out_min), np.asarray(self.out_max),
+                                             safe_ki, has_i, bool(has_i.all()), i_lo, i_hi))
 
 
 def pi_step(params: PIParams, integral, error):
@@ -95,24 +103,24 @@ def pi_step(params: PIParams, integral, error):
     e = np.asarray(error, dtype=float)
     i0 = np.asarray(integral, dtype=float)
     if e.shape != i0.shape:
-        raise CpgaitError(f"error has shape {e.shape} but integral has shape {i0.shape}; they must match")
+        raise CpgaitError(f"error has shape {e.shape} but integral has shape {i0.shape}; "
+                          "they must match")
     if not np.isfinite(e).all():
         raise CpgaitError("error holds NaN or inf; a finite error is required")
-    kp, ki = np.asarray(params.kp), np.asarray(params.ki)
-    lo, hi = np.asarray(params.out_min), np.asarray(params.out_max)
-    has_i = ki > 0.0
-    safe_ki = np.where(has_i, ki, 1.0)
+    kp, ki, lo, hi, safe_ki, has_i, all_i, i_lo, i_hi = params._arrays
     i1 = i0 + e * params.dt
     u1 = kp * e + ki * i1
-    up, down = (u1 > hi) & (e > 0.0), (u1 < lo) & (e < 0.0)
-    # integrate only as far as the limit (never past it, never backwards)
-    i_lim = (np.where(up, hi, lo) - kp * e) / safe_ki
-    i_sat = np.clip(i_lim, np.minimum(i0, i1), np.maximum(i0, i1))
-    i_new = np.where(up | down, i_sat, i1)
-    i_new = np.where(has_i, i_new, i0)
-    i_lo, i_hi = np.minimum(lo, 0.0) / safe_ki, np.maximum(hi, 0.0) / safe_ki
-    i_new = np.where(has_i, np.clip(i_new, i_lo, i_hi), i_new)
-    out = np.clip(kp * e + ki * i_new, lo, hi)
+    up = (u1 > hi) & (e > 0.0)
+    sat = up | ((u1 < lo) & (e < 0.0))
+    if sat.any():
+        # integrate only as far as the limit (never past it, never backwards)
+        i_lim = (np.where(up, hi, lo) - kp * e) / safe_ki
+        i_lim = np.minimum(np.maximum(i_lim, np.minimum(i0, i1)), np.maximum(i0, i1))
+        i1 = np.where(sat, i_lim, i1)
+    if not all_i:
+        i1 = np.where(has_i, i1, i0)
+    i_new = np.minimum(np.maximum(i1, i_lo), i_hi)
+    out = np.minimum(np.maximum(kp * e + ki * i_new, lo), hi)
     return out, i_new
 
 

@@ -29,10 +29,10 @@ run that loses all support shows it in both the mean and the minimum. Every marg
 ``no_support=`` to pick another value.
 
 Degenerate geometry is decided with a tolerance relative to the size of the foot set: two feet
-closer than 1e-9 times the bounding-box diagonal are one foot, three feet whose cross product is
+closer than 1e-11 times the bounding-box diagonal are one foot, three feet whose cross product is
 below 1e-10 times the squared diagonal are collinear.
 
-The single-step functions are plain Python on at most a few vertices (a few microseconds for six
+The single-step functions are plain Python on at most a few vertices (about 10 us a call for six
 legs; the controller calls them every step); :func:`ssm_series` and :func:`pcrg_reference_batch`
 run the same geometry vectorised over any leading axes (time or a batch of robots).
 """
@@ -43,7 +43,7 @@ import math
 
 import numpy as np
 
-from .errors import CpgaitError, check_choice, check_finite, check_shape
+from .errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
     "NO_SUPPORT_SSM_M", "PCRG_KINDS", "support_polygon", "static_stability_margin",
@@ -60,9 +60,9 @@ PCRG_KINDS: tuple[str, ...] = ("bfp", "ac", "cc", "none")
 _REFERENCE_KINDS = PCRG_KINDS[:3]
 
 _CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
-_DUP_TOL2 = 1e-18    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2
-_T_TOL = 1e-9        # slack of the "on the segment" parameter in the batched hull test
-_CHUNK = 4096        # rows per chunk of the batched geometry (bounds the (chunk, n, n, n) temporaries)
+_DUP_TOL2 = 1e-22    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2 (turns stay << _CROSS_TOL)
+_CHUNK = 65536       # rows per chunk of the batched geometry (bounds the temporaries)
+_SMALL_BATCH = 16    # up to this many rows the batched functions loop over the plain-Python path
 
 
 # ----------------------------------------------------------------------------------------------
@@ -70,45 +70,44 @@ _CHUNK = 4096        # rows per chunk of the batched geometry (bounds the (chunk
 
 def _tolerances(pts) -> tuple[float, float]:
     """(cross tolerance, squared coincidence tolerance) for a list of (x, y) tuples."""
-    xs = [p[0] for p in pts]
-    ys = [p[1] for p in pts]
+    xs, ys = zip(*pts)
     diag2 = (max(xs) - min(xs)) ** 2 + (max(ys) - min(ys)) ** 2
     return _CROSS_TOL * diag2, _DUP_TOL2 * diag2
 
 
 def _hull_py(pts: list) -> list:
-    """Andrew's monotone chain: CCW hull of (x, y) tuples without collinear or repeated vertices."""
-    if not pts:
-        return []
+    """Andrew's monotone chain: CCW hull of (x, y) tuples without collinear or repeated vertices.
+
+    Near-coincident points (within sqrt(_DUP_TOL2) * diag) make a turn far below the collinearity
+    tolerance, so the chain drops them like collinear points; only "all points coincide" needs the
+    explicit check at the end.
+    """
+    if len(pts) <= 1:
+        return list(pts)
+    pts = sorted(pts)
     tol, dup2 = _tolerances(pts)
-    kept = []
-    for p in sorted(pts):
-        if all((p[0] - q[0]) ** 2 + (p[1] - q[1]) ** 2 > dup2 for q in kept):
-            kept.append(p)
-    if len(kept) <= 2:
-        return kept
-
-    def turn(o, a, b):
-        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
-
     lower: list = []
-    for p in kept:
-        while len(lower) >= 2 and turn(lower[-2], lower[-1], p) <= tol:
+    for p in pts:
+        px, py = p
+        while len(lower) >= 2:
+            (ox, oy), (ax, ay) = lower[-2], lower[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > tol:
+                break
             lower.pop()
         lower.append(p)
     upper: list = []
-    for p in reversed(kept):
-        while len(upper) >= 2 and turn(upper[-2], upper[-1], p) <= tol:
+    for p in reversed(pts):
+        px, py = p
+        while len(upper) >= 2:
+            (ox, oy), (ax, ay) = upper[-2], upper[-1]
+            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > tol:
+                break
             upper.pop()
         upper.append(p)
-    return lower[:-1] + upper[:-1]
-
-
-def _seg_dist(px, py, ax, ay, bx, by) -> float:
-    ex, ey = bx - ax, by - ay
-    l2 = ex * ex + ey * ey
-    t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
-    return math.hypot(px - ax - t * ex, py - ay - t * ey)
+    hull = lower[:-1] + upper[:-1]
+    if len(hull) == 2 and (hull[0][0] - hull[1][0]) ** 2 + (hull[0][1] - hull[1][1]) ** 2 <= dup2:
+        hull = hull[:1]
+    return hull
 
 
 def _area2_py(poly: list) -> float:
@@ -123,28 +122,36 @@ def _area2_py(poly: list) -> float:
 
 
 def _ssm_py(px: float, py: float, poly: list, no_support: float) -> float:
-    """SSM of the point for a convex polygon given as a CCW list of tuples (see module docstring)."""
+    """SSM of the point for a convex polygon, a list of tuples in either orientation."""
     m = len(poly)
     if m == 0:
         return no_support
     if m == 1:
         return -math.hypot(px - poly[0][0], py - poly[0][1])
-    degenerate = m == 2 or _area2_py(poly) <= _tolerances(poly)[0]
-    inside = not degenerate
-    line_min = math.inf
-    seg_min = math.inf
-    for i in range(m):
-        ax, ay = poly[i]
-        bx, by = poly[(i + 1) % m]
-        seg_min = min(seg_min, _seg_dist(px, py, ax, ay, bx, by))
-        if inside:
+    if m >= 3:
+        # one pass: signed edge distances and the signed area; the usual case (inside) ends here
+        x0, y0 = poly[0]
+        area2 = 0.0
+        lines = []
+        ax, ay = poly[-1]
+        for bx, by in poly:
             ex, ey = bx - ax, by - ay
-            c = ex * (py - ay) - ey * (px - ax)
-            if c < 0.0:
-                inside = False
-            else:
-                line_min = min(line_min, c / math.hypot(ex, ey))
-    return line_min if inside else -seg_min
+            lines.append((ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
+            area2 += (ax - x0) * (by - y0) - (ay - y0) * (bx - x0)
+            ax, ay = bx, by
+        if abs(area2) > _tolerances(poly)[0]:
+            line_min = min(lines) if area2 > 0.0 else -max(lines)
+            if line_min >= 0.0:
+                return line_min
+    seg_min = math.inf
+    ax, ay = poly[-1]
+    for bx, by in poly:
+        ex, ey = bx - ax, by - ay
+        l2 = ex * ex + ey * ey
+        t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
+        seg_min = min(seg_min, math.hypot(px - ax - t * ex, py - ay - t * ey))
+        ax, ay = bx, by
+    return -seg_min
 
 
 def _contour_centroid_py(poly: list) -> tuple[float, float]:
@@ -188,17 +195,14 @@ def _finite(name: str, arr: np.ndarray) -> None:
 
 
 def _as_polygon(polygon) -> list:
-    """Validate an (m, 2) vertex array and return it as a CCW list of tuples."""
+    """Validate an (m, 2) vertex array and return it as a list of (x, y) tuples (order kept)."""
     arr = np.asarray(polygon, dtype=float)
     if arr.size == 0:
         return []
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise CpgaitError(f"polygon has shape {arr.shape}; expected (m, 2)")
     _finite("polygon", arr)
-    poly = [tuple(p) for p in arr.tolist()]
-    if len(poly) >= 3 and _area2_py(poly) < 0.0:
-        poly.reverse()
-    return poly
+    return list(map(tuple, arr.tolist()))
 
 
 def _as_point(name: str, point_xy) -> tuple[float, float]:
@@ -376,38 +380,64 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
 
 
 # ----------------------------------------------------------------------------------------------
-# batched geometry: hull edges as an (n, n) boolean matrix per row, no ordering needed
+# batched geometry: a gift-wrapping hull vectorised over rows (a Python loop over the few legs)
 
-def _hull_edges(p: np.ndarray, active: np.ndarray):
-    """Directed hull edges of the active points of every row.
+def _hull_edge_list(p: np.ndarray, active: np.ndarray):
+    """Directed CCW hull edges of the active points of every row (Jarvis march, vectorised over rows).
 
     p: (B, n, 2) points, already centred per row; active: (B, n) bool.
-    Returns (edges (B, n, n) bool: i -> j is a CCW hull edge, or one of the two directions of a
-    support segment; d (B, n, n, 2) = p_j - p_i; tol (B,) cross tolerance; active without
-    duplicates (B, n)).
+    Returns (a, b, valid, tol, act): edge k of row r runs from p[r, a[r, k]] to p[r, b[r, k]] where
+    valid[r, k]; (B, n) each. A support segment (two feet or collinear feet) is its two directions;
+    a single foot has no edge. tol (B,) is the cross tolerance, act (B, n) the active points
+    without coincident repeats.
     """
-    a3 = active[..., None]
-    lo = np.where(a3, p, np.inf).min(axis=1)
-    hi = np.where(a3, p, -np.inf).max(axis=1)
+    B, n = active.shape
+    x = np.ascontiguousarray(p[..., 0].T)                         # (n, B): contiguous per leg
+    y = np.ascontiguousarray(p[..., 1].T)
+    lo = np.where(active[..., None], p, np.inf).min(axis=1)
+    hi = np.where(active[..., None], p, -np.inf).max(axis=1)
     diag2 = np.where(active.any(axis=1), np.sum((hi - lo) ** 2, axis=-1), 0.0)
-    tol = _CROSS_TOL * diag2
-    d = p[:, None, :, :] - p[:, :, None, :]                       # d[b, i, j] = p_j - p_i
-    d2 = np.einsum("bijk,bijk->bij", d, d)
-    n = p.shape[1]
-    earlier = np.tril(np.ones((n, n), dtype=bool), -1)            # [k, k'] : k' < k
-    dup = np.any(earlier & active[:, None, :] & (d2 <= _DUP_TOL2 * diag2[:, None, None]), axis=-1)
-    act = active & ~dup
-    dx, dy = d[..., 0], d[..., 1]
-    # cross(p_j - p_i, p_k - p_i) and the parameter of p_k along i -> j, indexed [b, i, j, k]
-    cross = dx[:, :, :, None] * dy[:, :, None, :] - dy[:, :, :, None] * dx[:, :, None, :]
-    dot = dx[:, :, :, None] * dx[:, :, None, :] + dy[:, :, :, None] * dy[:, :, None, :]
-    with np.errstate(invalid="ignore", divide="ignore"):
-        t = dot / d2[..., None]
-    tk = tol[:, None, None, None]
-    ok = (cross > tk) | ((np.abs(cross) <= tk) & (t >= -_T_TOL) & (t <= 1.0 + _T_TOL))
-    ok |= ~act[:, None, None, :]
-    edges = ok.all(axis=-1) & act[:, :, None] & act[:, None, :] & (d2 > _DUP_TOL2 * diag2[:, None, None])
-    return edges, d, tol, act
+    tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
+    act = np.ascontiguousarray(active.T)                          # (n, B)
+    for k in range(1, n):
+        for j in range(k):
+            act[k] &= ~(act[j] & ((x[k] - x[j]) ** 2 + (y[k] - y[j]) ** 2 <= dup2))
+    rows = np.arange(B)
+    # start at the lowest-x point (lowest y among ties): always a hull vertex
+    xa = np.where(act, x, np.inf)
+    start = np.argmin(np.where(act & (xa == xa.min(axis=0)), y, np.inf), axis=0)
+    cur = start
+    done = act.sum(axis=0) < 2
+    ntol = -tol
+    a_idx = np.zeros((B, n), dtype=np.intp)
+    b_idx = np.zeros((B, n), dtype=np.intp)
+    valid = np.zeros((B, n), dtype=bool)
+    for step in range(n):
+        cx, cy = x[cur, rows], y[cur, rows]
+        nxt = cur.copy()
+        ux = np.zeros(B)
+        uy = np.zeros(B)
+        ud2 = np.zeros(B)
+        have = np.zeros(B, dtype=bool)
+        for k in range(n):
+            kx, ky = x[k] - cx, y[k] - cy
+            c = ux * ky - uy * kx
+            kd2 = kx * kx + ky * ky
+            # k is right of cur -> nxt, or collinear and further away: it wraps tighter
+            take = (c < ntol) | ((c <= tol) & (kd2 > ud2))
+            take |= ~have
+            take &= act[k] & (cur != k)
+            nxt = np.where(take, k, nxt)
+            ux = np.where(take, kx, ux)
+            uy = np.where(take, ky, uy)
+            ud2 = np.where(take, kd2, ud2)
+            have |= take
+        live = ~done
+        a_idx[:, step], b_idx[:, step], valid[:, step] = cur, nxt, live
+        done = done | (nxt == start)
+        cur = np.where(live, nxt, cur)
+    act = act.T
+    return a_idx, b_idx, valid, tol, act
 
 
 def _centre(p: np.ndarray, active: np.ndarray) -> np.ndarray:
@@ -417,25 +447,31 @@ def _centre(p: np.ndarray, active: np.ndarray) -> np.ndarray:
     return s / np.maximum(cnt, 1)[:, None]
 
 
+def _edges(p: np.ndarray, active: np.ndarray):
+    """Edge end points pa, pb (B, n, 2), valid (B, n), tol (B,), act (B, n); p centred per row."""
+    a, b, valid, tol, act = _hull_edge_list(p, active)
+    pa = np.take_along_axis(p, a[..., None], axis=1)
+    pb = np.take_along_axis(p, b[..., None], axis=1)
+    return pa, pb, valid, tol, act
+
+
 def _ssm_rows(q: np.ndarray, p: np.ndarray, active: np.ndarray, no_support: float) -> np.ndarray:
     """SSM for B rows: q (B, 2), p (B, n, 2), active (B, n) -> (B,)."""
     ref = _centre(p, active)
     p = p - ref[:, None, :]
     q = q - ref
-    edges, d, tol, act = _hull_edges(p, active)
+    pa, pb, valid, tol, act = _edges(p, active)
     rq = q[:, None, :] - p                                        # (B, n, 2) q - p_i
     pdist = np.where(act, np.hypot(rq[..., 0], rq[..., 1]), np.inf).min(axis=1)
-    area2 = np.where(edges, p[:, :, None, 0] * p[:, None, :, 1] - p[:, :, None, 1] * p[:, None, :, 0],
-                     0.0).sum(axis=(1, 2))
-    ex, ey = d[..., 0], d[..., 1]
-    rx, ry = rq[:, :, None, 0], rq[:, :, None, 1]                 # broadcast over j
-    length = np.hypot(ex, ey)
-    safe = np.where(edges, length, 1.0)
+    area2 = np.where(valid, pa[..., 0] * pb[..., 1] - pa[..., 1] * pb[..., 0], 0.0).sum(axis=1)
+    ex, ey = pb[..., 0] - pa[..., 0], pb[..., 1] - pa[..., 1]
+    rx, ry = q[:, None, 0] - pa[..., 0], q[:, None, 1] - pa[..., 1]
+    safe = np.where(valid, np.hypot(ex, ey), 1.0)
     c = ex * ry - ey * rx
-    line = np.where(edges, c / safe, np.inf).min(axis=(1, 2))
-    inside = np.where(edges, c >= 0.0, True).all(axis=(1, 2))
+    line = np.where(valid, c / safe, np.inf).min(axis=1)
+    inside = np.where(valid, c >= 0.0, True).all(axis=1)
     tt = np.clip((rx * ex + ry * ey) / safe ** 2, 0.0, 1.0)
-    seg = np.where(edges, np.hypot(rx - tt * ex, ry - tt * ey), np.inf).min(axis=(1, 2))
+    seg = np.where(valid, np.hypot(rx - tt * ex, ry - tt * ey), np.inf).min(axis=1)
     degenerate = area2 <= tol
     out = np.where(degenerate | ~inside, -np.minimum(seg, pdist), line)
     return np.where(act.any(axis=1), out, no_support)
@@ -445,19 +481,17 @@ def _centroids_rows(kind: str, p: np.ndarray, active: np.ndarray) -> np.ndarray:
     """AC or CC of the hull of the active points of B rows: p (B, n, 2), active (B, n) -> (B, 2)."""
     ref = _centre(p, active)
     p = p - ref[:, None, :]
-    edges, d, tol, act = _hull_edges(p, active)
-    pi, pj = p[:, :, None, :], p[:, None, :, :]
-    mid = 0.5 * (pi + pj)
-    length = np.where(edges, np.hypot(d[..., 0], d[..., 1]), 0.0)
-    sl = length.sum(axis=(1, 2))
-    cc = np.einsum("bij,bijk->bk", length, mid) / np.where(sl > 0.0, sl, 1.0)[:, None]
+    pa, pb, valid, tol, act = _edges(p, active)
+    length = np.where(valid, np.hypot(pb[..., 0] - pa[..., 0], pb[..., 1] - pa[..., 1]), 0.0)
+    sl = length.sum(axis=1)
+    cc = np.einsum("bk,bkj->bj", length, 0.5 * (pa + pb)) / np.where(sl > 0.0, sl, 1.0)[:, None]
     cc = np.where((sl > 0.0)[:, None], cc, _centre(p, act))
     if kind == "cc":
         return cc + ref
-    cr = np.where(edges, pi[..., 0] * pj[..., 1] - pi[..., 1] * pj[..., 0], 0.0)
-    s = cr.sum(axis=(1, 2))
+    cr = np.where(valid, pa[..., 0] * pb[..., 1] - pa[..., 1] * pb[..., 0], 0.0)
+    s = cr.sum(axis=1)
     ok = s > tol
-    ac = np.einsum("bij,bijk->bk", cr, pi + pj) / (3.0 * np.where(ok, s, 1.0))[:, None]
+    ac = np.einsum("bk,bkj->bj", cr, pa + pb) / (3.0 * np.where(ok, s, 1.0))[:, None]
     return np.where(ok[:, None], ac, cc) + ref
 
 
@@ -483,13 +517,20 @@ def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM
         raise CpgaitError(f"point_xy has shape {q.shape}; expected {lead + (2,)}")
     if mask.shape != lead + (n,):
         raise CpgaitError(f"in_support has shape {mask.shape}; expected {lead + (n,)}")
-    check_finite("point_xy", q)
-    check_finite("feet_xy", feet)
-    rows = int(np.prod(lead, dtype=int))
+    _finite("point_xy", q)
+    _finite("feet_xy", feet)
+    rows = math.prod(lead)
     if rows == 0:
         return np.zeros(lead)
-    out = _chunked(lambda a, b, c: _ssm_rows(a, b, c, float(no_support)), rows,
-                   q.reshape(rows, 2), feet.reshape(rows, n, 2), mask.reshape(rows, n))
+    if rows <= _SMALL_BATCH:   # a handful of rows: the plain-Python path is cheaper
+        out = np.array([_ssm_py(px, py, _hull_py([tuple(p) for p, m in zip(fr, mr) if m]),
+                                float(no_support))
+                        for (px, py), fr, mr in zip(q.reshape(rows, 2).tolist(),
+                                                    feet.reshape(rows, n, 2).tolist(),
+                                                    mask.reshape(rows, n).tolist())])
+    else:
+        out = _chunked(lambda a, b, c: _ssm_rows(a, b, c, float(no_support)), rows,
+                       q.reshape(rows, 2), feet.reshape(rows, n, 2), mask.reshape(rows, n))
     return out.reshape(lead)
 
 
@@ -513,12 +554,18 @@ def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.
         f = np.where(mask, f, 0.0)
     if kind == "bfp":
         return balanced_forces_point(feet, f)
-    check_finite("feet_xy", feet)
-    check_finite("ref_forces", f)
-    rows = int(np.prod(lead, dtype=int))
+    _finite("feet_xy", feet)
+    _finite("ref_forces", f)
+    rows = math.prod(lead)
     if rows == 0:
         return np.zeros(lead + (2,))
     active = (f > 0.0).reshape(rows, n)
     active |= ~active.any(axis=1, keepdims=True)                  # no loaded leg: all the feet
-    out = _chunked(lambda a, b: _centroids_rows(kind, a, b), rows, feet.reshape(rows, n, 2), active)
+    if rows <= _SMALL_BATCH:
+        centroid = _area_centroid_py if kind == "ac" else _contour_centroid_py
+        out = np.array([centroid(_hull_py([tuple(p) for p, m in zip(fr, mr) if m]))
+                        for fr, mr in zip(feet.reshape(rows, n, 2).tolist(), active.tolist())])
+    else:
+        out = _chunked(lambda a, b: _centroids_rows(kind, a, b), rows, feet.reshape(rows, n, 2),
+                       active)
     return out.reshape(lead + (2,))
