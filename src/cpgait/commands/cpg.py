@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 from ..errors import CpgaitError, check_positive, check_range
-from ..gaits import gait_names, get_gait
+from ..gaits import gait_names
 from ..legs import check_leg_count, leg_names
-from ..temporal.schedule import GaitChange, GaitSchedule
+from ..temporal.schedule import gait_schedule
 from ..temporal.sources import SOURCE_KINDS, make_source
 from .common import create_out_dir, prepare_out_dir
 
@@ -39,27 +39,6 @@ def add_arguments(p) -> None:
     p.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
 
 
-def build_schedule(args, n_legs: int) -> tuple[GaitSchedule, float]:
-    """Validate the gait arguments and return the schedule and the initial beta."""
-    gait = get_gait(args.gait)
-    beta = gait.check(gait.default_beta if args.beta is None else args.beta, n_legs)
-    initial = tuple(gait.offsets(beta, n_legs))
-    changes = ()
-    if (args.switch_to is None) != (args.switch_at is None):
-        raise CpgaitError("--switch-to and --switch-at must be given together")
-    if args.switch_to is not None:
-        new = get_gait(args.switch_to)
-        check_range("--switch-at", args.switch_at, 0.0, args.duration)
-        if args.switch_beta is not None:
-            beta2 = new.check(args.switch_beta, n_legs)
-        else:
-            lo, hi = new.beta_range
-            beta2 = beta if lo <= beta <= hi else new.default_beta
-            new.check(beta2, n_legs)
-        changes = (GaitChange(args.switch_at, tuple(new.offsets(beta2, n_legs)), args.transition, beta2, new.name),)
-    return GaitSchedule(initial, changes), beta
-
-
 def run(args) -> int:
     from ..io import columns_per_leg, write_csv
     from ..plots import plot_phases
@@ -72,7 +51,10 @@ def run(args) -> int:
     check_range("--dt", args.dt, hi=args.duration / 2)
     check_range("--transition", args.transition, lo=0.0)
     check_positive("--coupling", args.coupling)
-    schedule, beta = build_schedule(args, n)
+    if args.switch_at is not None:
+        check_range("--switch-at", args.switch_at, 0.0, args.duration)
+    schedule, beta = gait_schedule(args.gait, args.beta, n, switch_to=args.switch_to, switch_at_s=args.switch_at,
+                                   switch_beta=args.switch_beta, transition_s=args.transition)
     source = make_source(args.temporal, args.frequency, topology=args.topology, coupling=args.coupling,
                          normalised=args.normalise)
     if schedule.changes and not source.coupled:

@@ -74,3 +74,29 @@ class GaitSchedule:
             if c.beta is not None:
                 b = c.beta
         return b
+
+
+def gait_schedule(gait: str, beta: float | None, n_legs: int, *, switch_to: str | None = None,
+                  switch_at_s: float | None = None, switch_beta: float | None = None,
+                  transition_s: float = 0.0) -> tuple[GaitSchedule, float]:
+    """Validate a gait (and an optional switch) for ``n_legs`` legs; return the schedule and the initial beta.
+
+    After a switch, beta is ``switch_beta`` if given, else the current beta when the new gait allows
+    it, else the new gait's default.
+    """
+    from ..gaits import get_gait
+
+    g = get_gait(gait)
+    b = g.check(g.default_beta if beta is None else beta, n_legs)
+    changes = ()
+    if (switch_to is None) != (switch_at_s is None):
+        raise CpgaitError("--switch-to and --switch-at must be given together")
+    if switch_to is not None:
+        new = get_gait(switch_to)
+        if switch_beta is not None:
+            b2 = new.check(switch_beta, n_legs)
+        else:
+            lo, hi = new.beta_range
+            b2 = new.check(b if lo <= b <= hi else new.default_beta, n_legs)
+        changes = (GaitChange(switch_at_s, tuple(new.offsets(b2, n_legs)), transition_s, b2, new.name),)
+    return GaitSchedule(tuple(g.offsets(b, n_legs)), changes), b

@@ -1,0 +1,64 @@
+"""Numba kernel of the parametric spatial stage: path table look-up, DF, body->hip, analytic IK.
+
+The same formulas as :func:`cpgait.kinematics._analytic_ik` and ``_inside`` (tested equal); legs
+whose analytic solution is outside the workspace are flagged, and the caller replaces them with
+the exact nearest reachable point from :mod:`cpgait.kinematics` (rare: only when a target leaves
+the workspace).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+
+@njit(cache=True)
+def spatial_step(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up,
+                 reach_tol, limit_tol, feet_out, q_out, bad_out):
+    """cphase (B, N) in [0, 1); tab_idx (B, N) int; tables (T, K, N, 3); df (B, 2); mount (N, 3);
+    yaw_c, yaw_s (N,); lengths (3,); lo, hi (3,) branch limits. Writes feet_out (B, N, 3) body frame,
+    q_out (B, N, 3), bad_out (B, N)."""
+    b_n, n = cphase.shape
+    k_n = tables.shape[1]
+    l1, l2, l3 = lengths[0], lengths[1], lengths[2]
+    for b in range(b_n):
+        for i in range(n):
+            u = cphase[b, i] * k_n
+            k0 = int(np.floor(u))
+            fr = u - k0
+            k0 = k0 % k_n
+            k1 = (k0 + 1) % k_n
+            t = tab_idx[b, i]
+            px = (1.0 - fr) * tables[t, k0, i, 0] + fr * tables[t, k1, i, 0] + df[b, 0]
+            py = (1.0 - fr) * tables[t, k0, i, 1] + fr * tables[t, k1, i, 1] + df[b, 1]
+            pz = (1.0 - fr) * tables[t, k0, i, 2] + fr * tables[t, k1, i, 2]
+            feet_out[b, i, 0] = px
+            feet_out[b, i, 1] = py
+            feet_out[b, i, 2] = pz
+            dx = px - mount[i, 0]
+            dy = py - mount[i, 1]
+            hx = yaw_c[i] * dx + yaw_s[i] * dy
+            hy = -yaw_s[i] * dx + yaw_c[i] * dy
+            hz = pz - mount[i, 2]
+            q1 = np.arctan2(hy, hx)
+            d = np.hypot(hx, hy) - l1
+            r2 = d * d + hz * hz
+            c3 = (r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+            if c3 > 1.0:
+                c3 = 1.0
+            elif c3 < -1.0:
+                c3 = -1.0
+            q3 = np.arccos(c3)
+            if knee_up:
+                q3 = -q3
+            q2 = np.arctan2(hz, d) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
+            q2 = (q2 + np.pi) % (2.0 * np.pi) - np.pi
+            r = np.sqrt(r2)
+            ok = (r <= l2 + l3 + reach_tol) and (r >= abs(l2 - l3) - reach_tol)
+            ok = ok and (q1 >= lo[0] - limit_tol) and (q1 <= hi[0] + limit_tol)
+            ok = ok and (q2 >= lo[1] - limit_tol) and (q2 <= hi[1] + limit_tol)
+            ok = ok and (q3 >= lo[2] - limit_tol) and (q3 <= hi[2] + limit_tol)
+            q_out[b, i, 0] = q1
+            q_out[b, i, 1] = q2
+            q_out[b, i, 2] = q3
+            bad_out[b, i] = not ok

@@ -1,0 +1,163 @@
+"""One walk, end to end: build the controller and a backend from a :class:`WalkConfig`, run the
+control loop, and return the trace and the metrics (no files: the CLI writes them).
+
+The loop (Fig. 11 closed through a backend)::
+
+    state, out = controller.step(state)        # temporal -> companding -> spatial -> DF -> IK
+    backend.apply(out.q[0]); sensing = backend.read()
+    trace.record(...)
+
+A Ctrl-C (KeyboardInterrupt) ends the loop cleanly: the result holds the steps that ran and
+``metrics["stop_reason"] = "interrupted"``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import stability
+from .control import Controller
+from .errors import CpgaitError
+from .robots import get_robot
+from .spatial.parametric import ParametricSpatial
+from .spatial.trajectories import FootPath
+from .temporal.schedule import gait_schedule
+from .temporal.sources import make_source
+from .trace import TraceRecorder
+from .walk_config import WalkConfig
+
+
+@dataclass
+class WalkResult:
+    """``arrays``: per-step arrays by name (time first); ``metrics``: the summary; ``robot``; ``config``."""
+
+    arrays: dict
+    metrics: dict
+    robot: object
+    config: WalkConfig
+
+
+def load_ctrnn(path: str | None, frequency_hz: float):
+    """A CTRNN pacemaker from a JSON file of ``cpgait synthesize-ctrnn`` (None: Beer's 1995 oscillator)."""
+    if path is None:
+        return None
+    import json
+
+    from .temporal.ctrnn import CTRNNParams, CTRNNPacemaker
+    try:
+        d = json.loads(open(path).read())
+        params = CTRNNParams(tau=d["tau"], weights=d["weights"], bias=d["bias"], inputs=d.get("input"))
+    except FileNotFoundError:
+        raise CpgaitError(f"--ctrnn {path!r} does not exist") from None
+    except (KeyError, ValueError, TypeError) as exc:
+        raise CpgaitError(f"--ctrnn {path!r} is not a CTRNN parameter file ({exc})") from None
+    return CTRNNPacemaker.from_params(params, frequency_hz)
+
+
+def build_controller(cfg: WalkConfig, batch: int = 1):
+    """Validate ``cfg`` against its robot and build ``(robot, controller, df0 (2,) [m])``.
+
+    Raises a :class:`CpgaitError` naming the field for anything that cannot work, before any step:
+    unknown robot/gait/shape, a beta outside the gait's range, a stroke, step height or DF that
+    leaves a leg's workspace.
+    """
+    robot = get_robot(cfg.robot)
+    schedule, beta = gait_schedule(cfg.gait, cfg.beta, robot.n_legs, switch_to=cfg.switch_to,
+                                   switch_at_s=cfg.switch_at_s, switch_beta=cfg.switch_beta,
+                                   transition_s=cfg.transition_s)
+    source = make_source(cfg.temporal, cfg.frequency_hz, topology=cfg.topology, coupling=cfg.coupling,
+                         normalised=cfg.normalise, ctrnn=load_ctrnn(cfg.ctrnn_file, cfg.frequency_hz))
+    if schedule.changes and not source.coupled:
+        raise CpgaitError(f"a gait change needs coupled oscillators (temporal acpo); {cfg.temporal!r} is free-running")
+    path = FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3)
+    spatial = ParametricSpatial(robot, path, cfg.turn_rate)
+    df0 = np.array(cfg.df_mm) * 1e-3
+    for b in {beta, *(c.beta for c in schedule.changes if c.beta is not None)}:
+        spatial.check_reachable(b, df0)
+    controller = Controller(robot, source, spatial, schedule, beta, cfg.dt, cfg.force_slope, batch)
+    return robot, controller, df0
+
+
+def make_backend(cfg: WalkConfig, robot):
+    """The backend named by ``cfg.backend``."""
+    if cfg.backend == "kinematic":
+        from .backends.kinematic import KinematicBackend
+        return KinematicBackend(robot, cfg.dt)
+    raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait run_walk")
+
+
+def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResult:
+    """Run one walk and return its arrays and metrics (see :func:`walk_metrics`)."""
+    robot, controller, df0 = build_controller(cfg)
+    backend = make_backend(cfg, robot) if backend is None else backend
+    n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1
+    rec = TraceRecorder(n_steps)
+    state = controller.initial_state(df=df0)
+    out = controller.output(state)
+    stop_reason = "completed"
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
+                   leave=False)
+    try:
+        backend.start(out.q[0])
+        for k in range(n_steps):
+            if k > 0:
+                state, out = controller.step(state)
+                backend.apply(out.q[0])
+                if bar is not None:
+                    bar.update(1)
+            s = backend.read()
+            rec.record(k, t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
+                       q=out.q[0], feet_body=out.feet_body[0], ref_force=out.ref_force[0],
+                       clamped=out.clamped[0], df=state.df[0], feet_world=s.feet_world, contact=s.contact,
+                       body_pose=s.body_pose, com_world=s.com_world)
+    except KeyboardInterrupt:
+        stop_reason = "interrupted"
+    finally:
+        if bar is not None:
+            bar.close()
+        backend.close()
+    arrays = rec.arrays()
+    arrays["ssm_m"] = stability.ssm_series(arrays["com_world"][:, :2], arrays["feet_world"][..., :2],
+                                           arrays["contact"])
+    metrics = walk_metrics(arrays, cfg, robot, controller)
+    metrics["stop_reason"] = stop_reason
+    return WalkResult(arrays, metrics, robot, cfg)
+
+
+def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
+    """The summary of DESIGN.md section 5: margins and speed after the first cycle, and the configuration."""
+    t = a["t"]
+    settled = t >= min(1.0 / cfg.frequency_hz, t[-1] / 2)
+    x = a["body_pose"][:, 0]
+    xy = a["body_pose"][:, :2]
+    t_s = t[settled]
+    dur = float(t_s[-1] - t_s[0]) if len(t_s) > 1 else 0.0
+    speed = float((x[settled][-1] - x[settled][0]) / dur) if dur > 0 else float("nan")
+    ssm = a["ssm_m"][settled]
+    path_len = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    return {
+        "robot": robot.name,
+        "gait": cfg.gait,
+        "beta": float(controller.beta0),
+        "frequency_hz": cfg.frequency_hz,
+        "shape": cfg.shape,
+        "backend": cfg.backend,
+        "duration_s": float(t[-1] - t[0]),
+        "steps": int(len(t)),
+        "ssm_mean_mm": float(np.mean(ssm) * 1e3),
+        "ssm_min_mm": float(np.min(ssm) * 1e3),
+        "ssm_negative_fraction": float(np.mean(ssm < 0)),
+        "speed_mps": speed,
+        "expected_speed_mps": cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(controller.beta0),
+        "distance_m": float(np.linalg.norm(xy[-1] - xy[0])),
+        "path_length_m": path_len,
+        "heading_drift_rad": float(a["body_pose"][-1, 5] - a["body_pose"][0, 5]),
+        "ik_clamped_steps": int(np.count_nonzero(a["clamped"].any(axis=1))),
+        "fell": False,
+        "config": cfg.to_dict(),
+    }

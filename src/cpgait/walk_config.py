@@ -1,0 +1,114 @@
+"""The full configuration of a walk: every parameter of every stage, validated in one place.
+
+A :class:`WalkConfig` is what ``cpgait walk`` builds from its flags, what ``metrics.json`` stores
+under ``config``, and what a sweep grid varies (its field names are the grid keys).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+
+from .errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+
+BACKENDS = ("kinematic", "mujoco", "ssc32")
+TEMPORAL = ("acpo", "uv", "ramp", "ctrnn")
+TERRAINS = ("flat", "uneven", "slope")
+
+
+@dataclass(frozen=True)
+class WalkConfig:
+    """Everything a walk needs. Units in the names; see ``cpgait walk --help`` for each flag.
+
+    Temporal: ``gait``, ``beta`` (None = the gait's default), ``frequency_hz``, ``temporal``
+    (source kind), ``topology``, ``coupling``, ``normalise``, ``ctrnn_file``; an optional gait switch
+    ``switch_to`` / ``switch_at_s`` / ``switch_beta`` / ``transition_s``.
+    Spatial: ``shape``, ``stroke_mm``, ``step_height_mm``, ``df_mm`` (x, y), ``turn_rate``.
+    Run: ``robot`` (name or TOML path), ``duration_s``, ``control_hz``, ``backend``, ``seed``,
+    ``force_slope`` (reference-force ramps, companded phase units).
+    """
+
+    robot: str = "quadruped"
+    gait: str = "wave"
+    beta: float | None = None
+    frequency_hz: float = 0.5
+    temporal: str = "acpo"
+    topology: str = "all"
+    coupling: float = 4.0
+    normalise: bool = False
+    ctrnn_file: str | None = None
+    switch_to: str | None = None
+    switch_at_s: float | None = None
+    switch_beta: float | None = None
+    transition_s: float = 0.0
+    shape: str = "bezier"
+    stroke_mm: float = 60.0
+    step_height_mm: float = 30.0
+    df_mm: tuple[float, float] = (0.0, 0.0)
+    turn_rate: float = 0.0
+    duration_s: float = 10.0
+    control_hz: float = 100.0
+    backend: str = "kinematic"
+    seed: int = 0
+    force_slope: float = 0.1
+    extra: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        check_positive("frequency_hz", self.frequency_hz)
+        check_positive("duration_s", self.duration_s)
+        check_positive("control_hz", self.control_hz)
+        check_positive("stroke_mm", self.stroke_mm)
+        check_positive("step_height_mm", self.step_height_mm)
+        check_positive("coupling", self.coupling)
+        check_range("turn_rate", self.turn_rate, -1.0, 1.0)
+        check_range("transition_s", self.transition_s, lo=0.0)
+        check_range("force_slope", self.force_slope, 0.0, 0.25)
+        if self.beta is not None:
+            check_range("beta", self.beta, 0.0, 1.0, lo_open=True, hi_open=True)
+        if len(self.df_mm) != 2:
+            raise CpgaitError(f"df_mm = {self.df_mm!r} must be two numbers (x, y)")
+        check_finite("df_mm", self.df_mm)
+        object.__setattr__(self, "df_mm", (float(self.df_mm[0]), float(self.df_mm[1])))
+        check_choice("backend", self.backend, BACKENDS)
+        check_choice("temporal source", self.temporal, TEMPORAL)
+        check_choice("topology", self.topology, ("all", "ladder"))
+        if self.duration_s * self.control_hz < 2:
+            raise CpgaitError(f"duration_s = {self.duration_s:g} at control_hz = {self.control_hz:g} gives fewer than 2 steps")
+        if (self.switch_to is None) != (self.switch_at_s is None):
+            raise CpgaitError("switch_to and switch_at_s (--switch-to, --switch-at) must be given together")
+        if self.switch_at_s is not None:
+            check_range("switch_at_s", self.switch_at_s, 0.0, self.duration_s)
+        if int(self.seed) != self.seed:
+            raise CpgaitError(f"seed = {self.seed!r} must be an integer")
+
+    @property
+    def dt(self) -> float:
+        """Control period [s]."""
+        return 1.0 / self.control_hz
+
+    def to_dict(self) -> dict:
+        """Plain-data form (for ``metrics.json`` and results stores)."""
+        d = dataclasses.asdict(self)
+        d["df_mm"] = list(self.df_mm)
+        return d
+
+    def replace(self, **changes) -> "WalkConfig":
+        """A validated copy with ``changes`` (unknown keys raise, naming them)."""
+        return from_dict({**self.to_dict(), **changes})
+
+
+def parameter_names() -> tuple[str, ...]:
+    """Every field of :class:`WalkConfig` (the keys a sweep grid may vary)."""
+    return tuple(f.name for f in dataclasses.fields(WalkConfig) if f.name != "extra")
+
+
+def from_dict(d: dict) -> WalkConfig:
+    """Build a config from plain data; an unknown key raises naming it and listing the known ones."""
+    known = {f.name for f in dataclasses.fields(WalkConfig)}
+    unknown = [k for k in d if k not in known]
+    if unknown:
+        raise CpgaitError(f"{unknown[0]!r} is not a walk parameter; known: {', '.join(parameter_names())}")
+    d = dict(d)
+    if "df_mm" in d and d["df_mm"] is not None:
+        d["df_mm"] = tuple(d["df_mm"])
+    return WalkConfig(**d)
