@@ -111,7 +111,9 @@ class Controller:
     Args:
         robot: the robot.
         source: a temporal source (:mod:`cpgait.temporal.sources`).
-        spatial: the spatial stage (:class:`~cpgait.spatial.parametric.ParametricSpatial`).
+        spatial: the spatial stage: an object with ``neutral_body`` ``(N, 3)``, ``table_index(beta) -> int``
+            and ``solve(cphase (B, N), tab (B, N), df (B, 2), signal (B, N, d)) -> SpatialOutput``
+            (:class:`~cpgait.spatial.parametric.ParametricSpatial`; a neural stage has the same interface).
         schedule: initial phase offsets and planned gait changes.
         beta: the initial support factor.
         dt: control period [s].
@@ -208,9 +210,9 @@ class Controller:
         """Companding, spatial stage and reference forces for ``state``."""
         phase = state.phase
         cphase = compand(phase, state.beta)
-        sp = self.spatial.solve(cphase, state.tab, state.df)
-        ref = reference_forces(cphase, self.force_slope, self.weight_n)
         signal = self.source.signal(self._raw(state.osc))
+        sp = self.spatial.solve(cphase, state.tab, state.df, signal)
+        ref = reference_forces(cphase, self.force_slope, self.weight_n)
         return ControlOutput(state.t, phase, cphase, cphase < 0.5, sp.feet_body, sp.q, ref, sp.clamped, signal)
 
     def step(self, state: ControllerState) -> tuple[ControllerState, ControlOutput]:

@@ -95,8 +95,12 @@ class ParametricSpatial:
         p[..., :2] += np.asarray(df_xy, dtype=float)
         kinematics.check_reachable(self.robot, p, what="foot path (stroke / step height / DF)", knee=self.knee)
 
-    def solve(self, cphase: np.ndarray, tab_idx: np.ndarray, df_xy: np.ndarray) -> SpatialOutput:
-        """Joint references for companded phases ``(B, N)``, table indices ``(B, N)`` and DF ``(B, 2)`` [m]."""
+    def solve(self, cphase: np.ndarray, tab_idx: np.ndarray, df_xy: np.ndarray, signal=None) -> SpatialOutput:
+        """Joint references for companded phases ``(B, N)``, table indices ``(B, N)`` and DF ``(B, 2)`` [m].
+
+        ``signal`` (the temporal source's raw output) is part of the spatial-stage interface for
+        stages that read it (the FFNN); the parametric path uses the phase only (section 5).
+        """
         b, n = cphase.shape
         feet = np.empty((b, n, 3))
         q = np.empty((b, n, 3))
