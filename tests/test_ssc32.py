@@ -377,3 +377,63 @@ def test_dry_run_parses_back_into_the_same_pulses(tmp_path):
     assert np.all(np.diff(times) >= 0)
     records = read_dry_run(path)
     assert records[0].command == b"VER\r" and all(r.command.endswith(b"\r") for r in records)
+
+
+# ---- cpgait calibrate -----------------------------------------------------------------------------------
+
+def test_calibrate_interactive_edits_and_saves(tmp_path, monkeypatch, capsys):
+    import io
+
+    from cpgait.cli import main
+
+    out, dry = tmp_path / "mine.toml", tmp_path / "cal_dry.txt"
+    keys = "++c\n+++++]\nn\n---[\nn r\ns\nq\n"
+    monkeypatch.setattr(sys, "stdin", io.StringIO(keys))
+    assert main(["calibrate", "--robot", "quadruped", "--dry-run", str(dry), "--out", str(out)]) == 0
+    shipped = load_calibration(default_calibration_path("quadruped"))
+    mine = load_calibration(out)
+    coxa, femur, tibia = mine.joint("LF", "coxa"), mine.joint("LF", "femur"), mine.joint("LF", "tibia")
+    assert (coxa.neutral_us, coxa.max_us, coxa.min_us) == (1520, 1570, shipped.joint("LF", "coxa").min_us)
+    assert femur.min_us == 1470 and femur.neutral_us == shipped.joint("LF", "femur").neutral_us
+    assert tibia.direction == -shipped.joint("LF", "tibia").direction
+    assert mine.joints[3:] == shipped.joints[3:]
+    moves = [m for _, m in dry_run_moves(dry)]
+    lf_coxa = np.array([m.pulses_us[0] for m in moves])
+    assert lf_coxa.max() == 1570 and np.count_nonzero(np.diff(lf_coxa) == 10) == 7  # the nudges
+    us_per_ms = shipped.safety.max_speed_rad_s * shipped.joint("LF", "coxa").us_per_rad / 1000.0
+    for a, b, move in zip(lf_coxa[:-1], lf_coxa[1:], moves[1:]):  # larger moves take the time they need
+        assert abs(int(b) - int(a)) <= move.time_ms * us_per_ms + 1e-9
+    assert "saved" in capsys.readouterr().out
+
+
+def test_calibrate_refuses_bad_input_before_moving(tmp_path, capsys):
+    from cpgait.cli import main
+
+    dry = tmp_path / "d.txt"
+    assert main(["calibrate", "--robot", "quadruped", "--dry-run", str(dry)]) == 2  # no --out
+    assert main(["calibrate", "--robot", "hexapod", "--dry-run", str(dry), "--check",
+                 "--calibration", str(default_calibration_path("quadruped"))]) == 2
+    assert main(["calibrate", "--robot", "quadruped", "--port", "/dev/ttyNO_SUCH_cpgait", "--check"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 3 and "--out" in err[0] and "4-legged" in err[1] and "does not exist" in err[2]
+    assert not dry.exists()
+
+
+def test_calibrate_check_visits_each_range_within_limits(tmp_path):
+    from cpgait.cli import main
+
+    doc = simple_doc(max_speed_rad_s=3.0)
+    for leg in doc["joints"].values():
+        for jc in leg.values():
+            jc.update(min_us=1470, max_us=1530)
+    cal_path, dry = tmp_path / "small.toml", tmp_path / "check.txt"
+    cal_path.write_text(calibration_to_toml(calibration_from_dict(doc, "small")))
+    assert main(["calibrate", "--robot", "quadruped", "--dry-run", str(dry), "--check",
+                 "--calibration", str(cal_path), "--speed-rad-s", "3"]) == 0
+    moves = [m.pulses_us for _, m in dry_run_moves(dry)]
+    assert all(1470 <= p <= 1530 for m in moves for p in m.values())
+    per_step = 3.0 * 1000.0 * PERIOD
+    for ch in range(12):
+        trace = np.array([m[4 * (ch // 3) + ch % 3] for m in moves])
+        assert trace.min() == 1470 and trace.max() == 1530  # every joint went to both limits
+        assert np.all(np.abs(np.diff(trace)) <= per_step)

@@ -20,6 +20,7 @@ COMMAND_MODULES = [
     "gaits",
     "robots",
     "train",
+    "calibrate",
 ]
 
 

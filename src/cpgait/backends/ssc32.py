@@ -19,8 +19,9 @@ joint and kind with a :class:`SafetyClampWarning`. :meth:`Ssc32Backend.start` re
 pulse with ``QP`` and ramps to the stance at ``startup_speed_rad_s``; servos that report 0 (off
 since power-up: the board cannot know where they are) go to the stance directly, with a warning.
 :meth:`Ssc32Backend.close` (also on an exception, a watchdog trip or a failed write) sends the safe
-pose: the stance pose reached within the speed limit, or ``P0`` on every channel when the
-calibration's ``safe_mode = "off"``; then it closes the port. Every read has a timeout.
+pose: the stance pose reached within the speed limit (or, during the start-up ramp, the pose
+reached so far), or ``P0`` on every channel when the calibration's ``safe_mode = "off"``; then it
+closes the port. Every read has a timeout.
 
 Every ``heartbeat_s`` seconds :meth:`~Ssc32Backend.apply` first asks ``QP`` of the first channel:
 no answer within the timeout, or 0 (the board reset, e.g. a servo-power brown-out: its next move
@@ -233,16 +234,43 @@ class Ssc32Backend:
             warnings.warn(f"SSC-32: servos {names} sit outside their calibrated range; the ramp starts at the "
                           f"nearest limit", SafetyClampWarning, stacklevel=2)
             current = np.clip(current, self._min, self._max)
-        step = self.calibration.safety.startup_speed_rad_s * self.calibration.us_per_rad * self.period_s
-        steps = ramp_pulses(current, stance, step) or [stance]
+        self._last = current  # the ramp starts where the servos are (nothing sent yet)
+        self.ramp_to(stance, self.calibration.safety.startup_speed_rad_s, first=True)
+        self._stance = stance
+        return stance.copy()
+
+    def ramp_to(self, goal_us: np.ndarray, speed_rad_s: float, first: bool = False) -> None:
+        """Move every joint from the last pulses to ``goal_us`` ``(n_legs, 3)`` [us] at ``speed_rad_s``.
+
+        One group move per control period, all joints arriving together; blocks until done.
+        """
+        speed = check_range("speed_rad_s", speed_rad_s, 0.0, self.calibration.safety.max_speed_rad_s, lo_open=True)
+        if self._last is None:
+            raise CpgaitError("ramp_to() before start(): the start-up ramp must run first")
+        goal = np.asarray(goal_us, dtype=int).reshape(self.n_legs, 3)
+        steps = ramp_pulses(self._last, goal, speed * self.calibration.us_per_rad * self.period_s)
+        if first and not steps:
+            steps = [goal]  # always tell the board where the servos are
         deadline = self._clock()
         for pulses in steps:
             self._sleep_until(deadline)
             self._send(pulses, self.period_ms)
             deadline += self.period_s
         self._sleep_until(deadline)
-        self._stance = stance
-        return stance.copy()
+
+    def move_pulses(self, pulses_us: np.ndarray, time_ms: int) -> int:
+        """One group move to ``pulses_us`` ``(n_legs, 3)`` [us] (inside the calibrated range, else an error).
+
+        ``time_ms`` is raised so that no joint exceeds ``max_speed_rad_s``; returns the ``T`` used.
+        """
+        if self._last is None:
+            raise CpgaitError("move_pulses() before start(): the start-up ramp must run first")
+        pulses = np.asarray(pulses_us, dtype=int).reshape(self.n_legs, 3)
+        speed = self.calibration.safety.max_speed_rad_s * self.calibration.us_per_rad / 1000.0  # us per ms
+        needed = int(np.ceil(np.max(np.abs(pulses - self._last) / speed)))
+        t_ms = min(max(int(time_ms), needed, 1), TIME_MAX_MS)
+        self._send(pulses, t_ms)
+        return t_ms
 
     def apply(self, q_ref: np.ndarray) -> np.ndarray:
         """Send one control step: ``q_ref`` ``(n_legs, 3)`` [rad]; return the pulses sent ``(n_legs, 3)`` int."""
@@ -271,7 +299,7 @@ class Ssc32Backend:
             if self.closed:
                 return
             try:
-                if self._last is not None:
+                if self.n_commands:
                     self._safe_pose()
             except CpgaitError as exc:
                 self.safe_stop_error = str(exc)
@@ -282,8 +310,10 @@ class Ssc32Backend:
 
     def _safe_pose(self) -> None:
         mode = self.calibration.safety.safe_mode
-        if mode == "off" or self._stance is None:
+        if mode == "off":
             self._send(np.zeros_like(self._last), None)
+            return
+        if self._stance is None:  # stopped during the start-up ramp: the board holds the last pose
             return
         speed = self.calibration.safety.max_speed_rad_s * self.calibration.us_per_rad / 1000.0  # us per ms
         t_ms = int(np.ceil(np.max(np.abs(self._stance - self._last) / speed)))
