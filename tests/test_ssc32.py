@@ -105,26 +105,41 @@ def _broken(edit):
     (lambda d: d["joints"].update(LM=d["joints"]["LF"]), r"unknown leg joints\.LM"),
     (lambda d: d["safety"].update(safe_mode="limp"), r"safe_mode"),
 ])
-def test_bad_calibration_is_one_line_error(edit, pattern, tmp_path):
-    path = tmp_path / "bad.toml"
-    path.write_text(calibration_to_toml(simple_cal()))
-    doc = _broken(edit)
+def test_bad_calibration_is_one_line_error(edit, pattern):
+    assert calibration_from_dict(_broken(lambda d: None), "ok").n_legs == 4  # the unbroken document loads
     with pytest.raises(CpgaitError, match=pattern) as info:
-        calibration_from_dict(doc, "bad.toml")
-    assert "\n" not in str(info.value)
+        calibration_from_dict(_broken(edit), "bad.toml")
+    assert "\n" not in str(info.value) and "bad.toml" in str(info.value)
 
 
 def test_bad_calibration_file_fails_before_any_servo_moves(board, tmp_path):
-    doc = _broken(lambda d: d["joints"]["RF"]["femur"].update(channel=1))
     path = tmp_path / "bad.toml"
     path.write_text(calibration_to_toml(simple_cal()).replace("channel = 5,", "channel = 1,"))
     with pytest.raises(CpgaitError, match="both use channel 1"):
         open_ssc32(path, port=board.port, timeout_s=TIMEOUT)
     with pytest.raises(CpgaitError, match="does not exist"):
         load_calibration(tmp_path / "nope.toml")
+    with pytest.raises(CpgaitError, match="not valid TOML"):
+        (tmp_path / "junk.toml").write_text("robot = [")
+        load_calibration(tmp_path / "junk.toml")
     assert board.commands == []
-    assert calibration_from_dict(_broken(lambda d: None), "ok").n_legs == 4
-    del doc
+
+
+def test_final_gate_refuses_pulses_outside_the_calibrated_range(board):
+    with started(board) as backend:
+        n = len(board.commands)
+        bad = np.full((4, 3), 1500)
+        bad[2, 1] = 1850  # LH femur, max 1800
+        with pytest.raises(CpgaitError, match=r"LH\.femur pulse 1850 us is outside \[1200, 1800\]"):
+            backend.move_pulses(bad, 100)
+        with pytest.raises(CpgaitError, match="not finite"):
+            backend.apply(np.full((4, 3), np.nan))
+        with pytest.raises(CpgaitError, match="shape"):
+            backend.apply(np.zeros((6, 3)))
+        time.sleep(0.05)
+        assert len(board.commands) == n  # nothing reached the board
+        fields = backend.trace_fields()
+        assert list(fields)[:2] == ["pulse_LF_coxa", "pulse_LF_femur"] and set(fields.values()) == {1500}
 
 
 # ---- ports and boards that fail -----------------------------------------------------------------------

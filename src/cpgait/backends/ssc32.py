@@ -42,6 +42,7 @@ import numpy as np
 
 from ..calibration import Calibration, load_calibration
 from ..errors import CpgaitError, check_choice, check_range, check_shape
+from ..legs import JOINTS, leg_names
 from .ssc32_protocol import (BITS_PER_BYTE, CR, PULSE_OFF, TIME_MAX_MS, check_baud, command_bytes_per_second,
                              group_move, query_pulse, query_status, query_version)
 from .ssc32_transport import DryRunTransport, SerialTransport, Transport
@@ -368,6 +369,12 @@ class Ssc32Backend:
         dt = deadline - self._clock()
         if dt > 0:
             self._sleep(dt)
+
+    def trace_fields(self) -> dict:
+        """The last pulses as ``trace.csv`` columns: ``{"pulse_<leg>_<joint>": us}`` in leg x joint order."""
+        names = leg_names(self.n_legs)
+        p = self.last_pulses_us
+        return {f"pulse_{names[i]}_{JOINTS[j]}": int(p[i, j]) for i in range(self.n_legs) for j in range(3)}
 
     def metrics(self) -> dict:
         """Numbers for ``metrics.json``: clamp counts (total and per joint), commands, bytes, stop reason."""
