@@ -17,6 +17,11 @@ MuJoCo's foot sites to 1e-6):
       z   =      L2 sin q2 + L3 sin(q2 + q3)
       foot_hip = (rho cos q1, rho sin q1, z)
 
+* **MJCF recipe** matching this: per leg a body at ``mount_xyz_m[i]`` turned by ``mount_yaw_rad[i]``
+  about z; the coxa hinge there, axis ``(0, 0, 1)``; a child body at ``(L1, 0, 0)`` with the femur
+  hinge, axis ``(0, -1, 0)`` (so a positive angle raises the link); a child at ``(L2, 0, 0)`` with the
+  tibia hinge, axis ``(0, -1, 0)``; the foot site at ``(L3, 0, 0)``. At ``q = 0`` every link lies along
+  the hip ``x`` axis.
 * **Knee branch**: ``knee="up"`` (the chapter's reptile-like sprawled posture, Fig. 3) puts the knee
   above the line femur-joint -> foot, i.e. ``q3 < 0``; ``knee="down"`` is the mirror, ``q3 > 0``.
   The coxa angle is always ``atan2(y, x)`` (the foot in front of the coxa axis, femur not flipped over).
@@ -32,6 +37,8 @@ functions take ``(..., n_legs, 3)`` arrays, legs in the order of :func:`cpgait.l
 """
 
 from __future__ import annotations
+
+from functools import lru_cache
 
 import numpy as np
 
@@ -70,6 +77,17 @@ def _lengths(leg):
 
 def _limits(leg):
     return np.asarray(leg.lower_rad, dtype=float), np.asarray(leg.upper_rad, dtype=float)
+
+
+@lru_cache(maxsize=64)
+def _consts(leg, knee: str):
+    """Per (leg, knee branch): branch limits and the tolerance-widened bounds of the fast check."""
+    lo, hi = _branch_limits(leg, knee)
+    _, l2, l3 = _lengths(leg)
+    lo.flags.writeable = False
+    hi.flags.writeable = False
+    return (lo, hi, lo - LIMIT_TOL_RAD, hi + LIMIT_TOL_RAD,
+            (abs(l2 - l3) - REACH_TOL_M) ** 2, (l2 + l3 + REACH_TOL_M) ** 2)
 
 
 def fk_hip(leg, q) -> np.ndarray:
@@ -122,18 +140,27 @@ def _branch_limits(leg, knee: str):
 
 def _analytic_ik(leg, p, knee: str):
     """Unchecked analytic IK: ``q (..., 3)`` and ``r (...)``, the femur-joint -> foot distance [m]."""
+    q, r2 = _analytic_ik_r2(leg, p, knee)
+    return q, np.sqrt(r2)
+
+
+def _analytic_ik_r2(leg, p, knee: str):
+    """As :func:`_analytic_ik`, returning the squared distance ``r2``."""
     l1, l2, l3 = _lengths(leg)
     x, y, z = p[..., 0], p[..., 1], p[..., 2]
-    q1 = np.arctan2(y, x)
-    d = np.hypot(x, y) - l1
+    q = np.empty(p.shape)
+    np.arctan2(y, x, out=q[..., 0])
+    d = np.hypot(x, y)
+    d -= l1
     r2 = d * d + z * z
-    c3 = (r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
-    q3 = np.arccos(np.clip(c3, -1.0, 1.0))
+    c3 = np.clip((r2 - (l2 * l2 + l3 * l3)) * (1.0 / (2.0 * l2 * l3)), -1.0, 1.0)
+    q3 = q[..., 2]
+    np.arccos(c3, out=q3)
     if knee == "up":
-        q3 = -q3
-    q2 = np.arctan2(z, d) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
-    q2 = (q2 + np.pi) % (2.0 * np.pi) - np.pi
-    return np.stack([q1, q2, q3], axis=-1), np.sqrt(r2)
+        np.negative(q3, out=q3)
+    q2 = np.arctan2(z, d) - np.arctan2(l3 * np.sin(q3), l2 + l3 * c3)
+    q[..., 1] = np.remainder(q2 + np.pi, 2.0 * np.pi) - np.pi
+    return q, r2
 
 
 def _knee_of(leg, knee):
@@ -163,16 +190,39 @@ def _arcs(leg, lo, hi):
     return arcs
 
 
-def _arc_params(kind, fixed, t, centre_angle_offset):
-    """Joint angles (femur, tibia) of the arc point at angle ``t``."""
-    if kind == "b":
-        return t - centre_angle_offset, np.full(np.shape(t), fixed)
-    return np.full(np.shape(t), fixed), t - fixed
-
-
 def _planar_fk(leg, a, b):
     l1, l2, l3 = _lengths(leg)
     return l1 + l2 * np.cos(a) + l3 * np.cos(a + b), l2 * np.sin(a) + l3 * np.sin(a + b)
+
+
+@lru_cache(maxsize=64)
+def _planar_consts(leg, knee: str):
+    """Cached boundary data of the planar workspace of (leg, knee): per arc (4,) the centre (4, 2),
+    radius, start angle, span, femur-angle offset and fixed-joint masks, and the constant candidate
+    points (arc end points and crossings of the coxa axis) as joint angles ``(k,)``, ``(k,)``."""
+    lo, hi = _consts(leg, knee)[:2]
+    l2, l3 = leg.femur_m, leg.tibia_m
+    arcs = _arcs(leg, lo, hi)
+    centre = np.array([c for c, *_ in arcs])
+    radius = np.array([r for _, r, *_ in arcs])
+    t0 = np.array([t for _, _, t, *_ in arcs])
+    span = np.array([t1 - t0_ for _, _, t0_, t1, *_ in arcs])
+    is_b = np.array([kind == "b" for *_, kind, _ in arcs])
+    fixed = np.array([f for *_, f in arcs])
+    offset = np.where(is_b, np.angle(l2 + l3 * np.exp(1j * fixed)), 0.0)
+    const_a, const_b = [], []
+    for k in range(4):
+        ts = [t0[k], t0[k] + span[k]]                               # arc end points (box corners)
+        if radius[k] >= abs(centre[k, 0]):                          # crossings of the axis rho = 0
+            h = np.sqrt(radius[k] ** 2 - centre[k, 0] ** 2)
+            for zc in (centre[k, 1] + h, centre[k, 1] - h):
+                dc = (np.arctan2(zc - centre[k, 1], -centre[k, 0]) - t0[k]) % (2.0 * np.pi)
+                if dc <= span[k] + 1e-12:
+                    ts.append(t0[k] + min(dc, span[k]))
+        for t in ts:
+            const_a.append(t - offset[k] if is_b[k] else fixed[k])
+            const_b.append(fixed[k] if is_b[k] else t - fixed[k])
+    return centre, radius, t0, span, is_b, fixed, offset, np.array(const_a), np.array(const_b)
 
 
 def _nearest_planar(leg, u, z, lo, hi, knee):
@@ -182,64 +232,33 @@ def _nearest_planar(leg, u, z, lo, hi, knee):
     when reachable), the nearest points of the four boundary arcs (when at rho >= 0), the arcs' end
     points and their crossings of the axis rho = 0. Returns femur and tibia angles ``(m,)`` each.
     """
-    l1, l2, l3 = _lengths(leg)
-    cand_a, cand_b = [], []
-    const_a, const_b = [], []
-    for centre, radius, t0, t1, kind, fixed in _arcs(leg, lo, hi):
-        offset = float(np.angle(complex(l2, 0.0) + l3 * np.exp(1j * fixed))) if kind == "b" else 0.0
-        span = t1 - t0
-        theta = np.arctan2(z - centre[1], u - centre[0])
-        delta = (theta - t0) % (2.0 * np.pi)
-        past = delta - span
-        t = np.where(delta <= span, t0 + delta, np.where(2.0 * np.pi - delta < past, t0, t1))
-        a, b = _arc_params(kind, fixed, t, offset)
-        cand_a.append(a)
-        cand_b.append(b)
-        for tc in (t0, t1):                                    # arc end points (box corners)
-            a, b = _arc_params(kind, fixed, np.float64(tc), offset)
-            const_a.append(float(a))
-            const_b.append(float(b))
-        if radius >= abs(centre[0]):                           # crossings of the axis rho = 0
-            h = np.sqrt(radius * radius - centre[0] ** 2)
-            for zc in (centre[1] + h, centre[1] - h):
-                tc = float(np.arctan2(zc - centre[1], -centre[0]))
-                dc = (tc - t0) % (2.0 * np.pi)
-                if dc <= span + 1e-12:
-                    a, b = _arc_params(kind, fixed, np.float64(t0 + min(dc, span)), offset)
-                    const_a.append(float(a))
-                    const_b.append(float(b))
+    centre, radius, t0, span, is_b, fixed, offset, const_a, const_b = _planar_consts(leg, knee)
     m = u.shape[0]
-    a_all = np.concatenate([np.stack(cand_a, axis=1), np.broadcast_to(np.array(const_a), (m, len(const_a)))],
-                           axis=1)
-    b_all = np.concatenate([np.stack(cand_b, axis=1), np.broadcast_to(np.array(const_b), (m, len(const_b)))],
-                           axis=1)
+    # nearest point of each arc: the radial projection if within the arc, else the nearer end
+    theta = np.arctan2(z[:, None] - centre[:, 1], u[:, None] - centre[:, 0])        # (m, 4)
+    delta = (theta - t0) % (2.0 * np.pi)
+    t = np.where(delta <= span, t0 + delta, np.where(2.0 * np.pi - delta < delta - span, t0, t0 + span))
+    arc_a = np.where(is_b, t - offset, fixed)
+    arc_b = np.where(is_b, fixed, t - fixed)
     # the target itself (inside the planar region when only the coxa limit is violated) and its
     # projection on the coxa axis, each if reachable
-    extra = []
-    for uu in (np.maximum(u, 0.0), np.zeros(m)):
-        q_x, r_x = _analytic_ik(leg, np.stack([uu, np.zeros(m), z], axis=-1), knee)
-        extra.append((q_x, _inside(leg, q_x, r_x, lo, hi, check_coxa=False)))
-    a_all = np.concatenate([a_all] + [qx[:, 1:2] for qx, _ in extra], axis=1)
-    b_all = np.concatenate([b_all] + [qx[:, 2:3] for qx, _ in extra], axis=1)
+    _, _, lo_tol, hi_tol, r2_min, r2_max = _consts(leg, knee)
+    pts = np.zeros((2, m, 3))
+    pts[0, :, 0] = np.maximum(u, 0.0)
+    pts[:, :, 2] = z
+    q_x, r2_x = _analytic_ik_r2(leg, pts, knee)                                      # (2, m, 3)
+    ok_x = np.all((q_x[..., 1:] >= lo_tol[1:]) & (q_x[..., 1:] <= hi_tol[1:]), axis=-1)
+    ok_x &= (r2_x <= r2_max) & (r2_x >= r2_min)
+    a_all = np.concatenate([arc_a, np.broadcast_to(const_a, (m, const_a.size)), q_x[..., 1].T], axis=1)
+    b_all = np.concatenate([arc_b, np.broadcast_to(const_b, (m, const_b.size)), q_x[..., 2].T], axis=1)
     cu, cz = _planar_fk(leg, a_all, b_all)
     dist2 = (cu - u[:, None]) ** 2 + (cz - z[:, None]) ** 2
     valid = cu >= -1e-12
-    valid[:, -2] = extra[0][1]
-    valid[:, -1] = extra[1][1]
-    dist2 = np.where(valid, dist2, np.inf)
+    valid[:, -2:] = ok_x.T
+    dist2[~valid] = np.inf
     k = np.argmin(dist2, axis=1)
     rows = np.arange(m)
     return np.clip(a_all[rows, k], lo[1], hi[1]), np.clip(b_all[rows, k], lo[2], hi[2])
-
-
-def _inside(leg, q, r, lo, hi, check_coxa=True):
-    """Whether analytic solutions ``q (..., 3)`` with femur-joint distance ``r`` are reachable."""
-    _, l2, l3 = _lengths(leg)
-    ok = (r <= l2 + l3 + REACH_TOL_M) & (r >= abs(l2 - l3) - REACH_TOL_M)
-    first = 0 if check_coxa else 1
-    ok &= np.all((q[..., first:] >= lo[first:] - LIMIT_TOL_RAD) & (q[..., first:] <= hi[first:] + LIMIT_TOL_RAD),
-                 axis=-1)
-    return ok
 
 
 def _nearest_reachable(leg, p, knee: str, lo, hi):
@@ -262,61 +281,62 @@ def _nearest_reachable(leg, p, knee: str, lo, hi):
 def _solve(leg, p_hip, knee):
     """Analytic IK plus, for unreachable targets, the nearest reachable solution.
 
-    Returns ``q (..., 3)`` (nearest reachable where unreachable), ``bad (...)``, ``miss_m (...)`` and
-    ``reason`` (object array of strings, '' where reachable).
+    Returns ``q (..., 3)`` (nearest reachable where unreachable), ``bad (...)`` and ``miss_m (...)``.
     """
     p_in = np.asarray(p_hip, dtype=float)
     check_shape("p_hip", p_in, (3,))
-    if not np.all(np.isfinite(p_in)):
+    if not np.isfinite(p_in).all():
         raise CpgaitError("foot target is not finite (NaN or inf)")
     shape = p_in.shape[:-1]
     p = p_in.reshape(-1, 3)
     knee = _knee_of(leg, knee)
-    lo, hi = _branch_limits(leg, knee)
-    q, r = _analytic_ik(leg, p, knee)
-    bad = ~_inside(leg, q, r, lo, hi)
+    lo, hi, lo_tol, hi_tol, r2_min, r2_max = _consts(leg, knee)
+    q, r2 = _analytic_ik_r2(leg, p, knee)
+    ok = (q >= lo_tol) & (q <= hi_tol)
+    bad = ~(ok[:, 0] & ok[:, 1] & ok[:, 2] & (r2 <= r2_max) & (r2 >= r2_min))
     miss = np.zeros(bad.shape)
-    reason = np.full(bad.shape, "", dtype=object)
-    if np.any(bad):
+    if bad.any():
         idx = np.nonzero(bad)
         q_n = _nearest_reachable(leg, p[idx], knee, lo, hi)
-        q = q.copy()
         q[idx] = q_n
         miss[idx] = np.linalg.norm(fk_hip(leg, q_n) - p[idx], axis=-1)
-        _, l2, l3 = _lengths(leg)
-        for where in idx[0]:
-            if r[where] > l2 + l3 + REACH_TOL_M:
-                reason[where] = (f"{1e3 * r[where]:.1f} mm from the femur joint, beyond the full reach "
-                                 f"{1e3 * (l2 + l3):.1f} mm")
-            elif r[where] < abs(l2 - l3) - REACH_TOL_M:
-                reason[where] = (f"{1e3 * r[where]:.1f} mm from the femur joint, inside the minimum reach "
-                                 f"{1e3 * abs(l2 - l3):.1f} mm")
-            else:
-                qa = q_an = _analytic_ik(leg, p[where], knee)[0]
-                j = int(np.argmax(np.maximum(lo - qa, qa - hi)))
-                reason[where] = (f"{JOINTS[j]} would need {np.degrees(q_an[j]):.1f} deg, allowed "
-                                 f"[{np.degrees(lo[j]):.1f}, {np.degrees(hi[j]):.1f}] deg (knee {knee})")
         # a target the nearest-point search reaches to round-off is not a miss
         tiny = bad & (miss <= _MISS_TOL_M)
         miss[tiny] = 0.0
-        bad = bad & ~tiny
-    return q.reshape(shape + (3,)), bad.reshape(shape), miss.reshape(shape), reason.reshape(shape)
+        bad &= ~tiny
+    return q.reshape(shape + (3,)), bad.reshape(shape), miss.reshape(shape)
 
 
-def _raise_first(names, p_shown, bad, miss, reason, frame: str, what: str):
-    """Raise a WorkspaceError for the worst miss in ``bad`` (leg axis = last axis of ``bad`` if names)."""
+def _reason(leg, p, knee) -> str:
+    """Why the hip-frame target ``p (3,)`` is unreachable, in words."""
+    knee = _knee_of(leg, knee)
+    lo, hi = _consts(leg, knee)[:2]
+    _, l2, l3 = _lengths(leg)
+    q, r = _analytic_ik(leg, np.asarray(p, dtype=float), knee)
+    r = float(r)
+    if r > l2 + l3 + REACH_TOL_M:
+        return f"{1e3 * r:.1f} mm from the femur joint, beyond the full reach {1e3 * (l2 + l3):.1f} mm"
+    if r < abs(l2 - l3) - REACH_TOL_M:
+        return f"{1e3 * r:.1f} mm from the femur joint, inside the minimum reach {1e3 * abs(l2 - l3):.1f} mm"
+    j = int(np.argmax(np.maximum(lo - q, q - hi)))
+    return (f"{JOINTS[j]} would need {np.degrees(q[j]):.1f} deg, allowed "
+            f"[{np.degrees(lo[j]):.1f}, {np.degrees(hi[j]):.1f}] deg (knee {knee})")
+
+
+def _raise_first(leg, names, p_shown, p_hip, bad, miss, knee, frame: str, what: str):
+    """Raise a WorkspaceError for the worst miss in ``bad`` (the last axis of ``bad`` is the leg)."""
     flat = np.where(bad, miss, -1.0)
     where = np.unravel_index(int(np.argmax(flat)), bad.shape)
-    leg = names(where)
+    leg_name = names(where)
     target = p_shown[where]
+    reason = _reason(leg, p_hip[where], knee)
     sample = where[:-1] if len(where) > 1 else ()
     at = f" at sample {tuple(int(i) for i in sample)}" if sample else ""
     n_bad = int(np.count_nonzero(bad))
     more = f" ({n_bad} targets out of reach in all)" if n_bad > 1 else ""
-    msg = (f"leg {leg}: {what} ({', '.join(f'{1e3 * c:.1f}' for c in target)}) mm [{frame} frame]{at} is "
-           f"outside the workspace by {1e3 * miss[where]:.1f} mm: {reason[where]}{more}")
-    raise WorkspaceError(msg, leg=leg, target_m=target, miss_m=miss[where], reason=str(reason[where]),
-                         frame=frame)
+    msg = (f"leg {leg_name}: {what} ({', '.join(f'{1e3 * c:.1f}' for c in target)}) mm [{frame} frame]{at} "
+           f"is outside the workspace by {1e3 * miss[where]:.1f} mm: {reason}{more}")
+    raise WorkspaceError(msg, leg=leg_name, target_m=target, miss_m=miss[where], reason=reason, frame=frame)
 
 
 def ik_hip(leg, p_hip, *, knee: str | None = None, clamp: bool = False, leg_name: str = "?"):
@@ -328,18 +348,18 @@ def ik_hip(leg, p_hip, *, knee: str | None = None, clamp: bool = False, leg_name
     ``clamped (...)`` a boolean mask of the targets that were moved.
     """
     p = np.asarray(p_hip, dtype=float)
-    q, bad, miss, reason = _solve(leg, p, knee)
+    q, bad, miss = _solve(leg, p, knee)
     if clamp:
         return q, bad
-    if np.any(bad):
-        _raise_first(lambda w: leg_name, p[..., None, :], bad[..., None], miss[..., None],
-                     reason[..., None], "hip", "foot target")
+    if bad.any():
+        _raise_first(leg, lambda w: leg_name, p[..., None, :], p[..., None, :], bad[..., None], miss[..., None],
+                     knee, "hip", "foot target")
     return q
 
 
 def workspace_miss_hip(leg, p_hip, *, knee: str | None = None) -> np.ndarray:
     """Distance [m] from each target ``(..., 3)`` [hip frame] to the reachable workspace; 0 inside."""
-    _, bad, miss, _ = _solve(leg, p_hip, knee)
+    _, bad, miss = _solve(leg, p_hip, knee)
     return np.where(bad, miss, 0.0)
 
 
@@ -354,10 +374,25 @@ def joint_margin_rad(leg, q) -> np.ndarray:
 # body frame
 # --------------------------------------------------------------------------------------------
 
-def _mounts(spec):
-    xyz = np.asarray(spec.mount_xyz_m, dtype=float)          # (n, 3)
-    yaw = np.asarray(spec.mount_yaw_rad, dtype=float)        # (n,)
-    return xyz, np.cos(yaw), np.sin(yaw)
+def _frames(spec):
+    """``(xyz (n, 3), rot (n, 3, 3))``: mount points and hip -> body rotations (cached on the spec)."""
+    frames = getattr(spec, "hip_frames", None)
+    if frames is not None:
+        return frames
+    t = _transforms(spec.mount_xyz_m, spec.mount_yaw_rad)
+    return t[:, :3, 3].copy(), t[:, :3, :3].copy()
+
+
+def _transforms(mount_xyz_m, mount_yaw_rad) -> np.ndarray:
+    """Homogeneous hip -> body transforms ``(n_legs, 4, 4)`` of mounts ``(n, 3)`` [m], yaws ``(n,)`` [rad]."""
+    xyz = np.asarray(mount_xyz_m, dtype=float)
+    yaw = np.asarray(mount_yaw_rad, dtype=float)
+    t = np.zeros((len(yaw), 4, 4))
+    c, s = np.cos(yaw), np.sin(yaw)
+    t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1] = c, -s, s, c
+    t[:, 2, 2] = t[:, 3, 3] = 1.0
+    t[:, :3, 3] = xyz
+    return t
 
 
 def _check_legs(spec, name, arr):
@@ -368,19 +403,17 @@ def hip_from_body(spec, p_body) -> np.ndarray:
     """Per-leg hip-frame coordinates ``(..., n_legs, 3)`` of body-frame points ``(..., n_legs, 3)`` [m]."""
     p = np.asarray(p_body, dtype=float)
     _check_legs(spec, "p_body", p)
-    xyz, c, s = _mounts(spec)
-    d = p - xyz
-    return np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1], d[..., 2]], axis=-1)
+    xyz, rot = _frames(spec)
+    # p_hip = R^T (p - mount), as row vectors: (p - mount) @ R
+    return np.matmul((p - xyz)[..., None, :], rot)[..., 0, :]
 
 
 def body_from_hip(spec, p_hip) -> np.ndarray:
     """Body-frame coordinates ``(..., n_legs, 3)`` of per-leg hip-frame points ``(..., n_legs, 3)`` [m]."""
     p = np.asarray(p_hip, dtype=float)
     _check_legs(spec, "p_hip", p)
-    xyz, c, s = _mounts(spec)
-    return np.stack([c * p[..., 0] - s * p[..., 1] + xyz[:, 0],
-                     s * p[..., 0] + c * p[..., 1] + xyz[:, 1],
-                     p[..., 2] + xyz[:, 2]], axis=-1)
+    xyz, rot = _frames(spec)
+    return np.matmul(rot, p[..., None])[..., 0] + xyz
 
 
 def foot_body_from_q(spec, q) -> np.ndarray:
@@ -399,12 +432,13 @@ def q_from_foot_body(spec, p_body, *, clamp: bool = False, knee: str | None = No
     reachable point and ``clamped (..., n_legs)`` marks them (count them as ``ik_clamped_steps``).
     """
     p = np.asarray(p_body, dtype=float)
-    q, bad, miss, reason = _solve(spec.leg, hip_from_body(spec, p), knee)
+    p_hip = hip_from_body(spec, p)
+    q, bad, miss = _solve(spec.leg, p_hip, knee)
     if clamp:
         return q, bad
-    if np.any(bad):
+    if bad.any():
         names = spec.leg_names
-        _raise_first(lambda w: names[w[-1]], p, bad, miss, reason, "body", "foot target")
+        _raise_first(spec.leg, lambda w: names[w[-1]], p, p_hip, bad, miss, knee, "body", "foot target")
     return q
 
 
@@ -421,7 +455,8 @@ def check_reachable(spec, p_body, *, what: str = "foot path", knee: str | None =
     ``--step-height-mm`` that leaves a leg's workspace before a run starts.
     """
     p = np.asarray(p_body, dtype=float)
-    _, bad, miss, reason = _solve(spec.leg, hip_from_body(spec, p), knee)
-    if np.any(bad):
+    p_hip = hip_from_body(spec, p)
+    _, bad, miss = _solve(spec.leg, p_hip, knee)
+    if bad.any():
         names = spec.leg_names
-        _raise_first(lambda w: names[w[-1]], p, bad, miss, reason, "body", what)
+        _raise_first(spec.leg, lambda w: names[w[-1]], p, p_hip, bad, miss, knee, "body", what)

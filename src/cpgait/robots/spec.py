@@ -15,6 +15,7 @@ along the mount direction. Its joint angles (``neutral_q()``) are the MuJoCo ``h
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -230,13 +231,16 @@ class RobotSpec:
 
     def mount_transforms(self) -> np.ndarray:
         """Homogeneous transforms ``(n_legs, 4, 4)`` mapping hip-frame points to the body frame."""
-        xyz, yaw = self.mounts()
-        t = np.zeros((self.n_legs, 4, 4))
-        c, s = np.cos(yaw), np.sin(yaw)
-        t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1] = c, -s, s, c
-        t[:, 2, 2] = t[:, 3, 3] = 1.0
-        t[:, :3, 3] = xyz
-        return t
+        return kinematics._transforms(self.mount_xyz_m, self.mount_yaw_rad)
+
+    @functools.cached_property
+    def hip_frames(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(mount_xyz (n_legs, 3) [m], rotation (n_legs, 3, 3))`` hip -> body, read-only, cached."""
+        t = self.mount_transforms()
+        xyz, rot = t[:, :3, 3].copy(), t[:, :3, :3].copy()
+        xyz.flags.writeable = False
+        rot.flags.writeable = False
+        return xyz, rot
 
     def neutral_feet_hip(self) -> np.ndarray:
         """Neutral-stance foot positions ``(n_legs, 3)`` [m], each in its own hip frame."""
