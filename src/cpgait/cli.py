@@ -18,6 +18,7 @@ from .errors import CpgaitError
 COMMAND_MODULES = [
     "cpg",
     "gaits",
+    "walk",
     "robots",
     "train",
     "calibrate",

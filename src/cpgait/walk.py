@@ -161,3 +161,47 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "fell": False,
         "config": cfg.to_dict(),
     }
+
+
+#: How each recorded array becomes CSV columns: (array name, column prefix, per-leg?, suffixes).
+#: Arrays a backend does not record are skipped, so physics runs add their columns by recording them.
+TRACE_LAYOUT = (
+    ("phase", "phase", True, ()),
+    ("cphase", "cphase", True, ()),
+    ("stance", "stance", True, ()),
+    ("contact", "contact", True, ()),
+    ("q", "q", True, ("coxa", "femur", "tibia")),
+    ("feet_world", "foot", True, ("x", "y", "z")),
+    ("ref_force", "ref_force", True, ()),
+    ("clamped", "clamped", True, ()),
+    ("force", "force", True, ()),
+    ("acc_z", "acc", True, ("z",)),
+    ("com_world", "cog", False, ("x", "y")),
+    ("cop", "cop", False, ("x", "y")),
+    ("ssm_m", "ssm_m", False, ()),
+    ("ssm_com_m", "ssm_com_m", False, ()),
+    ("df", "df", False, ("x", "y")),
+    ("pcrg", "pcrg", False, ("x", "y")),
+    ("body_pose", "body", False, ("x", "y", "z", "roll", "pitch", "yaw")),
+)
+
+
+def trace_columns(arrays: dict, leg_names) -> dict:
+    """The ``trace.csv`` columns of DESIGN.md section 5 from a run's arrays (``t`` first)."""
+    from .io import columns_per_leg
+
+    cols = {"t": arrays["t"]}
+    for name, prefix, per_leg, suffixes in TRACE_LAYOUT:
+        if name not in arrays:
+            continue
+        v = arrays[name]
+        if per_leg:
+            if suffixes and v.ndim == 2:
+                v = v[..., None]
+            cols.update(columns_per_leg(prefix, leg_names, v, suffixes))
+        elif suffixes:
+            for j, s in enumerate(suffixes):
+                cols[f"{prefix}_{s}"] = v[:, j]
+        else:
+            cols[prefix] = v
+    return cols

@@ -66,7 +66,7 @@ class KinematicBackend:
 
     name = "kinematic"
 
-    def __init__(self, robot: RobotSpec, dt: float, contact_tol_m: float = 1e-4):
+    def __init__(self, robot: RobotSpec, dt: float, contact_tol_m: float = 1e-6):
         self.robot = robot
         self.dt = dt
         self.contact_tol_m = contact_tol_m

@@ -1,0 +1,105 @@
+"""``cpgait walk``: run the whole gait generator on a robot and write trace, metrics and figures."""
+
+from __future__ import annotations
+
+import math
+import sys
+
+from ..errors import CpgaitError, check_finite
+from ..gaits import gait_names
+from ..spatial.trajectories import SHAPES
+from ..walk_config import BACKENDS, TEMPORAL, WalkConfig
+from .common import create_out_dir, parse_float_pair, prepare_out_dir
+
+NAME = "walk"
+HELP = "walk a robot (kinematic or physics backend) and write trace.csv, metrics.json and figures"
+
+
+def add_arguments(p) -> None:
+    d = WalkConfig()
+    g = p.add_argument_group("robot and run")
+    g.add_argument("--robot", default=d.robot, help="quadruped, hexapod, or a robot TOML file; default quadruped")
+    g.add_argument("--backend", default=d.backend, choices=BACKENDS, help="default kinematic")
+    g.add_argument("--duration", type=float, default=d.duration_s, metavar="S", help=f"seconds, default {d.duration_s:g}")
+    g.add_argument("--control-hz", type=float, default=d.control_hz, help=f"control rate, default {d.control_hz:g}")
+    g.add_argument("--seed", type=int, default=d.seed, help="seed (terrain, initial states), default 0")
+    g = p.add_argument_group("temporal subsystem")
+    g.add_argument("--gait", default=d.gait, help=f"{', '.join(gait_names())}; default wave (the crawl on 4 legs)")
+    g.add_argument("--beta", type=float, default=None, help="support factor, default the gait's (wave 0.75)")
+    g.add_argument("--frequency", type=float, default=d.frequency_hz, metavar="HZ", help=f"default {d.frequency_hz:g}")
+    g.add_argument("--temporal", default=d.temporal, choices=TEMPORAL, help="temporal source, default acpo")
+    g.add_argument("--topology", default=d.topology, choices=("all", "ladder"), help="ACPO coupling, default all")
+    g.add_argument("--ctrnn", default=None, metavar="FILE.json", help="CTRNN parameters (cpgait synthesize-ctrnn)")
+    g.add_argument("--switch-to", default=None, metavar="GAIT", help="change gait at --switch-at")
+    g.add_argument("--switch-at", type=float, default=None, metavar="S")
+    g.add_argument("--switch-beta", type=float, default=None, help="beta after the switch")
+    g.add_argument("--transition", type=float, default=0.0, metavar="S", help="soft transition time, default 0")
+    g = p.add_argument_group("spatial subsystem")
+    g.add_argument("--shape", default=d.shape, help=f"foot path: {', '.join(SHAPES)}; default {d.shape}")
+    g.add_argument("--stroke-mm", type=float, default=d.stroke_mm, help=f"default {d.stroke_mm:g}")
+    g.add_argument("--step-height-mm", type=float, default=d.step_height_mm, help=f"default {d.step_height_mm:g}")
+    g.add_argument("--df-mm", default="0,0", metavar="X,Y", help="displacement factor [mm], default 0,0")
+    g.add_argument("--turn-rate", type=float, default=0.0, help="turning in [-1, 1], + = left; default 0")
+    g = p.add_argument_group("output")
+    g.add_argument("--out", required=True, help="output folder")
+    g.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
+    g.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def config_from_args(args) -> WalkConfig:
+    """The validated :class:`WalkConfig` of the parsed flags."""
+    for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition"):
+        v = getattr(args, flag)
+        if v is not None and not math.isfinite(v):
+            raise CpgaitError(f"--{flag.replace('_', '-')} = {v!r} is not finite; a finite number is required")
+    for flag in ("beta", "switch_at", "switch_beta"):
+        v = getattr(args, flag)
+        if v is not None:
+            check_finite(f"--{flag.replace('_', '-')}", v)
+    if args.step_height_mm <= 0:
+        raise CpgaitError(f"--step-height-mm = {args.step_height_mm:g} must be > 0")
+    if args.stroke_mm <= 0:
+        raise CpgaitError(f"--stroke-mm = {args.stroke_mm:g} must be > 0")
+    return WalkConfig(
+        robot=args.robot, gait=args.gait, beta=args.beta, frequency_hz=args.frequency, temporal=args.temporal,
+        topology=args.topology, ctrnn_file=args.ctrnn, switch_to=args.switch_to, switch_at_s=args.switch_at,
+        switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
+        step_height_mm=args.step_height_mm, df_mm=parse_float_pair("--df-mm", args.df_mm),
+        turn_rate=args.turn_rate, duration_s=args.duration, control_hz=args.control_hz, backend=args.backend,
+        seed=args.seed)
+
+
+def write_walk_outputs(out, result) -> None:
+    """Write ``trace.csv``, ``metrics.json``, ``gait.png``, ``feet.png`` and ``ssm.png`` of a run."""
+    from ..io import write_csv, write_json
+    from ..plots import plot_feet, plot_gait_diagram, plot_ssm
+    from ..walk import trace_columns
+
+    a, names = result.arrays, result.robot.leg_names
+    write_csv(out / "trace.csv", trace_columns(a, names))
+    write_json(out / "metrics.json", result.metrics)
+    m = result.metrics
+    title = f"{m['robot']} {m['gait']} beta={m['beta']:g} ({m['backend']})"
+    plot_gait_diagram(out / "gait.png", a["t"], a["stance"], names, "gait diagram: " + title)
+    plot_feet(out / "feet.png", a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title)
+    series = {"SSM (COG)": a["ssm_m"]} if "ssm_com_m" not in a else {"SSM (measured COP)": a["ssm_m"],
+                                                                     "SSM (true COM)": a["ssm_com_m"]}
+    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title)
+
+
+def run(args) -> int:
+    from ..walk import run_walk
+
+    cfg = config_from_args(args)
+    out = prepare_out_dir(args.out, args.force)
+    result = run_walk(cfg, progress=not args.quiet)
+    create_out_dir(out, args.force)
+    write_walk_outputs(out, result)
+    m = result.metrics
+    if not args.quiet:
+        print(f"{m['robot']} {m['gait']} beta={m['beta']:g}: {m['duration_s']:.1f} s, speed {m['speed_mps'] * 1e3:.1f} mm/s, "
+              f"SSM mean {m['ssm_mean_mm']:.1f} mm, min {m['ssm_min_mm']:.1f} mm, fell {m['fell']} -> {out}")
+    if m.get("stop_reason") == "interrupted":
+        print("cpgait walk: interrupted; the trace so far and its metrics were written", file=sys.stderr)
+        return 130
+    return 0

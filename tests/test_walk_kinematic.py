@@ -1,0 +1,192 @@
+"""The controller and the kinematic walker: the chapter's Model 3 without physics."""
+
+import numpy as np
+import pytest
+
+from cpgait import kinematics
+from cpgait.cli import main
+from cpgait.robots import get_robot
+from cpgait.spatial.parametric import ParametricSpatial
+from cpgait.spatial.trajectories import FootPath, foot_targets_body
+from cpgait.walk import build_controller, run_walk
+from cpgait.walk_config import WalkConfig
+
+
+def walk(**kw):
+    kw.setdefault("duration_s", 8.0)
+    return run_walk(WalkConfig(**kw))
+
+
+@pytest.mark.parametrize("beta,stable", [(0.70, False), (0.80, True)])
+def test_quadruped_crawl_is_statically_stable_only_above_three_quarters(beta, stable):
+    # McGhee & Frank (1968): the quadruped wave gait is statically stable only for beta >= 3/4
+    m = walk(robot="quadruped", gait="wave", beta=beta).metrics
+    assert (m["ssm_min_mm"] > 0) == stable, m["ssm_min_mm"]
+
+
+@pytest.mark.parametrize("gait,beta", [("tripod", 0.5), ("wave", 0.5), ("wave", 0.75), ("wave", 0.9),
+                                       ("tetrapod", None), ("ripple", None)])
+def test_hexapod_gaits_are_stable(gait, beta):
+    m = walk(robot="hexapod", gait=gait, beta=beta).metrics
+    assert m["ssm_min_mm"] > 10.0
+
+
+def test_margin_grows_with_beta():
+    means = [walk(robot="quadruped", beta=b).metrics["ssm_mean_mm"] for b in (0.75, 0.85, 0.95)]
+    assert means[0] < means[1] < means[2]
+
+
+@pytest.mark.parametrize("robot,gait,beta,f,shape", [("quadruped", "wave", 0.75, 0.5, "bezier"),
+                                                      ("quadruped", "wave", 0.85, 1.0, "rectangle"),
+                                                      ("hexapod", "tripod", 0.5, 1.0, "triangle"),
+                                                      ("hexapod", "wave", 0.8, 0.7, "rounded")])
+def test_body_speed_is_stroke_times_frequency_over_beta(robot, gait, beta, f, shape):
+    m = walk(robot=robot, gait=gait, beta=beta, frequency_hz=f, shape=shape, stroke_mm=50).metrics
+    assert m["speed_mps"] == pytest.approx(0.05 * f / beta, rel=0.01)
+    assert abs(m["heading_drift_rad"]) < 1e-6
+
+
+def test_support_feet_do_not_slip():
+    r = walk(robot="hexapod", gait="tripod", beta=0.5)
+    a = r.arrays
+    both = a["contact"][1:] & a["contact"][:-1]
+    slip = np.linalg.norm(np.diff(a["feet_world"][..., :2], axis=0), axis=-1)[both]
+    assert slip.max() < 1e-6
+
+
+def _max_joint_step(q):
+    return np.abs(np.diff(q, axis=0)).max()
+
+
+@pytest.mark.parametrize("switch", [dict(switch_to="trot", switch_at_s=6.0, switch_beta=0.75),
+                                    dict(switch_to="wave", switch_at_s=6.0, switch_beta=0.9),
+                                    dict(switch_to="wave", switch_at_s=6.0, switch_beta=0.8, transition_s=2.0)])
+def test_gait_and_beta_changes_keep_joint_references_continuous(switch):
+    before = walk(robot="quadruped", beta=0.75, duration_s=4.0)
+    after = walk(robot="quadruped", gait=switch["switch_to"], beta=switch["switch_beta"], duration_s=4.0)
+    changed = walk(robot="quadruped", beta=0.75, duration_s=14.0, **switch)
+    base = max(_max_joint_step(before.arrays["q"]), _max_joint_step(after.arrays["q"]))
+    # no step of the switching run moves a joint further than the faster of the two steady gaits does
+    # (an abrupt switch re-locks the ACPO within ~0.2 s, briefly speeding the legs up by < 2x)
+    assert _max_joint_step(changed.arrays["q"]) < 2.0 * base
+    # the new beta is in force at the end: support fraction per leg over the last 4 s
+    late = changed.arrays["t"] > 10.0
+    frac = changed.arrays["stance"][late].mean(axis=0)
+    np.testing.assert_allclose(frac, switch["switch_beta"], atol=0.03)
+
+
+def test_run_time_frequency_change_keeps_phases_continuous():
+    robot, ctl, df0 = build_controller(WalkConfig(robot="quadruped"))
+    state = ctl.initial_state(df=df0)
+    qs = [ctl.output(state).q[0]]
+    for k in range(400):
+        if k == 200:
+            ctl.set_frequency(1.0)
+        state, out = ctl.step(state)
+        qs.append(out.q[0])
+    fast = walk(robot="quadruped", frequency_hz=1.0, duration_s=3.0)
+    assert _max_joint_step(np.array(qs)) < 1.1 * _max_joint_step(fast.arrays["q"])
+
+
+def test_batched_controller_equals_single():
+    cfg = WalkConfig(robot="hexapod", gait="tripod", beta=0.5)
+    _, single, df0 = build_controller(cfg)
+    _, batch, _ = build_controller(cfg, batch=3)
+    s1 = single.initial_state(df=df0)
+    sb = batch.initial_state(df=np.array([[0.0, 0.0], [0.005, -0.003], [0.0, 0.0]]))
+    for _ in range(150):
+        s1, o1 = single.step(s1)
+        sb, ob = batch.step(sb)
+    np.testing.assert_allclose(ob.q[0], o1.q[0], atol=1e-12)
+    np.testing.assert_allclose(ob.q[2], o1.q[0], atol=1e-12)
+    np.testing.assert_allclose(ob.feet_body[1], o1.feet_body[0] + [0.005, -0.003, 0.0], atol=1e-9)
+
+
+@pytest.mark.parametrize("shape", ["triangle", "rectangle", "rounded", "bezier"])
+def test_parametric_kernel_matches_the_exact_numpy_pipeline(shape):
+    robot = get_robot("hexapod")
+    path = FootPath(shape, 0.06, 0.03)
+    sp = ParametricSpatial(robot, path, turn_rate=0.3)
+    beta = 0.7
+    tab = sp.table_index(beta)
+    rng = np.random.default_rng(0)
+    c = rng.uniform(0, 1, (200, robot.n_legs))
+    df = rng.uniform(-0.01, 0.01, (200, 2))
+    out = sp.solve(c, np.full(c.shape, tab), df)
+    exact = foot_targets_body(path, c, robot.neutral_feet_body(), df, 0.3, beta)
+    assert np.abs(out.feet_body - exact).max() < 2e-6  # table interpolation
+    np.testing.assert_allclose(out.q, kinematics.q_from_foot_body(robot, out.feet_body), atol=1e-9)
+    assert not out.clamped.any()
+
+
+def test_unreachable_targets_are_clamped_and_counted():
+    robot = get_robot("quadruped")
+    sp = ParametricSpatial(robot, FootPath("bezier", 0.06, 0.03))
+    tab = sp.table_index(0.75)
+    c = np.full((1, 4), 0.25)
+    out = sp.solve(c, np.full(c.shape, tab), np.array([[0.0, 0.2]]))  # 200 mm sideways: out of reach
+    assert out.clamped.any()
+    assert np.all(kinematics.workspace_miss_body(robot, out.feet_body) < 1e-9)
+
+
+# --- command line ------------------------------------------------------------------------------
+
+def test_walk_writes_the_output_contract(tmp_path):
+    from cpgait.io import read_csv
+    import json
+    out = tmp_path / "w"
+    assert main(["walk", "--robot", "hexapod", "--gait", "tripod", "--duration", "4", "--quiet", "--out", str(out)]) == 0
+    cols = read_csv(out / "trace.csv")
+    for leg in ("LF", "RF", "LM", "RM", "LH", "RH"):
+        for name in (f"phase_{leg}", f"cphase_{leg}", f"stance_{leg}", f"q_{leg}_coxa", f"q_{leg}_femur",
+                     f"q_{leg}_tibia", f"foot_{leg}_x", f"foot_{leg}_y", f"foot_{leg}_z"):
+            assert name in cols
+    for name in ("t", "cog_x", "cog_y", "ssm_m", "body_x", "body_yaw", "df_x", "df_y"):
+        assert name in cols
+    m = json.loads((out / "metrics.json").read_text())
+    for key in ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "distance_m", "duration_s", "fell", "robot", "gait",
+                "beta", "backend", "config", "ik_clamped_steps"):
+        assert key in m
+    assert m["config"]["robot"] == "hexapod" and m["ik_clamped_steps"] == 0
+    for fig in ("gait.png", "feet.png", "ssm.png"):
+        assert (out / fig).stat().st_size > 5000
+
+
+@pytest.mark.parametrize("argv,needle", [
+    (["--robot", "nope"], "unknown robot"),
+    (["--gait", "nope"], "unknown gait"),
+    (["--shape", "circle"], "unknown shape"),
+    (["--stroke-mm", "250"], "outside the workspace by"),
+    (["--step-height-mm", "0"], "--step-height-mm"),
+    (["--step-height-mm", "-5"], "--step-height-mm"),
+    (["--beta", "nan"], "not finite"),
+    (["--df-mm", "0,inf"], "not finite"),
+    (["--df-mm", "3"], "X,Y"),
+    (["--robot", "hexapod", "--gait", "trot"], "4 legs"),
+    (["--gait", "crawl", "--beta", "0.6"], "range"),
+])
+def test_walk_bad_input(tmp_path, capsys, argv, needle):
+    out = tmp_path / "never"
+    assert main(["walk", *argv, "--duration", "2", "--quiet", "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err and "Traceback" not in err
+    assert not out.exists()
+
+
+def test_walk_stroke_error_names_the_leg(tmp_path, capsys):
+    assert main(["walk", "--stroke-mm", "250", "--duration", "2", "--quiet", "--out", str(tmp_path / "x")]) == 2
+    assert "leg " in capsys.readouterr().err
+
+
+def test_malformed_robot_toml(tmp_path, capsys):
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "x"\nn_legs = 5\n')
+    assert main(["walk", "--robot", str(bad), "--duration", "2", "--quiet", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err
+    assert "bad.toml" in err and "\n" not in err.strip()
+
+
+def test_octopod_walks_from_its_toml(tmp_path):
+    from cpgait.robots import example_robot_path
+    m = walk(robot=str(example_robot_path("octopod")), gait="wave", beta=0.75).metrics
+    assert m["ssm_min_mm"] > 0 and m["speed_mps"] > 0
