@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .companding import compand
+from . import _control_kernel
 from .errors import CpgaitError, check_range
 from .gaits import get_gait
 from .robots.spec import RobotSpec
@@ -135,6 +135,7 @@ class Controller:
             raise CpgaitError(f"batch = {batch!r} must be a positive integer")
         self.batch = int(batch)
         self.weight_n = robot.total_mass_kg * GRAVITY
+        self._beta_settled = self.beta0
         if len(schedule.initial) != robot.n_legs:
             raise CpgaitError(f"the gait has {len(schedule.initial)} offsets, robot {robot.name!r} has {robot.n_legs} legs")
 
@@ -199,20 +200,23 @@ class Controller:
         phase = self.source.phase(self._raw(osc))
         target = self.schedule.beta_at(t_next, self.beta0)
         beta, tab = state.beta, state.tab
-        if np.any(beta != target):
+        if target != self._beta_settled and np.any(beta != target):
             wrapped = phase < state.phase - 0.5  # touch-down: the raw phase wrapped to 0
             if wrapped.any():
                 beta = np.where(wrapped, target, beta)
                 tab = np.where(wrapped, self.spatial.table_index(target), tab)
+        elif target != self._beta_settled:
+            self._beta_settled = target  # every leg uses the target: skip the per-leg check from now on
         return ControllerState(t_next, osc, phase, beta, tab, state.df)
 
     def output(self, state: ControllerState) -> ControlOutput:
         """Companding, spatial stage and reference forces for ``state``."""
         phase = state.phase
-        cphase = compand(phase, state.beta)
+        cphase = np.empty_like(phase)
+        ref = np.empty_like(phase)
+        _control_kernel.compand_and_forces(phase, state.beta, self.force_slope, self.weight_n, cphase, ref)
         signal = self.source.signal(self._raw(state.osc))
         sp = self.spatial.solve(cphase, state.tab, state.df, signal)
-        ref = reference_forces(cphase, self.force_slope, self.weight_n)
         return ControlOutput(state.t, phase, cphase, cphase < 0.5, sp.feet_body, sp.q, ref, sp.clamped, signal)
 
     def step(self, state: ControllerState) -> tuple[ControllerState, ControlOutput]:

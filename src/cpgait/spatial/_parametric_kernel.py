@@ -9,11 +9,13 @@ the workspace).
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+#: batch size from which the threaded kernel is used.
+PARALLEL_MIN_BATCH = 256
 
 
-@njit(cache=True)
-def spatial_step(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up,
+def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up,
                  reach_tol, limit_tol, feet_out, q_out, bad_out):
     """cphase (B, N) in [0, 1); tab_idx (B, N) int; tables (T, K, N, 3); df (B, 2); mount (N, 3);
     yaw_c, yaw_s (N,); lengths (3,); lo, hi (3,) branch limits. Writes feet_out (B, N, 3) body frame,
@@ -21,7 +23,7 @@ def spatial_step(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, 
     b_n, n = cphase.shape
     k_n = tables.shape[1]
     l1, l2, l3 = lengths[0], lengths[1], lengths[2]
-    for b in range(b_n):
+    for b in prange(b_n):
         for i in range(n):
             u = cphase[b, i] * k_n
             k0 = int(np.floor(u))
@@ -62,3 +64,13 @@ def spatial_step(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, 
             q_out[b, i, 1] = q2
             q_out[b, i, 2] = q3
             bad_out[b, i] = not ok
+
+
+_serial = njit(cache=True, fastmath=True)(_spatial_body)
+_parallel = njit(cache=True, parallel=True, fastmath=True)(_spatial_body)
+
+
+def spatial_step(cphase, *args):
+    """Dispatch to the serial kernel for small batches and the threaded one for large ones."""
+    kernel = _parallel if cphase.shape[0] >= PARALLEL_MIN_BATCH else _serial
+    kernel(cphase, *args)

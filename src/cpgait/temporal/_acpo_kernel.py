@@ -94,9 +94,12 @@ _step_batch_parallel = njit(cache=True, parallel=True)(_batch_body)
 
 def rk4_step(q, dt, r0, om, g, wc, ws):
     """Dispatch on shape: ``q`` ``(N, 2)`` with ``wc``/``ws`` ``(N, N)``, or ``(B, N, 2)`` with ``(N, N)`` or ``(B, N, N)``."""
-    q = np.ascontiguousarray(q, dtype=np.float64)
-    wc = np.ascontiguousarray(wc, dtype=np.float64)
-    ws = np.ascontiguousarray(ws, dtype=np.float64)
+    if not (q.dtype == np.float64 and q.flags.c_contiguous):
+        q = np.ascontiguousarray(q, dtype=np.float64)
+    if not (wc.dtype == np.float64 and wc.flags.c_contiguous and ws.flags.c_contiguous):
+        wc = np.ascontiguousarray(wc, dtype=np.float64)
+        ws = np.ascontiguousarray(ws, dtype=np.float64)
+    dt = float(dt)
     if q.ndim == 2:
         return _step_single(q, dt, r0, om, g, wc, ws)
     if wc.ndim == 2:

@@ -159,7 +159,7 @@ def acpo_rk4_step(q: np.ndarray, dt: float, params: ACPOParams, graph: CouplingG
     shape ``(N, N)`` or ``(B, N, N)`` (one graph per network of the batch).
     """
     wc, ws = graph.rotation_terms() if isinstance(graph, CouplingGraph) else graph
-    return _acpo_kernel.rk4_step(q, float(dt), params.r0, params.omega, params.g, wc, ws)
+    return _acpo_kernel.rk4_step(q, dt, params.r0, params.omega, params.g, wc, ws)
 
 
 def random_state(rng: np.random.Generator, n_nodes: int, batch: tuple[int, ...] = (), r0: float = 1.0) -> np.ndarray:

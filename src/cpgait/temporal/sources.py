@@ -19,6 +19,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .. import _control_kernel
 from ..errors import check_choice, check_positive
 from .acpo import ACPOParams, coupling_from_offsets, acpo_rk4_step, locked_radius, state_from_phases
 from .ctrnn import CTRNNPacemaker, sigmoid
@@ -79,6 +80,10 @@ class ACPOSource:
         return acpo_rk4_step(state, dt, self.params, self.terms(offsets))
 
     def phase(self, state: np.ndarray) -> np.ndarray:
+        if state.ndim == 3 and state.dtype == np.float64:  # the controller's (B, N, 2): numba read-out
+            out = np.empty(state.shape[:2])
+            _control_kernel.phase_from_xy(state, out)
+            return out
         return phase_of(state)
 
     def signal(self, state: np.ndarray) -> np.ndarray:
