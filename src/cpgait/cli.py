@@ -22,6 +22,8 @@ COMMAND_MODULES = [
     "robots",
     "train",
     "calibrate",
+    "synthesize_ctrnn",
+    "reproduce",
 ]
 
 
