@@ -1,0 +1,308 @@
+"""The MuJoCo physics backend: the robot of a :class:`RobotSpec` in the model of
+:func:`cpgait.robots.mjcf.build_mjcf`, its position servos driven by the controller's references.
+
+This is the only module (with :mod:`cpgait.video`) that imports ``mujoco``. Before the import it picks
+a headless OpenGL back end if ``MUJOCO_GL`` is unset (Linux): ``egl`` when ``libEGL`` is found,
+else ``osmesa`` when ``libOSMesa`` is, else rendering is disabled (physics still runs; a video then
+fails with a message saying what to install).
+
+Interface (shared with the kinematic backend): ``start(q_ref)``, ``apply(q_ref)`` with ``q_ref``
+``(N, 3)`` [rad] advancing one control period = ``n_substeps`` physics steps (the control period
+must be an integer multiple of the timestep, checked), ``read() -> Sensing``, ``close()``.
+
+``start`` resets to the ``home`` keyframe with the joints at ``q_ref``, lets the robot drop the start
+clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
+planar start offset is what the trace shows at t = 0.
+
+Sensing (one :class:`~cpgait.backends.kinematic.Sensing` per control step):
+
+=================  =========  ================================================================
+field              unit       source
+=================  =========  ================================================================
+``q``              rad        joint positions ``qpos`` (N, 3)
+``feet_world``     m          foot sites (the FK foot point, the foot sphere's centre) (N, 3)
+``forces``         N          touch sensors around each foot: summed contact normal force (N,)
+``contact``        bool       ``forces > contact_threshold_n`` (0.5 N, ~3 % of a foot's share)
+``body_pose``      m, rad     body origin x, y, z; roll, pitch, yaw (z-y-x Euler angles)
+``com_world``      m          true whole-robot centre of mass (``subtree_com`` of the body)
+``shoulder_acc_z`` m/s^2      world-vertical acceleration of each shoulder site (accelerometer
+                              reading turned into the world frame, gravity removed: 0 at rest)
+=================  =========  ================================================================
+
+**Fall criterion** (checked after every control period; the run stops with
+:class:`~cpgait.backends.events.BackendStop` ``reason="fell"``): the body box touches the ground, or
+the body origin is less than ``fall_height_fraction`` (0.5) of the stance height above the ground
+under it, or ``|roll|`` or ``|pitch|`` exceeds ``fall_tilt_rad`` (0.6 rad, 34°) relative to the
+terrain's slope. **Divergence** (``reason="diverged"``): any MuJoCo warning (bad qacc, which makes
+MuJoCo reset the state, contact or constraint buffers full, ...) or a non-finite state.
+
+Energy: ``energy_j`` accumulates the positive mechanical work of the servos, ``sum_j max(tau_j
+omega_j, 0) dt`` sampled once per control period (tau: actuator force, omega: joint speed), for the
+cost of transport ``energy_j / (m g distance)``.
+"""
+
+from __future__ import annotations
+
+import ctypes.util
+import math
+import os
+import platform
+
+if platform.system() == "Linux" and "MUJOCO_GL" not in os.environ:
+    if ctypes.util.find_library("EGL"):
+        os.environ["MUJOCO_GL"] = "egl"
+    elif ctypes.util.find_library("OSMesa"):
+        os.environ["MUJOCO_GL"] = "osmesa"
+    else:
+        os.environ["MUJOCO_GL"] = "disable"
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+
+from ..errors import CpgaitError, check_range  # noqa: E402
+from ..robots.mjcf import PhysicsOptions, build_mjcf  # noqa: E402
+from ..robots.spec import RobotSpec  # noqa: E402
+from ..terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload  # noqa: E402
+from .events import BackendStop  # noqa: E402
+from .kinematic import Sensing  # noqa: E402
+
+GRAVITY = 9.81
+WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
+_WARNING_BY_INDEX = {int(getattr(mujoco.mjtWarning, n)): n[len("mjWARN_"):] for n in WARNING_NAMES}
+
+#: ``WalkConfig.extra`` keys the backend reads (``from_config``), with their meaning.
+EXTRA_KEYS = {
+    "terrain": "flat | uneven | slope (default flat)",
+    "roughness_mm": "uneven terrain height range [mm]",
+    "terrain_seed": "uneven terrain seed (default: the run's seed)",
+    "slope_rad": "slope, rising along +x [rad]",
+    "payload": "KG@X_MM,Y_MM mass on the body",
+    "timestep_s": f"physics timestep [s] (default {PhysicsOptions().timestep_s:g})",
+    "settle_s": "settling time before the run [s] (default 0.5)",
+    "video": "MP4 path to render to (None: no video)",
+}
+
+
+def quat_to_rpy(q) -> np.ndarray:
+    """Roll, pitch, yaw [rad] (z-y-x Euler: R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion (w, x, y, z)."""
+    w, x, y, z = q
+    roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
+    yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.array([roll, pitch, yaw])
+
+
+def substeps(control_dt: float, timestep: float) -> int:
+    """Physics steps per control period; raises unless ``control_dt`` is an integer multiple of ``timestep``."""
+    n = int(round(control_dt / timestep))
+    if n < 1 or abs(n * timestep - control_dt) > 1e-9 * max(control_dt, 1.0):
+        raise CpgaitError(f"control period {control_dt:g} s is not an integer multiple of the physics timestep "
+                          f"{timestep:g} s; choose --control-hz so that 1/control_hz = k * {timestep:g} s")
+    return n
+
+
+class MujocoBackend:
+    """The robot in MuJoCo. ``dt`` is the control period [s]; see the module docstring.
+
+    Attributes after a run: ``energy_j`` (servo positive work [J]), ``mass_kg`` (robot plus payload),
+    ``n_substeps``, ``model`` / ``data`` (the MuJoCo structures), ``xml`` (the MJCF text).
+    """
+
+    name = "mujoco"
+
+    def __init__(self, robot: RobotSpec, dt: float, *, terrain: TerrainSpec | None = None,
+                 payload: PayloadSpec | None = None, options: PhysicsOptions | None = None,
+                 settle_s: float = 0.5, video: str | None = None, video_size: tuple[int, int] = (640, 480),
+                 contact_threshold_n: float = 0.5, fall_height_fraction: float = 0.5,
+                 fall_tilt_rad: float = 0.6):
+        self.robot = robot
+        self.options = PhysicsOptions() if options is None else options
+        self.terrain = terrain if terrain is not None else TerrainSpec("flat")
+        self.payload = payload
+        self.dt = float(dt)
+        self.n_substeps = substeps(self.dt, self.options.timestep_s)
+        self.settle_s = check_range("settle_s", settle_s, 0.0, 10.0)
+        self.contact_threshold_n = check_range("contact_threshold_n", contact_threshold_n, 0.0)
+        self.fall_height_fraction = check_range("fall_height_fraction", fall_height_fraction, 0.0, 1.0)
+        self.fall_tilt_rad = check_range("fall_tilt_rad", fall_tilt_rad, 0.0, math.pi, lo_open=True)
+        self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:  # a bug of the generator, not of the user's input
+            raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
+        self.data = mujoco.MjData(self.model)
+        self._index()
+        self.energy_j = 0.0
+        self._t0 = 0.0
+        self._closed = False
+        self._video = None
+        self._video_path = video
+        self._video_size = video_size
+        self._cos_slope = math.cos(self.terrain.slope_rad) if self.terrain.kind == "slope" else 1.0
+
+    @classmethod
+    def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
+        """A backend from a :class:`~cpgait.walk_config.WalkConfig` (``cfg.extra`` keys: :data:`EXTRA_KEYS`)."""
+        ex = dict(cfg.extra or {})
+        unknown = [k for k in ex if k not in EXTRA_KEYS and not k.startswith("_")]
+        del unknown  # other stages may keep their own keys in extra
+        kind = ex.get("terrain") or "flat"
+        seed = ex.get("terrain_seed")
+        if kind == "uneven" and seed is None:
+            seed = cfg.seed
+        terrain = make_terrain(kind, roughness_mm=ex.get("roughness_mm"), terrain_seed=seed,
+                               slope_rad=ex.get("slope_rad"))
+        payload = ex.get("payload")
+        if isinstance(payload, str):
+            payload = parse_payload(payload)
+        opts = PhysicsOptions(timestep_s=ex["timestep_s"]) if ex.get("timestep_s") is not None else None
+        return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=opts,
+                   settle_s=ex.get("settle_s", 0.5), video=ex.get("video"))
+
+    # ---- set-up ----------------------------------------------------------------------------
+
+    def _index(self):
+        m, robot = self.model, self.robot
+        n = robot.n_legs
+        names = robot.leg_names
+        obj = mujoco.mjtObj
+        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "body")
+        self._body_geom = mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "body_collision")
+        self._foot_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_foot") for k in names])
+        self._shoulder_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_shoulder") for k in names])
+        self._foot_geoms = np.array([mujoco.mj_name2id(m, obj.mjOBJ_GEOM, f"{k}_foot") for k in names])
+
+        def adr(name, dim):
+            sid = mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, name)
+            a = int(m.sensor_adr[sid])
+            return np.arange(a, a + dim)
+
+        self._touch_adr = np.concatenate([adr(f"{k}_touch", 1) for k in names])
+        self._acc_adr = np.stack([adr(f"{k}_shoulder_acc", 3) for k in names])  # (N, 3)
+        self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, "home")
+        self.mass_kg = float(m.body_subtreemass[self._body])
+        self._qj = slice(7, 7 + 3 * n)
+        self._vj = slice(6, 6 + 3 * n)
+        self._nu = 3 * n
+
+    def _warnings(self) -> np.ndarray:
+        return np.array(self.data.warning.number)
+
+    # ---- interface -------------------------------------------------------------------------
+
+    def start(self, q_ref: np.ndarray) -> None:
+        """Reset to ``home`` with the joints at ``q_ref`` ``(N, 3)`` [rad] and settle for ``settle_s``."""
+        m, d = self.model, self.data
+        q = self._check_q(q_ref)
+        mujoco.mj_resetDataKeyframe(m, d, self._home)
+        d.qpos[self._qj] = q
+        d.ctrl[:] = q
+        mujoco.mj_forward(m, d)
+        self.energy_j = 0.0
+        n_settle = int(round(self.settle_s / m.opt.timestep))
+        if n_settle:
+            mujoco.mj_step(m, d, nstep=n_settle)
+        self._t0 = float(d.time)
+        self._warn0 = self._warnings()
+        self._check("settling")
+        if self._video_path is not None and self._video is None:
+            from ..video import VideoRecorder
+            self._video = VideoRecorder(m, self._video_path, size=self._video_size)
+        if self._video is not None:
+            self._capture()
+
+    def _check_q(self, q_ref) -> np.ndarray:
+        q = np.asarray(q_ref, dtype=float)
+        if q.shape != (self.robot.n_legs, 3):
+            raise CpgaitError(f"q_ref has shape {q.shape}; expected ({self.robot.n_legs}, 3)")
+        return q.ravel()
+
+    def apply(self, q_ref: np.ndarray) -> None:
+        """Command ``q_ref`` ``(N, 3)`` [rad] to the servos and advance one control period.
+
+        Raises :class:`BackendStop` when the robot fell or the simulation diverged (module docstring).
+        """
+        m, d = self.model, self.data
+        q = np.asarray(q_ref, dtype=float).reshape(self._nu)
+        if not np.isfinite(q).all():
+            raise CpgaitError("q_ref holds NaN or inf")
+        d.ctrl[:] = q
+        mujoco.mj_step(m, d, nstep=self.n_substeps)
+        power = d.actuator_force * d.qvel[self._vj]
+        self.energy_j += float(power[power > 0].sum()) * self.dt
+        self._check("run")
+        if self._video is not None:
+            self._capture()
+
+    def _check(self, phase: str) -> None:
+        d = self.data
+        t = float(d.time - self._t0)
+        new = self._warnings() - (self._warn0 if phase == "run" else 0)
+        if new.any():
+            which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
+            raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+            raise BackendStop("diverged", t, f"non-finite state during {phase}")
+        body_geom = self._body_geom
+        ncon = d.ncon
+        if ncon and (d.contact.geom[:ncon] == body_geom).any():
+            raise BackendStop("fell", t, "the body touched the ground")
+        x, y, z = d.xpos[self._body]
+        ground = float(self.terrain.height_at(np.array([x, y]))) if self.terrain.kind != "uneven" else \
+            self._ground_uneven(x, y)
+        if (z - ground) * self._cos_slope < self.fall_height_fraction * self.robot.stance_height_m:
+            raise BackendStop("fell", t, f"body {1e3 * (z - ground):.0f} mm above the ground, below "
+                                         f"{self.fall_height_fraction:g} x stance height")
+        rpy = quat_to_rpy(d.xquat[self._body])
+        pitch_ref = -self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
+        if abs(rpy[0]) > self.fall_tilt_rad or abs(rpy[1] - pitch_ref) > self.fall_tilt_rad:
+            raise BackendStop("fell", t, f"body tilted (roll {rpy[0]:.2f}, pitch {rpy[1]:.2f} rad) beyond "
+                                         f"{self.fall_tilt_rad:g} rad")
+
+    def _ground_uneven(self, x: float, y: float) -> float:
+        if not hasattr(self, "_hfield"):
+            self._hfield = (self.terrain.heights(), self.terrain.grid_coords())
+        h, c = self._hfield
+        j = int(np.clip(round((x - c[0]) / self.terrain.cell_m), 0, len(c) - 1))
+        i = int(np.clip(round((y - c[0]) / self.terrain.cell_m), 0, len(c) - 1))
+        return float(h[i, j]) if abs(x) <= c[-1] and abs(y) <= c[-1] else 0.0
+
+    def read(self) -> Sensing:
+        """The measured state after the last step (module docstring table)."""
+        d = self.data
+        n = self.robot.n_legs
+        forces = d.sensordata[self._touch_adr]
+        rot = d.xmat[self._body].reshape(3, 3)
+        acc = d.sensordata[self._acc_adr]            # (N, 3) in the body-aligned shoulder frames
+        acc_z = acc @ rot[2] - GRAVITY
+        quat = d.xquat[self._body]
+        pose = np.empty(6)
+        pose[:3] = d.xpos[self._body]
+        pose[3:] = quat_to_rpy(quat)
+        return Sensing(t=float(d.time - self._t0), q=d.qpos[self._qj].reshape(n, 3).copy(),
+                       feet_world=d.site_xpos[self._foot_sites].copy(), contact=forces > self.contact_threshold_n,
+                       body_pose=pose, com_world=d.subtree_com[self._body].copy(), forces=forces,
+                       shoulder_acc_z=acc_z)
+
+    def _capture(self):
+        s = self.read()
+        from ..stability import centre_of_pressure
+        feet = s.feet_world[:, :2]
+        cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
+        self._video.maybe_capture(self.data, s.t, support_xy=feet[s.contact], cop_xy=cop,
+                                  com_xy=s.com_world[:2])
+
+    def close(self) -> None:
+        """Finish the video (if any). Idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        if self._video is not None:
+            self._video.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+        return False
