@@ -81,50 +81,121 @@ def build_controller(cfg: WalkConfig, batch: int = 1):
 
 
 def make_backend(cfg: WalkConfig, robot):
-    """The backend named by ``cfg.backend``."""
+    """The backend named by ``cfg.backend``. Hardware settings (ssc32) come from ``cfg.extra``:
+    ``port``, ``calibration``, ``baud``, ``dry_run``, ``safe_mode``."""
     if cfg.backend == "kinematic":
         from .backends.kinematic import KinematicBackend
         return KinematicBackend(robot, cfg.dt)
-    raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait run_walk")
+    if cfg.backend == "ssc32":
+        from .backends.ssc32 import open_ssc32
+        from .calibration import default_calibration_path
+
+        x = cfg.extra
+        cal = x.get("calibration") or default_calibration_path(robot.name)
+        kw = {}
+        if x.get("dry_run"):  # simulated clock: a dry run writes its byte stream without waiting
+            clock = _SimClock()
+            kw = {"clock": clock.now, "sleep": clock.sleep}
+        return open_ssc32(cal, x.get("port"), baud=int(x.get("baud", 115200)), control_hz=cfg.control_hz,
+                          dry_run=x.get("dry_run"), n_legs=robot.n_legs, safe_mode=x.get("safe_mode"), **kw)
+    raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait")
+
+
+class _SimClock:
+    """A clock that only moves when slept on (dry runs)."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep(self, dt: float) -> None:
+        self.t += max(0.0, dt)
 
 
 def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResult:
-    """Run one walk and return its arrays and metrics (see :func:`walk_metrics`)."""
+    """Run one walk and return its arrays and metrics (see :func:`walk_metrics`).
+
+    A backend that senses nothing (``senses = False``, the SSC-32 servos) is shadowed by the
+    kinematic model, which supplies the planned body pose, feet and margins of the trace. A
+    real-time backend (``realtime = True``) is driven by :func:`cpgait.realtime.run_realtime` on the
+    monotonic clock; the others step as fast as they can.
+    """
+    from .backends.kinematic import KinematicBackend
+
     robot, controller, df0 = build_controller(cfg)
     backend = make_backend(cfg, robot) if backend is None else backend
+    model = backend if getattr(backend, "senses", True) else KinematicBackend(robot, cfg.dt)
     n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1
     rec = TraceRecorder(n_steps)
-    state = controller.initial_state(df=df0)
-    out = controller.output(state)
+    box = {"state": controller.initial_state(df=df0)}
+    box["out"] = controller.output(box["state"])
+    extra_metrics: dict = {}
     stop_reason = "completed"
     bar = None
     if progress:
         from tqdm import tqdm
         bar = tqdm(total=n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
                    leave=False)
+
+    def record(k: int) -> None:
+        out, state = box["out"], box["state"]
+        s = model.read()
+        rec.record(k, t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
+                   q=out.q[0], feet_body=out.feet_body[0], ref_force=out.ref_force[0],
+                   clamped=out.clamped[0], df=state.df[0], feet_world=s.feet_world, contact=s.contact,
+                   body_pose=s.body_pose, com_world=s.com_world)
+        if hasattr(backend, "last_pulses_us"):
+            rec.record(k, pulses=backend.last_pulses_us)
+        if bar is not None and k:
+            bar.update(1)
+
+    def next_reference(k: int, t_s: float | None = None):
+        if k > 0:
+            box["state"], box["out"] = controller.step(box["state"])
+        q = box["out"].q[0]
+        if model is not backend and k > 0:
+            model.apply(q)
+        return q
+
     try:
-        backend.start(out.q[0])
-        for k in range(n_steps):
-            if k > 0:
-                state, out = controller.step(state)
-                backend.apply(out.q[0])
-                if bar is not None:
-                    bar.update(1)
-            s = backend.read()
-            rec.record(k, t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
-                       q=out.q[0], feet_body=out.feet_body[0], ref_force=out.ref_force[0],
-                       clamped=out.clamped[0], df=state.df[0], feet_world=s.feet_world, contact=s.contact,
-                       body_pose=s.body_pose, com_world=s.com_world)
+        q0 = box["out"].q[0]
+        backend.start(q0)
+        if model is not backend:
+            model.start(q0)
+        if getattr(backend, "realtime", False):
+            from .realtime import RealtimeAborted, run_realtime
+            try:
+                clock = {k: getattr(backend, k) for k in ("clock", "sleep") if hasattr(backend, k)}
+                stats = run_realtime(next_reference, cfg.dt, n_steps, backend,
+                                     on_step=lambda k, t, q: record(k), **clock)
+            except RealtimeAborted as exc:
+                stats = exc.stats
+                extra_metrics["error"] = str(exc)
+            stop_reason = stats.stop_reason
+            extra_metrics.update(stats.as_metrics())
+        else:
+            for k in range(n_steps):
+                q = next_reference(k)
+                if k > 0:
+                    backend.apply(q)
+                record(k)
     except KeyboardInterrupt:
         stop_reason = "interrupted"
     finally:
         if bar is not None:
             bar.close()
         backend.close()
+        if hasattr(backend, "metrics"):
+            extra_metrics.update(backend.metrics())
+    if rec.n_done == 0:
+        raise CpgaitError(f"the walk stopped before its first step ({stop_reason}): {extra_metrics.get('error', '')}")
     arrays = rec.arrays()
     arrays["ssm_m"] = stability.ssm_series(arrays["com_world"][:, :2], arrays["feet_world"][..., :2],
                                            arrays["contact"])
     metrics = walk_metrics(arrays, cfg, robot, controller)
+    metrics.update(extra_metrics)
     metrics["stop_reason"] = stop_reason
     return WalkResult(arrays, metrics, robot, cfg)
 
@@ -180,6 +251,7 @@ TRACE_LAYOUT = (
     ("cop", "cop", False, ("x", "y")),
     ("ssm_m", "ssm_m", False, ()),
     ("ssm_com_m", "ssm_com_m", False, ()),
+    ("pulses", "pulse", True, ("coxa", "femur", "tibia")),
     ("df", "df", False, ("x", "y")),
     ("pcrg", "pcrg", False, ("x", "y")),
     ("body_pose", "body", False, ("x", "y", "z", "roll", "pitch", "yaw")),

@@ -90,6 +90,10 @@ class Ssc32Backend:
     may pass simulated ones). ``check_board``: probe the board with ``VER`` and ``Q`` first.
     """
 
+    name = "ssc32"
+    realtime = True  # driven on the monotonic clock by cpgait.realtime.run_realtime
+    senses = False   # reports pulses only: walk shadows it with the kinematic model for the trace
+
     def __init__(self, calibration: Calibration, transport: Transport, control_hz: float = 50.0, *,
                  baud: int | None = None, clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], None] = time.sleep, heartbeat_s: float = 1.0, check_board: bool = True):
@@ -102,6 +106,7 @@ class Ssc32Backend:
                               f"of milliseconds (the board's T), e.g. 50, 100, 40, 25, 20")
         self.heartbeat_s = check_range("heartbeat_s", heartbeat_s, 0.0)
         self._clock, self._sleep = clock, sleep
+        self.clock, self.sleep = clock, sleep  # the real-time loop runs on the same clock
         self._lock = threading.RLock()
         cal = calibration
         self._channels = cal.channels

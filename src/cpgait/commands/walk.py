@@ -11,6 +11,8 @@ from ..spatial.trajectories import SHAPES
 from ..walk_config import BACKENDS, TEMPORAL, WalkConfig
 from .common import create_out_dir, parse_float_pair, prepare_out_dir
 
+SSC32_DEFAULT_HZ = 50.0
+
 NAME = "walk"
 HELP = "walk a robot (kinematic or physics backend) and write trace.csv, metrics.json and figures"
 
@@ -21,7 +23,8 @@ def add_arguments(p) -> None:
     g.add_argument("--robot", default=d.robot, help="quadruped, hexapod, or a robot TOML file; default quadruped")
     g.add_argument("--backend", default=d.backend, choices=BACKENDS, help="default kinematic")
     g.add_argument("--duration", type=float, default=d.duration_s, metavar="S", help=f"seconds, default {d.duration_s:g}")
-    g.add_argument("--control-hz", type=float, default=d.control_hz, help=f"control rate, default {d.control_hz:g}")
+    g.add_argument("--control-hz", type=float, default=None,
+                   help=f"control rate [Hz], default {d.control_hz:g} ({SSC32_DEFAULT_HZ:g} on the ssc32 backend)")
     g.add_argument("--seed", type=int, default=d.seed, help="seed (terrain, initial states), default 0")
     g = p.add_argument_group("temporal subsystem")
     g.add_argument("--gait", default=d.gait, help=f"{', '.join(gait_names())}; default wave (the crawl on 4 legs)")
@@ -40,6 +43,15 @@ def add_arguments(p) -> None:
     g.add_argument("--step-height-mm", type=float, default=d.step_height_mm, help=f"default {d.step_height_mm:g}")
     g.add_argument("--df-mm", default="0,0", metavar="X,Y", help="displacement factor [mm], default 0,0")
     g.add_argument("--turn-rate", type=float, default=0.0, help="turning in [-1, 1], + = left; default 0")
+    g = p.add_argument_group("real robot (--backend ssc32)")
+    g.add_argument("--port", default=None, help="serial port of the SSC-32, e.g. /dev/ttyUSB0")
+    g.add_argument("--calibration", default=None, metavar="FILE.toml",
+                   help="servo calibration (cpgait calibrate); default: the shipped one for the robot")
+    g.add_argument("--baud", type=int, default=115200, help="9600, 38400 or 115200 (default)")
+    g.add_argument("--dry-run", default=None, metavar="FILE",
+                   help="write the exact byte stream with timestamps to FILE instead of opening a port")
+    g.add_argument("--safe-mode", default=None, choices=("stance", "off"),
+                   help="on stop: move to the stance pose or turn the servos off (default: the calibration's)")
     g = p.add_argument_group("output")
     g.add_argument("--out", required=True, help="output folder")
     g.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")
@@ -48,6 +60,14 @@ def add_arguments(p) -> None:
 
 def config_from_args(args) -> WalkConfig:
     """The validated :class:`WalkConfig` of the parsed flags."""
+    if args.control_hz is None:
+        args.control_hz = SSC32_DEFAULT_HZ if args.backend == "ssc32" else WalkConfig().control_hz
+    hardware = {k: getattr(args, k) for k in ("port", "calibration", "baud", "dry_run", "safe_mode")
+                if getattr(args, k) not in (None, 115200)}
+    if args.backend != "ssc32" and hardware:
+        raise CpgaitError(f"--{next(iter(hardware)).replace('_', '-')} is only for --backend ssc32")
+    if args.backend == "ssc32":
+        hardware["baud"] = args.baud
     for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition"):
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
@@ -66,7 +86,7 @@ def config_from_args(args) -> WalkConfig:
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
         step_height_mm=args.step_height_mm, df_mm=parse_float_pair("--df-mm", args.df_mm),
         turn_rate=args.turn_rate, duration_s=args.duration, control_hz=args.control_hz, backend=args.backend,
-        seed=args.seed)
+        seed=args.seed, extra=hardware)
 
 
 def write_walk_outputs(out, result) -> None:
