@@ -23,6 +23,7 @@ COMMAND_MODULES = [
     "robots",
     "train",
     "calibrate",
+    "model",
     "synthesize_ctrnn",
     "reproduce",
 ]

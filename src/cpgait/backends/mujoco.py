@@ -285,12 +285,14 @@ class MujocoBackend:
                        shoulder_acc_z=acc_z)
 
     def _capture(self):
+        if self.data.time - self._t0 + 1e-9 < self._video._next_t:
+            return
         s = self.read()
         from ..stability import centre_of_pressure
         feet = s.feet_world[:, :2]
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
-        self._video.maybe_capture(self.data, s.t, support_xy=feet[s.contact], cop_xy=cop,
-                                  com_xy=s.com_world[:2])
+        ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
+        self._video.maybe_capture(self.data, s.t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2])
 
     def close(self) -> None:
         """Finish the video (if any). Idempotent."""

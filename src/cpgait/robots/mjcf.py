@@ -177,7 +177,7 @@ def _leg(parent, robot: RobotSpec, i: int, options: PhysicsOptions):
 def _ground(world, asset, terrain: TerrainSpec | None):
     _sub(asset, "texture", name="grid", type="2d", builtin="checker", rgb1="0.82 0.84 0.86", rgb2="0.7 0.72 0.74",
          width="512", height="512", mark="edge", markrgb="0.5 0.5 0.5")
-    _sub(asset, "material", name="grid", texture="grid", texrepeat="1 1", texuniform="true", reflectance="0.05")
+    _sub(asset, "material", name="grid", texture="grid", texrepeat="10 10", texuniform="true", reflectance="0")
     _sub(asset, "texture", name="skybox", type="skybox", builtin="gradient", rgb1="0.55 0.7 0.9", rgb2="0.1 0.15 0.2",
          width="512", height="512")
     attrs = dict(contype="0", conaffinity="1", condim="3", material="grid", friction="1 0.005 0.0001")
@@ -220,6 +220,7 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
     _sub(root, "statistic", center="0 0 0.05", extent="0.6")
     vis = _sub(root, "visual")
     _sub(vis, "global", offwidth="1280", offheight="720", azimuth="120", elevation="-20")
+    _sub(vis, "quality", shadowsize="1024", offsamples="0")   # cheap enough for software (llvmpipe) EGL
     _sub(vis, "headlight", diffuse="0.6 0.6 0.6", ambient="0.3 0.3 0.3", specular="0 0 0")
     _defaults(root, robot, options)
     asset = _sub(root, "asset")
@@ -232,9 +233,9 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
     lx, ly, lz = robot.body_length_m, robot.body_width_m, robot.body_thickness_m
     _sub(body, "inertial", pos="0 0 0", mass=_f(robot.body_mass_kg),
          diaginertia=_f(*_box_inertia(robot.body_mass_kg, lx, ly, lz)))
-    _sub(body, "camera", name="track", mode="trackcom", pos=_f(0.35, -0.75, 0.35), xyaxes="0.906 0.423 0 -0.13 0.28 0.95")
+    _sub(body, "camera", name="track", mode="trackcom", pos=_f(0.3, -0.7, 0.5), xyaxes="0.919 0.394 0 -0.25 0.58 0.78")
     _sub(body, "geom", name="body_visual", class_="visual", type="box", size=_f(lx / 2, ly / 2, lz / 2),
-         rgba="0.15 0.35 0.7 1")
+         rgba="0.15 0.35 0.7 0.75")
     _sub(body, "geom", name="body_collision", class_="collision", type="box", size=_f(lx / 2, ly / 2, lz / 2))
     _sub(body, "site", name="imu", pos="0 0 0")
     for i, name in enumerate(robot.leg_names):

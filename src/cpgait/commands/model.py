@@ -1,0 +1,53 @@
+"""``cpgait model``: write a robot's MuJoCo model (MJCF) to open in MuJoCo's own viewer.
+
+    cpgait model --robot quadruped --out quadruped.xml
+    python -m mujoco.viewer --mjcf quadruped.xml
+    cpgait model --robot hexapod --terrain uneven --roughness-mm 15 --payload 0.3@40,20 --out hex.xml
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import CpgaitError
+
+NAME = "model"
+HELP = "write the MuJoCo model (MJCF) of a robot, with its terrain and payload, to FILE.xml"
+
+
+def add_arguments(parser) -> None:
+    parser.add_argument("--robot", default="quadruped", help="quadruped, hexapod, or a robot TOML file; default quadruped")
+    parser.add_argument("--out", required=True, metavar="FILE.xml", help="where to write the MJCF")
+    parser.add_argument("--terrain", default="flat", help="flat, uneven or slope; default flat")
+    parser.add_argument("--roughness-mm", type=float, default=None, help="uneven terrain height range [mm], default 10")
+    parser.add_argument("--terrain-seed", type=int, default=None, help="uneven terrain seed, default 0")
+    parser.add_argument("--slope-rad", type=float, default=None, help="slope rising along +x [rad], default 0.02")
+    parser.add_argument("--payload", default=None, metavar="KG@X_MM,Y_MM", help="a mass fixed on the body")
+    parser.add_argument("--timestep", type=float, default=None, metavar="S", help="physics timestep [s], default 0.002")
+    parser.add_argument("--force", action="store_true", help="overwrite an existing file")
+
+
+def run(args) -> int:
+    from ..robots import get_robot
+    from ..robots.mjcf import PhysicsOptions, build_mjcf
+    from ..terrain import make_terrain, parse_payload
+
+    out = Path(args.out)
+    if out.suffix.lower() != ".xml":
+        raise CpgaitError(f"--out {args.out!r} must end in .xml")
+    if out.exists() and not args.force:
+        raise CpgaitError(f"--out {args.out!r} already exists; pass --force to overwrite it")
+    if not out.resolve().parent.is_dir():
+        raise CpgaitError(f"--out {args.out!r}: the folder {str(out.resolve().parent)!r} does not exist")
+    robot = get_robot(args.robot)
+    terrain = make_terrain(args.terrain, roughness_mm=args.roughness_mm, terrain_seed=args.terrain_seed,
+                           slope_rad=args.slope_rad)
+    payload = parse_payload(args.payload) if args.payload is not None else None
+    options = PhysicsOptions(timestep_s=args.timestep) if args.timestep is not None else PhysicsOptions()
+    text = build_mjcf(robot, terrain=terrain, payload=payload, options=options)
+    try:
+        out.write_text(text)
+    except OSError as exc:
+        raise CpgaitError(f"cannot write --out {args.out!r}: {exc.strerror}") from None
+    print(f"{robot.name}: {robot.n_legs} legs, {3 * robot.n_legs} position servos, terrain {terrain.describe()} -> {out}")
+    return 0

@@ -1,0 +1,156 @@
+"""Offscreen rendering of a MuJoCo run to MP4 (imported only when a video is asked for).
+
+Frames are rendered while the simulation steps, at ``fps`` (30) frames per second of simulated
+time: a frame is taken at the first control step at or after each frame time, so with a 100 Hz
+control rate the frame times are exact to one control period. The camera ``track`` of the model
+(:mod:`cpgait.robots.mjcf`) follows the robot's centre of mass from behind and to the right. Drawn on
+the ground: the support polygon (green lines between the feet in contact), the measured centre of
+pressure (red disc) and the true COM projection (blue disc).
+
+Headless rendering uses ``MUJOCO_GL=egl`` (set by :mod:`cpgait.backends.mujoco` when unset and
+``libEGL`` is present), else ``osmesa``. If neither works the recorder raises a
+:class:`~cpgait.errors.CpgaitError` that says what to install. Encoding: imageio with the ffmpeg of
+``imageio-ffmpeg`` (H.264, yuv420p).
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+from .backends import mujoco as _mj_backend  # noqa: F401  (selects the GL back end before mujoco loads)
+from .errors import CpgaitError
+
+import mujoco  # noqa: E402
+
+FPS = 30
+_GL_HELP = ("offscreen rendering needs EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) or "
+            "OSMesa (apt-get install libosmesa6; then MUJOCO_GL=osmesa)")
+
+
+def _check_size(size) -> tuple[int, int]:
+    try:
+        w, h = (int(v) for v in size)
+    except (TypeError, ValueError):
+        raise CpgaitError(f"video size {size!r} is not (width, height)") from None
+    if not (16 <= w <= 4096 and 16 <= h <= 4096) or w % 16 or h % 16:
+        raise CpgaitError(f"video size {w}x{h} is not allowed; width and height in [16, 4096], multiples of 16")
+    return w, h
+
+
+class VideoRecorder:
+    """Render ``model`` with camera ``camera`` into ``path`` (MP4) at ``fps``; ``size`` = (width, height).
+
+    ``maybe_capture(data, t, ...)`` renders a frame when simulated time ``t`` [s] reached the next frame
+    time; ``close()`` finishes the file. ``frames`` counts the frames written, ``render_s`` the time
+    spent rendering and encoding [s].
+    """
+
+    def __init__(self, model, path, *, size=(640, 480), fps: int = FPS, camera: str = "track"):
+        self.path = Path(path)
+        if self.path.suffix.lower() != ".mp4":
+            raise CpgaitError(f"--video {str(path)!r} must end in .mp4")
+        if not self.path.parent.exists():
+            raise CpgaitError(f"--video {str(path)!r}: the folder {str(self.path.parent)!r} does not exist")
+        w, h = _check_size(size)
+        self.fps = int(fps)
+        self.camera = camera
+        self.frames = 0
+        self.render_s = 0.0
+        self._next_t = 0.0
+        self._writer = None
+        gl = os.environ.get("MUJOCO_GL", "")
+        if gl in ("disable", "disabled", "off", "false", "0"):
+            raise CpgaitError(f"no OpenGL for offscreen rendering was found (MUJOCO_GL={gl}); {_GL_HELP}")
+        try:
+            self._renderer = mujoco.Renderer(model, height=h, width=w)
+        except Exception as exc:  # noqa: BLE001  (GL back ends fail with many exception types)
+            raise CpgaitError(f"cannot render offscreen with MUJOCO_GL={gl or '(default)'}: {exc}; {_GL_HELP}") from None
+        import imageio.v2 as imageio
+        try:
+            self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", quality=7,
+                                              pixelformat="yuv420p", macro_block_size=16)
+        except Exception as exc:  # noqa: BLE001
+            self._renderer.close()
+            raise CpgaitError(f"cannot write the video {str(path)!r}: {exc}") from None
+
+    def _disc(self, scn, xyz, radius, rgba):
+        if scn.ngeom >= scn.maxgeom:
+            return
+        g = scn.geoms[scn.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CYLINDER, np.array([radius, 0.0015, 0.0]),
+                            np.asarray(xyz, dtype=float), np.eye(3).ravel(), np.asarray(rgba, dtype=np.float32))
+        scn.ngeom += 1
+
+    def _line(self, scn, a, b, rgba):
+        if scn.ngeom >= scn.maxgeom:
+            return
+        g = scn.geoms[scn.ngeom]
+        mujoco.mjv_initGeom(g, mujoco.mjtGeom.mjGEOM_CAPSULE, np.zeros(3), np.zeros(3), np.eye(3).ravel(),
+                            np.asarray(rgba, dtype=np.float32))
+        mujoco.mjv_connector(g, mujoco.mjtGeom.mjGEOM_CAPSULE, 0.003, np.asarray(a, dtype=float),
+                             np.asarray(b, dtype=float))
+        scn.ngeom += 1
+
+    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None) -> bool:
+        """Render and append a frame if ``t`` reached the next frame time; returns whether it did.
+
+        ``support_xyz`` ``(K, 3)`` [m]: ground points under the feet in contact, in polygon order or
+        not (the convex hull is drawn); ``cop_xy``, ``com_xy`` ``(2,)`` [m] or None.
+        """
+        if t + 1e-9 < self._next_t:
+            return False
+        import time
+        t0 = time.perf_counter()
+        self._next_t += 1.0 / self.fps
+        r = self._renderer
+        r.update_scene(data, camera=self.camera)
+        scn = r.scene
+        z = 0.001
+        if support_xyz is not None and len(support_xyz):
+            pts = np.asarray(support_xyz, dtype=float)
+            z = float(pts[:, 2].mean()) + 0.001
+            hull = _hull_order(pts)
+            for i in range(len(hull)):
+                a, b = pts[hull[i]], pts[hull[(i + 1) % len(hull)]]
+                if len(hull) > 1:
+                    self._line(scn, a + [0, 0, 0.001], b + [0, 0, 0.001], (0.1, 0.8, 0.2, 1))
+        if com_xy is not None:
+            self._disc(scn, (com_xy[0], com_xy[1], z), 0.008, (0.1, 0.3, 0.95, 1))
+        if cop_xy is not None:
+            self._disc(scn, (cop_xy[0], cop_xy[1], z + 0.0005), 0.006, (0.95, 0.15, 0.1, 1))
+        self._writer.append_data(r.render())
+        self.frames += 1
+        self.render_s += time.perf_counter() - t0
+        return True
+
+    def close(self) -> None:
+        """Finish the MP4 and release the renderer (idempotent)."""
+        if self._writer is not None:
+            self._writer.close()
+            self._writer = None
+            self._renderer.close()
+
+
+def _hull_order(pts: np.ndarray) -> list:
+    """Indices of the convex hull of ``pts[:, :2]`` counter-clockwise (monotone chain; all points if <= 2)."""
+    n = len(pts)
+    if n <= 2:
+        return list(range(n))
+    order = sorted(range(n), key=lambda i: (pts[i, 0], pts[i, 1]))
+
+    def cross(o, a, b):
+        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
+
+    lower, upper = [], []
+    for i in order:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0:
+            lower.pop()
+        lower.append(i)
+    for i in reversed(order):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0:
+            upper.pop()
+        upper.append(i)
+    return lower[:-1] + upper[:-1]
