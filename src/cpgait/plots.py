@@ -110,3 +110,107 @@ def plot_ssm(path: Path, t, series: dict, title: str = "") -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+# --------------------------------------------------------------------------- reproductions (cpgait reproduce)
+def plot_training_curves(path: Path, curves: dict, *, ylabel: str = "LMS error [%]", title: str = "") -> None:
+    """Fig. 5: training error against epoch. ``curves``: label -> ``(epochs (E,), error (E,))``."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    for label, (x, y) in curves.items():
+        ax.plot(x, y, lw=1.4, label=label)
+    ax.set_yscale("log")
+    ax.set_xlabel("epoch")
+    ax.set_ylabel(ylabel)
+    ax.set_title(title or "FFNN training error")
+    ax.grid(alpha=0.3, which="both")
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_shape_modulation(path: Path, panels: dict, targets: dict, title: str = "") -> None:
+    """Fig. 6: foot paths (side view, mm) at several ``mode`` values, one panel per network.
+
+    panels: panel title -> {mode: ``(T, 2)`` path [mm]}; targets: label -> ``(T, 2)`` trained shapes [mm].
+    """
+    fig, axes = plt.subplots(1, len(panels), figsize=(6 * len(panels), 4.8), squeeze=False)
+    cmap = plt.get_cmap("coolwarm")
+    for ax, (name, paths) in zip(axes[0], panels.items()):
+        modes = sorted(paths)
+        for m in modes:
+            s = (m - modes[0]) / max(modes[-1] - modes[0], 1e-9)
+            p = paths[m]
+            ax.plot(p[:, 0], p[:, 1], color=cmap(s), lw=1.3, label=f"mode {m:g}")
+        for label, p in targets.items():
+            ax.plot(p[:, 0], p[:, 1], "k--", lw=0.8, alpha=0.6)
+        ax.set_title(name, fontsize=10)
+        ax.set_xlabel("x forward [mm]")
+        ax.set_ylabel("z up [mm]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.legend(fontsize=7, ncol=2)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_nn_paths(path: Path, target, paths: dict, title: str = "") -> None:
+    """Fig. 8: one panel per network, its foot path against the target in the Z-Y plane.
+
+    target ``(T, 2)`` and paths (label -> ``(T, 2)``): (x forward, z up) [mm].
+    """
+    n = len(paths)
+    fig, axes = plt.subplots(1, n, figsize=(3.6 * n, 3.8), squeeze=False, sharey=True)
+    for ax, (label, p) in zip(axes[0], paths.items()):
+        ax.plot(target[:, 0], target[:, 1], "k--", lw=0.9, label="target")
+        ax.plot(p[:, 0], p[:, 1], lw=1.2, color="C3", label="network")
+        ax.set_title(label, fontsize=9)
+        ax.set_xlabel("x forward [mm]")
+        ax.set_aspect("equal", adjustable="datalim")
+    axes[0][0].set_ylabel("z up [mm]")
+    axes[0][0].legend(fontsize=7)
+    if title:
+        fig.suptitle(title, fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_acpo_magnitude(path: Path, t, raw, normalised, names, switch_t=None, title: str = "") -> None:
+    """Fig. 9: ACPO node vector magnitude ``(T, N)`` over time ``(T,)`` [s], raw and after normalisation."""
+    fig, axes = plt.subplots(2, 1, figsize=(10, 6), sharex=True)
+    for ax, data, label in ((axes[0], raw, "without normalisation"), (axes[1], normalised, "with normalisation")):
+        for i, name in enumerate(names):
+            ax.plot(t, data[:, i], lw=1.1, label=name)
+        if switch_t is not None:
+            ax.axvline(switch_t, color="k", ls=":", lw=0.9)
+        ax.set_ylabel("|q|")
+        ax.set_title(label, fontsize=10)
+        ax.grid(alpha=0.3)
+    axes[0].legend(ncol=len(names), fontsize=8)
+    axes[1].set_xlabel("time [s]")
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_shoulder_acc(path: Path, t, series: dict, names, title: str = "") -> None:
+    """Fig. 10: shoulder vertical acceleration per leg. series: label -> ``(T, N)`` [m/s^2]."""
+    n = len(names)
+    fig, axes = plt.subplots(n, 1, figsize=(10, 1.9 * n + 1), sharex=True, squeeze=False)
+    for i, name in enumerate(names):
+        ax = axes[i][0]
+        for label, acc in series.items():
+            ax.plot(t, acc[:, i], lw=0.8, label=label, alpha=0.85)
+        ax.set_ylabel(f"{name} [m/s$^2$]")
+        ax.grid(alpha=0.3)
+    axes[0][0].legend(fontsize=8, ncol=len(series))
+    axes[-1][0].set_xlabel("time [s]")
+    fig.suptitle(title or "shoulder vertical accelerations")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

@@ -1,0 +1,192 @@
+"""The FFNN spatial subsystem of Models 1 and 2 (sections 3 and 4) behind the controller's interface.
+
+:class:`FFNNSpatial` has the spatial-stage interface of :class:`~cpgait.control.Controller`
+(``neutral_body``, ``table_index(beta)``, ``solve(cphase, tab, df, signal) -> SpatialOutput``) and
+turns the temporal source's output into joint references through a trained :class:`~.ffnn.FFNN`.
+
+**Network input** (built from the controller's ``signal (B, N, d)`` and companded phase
+``cphase (B, N)``, Eq. 4.1), per the network's ``input_kind``:
+
+=========  ==================================================================================
+``acpo``   Model 2: the ACPO node vector after companding of its phase, magnitude kept:
+           ``|q| (cos 2 pi c, sin 2 pi c)``. A ``unit`` network rescales it to the unit circle
+           (the normalisation of section 4.2); a ``raw`` one sees the magnitude swings of Fig. 9.
+``uv``     Model 1: ``|s| (sin 2 pi c, cos 2 pi c)`` (Eq. 3.1 at the companded phase; |s| = 1).
+``ramp``   Model 1: ``c``.
+``ctrnn``  Model 1: the state of the pacemaker the network was trained on (Beer's 1995 oscillator
+           unless given) at phase ``c``, as in training (:func:`~.training.reference_input`).
+=========  ==================================================================================
+
+plus the ``mode`` input (Model 1's shape selector) when the network has one. A ``mode`` outside
+the trained range is **refused** (:class:`CpgaitError`) when the stage is built, never clamped:
+the chapter's Fig. 6 shows the modulation is unreliable even inside the range.
+
+**One network, every leg.** A network is trained on one leg's IK (recorded in the file, LF by
+default). Legs are mounted at different yaws, so the trained leg's joint angles are not another
+leg's. The stage therefore maps the network's output through foot space: FK of the trained leg
+gives its foot position; minus the trained leg's neutral foot, rotated into the body frame, that
+is the foot-path offset (the path the network learned, ripple included); each leg adds it to its
+own neutral foot position, adds the displacement factor DF, and its IK gives its joints. This is
+exact for any mount yaw and leg count (the training targets are the same body-frame path at every
+leg's neutral point) and for the trained leg at DF = 0 it returns the network's own angles (to IK
+round-trip precision, ~1e-12 rad).
+
+**DF in foot space.** The network outputs joint angles, so DF (section 4.1) cannot be added to
+them: it is added to the foot targets between FK and IK as above. Targets outside a leg's
+workspace are clamped to the nearest reachable point (:func:`cpgait.kinematics.q_from_foot_body`
+with ``clamp=True``) and flagged in ``clamped``; ``feet_body`` is then FK of the clamped joints.
+
+The stage does not depend on beta beyond the companded phase (no tables): ``table_index`` only
+numbers the betas it has seen.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .. import kinematics
+from ..errors import CpgaitError, check_shape
+from ..robots.spec import RobotSpec
+from . import ffnn as F
+from .parametric import SpatialOutput
+
+#: The temporal source kinds a network of each input kind can be driven by.
+COMPATIBLE_SOURCES = {"acpo": ("acpo",), "uv": ("uv",), "ramp": ("ramp",), "ctrnn": ("ctrnn",)}
+
+
+@dataclass
+class FFNNSpatial:
+    """A trained FFNN as the spatial stage of a robot (module docstring).
+
+    Attributes:
+        robot: the robot; must be the one the network was trained for (``net.robot``).
+        net: the network.
+        temporal_kind: the temporal source's kind (``acpo``, ``uv``, ``ramp``, ``ctrnn``); must fit
+            the network's ``input_kind`` (:data:`COMPATIBLE_SOURCES`).
+        mode: the ``mode`` input, required iff the network has one, inside its trained range.
+        pacemaker: for ``ctrnn`` networks, the pacemaker whose cycle the network was trained on
+            (default :func:`~.training.default_pacemaker`).
+        knee: IK knee branch, default the leg's.
+    """
+
+    robot: RobotSpec
+    net: F.FFNN
+    temporal_kind: str
+    mode: float | None = None
+    pacemaker: object = None
+    knee: str | None = None
+    _betas: list = field(default_factory=list, init=False, repr=False)
+
+    def __post_init__(self):
+        net = self.net
+        if net.robot is not None and net.robot != self.robot.name:
+            raise CpgaitError(f"the network was trained for robot {net.robot!r}; this robot is {self.robot.name!r}")
+        leg = net.leg if net.leg is not None else self.robot.leg_names[0]
+        if leg not in self.robot.leg_names:
+            raise CpgaitError(f"the network was trained on leg {leg!r}; robot {self.robot.name!r} has legs "
+                              f"{', '.join(self.robot.leg_names)}")
+        if net.n_outputs != 3:
+            raise CpgaitError(f"the network has {net.n_outputs} outputs; a 3-joint leg needs 3")
+        ok = COMPATIBLE_SOURCES[net.input_kind]
+        if self.temporal_kind not in ok:
+            raise CpgaitError(f"the network was trained on input {net.input_kind!r}; temporal source "
+                              f"{self.temporal_kind!r} cannot drive it (use --temporal {ok[0]})")
+        if self.mode is not None:
+            self.mode = float(self.mode)
+        if net.input_kind == "ctrnn" and self.pacemaker is None:
+            from .training import default_pacemaker
+            self.pacemaker = default_pacemaker()
+        net.network_input(np.zeros(F.INPUT_KINDS[net.input_kind]) + 0.5, self.mode)  # validates mode
+        self._leg_index = self.robot.leg_index(leg)
+        self._neutral = self.robot.neutral_feet_body()
+        xyz, rot = self.robot.hip_frames
+        self._rot = rot[self._leg_index]                                      # hip -> body of the trained leg
+        self._neutral_hip = self.robot.neutral_feet_hip()[self._leg_index]
+
+    @property
+    def neutral_body(self) -> np.ndarray:
+        """Neutral foot positions ``(N, 3)`` [m, body frame]."""
+        return self._neutral
+
+    @property
+    def trained_leg(self) -> str:
+        """The leg whose IK the network learned."""
+        return self.robot.leg_names[self._leg_index]
+
+    def table_index(self, beta: float) -> int:
+        """A number for ``beta`` (the network needs no per-beta table)."""
+        beta = float(beta)
+        if beta not in self._betas:
+            self._betas.append(beta)
+        return self._betas.index(beta)
+
+    # ---- the stage ------------------------------------------------------------------------
+    def network_reference(self, cphase: np.ndarray, signal=None) -> np.ndarray:
+        """The network's reference input ``(..., d)`` for companded phases ``(...)`` (module docstring).
+
+        signal: the temporal source's output ``(..., d_s)``; its magnitude is kept for ``acpo``/``uv``
+        (None: unit magnitude).
+        """
+        c = np.mod(np.asarray(cphase, dtype=float), 1.0)
+        kind = self.net.input_kind
+        if kind == "ramp":
+            return c[..., None]
+        if kind == "ctrnn":
+            return self.pacemaker.state_at_phase(c)
+        r = 1.0 if signal is None else np.linalg.norm(np.asarray(signal, dtype=float), axis=-1)
+        ang = 2.0 * np.pi * c
+        if kind == "acpo":
+            return np.stack((r * np.cos(ang), r * np.sin(ang)), axis=-1)
+        return np.stack((r * np.sin(ang), r * np.cos(ang)), axis=-1)
+
+    def network_q(self, cphase: np.ndarray, signal=None) -> np.ndarray:
+        """The network's joint angles ``(..., 3)`` [rad] (the trained leg's joint space)."""
+        return self.net.joint_angles(self.network_reference(cphase, signal), self.mode)
+
+    def path_offset_body(self, cphase: np.ndarray, signal=None) -> np.ndarray:
+        """Foot-path offsets ``(..., 3)`` [m, body frame] from the neutral foot: FK of the network's output."""
+        p_hip = kinematics.fk_hip(self.robot.leg, self.network_q(cphase, signal))
+        return (p_hip - self._neutral_hip) @ self._rot.T
+
+    def solve(self, cphase: np.ndarray, tab_idx=None, df_xy=None, signal=None) -> SpatialOutput:
+        """Joint references for companded phases ``(B, N)``, DF ``(B, 2)`` [m] and the source's
+        ``signal`` ``(B, N, d)``: network -> FK -> + neutral + DF -> IK (clamped, flagged)."""
+        cphase = np.asarray(cphase, dtype=float)
+        if cphase.ndim != 2 or cphase.shape[1] != self.robot.n_legs:
+            raise CpgaitError(f"cphase has shape {cphase.shape}; expected (B, {self.robot.n_legs})")
+        feet = self._neutral + self.path_offset_body(cphase, signal)
+        if df_xy is not None:
+            df = np.asarray(df_xy, dtype=float)
+            check_shape("df_xy", df, (2,))
+            feet[..., :2] += np.broadcast_to(df, cphase.shape[:1] + (2,))[:, None, :]
+        q, clamped = kinematics.q_from_foot_body(self.robot, feet, clamp=True, knee=self.knee)
+        if clamped.any():
+            feet = np.where(clamped[..., None], kinematics.foot_body_from_q(self.robot, q), feet)
+        return SpatialOutput(feet, q, clamped)
+
+    def check_reachable(self, beta: float = 0.5, df_xy=(0.0, 0.0), samples: int = 512) -> None:
+        """Raise :class:`~cpgait.kinematics.WorkspaceError` if the network's path (unit-magnitude input)
+        with DF leaves any leg's workspace."""
+        c = np.arange(samples) / samples
+        feet = self._neutral + self.path_offset_body(np.broadcast_to(c[:, None], (samples, self.robot.n_legs)))
+        feet[..., :2] += np.asarray(df_xy, dtype=float)
+        kinematics.check_reachable(self.robot, feet, what="FFNN foot path (with DF)", knee=self.knee)
+
+
+def build_ffnn_spatial(robot: RobotSpec, weights_path, temporal_kind: str, mode: float | None = None,
+                       pacemaker=None) -> FFNNSpatial:
+    """Load ``weights_path`` (a ``cpgait train`` file) and build the stage for ``robot`` driven by a
+    ``temporal_kind`` source. Refuses (CpgaitError) a file for another robot, architecture or input,
+    a missing / unexpected / out-of-range ``mode``."""
+    from .ffnn_io import load_ffnn
+
+    net = load_ffnn(weights_path, n_outputs=3, robot=robot.name)
+    if net.has_mode and mode is None:
+        lo, hi = net.mode_range
+        raise CpgaitError(f"weights file {str(weights_path)!r} has a mode input; pass --mode in [{lo:g}, {hi:g}]")
+    return FFNNSpatial(robot, net, temporal_kind, mode, pacemaker)
+
+
+__all__ = ["COMPATIBLE_SOURCES", "FFNNSpatial", "build_ffnn_spatial"]
