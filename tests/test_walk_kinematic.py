@@ -1,5 +1,7 @@
 """The controller and the kinematic walker: the chapter's Model 3 without physics."""
 
+import contextlib
+
 import numpy as np
 import pytest
 
@@ -190,3 +192,35 @@ def test_octopod_walks_from_its_toml(tmp_path):
     from cpgait.robots import example_robot_path
     m = walk(robot=str(example_robot_path("octopod")), gait="wave", beta=0.75).metrics
     assert m["ssm_min_mm"] > 0 and m["speed_mps"] > 0
+
+
+# --- the stability loop (PCRG + PI on DF) on the quasi-static walker ----------------------------
+
+@pytest.mark.parametrize("robot,beta", [("quadruped", 0.75), ("quadruped", 0.85), ("hexapod", 0.5), ("hexapod", 0.8)])
+def test_every_pcrg_raises_the_mean_margin(robot, beta):
+    none = walk(robot=robot, beta=beta, duration_s=12.0).metrics["ssm_mean_mm"]
+    for kind in ("bfp", "ac", "cc"):
+        r = walk(robot=robot, beta=beta, duration_s=12.0, pcrg=kind)
+        assert r.metrics["ssm_mean_mm"] > none + 1.0, kind
+        df = r.arrays["df"]
+        assert np.abs(df).max() <= 0.030 + 1e-12  # the PI output limit holds
+
+
+def test_loop_columns_and_cli_flags(tmp_path):
+    from cpgait.io import read_csv
+    out = tmp_path / "loop"
+    assert main(["walk", "--pcrg", "bfp", "--pi-gains", "0.5,3", "--duration", "4", "--quiet", "--out", str(out)]) == 0
+    cols = read_csv(out / "trace.csv")
+    for name in ("pcrg_x", "pcrg_y", "df_x", "df_y"):
+        assert name in cols
+    assert np.abs(cols["df_x"]).max() > 1e-4  # the loop moved DF
+
+
+@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "invalid choice"), (["--pi-gains=-1,2"], ">= 0"),
+                                         (["--pi-gains", "1,nan"], "not finite"), (["--pi-gains", "1"], "X,Y")])
+def test_loop_bad_input(tmp_path, capsys, argv, needle):
+    with pytest.raises(SystemExit) if needle == "invalid choice" else contextlib.nullcontext():
+        rc = main(["walk", *argv, "--duration", "2", "--quiet", "--out", str(tmp_path / "n")])
+        assert rc == 2
+    assert needle in capsys.readouterr().err
+    assert not (tmp_path / "n").exists()

@@ -124,12 +124,15 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
     """
     from .backends.kinematic import KinematicBackend
 
+    from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
+
     robot, controller, df0 = build_controller(cfg)
+    loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0)
     backend = make_backend(cfg, robot) if backend is None else backend
     model = backend if getattr(backend, "senses", True) else KinematicBackend(robot, cfg.dt)
     n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1
     rec = TraceRecorder(n_steps)
-    box = {"state": controller.initial_state(df=df0)}
+    box = {"state": controller.initial_state(df=df0), "integral": loop.initial_integral(df0)}
     box["out"] = controller.output(box["state"])
     extra_metrics: dict = {}
     stop_reason = "completed"
@@ -142,10 +145,20 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
     def record(k: int) -> None:
         out, state = box["out"], box["state"]
         s = model.read()
+        cop = measured_cop_world(s)
         rec.record(k, t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
                    q=out.q[0], feet_body=out.feet_body[0], ref_force=out.ref_force[0],
                    clamped=out.clamped[0], df=state.df[0], feet_world=s.feet_world, contact=s.contact,
-                   body_pose=s.body_pose, com_world=s.com_world)
+                   body_pose=s.body_pose, com_world=s.com_world, cop=cop)
+        if s.forces is not None:
+            rec.record(k, force=s.forces)
+        if s.shoulder_acc_z is not None:
+            rec.record(k, acc_z=s.shoulder_acc_z)
+        if loop.active:  # the PI step on DF for the next control period (Fig. 13)
+            ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
+            df, box["integral"] = loop.step(box["integral"], world_to_body_xy(cop, s.body_pose), ref_b)
+            box["state"] = state.with_df(df)
+            rec.record(k, pcrg=body_to_world_xy(ref_b, s.body_pose))
         if hasattr(backend, "last_pulses_us"):
             rec.record(k, pulses=backend.last_pulses_us)
         if bar is not None and k:
@@ -192,8 +205,13 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
     if rec.n_done == 0:
         raise CpgaitError(f"the walk stopped before its first step ({stop_reason}): {extra_metrics.get('error', '')}")
     arrays = rec.arrays()
-    arrays["ssm_m"] = stability.ssm_series(arrays["com_world"][:, :2], arrays["feet_world"][..., :2],
-                                           arrays["contact"])
+    arrays["ssm_com_m"] = stability.ssm_series(arrays["com_world"][:, :2], arrays["feet_world"][..., :2],
+                                               arrays["contact"])
+    if "force" in arrays:  # as the chapter measured it: from the measured centre of pressure
+        arrays["ssm_m"] = stability.ssm_series(arrays["cop"], arrays["feet_world"][..., :2], arrays["contact"])
+    else:
+        arrays["ssm_m"] = arrays.pop("ssm_com_m")
+        arrays.pop("cop")
     metrics = walk_metrics(arrays, cfg, robot, controller)
     metrics.update(extra_metrics)
     metrics["stop_reason"] = stop_reason

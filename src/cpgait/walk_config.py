@@ -26,6 +26,8 @@ class WalkConfig:
     Spatial: ``shape``, ``stroke_mm``, ``step_height_mm``, ``df_mm`` (x, y), ``turn_rate``.
     Run: ``robot`` (name or TOML path), ``duration_s``, ``control_hz``, ``backend``, ``seed``,
     ``force_slope`` (reference-force ramps, companded phase units).
+    Stability loop (section 5.1): ``pcrg`` (bfp | ac | cc | none), ``pi_kp`` [1], ``pi_ki`` [1/s],
+    ``df_limit_mm`` (the PI output limit around the initial DF on each axis).
     """
 
     robot: str = "quadruped"
@@ -51,6 +53,10 @@ class WalkConfig:
     backend: str = "kinematic"
     seed: int = 0
     force_slope: float = 0.1
+    pcrg: str = "none"
+    pi_kp: float = 0.5
+    pi_ki: float = 4.0
+    df_limit_mm: float = 30.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -72,6 +78,10 @@ class WalkConfig:
         check_choice("backend", self.backend, BACKENDS)
         check_choice("temporal source", self.temporal, TEMPORAL)
         check_choice("topology", self.topology, ("all", "ladder"))
+        check_choice("pcrg", self.pcrg, ("bfp", "ac", "cc", "none"))
+        check_range("pi_kp", self.pi_kp, lo=0.0)
+        check_range("pi_ki", self.pi_ki, lo=0.0)
+        check_positive("df_limit_mm", self.df_limit_mm)
         if self.duration_s * self.control_hz < 2:
             raise CpgaitError(f"duration_s = {self.duration_s:g} at control_hz = {self.control_hz:g} gives fewer than 2 steps")
         if (self.switch_to is None) != (self.switch_at_s is None):

@@ -43,6 +43,13 @@ def add_arguments(p) -> None:
     g.add_argument("--step-height-mm", type=float, default=d.step_height_mm, help=f"default {d.step_height_mm:g}")
     g.add_argument("--df-mm", default="0,0", metavar="X,Y", help="displacement factor [mm], default 0,0")
     g.add_argument("--turn-rate", type=float, default=0.0, help="turning in [-1, 1], + = left; default 0")
+    g = p.add_argument_group("stability loop (section 5.1)")
+    g.add_argument("--pcrg", default=d.pcrg, choices=("bfp", "ac", "cc", "none"),
+                   help="pressure-centre reference: balanced forces point, area or contour centroid; default none")
+    g.add_argument("--pi-gains", default=f"{d.pi_kp:g},{d.pi_ki:g}", metavar="KP,KI",
+                   help=f"PI gains on the displacement factor, default {d.pi_kp:g},{d.pi_ki:g}")
+    g.add_argument("--df-limit-mm", type=float, default=d.df_limit_mm,
+                   help=f"PI output limit around --df-mm on each axis, default {d.df_limit_mm:g}")
     g = p.add_argument_group("real robot (--backend ssc32)")
     g.add_argument("--port", default=None, help="serial port of the SSC-32, e.g. /dev/ttyUSB0")
     g.add_argument("--calibration", default=None, metavar="FILE.toml",
@@ -80,7 +87,14 @@ def config_from_args(args) -> WalkConfig:
         raise CpgaitError(f"--step-height-mm = {args.step_height_mm:g} must be > 0")
     if args.stroke_mm <= 0:
         raise CpgaitError(f"--stroke-mm = {args.stroke_mm:g} must be > 0")
+    kp, ki = parse_float_pair("--pi-gains", args.pi_gains)
+    if kp < 0 or ki < 0:
+        raise CpgaitError(f"--pi-gains = {args.pi_gains!r}: gains must be >= 0")
+    check_finite("--df-limit-mm", args.df_limit_mm)
+    if args.df_limit_mm <= 0:
+        raise CpgaitError(f"--df-limit-mm = {args.df_limit_mm:g} must be > 0")
     return WalkConfig(
+        pcrg=args.pcrg, pi_kp=kp, pi_ki=ki, df_limit_mm=args.df_limit_mm,
         robot=args.robot, gait=args.gait, beta=args.beta, frequency_hz=args.frequency, temporal=args.temporal,
         topology=args.topology, ctrnn_file=args.ctrnn, switch_to=args.switch_to, switch_at_s=args.switch_at,
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,

@@ -1,0 +1,97 @@
+"""The force-feedback stability loop of Model 3 (section 5.1, Fig. 11 and 13).
+
+    PCRG (BFP | AC | CC) reference from the planned feet and their reference forces
+    measured COP (Eq. 5.1 with the measured foot forces and foot positions)
+    error e = COP - reference, in the body frame           [m]
+    PI with anti-windup and output limits, one per axis    -> displacement factor DF [m]
+
+Why DF = +PI(COP - reference): DF shifts every foot target by DF in the body frame. With the feet
+held by the ground the body, and with it the centre of mass and the COP, moves by -DF relative
+to the feet, while the reference (a weighted point of the feet) moves with them by +DF in the
+body frame. So e = COP - ref falls by DF: the loop converges with e -> 0, i.e. the COP at the
+PCRG reference, well inside the support polygon.
+
+Backends without force sensors (the kinematic walker) are quasi-static: their COP is the centre
+of mass projection.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import CpgaitError, check_choice, check_range
+from .pi_control import PIParams, pi_step
+from .stability import PCRG_KINDS, centre_of_pressure, pcrg_reference
+
+#: Default PI gains and DF limit, tuned on both robots (see the README's Table 2 section).
+DEFAULT_KP = 0.5
+DEFAULT_KI = 4.0
+DEFAULT_DF_LIMIT_M = 0.03
+
+
+@dataclass(frozen=True)
+class StabilityLoop:
+    """PCRG + PI on the displacement factor.
+
+    Attributes:
+        kind: ``bfp``, ``ac``, ``cc`` or ``none`` (no control: DF stays at its initial value).
+        pi: the PI parameters (gains, limits [m], control period).
+    """
+
+    kind: str
+    pi: PIParams
+
+    def __post_init__(self):
+        check_choice("pcrg", self.kind, PCRG_KINDS)
+
+    @classmethod
+    def build(cls, kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0)) -> "StabilityLoop":
+        """Loop whose DF stays within ``df0 +- df_limit_m`` on each axis."""
+        for name, v in (("--pi-gains KP", kp), ("--pi-gains KI", ki)):
+            check_range(name, v, lo=0.0)
+        check_range("df limit", df_limit_m, lo=0.0, lo_open=True)
+        df0 = np.asarray(df0, dtype=float)
+        return cls(kind, PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt))
+
+    @property
+    def active(self) -> bool:
+        return self.kind != "none"
+
+    def reference(self, feet_body: np.ndarray, ref_force: np.ndarray) -> np.ndarray:
+        """PCRG reference ``(2,)`` [m, body frame] from planned feet ``(N, 3)`` and reference forces ``(N,)``."""
+        if not self.active:
+            raise CpgaitError("pcrg 'none' has no reference")
+        return pcrg_reference(self.kind, feet_body[:, :2], ref_force)
+
+    def initial_integral(self, df0) -> np.ndarray:
+        """The integral that makes the PI output start at ``df0`` (bumpless start)."""
+        ki = np.asarray(self.pi.ki, dtype=float)
+        return np.where(ki > 0, np.asarray(df0, dtype=float) / np.where(ki > 0, ki, 1.0), 0.0)
+
+    def step(self, integral: np.ndarray, cop_body: np.ndarray, ref_body: np.ndarray):
+        """One PI step: returns ``(df (2,) [m], new integral)`` for error = COP - reference."""
+        return pi_step(self.pi, integral, np.asarray(cop_body) - np.asarray(ref_body))
+
+
+def measured_cop_world(sensing) -> np.ndarray:
+    """Measured centre of pressure ``(2,)`` [m, world]: Eq. 5.1 with measured forces and foot
+    positions; the COM projection where the backend has no force sensing or no foot is loaded."""
+    forces = getattr(sensing, "forces", None)
+    if forces is None or not np.any(np.asarray(forces) > 0):
+        return np.asarray(sensing.com_world[:2], dtype=float)
+    return centre_of_pressure(sensing.feet_world[:, :2], np.maximum(forces, 0.0))
+
+
+def world_to_body_xy(p_world: np.ndarray, body_pose: np.ndarray) -> np.ndarray:
+    """A ground-plane point ``(2,)`` from the world frame into the body frame (yaw and x, y of the pose)."""
+    c, s = np.cos(body_pose[5]), np.sin(body_pose[5])
+    d = np.asarray(p_world[:2]) - body_pose[:2]
+    return np.array([c * d[0] + s * d[1], -s * d[0] + c * d[1]])
+
+
+def body_to_world_xy(p_body: np.ndarray, body_pose: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`world_to_body_xy`."""
+    c, s = np.cos(body_pose[5]), np.sin(body_pose[5])
+    return np.array([c * p_body[0] - s * p_body[1], s * p_body[0] + c * p_body[1]]) + body_pose[:2]
