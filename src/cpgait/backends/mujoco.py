@@ -134,6 +134,7 @@ class MujocoBackend:
         self._index()
         self.energy_j = 0.0
         self._t0 = 0.0
+        self._k = 0
         self._closed = False
         self._video = None
         self._video_path = video
@@ -203,6 +204,7 @@ class MujocoBackend:
         if n_settle:
             mujoco.mj_step(m, d, nstep=n_settle)
         self._t0 = float(d.time)
+        self._k = 0
         self._warn0 = self._warnings()
         self._check("settling")
         if self._video_path is not None and self._video is None:
@@ -228,6 +230,7 @@ class MujocoBackend:
             raise CpgaitError("q_ref holds NaN or inf")
         d.ctrl[:] = q
         mujoco.mj_step(m, d, nstep=self.n_substeps)
+        self._k += 1
         power = d.actuator_force * d.qvel[self._vj]
         self.energy_j += float(power[power > 0].sum()) * self.dt
         self._check("run")
@@ -236,7 +239,7 @@ class MujocoBackend:
 
     def _check(self, phase: str) -> None:
         d = self.data
-        t = float(d.time - self._t0)
+        t = self._k * self.dt if phase == "run" else 0.0   # MuJoCo resets d.time when it diverges
         new = self._warnings() - (self._warn0 if phase == "run" else 0)
         if new.any():
             which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
@@ -279,13 +282,13 @@ class MujocoBackend:
         pose = np.empty(6)
         pose[:3] = d.xpos[self._body]
         pose[3:] = quat_to_rpy(quat)
-        return Sensing(t=float(d.time - self._t0), q=d.qpos[self._qj].reshape(n, 3).copy(),
+        return Sensing(t=self._k * self.dt, q=d.qpos[self._qj].reshape(n, 3).copy(),
                        feet_world=d.site_xpos[self._foot_sites].copy(), contact=forces > self.contact_threshold_n,
                        body_pose=pose, com_world=d.subtree_com[self._body].copy(), forces=forces,
                        shoulder_acc_z=acc_z)
 
     def _capture(self):
-        if self.data.time - self._t0 + 1e-9 < self._video._next_t:
+        if self._k * self.dt + 1e-9 < self._video._next_t:
             return
         s = self.read()
         from ..stability import centre_of_pressure

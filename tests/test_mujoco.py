@@ -1,0 +1,275 @@
+"""MuJoCo backend, MJCF generator, terrains and payloads (issue 4).
+
+Tests that step MuJoCo carry ``@pytest.mark.physics``; the terrain / payload parsing tests are plain.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from cpgait import kinematics
+from cpgait.errors import CpgaitError
+from cpgait.legs import JOINTS
+from cpgait.robots import get_robot
+from cpgait.terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
+
+ROBOTS = ("quadruped", "hexapod", "octopod")
+
+
+# ---- terrain and payload specs (numpy only) ----------------------------------------------------
+
+def test_payload_parsing():
+    p = parse_payload("0.3@40,-20")
+    assert (p.mass_kg, p.x_m, p.y_m) == pytest.approx((0.3, 0.04, -0.02))
+    assert parse_payload(" 1.5 ").x_m == 0.0
+    for bad in ("", "abc", "0.3@40", "0.3@40,20,1", "0.3@a,b", "-1@0,0", "0@0,0", "nan@0,0", "0.3@inf,0"):
+        with pytest.raises(CpgaitError, match="payload"):
+            parse_payload(bad)
+
+
+def test_terrain_choices_and_options():
+    with pytest.raises(CpgaitError, match="unknown terrain 'ice'"):
+        make_terrain("ice")
+    with pytest.raises(CpgaitError, match="--slope-rad"):
+        make_terrain("flat", slope_rad=0.1)
+    with pytest.raises(CpgaitError, match="--roughness-mm"):
+        make_terrain("slope", roughness_mm=5)
+    with pytest.raises(CpgaitError, match="slope_rad"):
+        make_terrain("slope", slope_rad=2.0)
+    with pytest.raises(CpgaitError, match="terrain_seed"):
+        make_terrain("uneven", terrain_seed=-1)
+
+
+def test_uneven_heights_by_seed():
+    a = make_terrain("uneven", roughness_mm=12, terrain_seed=4)
+    h = a.heights()
+    assert np.array_equal(h, make_terrain("uneven", roughness_mm=12, terrain_seed=4).heights())
+    assert not np.array_equal(h, make_terrain("uneven", roughness_mm=12, terrain_seed=5).heights())
+    assert h.min() >= 0.0 and h.max() <= 0.012 and h.max() > 0.009
+    c = a.grid_coords()
+    xx, yy = np.meshgrid(c, c)
+    assert np.all(h[np.hypot(xx, yy) <= a.start_flat_m] == 0.0)
+    # grid points: height_at reproduces the samples (row = y, column = x)
+    i, j = 7, 40
+    assert a.height_at(np.array([c[j], c[i]])) == pytest.approx(h[i, j])
+
+
+def test_slope_height():
+    t = TerrainSpec("slope", slope_rad=0.1)
+    assert t.height_at(np.array([[1.0, 3.0], [-2.0, 0.0]])) == pytest.approx([math.tan(0.1), -2 * math.tan(0.1)])
+
+
+# ---- physics ------------------------------------------------------------------------------------
+
+
+
+def _backend(robot="quadruped", dt=0.01, **kw):
+    from cpgait.backends.mujoco import MujocoBackend
+    return MujocoBackend(get_robot(robot), dt, **kw)
+
+
+def _load(xml):
+    import cpgait.backends.mujoco  # noqa: F401  (GL selection before mujoco loads)
+    import mujoco as mj
+    m = mj.MjModel.from_xml_string(xml)
+    return mj, m, mj.MjData(m)
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("robot", ROBOTS)
+@pytest.mark.parametrize("terrain", ["flat", "uneven", "slope"])
+def test_model_loads_and_steps_without_warnings(robot, terrain):
+    from cpgait.robots.mjcf import build_mjcf
+    spec = get_robot(robot)
+    xml = build_mjcf(spec, terrain=make_terrain(terrain), payload=PayloadSpec(0.2, 0.03, -0.02))
+    assert '<compiler angle="radian" autolimits="true"' in xml
+    mj, m, d = _load(xml)
+    assert m.nu == 3 * spec.n_legs and m.nkey == 1
+    names = {mj.mj_id2name(m, mj.mjtObj.mjOBJ_ACTUATOR, i) for i in range(m.nu)}
+    assert names == {f"{leg}_{j}" for leg in spec.leg_names for j in JOINTS}
+    mj.mj_resetDataKeyframe(m, d, 0)
+    rng = np.random.default_rng(1)
+    lo, hi = m.actuator_ctrlrange[:, 0], m.actuator_ctrlrange[:, 1]
+    for _ in range(50):   # 1 s: a new random command every 20 ms
+        d.ctrl[:] = rng.uniform(lo, hi)
+        mj.mj_step(m, d, nstep=int(round(0.02 / m.opt.timestep)))
+    assert d.time == pytest.approx(1.0)
+    assert np.isfinite(d.qpos).all()
+    assert [w.number for w in d.warning] == [0] * len(d.warning)
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("robot", ROBOTS)
+def test_fk_matches_mujoco_foot_sites(robot):
+    from cpgait.robots.mjcf import build_mjcf
+    spec = get_robot(robot)
+    mj, m, d = _load(build_mjcf(spec))
+    rng = np.random.default_rng(7)
+    lo, hi = np.array(spec.leg.lower_rad), np.array(spec.leg.upper_rad)
+    sites = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_SITE, f"{leg}_foot") for leg in spec.leg_names]
+    body = mj.mj_name2id(m, mj.mjtObj.mjOBJ_BODY, "body")
+    worst = 0.0
+    for _ in range(100):
+        q = rng.uniform(lo, hi, size=(spec.n_legs, 3))
+        d.qpos[:7] = [0.3, -0.2, 0.5, 1, 0, 0, 0]   # any body placement: compare in the body frame
+        d.qpos[7:] = q.ravel()
+        mj.mj_kinematics(m, d)
+        rot = d.xmat[body].reshape(3, 3)
+        sites_body = (d.site_xpos[sites] - d.xpos[body]) @ rot
+        worst = max(worst, float(np.abs(sites_body - kinematics.foot_body_from_q(spec, q)).max()))
+    assert worst < 1e-6
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("robot,payload", [("quadruped", None), ("hexapod", None),
+                                           ("quadruped", PayloadSpec(0.4, 0.06, 0.04))])
+def test_standing_cop_matches_com(robot, payload):
+    from cpgait.stability import centre_of_pressure
+    be = _backend(robot, payload=payload, settle_s=1.0)
+    spec = be.robot
+    be.start(spec.neutral_q())
+    for _ in range(50):
+        be.apply(spec.neutral_q())
+    s = be.read()
+    assert s.contact.all()
+    cop = centre_of_pressure(s.feet_world[:, :2], s.forces)
+    assert np.linalg.norm(cop - s.com_world[:2]) < 0.005
+    assert s.forces.sum() == pytest.approx(be.mass_kg * 9.81, rel=0.02)
+    assert np.abs(s.shoulder_acc_z).max() < 0.05       # at rest: gravity removed
+    if payload is not None:   # the payload moves the COM towards it
+        assert s.com_world[0] > 0.005 and s.com_world[1] > 0.003
+
+
+@pytest.mark.physics
+def test_touch_sensor_equals_contact_normal_forces():
+    import mujoco as mj
+    be = _backend("hexapod")
+    from cpgait.walk import build_controller
+    from cpgait.walk_config import WalkConfig
+    _, ctl, df0 = build_controller(WalkConfig(robot="hexapod", beta=0.5))
+    st = ctl.initial_state(df=df0)
+    be.start(ctl.output(st).q[0])
+    m, d = be.model, be.data
+    f6 = np.zeros(6)
+    for _ in range(120):
+        st, out = ctl.step(st)
+        be.apply(out.q[0])
+        per_foot = np.zeros(be.robot.n_legs)
+        for c in range(d.ncon):
+            g = d.contact[c].geom
+            hit = np.flatnonzero(np.isin(be._foot_geoms, g))
+            if hit.size:
+                mj.mj_contactForce(m, d, c, f6)
+                per_foot[hit[0]] += f6[0]
+        np.testing.assert_allclose(be.read().forces, per_foot, atol=1e-6)
+
+
+def _walk(robot, beta, duration, **extra):
+    from cpgait.backends.mujoco import MujocoBackend
+    from cpgait.walk import run_walk
+    from cpgait.walk_config import WalkConfig
+    cfg = WalkConfig(robot=robot, beta=beta, duration_s=duration, extra=extra)
+    return cfg, run_walk(cfg, backend=MujocoBackend.from_config(cfg, get_robot(robot)))
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("robot,beta", [("quadruped", 0.75), ("hexapod", 0.5)])
+def test_walks_forward_without_falling(robot, beta):
+    from cpgait.walk import run_walk
+    cfg, res = _walk(robot, beta, 20.0)
+    kin = run_walk(cfg.replace(backend="kinematic"))
+    pose = res.arrays["body_pose"]
+    assert res.metrics["stop_reason"] == "completed" and len(pose) == len(kin.arrays["t"])
+    spec = get_robot(robot)
+    assert pose[:, 2].min() > 0.8 * spec.stance_height_m
+    assert np.abs(pose[:, 3:5]).max() < 0.2
+    assert res.metrics["speed_mps"] >= 0.5 * kin.metrics["speed_mps"] > 0
+
+
+@pytest.mark.physics
+def test_same_seed_same_trace_on_uneven_ground():
+    a = _walk("quadruped", 0.75, 3.0, terrain="uneven", roughness_mm=15)[1].arrays
+    b = _walk("quadruped", 0.75, 3.0, terrain="uneven", roughness_mm=15)[1].arrays
+    c = _walk("quadruped", 0.75, 3.0, terrain="uneven", roughness_mm=15, terrain_seed=9)[1].arrays
+    assert set(a) == set(b)
+    for k in a:
+        np.testing.assert_array_equal(a[k], b[k], err_msg=k)
+    assert not np.array_equal(a["body_pose"], c["body_pose"])
+
+
+@pytest.mark.physics
+def test_control_period_must_be_a_multiple_of_the_timestep():
+    from cpgait.robots.mjcf import PhysicsOptions
+    with pytest.raises(CpgaitError, match="integer multiple"):
+        _backend(dt=1 / 30)
+    be = _backend(dt=1 / 125, options=PhysicsOptions(timestep_s=0.001))
+    assert be.n_substeps == 8
+
+
+@pytest.mark.physics
+def test_overload_ends_in_a_fall_not_a_hang():
+    from cpgait.backends.events import BackendStop
+    from cpgait.walk import build_controller
+    from cpgait.walk_config import WalkConfig
+    _, ctl, df0 = build_controller(WalkConfig())
+    st = ctl.initial_state(df=df0)
+    be = _backend(payload=PayloadSpec(3.0, 0.1, 0.08))
+    with pytest.raises(BackendStop) as info:
+        be.start(ctl.output(st).q[0])
+        for _ in range(2000):
+            st, out = ctl.step(st)
+            be.apply(out.q[0])
+    assert info.value.reason == "fell" and 0.0 <= info.value.t_s < 20.0
+    assert set(info.value.as_dict()) == {"reason", "t_s", "detail"}
+
+
+@pytest.mark.physics
+def test_divergence_is_detected():
+    from cpgait.backends.events import BackendStop
+    be = _backend()
+    q = be.robot.neutral_q()
+    be.start(q)
+    be.apply(q)
+    be.data.qvel[8] = np.nan
+    with pytest.raises(BackendStop) as info:
+        be.apply(q)
+    assert info.value.reason == "diverged" and "MuJoCo warning" in info.value.detail
+    assert info.value.t_s == pytest.approx(0.02)
+
+
+@pytest.mark.physics
+def test_bad_q_ref_shape():
+    be = _backend()
+    with pytest.raises(CpgaitError, match=r"expected \(4, 3\)"):
+        be.start(np.zeros((3, 3)))
+
+
+@pytest.mark.physics
+def test_video_renders_30_fps(tmp_path):
+    be = _backend(video=str(tmp_path / "walk.mp4"), video_size=(320, 240))
+    q = be.robot.neutral_q()
+    try:
+        be.start(q)
+    except CpgaitError as exc:   # no OpenGL on this machine: the message says what to install
+        pytest.skip(str(exc))
+    for _ in range(100):   # 1 s
+        be.apply(q)
+    be.close()
+    import imageio.v2 as imageio
+    frames = imageio.mimread(str(tmp_path / "walk.mp4"))
+    assert len(frames) == 31 and frames[0].shape == (240, 320, 3)
+    assert np.ptp(np.asarray(frames[-1], dtype=float)) > 50   # a picture, not a blank frame
+
+
+def test_model_command(tmp_path, capsys):
+    from cpgait.cli import main
+    out = tmp_path / "hex.xml"
+    assert main(["model", "--robot", "hexapod", "--terrain", "slope", "--slope-rad", "0.05", "--out", str(out)]) == 0
+    text = out.read_text()
+    assert 'name="home"' in text and 'name="RM_femur"' in text and 'name="LH_touch"' in text
+    assert main(["model", "--robot", "hexapod", "--out", str(out)]) == 2          # exists, no --force
+    assert main(["model", "--payload", "1@x,y", "--out", str(tmp_path / "q.xml")]) == 2
+    assert "KG@X_MM,Y_MM" in capsys.readouterr().err
