@@ -71,11 +71,17 @@ def build_controller(cfg: WalkConfig, batch: int = 1):
                          normalised=cfg.normalise, ctrnn=load_ctrnn(cfg.ctrnn_file, cfg.frequency_hz))
     if schedule.changes and not source.coupled:
         raise CpgaitError(f"a gait change needs coupled oscillators (temporal acpo); {cfg.temporal!r} is free-running")
-    path = FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3)
-    spatial = ParametricSpatial(robot, path, cfg.turn_rate)
     df0 = np.array(cfg.df_mm) * 1e-3
-    for b in {beta, *(c.beta for c in schedule.changes if c.beta is not None)}:
-        spatial.check_reachable(b, df0)
+    if cfg.spatial == "ffnn":  # Models 1 and 2: the trained network (cpgait.spatial.neural)
+        from .spatial.neural import build_ffnn_spatial
+        spatial = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode,
+                                     pacemaker=getattr(source, "pacemaker", None))
+        spatial.check_reachable(beta, df0)
+    else:
+        path = FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3)
+        spatial = ParametricSpatial(robot, path, cfg.turn_rate)
+        for b in {beta, *(c.beta for c in schedule.changes if c.beta is not None)}:
+            spatial.check_reachable(b, df0)
     controller = Controller(robot, source, spatial, schedule, beta, cfg.dt, cfg.force_slope, batch)
     return robot, controller, df0
 
