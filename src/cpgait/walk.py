@@ -74,8 +74,7 @@ def build_controller(cfg: WalkConfig, batch: int = 1):
     df0 = np.array(cfg.df_mm) * 1e-3
     if cfg.spatial == "ffnn":  # Models 1 and 2: the trained network (cpgait.spatial.neural)
         from .spatial.neural import build_ffnn_spatial
-        spatial = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode,
-                                     pacemaker=getattr(source, "pacemaker", None))
+        spatial = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode)
         spatial.check_reachable(beta, df0)
     else:
         path = FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3)

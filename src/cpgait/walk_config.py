@@ -13,6 +13,7 @@ from .errors import CpgaitError, check_choice, check_finite, check_positive, che
 
 BACKENDS = ("kinematic", "mujoco", "ssc32")
 TEMPORAL = ("acpo", "uv", "ramp", "ctrnn")
+SPATIAL = ("parametric", "ffnn")
 TERRAINS = ("flat", "uneven", "slope")
 
 
@@ -57,6 +58,9 @@ class WalkConfig:
     pi_kp: float = 0.5
     pi_ki: float = 4.0
     df_limit_mm: float = 30.0
+    spatial: str = "parametric"
+    weights_file: str | None = None
+    mode: float | None = None
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self):
@@ -82,6 +86,13 @@ class WalkConfig:
         check_range("pi_kp", self.pi_kp, lo=0.0)
         check_range("pi_ki", self.pi_ki, lo=0.0)
         check_positive("df_limit_mm", self.df_limit_mm)
+        check_choice("spatial", self.spatial, SPATIAL)
+        if (self.spatial == "ffnn") != (self.weights_file is not None):
+            raise CpgaitError("spatial = 'ffnn' and weights_file (--spatial ffnn, --weights FILE.npz) go together")
+        if self.mode is not None:
+            if self.spatial != "ffnn":
+                raise CpgaitError("mode (--mode) is the FFNN's shape input; it needs --spatial ffnn")
+            check_finite("mode", self.mode)
         if self.duration_s * self.control_hz < 2:
             raise CpgaitError(f"duration_s = {self.duration_s:g} at control_hz = {self.control_hz:g} gives fewer than 2 steps")
         if (self.switch_to is None) != (self.switch_at_s is None):

@@ -43,6 +43,11 @@ def add_arguments(p) -> None:
     g.add_argument("--step-height-mm", type=float, default=d.step_height_mm, help=f"default {d.step_height_mm:g}")
     g.add_argument("--df-mm", default="0,0", metavar="X,Y", help="displacement factor [mm], default 0,0")
     g.add_argument("--turn-rate", type=float, default=0.0, help="turning in [-1, 1], + = left; default 0")
+    g.add_argument("--spatial", default="parametric", choices=("parametric", "ffnn"),
+                   help="parametric foot path (Model 3, default) or a trained FFNN (Models 1 and 2, needs --weights)")
+    g.add_argument("--weights", default=None, metavar="FILE.npz", help="FFNN weights (cpgait train) for --spatial ffnn")
+    g.add_argument("--mode", type=float, default=None,
+                   help="the FFNN's shape input (Model 1 networks trained with --mode-shapes); outside the trained range is refused")
     g = p.add_argument_group("stability loop (section 5.1)")
     g.add_argument("--pcrg", default=d.pcrg, choices=("bfp", "ac", "cc", "none"),
                    help="pressure-centre reference: balanced forces point, area or contour centroid; default none")
@@ -100,7 +105,7 @@ def config_from_args(args) -> WalkConfig:
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
         step_height_mm=args.step_height_mm, df_mm=parse_float_pair("--df-mm", args.df_mm),
         turn_rate=args.turn_rate, duration_s=args.duration, control_hz=args.control_hz, backend=args.backend,
-        seed=args.seed, extra=hardware)
+        seed=args.seed, spatial=args.spatial, weights_file=args.weights, mode=args.mode, extra=hardware)
 
 
 def write_walk_outputs(out, result) -> None:
