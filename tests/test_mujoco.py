@@ -227,8 +227,9 @@ def test_overload_ends_in_a_fall_not_a_hang():
 
 
 @pytest.mark.physics
-def test_divergence_is_detected():
+def test_divergence_is_detected(tmp_path, monkeypatch):
     from cpgait.backends.events import BackendStop
+    monkeypatch.chdir(tmp_path)   # MuJoCo logs its warnings to MUJOCO_LOG.TXT in the working folder
     be = _backend()
     q = be.robot.neutral_q()
     be.start(q)

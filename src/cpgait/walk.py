@@ -103,6 +103,9 @@ def make_backend(cfg: WalkConfig, robot):
             kw = {"clock": clock.now, "sleep": clock.sleep}
         return open_ssc32(cal, x.get("port"), baud=int(x.get("baud", 115200)), control_hz=cfg.control_hz,
                           dry_run=x.get("dry_run"), n_legs=robot.n_legs, safe_mode=x.get("safe_mode"), **kw)
+    if cfg.backend == "mujoco":  # terrain, payload, timestep, video: cfg.extra (backends.mujoco.EXTRA_KEYS)
+        from .backends.mujoco import MujocoBackend
+        return MujocoBackend.from_config(cfg, robot)
     raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait")
 
 
@@ -127,6 +130,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
     real-time backend (``realtime = True``) is driven by :func:`cpgait.realtime.run_realtime` on the
     monotonic clock; the others step as fast as they can.
     """
+    from .backends.events import BackendStop
     from .backends.kinematic import KinematicBackend
 
     from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
@@ -201,6 +205,9 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
                 record(k)
     except KeyboardInterrupt:
         stop_reason = "interrupted"
+    except BackendStop as exc:  # the physics robot fell or the simulation diverged: keep the trace so far
+        stop_reason = exc.reason
+        extra_metrics["stop"] = exc.as_dict()
     finally:
         if bar is not None:
             bar.close()
@@ -234,6 +241,10 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
     speed = float((x[settled][-1] - x[settled][0]) / dur) if dur > 0 else float("nan")
     ssm = a["ssm_m"][settled]
     path_len = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    com_based = {}
+    if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
+        ssm_com = a["ssm_com_m"][settled]
+        com_based = {"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3)}
     return {
         "robot": robot.name,
         "gait": cfg.gait,
@@ -246,6 +257,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "ssm_mean_mm": float(np.mean(ssm) * 1e3),
         "ssm_min_mm": float(np.min(ssm) * 1e3),
         "ssm_negative_fraction": float(np.mean(ssm < 0)),
+        **com_based,
         "speed_mps": speed,
         "expected_speed_mps": cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(controller.beta0),
         "distance_m": float(np.linalg.norm(xy[-1] - xy[0])),

@@ -135,6 +135,8 @@ class MujocoBackend:
         self.energy_j = 0.0
         self._t0 = 0.0
         self._k = 0
+        self._stop = None
+        self._pending = None
         self._closed = False
         self._video = None
         self._video_path = video
@@ -206,7 +208,15 @@ class MujocoBackend:
         self._t0 = float(d.time)
         self._k = 0
         self._warn0 = self._warnings()
-        self._check("settling")
+        self._stop = None
+        self._acc_sq = np.zeros(self.robot.n_legs)
+        self._start_xy = d.xpos[self._body, :2].copy()
+        try:
+            self._check("settling")
+        except BackendStop as exc:   # reported by the first apply(), so the trace keeps the start row
+            self._pending = exc
+        else:
+            self._pending = None
         if self._video_path is not None and self._video is None:
             from ..video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size)
@@ -225,6 +235,11 @@ class MujocoBackend:
         Raises :class:`BackendStop` when the robot fell or the simulation diverged (module docstring).
         """
         m, d = self.model, self.data
+        if self._pending is not None:
+            self._stop, self._pending = self._pending, None
+            raise self._stop
+        if self._stop is not None:
+            raise self._stop
         q = np.asarray(q_ref, dtype=float).reshape(self._nu)
         if not np.isfinite(q).all():
             raise CpgaitError("q_ref holds NaN or inf")
@@ -233,7 +248,13 @@ class MujocoBackend:
         self._k += 1
         power = d.actuator_force * d.qvel[self._vj]
         self.energy_j += float(power[power > 0].sum()) * self.dt
-        self._check("run")
+        acc_z = d.sensordata[self._acc_adr] @ d.xmat[self._body].reshape(3, 3)[2] - GRAVITY
+        self._acc_sq += acc_z * acc_z
+        try:
+            self._check("run")
+        except BackendStop as exc:
+            self._stop = exc
+            raise
         if self._video is not None:
             self._capture()
 
@@ -296,6 +317,34 @@ class MujocoBackend:
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
         ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
         self._video.maybe_capture(self.data, s.t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2])
+
+    def metrics(self) -> dict:
+        """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),
+        ``energy_j``, ``mass_kg``, ``cost_of_transport`` (energy / (m g distance), NaN if the body did
+        not move), ``acc_rms_<leg>`` [m/s^2] (RMS of ``shoulder_acc_z`` over the control steps), the
+        physics set-up (``physics_timestep_s``, ``physics_substeps``, ``terrain``, ``payload``) and the
+        video's ``video_frames`` / ``video_render_fps`` when one was rendered."""
+        stop = self._stop if self._stop is not None else getattr(self, "_pending", None)
+        out = {"fell": bool(stop is not None and stop.reason == "fell"),
+               "stop": stop.as_dict() if stop is not None else None,
+               "energy_j": self.energy_j, "mass_kg": self.mass_kg}
+        if stop is None or stop.reason != "diverged":
+            dist = float(np.linalg.norm(self.data.xpos[self._body, :2] - getattr(self, "_start_xy", 0.0)))
+        else:
+            dist = float("nan")
+        out["cost_of_transport"] = self.energy_j / (self.mass_kg * GRAVITY * dist) if dist > 1e-3 else float("nan")
+        k = max(self._k, 1)
+        acc = np.sqrt(getattr(self, "_acc_sq", np.zeros(self.robot.n_legs)) / k)
+        out.update({f"acc_rms_{leg}": float(v) for leg, v in zip(self.robot.leg_names, acc)})
+        out.update({"physics_timestep_s": self.options.timestep_s, "physics_substeps": self.n_substeps,
+                    "terrain": self.terrain.describe(),
+                    "payload": None if self.payload is None else
+                    {"mass_kg": self.payload.mass_kg, "x_mm": 1e3 * self.payload.x_m, "y_mm": 1e3 * self.payload.y_m}})
+        if self._video is not None:
+            v = self._video
+            out.update({"video": str(v.path), "video_frames": v.frames,
+                        "video_render_fps": v.frames / v.render_s if v.render_s > 0 else float("nan")})
+        return out
 
     def close(self) -> None:
         """Finish the video (if any). Idempotent."""
