@@ -1,0 +1,100 @@
+"""``cpgait sweep GRID.toml --out DIR``: run a grid of walks in parallel into a resumable results store.
+
+    cpgait sweep examples/sweep_small.toml --out results/small            # local pool, all CPUs
+    cpgait sweep grid.toml --out results/big --backend ray --address auto  # a running Ray cluster
+
+The grid file has a ``[base]`` table of fixed walk parameters and a ``[grid]`` table of lists
+(:mod:`cpgait.experiments.sweep`). Every finished trial is committed to ``DIR/results.sqlite`` at
+once; running the same command again after an interruption (Ctrl-C, a kill, a reboot) runs only the
+trials that are missing. A store made by a different grid is refused. ``cpgait results DIR`` prints
+the table.
+"""
+
+from __future__ import annotations
+
+import shutil
+import sys
+import time
+from pathlib import Path
+
+from ..errors import CpgaitError
+
+NAME = "sweep"
+HELP = "run a grid of walks in parallel (local processes or Ray) into a resumable results store"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("grid", metavar="GRID.toml", help="sweep file: [base] fixed walk parameters, [grid] lists to combine")
+    p.add_argument("--out", required=True, metavar="DIR", help="results folder (re-run the same command to resume)")
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="parallel trials, default the number of CPUs (on Ray: the cluster's)")
+    p.add_argument("--backend", default="local", choices=("local", "ray"),
+                   help="local process pool (default) or Ray tasks (pip install 'cpgait[ray]')")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="Ray cluster address (e.g. auto or ray://host:10001); default: start a local Ray instance")
+    p.add_argument("--force", action="store_true", help="discard whatever is in --out and start over")
+    p.add_argument("--dry-run", action="store_true", help="list the trials and exit without running anything")
+    p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+
+def run(args) -> int:
+    from ..experiments.executors import make_executor
+    from ..experiments.store import STORE_FILE, Store
+    from ..experiments.sweep import expand_grid, load_sweep_file, run_sweep
+
+    base, grid = load_sweep_file(args.grid)
+    trials = expand_grid(base, grid)                       # every trial validated before anything runs
+    make_executor(args.backend, args.workers, args.address)
+    if args.dry_run:
+        for t in trials:
+            print(f"{t.id}  " + " ".join(f"{k}={v}" for k, v in t.varied.items()))
+        print(f"{len(trials)} trials")
+        return 0
+    out = Path(args.out)
+    if out.exists() and args.force:
+        if not out.is_dir():
+            raise CpgaitError(f"--out {str(out)!r} exists and is not a folder")
+        shutil.rmtree(out)
+    done_before = 0
+    if (out / STORE_FILE).exists():
+        with Store.read(out) as s:
+            done_before = len(s)
+    definition = {"base": base, "grid": grid}
+    t0 = time.perf_counter()
+    try:
+        try:
+            store = run_sweep(trials, out, workers=args.workers, backend=args.backend, address=args.address,
+                              progress=not args.quiet, definition=definition)
+        except CpgaitError as exc:
+            if "refusing to mix" in str(exc) or "no results store" in str(exc):
+                raise CpgaitError(f"{exc} (or pass --force to discard what is there)") from None
+            raise
+    except KeyboardInterrupt:
+        n = _count(out)
+        print(f"cpgait sweep: interrupted; {n} of {len(trials)} trials are safe in {out / STORE_FILE}; "
+              f"run the same command again to resume", file=sys.stderr)
+        return 130
+    with store:
+        counts = store.status_counts()
+        errors = [r for r in store.rows() if r["status"] == "error"]
+    if not args.quiet:
+        ran = len(trials) - done_before
+        resumed = f" ({done_before} were already done)" if done_before else ""
+        status = ", ".join(f"{k} {v}" for k, v in sorted(counts.items()))
+        print(f"sweep: {len(trials)} trials{resumed}, ran {ran} in {time.perf_counter() - t0:.1f} s: {status} "
+              f"-> {out / STORE_FILE}; 'cpgait results {out}' prints the table")
+    for r in errors[:3]:
+        print(f"cpgait sweep: warning: trial {r['id']} failed: {r['error']}", file=sys.stderr)
+    if len(errors) > 3:
+        print(f"cpgait sweep: warning: {len(errors) - 3} more trials failed ('cpgait results {out}' lists them)",
+              file=sys.stderr)
+    return 0
+
+
+def _count(out: Path) -> int:
+    from ..experiments.store import Store
+    try:
+        with Store.read(out) as s:
+            return len(s)
+    except CpgaitError:
+        return 0

@@ -1,0 +1,231 @@
+"""Where the trials of a sweep run: a local process pool, or Ray tasks on a cluster.
+
+Both executors take ``[(trial_id, config_dict), ...]`` and yield ``(trial_id, result)`` in the
+order the trials finish, where ``result`` is what :func:`run_trial` returns. They never touch the
+results store: the sweep's own process writes each result as it is yielded.
+
+- :class:`LocalExecutor`: :class:`concurrent.futures.ProcessPoolExecutor` on a ``forkserver``
+  context (``spawn`` where there is none) with ``cpgait.walk`` preloaded in the server, so each
+  worker starts with the library imported. Workers ignore SIGINT: a Ctrl-C reaches the parent,
+  which stops submitting and terminates the workers. A worker that dies (a segfault, the OOM killer)
+  breaks the pool; the trials in flight are then re-run one at a time in a fresh pool, and the one
+  that kills its worker again is recorded as an ``error``, so the sweep goes on.
+- :class:`RayExecutor`: one ``@ray.remote`` task per trial (``num_cpus=1``, no retries), on the
+  cluster at ``address`` or on a local Ray instance started for the sweep. The cluster's workers
+  need cpgait installed (and any robot TOML or CTRNN file a trial names, at the same path).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+import time
+import traceback
+from collections import deque
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
+
+from ..errors import CpgaitError, check_choice
+
+EXECUTORS = ("local", "ray")
+
+
+def run_trial(config: dict) -> dict:
+    """Run one walk; never raises. Returns ``{"status", "metrics", "error", "wall_s"}``.
+
+    status: ``"ok"``; ``"fell"`` when ``metrics["fell"]`` is true or the backend stopped the run
+    because the robot fell; ``"error"`` for any exception (``error`` is the :class:`CpgaitError`
+    message, or the exception type, message and where it was raised); ``"interrupted"`` when the
+    walk was cut short by an interrupt (not a result: the sweep does not record it).
+    metrics: the walk's metrics without ``config`` (``{}`` on an error). wall_s: seconds.
+    """
+    t0 = time.perf_counter()
+    try:
+        from ..walk import run_walk
+        from ..walk_config import from_dict
+
+        metrics = dict(run_walk(from_dict(config)).metrics)
+        metrics.pop("config", None)
+        if metrics.get("stop_reason") == "interrupted":
+            status, error = "interrupted", "interrupted"
+        else:
+            status = "fell" if metrics.get("fell") else "ok"
+            error = metrics.get("error")
+            error = str(error) if error else None
+    except CpgaitError as exc:
+        status, metrics, error = "error", {}, str(exc)
+    except Exception as exc:   # the sweep goes on: anything a trial raises is its result
+        if getattr(exc, "reason", None) == "fell":   # a backend's BackendStop("fell", ...)
+            status, metrics, error = "fell", {"fell": True}, str(exc)
+        else:
+            status, metrics, error = "error", {}, _describe_exception(exc)
+    return {"status": status, "metrics": metrics, "error": error, "wall_s": time.perf_counter() - t0}
+
+
+def _describe_exception(exc: BaseException) -> str:
+    tb = traceback.extract_tb(exc.__traceback__)
+    where = f" (at {os.path.basename(tb[-1].filename)}:{tb[-1].lineno})" if tb else ""
+    return f"{type(exc).__name__}: {exc}{where}"
+
+
+def default_workers() -> int:
+    """The CPUs this process may use."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:   # not Linux
+        return os.cpu_count() or 1
+
+
+def make_executor(backend: str, workers: int | None = None, address: str | None = None, fn=None):
+    """The executor called ``backend`` (``local`` | ``ray``); checks that it can run before anything is written."""
+    check_choice("sweep backend", backend, EXECUTORS)
+    if workers is not None and (int(workers) != workers or workers < 1):
+        raise CpgaitError(f"workers = {workers!r} must be a whole number >= 1")
+    if backend == "local":
+        if address is not None:
+            raise CpgaitError("--address is only for --backend ray")
+        return LocalExecutor(workers, fn)
+    return RayExecutor(workers, address, fn)
+
+
+def _worker_init() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
+
+
+def _pool_context():
+    if "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(["cpgait.walk"])
+        return ctx
+    return mp.get_context("spawn")
+
+
+class LocalExecutor:
+    """A process pool of ``workers`` (default :func:`default_workers`) running ``fn`` (default :func:`run_trial`)."""
+
+    def __init__(self, workers: int | None = None, fn=None):
+        self.workers = int(workers) if workers else default_workers()
+        self.fn = fn or run_trial
+
+    def _pool(self, n: int) -> ProcessPoolExecutor:
+        return ProcessPoolExecutor(n, mp_context=_pool_context(), initializer=_worker_init)
+
+    def run(self, items):
+        """Yield ``(trial_id, result)`` as the trials finish (module docstring)."""
+        queue = deque(items)
+        if not queue:
+            return
+        suspects: deque = deque()   # trials that were in flight when a worker died: re-run one by one
+        pool = self._pool(min(self.workers, len(queue)))
+        pending: dict = {}
+        try:
+            while queue or suspects or pending:
+                if suspects:   # isolate: one suspect at a time, nothing else in flight
+                    if not pending:
+                        tid, cfg = suspects.popleft()
+                        pending[pool.submit(self.fn, cfg)] = (tid, cfg, True)
+                else:
+                    while queue and len(pending) < 2 * self.workers:
+                        tid, cfg = queue.popleft()
+                        pending[pool.submit(self.fn, cfg)] = (tid, cfg, False)
+                done, _ = wait(pending, return_when=FIRST_COMPLETED)
+                broken = []
+                for f in done:
+                    tid, cfg, suspect = pending.pop(f)
+                    try:
+                        result = f.result()
+                    except BrokenProcessPool:
+                        broken.append((tid, cfg, suspect))
+                        continue
+                    except Exception as exc:   # fn raised (run_trial never does) or its result did not pickle
+                        result = {"status": "error", "metrics": {}, "wall_s": None, "error": _describe_exception(exc)}
+                    yield tid, result
+                if broken:
+                    for f, (tid, cfg, suspect) in list(pending.items()):
+                        broken.append((tid, cfg, suspect))
+                    pending.clear()
+                    _terminate(pool)
+                    pool = self._pool(min(self.workers, len(queue) + len(suspects) + len(broken)))
+                    for tid, cfg, suspect in broken:
+                        if suspect:   # it killed its worker while running alone
+                            yield tid, {"status": "error", "metrics": {}, "wall_s": None,
+                                        "error": "the worker process died while running this trial "
+                                                 "(a crash in native code, or out of memory)"}
+                        else:
+                            suspects.append((tid, cfg))
+        except BaseException:   # KeyboardInterrupt, or the consumer stopped: drop the running trials
+            _terminate(pool)
+            raise
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _terminate(pool: ProcessPoolExecutor) -> None:
+    """Kill a pool's workers now (running trials are abandoned, not recorded) and shut it down."""
+    procs = list((getattr(pool, "_processes", None) or {}).values())
+    pool.shutdown(wait=False, cancel_futures=True)
+    for p in procs:
+        try:
+            p.terminate()
+        except Exception:   # already gone
+            pass
+    for p in procs:
+        p.join(timeout=5)
+
+
+class RayExecutor:
+    """One Ray task per trial (module docstring); ``workers`` caps the trials in flight
+    (default: the cluster's CPUs)."""
+
+    def __init__(self, workers: int | None = None, address: str | None = None, fn=None):
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            raise CpgaitError("--backend ray needs the ray package: pip install 'cpgait[ray]'") from None
+        self.workers = int(workers) if workers else None
+        self.address = address
+        self.fn = fn or run_trial
+
+    def run(self, items):
+        """Yield ``(trial_id, result)`` as the trials finish."""
+        import ray
+
+        queue = deque(items)
+        if not queue:
+            return
+        started = not ray.is_initialized()
+        if started:
+            kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+            try:
+                if self.address:
+                    ray.init(address=self.address, **kw)
+                else:
+                    ray.init(num_cpus=self.workers or default_workers(), **kw)
+            except Exception as exc:   # no cluster at the address, ...
+                raise CpgaitError(f"cannot start Ray{' at ' + self.address if self.address else ''}: {exc}") from None
+        limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
+        task = ray.remote(num_cpus=1, max_retries=0)(self.fn)
+        pending: dict = {}
+        try:
+            while queue or pending:
+                while queue and len(pending) < 2 * limit:
+                    tid, cfg = queue.popleft()
+                    pending[task.remote(cfg)] = tid
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    tid = pending.pop(ref)
+                    try:
+                        result = ray.get(ref)
+                    except Exception as exc:   # the worker died (WorkerCrashedError, ...): that trial's error
+                        result = {"status": "error", "metrics": {}, "wall_s": None,
+                                  "error": f"Ray task failed: {type(exc).__name__}: {str(exc).splitlines()[0]}"}
+                    yield tid, result
+        finally:
+            for ref in pending:
+                try:
+                    ray.cancel(ref, force=True)
+                except Exception:   # already finished
+                    pass
+            if started:
+                ray.shutdown()

@@ -1,0 +1,258 @@
+"""The results store of a sweep: one SQLite file, one row per finished trial.
+
+Why SQLite (and not Parquet): a sweep must survive being killed at any instant. SQLite in WAL mode
+commits each row atomically (a row is either wholly in the file or absent, even after SIGKILL or a
+power cut with ``synchronous=FULL``), appends cost one small write each, readers can watch a running
+sweep, and it ships with Python (no extra dependency). Parquet files are immutable: appending a row
+means rewriting a file or keeping many small ones, and a kill mid-write leaves a torn file.
+
+Layout of ``DIR/results.sqlite``:
+
+``meta(key, value)``
+    ``format`` (``cpgait-sweep-1``), ``sweep_id`` (hash of the sorted trial ids, see
+    :func:`cpgait.experiments.sweep.sweep_id`), ``n_trials``, ``definition`` (JSON: the grid or
+    trial list that made the sweep), ``created_utc``, ``cpgait_version``.
+``trials`` (one row per finished trial)
+    ``id`` (primary key: the trial's stable id), ``idx`` (position in the grid), ``status``
+    (``ok`` | ``fell`` | ``error``), ``error`` (text or NULL), ``config`` (JSON: the full resolved
+    WalkConfig dict), ``metrics`` (JSON: the walk's metrics without ``config``; ``{}`` for an error),
+    ``wall_s`` (the trial's wall time [s]), ``finished_utc``.
+
+Only the process that runs the sweep writes the store (the workers return their results to it).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import math
+import sqlite3
+from pathlib import Path
+
+from ..errors import CpgaitError
+
+STORE_FILE = "results.sqlite"
+FORMAT = "cpgait-sweep-1"
+STATUSES = ("ok", "fell", "error")
+
+_SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS trials (
+    id TEXT PRIMARY KEY,
+    idx INTEGER NOT NULL,
+    status TEXT NOT NULL CHECK (status IN ('ok', 'fell', 'error')),
+    error TEXT,
+    config TEXT NOT NULL,
+    metrics TEXT NOT NULL,
+    wall_s REAL,
+    finished_utc TEXT NOT NULL
+);
+"""
+
+
+def _json(obj) -> str:
+    def plain(o):
+        if hasattr(o, "item"):
+            return o.item()
+        if isinstance(o, (tuple, set)):
+            return list(o)
+        return str(o)
+    return json.dumps(obj, sort_keys=True, allow_nan=True, default=plain)
+
+
+def store_path(out_dir: str | Path) -> Path:
+    """The SQLite file of the store in ``out_dir`` (or ``out_dir`` itself if it is that file)."""
+    p = Path(out_dir)
+    return p if p.suffix == ".sqlite" else p / STORE_FILE
+
+
+def _connect(path: Path) -> sqlite3.Connection:
+    con = sqlite3.connect(str(path), isolation_level=None, timeout=30.0)   # autocommit: one row, one commit
+    con.execute("PRAGMA journal_mode=WAL")
+    con.execute("PRAGMA synchronous=FULL")
+    return con
+
+
+def describe_difference(stored: dict, new: dict) -> str:
+    """A short human reason why two sweep definitions differ (first differences, up to three)."""
+    diffs = []
+    for table in sorted(set(stored) | set(new)):
+        a, b = stored.get(table), new.get(table)
+        if a == b:
+            continue
+        if isinstance(a, dict) and isinstance(b, dict):
+            for k in sorted(set(a) | set(b)):
+                if a.get(k) != b.get(k):
+                    if k not in a:
+                        diffs.append(f"[{table}] {k} is new ({b[k]!r})")
+                    elif k not in b:
+                        diffs.append(f"[{table}] {k} is gone (was {a[k]!r})")
+                    else:
+                        diffs.append(f"[{table}] {k}: stored {a[k]!r}, now {b[k]!r}")
+        else:
+            diffs.append(f"{table} differs")
+    if not diffs:
+        return "the trials differ"
+    more = f" (and {len(diffs) - 3} more)" if len(diffs) > 3 else ""
+    return "; ".join(diffs[:3]) + more
+
+
+class Store:
+    """A sweep's results store (see the module docstring). Open it with :meth:`open_for_sweep`
+    (to run) or :meth:`read` (to report)."""
+
+    def __init__(self, path: Path, con: sqlite3.Connection):
+        self.path = path
+        self._con = con
+
+    # --- opening -----------------------------------------------------------------------------
+    @classmethod
+    def open_for_sweep(cls, out_dir, sweep_id: str, n_trials: int, definition: dict) -> "Store":
+        """Create the store in ``out_dir``, or reopen it to resume the same sweep.
+
+        Refuses a store written by a different set of trials (saying what differs), and a folder that
+        holds other files but no store.
+        """
+        out = Path(out_dir)
+        path = store_path(out)
+        if path.exists() and _unfinished_init(path):   # killed while creating it: start it again
+            return cls._init(path, _connect(path), sweep_id, n_trials, definition)
+        if path.exists():
+            store = cls.read(path)
+            meta = store.meta()
+            if meta.get("sweep_id") != sweep_id:
+                stored_def = json.loads(meta.get("definition", "{}"))
+                why = describe_difference(stored_def, json.loads(_json(definition)))
+                store.close()
+                raise CpgaitError(
+                    f"{str(out)!r} holds the results of a different sweep ({meta.get('n_trials')} trials, "
+                    f"this one {n_trials}: {why}); refusing to mix them: use a new output folder")
+            return store
+        if out.exists() and not out.is_dir():
+            raise CpgaitError(f"{str(out)!r} exists and is not a folder")
+        if out.exists() and any(out.iterdir()):
+            raise CpgaitError(f"{str(out)!r} holds other files but no results store ({STORE_FILE}); "
+                              f"use a new output folder")
+        try:
+            out.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise CpgaitError(f"{str(out)!r} cannot be created: {exc.strerror}") from None
+        con = _connect(path)
+        return cls._init(path, con, sweep_id, n_trials, definition)
+
+    @classmethod
+    def _init(cls, path, con, sweep_id, n_trials, definition) -> "Store":
+        con.executescript(_SCHEMA)
+        meta = {"format": FORMAT, "sweep_id": sweep_id, "n_trials": str(n_trials), "definition": _json(definition),
+                "created_utc": _now(), "cpgait_version": _cpgait_version()}
+        with con:   # one transaction: the meta table is complete or absent
+            con.execute("BEGIN")
+            con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", meta.items())
+        return cls(path, con)
+
+    @classmethod
+    def read(cls, out_dir) -> "Store":
+        """Open an existing store (a folder holding ``results.sqlite``, or the file itself)."""
+        path = store_path(out_dir)
+        if not path.exists():
+            raise CpgaitError(f"{str(out_dir)!r} holds no results store ({STORE_FILE}); "
+                              f"run 'cpgait sweep GRID.toml --out {out_dir}' first")
+        try:
+            con = _connect(path)
+            fmt = con.execute("SELECT value FROM meta WHERE key = 'format'").fetchone()
+        except sqlite3.DatabaseError as exc:
+            raise CpgaitError(f"{str(path)!r} is not a cpgait results store ({exc})") from None
+        if fmt is None or fmt[0] != FORMAT:
+            con.close()
+            raise CpgaitError(f"{str(path)!r} is not a cpgait results store (format {fmt and fmt[0]!r}, "
+                              f"expected {FORMAT!r})")
+        return cls(path, con)
+
+    def close(self) -> None:
+        self._con.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, *exc):
+        self.close()
+
+    # --- writing -------------------------------------------------------------------------------
+    def write(self, trial_id: str, index: int, config: dict, result: dict) -> None:
+        """Commit one finished trial (``result`` from :func:`cpgait.experiments.executors.run_trial`).
+
+        The row is durable when this returns. Writing an id twice raises (a trial runs once)."""
+        status = result["status"]
+        if status not in STATUSES:
+            raise CpgaitError(f"trial status {status!r} is not one of {', '.join(STATUSES)}")
+        metrics = {k: v for k, v in (result.get("metrics") or {}).items() if k != "config"}
+        try:
+            self._con.execute("INSERT INTO trials VALUES (?, ?, ?, ?, ?, ?, ?, ?)",
+                              (trial_id, int(index), status, result.get("error"), _json(config), _json(metrics),
+                               result.get("wall_s"), _now()))
+        except sqlite3.IntegrityError:
+            raise CpgaitError(f"trial {trial_id} is already in the store {str(self.path)!r}") from None
+
+    # --- reading -------------------------------------------------------------------------------
+    def meta(self) -> dict:
+        """The meta table as ``{key: text}``."""
+        return dict(self._con.execute("SELECT key, value FROM meta").fetchall())
+
+    def definition(self) -> dict:
+        """The grid definition the sweep was made from."""
+        return json.loads(self.meta().get("definition", "{}"))
+
+    def n_trials(self) -> int:
+        """How many trials the sweep has in all (finished or not)."""
+        return int(self.meta().get("n_trials", 0))
+
+    def done_ids(self) -> set[str]:
+        """Ids of the finished trials."""
+        return {r[0] for r in self._con.execute("SELECT id FROM trials")}
+
+    def status_counts(self) -> dict[str, int]:
+        """``{status: count}`` of the finished trials."""
+        return dict(self._con.execute("SELECT status, COUNT(*) FROM trials GROUP BY status").fetchall())
+
+    def rows(self) -> list[dict]:
+        """Every finished trial in grid order: ``{"id", "index", "status", "error", "config" (dict),
+        "metrics" (dict), "wall_s", "finished_utc"}``."""
+        cur = self._con.execute("SELECT id, idx, status, error, config, metrics, wall_s, finished_utc "
+                                "FROM trials ORDER BY idx")
+        return [{"id": r[0], "index": r[1], "status": r[2], "error": r[3], "config": json.loads(r[4]),
+                 "metrics": json.loads(r[5]), "wall_s": r[6], "finished_utc": r[7]} for r in cur]
+
+    def __len__(self) -> int:
+        return self._con.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+
+
+def _unfinished_init(path: Path) -> bool:
+    """True for a store file whose creation was interrupted: no meta row and no trial row."""
+    try:
+        con = sqlite3.connect(str(path), timeout=30.0)
+        try:
+            tables = {r[0] for r in con.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+            if "meta" in tables and con.execute("SELECT COUNT(*) FROM meta").fetchone()[0]:
+                return False
+            return "trials" not in tables or not con.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+        finally:
+            con.close()
+    except sqlite3.DatabaseError:
+        return False
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _cpgait_version() -> str:
+    try:
+        from importlib.metadata import version
+        return version("cpgait")
+    except Exception:   # not installed (running from a source tree)
+        return "unknown"
+
+
+def finite_or_none(v):
+    """A float that is NaN/inf becomes None (for reports)."""
+    return None if isinstance(v, float) and not math.isfinite(v) else v

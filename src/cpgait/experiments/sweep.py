@@ -1,0 +1,249 @@
+"""Parameter sweeps: a grid of walk configurations, run in parallel into a resumable results store.
+
+A sweep file is TOML with two tables::
+
+    [base]                 # fixed WalkConfig fields, shared by every trial
+    duration_s = 20
+    backend = "kinematic"
+
+    [grid]                 # one list per varied WalkConfig field: the trials are the cartesian product
+    robot = ["quadruped", "hexapod"]
+    beta = [0.75, 0.85]
+    seed = [0, 1, 2]
+
+Any :class:`~cpgait.walk_config.WalkConfig` field may appear in either table (the grid keys are
+:func:`~cpgait.walk_config.parameter_names`), so fields added to WalkConfig later are sweepable
+without a change here. A pair-valued field lists pairs: ``df_mm = [[0, 0], [10, 0]]``.
+
+Every trial is resolved up front (``from_dict(...).to_dict()``: the full configuration with every
+default filled in) and gets a **stable id**, the first 16 hex digits of the SHA-256 of that
+resolved dict as canonical JSON. The same physical trial therefore has the same id whatever grid it
+came from, and the *sweep id* (the hash of the sorted trial ids) identifies the set of trials a
+results store belongs to (:mod:`cpgait.experiments.store`).
+
+:func:`run_sweep` is the library entry point (``cpgait sweep`` and ``cpgait reproduce table2`` use it).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import itertools
+import json
+import sys
+import tomllib
+import warnings
+from dataclasses import dataclass
+from pathlib import Path
+
+from ..errors import CpgaitError
+from ..walk_config import from_dict, parameter_names
+
+#: Tables a sweep file may hold.
+SWEEP_TABLES = ("base", "grid")
+
+
+def canonical_json(obj) -> str:
+    """Sorted-key, compact JSON: the form that is hashed."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=True, default=_plain)
+
+
+def _plain(obj):
+    """JSON fallback for numpy scalars and tuples (everything else is a bug)."""
+    if hasattr(obj, "item"):
+        return obj.item()
+    if isinstance(obj, (tuple, set)):
+        return list(obj)
+    raise TypeError(f"{type(obj).__name__} is not JSON data")
+
+
+def trial_id(config: dict) -> str:
+    """The stable id of a resolved trial configuration: 16 hex digits of SHA-256 of its canonical JSON."""
+    return hashlib.sha256(canonical_json(config).encode()).hexdigest()[:16]
+
+
+def sweep_id(trial_ids) -> str:
+    """The id of a set of trials (order-free): 16 hex digits of SHA-256 of the sorted ids."""
+    return hashlib.sha256(",".join(sorted(trial_ids)).encode()).hexdigest()[:16]
+
+
+@dataclass(frozen=True)
+class Trial:
+    """One resolved trial: ``id``, ``index`` (position in the grid), ``config`` (the full
+    ``WalkConfig.to_dict()``) and ``varied`` (the grid values that made it, for messages)."""
+
+    id: str
+    index: int
+    config: dict
+    varied: dict
+
+
+def _check_names(where: str, keys) -> None:
+    known = parameter_names()
+    for k in keys:
+        if k not in known:
+            raise CpgaitError(f"{where} key {k!r} is not a walk parameter; known: {', '.join(known)}")
+
+
+def load_sweep_file(path: str | Path) -> tuple[dict, dict]:
+    """Read a sweep TOML file; return ``(base, grid)`` (plain dicts, keys checked, values unchecked)."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except FileNotFoundError:
+        raise CpgaitError(f"sweep file {str(p)!r} does not exist") from None
+    except OSError as exc:
+        raise CpgaitError(f"sweep file {str(p)!r} cannot be read: {exc.strerror}") from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CpgaitError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    for k in data:
+        if k not in SWEEP_TABLES:
+            hint = " (put fixed fields under [base])" if k in parameter_names() else ""
+            raise CpgaitError(f"sweep file {str(p)!r}: unknown table or key {k!r}{hint}; allowed: [base], [grid]")
+    base, grid = data.get("base", {}), data.get("grid", {})
+    for name, table in (("base", base), ("grid", grid)):
+        if not isinstance(table, dict):
+            raise CpgaitError(f"sweep file {str(p)!r}: {name} must be a table ([{name}])")
+    return base, grid
+
+
+def expand_grid(base: dict, grid: dict) -> list[Trial]:
+    """The cartesian product of ``grid`` over ``base``, resolved and validated, duplicates dropped.
+
+    Every trial's configuration goes through :func:`~cpgait.walk_config.from_dict` here, so a bad key
+    or value fails (naming the trial) before anything runs. Raises for a grid with zero trials (an
+    empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid``.
+    """
+    _check_names("[base]", base)
+    _check_names("[grid]", grid)
+    both = sorted(set(base) & set(grid))
+    if both:
+        raise CpgaitError(f"{both[0]!r} is both in [base] and in [grid]; keep it in one of them")
+    keys = list(grid)
+    for k in keys:
+        if not isinstance(grid[k], list):
+            raise CpgaitError(f"[grid] {k} = {grid[k]!r} must be a list of values (write [{grid[k]!r}] for one)")
+        if not grid[k]:
+            raise CpgaitError(f"[grid] {k} = [] has no values: the grid has zero trials")
+    trials: list[Trial] = []
+    seen: set[str] = set()
+    for combo in itertools.product(*(grid[k] for k in keys)):
+        varied = dict(zip(keys, combo))
+        try:
+            cfg = from_dict({**base, **varied}).to_dict()
+        except CpgaitError as exc:
+            raise CpgaitError(f"trial {_describe(varied)}: {exc}") from None
+        except TypeError as exc:   # a value of the wrong type (e.g. a table where a number is expected)
+            raise CpgaitError(f"trial {_describe(varied)}: {exc}") from None
+        tid = trial_id(cfg)
+        if tid in seen:
+            continue
+        seen.add(tid)
+        trials.append(Trial(tid, len(trials), cfg, varied))
+    n_total = 1
+    for k in keys:
+        n_total *= len(grid[k])
+    if len(trials) < n_total:
+        warnings.warn(f"the grid lists {n_total} combinations but only {len(trials)} distinct trials; "
+                      f"duplicates run once", stacklevel=2)
+    check_names_exist(trials)
+    return trials
+
+
+def _describe(varied: dict) -> str:
+    return "(" + ", ".join(f"{k}={v!r}" for k, v in varied.items()) + ")" if varied else "(base)"
+
+
+def check_names_exist(trials: list[Trial]) -> None:
+    """Cheap registry checks before anything runs: every robot, gait and shape named exists.
+
+    Deeper problems (a beta outside a gait's range, an unreachable stroke) are per-trial errors: the
+    sweep records them and goes on.
+    """
+    from ..gaits import gait_names
+    from ..robots import get_robot
+    from ..spatial.trajectories import SHAPES
+
+    for field, known in (("gait", gait_names()), ("shape", SHAPES)):
+        for t in trials:
+            for f in (field, "switch_to") if field == "gait" else (field,):
+                v = t.config.get(f)
+                if v is not None and v not in known:
+                    raise CpgaitError(f"trial {_describe(t.varied)}: {f} {v!r} is unknown; known: {', '.join(known)}")
+    for robot in sorted({str(t.config.get("robot")) for t in trials}):
+        get_robot(robot)
+
+
+def trials_from_configs(configs: list[dict]) -> list[Trial]:
+    """Resolve a list of (partial) walk-config dicts into trials, as :func:`expand_grid` does."""
+    if not configs:
+        raise CpgaitError("the sweep has zero trials")
+    trials, seen = [], set()
+    for i, c in enumerate(configs):
+        try:
+            cfg = from_dict(dict(c)).to_dict()
+        except (CpgaitError, TypeError) as exc:
+            raise CpgaitError(f"trial {i}: {exc}") from None
+        tid = trial_id(cfg)
+        if tid not in seen:
+            seen.add(tid)
+            trials.append(Trial(tid, len(trials), cfg, dict(c)))
+    check_names_exist(trials)
+    return trials
+
+
+def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local", address: str | None = None,
+              progress: bool = True, definition: dict | None = None):
+    """Run every trial not yet in the store at ``out_dir``; return the :class:`~.store.Store`.
+
+    trials: a list of walk-config dicts (partial ones are completed with the defaults) or of
+    :class:`Trial` from :func:`expand_grid`. workers: parallel processes (default ``os.cpu_count()``;
+    on Ray, the number of trials in flight). backend: ``"local"`` (process pool) or ``"ray"``
+    (``address`` of a running cluster, or a local instance when None). definition: what made the
+    trials (for the store's meta table and for the message when a store is refused; default the
+    trial list itself).
+
+    Each trial is written to the store by this process as soon as it finishes, so an interruption at
+    any moment (Ctrl-C, SIGKILL, power cut) loses at most the running trials, and a re-run with the
+    same trials resumes: finished ids are skipped. A store written by a different set of trials is
+    refused. A Ctrl-C stops submitting and re-raises :class:`KeyboardInterrupt` after the finished
+    rows are safe.
+    """
+    from .executors import make_executor
+    from .store import Store
+
+    if trials and not isinstance(trials[0], Trial):
+        trials = trials_from_configs(list(trials))
+    if not trials:
+        raise CpgaitError("the sweep has zero trials")
+    executor = make_executor(backend, workers, address)    # checks the backend before touching files
+    ids = [t.id for t in trials]
+    if definition is None:
+        definition = {"trials": [t.varied for t in trials]}
+    store = Store.open_for_sweep(out_dir, sweep_id(ids), len(ids), definition)
+    done = store.done_ids()
+    todo = [t for t in trials if t.id not in done]
+    bar = None
+    if progress:
+        from tqdm import tqdm
+        bar = tqdm(total=len(trials), initial=len(trials) - len(todo), unit="trial", desc="sweep",
+                   dynamic_ncols=True, file=sys.stderr)
+    counts = store.status_counts()
+    by_id = {t.id: t for t in trials}
+    results = executor.run([(t.id, t.config) for t in todo])
+    try:
+        for tid, result in results:
+            if result["status"] == "interrupted":   # cut short, not a result: it runs again on resume
+                continue
+            t = by_id[tid]
+            store.write(t.id, t.index, t.config, result)
+            counts[result["status"]] = counts.get(result["status"], 0) + 1
+            if bar is not None:
+                bar.set_postfix(dict(sorted(counts.items())), refresh=False)
+                bar.update(1)
+    finally:
+        results.close()   # on Ctrl-C: stop submitting, terminate the workers
+        if bar is not None:
+            bar.close()
+    return store

@@ -1,0 +1,143 @@
+"""Tables of a sweep's results (pandas-free): grouping with mean / std / count, flat CSV rows, text layout.
+
+The rows are those of :meth:`cpgait.experiments.store.Store.rows`: ``{"id", "status", "error",
+"config" (dict), "metrics" (dict), "wall_s", ...}``. A key is looked up in ``config`` first, then in
+``metrics`` (so ``--group-by robot,beta`` groups by the configured values; a metric such as
+``stop_reason`` works too).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+
+from ..errors import CpgaitError
+
+#: The metrics ``cpgait results`` shows unless told otherwise.
+DEFAULT_METRICS = ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "fell")
+
+
+def value_of(row: dict, key: str):
+    """``row``'s value of ``key``: the configuration's, else the metric's, else None."""
+    if key in row["config"]:
+        return row["config"][key]
+    return row["metrics"].get(key)
+
+
+def _number(v) -> float | None:
+    if isinstance(v, bool):
+        return float(v)
+    if isinstance(v, (int, float)) and math.isfinite(v):
+        return float(v)
+    return None
+
+
+def check_keys(rows: list[dict], keys, what: str) -> None:
+    """Raise naming a key that no row has (in its config or metrics)."""
+    known = sorted({k for r in rows for k in r["config"]} | {k for r in rows for k in r["metrics"]})
+    for k in keys:
+        if rows and k not in known:
+            raise CpgaitError(f"{what} {k!r} is neither a configuration key nor a metric of this store; "
+                              f"known: {', '.join(known)}")
+
+
+def group_table(rows: list[dict], keys, metrics) -> list[dict]:
+    """Group ``rows`` by the values of ``keys``; per group the mean, std and count of each metric.
+
+    Returns one dict per group, in order of first appearance: ``{"key": {k: value}, "n": trials,
+    "status": {status: count}, "stats": {metric: {"mean", "std", "count"}}}``. Only rows with
+    metrics (``ok`` and ``fell``) enter the statistics; booleans count as 0/1 (``fell`` gives the
+    fraction that fell); NaN and non-numbers are left out of ``count``. ``std`` is the sample
+    standard deviation (ddof 1), None for fewer than two values; ``mean`` None for none.
+    """
+    keys, metrics = list(keys), list(metrics)
+    groups: dict[str, dict] = {}
+    for r in rows:
+        kv = {k: value_of(r, k) for k in keys}
+        g = groups.setdefault(json.dumps(kv, sort_keys=True, default=str),
+                              {"key": kv, "n": 0, "status": {}, "values": {m: [] for m in metrics}})
+        g["n"] += 1
+        g["status"][r["status"]] = g["status"].get(r["status"], 0) + 1
+        if r["status"] == "error":
+            continue
+        for m in metrics:
+            x = _number(r["metrics"].get(m))
+            if x is not None:
+                g["values"][m].append(x)
+    out = []
+    for g in groups.values():
+        stats = {}
+        for m, xs in g.pop("values").items():
+            n = len(xs)
+            mean = sum(xs) / n if n else None
+            std = math.sqrt(sum((x - mean) ** 2 for x in xs) / (n - 1)) if n > 1 else None
+            stats[m] = {"mean": mean, "std": std, "count": n}
+        out.append({**g, "stats": stats})
+    return out
+
+
+def varying_keys(rows: list[dict]) -> list[str]:
+    """The configuration keys whose values differ between rows (in config order)."""
+    if not rows:
+        return []
+    keys = list(rows[0]["config"])
+    seen = {k: {json.dumps(r["config"].get(k), sort_keys=True) for r in rows} for k in keys}
+    return [k for k in keys if len(seen[k]) > 1]
+
+
+def _flatten(prefix: str, v, out: dict) -> None:
+    if isinstance(v, dict):
+        for k, x in v.items():
+            _flatten(f"{prefix}.{k}", x, out)
+    elif isinstance(v, (list, tuple)):
+        for i, x in enumerate(v):
+            _flatten(f"{prefix}_{i}", x, out)
+    else:
+        out[prefix] = v
+
+
+def flat_row(row: dict) -> dict:
+    """One CSV row: ``id``, ``status``, ``error``, ``wall_s``, every configuration key, every metric.
+
+    Pairs become ``key_0``, ``key_1`` (``df_mm_0``, ``df_mm_1``), nested tables ``key.sub``; a metric
+    whose name is also a configuration key (``beta``: the resolved one) is written ``metric_<name>``.
+    """
+    out = {"id": row["id"], "status": row["status"], "error": row["error"], "wall_s": row["wall_s"]}
+    cfg: dict = {}
+    for k, v in row["config"].items():
+        _flatten(k, v, cfg)
+    out.update(cfg)
+    for k, v in row["metrics"].items():
+        name = f"metric_{k}" if k in row["config"] or k in out else k
+        _flatten(name, v, out)
+    return out
+
+
+def fmt(v, digits: int = 4) -> str:
+    """A cell: floats with ``digits`` significant digits, None as ``-``."""
+    if v is None:
+        return "-"
+    if isinstance(v, bool):
+        return str(v)
+    if isinstance(v, float):
+        return f"{v:.{digits}g}" if math.isfinite(v) else str(v)
+    if isinstance(v, (list, tuple)):
+        return ",".join(fmt(x, digits) for x in v)
+    return str(v)
+
+
+def text_table(header: list[str], rows: list[list[str]]) -> str:
+    """Columns padded to width, a rule under the header; numbers right-aligned."""
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+
+    def numeric(s: str) -> bool:
+        try:
+            float(s.split(" ")[0])
+            return True
+        except ValueError:
+            return False
+
+    def line(cells):
+        return "  ".join(c.rjust(w) if numeric(c) else c.ljust(w) for c, w in zip(cells, widths)).rstrip()
+
+    return "\n".join([line(header), "  ".join("-" * w for w in widths)] + [line(r) for r in rows])
