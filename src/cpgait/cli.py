@@ -26,6 +26,8 @@ COMMAND_MODULES = [
     "model",
     "synthesize_ctrnn",
     "reproduce",
+    "sweep",
+    "results",
 ]
 
 
