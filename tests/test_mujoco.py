@@ -274,3 +274,22 @@ def test_model_command(tmp_path, capsys):
     assert main(["model", "--robot", "hexapod", "--out", str(out)]) == 2          # exists, no --force
     assert main(["model", "--payload", "1@x,y", "--out", str(tmp_path / "q.xml")]) == 2
     assert "KG@X_MM,Y_MM" in capsys.readouterr().err
+
+
+@pytest.mark.physics
+def test_body_angles_from_matrix_and_quaternion_agree():
+    import mujoco as mj
+    from cpgait.backends.mujoco import quat_to_rpy, rot_to_rpy
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        q = rng.normal(size=4)
+        q /= np.linalg.norm(q)
+        rot = np.zeros(9)
+        mj.mju_quat2Mat(rot, q)
+        rpy = quat_to_rpy(q)
+        np.testing.assert_allclose(rot_to_rpy(rot.reshape(3, 3)), rpy, atol=1e-9)
+        r, p, y = rpy   # R = Rz(yaw) Ry(pitch) Rx(roll)
+        rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
+        ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
+        rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
+        np.testing.assert_allclose(rz @ ry @ rx, rot.reshape(3, 3), atol=1e-9)

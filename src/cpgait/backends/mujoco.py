@@ -92,6 +92,12 @@ def quat_to_rpy(q) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
+def rot_to_rpy(rot) -> np.ndarray:
+    """Roll, pitch, yaw [rad] (z-y-x Euler, as :func:`quat_to_rpy`) of a rotation matrix ``(3, 3)``."""
+    (r00, _, _), (r10, _, _), (r20, r21, r22) = rot.tolist()
+    return np.array([math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)])
+
+
 def substeps(control_dt: float, timestep: float) -> int:
     """Physics steps per control period; raises unless ``control_dt`` is an integer multiple of ``timestep``."""
     n = int(round(control_dt / timestep))
@@ -141,7 +147,10 @@ class MujocoBackend:
         self._video = None
         self._video_path = video
         self._video_size = video_size
-        self._cos_slope = math.cos(self.terrain.slope_rad) if self.terrain.kind == "slope" else 1.0
+        slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
+        self._cos_slope, self._tan_slope = math.cos(slope), math.tan(slope)
+        self._pitch_ref = -slope   # the body pitches nose-up (negative pitch) on a rising slope
+        self._fall_height_m = self.fall_height_fraction * robot.stance_height_m
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
@@ -207,7 +216,7 @@ class MujocoBackend:
             mujoco.mj_step(m, d, nstep=n_settle)
         self._t0 = float(d.time)
         self._k = 0
-        self._warn0 = self._warnings()
+        self._warn0 = np.asarray(self._warnings())
         self._stop = None
         self._acc_sq = np.zeros(self.robot.n_legs)
         self._start_xy = d.xpos[self._body, :2].copy()
@@ -259,37 +268,46 @@ class MujocoBackend:
             self._capture()
 
     def _check(self, phase: str) -> None:
+        """Divergence and fall checks on plain floats (cheap: once per control period)."""
         d = self.data
         t = self._k * self.dt if phase == "run" else 0.0   # MuJoCo resets d.time when it diverges
-        new = self._warnings() - (self._warn0 if phase == "run" else 0)
-        if new.any():
-            which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
-            raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
-            raise BackendStop("diverged", t, f"non-finite state during {phase}")
-        body_geom = self._body_geom
+        warn = d.warning.number   # MuJoCo itself flags NaN / huge qpos, qvel, qacc (BADQPOS, ...)
+        if phase != "run" or (warn != self._warn0).any():
+            new = np.asarray(warn) - (self._warn0 if phase == "run" else 0)
+            if new.any():
+                which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
+                raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
         ncon = d.ncon
-        if ncon and (d.contact.geom[:ncon] == body_geom).any():
+        if ncon and (d.contact.geom[:ncon] == self._body_geom).any():
             raise BackendStop("fell", t, "the body touched the ground")
-        x, y, z = d.xpos[self._body]
-        ground = float(self.terrain.height_at(np.array([x, y]))) if self.terrain.kind != "uneven" else \
-            self._ground_uneven(x, y)
-        if (z - ground) * self._cos_slope < self.fall_height_fraction * self.robot.stance_height_m:
+        x, y, z = d.xpos[self._body].tolist()
+        r20, r21, r22 = d.xmat[self._body, 6:9].tolist()
+        kind = self.terrain.kind
+        if kind == "flat":
+            ground = 0.0
+        elif kind == "slope":
+            ground = x * self._tan_slope
+        else:
+            ground = self._ground_uneven(x, y)
+        if (z - ground) * self._cos_slope < self._fall_height_m:
             raise BackendStop("fell", t, f"body {1e3 * (z - ground):.0f} mm above the ground, below "
                                          f"{self.fall_height_fraction:g} x stance height")
-        rpy = quat_to_rpy(d.xquat[self._body])
-        pitch_ref = -self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
-        if abs(rpy[0]) > self.fall_tilt_rad or abs(rpy[1] - pitch_ref) > self.fall_tilt_rad:
-            raise BackendStop("fell", t, f"body tilted (roll {rpy[0]:.2f}, pitch {rpy[1]:.2f} rad) beyond "
+        roll = math.atan2(r21, r22)
+        pitch = math.asin(max(-1.0, min(1.0, -r20)))
+        if abs(roll) > self.fall_tilt_rad or abs(pitch - self._pitch_ref) > self.fall_tilt_rad:
+            raise BackendStop("fell", t, f"body tilted (roll {roll:.2f}, pitch {pitch:.2f} rad) beyond "
                                          f"{self.fall_tilt_rad:g} rad")
 
     def _ground_uneven(self, x: float, y: float) -> float:
+        """Height-field height [m] at the grid point nearest to (x, y) (0 outside the field)."""
         if not hasattr(self, "_hfield"):
             self._hfield = (self.terrain.heights(), self.terrain.grid_coords())
         h, c = self._hfield
-        j = int(np.clip(round((x - c[0]) / self.terrain.cell_m), 0, len(c) - 1))
-        i = int(np.clip(round((y - c[0]) / self.terrain.cell_m), 0, len(c) - 1))
-        return float(h[i, j]) if abs(x) <= c[-1] and abs(y) <= c[-1] else 0.0
+        if abs(x) > c[-1] or abs(y) > c[-1]:
+            return 0.0
+        j = int(round((x - c[0]) / self.terrain.cell_m))
+        i = int(round((y - c[0]) / self.terrain.cell_m))
+        return float(h[i, j])
 
     def read(self) -> Sensing:
         """The measured state after the last step (module docstring table)."""
@@ -299,10 +317,9 @@ class MujocoBackend:
         rot = d.xmat[self._body].reshape(3, 3)
         acc = d.sensordata[self._acc_adr]            # (N, 3) in the body-aligned shoulder frames
         acc_z = acc @ rot[2] - GRAVITY
-        quat = d.xquat[self._body]
         pose = np.empty(6)
         pose[:3] = d.xpos[self._body]
-        pose[3:] = quat_to_rpy(quat)
+        pose[3:] = rot_to_rpy(rot)
         return Sensing(t=self._k * self.dt, q=d.qpos[self._qj].reshape(n, 3).copy(),
                        feet_world=d.site_xpos[self._foot_sites].copy(), contact=forces > self.contact_threshold_n,
                        body_pose=pose, com_world=d.subtree_com[self._body].copy(), forces=forces,
