@@ -1,0 +1,317 @@
+"""Sweeps: grid expansion and ids, the results store (resume, refusal), executors, SIGKILL + resume, Ray."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cpgait.cli import main
+from cpgait.errors import CpgaitError
+from cpgait.experiments import executors
+from cpgait.experiments.executors import LocalExecutor, run_trial
+from cpgait.experiments.store import STORE_FILE, Store
+from cpgait.experiments.sweep import expand_grid, load_sweep_file, run_sweep, sweep_id, trial_id
+from cpgait.experiments.tables import flat_row, group_table
+from cpgait.walk_config import WalkConfig, from_dict
+
+QUICK = {"duration_s": 1.0, "backend": "kinematic"}
+
+
+def _write(tmp_path: Path, text: str, name: str = "grid.toml") -> Path:
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+def _final(store_dir) -> dict:
+    """id -> (status, error, config, metrics): everything of a store except timings."""
+    with Store.read(store_dir) as s:
+        return {r["id"]: (r["status"], r["error"], r["config"], r["metrics"]) for r in s.rows()}
+
+
+def _id_counts(store_dir) -> list[int]:
+    con = sqlite3.connect(str(Path(store_dir) / STORE_FILE))
+    try:
+        return [n for _, n in con.execute("SELECT id, COUNT(*) FROM trials GROUP BY id")]
+    finally:
+        con.close()
+
+
+# --- grid expansion ----------------------------------------------------------------------------
+def test_grid_is_the_cartesian_product_with_resolved_configs_and_stable_ids():
+    grid = {"robot": ["quadruped", "hexapod"], "beta": [0.75, 0.8, 0.85], "seed": [0, 1]}
+    trials = expand_grid(QUICK, grid)
+    assert len(trials) == 2 * 3 * 2
+    assert len({t.id for t in trials}) == len(trials)
+    combos = {(t.config["robot"], t.config["beta"], t.config["seed"]) for t in trials}
+    assert len(combos) == 12
+    for t in trials:
+        assert t.config == from_dict({**QUICK, **t.varied}).to_dict()     # full resolved config
+        assert set(t.config) >= {"robot", "gait", "beta", "frequency_hz", "shape", "seed"}
+        assert t.id == trial_id(t.config)
+    # the id is the config's, not the grid's: the same trial from another grid, key order or table
+    other = expand_grid({"robot": "hexapod", "seed": 1, **QUICK}, {"beta": [0.8]})
+    match = [t for t in trials if t.varied == {"robot": "hexapod", "beta": 0.8, "seed": 1}]
+    assert other[0].id == match[0].id
+    assert sweep_id([t.id for t in trials]) == sweep_id([t.id for t in reversed(trials)])
+
+
+def test_duplicate_combinations_run_once():
+    with pytest.warns(UserWarning, match="distinct"):
+        trials = expand_grid(QUICK, {"beta": [0.8, 0.8], "seed": [3]})
+    assert len(trials) == 1
+
+
+def test_grid_accepts_any_walk_parameter_including_pairs():
+    from cpgait.walk_config import parameter_names
+    trials = expand_grid(QUICK, {"df_mm": [[0, 0], [5, -3]], "frequency_hz": [0.4, 0.6]})
+    assert {tuple(t.config["df_mm"]) for t in trials} == {(0.0, 0.0), (5.0, -3.0)}
+    assert "df_mm" in parameter_names() and "frequency_hz" in parameter_names()
+
+
+@pytest.mark.parametrize("base, grid, match", [
+    (QUICK, {"beta": []}, "zero trials"),
+    (QUICK, {"betta": [0.8]}, "'betta' is not a walk parameter"),
+    ({"durration_s": 1.0}, {"beta": [0.8]}, "'durration_s' is not a walk parameter"),
+    (QUICK, {"beta": 0.8}, "must be a list"),
+    ({**QUICK, "beta": 0.8}, {"beta": [0.8]}, "both in \\[base\\] and in \\[grid\\]"),
+    (QUICK, {"beta": [0.8, 1.5]}, "trial \\(beta=1.5\\).*beta"),
+    (QUICK, {"gait": ["wave", "wavy"]}, "gait 'wavy' is unknown"),
+    (QUICK, {"robot": ["quadruped", "nosuchbot"]}, "unknown robot 'nosuchbot'"),
+])
+def test_bad_grids_fail_before_anything_runs(base, grid, match):
+    with pytest.raises(CpgaitError, match=match):
+        expand_grid(base, grid)
+
+
+def test_sweep_file_tables(tmp_path):
+    p = _write(tmp_path, '[base]\nduration_s = 1.0\n[grid]\nbeta = [0.75, 0.85]\n')
+    base, grid = load_sweep_file(p)
+    assert base == {"duration_s": 1.0} and grid == {"beta": [0.75, 0.85]}
+    with pytest.raises(CpgaitError, match="'beta'.*put fixed fields under \\[base\\]"):
+        load_sweep_file(_write(tmp_path, 'beta = 0.8\n[grid]\nseed = [0]\n', "b.toml"))
+    with pytest.raises(CpgaitError, match="not valid TOML"):
+        load_sweep_file(_write(tmp_path, '[grid\n', "c.toml"))
+    with pytest.raises(CpgaitError, match="does not exist"):
+        load_sweep_file(tmp_path / "missing.toml")
+
+
+# --- the trial function -------------------------------------------------------------------------
+def test_run_trial_statuses(monkeypatch):
+    ok = run_trial(WalkConfig(duration_s=1.0).to_dict())
+    assert ok["status"] == "ok" and ok["error"] is None and ok["wall_s"] > 0
+    assert "config" not in ok["metrics"] and math.isfinite(ok["metrics"]["ssm_mean_mm"])
+    bad = run_trial(WalkConfig(duration_s=1.0, stroke_mm=400.0).to_dict())   # beyond the legs' reach
+    assert bad["status"] == "error" and "workspace" in bad["error"] and bad["metrics"] == {}
+
+    import cpgait.walk as walk
+    real = walk.run_walk
+
+    def fell(cfg, **kw):
+        r = real(cfg, **kw)
+        r.metrics["fell"] = True
+        return r
+
+    def boom(cfg, **kw):
+        raise ZeroDivisionError("kaboom")
+
+    monkeypatch.setattr(walk, "run_walk", fell)
+    assert run_trial(WalkConfig(duration_s=1.0).to_dict())["status"] == "fell"
+    monkeypatch.setattr(walk, "run_walk", boom)
+    r = run_trial(WalkConfig(duration_s=1.0).to_dict())
+    assert r["status"] == "error" and r["error"].startswith("ZeroDivisionError: kaboom")
+
+
+# --- the store ----------------------------------------------------------------------------------
+def test_store_round_trip_and_refusals(tmp_path):
+    trials = expand_grid(QUICK, {"beta": [0.75, 0.85]})
+    ids = [t.id for t in trials]
+    s = Store.open_for_sweep(tmp_path / "s", sweep_id(ids), 2, {"grid": {"beta": [0.75, 0.85]}})
+    res = {"status": "ok", "metrics": {"ssm_mean_mm": 1.5, "fell": False, "x": float("nan"), "config": {}},
+           "error": None, "wall_s": 0.1}
+    s.write(trials[1].id, 1, trials[1].config, res)
+    with pytest.raises(CpgaitError, match="already in the store"):
+        s.write(trials[1].id, 1, trials[1].config, res)
+    s.close()
+    again = Store.open_for_sweep(tmp_path / "s", sweep_id(ids), 2, {"grid": {"beta": [0.75, 0.85]}})
+    assert again.done_ids() == {trials[1].id} and len(again) == 1
+    (row,) = again.rows()
+    assert row["config"] == trials[1].config and row["metrics"]["ssm_mean_mm"] == 1.5
+    assert math.isnan(row["metrics"]["x"]) and "config" not in row["metrics"]
+    again.close()
+    other = expand_grid(QUICK, {"beta": [0.75, 0.8]})
+    with pytest.raises(CpgaitError, match=r"different sweep.*\[grid\] beta: stored \[0.75, 0.85\], now \[0.75, 0.8\]"
+                                          r".*refusing to mix.*new output folder"):
+        Store.open_for_sweep(tmp_path / "s", sweep_id([t.id for t in other]), 2, {"grid": {"beta": [0.75, 0.8]}})
+    (tmp_path / "busy").mkdir()
+    (tmp_path / "busy" / "notes.txt").write_text("x")
+    with pytest.raises(CpgaitError, match="other files but no results store"):
+        Store.open_for_sweep(tmp_path / "busy", "abc", 1, {})
+    with pytest.raises(CpgaitError, match="holds no results store"):
+        Store.read(tmp_path / "busy")
+
+
+def test_store_killed_while_being_created_starts_again(tmp_path):
+    (tmp_path / "s").mkdir()
+    sqlite3.connect(str(tmp_path / "s" / STORE_FILE)).close()   # an empty file, as if killed at once
+    s = Store.open_for_sweep(tmp_path / "s", "abc", 3, {})
+    assert s.meta()["sweep_id"] == "abc" and s.n_trials() == 3
+    s.close()
+
+
+def test_group_table_matches_numpy():
+    rng = np.random.default_rng(5)
+    rows = []
+    for i in range(40):
+        robot, beta = ["quadruped", "hexapod"][i % 2], [0.75, 0.85][(i // 2) % 2]
+        status = "error" if i % 13 == 0 else ("fell" if i % 7 == 0 else "ok")
+        m = {} if status == "error" else {"ssm_mean_mm": float(rng.normal(10, 3)), "fell": status == "fell"}
+        rows.append({"id": str(i), "status": status, "error": None, "wall_s": 0.0,
+                     "config": {"robot": robot, "beta": beta, "df_mm": [0.0, 1.0]}, "metrics": m})
+    table = group_table(rows, ["robot", "beta"], ["ssm_mean_mm", "fell"])
+    assert len(table) == 4 and sum(g["n"] for g in table) == 40
+    for g in table:
+        members = [r for r in rows if r["config"]["robot"] == g["key"]["robot"] and r["config"]["beta"] == g["key"]["beta"]]
+        x = np.array([r["metrics"]["ssm_mean_mm"] for r in members if r["status"] != "error"])
+        st = g["stats"]["ssm_mean_mm"]
+        assert st["count"] == len(x) and g["n"] == len(members)
+        assert st["mean"] == pytest.approx(x.mean()) and st["std"] == pytest.approx(x.std(ddof=1))
+        fell = [r["metrics"]["fell"] for r in members if r["status"] != "error"]
+        assert g["stats"]["fell"]["mean"] == pytest.approx(np.mean(fell))
+        assert g["status"].get("error", 0) == sum(r["status"] == "error" for r in members)
+    flat = flat_row({**rows[1], "metrics": {"beta": 0.5, "ssm_mean_mm": 2.0}})
+    assert flat["df_mm_0"] == 0.0 and flat["df_mm_1"] == 1.0
+    assert flat["beta"] == rows[1]["config"]["beta"] and flat["metric_beta"] == 0.5 and flat["ssm_mean_mm"] == 2.0
+
+
+# --- running ------------------------------------------------------------------------------------
+def test_sweep_records_errors_goes_on_and_resumes_without_rerunning(tmp_path):
+    trials = expand_grid(QUICK, {"stroke_mm": [40.0, 400.0], "beta": [0.75, 0.85]})   # 400 mm is unreachable
+    store = run_sweep(trials, tmp_path / "r", workers=2, progress=False)
+    rows = store.rows()
+    store.close()
+    assert [r["id"] for r in rows] == [t.id for t in trials]                           # each once, grid order
+    by_stroke = {(r["config"]["stroke_mm"], r["config"]["beta"]): r for r in rows}
+    assert all(by_stroke[(40.0, b)]["status"] == "ok" for b in (0.75, 0.85))
+    assert all(by_stroke[(400.0, b)]["status"] == "error" and "workspace" in by_stroke[(400.0, b)]["error"]
+               for b in (0.75, 0.85))
+    stamps = {r["id"]: r["finished_utc"] for r in rows}
+
+    def no_run(items):   # resuming a finished sweep must submit nothing
+        items = list(items)
+        assert items == []
+        yield from ()
+
+    ex = LocalExecutor(2)
+    ex.run = no_run
+    orig = executors.make_executor
+    executors.make_executor = lambda *a, **k: ex
+    try:
+        again = run_sweep(trials, tmp_path / "r", workers=2, progress=False)
+    finally:
+        executors.make_executor = orig
+    assert {r["id"]: r["finished_utc"] for r in again.rows()} == stamps
+    again.close()
+
+
+def crash_on_big_beta(config):
+    """A trial function whose worker dies (as on a segfault) for beta > 0.8."""
+    if config["beta"] > 0.8:
+        os._exit(3)
+    return run_trial(config)
+
+
+def test_a_trial_that_kills_its_worker_is_an_error_and_the_rest_run():
+    items = [(str(i), from_dict({**QUICK, "beta": b}).to_dict()) for i, b in enumerate([0.75, 0.85, 0.78, 0.76])]
+    got = dict(LocalExecutor(2, fn=crash_on_big_beta).run(items))
+    assert set(got) == {"0", "1", "2", "3"}
+    assert got["1"]["status"] == "error" and "worker process died" in got["1"]["error"]
+    assert all(got[k]["status"] == "ok" for k in ("0", "2", "3"))
+
+
+def test_sigkill_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
+    grid = _write(tmp_path, '[base]\nduration_s = 5.0\nbackend = "kinematic"\n'
+                            '[grid]\nbeta = [0.75, 0.8, 0.85]\nshape = ["bezier", "rectangle"]\nstroke_mm = [50.0, 60.0]\n')
+    killed = tmp_path / "killed"
+    cmd = [sys.executable, "-m", "cpgait.cli", "sweep", str(grid), "--out", str(killed), "--workers", "2", "--quiet"]
+    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    n_at_kill, deadline = 0, time.monotonic() + 30
+    try:
+        while time.monotonic() < deadline and proc.poll() is None:
+            if (killed / STORE_FILE).exists():
+                try:
+                    n_at_kill = len(_id_counts(killed))
+                except sqlite3.OperationalError:   # the schema is not there yet
+                    n_at_kill = 0
+                if n_at_kill >= 3:
+                    break
+            time.sleep(0.01)
+        os.killpg(proc.pid, signal.SIGKILL)   # the sweep and its pool workers, at once
+    finally:
+        proc.wait(timeout=10)
+    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
+    with sqlite3.connect(str(killed / STORE_FILE)) as con:
+        assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+    n_after_kill = len(_id_counts(killed))
+    assert 3 <= n_after_kill < 12, f"the kill did not land mid-sweep ({n_after_kill} of 12 done)"
+
+    resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
+    assert resumed.returncode == 0, resumed.stderr
+    base, g = load_sweep_file(grid)
+    store = run_sweep(expand_grid(base, g), tmp_path / "clean", workers=2, progress=False)
+    store.close()
+    assert _id_counts(killed) == [1] * 12                  # every trial exactly once
+    a, b = _final(killed), _final(tmp_path / "clean")
+    assert set(a) == set(b) and len(a) == 12
+    assert a == b                                          # same status, config and metrics (deterministic)
+
+
+def test_ray_backend_matches_local(tmp_path):
+    pytest.importorskip("ray")
+    trials = expand_grid(QUICK, {"beta": [0.75, 0.85], "shape": ["bezier", "triangle"]})
+    run_sweep(trials, tmp_path / "local", workers=2, progress=False).close()
+    run_sweep(trials, tmp_path / "ray", workers=2, backend="ray", progress=False).close()
+    assert _final(tmp_path / "ray") == _final(tmp_path / "local")
+
+
+# --- the commands -------------------------------------------------------------------------------
+def test_cli_sweep_results_and_refusal(tmp_path, capsys):
+    grid = _write(tmp_path, '[base]\nduration_s = 1.0\n[grid]\nbeta = [0.75, 0.85]\nrobot = ["quadruped", "hexapod"]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["results", str(out), "--group-by", "robot"]) == 0
+    text = capsys.readouterr().out
+    assert "4 of 4 trials done" in text and "quadruped" in text and "hexapod" in text
+    assert main(["results", str(out), "--csv"]) == 0
+    lines = capsys.readouterr().out.strip().splitlines()
+    header = lines[0].split(",")
+    assert len(lines) == 5 and {"id", "status", "beta", "robot", "ssm_mean_mm", "metric_beta"} <= set(header)
+    assert main(["results", str(out), "--group-by", "colour"]) == 2
+    assert "'colour' is neither a configuration key nor a metric" in capsys.readouterr().err
+
+    other = _write(tmp_path, '[base]\nduration_s = 1.0\n[grid]\nbeta = [0.75]\n', "other.toml")
+    assert main(["sweep", str(other), "--out", str(out), "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "different sweep" in err and "new output folder" in err and "--force" in err
+    assert main(["sweep", str(_write(tmp_path, '[grid]\nbeta = []\n', "z.toml")), "--out", str(tmp_path / "z")]) == 2
+    assert "zero trials" in capsys.readouterr().err and not (tmp_path / "z").exists()
+    assert main(["sweep", str(grid), "--out", str(out), "--dry-run"]) == 0
+    assert capsys.readouterr().out.strip().endswith("4 trials")
+
+
+def test_example_grid_is_valid():
+    p = Path(__file__).resolve().parents[1] / "examples" / "sweep_small.toml"
+    base, grid = load_sweep_file(p)
+    assert len(expand_grid(base, grid)) == math.prod(len(v) for v in grid.values())
+    json.dumps(grid)
