@@ -191,11 +191,25 @@ class MujocoBackend:
 
         self._touch_adr = np.concatenate([adr(f"{k}_touch", 1) for k in names])
         self._acc_adr = np.stack([adr(f"{k}_shoulder_acc", 3) for k in names])  # (N, 3)
+        self._belly_adr = int(adr("body_touch", 1)[0])
         self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, "home")
         self.mass_kg = float(m.body_subtreemass[self._body])
         self._qj = slice(7, 7 + 3 * n)
         self._vj = slice(6, 6 + 3 * n)
         self._nu = 3 * n
+        # numpy views of mjData (fixed buffers), so the per-step code allocates little
+        d = self.data
+        sd = d.sensordata
+        self._v_touch = sd[self._touch_adr[0]:self._touch_adr[-1] + 1] if np.all(np.diff(self._touch_adr) == 1) \
+            else None
+        flat = self._acc_adr.ravel()
+        self._v_acc = sd[flat[0]:flat[-1] + 1].reshape(n, 3) if np.all(np.diff(flat) == 1) else None
+        self._v_ctrl = d.ctrl
+        self._v_qvel = d.qvel[self._vj]
+        self._v_force = d.actuator_force
+        self._v_xmat = d.xmat[self._body]
+        self._v_xpos = d.xpos[self._body]
+        self._v_warn = d.warning.number
 
     def _warnings(self) -> np.ndarray:
         return np.array(self.data.warning.number)
@@ -249,15 +263,14 @@ class MujocoBackend:
             raise self._stop
         if self._stop is not None:
             raise self._stop
-        q = np.asarray(q_ref, dtype=float).reshape(self._nu)
-        if not np.isfinite(q).all():
-            raise CpgaitError("q_ref holds NaN or inf")
-        d.ctrl[:] = q
+        self._v_ctrl[:] = np.reshape(q_ref, self._nu)   # NaN here: MuJoCo's BADCTRL warning -> "diverged"
         mujoco.mj_step(m, d, nstep=self.n_substeps)
         self._k += 1
-        power = d.actuator_force * d.qvel[self._vj]
-        self.energy_j += float(power[power > 0].sum()) * self.dt
-        acc_z = d.sensordata[self._acc_adr] @ d.xmat[self._body].reshape(3, 3)[2] - GRAVITY
+        power = self._v_force * self._v_qvel
+        self.energy_j += float(np.maximum(power, 0.0, out=power).sum()) * self.dt
+        acc = self._v_acc if self._v_acc is not None else d.sensordata[self._acc_adr]
+        acc_z = acc @ self._v_xmat[6:9]
+        acc_z -= GRAVITY
         self._acc_sq += acc_z * acc_z
         try:
             self._check("run")
@@ -271,17 +284,16 @@ class MujocoBackend:
         """Divergence and fall checks on plain floats (cheap: once per control period)."""
         d = self.data
         t = self._k * self.dt if phase == "run" else 0.0   # MuJoCo resets d.time when it diverges
-        warn = d.warning.number   # MuJoCo itself flags NaN / huge qpos, qvel, qacc (BADQPOS, ...)
-        if phase != "run" or (warn != self._warn0).any():
+        warn = self._v_warn   # MuJoCo itself flags NaN / huge qpos, qvel, qacc, ctrl (BADQPOS, ...)
+        if phase != "run" or not np.array_equal(warn, self._warn0):
             new = np.asarray(warn) - (self._warn0 if phase == "run" else 0)
             if new.any():
                 which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
                 raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
-        ncon = d.ncon
-        if ncon and (d.contact.geom[:ncon] == self._body_geom).any():
+        if d.sensordata[self._belly_adr] > 0.0:
             raise BackendStop("fell", t, "the body touched the ground")
-        x, y, z = d.xpos[self._body].tolist()
-        r20, r21, r22 = d.xmat[self._body, 6:9].tolist()
+        x, y, z = self._v_xpos.tolist()
+        r20, r21, r22 = self._v_xmat[6:9].tolist()
         kind = self.terrain.kind
         if kind == "flat":
             ground = 0.0
@@ -313,12 +325,12 @@ class MujocoBackend:
         """The measured state after the last step (module docstring table)."""
         d = self.data
         n = self.robot.n_legs
-        forces = d.sensordata[self._touch_adr]
-        rot = d.xmat[self._body].reshape(3, 3)
-        acc = d.sensordata[self._acc_adr]            # (N, 3) in the body-aligned shoulder frames
-        acc_z = acc @ rot[2] - GRAVITY
+        forces = self._v_touch.copy() if self._v_touch is not None else d.sensordata[self._touch_adr]
+        rot = self._v_xmat.reshape(3, 3)
+        acc = self._v_acc if self._v_acc is not None else d.sensordata[self._acc_adr]
+        acc_z = acc @ rot[2] - GRAVITY              # acc: (N, 3) in the body-aligned shoulder frames
         pose = np.empty(6)
-        pose[:3] = d.xpos[self._body]
+        pose[:3] = self._v_xpos
         pose[3:] = rot_to_rpy(rot)
         return Sensing(t=self._k * self.dt, q=d.qpos[self._qj].reshape(n, 3).copy(),
                        feet_world=d.site_xpos[self._foot_sites].copy(), contact=forces > self.contact_threshold_n,

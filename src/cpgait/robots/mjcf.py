@@ -31,7 +31,8 @@ given mass on the body's top plate at (x, y).
 Sensors: ``<leg>_touch`` (touch sensor on a site enclosing the foot sphere: the summed normal
 force, the chapter's FlexiForce), ``<leg>_shoulder_acc`` (3-axis accelerometer on site
 ``<leg>_shoulder`` at the leg's mount, body-aligned, Fig. 10), and at the body centre site ``imu``:
-``imu_acc`` (accelerometer), ``imu_gyro`` (gyro), ``imu_quat`` (orientation).
+``imu_acc`` (accelerometer), ``imu_gyro`` (gyro), ``imu_quat`` (orientation); ``body_touch`` (touch
+sensor on site ``belly`` around the body box: non-zero when the body touches the ground).
 
 Contacts: robot collision geoms (body box, tibia capsules, feet) collide with the ground only
 (``contype=1, conaffinity=0`` on the robot, ``contype=0, conaffinity=1`` on the ground), so legs
@@ -238,6 +239,8 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
          rgba="0.15 0.35 0.7 0.75")
     _sub(body, "geom", name="body_collision", class_="collision", type="box", size=_f(lx / 2, ly / 2, lz / 2))
     _sub(body, "site", name="imu", pos="0 0 0")
+    _sub(body, "site", name="belly", type="box", size=_f(lx / 2 + 0.002, ly / 2 + 0.002, lz / 2 + 0.002),
+         rgba="1 0 0 0.1")
     for i, name in enumerate(robot.leg_names):
         _sub(body, "site", name=f"{name}_shoulder", pos=_f(*robot.mount_xyz_m[i]))
     if payload is not None:
@@ -257,6 +260,7 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
         _sub(sens, "touch", name=f"{name}_touch", site=f"{name}_touch")
     for name in robot.leg_names:
         _sub(sens, "accelerometer", name=f"{name}_shoulder_acc", site=f"{name}_shoulder")
+    _sub(sens, "touch", name="body_touch", site="belly")
     _sub(sens, "accelerometer", name="imu_acc", site="imu")
     _sub(sens, "gyro", name="imu_gyro", site="imu")
     _sub(sens, "framequat", name="imu_quat", objtype="site", objname="imu")
