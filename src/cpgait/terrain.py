@@ -90,8 +90,9 @@ class TerrainSpec:
         return np.linspace(-half, half, n)
 
     def height_at(self, xy) -> np.ndarray:
-        """Ground height ``(...)`` [m] under points ``(..., 2)`` [m, world] (bilinear inside the field,
-        an upper bound within ``roughness_m`` of MuJoCo's triangulation)."""
+        """Ground height ``(...)`` [m] under points ``(..., 2)`` [m, world]. Uneven: bilinear between the
+        grid samples (exact at grid points; MuJoCo triangulates the cells, which differs inside a cell
+        by up to about a third of ``roughness_m``)."""
         p = np.asarray(xy, dtype=float)
         if self.kind == "flat":
             return np.zeros(p.shape[:-1])

@@ -30,11 +30,13 @@ field              unit       source
 =================  =========  ================================================================
 
 **Fall criterion** (checked after every control period; the run stops with
-:class:`~cpgait.backends.events.BackendStop` ``reason="fell"``): the body box touches the ground, or
+:class:`~cpgait.backends.events.BackendStop` ``reason="fell"``; a fall while settling is raised by
+the first ``apply``, so the trace keeps its t = 0 row): the body box touches the ground (touch
+sensor ``body_touch`` > 0), or
 the body origin is less than ``fall_height_fraction`` (0.5) of the stance height above the ground
 under it, or ``|roll|`` or ``|pitch|`` exceeds ``fall_tilt_rad`` (0.6 rad, 34°) relative to the
 terrain's slope. **Divergence** (``reason="diverged"``): any MuJoCo warning (bad qacc, which makes
-MuJoCo reset the state, contact or constraint buffers full, ...) or a non-finite state.
+MuJoCo reset the state; NaN / huge qpos, qvel or ctrl; contact or constraint buffers full).
 
 Energy: ``energy_j`` accumulates the positive mechanical work of the servos, ``sum_j max(tau_j
 omega_j, 0) dt`` sampled once per control period (tau: actuator force, omega: joint speed), for the
