@@ -125,9 +125,6 @@ def test_model2_walks_forward_on_the_kinematic_backend(quad, net2, tmp_path):
     assert m["ik_clamped_steps"] == 0
 
 
-@pytest.mark.xfail(reason="control.Controller._raw keeps the (B, N, 1) angle state of UV/ramp sources "
-                          "(dim 2 / 1) when dim == 2, so the phase is (B, N, 1); `cpgait walk --temporal uv` fails "
-                          "the same way with the parametric stage (reported to the lead)", strict=False)
 def test_model1_uv_walks_with_fixed_crawl_offsets(quad, tmp_path):
     from cpgait.walk import run_walk
     from cpgait.walk_config import WalkConfig
@@ -135,7 +132,8 @@ def test_model1_uv_walks_with_fixed_crawl_offsets(quad, tmp_path):
     f = save_ffnn(_net(quad, kind="uv", norm="raw", iterations=200_000), tmp_path / "uv.npz")
     res = run_walk(WalkConfig(robot="quadruped", gait="crawl", temporal="uv", spatial="ffnn",
                               weights_file=str(f), duration_s=4.0))
-    assert res.metrics["speed_mps"] > 0
+    assert res.metrics["speed_mps"] > 0.5 * res.metrics["expected_speed_mps"]
+    assert res.metrics["ssm_mean_mm"] > 0  # support feet stay down despite the network's ripple
 
 
 def test_cli_walk_ffnn_and_bad_input(quad, net2, tmp_path, capsys):

@@ -224,3 +224,9 @@ def test_loop_bad_input(tmp_path, capsys, argv, needle):
         assert rc == 2
     assert needle in capsys.readouterr().err
     assert not (tmp_path / "n").exists()
+
+
+@pytest.mark.parametrize("temporal", ["uv", "ramp", "ctrnn"])
+def test_model1_references_drive_the_parametric_walker(temporal):
+    m = walk(robot="quadruped", gait="crawl", temporal=temporal, duration_s=6.0).metrics
+    assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.01)

@@ -178,17 +178,19 @@ class Controller:
         """Oscillators locked at the initial offsets (or random when ``rng`` is given), DF as given."""
         n, b = self.robot.n_legs, self.batch
         off = np.broadcast_to(np.asarray(self.schedule.initial, dtype=float), (b, n))
-        osc = self.source.init_state(off, rng)
-        if osc.ndim == 2:
-            osc = osc[..., None]
-        phase = self.source.phase(osc if self.source.dim > 1 or osc.shape[-1] != 1 else osc[..., 0])
+        raw = self.source.init_state(off, rng)
+        phase = self.source.phase(raw)
+        osc = raw[..., None] if raw.ndim == 2 else raw
         beta = np.full((b, n), self.beta0)
         tab = np.full((b, n), self.spatial.table_index(self.beta0), dtype=np.int64)
         return ControllerState(0.0, osc, phase, beta, tab,
                                np.broadcast_to(np.asarray(df, dtype=float), (b, 2)).copy())
 
-    def _raw(self, osc):
-        return osc[..., 0] if osc.shape[-1] == 1 and self.source.dim == 1 else osc
+    @staticmethod
+    def _raw(osc):
+        """The source's own state shape: angle sources (UV, ramp) keep ``(B, N)``; the controller
+        stores every state as ``(B, N, d)``."""
+        return osc[..., 0] if osc.shape[-1] == 1 else osc
 
     def advance(self, state: ControllerState) -> ControllerState:
         """The state one control period later (DF unchanged)."""

@@ -90,7 +90,10 @@ def make_backend(cfg: WalkConfig, robot):
     ``port``, ``calibration``, ``baud``, ``dry_run``, ``safe_mode``."""
     if cfg.backend == "kinematic":
         from .backends.kinematic import KinematicBackend
-        return KinematicBackend(robot, cfg.dt)
+        # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off
+        # an exact ground: its walks count a foot within 1 mm of the ground as in contact
+        tol = 1e-3 if getattr(cfg, "spatial", "parametric") == "ffnn" else 1e-6
+        return KinematicBackend(robot, cfg.dt, contact_tol_m=tol)
     if cfg.backend == "ssc32":
         from .backends.ssc32 import open_ssc32
         from .calibration import default_calibration_path
