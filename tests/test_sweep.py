@@ -161,6 +161,15 @@ def test_store_round_trip_and_refusals(tmp_path):
         Store.read(tmp_path / "busy")
 
 
+def test_one_writer_at_a_time(tmp_path):
+    first = Store.open_for_sweep(tmp_path / "s", "abc", 1, {})
+    with pytest.raises(CpgaitError, match=f"another sweep \\(pid {os.getpid()}\\) is writing"):
+        Store.open_for_sweep(tmp_path / "s", "abc", 1, {})
+    Store.read(tmp_path / "s").close()   # readers are welcome
+    first.close()
+    Store.open_for_sweep(tmp_path / "s", "abc", 1, {}).close()
+
+
 def test_store_killed_while_being_created_starts_again(tmp_path):
     (tmp_path / "s").mkdir()
     sqlite3.connect(str(tmp_path / "s" / STORE_FILE)).close()   # an empty file, as if killed at once

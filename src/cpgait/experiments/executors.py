@@ -91,6 +91,11 @@ def make_executor(backend: str, workers: int | None = None, address: str | None 
 
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
+    try:   # the pool is the parallelism: one thread per worker, no oversubscription by batch kernels
+        import numba
+        numba.set_num_threads(1)
+    except Exception:   # numba without a threading layer: nothing to limit
+        pass
 
 
 def _pool_context():

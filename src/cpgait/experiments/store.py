@@ -26,12 +26,14 @@ from __future__ import annotations
 import datetime as _dt
 import json
 import math
+import os
 import sqlite3
 from pathlib import Path
 
 from ..errors import CpgaitError
 
 STORE_FILE = "results.sqlite"
+LOCK_SUFFIX = ".lock"
 FORMAT = "cpgait-sweep-1"
 STATUSES = ("ok", "fell", "error")
 
@@ -104,6 +106,7 @@ class Store:
     def __init__(self, path: Path, con: sqlite3.Connection):
         self.path = path
         self._con = con
+        self._lock_fd = None   # held by the one process running the sweep (open_for_sweep)
 
     # --- opening -----------------------------------------------------------------------------
     @classmethod
@@ -115,10 +118,12 @@ class Store:
         """
         out = Path(out_dir)
         path = store_path(out)
-        if path.exists() and _unfinished_init(path):   # killed while creating it: start it again
-            return cls._init(path, _connect(path), sweep_id, n_trials, definition)
         if path.exists():
+            lock = _lock(path)
+            if _unfinished_init(path):   # killed while creating it: start it again
+                return cls._init(path, _connect(path), sweep_id, n_trials, definition, lock)
             store = cls.read(path)
+            store._lock_fd = lock
             meta = store.meta()
             if meta.get("sweep_id") != sweep_id:
                 stored_def = json.loads(meta.get("definition", "{}"))
@@ -130,25 +135,27 @@ class Store:
             return store
         if out.exists() and not out.is_dir():
             raise CpgaitError(f"{str(out)!r} exists and is not a folder")
-        if out.exists() and any(out.iterdir()):
+        if out.exists() and any(p.name != path.name + LOCK_SUFFIX for p in out.iterdir()):
             raise CpgaitError(f"{str(out)!r} holds other files but no results store ({STORE_FILE}); "
                               f"use a new output folder")
         try:
             out.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise CpgaitError(f"{str(out)!r} cannot be created: {exc.strerror}") from None
-        con = _connect(path)
-        return cls._init(path, con, sweep_id, n_trials, definition)
+        lock = _lock(path)
+        return cls._init(path, _connect(path), sweep_id, n_trials, definition, lock)
 
     @classmethod
-    def _init(cls, path, con, sweep_id, n_trials, definition) -> "Store":
+    def _init(cls, path, con, sweep_id, n_trials, definition, lock=None) -> "Store":
         con.executescript(_SCHEMA)
         meta = {"format": FORMAT, "sweep_id": sweep_id, "n_trials": str(n_trials), "definition": _json(definition),
                 "created_utc": _now(), "cpgait_version": _cpgait_version()}
         with con:   # one transaction: the meta table is complete or absent
             con.execute("BEGIN")
             con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", meta.items())
-        return cls(path, con)
+        store = cls(path, con)
+        store._lock_fd = lock
+        return store
 
     @classmethod
     def read(cls, out_dir) -> "Store":
@@ -168,8 +175,15 @@ class Store:
                               f"expected {FORMAT!r})")
         return cls(path, con)
 
+    def release(self) -> None:
+        """Let go of the writer lock (the sweep is done writing; reading goes on)."""
+        if self._lock_fd is not None:
+            os.close(self._lock_fd)
+            self._lock_fd = None
+
     def close(self) -> None:
         self._con.close()
+        self.release()
 
     def __enter__(self):
         return self
@@ -224,6 +238,28 @@ class Store:
 
     def __len__(self) -> int:
         return self._con.execute("SELECT COUNT(*) FROM trials").fetchone()[0]
+
+
+def _lock(path: Path) -> int | None:
+    """Take the store's writer lock (``results.sqlite.lock``): one sweep at a time writes a store.
+
+    An advisory ``flock``: the kernel drops it when the process ends, however it ends (SIGKILL too),
+    so a killed sweep never leaves a stale lock. Returns the file descriptor (None without fcntl)."""
+    try:
+        import fcntl
+    except ImportError:   # not POSIX: no lock
+        return None
+    fd = os.open(str(path) + LOCK_SUFFIX, os.O_RDWR | os.O_CREAT, 0o644)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except BlockingIOError:
+        holder = os.pread(fd, 32, 0).decode(errors="replace").strip()
+        os.close(fd)
+        raise CpgaitError(f"another sweep{' (pid ' + holder + ')' if holder else ''} is writing "
+                          f"{str(path)!r}; wait for it to finish or stop it") from None
+    os.ftruncate(fd, 0)
+    os.pwrite(fd, str(os.getpid()).encode(), 0)
+    return fd
 
 
 def _unfinished_init(path: Path) -> bool:

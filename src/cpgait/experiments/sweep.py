@@ -207,8 +207,9 @@ def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local
     Each trial is written to the store by this process as soon as it finishes, so an interruption at
     any moment (Ctrl-C, SIGKILL, power cut) loses at most the running trials, and a re-run with the
     same trials resumes: finished ids are skipped. A store written by a different set of trials is
-    refused. A Ctrl-C stops submitting and re-raises :class:`KeyboardInterrupt` after the finished
-    rows are safe.
+    refused, and so is a store another sweep is writing at the same time (a writer lock). A Ctrl-C
+    stops submitting, terminates the workers and re-raises :class:`KeyboardInterrupt`; the finished
+    rows are safe. The returned store is open for reading (``store.rows()``); close it when done.
     """
     from .executors import make_executor
     from .store import Store
@@ -222,6 +223,17 @@ def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local
     if definition is None:
         definition = {"trials": [t.varied for t in trials]}
     store = Store.open_for_sweep(out_dir, sweep_id(ids), len(ids), definition)
+    try:
+        _run_missing(store, trials, executor, progress)
+    except BaseException:
+        store.close()
+        raise
+    store.release()   # done writing: another process may resume or read it now
+    return store
+
+
+def _run_missing(store, trials: list[Trial], executor, progress: bool) -> None:
+    """Run the trials whose ids are not in ``store`` and commit each as it finishes."""
     done = store.done_ids()
     todo = [t for t in trials if t.id not in done]
     bar = None
@@ -246,4 +258,3 @@ def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local
         results.close()   # on Ctrl-C: stop submitting, terminate the workers
         if bar is not None:
             bar.close()
-    return store
