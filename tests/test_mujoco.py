@@ -167,11 +167,13 @@ def test_touch_sensor_equals_contact_normal_forces():
         np.testing.assert_allclose(be.read().forces, per_foot, atol=1e-6)
 
 
-def _walk(robot, beta, duration, **extra):
-    from cpgait.backends.mujoco import MujocoBackend
+def _walk(robot, beta, duration, **kw):
+    from cpgait.backends.mujoco import EXTRA_KEYS, MujocoBackend
     from cpgait.walk import run_walk
     from cpgait.walk_config import WalkConfig
-    cfg = WalkConfig(robot=robot, beta=beta, duration_s=duration, extra=extra)
+    extra = {k: v for k, v in kw.items() if k in EXTRA_KEYS}
+    fields = {k: v for k, v in kw.items() if k not in EXTRA_KEYS}
+    cfg = WalkConfig(robot=robot, beta=beta, duration_s=duration, backend="mujoco", extra=extra, **fields)
     return cfg, run_walk(cfg, backend=MujocoBackend.from_config(cfg, get_robot(robot)))
 
 

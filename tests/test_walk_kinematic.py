@@ -166,6 +166,13 @@ def test_walk_writes_the_output_contract(tmp_path):
     (["--df-mm", "3"], "X,Y"),
     (["--robot", "hexapod", "--gait", "trot"], "4 legs"),
     (["--gait", "crawl", "--beta", "0.6"], "range"),
+    (["--terrain", "slope", "--slope-rad", "0.02"], "--backend mujoco"),
+    (["--backend", "mujoco", "--payload", "heavy"], "KG@X_MM,Y_MM"),
+    (["--backend", "mujoco", "--payload=-1@0,0"], "payload"),
+    (["--backend", "mujoco", "--roughness-mm", "5"], "--terrain uneven"),
+    (["--video"], "--backend mujoco"),
+    (["--backend", "mujoco", "--video", "x.avi"], ".mp4"),
+    (["--backend", "mujoco", "--control-hz", "300"], "multiple"),
 ])
 def test_walk_bad_input(tmp_path, capsys, argv, needle):
     out = tmp_path / "never"

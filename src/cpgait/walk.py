@@ -106,7 +106,7 @@ def make_backend(cfg: WalkConfig, robot):
             kw = {"clock": clock.now, "sleep": clock.sleep}
         return open_ssc32(cal, x.get("port"), baud=int(x.get("baud", 115200)), control_hz=cfg.control_hz,
                           dry_run=x.get("dry_run"), n_legs=robot.n_legs, safe_mode=x.get("safe_mode"), **kw)
-    if cfg.backend == "mujoco":  # terrain, payload, timestep, video: cfg.extra (backends.mujoco.EXTRA_KEYS)
+    if cfg.backend == "mujoco":  # terrain, payload, timestep: cfg fields; video, settle_s: cfg.extra
         from .backends.mujoco import MujocoBackend
         return MujocoBackend.from_config(cfg, robot)
     raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait")

@@ -27,6 +27,9 @@ class WalkConfig:
     Spatial: ``shape``, ``stroke_mm``, ``step_height_mm``, ``df_mm`` (x, y), ``turn_rate``.
     Run: ``robot`` (name or TOML path), ``duration_s``, ``control_hz``, ``backend``, ``seed``,
     ``force_slope`` (reference-force ramps, companded phase units).
+    Physics (MuJoCo backend): ``terrain`` (flat | uneven | slope), ``roughness_mm`` and
+    ``terrain_seed`` (uneven; the seed defaults to ``seed``), ``slope_rad`` (slope, rising along +x),
+    ``payload`` ("KG@X_MM,Y_MM", a mass fixed on the body), ``timestep_s`` (None = the model's 2 ms).
     Stability loop (section 5.1): ``pcrg`` (bfp | ac | cc | none), ``pi_kp`` [1], ``pi_ki`` [1/s],
     ``df_limit_mm`` (the PI output limit around the initial DF on each axis).
     """
@@ -54,6 +57,12 @@ class WalkConfig:
     backend: str = "kinematic"
     seed: int = 0
     force_slope: float = 0.1
+    terrain: str = "flat"
+    roughness_mm: float | None = None
+    terrain_seed: int | None = None
+    slope_rad: float | None = None
+    payload: str | None = None
+    timestep_s: float | None = None
     pcrg: str = "none"
     pi_kp: float = 0.5
     pi_ki: float = 4.0
@@ -83,6 +92,16 @@ class WalkConfig:
         check_choice("temporal source", self.temporal, TEMPORAL)
         check_choice("topology", self.topology, ("all", "ladder"))
         check_choice("pcrg", self.pcrg, ("bfp", "ac", "cc", "none"))
+        from .terrain import make_terrain, parse_payload  # numpy-only specs: validate here, before any run
+        make_terrain(self.terrain, roughness_mm=self.roughness_mm, terrain_seed=self.terrain_seed,
+                     slope_rad=self.slope_rad)
+        if self.payload is not None:
+            parse_payload(self.payload)
+        if self.timestep_s is not None:
+            check_range("timestep_s", self.timestep_s, 1e-5, 0.02)
+        if self.backend != "mujoco" and (self.terrain != "flat" or self.payload is not None):
+            raise CpgaitError(f"terrain {self.terrain!r} / payload need the physics backend (--backend mujoco), "
+                              f"not {self.backend!r}")
         check_range("pi_kp", self.pi_kp, lo=0.0)
         check_range("pi_ki", self.pi_ki, lo=0.0)
         check_positive("df_limit_mm", self.df_limit_mm)

@@ -72,14 +72,9 @@ GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
 _WARNING_BY_INDEX = {int(getattr(mujoco.mjtWarning, n)): n[len("mjWARN_"):] for n in WARNING_NAMES}
 
-#: ``WalkConfig.extra`` keys the backend reads (``from_config``), with their meaning.
+#: ``WalkConfig.extra`` keys the backend reads (``from_config``), with their meaning; terrain,
+#: payload and timestep are WalkConfig fields.
 EXTRA_KEYS = {
-    "terrain": "flat | uneven | slope (default flat)",
-    "roughness_mm": "uneven terrain height range [mm]",
-    "terrain_seed": "uneven terrain seed (default: the run's seed)",
-    "slope_rad": "slope, rising along +x [rad]",
-    "payload": "KG@X_MM,Y_MM mass on the body",
-    "timestep_s": f"physics timestep [s] (default {PhysicsOptions().timestep_s:g})",
     "settle_s": "settling time before the run [s] (default 0.5)",
     "video": "MP4 path to render to (None: no video)",
 }
@@ -156,20 +151,16 @@ class MujocoBackend:
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
-        """A backend from a :class:`~cpgait.walk_config.WalkConfig` (``cfg.extra`` keys: :data:`EXTRA_KEYS`)."""
+        """A backend from a :class:`~cpgait.walk_config.WalkConfig`: its terrain, payload and timestep
+        fields, and from ``cfg.extra`` the output options ``video`` (an MP4 path) and ``settle_s``."""
         ex = dict(cfg.extra or {})
-        unknown = [k for k in ex if k not in EXTRA_KEYS and not k.startswith("_")]
-        del unknown  # other stages may keep their own keys in extra
-        kind = ex.get("terrain") or "flat"
-        seed = ex.get("terrain_seed")
-        if kind == "uneven" and seed is None:
+        seed = cfg.terrain_seed
+        if cfg.terrain == "uneven" and seed is None:
             seed = cfg.seed
-        terrain = make_terrain(kind, roughness_mm=ex.get("roughness_mm"), terrain_seed=seed,
-                               slope_rad=ex.get("slope_rad"))
-        payload = ex.get("payload")
-        if isinstance(payload, str):
-            payload = parse_payload(payload)
-        opts = PhysicsOptions(timestep_s=ex["timestep_s"]) if ex.get("timestep_s") is not None else None
+        terrain = make_terrain(cfg.terrain, roughness_mm=cfg.roughness_mm, terrain_seed=seed,
+                               slope_rad=cfg.slope_rad)
+        payload = parse_payload(cfg.payload) if cfg.payload is not None else None
+        opts = PhysicsOptions(timestep_s=cfg.timestep_s) if cfg.timestep_s is not None else None
         return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=opts,
                    settle_s=ex.get("settle_s", 0.5), video=ex.get("video"))
 

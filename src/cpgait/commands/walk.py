@@ -8,10 +8,11 @@ import sys
 from ..errors import CpgaitError, check_finite
 from ..gaits import gait_names
 from ..spatial.trajectories import SHAPES
-from ..walk_config import BACKENDS, TEMPORAL, WalkConfig
+from ..walk_config import BACKENDS, TEMPORAL, TERRAINS, WalkConfig
 from .common import create_out_dir, parse_float_pair, prepare_out_dir
 
 SSC32_DEFAULT_HZ = 50.0
+DEFAULT_VIDEO = "walk.mp4"
 
 NAME = "walk"
 HELP = "walk a robot (kinematic or physics backend) and write trace.csv, metrics.json and figures"
@@ -48,6 +49,16 @@ def add_arguments(p) -> None:
     g.add_argument("--weights", default=None, metavar="FILE.npz", help="FFNN weights (cpgait train) for --spatial ffnn")
     g.add_argument("--mode", type=float, default=None,
                    help="the FFNN's shape input (Model 1 networks trained with --mode-shapes); outside the trained range is refused")
+    g = p.add_argument_group("physics (--backend mujoco)")
+    g.add_argument("--terrain", default=d.terrain, choices=TERRAINS, help="default flat")
+    g.add_argument("--roughness-mm", type=float, default=None, help="uneven terrain: height range [mm] (default 10)")
+    g.add_argument("--terrain-seed", type=int, default=None, help="uneven terrain: seed (default --seed)")
+    g.add_argument("--slope-rad", type=float, default=None, help="slope terrain: rising along x [rad], e.g. 0.02")
+    g.add_argument("--payload", default=None, metavar="KG@X_MM,Y_MM",
+                   help="a mass fixed on the body, e.g. 0.3@40,30 (the chapter's uneven weight)")
+    g.add_argument("--timestep", type=float, default=None, metavar="S", help="physics timestep, default 0.002")
+    g.add_argument("--video", nargs="?", const=DEFAULT_VIDEO, default=None, metavar="FILE.mp4",
+                   help=f"render a video (30 fps, camera following the robot); default file DIR/{DEFAULT_VIDEO}")
     g = p.add_argument_group("stability loop (section 5.1)")
     g.add_argument("--pcrg", default=d.pcrg, choices=("bfp", "ac", "cc", "none"),
                    help="pressure-centre reference: balanced forces point, area or contour centroid; default none")
@@ -80,6 +91,12 @@ def config_from_args(args) -> WalkConfig:
         raise CpgaitError(f"--{next(iter(hardware)).replace('_', '-')} is only for --backend ssc32")
     if args.backend == "ssc32":
         hardware["baud"] = args.baud
+    if args.video is not None:
+        if args.backend != "mujoco":
+            raise CpgaitError("--video needs --backend mujoco")
+        if not str(args.video).endswith(".mp4"):
+            raise CpgaitError(f"--video {args.video!r}: an .mp4 file name is required")
+        hardware["video"] = args.video
     for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition"):
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
@@ -105,7 +122,9 @@ def config_from_args(args) -> WalkConfig:
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
         step_height_mm=args.step_height_mm, df_mm=parse_float_pair("--df-mm", args.df_mm),
         turn_rate=args.turn_rate, duration_s=args.duration, control_hz=args.control_hz, backend=args.backend,
-        seed=args.seed, spatial=args.spatial, weights_file=args.weights, mode=args.mode, extra=hardware)
+        seed=args.seed, spatial=args.spatial, weights_file=args.weights, mode=args.mode,
+        terrain=args.terrain, roughness_mm=args.roughness_mm, terrain_seed=args.terrain_seed,
+        slope_rad=args.slope_rad, payload=args.payload, timestep_s=args.timestep, extra=hardware)
 
 
 def write_walk_outputs(out, result) -> None:
@@ -127,13 +146,27 @@ def write_walk_outputs(out, result) -> None:
 
 
 def run(args) -> int:
-    from ..walk import run_walk
+    import dataclasses
+    import shutil
+    from pathlib import Path
+
+    from ..walk import build_controller, run_walk
 
     cfg = config_from_args(args)
     out = prepare_out_dir(args.out, args.force)
-    result = run_walk(cfg, progress=not args.quiet)
+    build_controller(cfg)  # every check against the robot (workspace, gait range) before anything is written
+    if "video" in cfg.extra:  # the backend renders while it runs: a bare name goes into the output folder
+        video = Path(cfg.extra["video"])
+        video = out / video if video.parent == Path(".") else video
+        cfg = dataclasses.replace(cfg, extra={**cfg.extra, "video": str(video)})
     create_out_dir(out, args.force)
-    write_walk_outputs(out, result)
+    try:
+        result = run_walk(cfg, progress=not args.quiet)
+        write_walk_outputs(out, result)
+    except BaseException as exc:  # no half-written folder: a failed run leaves nothing behind
+        if not isinstance(exc, KeyboardInterrupt):
+            shutil.rmtree(out, ignore_errors=True)
+        raise
     m = result.metrics
     if not args.quiet:
         print(f"{m['robot']} {m['gait']} beta={m['beta']:g}: {m['duration_s']:.1f} s, speed {m['speed_mps'] * 1e3:.1f} mm/s, "
