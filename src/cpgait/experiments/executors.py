@@ -113,6 +113,12 @@ class LocalExecutor:
         self.workers = int(workers) if workers else default_workers()
         self.fn = fn or run_trial
 
+    def start(self) -> None:
+        """Nothing to do: the pool starts with :meth:`run` (and ends with it)."""
+
+    def close(self) -> None:
+        """Nothing to do (see :meth:`start`)."""
+
     def _pool(self, n: int) -> ProcessPoolExecutor:
         return ProcessPoolExecutor(n, mp_context=_pool_context(), initializer=_worker_init)
 
@@ -191,24 +197,39 @@ class RayExecutor:
         self.workers = int(workers) if workers else None
         self.address = address
         self.fn = fn or run_trial
+        self._started = False
+
+    def start(self) -> None:
+        """Connect to the cluster (or start a local instance) unless Ray is already initialised here."""
+        import ray
+
+        if ray.is_initialized() or self._started:
+            return
+        kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+        try:
+            if self.address:
+                ray.init(address=self.address, **kw)
+            else:
+                ray.init(num_cpus=self.workers or default_workers(), **kw)
+        except Exception as exc:   # no cluster at the address, ...
+            raise CpgaitError(f"cannot start Ray{' at ' + self.address if self.address else ''}: {exc}") from None
+        self._started = True
+
+    def close(self) -> None:
+        """Shut down what :meth:`start` started."""
+        if self._started:
+            import ray
+            ray.shutdown()
+            self._started = False
 
     def run(self, items):
-        """Yield ``(trial_id, result)`` as the trials finish."""
+        """Yield ``(trial_id, result)`` as the trials finish (connects first if :meth:`start` was not called)."""
         import ray
 
         queue = deque(items)
         if not queue:
             return
-        started = not ray.is_initialized()
-        if started:
-            kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
-            try:
-                if self.address:
-                    ray.init(address=self.address, **kw)
-                else:
-                    ray.init(num_cpus=self.workers or default_workers(), **kw)
-            except Exception as exc:   # no cluster at the address, ...
-                raise CpgaitError(f"cannot start Ray{' at ' + self.address if self.address else ''}: {exc}") from None
+        self.start()
         limit = self.workers or max(1, int(ray.cluster_resources().get("CPU", 1)))
         task = ray.remote(num_cpus=1, max_retries=0)(self.fn)
         pending: dict = {}
@@ -232,5 +253,3 @@ class RayExecutor:
                     ray.cancel(ref, force=True)
                 except Exception:   # already finished
                     pass
-            if started:
-                ray.shutdown()

@@ -120,18 +120,15 @@ class Store:
         path = store_path(out)
         if path.exists():
             lock = _lock(path)
-            if _unfinished_init(path):   # killed while creating it: start it again
+            if creation_interrupted(path):   # killed while creating it: start it again
                 return cls._init(path, _connect(path), sweep_id, n_trials, definition, lock)
             store = cls.read(path)
             store._lock_fd = lock
-            meta = store.meta()
-            if meta.get("sweep_id") != sweep_id:
-                stored_def = json.loads(meta.get("definition", "{}"))
-                why = describe_difference(stored_def, json.loads(_json(definition)))
+            try:
+                store.check_same_sweep(sweep_id, n_trials, definition, out)
+            except CpgaitError:
                 store.close()
-                raise CpgaitError(
-                    f"{str(out)!r} holds the results of a different sweep ({meta.get('n_trials')} trials, "
-                    f"this one {n_trials}: {why}); refusing to mix them: use a new output folder")
+                raise
             return store
         if out.exists() and not out.is_dir():
             raise CpgaitError(f"{str(out)!r} exists and is not a folder")
@@ -190,6 +187,15 @@ class Store:
 
     def __exit__(self, *exc):
         self.close()
+
+    def check_same_sweep(self, sweep_id: str, n_trials: int, definition: dict, label=None) -> None:
+        """Raise (saying what differs) unless this store belongs to the sweep ``sweep_id``."""
+        meta = self.meta()
+        if meta.get("sweep_id") != sweep_id:
+            why = describe_difference(json.loads(meta.get("definition", "{}")), json.loads(_json(definition)))
+            raise CpgaitError(
+                f"{str(label or self.path)!r} holds the results of a different sweep ({meta.get('n_trials')} trials, "
+                f"this one {n_trials}: {why}); refusing to mix them: use a new output folder")
 
     # --- writing -------------------------------------------------------------------------------
     def write(self, trial_id: str, index: int, config: dict, result: dict) -> None:
@@ -262,7 +268,7 @@ def _lock(path: Path) -> int | None:
     return fd
 
 
-def _unfinished_init(path: Path) -> bool:
+def creation_interrupted(path: Path) -> bool:
     """True for a store file whose creation was interrupted: no meta row and no trial row."""
     try:
         con = sqlite3.connect(str(path), timeout=30.0)

@@ -212,7 +212,7 @@ def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local
     rows are safe. The returned store is open for reading (``store.rows()``); close it when done.
     """
     from .executors import make_executor
-    from .store import Store
+    from .store import Store, creation_interrupted, store_path
 
     if trials and not isinstance(trials[0], Trial):
         trials = trials_from_configs(list(trials))
@@ -222,12 +222,19 @@ def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local
     ids = [t.id for t in trials]
     if definition is None:
         definition = {"trials": [t.varied for t in trials]}
-    store = Store.open_for_sweep(out_dir, sweep_id(ids), len(ids), definition)
+    if store_path(out_dir).exists() and not creation_interrupted(store_path(out_dir)):   # refuse before starting Ray
+        with Store.read(out_dir) as old:
+            old.check_same_sweep(sweep_id(ids), len(ids), definition, out_dir)
+    executor.start()    # e.g. connect to the Ray cluster: a bad address fails before the store exists
     try:
-        _run_missing(store, trials, executor, progress)
-    except BaseException:
-        store.close()
-        raise
+        store = Store.open_for_sweep(out_dir, sweep_id(ids), len(ids), definition)
+        try:
+            _run_missing(store, trials, executor, progress)
+        except BaseException:
+            store.close()
+            raise
+    finally:
+        executor.close()
     store.release()   # done writing: another process may resume or read it now
     return store
 
