@@ -23,7 +23,7 @@ import numpy as np
 
 from .errors import CpgaitError, check_choice, check_range
 from .pi_control import PIParams, pi_step
-from .stability import PCRG_KINDS, centre_of_pressure, pcrg_reference
+from .stability import PCRG_KINDS, pcrg_reference
 
 #: Default PI gains and DF limit, tuned on both robots (see the README's Table 2 section).
 DEFAULT_KP = 0.5
@@ -77,11 +77,16 @@ class StabilityLoop:
 
 def measured_cop_world(sensing) -> np.ndarray:
     """Measured centre of pressure ``(2,)`` [m, world]: Eq. 5.1 with measured forces and foot
-    positions; the COM projection where the backend has no force sensing or no foot is loaded."""
-    forces = getattr(sensing, "forces", None)
-    if forces is None or not np.any(np.asarray(forces) > 0):
-        return np.asarray(sensing.com_world[:2], dtype=float)
-    return centre_of_pressure(sensing.feet_world[:, :2], np.maximum(forces, 0.0))
+    positions (the same as :func:`cpgait.stability.centre_of_pressure`, without its input checks:
+    this runs every control step on the backend's own arrays); the COM projection where the
+    backend has no force sensing or no foot is loaded."""
+    forces = sensing.forces
+    if forces is None:
+        return sensing.com_world[:2].copy()
+    total = float(forces.sum())  # per-step path: the backend's arrays are finite and >= 0
+    if total <= 0.0:
+        return sensing.com_world[:2].copy()
+    return forces @ sensing.feet_world[:, :2] / total
 
 
 def world_to_body_xy(p_world: np.ndarray, body_pose: np.ndarray) -> np.ndarray:

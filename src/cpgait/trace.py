@@ -17,15 +17,23 @@ class TraceRecorder:
         self._data: dict[str, np.ndarray] = {}
 
     def record(self, k: int, **values) -> None:
+        data = self._data
         for name, v in values.items():
-            arr = self._data.get(name)
+            arr = data.get(name)
             if arr is None:
-                v = np.asarray(v)
-                dtype = bool if v.dtype == bool else float
-                arr = self._data[name] = np.full((self.n_steps,) + v.shape, np.nan if dtype is float else False,
-                                                 dtype=dtype)
+                arr = self._allocate(name, v)
             arr[k] = v
-        self.n_done = max(self.n_done, k + 1)
+        if k >= self.n_done:
+            self.n_done = k + 1
+
+    def _allocate(self, name: str, v) -> np.ndarray:
+        v = np.asarray(v)
+        if v.dtype == bool:
+            arr = np.zeros((self.n_steps,) + v.shape, dtype=bool)
+        else:
+            arr = np.full((self.n_steps,) + v.shape, np.nan)
+        self._data[name] = arr
+        return arr
 
     def arrays(self) -> dict[str, np.ndarray]:
         """The recorded arrays, cut to the rows that were filled."""

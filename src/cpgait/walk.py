@@ -158,14 +158,15 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
         out, state = box["out"], box["state"]
         s = model.read()
         cop = measured_cop_world(s)
-        rec.record(k, t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
+        row = dict(t=out.t, phase=out.phase[0], cphase=out.cphase[0], stance=out.stance[0],
                    q=out.q[0], feet_body=out.feet_body[0], ref_force=out.ref_force[0],
                    clamped=out.clamped[0], df=state.df[0], feet_world=s.feet_world, contact=s.contact,
                    body_pose=s.body_pose, com_world=s.com_world, cop=cop)
         if s.forces is not None:
-            rec.record(k, force=s.forces)
+            row["force"] = s.forces
         if s.shoulder_acc_z is not None:
-            rec.record(k, acc_z=s.shoulder_acc_z)
+            row["acc_z"] = s.shoulder_acc_z
+        rec.record(k, **row)
         if loop.active:  # the PI step on DF for the next control period (Fig. 13)
             ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
             df, box["integral"] = loop.step(box["integral"], world_to_body_xy(cop, s.body_pose), ref_b)

@@ -202,6 +202,9 @@ class MujocoBackend:
         self._v_force = d.actuator_force
         self._v_xmat = d.xmat[self._body]
         self._v_xpos = d.xpos[self._body]
+        self._v_qpos = d.qpos              # mjData attribute access builds a new view each time: cache them
+        self._v_site_xpos = d.site_xpos
+        self._v_com = d.subtree_com[self._body]
         self._v_warn = d.warning.number
 
     def _warnings(self) -> np.ndarray:
@@ -224,6 +227,7 @@ class MujocoBackend:
         self._t0 = float(d.time)
         self._k = 0
         self._warn0 = np.asarray(self._warnings())
+        self._warn0_total = int(self._warn0.sum())
         self._stop = None
         self._acc_sq = np.zeros(self.robot.n_legs)
         self._start_xy = d.xpos[self._body, :2].copy()
@@ -278,7 +282,7 @@ class MujocoBackend:
         d = self.data
         t = self._k * self.dt if phase == "run" else 0.0   # MuJoCo resets d.time when it diverges
         warn = self._v_warn   # MuJoCo itself flags NaN / huge qpos, qvel, qacc, ctrl (BADQPOS, ...)
-        if phase != "run" or not np.array_equal(warn, self._warn0):
+        if phase != "run" or int(warn.sum()) != self._warn0_total:  # counters only grow: a sum tells
             new = np.asarray(warn) - (self._warn0 if phase == "run" else 0)
             if new.any():
                 which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
@@ -325,9 +329,9 @@ class MujocoBackend:
         pose = np.empty(6)
         pose[:3] = self._v_xpos
         pose[3:] = rot_to_rpy(rot)
-        return Sensing(t=self._k * self.dt, q=d.qpos[self._qj].reshape(n, 3).copy(),
-                       feet_world=d.site_xpos[self._foot_sites].copy(), contact=forces > self.contact_threshold_n,
-                       body_pose=pose, com_world=d.subtree_com[self._body].copy(), forces=forces,
+        return Sensing(t=self._k * self.dt, q=self._v_qpos[self._qj].reshape(n, 3).copy(),
+                       feet_world=self._v_site_xpos[self._foot_sites], contact=forces > self.contact_threshold_n,
+                       body_pose=pose, com_world=self._v_com.copy(), forces=forces,
                        shoulder_acc_z=acc_z)
 
     def _capture(self):
