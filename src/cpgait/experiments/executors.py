@@ -5,8 +5,9 @@ order the trials finish, where ``result`` is what :func:`run_trial` returns. The
 results store: the sweep's own process writes each result as it is yielded.
 
 - :class:`LocalExecutor`: :class:`concurrent.futures.ProcessPoolExecutor` on a ``forkserver``
-  context (``spawn`` where there is none) with ``cpgait.walk`` preloaded in the server, so each
-  worker starts with the library imported. Workers ignore SIGINT: a Ctrl-C reaches the parent,
+  context (``spawn`` where there is none); the server imports cpgait and runs a tiny walk once
+  (:mod:`._worker_warmup`), so each forked worker starts with the library imported and its numba
+  kernels loaded. Workers ignore SIGINT: a Ctrl-C reaches the parent,
   which stops submitting and terminates the workers. A worker that dies (a segfault, the OOM killer)
   breaks the pool; the trials in flight are then re-run one at a time in a fresh pool, and the one
   that kills its worker again is recorded as an ``error``, so the sweep goes on.
@@ -101,7 +102,7 @@ def _worker_init() -> None:
 def _pool_context():
     if "forkserver" in mp.get_all_start_methods():
         ctx = mp.get_context("forkserver")
-        ctx.set_forkserver_preload(["cpgait.walk"])
+        ctx.set_forkserver_preload(["cpgait.experiments._worker_warmup"])   # import + load the kernels once
         return ctx
     return mp.get_context("spawn")
 
