@@ -12,7 +12,9 @@ body frame. So e = COP - ref falls by DF: the loop converges with e -> 0, i.e. t
 PCRG reference, well inside the support polygon.
 
 Backends without force sensors (the kinematic walker) are quasi-static: their COP is the centre
-of mass projection.
+of mass projection. The measured COP of a physical robot jumps from step to step (impacts, contact
+chatter, the robot rocking on a diagonal), so it passes a first-order low-pass filter of time
+constant ``cop_filter_s`` before the PI (a FlexiForce read-out is filtered the same way).
 """
 
 from __future__ import annotations
@@ -42,18 +44,31 @@ class StabilityLoop:
 
     kind: str
     pi: PIParams
+    cop_filter_s: float = 0.0
+    feedforward: float = 0.0
 
     def __post_init__(self):
         check_choice("pcrg", self.kind, PCRG_KINDS)
+        check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
 
     @classmethod
-    def build(cls, kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0)) -> "StabilityLoop":
+    def build(cls, kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0),
+              cop_filter_s: float = 0.0, feedforward: float = 0.0) -> "StabilityLoop":
         """Loop whose DF stays within ``df0 +- df_limit_m`` on each axis."""
         for name, v in (("--pi-gains KP", kp), ("--pi-gains KI", ki)):
             check_range(name, v, lo=0.0)
         check_range("df limit", df_limit_m, lo=0.0, lo_open=True)
         df0 = np.asarray(df0, dtype=float)
-        return cls(kind, PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt))
+        check_range("feedforward", feedforward, 0.0, 2.0)
+        return cls(kind, PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt), cop_filter_s,
+                   feedforward)
+
+    def filter_cop(self, cop_f: np.ndarray | None, cop: np.ndarray) -> np.ndarray:
+        """One step of the COP low-pass (exact discretisation of a first-order lag); ``None`` starts it."""
+        if cop_f is None or self.cop_filter_s <= 0.0:
+            return cop
+        a = 1.0 - np.exp(-self.pi.dt / self.cop_filter_s)
+        return cop_f + a * (cop - cop_f)
 
     @property
     def active(self) -> bool:
@@ -70,9 +85,20 @@ class StabilityLoop:
         ki = np.asarray(self.pi.ki, dtype=float)
         return np.where(ki > 0, np.asarray(df0, dtype=float) / np.where(ki > 0, ki, 1.0), 0.0)
 
-    def step(self, integral: np.ndarray, cop_body: np.ndarray, ref_body: np.ndarray):
-        """One PI step: returns ``(df (2,) [m], new integral)`` for error = COP - reference."""
-        return pi_step(self.pi, integral, np.asarray(cop_body) - np.asarray(ref_body))
+    def step(self, integral: np.ndarray, cop_body: np.ndarray, ref_body: np.ndarray, df: np.ndarray | None = None,
+             com_body: np.ndarray | None = None):
+        """One step: returns ``(df (2,) [m], new integral)``.
+
+        The PI acts on error = COP - reference. With ``feedforward`` > 0, the DF that would put the
+        planned centre of mass ``com_body`` on the reference, ``com - (ref - df)`` (the reference
+        moves with DF), is added, scaled by ``feedforward``, and the sum clipped to the PI limits.
+        """
+        u, integral = pi_step(self.pi, integral, np.asarray(cop_body) - np.asarray(ref_body))
+        if self.feedforward > 0.0 and df is not None and com_body is not None:
+            ff = self.feedforward * (np.asarray(com_body) - (np.asarray(ref_body) - df))
+            lo, hi = np.asarray(self.pi.out_min), np.asarray(self.pi.out_max)
+            u = np.minimum(np.maximum(u + ff - 0.5 * (lo + hi), lo), hi)
+        return u, integral
 
 
 def measured_cop_world(sensing) -> np.ndarray:

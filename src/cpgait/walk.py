@@ -139,7 +139,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
     from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
 
     robot, controller, df0 = build_controller(cfg)
-    loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0)
+    loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
+                               cfg.cop_filter_s, cfg.feedforward)
     backend = make_backend(cfg, robot) if backend is None else backend
     model = backend if getattr(backend, "senses", True) else KinematicBackend(robot, cfg.dt)
     n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1
@@ -169,7 +170,9 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
         rec.record(k, **row)
         if loop.active:  # the PI step on DF for the next control period (Fig. 13)
             ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
-            df, box["integral"] = loop.step(box["integral"], world_to_body_xy(cop, s.body_pose), ref_b)
+            box["cop_f"] = loop.filter_cop(box.get("cop_f"), world_to_body_xy(cop, s.body_pose))
+            df, box["integral"] = loop.step(box["integral"], box["cop_f"], ref_b, state.df[0],
+                                            world_to_body_xy(s.com_world, s.body_pose))
             box["state"] = state.with_df(df)
             rec.record(k, pcrg=body_to_world_xy(ref_b, s.body_pose))
         if hasattr(backend, "last_pulses_us"):

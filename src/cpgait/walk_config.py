@@ -31,7 +31,8 @@ class WalkConfig:
     ``terrain_seed`` (uneven; the seed defaults to ``seed``), ``slope_rad`` (slope, rising along +x),
     ``payload`` ("KG@X_MM,Y_MM", a mass fixed on the body), ``timestep_s`` (None = the model's 2 ms).
     Stability loop (section 5.1): ``pcrg`` (bfp | ac | cc | none), ``pi_kp`` [1], ``pi_ki`` [1/s],
-    ``df_limit_mm`` (the PI output limit around the initial DF on each axis).
+    ``df_limit_mm`` (the PI output limit around the initial DF on each axis), ``cop_filter_s``
+    (time constant of the measured COP's low-pass filter).
     """
 
     robot: str = "quadruped"
@@ -67,6 +68,8 @@ class WalkConfig:
     pi_kp: float = 0.5
     pi_ki: float = 4.0
     df_limit_mm: float = 30.0
+    cop_filter_s: float = 0.2
+    feedforward: float = 0.0
     spatial: str = "parametric"
     weights_file: str | None = None
     mode: float | None = None
@@ -105,6 +108,8 @@ class WalkConfig:
         check_range("pi_kp", self.pi_kp, lo=0.0)
         check_range("pi_ki", self.pi_ki, lo=0.0)
         check_positive("df_limit_mm", self.df_limit_mm)
+        check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
+        check_range("feedforward", self.feedforward, 0.0, 2.0)
         check_choice("spatial", self.spatial, SPATIAL)
         if (self.spatial == "ffnn") != (self.weights_file is not None):
             raise CpgaitError("spatial = 'ffnn' and weights_file (--spatial ffnn, --weights FILE.npz) go together")
