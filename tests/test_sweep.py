@@ -64,6 +64,8 @@ def test_grid_is_the_cartesian_product_with_resolved_configs_and_stable_ids():
     match = [t for t in trials if t.varied == {"robot": "hexapod", "beta": 0.8, "seed": 1}]
     assert other[0].id == match[0].id
     assert sweep_id([t.id for t in trials]) == sweep_id([t.id for t in reversed(trials)])
+    assert expand_grid({"duration_s": 1}, {"seed": [2]})[0].id == expand_grid({"duration_s": 1.0}, {"seed": [2]})[0].id
+    assert expand_grid(QUICK, {"seed": [2]})[0].id != expand_grid(QUICK, {"seed": [3]})[0].id
 
 
 def test_duplicate_combinations_run_once():

@@ -56,9 +56,23 @@ def _plain(obj):
     raise TypeError(f"{type(obj).__name__} is not JSON data")
 
 
+def _numbers_as_floats(obj):
+    """Ints as floats, recursively (``duration_s = 20`` and ``= 20.0`` are the same trial)."""
+    if isinstance(obj, bool) or obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, int):
+        return float(obj)
+    if isinstance(obj, dict):
+        return {k: _numbers_as_floats(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_numbers_as_floats(v) for v in obj]
+    return obj
+
+
 def trial_id(config: dict) -> str:
-    """The stable id of a resolved trial configuration: 16 hex digits of SHA-256 of its canonical JSON."""
-    return hashlib.sha256(canonical_json(config).encode()).hexdigest()[:16]
+    """The stable id of a resolved trial configuration: 16 hex digits of SHA-256 of its canonical JSON
+    (numbers compared as floats, so ``20`` and ``20.0`` give the same id)."""
+    return hashlib.sha256(canonical_json(_numbers_as_floats(config)).encode()).hexdigest()[:16]
 
 
 def sweep_id(trial_ids) -> str:
