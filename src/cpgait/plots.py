@@ -214,3 +214,31 @@ def plot_shoulder_acc(path: Path, t, series: dict, names, title: str = "") -> No
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def plot_table2(path: Path, conditions: list[str], controllers: list[str], ours: dict, ours_std: dict,
+                published: dict, title: str = "") -> None:
+    """``table2.png``: mean SSM per condition and controller, ours (bars, +- std over repeats) beside
+    the chapter's published values (markers). ``ours``/``ours_std``/``published``: (condition, ctrl) -> mm."""
+    n_c, n_k = len(conditions), len(controllers)
+    width = 0.8 / n_k
+    fig, ax = plt.subplots(figsize=(max(9, 1.6 * n_c), 5))
+    x = np.arange(n_c)
+    for j, k in enumerate(controllers):
+        xs = x - 0.4 + width * (j + 0.5)
+        vals = [ours.get((c, k), np.nan) for c in conditions]
+        errs = [ours_std.get((c, k)) or 0.0 for c in conditions]
+        bars = ax.bar(xs, vals, width, yerr=errs, capsize=2, label=f"{k} (ours)")
+        pub = [published.get((c, k), np.nan) for c in conditions]
+        ax.plot(xs, pub, "k_", markersize=14, markeredgewidth=2,
+                label="published (chapter)" if j == 0 else None)
+        del bars
+    ax.set_xticks(x)
+    ax.set_xticklabels([c.replace(" (", "\n(") for c in conditions], fontsize=8)
+    ax.set_ylabel("average SSM [mm]")
+    ax.set_title(title or "Table 2: average static stability margin by PCRG")
+    ax.legend(fontsize=8, ncol=3)
+    ax.grid(axis="y", alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

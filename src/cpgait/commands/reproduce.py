@@ -14,7 +14,7 @@ from __future__ import annotations
 import importlib
 import time
 
-from ..errors import CpgaitError, check_choice
+from ..errors import CpgaitError, check_choice, check_positive
 
 NAME = "reproduce"
 HELP = "reproduce one of the chapter's figures or tables (CSV, PNG and a markdown summary in DIR)"
@@ -27,6 +27,7 @@ REGISTRY: dict[str, str] = {
     "fig8": "cpgait.experiments.table1",
     "fig9": "cpgait.experiments.fig9",
     "fig10": "cpgait.experiments.fig10",
+    "table2": "cpgait.experiments.table2",
 }
 
 
@@ -42,18 +43,45 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.add_argument("--force", action="store_true", help="overwrite a non-empty --out folder")
     parser.add_argument("--quick", action="store_true", help="reduced size (fewer epochs / iterations / seconds)")
+    g = parser.add_argument_group("table2 (a sweep of MuJoCo trials)")
+    g.add_argument("--repeats", type=int, default=None, help="trials per cell, default 2 (1 with --quick)")
+    g.add_argument("--duration", type=float, default=None, metavar="S", help="seconds per trial, default 30 (8 quick)")
+    g.add_argument("--workers", type=int, default=None, help="parallel trials, default: the number of cores")
+    g.add_argument("--backend", default="local", choices=("local", "ray"), help="local process pool or Ray")
+    g.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray instance)")
+    g.add_argument("--resume", action="store_true",
+                   help="table2: continue an interrupted run in the same --out folder (finished trials are kept)")
 
 
 def run(args) -> int:
     from .common import create_out_dir, prepare_out_dir
 
     module = experiment(args.name)
-    out = prepare_out_dir(args.out, args.force)
+    sweep_flags = {k: getattr(args, k) for k in ("repeats", "duration", "workers", "address")
+                   if getattr(args, k) is not None}
+    if args.backend != "local":
+        sweep_flags["backend"] = args.backend
+    for flag in ("repeats", "workers"):
+        v = sweep_flags.get(flag)
+        if v is not None and v < 1:
+            raise CpgaitError(f"--{flag} = {v} must be >= 1")
+    if "duration" in sweep_flags:
+        check_positive("--duration", sweep_flags["duration"])
+    if args.name != "table2" and (sweep_flags or args.resume):
+        raise CpgaitError(f"--{next(iter(sweep_flags), 'resume')} is only for reproduce table2")
+    if args.resume:
+        from pathlib import Path
+        out = Path(args.out)
+        if not (out / "results.sqlite").exists():
+            raise CpgaitError(f"--resume: {str(out)!r} holds no results.sqlite of an earlier table2 run")
+    else:
+        out = prepare_out_dir(args.out, args.force)
     if hasattr(module, "check_available"):
         module.check_available()          # e.g. a backend that is not installed: fail before writing
-    create_out_dir(out, args.force)
+    if not args.resume:
+        create_out_dir(out, args.force)
     start = time.perf_counter()
-    rec = module.run(out, args.quick)
+    rec = module.run(out, args.quick, **sweep_flags)
     if not isinstance(rec, dict):
         raise CpgaitError(f"reproduction {args.name!r} returned {type(rec).__name__}, not a summary dict")
     print(f"reproduce {args.name}{' (quick)' if args.quick else ''}: {rec.get('verdict', '')} "

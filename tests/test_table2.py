@@ -1,0 +1,65 @@
+"""``cpgait reproduce table2`` at reduced duration: the chapter's qualitative findings in MuJoCo."""
+
+import csv
+
+import pytest
+
+from cpgait.cli import main
+
+
+def _table(path):
+    with open(path) as f:
+        rows = list(csv.DictReader(f))
+    return {(r["condition"], r["controller"]): r for r in rows}
+
+
+@pytest.fixture(scope="module")
+def table2(tmp_path_factory):
+    out = tmp_path_factory.mktemp("t2") / "table2"
+    assert main(["reproduce", "table2", "--quick", "--duration", "10", "--workers", "2", "--out", str(out)]) == 0
+    return out, _table(out / "table2.csv")
+
+
+@pytest.mark.physics
+def test_table2_writes_its_files(table2):
+    out, rows = table2
+    for f in ("table2.csv", "table2.md", "table2.png", "summary.md", "results.sqlite"):
+        assert (out / f).exists()
+    assert len(rows) == 7 * 4
+    md = (out / "table2.md").read_text()
+    assert "31.7" in md and "78.3" in md  # the published values stand beside ours
+
+
+@pytest.mark.physics
+def test_no_controller_makes_the_robot_fall(table2):
+    _, rows = table2
+    assert all(float(r["fell"]) == 0.0 for r in rows.values())
+
+
+@pytest.mark.physics
+def test_every_loop_raises_the_mean_margin_in_every_condition(table2):
+    _, rows = table2
+    conditions = {c for c, _ in rows}
+    for cond in conditions:
+        base = float(rows[(cond, "none")]["ssm_mean_mm"])
+        for k in ("bfp", "ac", "cc"):
+            assert float(rows[(cond, k)]["ssm_mean_mm"]) > base, (cond, k)
+
+
+@pytest.mark.physics
+def test_margin_grows_with_beta(table2):
+    _, rows = table2
+    for lo, hi in (("Quadruped beta = 0.75", "Quadruped beta = 0.85"), ("Hexapod beta = 0.5", "Hexapod beta = 0.8")):
+        for k in ("bfp", "ac", "cc", "none"):
+            assert float(rows[(hi, k)]["ssm_mean_mm"]) > float(rows[(lo, k)]["ssm_mean_mm"]), (lo, hi, k)
+
+
+def test_table2_flags_are_refused_elsewhere(tmp_path, capsys):
+    assert main(["reproduce", "fig9", "--repeats", "2", "--out", str(tmp_path / "x")]) == 2
+    assert "only for reproduce table2" in capsys.readouterr().err
+
+
+def test_table2_bad_repeats(tmp_path, capsys):
+    assert main(["reproduce", "table2", "--repeats", "0", "--out", str(tmp_path / "x")]) == 2
+    assert "--repeats" in capsys.readouterr().err
+    assert not (tmp_path / "x").exists()
