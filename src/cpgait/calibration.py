@@ -30,6 +30,7 @@ Everything is validated when loaded: a missing or unknown joint, two joints on o
 
 from __future__ import annotations
 
+
 import math
 import os
 import tomllib
@@ -39,6 +40,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .io import read_toml
 from .backends.ssc32_protocol import PULSE_MAX_US, PULSE_MIN_US, check_channel
 from .errors import CpgaitError, check_choice, check_positive, check_range
 from .legs import JOINTS, check_leg_count, leg_names
@@ -285,16 +287,7 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
 def load_calibration(path: str | os.PathLike) -> Calibration:
     """Read and validate a calibration TOML file; every problem is a one-line CpgaitError."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise CpgaitError(f"calibration file {str(p)!r} does not exist") from None
-    except OSError as exc:
-        raise CpgaitError(f"calibration file {str(p)!r} cannot be read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CpgaitError(f"calibration file {str(p)!r} is not valid TOML: {exc}") from None
+    data = read_toml(p, "calibration file")
     return calibration_from_dict(data, source=p.name)
 
 

@@ -64,3 +64,23 @@ def columns_per_leg(prefix: str, names: Sequence[str], values: np.ndarray, suffi
         else:
             out[f"{prefix}_{leg}"] = values[:, i]
     return out
+
+
+def read_toml(path, what: str) -> dict:
+    """Read and parse a TOML file; a missing, unreadable or malformed file is a one-line
+    :class:`~cpgait.errors.CpgaitError` naming ``what`` (e.g. "robot file") and the path."""
+    import tomllib
+
+    from .errors import CpgaitError
+
+    p = Path(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise CpgaitError(f"{what} {str(p)!r} does not exist") from None
+    except OSError as exc:
+        raise CpgaitError(f"{what} {str(p)!r} cannot be read: {exc.strerror}") from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise CpgaitError(f"{p}: the {what} is not valid TOML: {exc}") from None

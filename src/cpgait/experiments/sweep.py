@@ -30,7 +30,6 @@ import hashlib
 import itertools
 import json
 import sys
-import tomllib
 import warnings
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,17 +99,10 @@ def _check_names(where: str, keys) -> None:
 
 def load_sweep_file(path: str | Path) -> tuple[dict, dict]:
     """Read a sweep TOML file; return ``(base, grid)`` (plain dicts, keys checked, values unchecked)."""
+    from ..io import read_toml
+
     p = Path(path)
-    try:
-        text = p.read_text()
-    except FileNotFoundError:
-        raise CpgaitError(f"sweep file {str(p)!r} does not exist") from None
-    except OSError as exc:
-        raise CpgaitError(f"sweep file {str(p)!r} cannot be read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CpgaitError(f"sweep file {str(p)!r} is not valid TOML: {exc}") from None
+    data = read_toml(p, "sweep file")
     for k in data:
         if k not in SWEEP_TABLES:
             hint = " (put fixed fields under [base])" if k in parameter_names() else ""

@@ -48,11 +48,12 @@ and ``[body] length_m, width_m`` is optional and defaults to the Lynxmotion kit 
 
 from __future__ import annotations
 
+
 import json
 import math
-import tomllib
 from pathlib import Path
 
+from ..io import read_toml
 from ..errors import CpgaitError
 from ..legs import JOINTS, leg_names
 from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LINK_MASSES_KG,
@@ -233,16 +234,7 @@ def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "ro
 def load_robot_toml(path) -> RobotSpec:
     """Load and validate a robot TOML file; errors name the file, the field and what was expected."""
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise CpgaitError(f"robot file {str(p)!r} does not exist") from None
-    except OSError as exc:
-        raise CpgaitError(f"robot file {str(p)!r} cannot be read: {exc.strerror}") from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise CpgaitError(f"{p}: not valid TOML: {exc}") from None
+    data = read_toml(p, "robot file")
     return robot_from_dict(data, source=str(p), default_name=p.stem)
 
 
