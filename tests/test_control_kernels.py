@@ -35,3 +35,18 @@ def test_reference_weights_profile():
     w = reference_weights(c, 0.05)
     np.testing.assert_allclose(w[:7], [0.0, 0.5, 1.0, 1.0, 1.0, 0.5, 0.002], atol=1e-9)
     assert w[7] == 0 and w[8] == 0
+
+
+def test_threaded_kernels_equal_the_serial_ones():
+    rng = np.random.default_rng(2)
+    big = _control_kernel.PARALLEL_MIN_BATCH + 7
+    q = rng.normal(size=(big, 6, 2))
+    out = np.empty((big, 6))
+    _control_kernel.phase_from_xy(q, out)
+    np.testing.assert_allclose(out, phase_of(q), atol=1e-15)
+    beta = rng.uniform(0.3, 0.9, (big, 6))
+    c = np.empty_like(out)
+    f = np.empty_like(out)
+    _control_kernel.compand_and_forces(out, beta, 0.1, 20.0, c, f)
+    np.testing.assert_allclose(c, compand(out, beta), atol=1e-15)
+    np.testing.assert_allclose(f, reference_forces(c, 0.1, 20.0), atol=1e-12)

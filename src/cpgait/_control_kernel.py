@@ -9,16 +9,17 @@ compare it with.
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
+from numba import njit, prange
+
+#: batch size from which the threaded kernels are used.
+PARALLEL_MIN_BATCH = 256
 
 TWO_PI = 2.0 * np.pi
 
 
-@njit(cache=True)
-def phase_from_xy(q, out):
-    """Phase in [0, 1) of ``q`` (B, N, 2) about the origin, counter-clockwise; writes ``out`` (B, N)."""
+def _phase_body(q, out):
     b_n, n = out.shape
-    for b in range(b_n):
+    for b in prange(b_n):
         for i in range(n):
             p = np.arctan2(q[b, i, 1], q[b, i, 0]) / TWO_PI
             if p < 0.0:
@@ -28,11 +29,9 @@ def phase_from_xy(q, out):
             out[b, i] = p
 
 
-@njit(cache=True)
-def compand_and_forces(phase, beta, slope, weight_n, cphase_out, ref_out):
-    """Eq. 4.1 per leg and the reference forces; phase, beta (B, N) -> cphase_out, ref_out (B, N)."""
+def _compand_body(phase, beta, slope, weight_n, cphase_out, ref_out):
     b_n, n = phase.shape
-    for b in range(b_n):
+    for b in prange(b_n):
         total = 0.0
         for i in range(n):
             x = phase[b, i]
@@ -57,3 +56,20 @@ def compand_and_forces(phase, beta, slope, weight_n, cphase_out, ref_out):
             total += w
         for i in range(n):
             ref_out[b, i] = weight_n * ref_out[b, i] / total if total > 0.0 else 0.0
+
+
+_phase_serial = njit(cache=True)(_phase_body)
+_phase_parallel = njit(cache=True, parallel=True)(_phase_body)
+_compand_serial = njit(cache=True)(_compand_body)
+_compand_parallel = njit(cache=True, parallel=True)(_compand_body)
+
+
+def phase_from_xy(q, out):
+    """Phase in [0, 1) of ``q`` (B, N, 2) about the origin, counter-clockwise; writes ``out`` (B, N)."""
+    (_phase_parallel if out.shape[0] >= PARALLEL_MIN_BATCH else _phase_serial)(q, out)
+
+
+def compand_and_forces(phase, beta, slope, weight_n, cphase_out, ref_out):
+    """Eq. 4.1 per leg and the reference forces; phase, beta (B, N) -> cphase_out, ref_out (B, N)."""
+    kernel = _compand_parallel if phase.shape[0] >= PARALLEL_MIN_BATCH else _compand_serial
+    kernel(phase, beta, float(slope), float(weight_n), cphase_out, ref_out)
