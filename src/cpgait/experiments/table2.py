@@ -47,7 +47,7 @@ def table2_trials(spec: dict, repeats: int, duration_s: float | None, conditions
 def check_available() -> None:
     """Table 2 runs in MuJoCo: fail before writing anything if it cannot be imported."""
     try:
-        import mujoco  # noqa: F401
+        from ..backends import mujoco as _backend  # noqa: F401  (the one module that imports mujoco)
     except ImportError as exc:  # pragma: no cover - mujoco is a dependency
         raise CpgaitError(f"reproduce table2 needs the MuJoCo backend: {exc}") from None
 
