@@ -15,6 +15,8 @@ Backends without force sensors (the kinematic walker) are quasi-static: their CO
 of mass projection. The measured COP of a physical robot jumps from step to step (impacts, contact
 chatter, the robot rocking on a diagonal), so it passes a first-order low-pass filter of time
 constant ``cop_filter_s`` before the PI (a FlexiForce read-out is filtered the same way).
+``df_rate_m_s`` > 0 limits how fast DF may change (a slew-rate limit, as hobby servos impose
+anyway): a DF that jumps with the reference throws the body and unloads feet in physics.
 """
 
 from __future__ import annotations
@@ -27,9 +29,9 @@ from .errors import CpgaitError, check_choice, check_range
 from .pi_control import PIParams, pi_step
 from .stability import PCRG_KINDS, pcrg_reference
 
-#: Default PI gains and DF limit, tuned on both robots (see the README's Table 2 section).
-DEFAULT_KP = 0.5
-DEFAULT_KI = 4.0
+#: Default PI gains and DF limit, tuned on both robots (see WalkConfig's docstring).
+DEFAULT_KP = 0.0
+DEFAULT_KI = 0.15
 DEFAULT_DF_LIMIT_M = 0.03
 
 
@@ -46,14 +48,16 @@ class StabilityLoop:
     pi: PIParams
     cop_filter_s: float = 0.0
     feedforward: float = 0.0
+    df_rate_m_s: float = 0.0
 
     def __post_init__(self):
         check_choice("pcrg", self.kind, PCRG_KINDS)
         check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
+        check_range("df_rate_m_s", self.df_rate_m_s, lo=0.0)
 
     @classmethod
     def build(cls, kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0),
-              cop_filter_s: float = 0.0, feedforward: float = 0.0) -> "StabilityLoop":
+              cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0) -> "StabilityLoop":
         """Loop whose DF stays within ``df0 +- df_limit_m`` on each axis."""
         for name, v in (("--pi-gains KP", kp), ("--pi-gains KI", ki)):
             check_range(name, v, lo=0.0)
@@ -61,7 +65,7 @@ class StabilityLoop:
         df0 = np.asarray(df0, dtype=float)
         check_range("feedforward", feedforward, 0.0, 2.0)
         return cls(kind, PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt), cop_filter_s,
-                   feedforward)
+                   feedforward, df_rate_m_s)
 
     def filter_cop(self, cop_f: np.ndarray | None, cop: np.ndarray) -> np.ndarray:
         """One step of the COP low-pass (exact discretisation of a first-order lag); ``None`` starts it."""
@@ -92,12 +96,17 @@ class StabilityLoop:
         The PI acts on error = COP - reference. With ``feedforward`` > 0, the DF that would put the
         planned centre of mass ``com_body`` on the reference, ``com - (ref - df)`` (the reference
         moves with DF), is added, scaled by ``feedforward``, and the sum clipped to the PI limits.
+        With ``df_rate_m_s`` > 0 and the current ``df`` given, the new DF is within
+        ``df +- df_rate_m_s * dt`` on each axis.
         """
         u, integral = pi_step(self.pi, integral, np.asarray(cop_body) - np.asarray(ref_body))
         if self.feedforward > 0.0 and df is not None and com_body is not None:
             ff = self.feedforward * (np.asarray(com_body) - (np.asarray(ref_body) - df))
             lo, hi = np.asarray(self.pi.out_min), np.asarray(self.pi.out_max)
             u = np.minimum(np.maximum(u + ff - 0.5 * (lo + hi), lo), hi)
+        if self.df_rate_m_s > 0.0 and df is not None:  # slew-rate limit: DF moves at most rate * dt per step
+            step = self.df_rate_m_s * self.pi.dt
+            u = np.minimum(np.maximum(u, np.asarray(df) - step), np.asarray(df) + step)
         return u, integral
 
 

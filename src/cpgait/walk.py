@@ -140,7 +140,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
 
     robot, controller, df0 = build_controller(cfg)
     loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
-                               cfg.cop_filter_s, cfg.feedforward)
+                               cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3)
     backend = make_backend(cfg, robot) if backend is None else backend
     model = backend if getattr(backend, "senses", True) else KinematicBackend(robot, cfg.dt)
     n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1

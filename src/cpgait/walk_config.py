@@ -32,7 +32,18 @@ class WalkConfig:
     ``payload`` ("KG@X_MM,Y_MM", a mass fixed on the body), ``timestep_s`` (None = the model's 2 ms).
     Stability loop (section 5.1): ``pcrg`` (bfp | ac | cc | none), ``pi_kp`` [1], ``pi_ki`` [1/s],
     ``df_limit_mm`` (the PI output limit around the initial DF on each axis), ``cop_filter_s``
-    (time constant of the measured COP's low-pass filter).
+    (time constant of the measured COP's low-pass filter), ``feedforward`` (share of the DF that
+    puts the planned COM on the reference, added to the PI), ``df_rate_mm_s`` (DF slew-rate limit,
+    0 = none).
+    Loop defaults (kp 0, ki 0.15 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
+    in MuJoCo and on the kinematic walker: the measured COP jumps +-100 mm per step (impacts, contact
+    chatter, rocking onto diagonals) and BFP/AC/CC references jump or swing (+-150 mm laterally for
+    BFP on the crawl, where reference-force ramps overlap three-leg support), so a fast PI (the old
+    0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small planned-COM feedforward,
+    with DF slewing at most 80 mm/s (hobby-servo-like), keeps every Table 2 MuJoCo margin within
+    about -15 %..+15 % of no control and still raises the kinematic walker's margin; larger
+    feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but costs the
+    quadruped at beta 0.85 15-40 % (lateral sway during the short four-leg phase unloads feet).
     """
 
     robot: str = "quadruped"
@@ -65,11 +76,12 @@ class WalkConfig:
     payload: str | None = None
     timestep_s: float | None = None
     pcrg: str = "none"
-    pi_kp: float = 0.5
-    pi_ki: float = 4.0
+    pi_kp: float = 0.0
+    pi_ki: float = 0.15
     df_limit_mm: float = 30.0
     cop_filter_s: float = 0.2
-    feedforward: float = 0.0
+    feedforward: float = 0.1
+    df_rate_mm_s: float = 80.0
     spatial: str = "parametric"
     weights_file: str | None = None
     mode: float | None = None
@@ -110,6 +122,7 @@ class WalkConfig:
         check_positive("df_limit_mm", self.df_limit_mm)
         check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
         check_range("feedforward", self.feedforward, 0.0, 2.0)
+        check_range("df_rate_mm_s", self.df_rate_mm_s, lo=0.0)
         check_choice("spatial", self.spatial, SPATIAL)
         if (self.spatial == "ffnn") != (self.weights_file is not None):
             raise CpgaitError("spatial = 'ffnn' and weights_file (--spatial ffnn, --weights FILE.npz) go together")
