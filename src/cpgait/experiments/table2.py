@@ -19,6 +19,7 @@ from pathlib import Path
 
 from ..errors import CpgaitError, check_positive
 
+NAME = "table2"
 DATA_FILE = "table2.toml"
 QUICK_DURATION_S = 8.0
 
@@ -152,7 +153,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
         verdict += "; a controller made the robot fall"
     ours_text = (f"{len(rows)} MuJoCo trials ({len(names)} conditions x {len(ctrls)} controllers x {repeats} "
                  f"repeats). Change of the mean SSM over no control: {lo:+.1f} % to {hi:+.1f} %.")
-    return write_summary(out_dir, "table2", ours=ours_text, verdict=verdict, table=table,
+    return write_summary(out_dir, NAME, ours=ours_text, verdict=verdict, table=table,
                          record={"all_loops_raise_ssm": bool(all_raise), "any_fell": bool(any_fell),
                                  "gain_pct_min": lo, "gain_pct_max": hi, "trials": len(rows)},
                          files=["table2.csv", "table2.md", "table2.png", "results.sqlite"], quick=quick)
