@@ -31,7 +31,7 @@ from .stability import PCRG_KINDS, pcrg_reference
 
 #: Default PI gains and DF limit, tuned on both robots (see WalkConfig's docstring).
 DEFAULT_KP = 0.0
-DEFAULT_KI = 0.15
+DEFAULT_KI = 0.05
 DEFAULT_DF_LIMIT_M = 0.03
 
 

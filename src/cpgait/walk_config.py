@@ -35,7 +35,7 @@ class WalkConfig:
     (time constant of the measured COP's low-pass filter), ``feedforward`` (share of the DF that
     puts the planned COM on the reference, added to the PI), ``df_rate_mm_s`` (DF slew-rate limit,
     0 = none).
-    Loop defaults (kp 0, ki 0.15 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
+    Loop defaults (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
     in MuJoCo and on the kinematic walker: the measured COP jumps +-100 mm per step (impacts, contact
     chatter, rocking onto diagonals) and BFP/AC/CC references jump or swing (+-150 mm laterally for
     BFP on the crawl, where reference-force ramps overlap three-leg support), so a fast PI (the old
@@ -44,6 +44,10 @@ class WalkConfig:
     about -15 %..+15 % of no control and still raises the kinematic walker's margin; larger
     feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but costs the
     quadruped at beta 0.85 15-40 % (lateral sway during the short four-leg phase unloads feet).
+    ki 0.05 (was 0.15): 30 s MuJoCo Table 2 worst change -8 % (was -17 %); the quadruped at beta
+    0.85 loses 0-5 % with any loop (its static-DF landscape is chaotic: +-10 mm of DF moves its
+    margin by -15..+2 %), the hexapod tripod gains only with feedforward >= 0.2, which costs the
+    quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm.
     """
 
     robot: str = "quadruped"
@@ -77,7 +81,7 @@ class WalkConfig:
     timestep_s: float | None = None
     pcrg: str = "none"
     pi_kp: float = 0.0
-    pi_ki: float = 0.15
+    pi_ki: float = 0.05
     df_limit_mm: float = 30.0
     cop_filter_s: float = 0.2
     feedforward: float = 0.1
