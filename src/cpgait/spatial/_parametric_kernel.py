@@ -43,7 +43,7 @@ def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo,
             hy = -yaw_s[i] * dx + yaw_c[i] * dy
             hz = pz - mount[i, 2]
             q1 = np.arctan2(hy, hx)
-            d = np.hypot(hx, hy) - l1
+            d = np.sqrt(hx * hx + hy * hy) - l1
             r2 = d * d + hz * hz
             c3 = (r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
             if c3 > 1.0:
@@ -51,10 +51,15 @@ def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo,
             elif c3 < -1.0:
                 c3 = -1.0
             q3 = np.arccos(c3)
+            s3 = np.sqrt(1.0 - c3 * c3)  # sin(arccos c3), without two more transcendentals
             if knee_up:
                 q3 = -q3
-            q2 = np.arctan2(hz, d) - np.arctan2(l3 * np.sin(q3), l2 + l3 * np.cos(q3))
-            q2 = (q2 + np.pi) % (2.0 * np.pi) - np.pi
+                s3 = -s3
+            # q2 = atan2(hz, d) - atan2(l3 s3, l2 + l3 c3), as one atan2 of the angle difference
+            # (already wrapped to (-pi, pi], as kinematics._analytic_ik wraps it)
+            u = l3 * s3
+            v = l2 + l3 * c3
+            q2 = np.arctan2(hz * v - d * u, d * v + hz * u)
             r = np.sqrt(r2)
             ok = (r <= l2 + l3 + reach_tol) and (r >= abs(l2 - l3) - reach_tol)
             ok = ok and (q1 >= lo[0] - limit_tol) and (q1 <= hi[0] + limit_tol)
