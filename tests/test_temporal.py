@@ -100,10 +100,20 @@ def test_batch_equals_single_and_per_network_graphs():
         batch = acpo_rk4_step(batch, 0.01, params, (wc, ws))
         singles = [acpo_rk4_step(s, 0.01, params, g) for s, g in zip(singles, graphs)]
     np.testing.assert_array_equal(batch, np.stack(singles))
-    # a large batch goes through the threaded kernel and still equals the single path
+    # a large batch goes through the vectorised (structure-of-arrays) kernel: the same numbers up to
+    # rounding (SIMD code may fuse multiply-adds differently), over many steps
     big = random_state(rng, 6, (600,))
-    out = acpo_rk4_step(big, 0.01, params, graphs[0])
-    np.testing.assert_array_equal(out[123], acpo_rk4_step(big[123], 0.01, params, graphs[0]))
+    one = big[123]
+    for _ in range(200):
+        big = acpo_rk4_step(big, 0.01, params, graphs[0])
+        one = acpo_rk4_step(one, 0.01, params, graphs[0])
+    np.testing.assert_allclose(big[123], one, rtol=1e-12, atol=1e-12)
+    # and per-network graphs in a large batch take the threaded array-of-structures kernel
+    wc_big = np.broadcast_to(wc[:1], (600, 6, 6)).copy()
+    ws_big = np.broadcast_to(ws[:1], (600, 6, 6)).copy()
+    start = random_state(rng, 6, (600,))
+    np.testing.assert_allclose(acpo_rk4_step(start, 0.01, params, (wc_big, ws_big)),
+                               acpo_rk4_step(start, 0.01, params, graphs[0]), rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("transition", [0.0, 1.5])
