@@ -92,7 +92,7 @@ def make_backend(cfg: WalkConfig, robot):
         from .backends.kinematic import KinematicBackend
         # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off
         # an exact ground: its walks count a foot within 1 mm of the ground as in contact
-        tol = 1e-3 if getattr(cfg, "spatial", "parametric") == "ffnn" else 1e-6
+        tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
         return KinematicBackend(robot, cfg.dt, contact_tol_m=tol)
     if cfg.backend == "ssc32":
         from .backends.ssc32 import open_ssc32
@@ -167,16 +167,16 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
             row["force"] = s.forces
         if s.shoulder_acc_z is not None:
             row["acc_z"] = s.shoulder_acc_z
-        rec.record(k, **row)
         if loop.active:  # the PI step on DF for the next control period (Fig. 13)
             ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
             box["cop_f"] = loop.filter_cop(box.get("cop_f"), world_to_body_xy(cop, s.body_pose))
             df, box["integral"] = loop.step(box["integral"], box["cop_f"], ref_b, state.df[0],
                                             world_to_body_xy(s.com_world, s.body_pose))
             box["state"] = state.with_df(df)
-            rec.record(k, pcrg=body_to_world_xy(ref_b, s.body_pose))
+            row["pcrg"] = body_to_world_xy(ref_b, s.body_pose)
         if hasattr(backend, "last_pulses_us"):
-            rec.record(k, pulses=backend.last_pulses_us)
+            row["pulses"] = backend.last_pulses_us
+        rec.record(k, **row)
         if bar is not None and k:
             bar.update(1)
 
