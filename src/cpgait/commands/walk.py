@@ -66,6 +66,12 @@ def add_arguments(p) -> None:
                    help=f"PI gains on the displacement factor, default {d.pi_kp:g},{d.pi_ki:g}")
     g.add_argument("--df-limit-mm", type=float, default=d.df_limit_mm,
                    help=f"PI output limit around --df-mm on each axis, default {d.df_limit_mm:g}")
+    g.add_argument("--cop-filter-s", type=float, default=d.cop_filter_s,
+                   help=f"low-pass time constant of the measured COP [s], 0 = none; default {d.cop_filter_s:g}")
+    g.add_argument("--feedforward", type=float, default=d.feedforward,
+                   help=f"gain of the planned-COM feedforward onto the reference, 0 = none; default {d.feedforward:g}")
+    g.add_argument("--df-rate-mm-s", type=float, default=d.df_rate_mm_s,
+                   help=f"DF slew-rate limit [mm/s], 0 = none; default {d.df_rate_mm_s:g}")
     g = p.add_argument_group("real robot (--backend ssc32)")
     g.add_argument("--port", default=None, help="serial port of the SSC-32, e.g. /dev/ttyUSB0")
     g.add_argument("--calibration", default=None, metavar="FILE.toml",
@@ -97,7 +103,8 @@ def config_from_args(args) -> WalkConfig:
         if not str(args.video).endswith(".mp4"):
             raise CpgaitError(f"--video {args.video!r}: an .mp4 file name is required")
         hardware["video"] = args.video
-    for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition"):
+    for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition",
+                 "cop_filter_s", "feedforward", "df_rate_mm_s"):
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise CpgaitError(f"--{flag.replace('_', '-')} = {v!r} is not finite; a finite number is required")
@@ -116,7 +123,8 @@ def config_from_args(args) -> WalkConfig:
     if args.df_limit_mm <= 0:
         raise CpgaitError(f"--df-limit-mm = {args.df_limit_mm:g} must be > 0")
     return WalkConfig(
-        pcrg=args.pcrg, pi_kp=kp, pi_ki=ki, df_limit_mm=args.df_limit_mm,
+        pcrg=args.pcrg, pi_kp=kp, pi_ki=ki, df_limit_mm=args.df_limit_mm, cop_filter_s=args.cop_filter_s,
+        feedforward=args.feedforward, df_rate_mm_s=args.df_rate_mm_s,
         robot=args.robot, gait=args.gait, beta=args.beta, frequency_hz=args.frequency, temporal=args.temporal,
         topology=args.topology, ctrnn_file=args.ctrnn, switch_to=args.switch_to, switch_at_s=args.switch_at,
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
