@@ -2,9 +2,20 @@
 so that every forked worker starts with the numba kernels already loaded from the on-disk cache
 (~1 s per worker otherwise, paid again in each worker's first trial).
 
-Only single-threaded kernels run here (a batch of one), so no threading layer is started before
-the fork. Any failure is ignored: the workers then load the kernels themselves.
+Only single-threaded kernels are meant to run here (a batch of one), but compiling on a cold
+cache can still start numba's threading layer, and GNU OpenMP aborts the children of a process that
+used it ("fork() called from a process already using GNU OpenMP"). So the forkserver, and the
+workers it forks, use a fork-safe layer (TBB where installed, else numba's workqueue); workers run
+one robot per trial, on the serial kernels, so this costs them nothing. Any failure is ignored:
+the workers then load the kernels themselves.
 """
+
+import os
+import sys
+
+os.environ["NUMBA_THREADING_LAYER"] = "forksafe"
+if "numba" in sys.modules:  # numba read its environment already: set the layer before first use
+    sys.modules["numba"].config.THREADING_LAYER = "forksafe"
 
 try:
     from ..walk import run_walk
