@@ -56,3 +56,23 @@ def parse_float_pair(name: str, text: str) -> tuple[float, float]:
         raise CpgaitError(f"{name} = {text!r} is not of the form X,Y with two numbers") from None
     check_finite(name, (a, b))
     return a, b
+
+
+def prepare_out_file(path: str | os.PathLike, force: bool, suffix: str, flag: str = "--out") -> Path:
+    """Check that the output file ``path`` (ending in ``suffix``) can be written, without writing it:
+    not a folder, not existing unless ``force``, and its folder writable (really tried)."""
+    out = Path(path)
+    if out.suffix != suffix:
+        raise CpgaitError(f"{flag} {str(out)!r} must end in {suffix}")
+    if out.is_dir():
+        raise CpgaitError(f"{flag} {str(out)!r} is a folder")
+    if out.exists() and not force:
+        raise CpgaitError(f"{flag} {str(out)!r} already exists; pass --force to overwrite it")
+    probe = out.resolve().parent
+    while not probe.exists():
+        probe = probe.parent
+    try:
+        os.rmdir(tempfile.mkdtemp(prefix=".cpgait-probe-", dir=probe))
+    except OSError:
+        raise CpgaitError(f"{flag} {str(out)!r} is not writable (cannot create anything in {str(probe)!r})") from None
+    return out

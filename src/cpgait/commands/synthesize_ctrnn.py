@@ -15,9 +15,9 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 from ..errors import CpgaitError, check_positive
+from .common import prepare_out_file
 
 NAME = "synthesize-ctrnn"
 HELP = "find 2-neuron CTRNN pacemaker parameters for a target frequency with a genetic algorithm; writes FILE.json"
@@ -41,23 +41,6 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
-def _out_path(text: str, force: bool) -> Path:
-    out = Path(text)
-    if out.suffix != ".json":
-        raise CpgaitError(f"--out {text!r} must end in .json")
-    if out.is_dir():
-        raise CpgaitError(f"--out {text!r} is a folder")
-    if out.exists() and not force:
-        raise CpgaitError(f"--out {text!r} already exists; pass --force to overwrite it")
-    probe = out.resolve().parent
-    while not probe.exists():
-        probe = probe.parent
-    import os
-    if not os.access(probe, os.W_OK):
-        raise CpgaitError(f"--out {text!r} is not writable (no write permission in {str(probe)!r})")
-    return out
-
-
 def run(args) -> int:
     from tqdm import tqdm
 
@@ -65,7 +48,7 @@ def run(args) -> int:
     from .common import parse_float_pair
 
     check_positive("--frequency", args.frequency)
-    out = _out_path(args.out, args.force)
+    out = prepare_out_file(args.out, args.force, ".json")
     bounds = GABounds(parse_float_pair("--tau-range", args.tau_range),
                       parse_float_pair("--weight-range", args.weight_range),
                       parse_float_pair("--bias-range", args.bias_range))

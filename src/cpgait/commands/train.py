@@ -15,9 +15,9 @@ weights file, which must match the architecture, input and robot (else a clear e
 from __future__ import annotations
 
 import sys
-from pathlib import Path
 
 from ..errors import CpgaitError, check_choice
+from .common import prepare_out_file
 
 NAME = "train"
 HELP = "train the feed-forward network (Models 1 and 2) on IK targets of a foot path; writes FILE.npz"
@@ -79,23 +79,6 @@ def _shapes(args) -> list[str]:
     return shapes
 
 
-def _out_path(args) -> Path:
-    out = Path(args.out)
-    if out.suffix != ".npz":
-        raise CpgaitError(f"--out {args.out!r} must end in .npz")
-    if out.exists() and not args.force:
-        raise CpgaitError(f"--out {args.out!r} already exists; pass --force to overwrite it")
-    if out.exists() and out.is_dir():
-        raise CpgaitError(f"--out {args.out!r} is a folder")
-    probe = out.resolve().parent
-    while not probe.exists():
-        probe = probe.parent
-    import os
-    if not os.access(probe, os.W_OK):
-        raise CpgaitError(f"--out {args.out!r} is not writable (no write permission in {str(probe)!r})")
-    return out
-
-
 def run(args) -> int:
     import numpy as np
     from tqdm import tqdm
@@ -107,7 +90,7 @@ def run(args) -> int:
 
     # ---- validate everything before any work --------------------------------------------
     shapes = _shapes(args)
-    out = _out_path(args)
+    out = prepare_out_file(args.out, args.force, ".npz")
     iterations = _DEFAULT_ITERATIONS[args.method] if args.iterations is None else args.iterations
     config = TrainConfig(method=args.method, hidden=args.hidden, iterations=iterations,
                          learning_rate=args.learning_rate, n_points=args.points,
