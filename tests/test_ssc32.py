@@ -6,7 +6,6 @@ import copy
 import sys
 import threading
 import time
-import tomllib
 import warnings
 from pathlib import Path
 

@@ -2,7 +2,6 @@
 
 import json
 
-import numpy as np
 
 from cpgait.backends.ssc32_transport import dry_run_moves
 from cpgait.calibration import default_calibration_path, load_calibration
