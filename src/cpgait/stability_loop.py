@@ -34,6 +34,16 @@ DEFAULT_KP = 0.0
 DEFAULT_KI = 0.05
 DEFAULT_DF_LIMIT_M = 0.03
 
+#: Feedforward schedule by the planned support fraction (support legs / legs): pairs of
+#: ``(upper bound of the fraction, multiplier of the feedforward gain)``, first match wins.
+#: A minimal support (half the legs or fewer: the hexapod's tripod) gets 3x, any larger support 1x.
+#: Measured (MuJoCo Table 2, 30 s and 10 s): the tripod's margin +0 % -> +3 % for every PCRG, every
+#: other cell unchanged (no quadruped gait at beta >= 0.75 has half its legs down). Tried and not
+#: kept: 3x on a triangle of support (3 legs) also on the quadruped (beta 0.85: -12..-52 %); 0x
+#: with all four quadruped legs down (beta 0.85 -1/-4/-3 %, but slope BFP -5 %) or on the hexapod's
+#: 5-of-6 support (fails the kinematic walker's hexapod beta 0.8 gain); an x-only integral (+-1 %).
+FEEDFORWARD_SCHEDULE = ((0.5, 3.0), (1.0, 1.0))
+
 
 @dataclass(frozen=True)
 class StabilityLoop:
@@ -89,19 +99,31 @@ class StabilityLoop:
         ki = np.asarray(self.pi.ki, dtype=float)
         return np.where(ki > 0, np.asarray(df0, dtype=float) / np.where(ki > 0, ki, 1.0), 0.0)
 
+    def feedforward_gain(self, support_fraction: float | None) -> float:
+        """The feedforward gain for ``support_fraction`` of the legs in planned support
+        (:data:`FEEDFORWARD_SCHEDULE` times ``feedforward``); ``feedforward`` when not given."""
+        if support_fraction is None:
+            return self.feedforward
+        for upper, mult in FEEDFORWARD_SCHEDULE:
+            if support_fraction <= upper + 1e-9:
+                return mult * self.feedforward
+        return 0.0
+
     def step(self, integral: np.ndarray, cop_body: np.ndarray, ref_body: np.ndarray, df: np.ndarray | None = None,
-             com_body: np.ndarray | None = None):
+             com_body: np.ndarray | None = None, support_fraction: float | None = None):
         """One step: returns ``(df (2,) [m], new integral)``.
 
         The PI acts on error = COP - reference. With ``feedforward`` > 0, the DF that would put the
         planned centre of mass ``com_body`` on the reference, ``com - (ref - df)`` (the reference
-        moves with DF), is added, scaled by ``feedforward``, and the sum clipped to the PI limits.
+        moves with DF), is added, scaled by :meth:`feedforward_gain` of the planned
+        ``support_fraction`` (legs in planned support / legs), and the sum clipped to the PI limits.
         With ``df_rate_m_s`` > 0 and the current ``df`` given, the new DF is within
         ``df +- df_rate_m_s * dt`` on each axis.
         """
         u, integral = pi_step(self.pi, integral, np.asarray(cop_body) - np.asarray(ref_body))
-        if self.feedforward > 0.0 and df is not None and com_body is not None:
-            ff = self.feedforward * (np.asarray(com_body) - (np.asarray(ref_body) - df))
+        gain = self.feedforward_gain(support_fraction)
+        if gain > 0.0 and df is not None and com_body is not None:
+            ff = gain * (np.asarray(com_body) - (np.asarray(ref_body) - df))
             lo, hi = np.asarray(self.pi.out_min), np.asarray(self.pi.out_max)
             u = np.minimum(np.maximum(u + ff - 0.5 * (lo + hi), lo), hi)
         if self.df_rate_m_s > 0.0 and df is not None:  # slew-rate limit: DF moves at most rate * dt per step

@@ -171,7 +171,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
             ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
             box["cop_f"] = loop.filter_cop(box.get("cop_f"), world_to_body_xy(cop, s.body_pose))
             df, box["integral"] = loop.step(box["integral"], box["cop_f"], ref_b, state.df[0],
-                                            world_to_body_xy(s.com_world, s.body_pose))
+                                            world_to_body_xy(s.com_world, s.body_pose),
+                                            float(np.mean(out.stance[0])))
             box["state"] = state.with_df(df)
             row["pcrg"] = body_to_world_xy(ref_b, s.body_pose)
         if hasattr(backend, "last_pulses_us"):

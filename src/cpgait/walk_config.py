@@ -48,6 +48,9 @@ class WalkConfig:
     0.85 loses 0-5 % with any loop (its static-DF landscape is chaotic: +-10 mm of DF moves its
     margin by -15..+2 %), the hexapod tripod gains only with feedforward >= 0.2, which costs the
     quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm.
+    The feedforward is scheduled by the planned support fraction
+    (:data:`cpgait.stability_loop.FEEDFORWARD_SCHEDULE`): 3x on half the legs or fewer (the hexapod
+    tripod: 0 % -> +3 % for every PCRG), 1x otherwise.
     """
 
     robot: str = "quadruped"
