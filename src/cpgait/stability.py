@@ -343,6 +343,24 @@ def _check_kind(kind: str) -> str:
     return check_choice("pcrg kind", kind, _REFERENCE_KINDS)
 
 
+def _pcrg_inputs(kind: str, feet: np.ndarray, ref_forces, in_support):
+    """Validate a PCRG call: feet ``(..., n, 2)``, forces ``(..., n)`` (legs outside ``in_support``
+    count as zero force); returns ``(feet, forces)``. AC and CC also need finite inputs (BFP checks its own)."""
+    _check_kind(kind)
+    f = np.asarray(ref_forces, dtype=float)
+    if f.shape != feet.shape[:-1]:
+        raise CpgaitError(f"ref_forces has shape {f.shape}; expected {feet.shape[:-1]}")
+    if in_support is not None:
+        mask = np.asarray(in_support, dtype=bool)
+        if mask.shape != f.shape:
+            raise CpgaitError(f"in_support has shape {mask.shape}; expected {f.shape}")
+        f = np.where(mask, f, 0.0)
+    if kind != "bfp":
+        _finite("feet_xy", feet)
+        _finite("ref_forces", f)
+    return feet, f
+
+
 def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarray:
     """Pressure-centre reference of one PCRG (chapter section 5.1) for one robot at one step.
 
@@ -356,22 +374,12 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
     such leg both fall back, like the BFP, to all the feet (their hull). "none" (no control) has no
     reference and raises :class:`CpgaitError`, as does an unknown kind.
     """
-    _check_kind(kind)
     feet = np.asarray(feet_xy, dtype=float)
-    f = np.asarray(ref_forces, dtype=float)
     if feet.ndim != 2 or feet.shape[1] != 2:
         raise CpgaitError(f"feet_xy has shape {feet.shape}; expected (n_legs, 2)")
-    if f.shape != feet.shape[:1]:
-        raise CpgaitError(f"ref_forces has shape {f.shape}; expected ({feet.shape[0]},)")
-    if in_support is not None:
-        mask = np.asarray(in_support, dtype=bool)
-        if mask.shape != f.shape:
-            raise CpgaitError(f"in_support has shape {mask.shape}; expected ({feet.shape[0]},)")
-        f = np.where(mask, f, 0.0)
+    feet, f = _pcrg_inputs(kind, feet, ref_forces, in_support)
     if kind == "bfp":
         return balanced_forces_point(feet, f)
-    _finite("feet_xy", feet)
-    _finite("ref_forces", f)
     pts = feet.tolist()
     sel = [tuple(p) for p, fi in zip(pts, f.tolist()) if fi > 0.0] or [tuple(p) for p in pts]
     hull = _hull_py(sel)
@@ -540,22 +548,12 @@ def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.
     feet_xy: (..., n_legs, 2) [m]; ref_forces: (..., n_legs); in_support: optional (..., n_legs)
     bool. Returns (..., 2) [m], row-wise equal to :func:`pcrg_reference`.
     """
-    _check_kind(kind)
     feet = np.asarray(feet_xy, dtype=float)
-    f = np.asarray(ref_forces, dtype=float)
     check_shape("feet_xy", feet, (None, 2))
-    lead, n = feet.shape[:-2], feet.shape[-2]
-    if f.shape != lead + (n,):
-        raise CpgaitError(f"ref_forces has shape {f.shape}; expected {lead + (n,)}")
-    if in_support is not None:
-        mask = np.asarray(in_support, dtype=bool)
-        if mask.shape != f.shape:
-            raise CpgaitError(f"in_support has shape {mask.shape}; expected {f.shape}")
-        f = np.where(mask, f, 0.0)
+    feet, f = _pcrg_inputs(kind, feet, ref_forces, in_support)
     if kind == "bfp":
         return balanced_forces_point(feet, f)
-    _finite("feet_xy", feet)
-    _finite("ref_forces", f)
+    lead, n = feet.shape[:-2], feet.shape[-2]
     rows = math.prod(lead)
     if rows == 0:
         return np.zeros(lead + (2,))
