@@ -263,8 +263,15 @@ def test_video_renders_30_fps(tmp_path):
     be.close()
     import imageio.v2 as imageio
     frames = imageio.mimread(str(tmp_path / "walk.mp4"))
-    assert len(frames) == 31 and frames[0].shape == (240, 320, 3)
-    assert np.ptp(np.asarray(frames[-1], dtype=float)) > 50   # a picture, not a blank frame
+    from cpgait.video import GaitStrip
+    strip_h = GaitStrip(be.robot.leg_names, 320, 120).height
+    assert len(frames) == 31 and frames[0].shape == (240 + strip_h, 320, 3)
+    assert np.ptp(np.asarray(frames[-1][:240], dtype=float)) > 50   # a picture, not a blank frame
+    # the gait diagram below it: a standing robot has every foot down, so each leg's row ends dark
+    strip = np.asarray(frames[-1][240:], dtype=float).mean(axis=2)
+    for i in range(be.robot.n_legs):
+        row = strip[4 + i * GaitStrip.ROW_PX + 4]
+        assert row[-20:-8].mean() < 100 and row[GaitStrip.LABEL_PX - 4] > 150   # bars dark, margin light
 
 
 def test_model_command(tmp_path, capsys):

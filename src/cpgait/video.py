@@ -5,7 +5,10 @@ time: a frame is taken at the first control step at or after each frame time, so
 control rate the frame times are exact to one control period. The camera ``track`` of the model
 (:mod:`cpgait.robots.mjcf`) follows the robot's centre of mass from behind and to the right. Drawn on
 the ground: the support polygon (green lines between the feet in contact), the measured centre of
-pressure (red disc) and the true COM projection (blue disc).
+pressure (red disc) and the true COM projection (blue disc). Below the picture, when the leg names
+are given, a gait diagram of the last few seconds: one row per leg, dark where the foot is in
+contact, the newest frame at the right edge (drawn with numpy; labels with Pillow, which imageio
+depends on).
 
 Headless rendering uses ``MUJOCO_GL=egl`` (set by :mod:`cpgait.backends.mujoco` when unset and
 ``libEGL`` is present), else ``osmesa``. If neither works the recorder raises a
@@ -48,7 +51,8 @@ class VideoRecorder:
     spent rendering and encoding [s].
     """
 
-    def __init__(self, model, path, *, size=(640, 480), fps: int = FPS, camera: str = "track"):
+    def __init__(self, model, path, *, size=(640, 480), fps: int = FPS, camera: str = "track",
+                 legs: tuple[str, ...] | None = None, diagram_s: float = 4.0):
         self.path = Path(path)
         if self.path.suffix.lower() != ".mp4":
             raise CpgaitError(f"--video {str(path)!r} must end in .mp4")
@@ -61,6 +65,7 @@ class VideoRecorder:
         self.render_s = 0.0
         self._next_t = 0.0
         self._writer = None
+        self._strip = GaitStrip(legs, w, int(round(diagram_s * self.fps))) if legs else None
         gl = os.environ.get("MUJOCO_GL", "")
         if gl in ("disable", "disabled", "off", "false", "0"):
             raise CpgaitError(f"no OpenGL for offscreen rendering was found (MUJOCO_GL={gl}); {_GL_HELP}")
@@ -94,11 +99,12 @@ class VideoRecorder:
                              np.asarray(b, dtype=float))
         scn.ngeom += 1
 
-    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None) -> bool:
+    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None, contact=None) -> bool:
         """Render and append a frame if ``t`` reached the next frame time; returns whether it did.
 
         ``support_xyz`` ``(K, 3)`` [m]: ground points under the feet in contact, in polygon order or
-        not (the convex hull is drawn); ``cop_xy``, ``com_xy`` ``(2,)`` [m] or None.
+        not (the convex hull is drawn); ``cop_xy``, ``com_xy`` ``(2,)`` [m] or None; ``contact``
+        ``(N,)`` bool, the feet in contact, for the gait diagram.
         """
         if t + 1e-9 < self._next_t:
             return False
@@ -121,7 +127,11 @@ class VideoRecorder:
             self._disc(scn, (com_xy[0], com_xy[1], z), 0.008, (0.1, 0.3, 0.95, 1))
         if cop_xy is not None:
             self._disc(scn, (cop_xy[0], cop_xy[1], z + 0.0005), 0.006, (0.95, 0.15, 0.1, 1))
-        self._writer.append_data(r.render())
+        frame = r.render()
+        if self._strip is not None:
+            self._strip.push(contact)
+            frame = np.concatenate((frame, self._strip.image()), axis=0)
+        self._writer.append_data(frame)
         self.frames += 1
         self.render_s += time.perf_counter() - t0
         return True
@@ -132,6 +142,56 @@ class VideoRecorder:
             self._writer.close()
             self._writer = None
             self._renderer.close()
+
+
+class GaitStrip:
+    """A scrolling gait diagram ``(height, width, 3)`` uint8 for the bottom of a video frame.
+
+    One row per leg (names on the left), one column block per video frame over the last
+    ``n_frames`` frames, dark where the foot was in contact. The height is a multiple of 16
+    (the video encoder's macro block).
+    """
+
+    ROW_PX = 12
+    LABEL_PX = 40
+
+    def __init__(self, names, width: int, n_frames: int):
+        self.names = tuple(names)
+        self.width = int(width)
+        self.n_frames = max(2, int(n_frames))
+        rows = len(self.names) * self.ROW_PX + 8
+        self.height = -(-rows // 16) * 16
+        self._history = np.zeros((self.n_frames, len(self.names)), dtype=bool)
+        self._background = self._draw_background()
+
+    def _draw_background(self) -> np.ndarray:
+        img = np.full((self.height, self.width, 3), 245, dtype=np.uint8)
+        try:
+            from PIL import Image, ImageDraw
+            pil = Image.fromarray(img)
+            draw = ImageDraw.Draw(pil)
+            for i, name in enumerate(self.names):
+                draw.text((4, 4 + i * self.ROW_PX), name, fill=(40, 40, 40))
+            img = np.asarray(pil).copy()
+        except ImportError:  # labels are a nicety; the bars carry the information
+            pass
+        return img
+
+    def push(self, contact) -> None:
+        """Append one frame's contact flags ``(N,)`` (None: no foot down)."""
+        self._history = np.roll(self._history, -1, axis=0)
+        self._history[-1] = False if contact is None else np.asarray(contact, dtype=bool)
+
+    def image(self) -> np.ndarray:
+        img = self._background.copy()
+        x0, x1 = self.LABEL_PX, self.width - 4
+        cols = np.linspace(x0, x1, self.n_frames + 1).astype(int)
+        for i in range(len(self.names)):
+            y0 = 4 + i * self.ROW_PX + 1
+            y1 = y0 + self.ROW_PX - 3
+            for k in np.flatnonzero(self._history[:, i]):
+                img[y0:y1, cols[k]:max(cols[k + 1], cols[k] + 1)] = (30, 30, 30)
+        return img
 
 
 def _hull_order(pts: np.ndarray) -> list:

@@ -239,7 +239,7 @@ class MujocoBackend:
             self._pending = None
         if self._video_path is not None and self._video is None:
             from ..video import VideoRecorder
-            self._video = VideoRecorder(m, self._video_path, size=self._video_size)
+            self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
             self._capture()
 
@@ -342,7 +342,8 @@ class MujocoBackend:
         feet = s.feet_world[:, :2]
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
         ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
-        self._video.maybe_capture(self.data, s.t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2])
+        self._video.maybe_capture(self.data, s.t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2],
+                                  contact=s.contact)
 
     def metrics(self) -> dict:
         """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),
