@@ -302,3 +302,24 @@ def test_body_angles_from_matrix_and_quaternion_agree():
         ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
         rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
         np.testing.assert_allclose(rz @ ry @ rx, rot.reshape(3, 3), atol=1e-9)
+
+
+@pytest.mark.physics
+def test_readme_main_command_writes_video_trace_metrics_and_figures(tmp_path):
+    """The README's first command, shortened: ``cpgait walk --backend mujoco --video --out DIR``."""
+    import json
+
+    from cpgait.cli import main
+    from cpgait.io import read_csv
+    out = tmp_path / "walk"
+    rc = main(["walk", "--backend", "mujoco", "--video", "--duration", "2", "--quiet", "--out", str(out)])
+    if rc == 2 and not (out / "walk.mp4").exists():
+        pytest.skip("no OpenGL for offscreen rendering on this machine")
+    assert rc == 0
+    for f in ("walk.mp4", "trace.csv", "metrics.json", "gait.png", "feet.png", "ssm.png"):
+        assert (out / f).stat().st_size > 1000, f
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["backend"] == "mujoco" and not m["fell"] and m["video_frames"] == 61
+    cols = read_csv(out / "trace.csv")
+    for name in ("force_LF", "cop_x", "cop_y", "acc_RH_z", "ssm_com_m", "body_pitch"):
+        assert name in cols
