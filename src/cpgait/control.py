@@ -162,16 +162,8 @@ class Controller:
 
     def set_frequency(self, frequency_hz: float) -> None:
         """Change the stepping frequency from the next step on (the phases stay continuous)."""
-        from .temporal.sources import ACPOSource
         check_range("frequency", frequency_hz, 0.0, lo_open=True)
-        omega = 2.0 * np.pi * float(frequency_hz)
-        if isinstance(self.source, ACPOSource):
-            params = dataclasses.replace(self.source.params, omega=omega)
-            self.source = dataclasses.replace(self.source, params=params)
-        elif hasattr(self.source, "omega"):
-            self.source = dataclasses.replace(self.source, omega=omega)
-        else:
-            raise CpgaitError(f"the {self.source.kind!r} source cannot change its frequency at run time")
+        self.source = self.source.with_frequency(float(frequency_hz))
 
     # ---- the step ----------------------------------------------------------------------
     def initial_state(self, rng: np.random.Generator | None = None, df=(0.0, 0.0)) -> ControllerState:

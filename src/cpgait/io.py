@@ -11,15 +11,36 @@ import numpy as np
 
 
 def write_csv(path: Path, columns: Mapping[str, np.ndarray], precision: int = 6) -> None:
-    """Write equal-length 1-D columns as a CSV with a header row (bools as 0/1)."""
+    """Write equal-length 1-D columns as a CSV with a header row (bools and integers as such).
+
+    Numeric tables (traces: many rows) go through :func:`numpy.savetxt`; a table with a text column
+    (a summary: a few rows) through the :mod:`csv` module, numbers in the same ``%.{precision}g`` format.
+    """
     names = list(columns)
     arrays = [np.asarray(columns[n]) for n in names]
     lengths = {a.shape[0] for a in arrays}
     if len(lengths) != 1:
         raise ValueError(f"columns of unequal length: {sorted(lengths)}")
-    data = np.column_stack([a.astype(float) for a in arrays])
-    fmt = [("%d" if a.dtype == bool or np.issubdtype(a.dtype, np.integer) else f"%.{precision}g") for a in arrays]
-    np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)
+    integral = [a.dtype == bool or np.issubdtype(a.dtype, np.integer) for a in arrays]
+    if all(np.issubdtype(a.dtype, np.number) or a.dtype == bool for a in arrays):
+        data = np.column_stack([a.astype(float) for a in arrays])
+        fmt = ["%d" if i else f"%.{precision}g" for i in integral]
+        np.savetxt(path, data, delimiter=",", header=",".join(names), comments="", fmt=fmt)
+        return
+    import csv
+
+    def cell(v):
+        if isinstance(v, (bool, np.bool_)):
+            return int(v)
+        if isinstance(v, (float, np.floating)):
+            return f"%.{precision}g" % v
+        return v
+
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(names)
+        for i in range(lengths.pop()):
+            w.writerow([cell(a[i]) for a in arrays])
 
 
 def read_csv(path: Path) -> dict[str, np.ndarray]:

@@ -11,6 +11,15 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+def _save(fig, path: Path, title: str = "", title_size: float | None = None) -> None:
+    """The end of every figure: the optional overall title, a tight layout, the PNG, and close."""
+    if title:
+        fig.suptitle(title, fontsize=title_size)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def _stance_bars(ax, t: np.ndarray, stance: np.ndarray, names) -> None:
     """Gait diagram: a black bar per leg where the foot is in support (legs top to bottom)."""
     n = stance.shape[1]
@@ -41,9 +50,7 @@ def plot_phases(path: Path, t, signal, phase, stance, names, title: str = "") ->
     axes[0].set_title(title or "temporal subsystem")
     axes[1].set_ylabel("raw phase [cycles]")
     _stance_bars(axes[2], t, stance, names)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_gait_diagram(path: Path, t, stance, names, title: str = "") -> None:
@@ -52,9 +59,7 @@ def plot_gait_diagram(path: Path, t, stance, names, title: str = "") -> None:
     _stance_bars(ax, t, stance, names)
     if title:
         ax.set_title(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: int = 6, title: str = "") -> None:
@@ -89,11 +94,7 @@ def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: 
     ax2.set_title("feet on the ground plane, support polygons")
     ax2.set_aspect("equal", adjustable="datalim")
     ax2.legend(fontsize=7, loc="best")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, title)
 
 
 def plot_ssm(path: Path, t, series: dict, title: str = "") -> None:
@@ -107,9 +108,7 @@ def plot_ssm(path: Path, t, series: dict, title: str = "") -> None:
     ax.set_title(title or "static stability margin (McGhee & Frank 1968)")
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 # --------------------------------------------------------------------------- reproductions (cpgait reproduce)
@@ -124,9 +123,7 @@ def plot_training_curves(path: Path, curves: dict, *, ylabel: str = "LMS error [
     ax.set_title(title or "FFNN training error")
     ax.grid(alpha=0.3, which="both")
     ax.legend()
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
 
 
 def plot_shape_modulation(path: Path, panels: dict, targets: dict, title: str = "") -> None:
@@ -149,11 +146,7 @@ def plot_shape_modulation(path: Path, panels: dict, targets: dict, title: str = 
         ax.set_ylabel("z up [mm]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.legend(fontsize=7, ncol=2)
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, title)
 
 
 def plot_nn_paths(path: Path, target, paths: dict, title: str = "") -> None:
@@ -171,11 +164,7 @@ def plot_nn_paths(path: Path, target, paths: dict, title: str = "") -> None:
         ax.set_aspect("equal", adjustable="datalim")
     axes[0][0].set_ylabel("z up [mm]")
     axes[0][0].legend(fontsize=7)
-    if title:
-        fig.suptitle(title, fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, title, title_size=10)
 
 
 def plot_acpo_magnitude(path: Path, t, raw, normalised, names, switch_t=None, title: str = "") -> None:
@@ -191,11 +180,7 @@ def plot_acpo_magnitude(path: Path, t, raw, normalised, names, switch_t=None, ti
         ax.grid(alpha=0.3)
     axes[0].legend(ncol=len(names), fontsize=8)
     axes[1].set_xlabel("time [s]")
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, title)
 
 
 def plot_shoulder_acc(path: Path, t, series: dict, names, title: str = "") -> None:
@@ -210,10 +195,7 @@ def plot_shoulder_acc(path: Path, t, series: dict, names, title: str = "") -> No
         ax.grid(alpha=0.3)
     axes[0][0].legend(fontsize=8, ncol=len(series))
     axes[-1][0].set_xlabel("time [s]")
-    fig.suptitle(title or "shoulder vertical accelerations")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path, title or "shoulder vertical accelerations")
 
 
 def plot_table2(path: Path, conditions: list[str], controllers: list[str], ours: dict, ours_std: dict,
@@ -239,6 +221,4 @@ def plot_table2(path: Path, conditions: list[str], controllers: list[str], ours:
     ax.set_title(title or "Table 2: average static stability margin by PCRG")
     ax.legend(fontsize=8, ncol=3)
     ax.grid(axis="y", alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)

@@ -29,11 +29,6 @@ from .errors import CpgaitError, check_choice, check_range
 from .pi_control import PIParams, pi_step
 from .stability import PCRG_KINDS, pcrg_reference
 
-#: Default PI gains and DF limit, tuned on both robots (see WalkConfig's docstring).
-DEFAULT_KP = 0.0
-DEFAULT_KI = 0.05
-DEFAULT_DF_LIMIT_M = 0.03
-
 #: Feedforward schedule by the planned support fraction (support legs / legs): pairs of
 #: ``(upper bound of the fraction, multiplier of the feedforward gain)``, first match wins.
 #: A minimal support (half the legs or fewer: the hexapod's tripod) gets 3x, any larger support 1x.

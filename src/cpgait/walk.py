@@ -125,8 +125,11 @@ class _SimClock:
         self.t += max(0.0, dt)
 
 
-def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResult:
+def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) -> WalkResult:
     """Run one walk and return its arrays and metrics (see :func:`walk_metrics`).
+
+    ``built``: the ``(robot, controller, df0)`` of :func:`build_controller` for ``cfg``, when the
+    caller validated the configuration by building it already (it is built here otherwise).
 
     A backend that senses nothing (``senses = False``, the SSC-32 servos) is shadowed by the
     kinematic model, which supplies the planned body pose, feet and margins of the trace. A
@@ -138,7 +141,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResul
 
     from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
 
-    robot, controller, df0 = build_controller(cfg)
+    robot, controller, df0 = build_controller(cfg) if built is None else built
     loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
                                cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3)
     backend = make_backend(cfg, robot) if backend is None else backend

@@ -10,11 +10,11 @@ import dataclasses
 from dataclasses import dataclass, field
 
 from .errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+from .stability import PCRG_KINDS
+from .temporal.sources import SOURCE_KINDS
 
 BACKENDS = ("kinematic", "mujoco", "ssc32")
-TEMPORAL = ("acpo", "uv", "ramp", "ctrnn")
 SPATIAL = ("parametric", "ffnn")
-TERRAINS = ("flat", "uneven", "slope")
 
 
 @dataclass(frozen=True)
@@ -111,9 +111,9 @@ class WalkConfig:
         check_finite("df_mm", self.df_mm)
         object.__setattr__(self, "df_mm", (float(self.df_mm[0]), float(self.df_mm[1])))
         check_choice("backend", self.backend, BACKENDS)
-        check_choice("temporal source", self.temporal, TEMPORAL)
+        check_choice("temporal source", self.temporal, SOURCE_KINDS)
         check_choice("topology", self.topology, ("all", "ladder"))
-        check_choice("pcrg", self.pcrg, ("bfp", "ac", "cc", "none"))
+        check_choice("pcrg", self.pcrg, PCRG_KINDS)
         from .terrain import make_terrain, parse_payload  # numpy-only specs: validate here, before any run
         make_terrain(self.terrain, roughness_mm=self.roughness_mm, terrain_seed=self.terrain_seed,
                      slope_rad=self.slope_rad)

@@ -8,7 +8,10 @@ import sys
 from ..errors import CpgaitError, check_finite
 from ..gaits import gait_names
 from ..spatial.trajectories import SHAPES
-from ..walk_config import BACKENDS, TEMPORAL, TERRAINS, WalkConfig
+from ..stability import PCRG_KINDS
+from ..temporal.sources import SOURCE_KINDS
+from ..terrain import TERRAINS
+from ..walk_config import BACKENDS, WalkConfig
 from .common import create_out_dir, parse_float_pair, prepare_out_dir
 
 SSC32_DEFAULT_HZ = 50.0
@@ -31,7 +34,7 @@ def add_arguments(p) -> None:
     g.add_argument("--gait", default=d.gait, help=f"{', '.join(gait_names())}; default wave (the crawl on 4 legs)")
     g.add_argument("--beta", type=float, default=None, help="support factor, default the gait's (wave 0.75)")
     g.add_argument("--frequency", type=float, default=d.frequency_hz, metavar="HZ", help=f"default {d.frequency_hz:g}")
-    g.add_argument("--temporal", default=d.temporal, choices=TEMPORAL, help="temporal source, default acpo")
+    g.add_argument("--temporal", default=d.temporal, choices=SOURCE_KINDS, help="temporal source, default acpo")
     g.add_argument("--topology", default=d.topology, choices=("all", "ladder"), help="ACPO coupling, default all")
     g.add_argument("--ctrnn", default=None, metavar="FILE.json", help="CTRNN parameters (cpgait synthesize-ctrnn)")
     g.add_argument("--switch-to", default=None, metavar="GAIT", help="change gait at --switch-at")
@@ -60,7 +63,7 @@ def add_arguments(p) -> None:
     g.add_argument("--video", nargs="?", const=DEFAULT_VIDEO, default=None, metavar="FILE.mp4",
                    help=f"render a video (30 fps, camera following the robot); default file DIR/{DEFAULT_VIDEO}")
     g = p.add_argument_group("stability loop (section 5.1)")
-    g.add_argument("--pcrg", default=d.pcrg, choices=("bfp", "ac", "cc", "none"),
+    g.add_argument("--pcrg", default=d.pcrg, choices=PCRG_KINDS,
                    help="pressure-centre reference: balanced forces point, area or contour centroid; default none")
     g.add_argument("--pi-gains", default=f"{d.pi_kp:g},{d.pi_ki:g}", metavar="KP,KI",
                    help=f"PI gains on the displacement factor, default {d.pi_kp:g},{d.pi_ki:g}")
@@ -162,14 +165,14 @@ def run(args) -> int:
 
     cfg = config_from_args(args)
     out = prepare_out_dir(args.out, args.force)
-    build_controller(cfg)  # every check against the robot (workspace, gait range) before anything is written
+    built = build_controller(cfg)  # every check against the robot (workspace, gait range) before anything is written
     if "video" in cfg.extra:  # the backend renders while it runs: a bare name goes into the output folder
         video = Path(cfg.extra["video"])
         video = out / video if video.parent == Path(".") else video
         cfg = dataclasses.replace(cfg, extra={**cfg.extra, "video": str(video)})
     create_out_dir(out, args.force)
     try:
-        result = run_walk(cfg, progress=not args.quiet)
+        result = run_walk(cfg, progress=not args.quiet, built=built)
         write_walk_outputs(out, result)
     except BaseException as exc:  # no half-written folder: a failed run leaves nothing behind
         if not isinstance(exc, KeyboardInterrupt):

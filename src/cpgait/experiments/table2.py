@@ -17,7 +17,10 @@ import tomllib
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
+
 from ..errors import CpgaitError, check_positive
+from ..io import write_csv
 
 NAME = "table2"
 DATA_FILE = "table2.toml"
@@ -133,7 +136,8 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
             md_rows.append([name, k, _fmt(pub), _fmt(pub_change, "%"), _fmt(m), _fmt(ours_std[key]),
                             _fmt(change, "%"), _fmt(mean(key, "ssm_min_mm")), _fmt(mean(key, "speed_mps"), "", 4),
                             f"{fell:.0%}"])
-    _write_csv(out_dir / "table2.csv", csv_rows)
+    write_csv(out_dir / "table2.csv", {k: np.asarray(v, dtype=object if k in ("condition", "controller") else float)
+                                       for k, v in csv_rows.items()})
     header = ["condition", "PCRG", "chapter SSM [mm]", "chapter vs none", "our SSM [mm]", "std", "ours vs none",
               "our min SSM [mm]", "speed [m/s]", "fell"]
     table = md_table(header, md_rows)
@@ -163,14 +167,3 @@ def _fmt(v, unit: str = "", digits: int = 1) -> str:
     if v is None:
         return ""
     return f"{v:+.{digits}f}{unit}" if unit == "%" else f"{v:.{digits}f}{unit}"
-
-
-def _write_csv(path: Path, cols: dict) -> None:
-    """Columns with text (condition, controller) and numbers, as CSV."""
-    import csv
-    keys = list(cols)
-    with open(path, "w", newline="") as f:
-        w = csv.writer(f)
-        w.writerow(keys)
-        for i in range(len(cols[keys[0]])):
-            w.writerow([cols[k][i] for k in keys])

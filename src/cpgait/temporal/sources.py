@@ -15,6 +15,7 @@ offsets at ``init_state`` only, and ``coupled`` is False so the controller can r
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -66,6 +67,10 @@ class ACPOSource:
             self._cache[key] = hit
         return hit
 
+    def with_frequency(self, frequency_hz: float) -> "ACPOSource":
+        """The same network turning at ``frequency_hz`` (its state stays valid: phases continue)."""
+        return dataclasses.replace(self, params=dataclasses.replace(self.params, omega=2.0 * np.pi * frequency_hz))
+
     def init_state(self, offsets, rng: np.random.Generator | None = None) -> np.ndarray:
         """Locked state at ``offsets`` (radius at lock), or random states when ``rng`` is given."""
         off = np.asarray(offsets, dtype=float)
@@ -107,6 +112,9 @@ class _AngleSource:
         if rng is not None:
             start = start + rng.uniform(0.0, 2.0 * np.pi, off.shape[:-1] + (1,))
         return start
+
+    def with_frequency(self, frequency_hz: float):
+        return dataclasses.replace(self, omega=2.0 * np.pi * frequency_hz)
 
     def step(self, state, dt, offsets=None):
         return state + self.omega * dt
@@ -151,6 +159,10 @@ class CTRNNSource:
         if rng is not None:
             off = off + rng.uniform(0.0, 1.0, off.shape[:-1] + (1,))
         return self.pacemaker.state_at_phase(-off)
+
+    def with_frequency(self, frequency_hz: float) -> "CTRNNSource":
+        """The same network time-scaled to ``frequency_hz`` (the state stays on its limit cycle)."""
+        return CTRNNSource(CTRNNPacemaker.from_params(self.pacemaker.params, frequency_hz))
 
     def step(self, state, dt, offsets=None):
         return self.pacemaker.step(state, dt)
