@@ -43,7 +43,9 @@ def test_margin_grows_with_beta():
                                                       ("hexapod", "tripod", 0.5, 1.0, "triangle"),
                                                       ("hexapod", "wave", 0.8, 0.7, "rounded")])
 def test_body_speed_is_stroke_times_frequency_over_beta(robot, gait, beta, f, shape):
-    m = walk(robot=robot, gait=gait, beta=beta, frequency_hz=f, shape=shape, stroke_mm=50).metrics
+    # at 100 Hz: the walker loses about half a control step of stroke per stance at each hand-over
+    # (2 % for the 1 Hz tripod at 50 Hz, 1 % at 100 Hz)
+    m = walk(robot=robot, gait=gait, beta=beta, frequency_hz=f, shape=shape, stroke_mm=50, control_hz=100.0).metrics
     assert m["speed_mps"] == pytest.approx(0.05 * f / beta, rel=0.01)
     assert abs(m["heading_drift_rad"]) < 1e-6
 

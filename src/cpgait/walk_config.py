@@ -72,7 +72,7 @@ class WalkConfig:
     df_mm: tuple[float, float] = (0.0, 0.0)
     turn_rate: float = 0.0
     duration_s: float = 10.0
-    control_hz: float = 100.0
+    control_hz: float = 50.0
     backend: str = "kinematic"
     seed: int = 0
     force_slope: float = 0.1

@@ -14,7 +14,6 @@ from ..terrain import TERRAINS
 from ..walk_config import BACKENDS, WalkConfig
 from .common import create_out_dir, parse_float_pair, prepare_out_dir
 
-SSC32_DEFAULT_HZ = 50.0
 DEFAULT_VIDEO = "walk.mp4"
 
 NAME = "walk"
@@ -27,8 +26,8 @@ def add_arguments(p) -> None:
     g.add_argument("--robot", default=d.robot, help="quadruped, hexapod, or a robot TOML file; default quadruped")
     g.add_argument("--backend", default=d.backend, choices=BACKENDS, help="default kinematic")
     g.add_argument("--duration", type=float, default=d.duration_s, metavar="S", help=f"seconds, default {d.duration_s:g}")
-    g.add_argument("--control-hz", type=float, default=None,
-                   help=f"control rate [Hz], default {d.control_hz:g} ({SSC32_DEFAULT_HZ:g} on the ssc32 backend)")
+    g.add_argument("--control-hz", type=float, default=d.control_hz,
+                   help=f"control rate [Hz], default {d.control_hz:g} (a hobby servo's 20 ms pulse frame)")
     g.add_argument("--seed", type=int, default=d.seed, help="seed (terrain, initial states), default 0")
     g = p.add_argument_group("temporal subsystem")
     g.add_argument("--gait", default=d.gait, help=f"{', '.join(gait_names())}; default wave (the crawl on 4 legs)")
@@ -92,8 +91,6 @@ def add_arguments(p) -> None:
 
 def config_from_args(args) -> WalkConfig:
     """The validated :class:`WalkConfig` of the parsed flags."""
-    if args.control_hz is None:
-        args.control_hz = SSC32_DEFAULT_HZ if args.backend == "ssc32" else WalkConfig().control_hz
     hardware = {k: getattr(args, k) for k in ("port", "calibration", "baud", "dry_run", "safe_mode")
                 if getattr(args, k) not in (None, 115200)}
     if args.backend != "ssc32" and hardware:
