@@ -2,7 +2,7 @@
 
 For each robot: (1) the bare MuJoCo stepping speed of the same model (the default flat-ground model of
 :mod:`cpgait.robots.mjcf`) holding constant controls (the home pose), (2) the closed-loop walk at the
-default control rate (100 Hz, 5 physics steps per control step: controller, servo commands, sensing,
+default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
 trace), as real-time factors (simulated s / wall s), and their ratio (target >= 0.8). Then the
 frames per second of the offscreen video (640 x 480, EGL), rendering plus encoding.
 
@@ -18,7 +18,7 @@ import time
 
 from cpgait.backends.mujoco import MujocoBackend, mujoco
 from cpgait.robots import get_robot
-from cpgait.walk import run_walk
+from cpgait.walk import build_controller, make_backend, run_walk
 from cpgait.walk_config import WalkConfig
 
 GAITS = {"quadruped": 0.75, "hexapod": 0.5}
@@ -35,14 +35,21 @@ def bare_rtf(robot: str, seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def loop_rtf(robot: str, seconds: float) -> float:
+def loop_rtf(robot: str, seconds: float) -> tuple[float, float]:
+    """Real-time factors of the closed-loop walk: (run with the model and the controller built
+    beforehand, as the bare stepping's model is; the whole ``run_walk`` including building them)."""
     cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, extra={"settle_s": 0.0})
     run_walk(cfg.replace(duration_s=1.0))   # warm-up (numba compilation, caches)
+    built = build_controller(cfg)
+    backend = make_backend(cfg, built[0])
     t0 = time.perf_counter()
-    res = run_walk(cfg)
+    res = run_walk(cfg, backend=backend, built=built)
     wall = time.perf_counter() - t0
     assert res.metrics["stop_reason"] == "completed", res.metrics.get("stop")
-    return seconds / wall
+    t0 = time.perf_counter()
+    run_walk(cfg)
+    whole = time.perf_counter() - t0
+    return seconds / wall, seconds / whole
 
 
 def video_fps(robot: str, seconds: float) -> float:
@@ -58,13 +65,13 @@ def main() -> None:
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per measurement")
     ap.add_argument("--video-seconds", type=float, default=4.0)
     args = ap.parse_args()
-    print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 100 Hz")
-    print(f"{'robot':<10} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'video fps':>10}")
+    print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz")
+    print(f"{'robot':<10} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} {'video fps':>10}")
     for robot in GAITS:
         bare = bare_rtf(robot, args.duration)
-        loop = loop_rtf(robot, args.duration)
+        loop, whole = loop_rtf(robot, args.duration)
         fps = video_fps(robot, args.video_seconds)
-        print(f"{robot:<10} {bare:9.1f} {loop:9.1f} {loop / bare:6.2f} {fps:10.1f}")
+        print(f"{robot:<10} {bare:9.1f} {loop:9.1f} {loop / bare:6.2f} {whole:14.1f} {fps:10.1f}")
 
 
 if __name__ == "__main__":

@@ -153,6 +153,7 @@ def test_touch_sensor_equals_contact_normal_forces():
     st = ctl.initial_state(df=df0)
     be.start(ctl.output(st).q[0])
     m, d = be.model, be.data
+    foot_geoms = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, f"{k}_foot") for k in be.robot.leg_names]
     f6 = np.zeros(6)
     for _ in range(120):
         st, out = ctl.step(st)
@@ -160,7 +161,7 @@ def test_touch_sensor_equals_contact_normal_forces():
         per_foot = np.zeros(be.robot.n_legs)
         for c in range(d.ncon):
             g = d.contact[c].geom
-            hit = np.flatnonzero(np.isin(be._foot_geoms, g))
+            hit = np.flatnonzero(np.isin(foot_geoms, g))
             if hit.size:
                 mj.mj_contactForce(m, d, c, f6)
                 per_foot[hit[0]] += f6[0]
@@ -286,22 +287,53 @@ def test_model_command(tmp_path, capsys):
 
 
 @pytest.mark.physics
-def test_body_angles_from_matrix_and_quaternion_agree():
+def test_quaternion_angles_are_z_y_x_euler():
     import mujoco as mj
-    from cpgait.backends.mujoco import quat_to_rpy, rot_to_rpy
+    from cpgait.backends.mujoco import quat_to_rpy
     rng = np.random.default_rng(3)
     for _ in range(50):
         q = rng.normal(size=4)
         q /= np.linalg.norm(q)
         rot = np.zeros(9)
         mj.mju_quat2Mat(rot, q)
-        rpy = quat_to_rpy(q)
-        np.testing.assert_allclose(rot_to_rpy(rot.reshape(3, 3)), rpy, atol=1e-9)
-        r, p, y = rpy   # R = Rz(yaw) Ry(pitch) Rx(roll)
+        r, p, y = quat_to_rpy(q)   # R = Rz(yaw) Ry(pitch) Rx(roll)
         rz = np.array([[np.cos(y), -np.sin(y), 0], [np.sin(y), np.cos(y), 0], [0, 0, 1]])
         ry = np.array([[np.cos(p), 0, np.sin(p)], [0, 1, 0], [-np.sin(p), 0, np.cos(p)]])
         rx = np.array([[1, 0, 0], [0, np.cos(r), -np.sin(r)], [0, np.sin(r), np.cos(r)]])
         np.testing.assert_allclose(rz @ ry @ rx, rot.reshape(3, 3), atol=1e-9)
+
+
+@pytest.mark.physics
+def test_compiled_control_period_steps_and_senses_as_the_python_api_does():
+    """The kernel (mj_step through ctypes from numba) against mujoco.mj_step and mjData read in Python."""
+    import mujoco as mj
+    from cpgait.backends.mujoco import GRAVITY, MujocoBackend, quat_to_rpy
+    robot = get_robot("hexapod")
+    be = MujocoBackend(robot, 0.02, terrain=make_terrain("uneven", roughness_mm=15, terrain_seed=2), settle_s=0.2)
+    m, d = be.model, be.data
+    q0 = robot.neutral_q()
+    be.start(q0)
+    ref = mj.MjData(m)
+    mj.mj_copyData(ref, m, d)
+    rng = np.random.default_rng(0)
+    body = be._body
+    for _ in range(40):
+        q = q0 + rng.uniform(-0.15, 0.15, q0.shape)
+        be.apply(q)
+        ref.ctrl[:] = q.ravel()
+        mj.mj_step(m, ref, nstep=be.n_substeps)
+        np.testing.assert_array_equal(d.qpos, ref.qpos)
+        s = be.read()
+        np.testing.assert_array_equal(s.q, ref.qpos[7:].reshape(-1, 3))
+        np.testing.assert_array_equal(s.feet_world, ref.site_xpos[be._foot_sites])
+        np.testing.assert_allclose(s.body_pose[:3], ref.xpos[body], atol=0)
+        np.testing.assert_allclose(s.body_pose[3:], quat_to_rpy(ref.xquat[body]), atol=1e-9)
+        np.testing.assert_allclose(s.com_world, ref.subtree_com[body], atol=0)
+        touch = [ref.sensor(f"{k}_touch").data[0] for k in robot.leg_names]
+        np.testing.assert_array_equal(s.forces, touch)
+        acc = np.array([ref.sensor(f"{k}_shoulder_acc").data for k in robot.leg_names])
+        np.testing.assert_allclose(s.shoulder_acc_z, acc @ ref.xmat[body].reshape(3, 3)[2] - GRAVITY, atol=1e-9)
+    assert be.energy_j > 0
 
 
 @pytest.mark.physics

@@ -1,8 +1,8 @@
 """Offscreen rendering of a MuJoCo run to MP4 (imported only when a video is asked for).
 
 Frames are rendered while the simulation steps, at ``fps`` (30) frames per second of simulated
-time: a frame is taken at the first control step at or after each frame time, so with a 100 Hz
-control rate the frame times are exact to one control period. The camera ``track`` of the model
+time: the MuJoCo backend steps to the first physics step at or after each frame time (inside a
+control period if need be) and renders there, so frame times are exact to one physics step (2 ms). The camera ``track`` of the model
 (:mod:`cpgait.robots.mjcf`) follows the robot's centre of mass from behind and to the right. Drawn on
 the ground: the support polygon (green lines between the feet in contact), the measured centre of
 pressure (red disc) and the true COM projection (blue disc). Below the picture, when the leg names

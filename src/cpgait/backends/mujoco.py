@@ -10,6 +10,10 @@ Interface (shared with the kinematic backend): ``start(q_ref)``, ``apply(q_ref)`
 ``(N, 3)`` [rad] advancing one control period = ``n_substeps`` physics steps (the control period
 must be an integer multiple of the timestep, checked), ``read() -> Sensing``, ``close()``.
 
+Each control period is one call of the compiled :func:`._mujoco_kernel.control_period`: servo
+commands, the physics steps (MuJoCo's own ``mj_step``), servo work, accelerometers, sensing and the
+fall / divergence checks (the test suite checks it against the Python API step for step).
+
 ``start`` resets to the ``home`` keyframe with the joints at ``q_ref``, lets the robot drop the start
 clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
 planar start offset is what the trace shows at t = 0.
@@ -65,6 +69,7 @@ from ..errors import CpgaitError, check_range  # noqa: E402
 from ..robots.mjcf import PhysicsOptions, build_mjcf  # noqa: E402
 from ..robots.spec import RobotSpec  # noqa: E402
 from ..terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload  # noqa: E402
+from . import _mujoco_kernel as K  # noqa: E402
 from .events import BackendStop  # noqa: E402
 from .kinematic import Sensing  # noqa: E402
 
@@ -81,18 +86,15 @@ EXTRA_KEYS = {
 
 
 def quat_to_rpy(q) -> np.ndarray:
-    """Roll, pitch, yaw [rad] (z-y-x Euler: R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion (w, x, y, z)."""
+    """Roll, pitch, yaw [rad] (z-y-x Euler: R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion (w, x, y, z).
+
+    The reference for the body angles the compiled sensing (:mod:`._mujoco_kernel`) reads from the
+    body's rotation matrix."""
     w, x, y, z = q
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
     pitch = math.asin(max(-1.0, min(1.0, 2 * (w * y - z * x))))
     yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     return np.array([roll, pitch, yaw])
-
-
-def rot_to_rpy(rot) -> np.ndarray:
-    """Roll, pitch, yaw [rad] (z-y-x Euler, as :func:`quat_to_rpy`) of a rotation matrix ``(3, 3)``."""
-    (r00, _, _), (r10, _, _), (r20, r21, r22) = rot.tolist()
-    return np.array([math.atan2(r21, r22), math.asin(max(-1.0, min(1.0, -r20))), math.atan2(r10, r00)])
 
 
 def substeps(control_dt: float, timestep: float) -> int:
@@ -134,8 +136,11 @@ class MujocoBackend:
         except ValueError as exc:  # a bug of the generator, not of the user's input
             raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
         self.data = mujoco.MjData(self.model)
+        slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
+        self._cos_slope, self._tan_slope = math.cos(slope), math.tan(slope)
+        self._pitch_ref = -slope   # the body pitches nose-up (negative pitch) on a rising slope
+        self._fall_height_m = self.fall_height_fraction * robot.stance_height_m
         self._index()
-        self.energy_j = 0.0
         self._t0 = 0.0
         self._k = 0
         self._stop = None
@@ -144,10 +149,6 @@ class MujocoBackend:
         self._video = None
         self._video_path = video
         self._video_size = video_size
-        slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
-        self._cos_slope, self._tan_slope = math.cos(slope), math.tan(slope)
-        self._pitch_ref = -slope   # the body pitches nose-up (negative pitch) on a rising slope
-        self._fall_height_m = self.fall_height_fraction * robot.stance_height_m
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
@@ -172,43 +173,55 @@ class MujocoBackend:
         names = robot.leg_names
         obj = mujoco.mjtObj
         self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "body")
-        self._body_geom = mujoco.mj_name2id(m, obj.mjOBJ_GEOM, "body_collision")
         self._foot_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_foot") for k in names])
-        self._shoulder_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_shoulder") for k in names])
-        self._foot_geoms = np.array([mujoco.mj_name2id(m, obj.mjOBJ_GEOM, f"{k}_foot") for k in names])
 
-        def adr(name, dim):
-            sid = mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, name)
-            a = int(m.sensor_adr[sid])
-            return np.arange(a, a + dim)
+        def adr(name):
+            return int(m.sensor_adr[mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, name)])
 
-        self._touch_adr = np.concatenate([adr(f"{k}_touch", 1) for k in names])
-        self._acc_adr = np.stack([adr(f"{k}_shoulder_acc", 3) for k in names])  # (N, 3)
-        self._belly_adr = int(adr("body_touch", 1)[0])
         self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, "home")
         self.mass_kg = float(m.body_subtreemass[self._body])
-        self._qj = slice(7, 7 + 3 * n)
-        self._vj = slice(6, 6 + 3 * n)
         self._nu = 3 * n
-        # numpy views of mjData (fixed buffers), so the per-step code allocates little
-        d = self.data
-        sd = d.sensordata
-        self._v_touch = sd[self._touch_adr[0]:self._touch_adr[-1] + 1] if np.all(np.diff(self._touch_adr) == 1) \
-            else None
-        flat = self._acc_adr.ravel()
-        self._v_acc = sd[flat[0]:flat[-1] + 1].reshape(n, 3) if np.all(np.diff(flat) == 1) else None
-        self._v_ctrl = d.ctrl
-        self._v_qvel = d.qvel[self._vj]
-        self._v_force = d.actuator_force
-        self._v_xmat = d.xmat[self._body]
-        self._v_xpos = d.xpos[self._body]
-        self._v_qpos = d.qpos              # mjData attribute access builds a new view each time: cache them
-        self._v_site_xpos = d.site_xpos
-        self._v_com = d.subtree_com[self._body]
-        self._v_warn = d.warning.number
+        idx = K.empty_index(n)
+        idx[K.I_BODY] = self._body
+        idx[K.I_BELLY] = adr("body_touch")
+        idx[K.I_QPOS0], idx[K.I_QVEL0] = 7, 6           # after the body's free joint
+        for i, (k, site) in enumerate(zip(names, self._foot_sites)):
+            idx[K.N_INDEX_HEAD + 5 * i: K.N_INDEX_HEAD + 5 * i + 3] = (adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc"))
+        par = np.zeros(K.N_PARAMS)
+        par[K.P_DT], par[K.P_GRAVITY] = self.dt, GRAVITY
+        par[K.P_TAN_SLOPE], par[K.P_COS_SLOPE] = self._tan_slope, self._cos_slope
+        par[K.P_FALL_HEIGHT], par[K.P_FALL_TILT], par[K.P_PITCH_REF] = (self._fall_height_m, self.fall_tilt_rad,
+                                                                        self._pitch_ref)
+        hfield = np.zeros((1, 1))
+        kind = self.terrain.kind
+        idx[K.I_GROUND] = {"flat": K.GROUND_FLAT, "slope": K.GROUND_SLOPE}.get(kind, K.GROUND_HFIELD)
+        if idx[K.I_GROUND] == K.GROUND_HFIELD:
+            hfield = np.ascontiguousarray(self.terrain.heights())
+            c = self.terrain.grid_coords()
+            par[K.P_H_X0], par[K.P_H_CELL], par[K.P_H_LIM] = c[0], self.terrain.cell_m, c[-1]
+        self._kidx, self._kpar, self._hfield = idx, par, hfield
+        self._sense = np.zeros(K.sense_size(n))
+        self._diag = np.zeros(3)
+        self._energy = np.zeros(1)
+        self._acc_sq = np.zeros(n)
+        self._q_ref = np.zeros(3 * n)
+        d = self.data   # numpy views of mjData's fixed buffers, in the kernel's argument order
+        self._views = (d.ctrl, d.qpos, d.qvel, d.actuator_force, d.sensordata, d.site_xpos, d.xpos, d.xmat,
+                       d.subtree_com, d.warning.number)
+        self._mj_step = K.mj_step_function()
+        if self._mj_step is None:
+            raise CpgaitError(f"cannot find libmujoco next to the mujoco package ({os.path.dirname(mujoco.__file__)}); "
+                              f"reinstall mujoco from PyPI (pip install --force-reinstall mujoco)")
 
-    def _warnings(self) -> np.ndarray:
-        return np.array(self.data.warning.number)
+    def _kernel(self, n_substeps: int, account: int) -> int:
+        return K.control_period(self._mj_step, self.model._address, self.data._address, n_substeps, account,
+                                self._q_ref, *self._views, self._kidx, self._kpar, self._hfield, self._acc_sq,
+                                self._energy, self._sense, self._diag)
+
+    @property
+    def energy_j(self) -> float:
+        """Positive mechanical work of the servos since ``start`` [J]."""
+        return float(self._energy[0])
 
     # ---- interface -------------------------------------------------------------------------
 
@@ -217,22 +230,25 @@ class MujocoBackend:
         m, d = self.model, self.data
         q = self._check_q(q_ref)
         mujoco.mj_resetDataKeyframe(m, d, self._home)
-        d.qpos[self._qj] = q
+        d.qpos[7:7 + self._nu] = q
         d.ctrl[:] = q
+        self._q_ref[:] = q
         mujoco.mj_forward(m, d)
-        self.energy_j = 0.0
         n_settle = int(round(self.settle_s / m.opt.timestep))
         if n_settle:
             mujoco.mj_step(m, d, nstep=n_settle)
         self._t0 = float(d.time)
         self._k = 0
-        self._warn0 = np.asarray(self._warnings())
-        self._warn0_total = int(self._warn0.sum())
+        self._energy[0] = 0.0
+        self._acc_sq[:] = 0.0
         self._stop = None
-        self._acc_sq = np.zeros(self.robot.n_legs)
         self._start_xy = d.xpos[self._body, :2].copy()
+        self._kidx[K.I_WARN0] = 0            # settling: any warning at all is a divergence
+        status = self._kernel(0, 2)
+        self._warn0 = np.array(d.warning.number)
+        self._kidx[K.I_WARN0] = int(self._warn0.sum())
         try:
-            self._check("settling")
+            self._raise_for(status, "settling")
         except BackendStop as exc:   # reported by the first apply(), so the trace keeps the start row
             self._pending = exc
         else:
@@ -241,7 +257,7 @@ class MujocoBackend:
             from ..video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
-            self._capture()
+            self._capture(0.0)
 
     def _check_q(self, q_ref) -> np.ndarray:
         q = np.asarray(q_ref, dtype=float)
@@ -254,95 +270,67 @@ class MujocoBackend:
 
         Raises :class:`BackendStop` when the robot fell or the simulation diverged (module docstring).
         """
-        m, d = self.model, self.data
         if self._pending is not None:
             self._stop, self._pending = self._pending, None
             raise self._stop
         if self._stop is not None:
             raise self._stop
-        self._v_ctrl[:] = np.reshape(q_ref, self._nu)   # NaN here: MuJoCo's BADCTRL warning -> "diverged"
-        mujoco.mj_step(m, d, nstep=self.n_substeps)
+        self._q_ref[:] = np.reshape(q_ref, self._nu)   # NaN here: MuJoCo's BADCTRL warning -> "diverged"
+        n = self.n_substeps
+        if self._video is not None:   # a frame time inside this period: step to it, render, go on
+            t = self._k * self.dt
+            j = math.ceil((self._video._next_t - t) / self.options.timestep_s - 1e-6)
+            if 0 < j < n:
+                self._kernel(j, 0)
+                self._capture(t + j * self.options.timestep_s)
+                n -= j
+        status = self._kernel(n, 1)
         self._k += 1
-        power = self._v_force * self._v_qvel
-        self.energy_j += float(np.maximum(power, 0.0, out=power).sum()) * self.dt
-        acc = self._v_acc if self._v_acc is not None else d.sensordata[self._acc_adr]
-        acc_z = acc @ self._v_xmat[6:9]
-        acc_z -= GRAVITY
-        self._acc_sq += acc_z * acc_z
-        try:
-            self._check("run")
-        except BackendStop as exc:
-            self._stop = exc
-            raise
+        if status != K.OK:
+            try:
+                self._raise_for(status, "run")
+            except BackendStop as exc:
+                self._stop = exc
+                raise
         if self._video is not None:
-            self._capture()
+            self._capture(self._k * self.dt)
 
-    def _check(self, phase: str) -> None:
-        """Divergence and fall checks on plain floats (cheap: once per control period)."""
-        d = self.data
+    def _raise_for(self, status: int, phase: str) -> None:
+        """The :class:`BackendStop` of a kernel status (none for ``OK``)."""
+        if status == K.OK:
+            return
         t = self._k * self.dt if phase == "run" else 0.0   # MuJoCo resets d.time when it diverges
-        warn = self._v_warn   # MuJoCo itself flags NaN / huge qpos, qvel, qacc, ctrl (BADQPOS, ...)
-        if phase != "run" or int(warn.sum()) != self._warn0_total:  # counters only grow: a sum tells
-            new = np.asarray(warn) - (self._warn0 if phase == "run" else 0)
-            if new.any():
-                which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
-                raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
-        if d.sensordata[self._belly_adr] > 0.0:
+        if status == K.DIVERGED:
+            new = np.asarray(self.data.warning.number) - (self._warn0 if phase == "run" else 0)
+            which = ", ".join(_WARNING_BY_INDEX.get(i, str(i)) for i in np.flatnonzero(new))
+            raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
+        if status == K.BELLY:
             raise BackendStop("fell", t, "the body touched the ground")
-        x, y, z = self._v_xpos.tolist()
-        r20, r21, r22 = self._v_xmat[6:9].tolist()
-        kind = self.terrain.kind
-        if kind == "flat":
-            ground = 0.0
-        elif kind == "slope":
-            ground = x * self._tan_slope
-        else:
-            ground = self._ground_uneven(x, y)
-        if (z - ground) * self._cos_slope < self._fall_height_m:
-            raise BackendStop("fell", t, f"body {1e3 * (z - ground):.0f} mm above the ground, below "
+        height, roll, pitch = self._diag
+        if status == K.LOW:
+            raise BackendStop("fell", t, f"body {1e3 * height:.0f} mm above the ground, below "
                                          f"{self.fall_height_fraction:g} x stance height")
-        roll = math.atan2(r21, r22)
-        pitch = math.asin(max(-1.0, min(1.0, -r20)))
-        if abs(roll) > self.fall_tilt_rad or abs(pitch - self._pitch_ref) > self.fall_tilt_rad:
-            raise BackendStop("fell", t, f"body tilted (roll {roll:.2f}, pitch {pitch:.2f} rad) beyond "
-                                         f"{self.fall_tilt_rad:g} rad")
-
-    def _ground_uneven(self, x: float, y: float) -> float:
-        """Height-field height [m] at the grid point nearest to (x, y) (0 outside the field)."""
-        if not hasattr(self, "_hfield"):
-            self._hfield = (self.terrain.heights(), self.terrain.grid_coords())
-        h, c = self._hfield
-        if abs(x) > c[-1] or abs(y) > c[-1]:
-            return 0.0
-        j = int(round((x - c[0]) / self.terrain.cell_m))
-        i = int(round((y - c[0]) / self.terrain.cell_m))
-        return float(h[i, j])
+        raise BackendStop("fell", t, f"body tilted (roll {roll:.2f}, pitch {pitch:.2f} rad) beyond "
+                                     f"{self.fall_tilt_rad:g} rad")
 
     def read(self) -> Sensing:
         """The measured state after the last step (module docstring table)."""
-        d = self.data
         n = self.robot.n_legs
-        forces = self._v_touch.copy() if self._v_touch is not None else d.sensordata[self._touch_adr]
-        rot = self._v_xmat.reshape(3, 3)
-        acc = self._v_acc if self._v_acc is not None else d.sensordata[self._acc_adr]
-        acc_z = acc @ rot[2] - GRAVITY              # acc: (N, 3) in the body-aligned shoulder frames
-        pose = np.empty(6)
-        pose[:3] = self._v_xpos
-        pose[3:] = rot_to_rpy(rot)
-        return Sensing(t=self._k * self.dt, q=self._v_qpos[self._qj].reshape(n, 3).copy(),
-                       feet_world=self._v_site_xpos[self._foot_sites], contact=forces > self.contact_threshold_n,
-                       body_pose=pose, com_world=self._v_com.copy(), forces=forces,
-                       shoulder_acc_z=acc_z)
+        s = self._sense.copy()
+        forces = s[:n]
+        return Sensing(t=self._k * self.dt, q=s[n:4 * n].reshape(n, 3), feet_world=s[4 * n:7 * n].reshape(n, 3),
+                       contact=forces > self.contact_threshold_n, body_pose=s[7 * n:7 * n + 6],
+                       com_world=s[7 * n + 6:7 * n + 9], forces=forces, shoulder_acc_z=s[7 * n + 9:])
 
-    def _capture(self):
-        if self._k * self.dt + 1e-9 < self._video._next_t:
+    def _capture(self, t: float) -> None:
+        if t + 1e-9 < self._video._next_t:
             return
         s = self.read()
         from ..stability import centre_of_pressure
         feet = s.feet_world[:, :2]
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
         ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
-        self._video.maybe_capture(self.data, s.t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2],
+        self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2],
                                   contact=s.contact)
 
     def metrics(self) -> dict:
@@ -360,8 +348,7 @@ class MujocoBackend:
         else:
             dist = float("nan")
         out["cost_of_transport"] = self.energy_j / (self.mass_kg * GRAVITY * dist) if dist > 1e-3 else float("nan")
-        k = max(self._k, 1)
-        acc = np.sqrt(getattr(self, "_acc_sq", np.zeros(self.robot.n_legs)) / k)
+        acc = np.sqrt(self._acc_sq / max(self._k, 1))
         out.update({f"acc_rms_{leg}": float(v) for leg, v in zip(self.robot.leg_names, acc)})
         out.update({"physics_timestep_s": self.options.timestep_s, "physics_substeps": self.n_substeps,
                     "terrain": self.terrain.describe(),

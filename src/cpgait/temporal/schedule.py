@@ -52,14 +52,19 @@ class GaitSchedule:
             if len(c.offsets) != len(self.initial):
                 raise CpgaitError(f"a gait change at t = {c.t_s:g} s has {len(c.offsets)} offsets, "
                                   f"the robot has {len(self.initial)} legs")
+        # the offsets as read-only arrays, built once: offsets_at runs every control step and its
+        # callers memoise by identity (ACPOSource.terms)
+        arrays = [np.array(o, dtype=float) for o in (self.initial, *(c.offsets for c in self.changes))]
+        for a in arrays:
+            a.flags.writeable = False
+        object.__setattr__(self, "_arrays", tuple(arrays))
 
     def offsets_at(self, t: float) -> np.ndarray:
-        """Target offsets ``(N,)`` at time ``t`` [s]."""
-        cur = np.asarray(self.initial, dtype=float)
-        for c in self.changes:
+        """Target offsets ``(N,)`` at time ``t`` [s] (read-only: the same array while they hold)."""
+        cur = self._arrays[0]
+        for c, new in zip(self.changes, self._arrays[1:]):
             if t < c.t_s:
                 break
-            new = np.asarray(c.offsets, dtype=float)
             if c.transition_s > 0.0 and t < c.t_s + c.transition_s:
                 return blend_offsets(cur, new, (t - c.t_s) / c.transition_s)
             cur = new

@@ -51,7 +51,12 @@ class ACPOSource:
     _cache: dict = field(default_factory=dict, init=False, repr=False, compare=False)
 
     def terms(self, offsets: np.ndarray):
-        """Rotation terms of the coupling graph for ``offsets`` ``(N,)`` or ``(B, N)`` (memoised)."""
+        """Rotation terms of the coupling graph for ``offsets`` ``(N,)`` or ``(B, N)`` (memoised;
+        the same read-only array as last time, as :meth:`GaitSchedule.offsets_at` returns, is a hit
+        without hashing)."""
+        last = self._cache.get("last")
+        if last is not None and last[0] is offsets:
+            return last[1]
         off = np.asarray(offsets, dtype=float)
         key = off.tobytes() + bytes(str(off.shape), "ascii")
         hit = self._cache.get(key)
@@ -65,6 +70,8 @@ class ACPOSource:
             if len(self._cache) > 64:
                 self._cache.clear()
             self._cache[key] = hit
+        if isinstance(offsets, np.ndarray) and not offsets.flags.writeable:
+            self._cache["last"] = (offsets, hit)
         return hit
 
     def with_frequency(self, frequency_hz: float) -> "ACPOSource":

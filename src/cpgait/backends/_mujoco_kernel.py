@@ -1,0 +1,167 @@
+"""One control period of the MuJoCo backend in one compiled call.
+
+:func:`control_period` writes the servo references into ``ctrl``, advances the physics by
+``n_substeps`` calls of MuJoCo's own ``mj_step`` (the C function of the ``libmujoco`` the ``mujoco``
+wheel ships, called through ctypes from numba: the same function ``mujoco.mj_step`` calls, so the
+trajectory is the same bit for bit), then accumulates the servo work and the shoulder
+accelerations, packs the sensing into one buffer and runs the fall / divergence checks. A Python
+loop around ``mujoco.mj_step`` costs as much as the physics of a control period; this call costs
+a few microseconds (``benchmarks/bench_mujoco.py``).
+
+The arrays it takes are numpy views of the model's ``mjData`` buffers (fixed for the lifetime of
+the ``MjData``), so it reads and writes MuJoCo's state in place.
+
+Where ``libmujoco`` cannot be found (an unusual build of the bindings), :func:`mj_step_function`
+returns None and the backend advances with ``mujoco.mj_step`` from Python and calls this kernel
+with ``n_substeps = 0`` for the rest: the same results, slower.
+"""
+
+from __future__ import annotations
+
+import ctypes
+import glob
+import math
+import os
+
+import numpy as np
+from numba import njit
+
+#: Status codes of :func:`control_period` (``diag`` holds the values the message needs).
+OK, DIVERGED, BELLY, LOW, TILTED = 0, 1, 2, 3, 4
+
+#: Ground kinds of the fall check.
+GROUND_FLAT, GROUND_SLOPE, GROUND_HFIELD = 0, 1, 2
+
+# Layout of the ``params`` float array.
+P_DT, P_GRAVITY, P_TAN_SLOPE, P_COS_SLOPE, P_FALL_HEIGHT, P_FALL_TILT, P_PITCH_REF, P_H_X0, P_H_CELL, P_H_LIM = range(10)
+N_PARAMS = 10
+# Layout of the ``index`` int array: body id, belly touch sensor address, ground kind, first joint
+# qpos address, first joint qvel address, warning total at the start, then per leg the touch
+# sensor address, the foot site id and the 3 accelerometer addresses.
+I_BODY, I_BELLY, I_GROUND, I_QPOS0, I_QVEL0, I_WARN0 = range(6)
+N_INDEX_HEAD = 6
+
+
+def mj_step_function():
+    """``mj_step(const mjModel*, mjData*)`` of the loaded ``libmujoco`` as a ctypes function, or None."""
+    import mujoco
+
+    folder = os.path.dirname(mujoco.__file__)
+    for pattern in ("libmujoco.so*", "libmujoco*.dylib", "mujoco.dll"):
+        for path in sorted(glob.glob(os.path.join(folder, pattern))):
+            try:
+                fn = ctypes.CDLL(path).mj_step
+            except (OSError, AttributeError):
+                continue
+            fn.argtypes = [ctypes.c_void_p, ctypes.c_void_p]
+            fn.restype = None
+            return fn
+    return None
+
+
+def sense_size(n_legs: int) -> int:
+    """Length of the packed sensing buffer (see :func:`control_period`)."""
+    return 8 * n_legs + 9
+
+
+@njit(cache=True)
+def control_period(mj_step, model_ptr, data_ptr, n_substeps, account, q_ref, ctrl, qpos, qvel, act_force,
+                   sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield, acc_sq,
+                   energy, sense, diag):
+    """Advance one control period (or part of one) and sense; returns a status code.
+
+    Args:
+        mj_step: the ctypes ``mj_step`` (:func:`mj_step_function`); ``model_ptr``, ``data_ptr``
+            the ``_address`` of the ``MjModel`` and ``MjData``.
+        n_substeps: physics steps to take (0: only sense and check).
+        account: 1 when this call ends a control period: add the servo work ``sum max(tau omega,
+            0) * dt`` to ``energy[0]`` [J], the squared vertical shoulder accelerations to
+            ``acc_sq`` ``(N,)`` and run the fall checks; 0 for a part of a period (a video frame
+            inside it) or the settling check (``account = 2``: divergence and fall checks only).
+        q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``.
+        ctrl ... warnings: the ``mjData`` views (``ctrl``, ``qpos``, ``qvel``, ``actuator_force``,
+            ``sensordata``, ``site_xpos``, ``xpos``, ``xmat``, ``subtree_com``, ``warning.number``).
+        index: int64 addresses (module layout ``I_*``, then 5 per leg).
+        params: float64 constants (module layout ``P_*``).
+        hfield: ``(n, n)`` [m] height-field samples (rows y, columns x) for the uneven ground.
+        sense: ``(8N + 9,)`` output: forces ``N`` [N], q ``3N`` [rad], feet ``3N`` [m] (world),
+            body x, y, z [m], roll, pitch, yaw [rad] (z-y-x Euler), COM ``3`` [m], shoulder
+            world-vertical acceleration ``N`` [m/s^2] (gravity removed).
+        diag: ``(3,)`` output for the messages: height above the ground [m], roll, pitch [rad].
+
+    Returns ``OK``, ``DIVERGED`` (a MuJoCo warning counter grew past ``index[I_WARN0]``), ``BELLY``,
+    ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco`).
+    """
+    n = acc_sq.shape[0]
+    if n_substeps > 0:
+        for j in range(3 * n):
+            ctrl[j] = q_ref[j]
+        for _ in range(n_substeps):
+            mj_step(model_ptr, data_ptr)
+    body = index[I_BODY]
+    qp0, qv0 = index[I_QPOS0], index[I_QVEL0]
+    r20, r21, r22 = xmat[body, 6], xmat[body, 7], xmat[body, 8]
+    g = params[P_GRAVITY]
+    leg0 = N_INDEX_HEAD
+    for i in range(n):
+        base = leg0 + 5 * i
+        sense[i] = sensordata[index[base]]
+        site = index[base + 1]
+        for k in range(3):
+            sense[n + 3 * i + k] = qpos[qp0 + 3 * i + k]
+            sense[4 * n + 3 * i + k] = site_xpos[site, k]
+        a = index[base + 2]
+        az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
+        sense[7 * n + 9 + i] = az
+        if account == 1:
+            acc_sq[i] += az * az
+    p = 7 * n
+    x, y, z = xpos[body, 0], xpos[body, 1], xpos[body, 2]
+    roll = math.atan2(r21, r22)
+    pitch = math.asin(max(-1.0, min(1.0, -r20)))
+    sense[p] = x
+    sense[p + 1] = y
+    sense[p + 2] = z
+    sense[p + 3] = roll
+    sense[p + 4] = pitch
+    sense[p + 5] = math.atan2(xmat[body, 3], xmat[body, 0])
+    for k in range(3):
+        sense[p + 6 + k] = subtree_com[body, k]
+    if account == 0:
+        return OK
+    if account == 1:
+        work = 0.0
+        for j in range(3 * n):
+            pw = act_force[j] * qvel[qv0 + j]
+            if pw > 0.0:
+                work += pw
+        energy[0] += work * params[P_DT]
+    total = 0
+    for w in range(warnings.shape[0]):
+        total += warnings[w]
+    if total != index[I_WARN0]:
+        return DIVERGED
+    if sensordata[index[I_BELLY]] > 0.0:
+        return BELLY
+    kind = index[I_GROUND]
+    ground = 0.0
+    if kind == GROUND_SLOPE:
+        ground = x * params[P_TAN_SLOPE]
+    elif kind == GROUND_HFIELD:
+        lim, x0, cell = params[P_H_LIM], params[P_H_X0], params[P_H_CELL]
+        if abs(x) <= lim and abs(y) <= lim:   # grid point nearest to (x, y); outside the field z = 0
+            ground = hfield[int(round((y - x0) / cell)), int(round((x - x0) / cell))]
+    diag[0] = z - ground
+    diag[1] = roll
+    diag[2] = pitch
+    if (z - ground) * params[P_COS_SLOPE] < params[P_FALL_HEIGHT]:
+        return LOW
+    tilt = params[P_FALL_TILT]
+    if abs(roll) > tilt or abs(pitch - params[P_PITCH_REF]) > tilt:
+        return TILTED
+    return OK
+
+
+def empty_index(n_legs: int) -> np.ndarray:
+    """A zeroed ``index`` array for ``n_legs`` legs."""
+    return np.zeros(N_INDEX_HEAD + 5 * n_legs, dtype=np.int64)
