@@ -26,6 +26,15 @@ class TraceRecorder:
         if k >= self.n_done:
             self.n_done = k + 1
 
+    def column(self, name: str) -> np.ndarray:
+        """The preallocated ``(n_steps, ...)`` array of ``name`` (allocated by its first row), for
+        compiled writers that fill rows themselves and then call :meth:`mark_done`."""
+        return self._data[name]
+
+    def mark_done(self, n_rows: int) -> None:
+        """Rows ``0 .. n_rows-1`` are filled."""
+        self.n_done = max(self.n_done, n_rows)
+
     def _allocate(self, name: str, v) -> np.ndarray:
         v = np.asarray(v)
         if v.dtype == bool:

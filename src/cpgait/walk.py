@@ -125,7 +125,7 @@ class _SimClock:
         self.t += max(0.0, dt)
 
 
-def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) -> WalkResult:
+def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, compiled: bool = True) -> WalkResult:
     """Run one walk and return its arrays and metrics (see :func:`walk_metrics`).
 
     ``built``: the ``(robot, controller, df0)`` of :func:`build_controller` for ``cfg``, when the
@@ -134,7 +134,9 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
     A backend that senses nothing (``senses = False``, the SSC-32 servos) is shadowed by the
     kinematic model, which supplies the planned body pose, feet and margins of the trace. A
     real-time backend (``realtime = True``) is driven by :func:`cpgait.realtime.run_realtime` on the
-    monotonic clock; the others step as fast as they can.
+    monotonic clock; the others step as fast as they can. A MuJoCo walk runs the steps it can
+    compiled (:mod:`cpgait.walk_compiled`, the same trace); ``compiled=False`` runs every step
+    in Python (the reference the tests compare with).
     """
     from .backends.events import BackendStop
     from .backends.kinematic import KinematicBackend
@@ -192,6 +194,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
             model.apply(q)
         return q
 
+    from .walk_compiled import CompiledSteps
+    fast = None
     try:
         q0 = box["out"].q[0]
         backend.start(q0)
@@ -209,17 +213,29 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
             stop_reason = stats.stop_reason
             extra_metrics.update(stats.as_metrics())
         else:
-            for k in range(n_steps):
+            fast = CompiledSteps.for_run(controller, loop, backend, rec) if compiled else None
+            k = 0
+            while k < n_steps:
+                if fast is not None and k > 0:   # runs of compiled steps where they apply
+                    k_next = fast.run(k, n_steps, box)
+                    if k_next > k:
+                        if bar is not None:
+                            bar.update(k_next - k)
+                        k = k_next
+                        continue
                 q = next_reference(k)
                 if k > 0:
                     backend.apply(q)
                 record(k)
+                k += 1
     except KeyboardInterrupt:
         stop_reason = "interrupted"
     except BackendStop as exc:  # the physics robot fell or the simulation diverged: keep the trace so far
         stop_reason = exc.reason
         extra_metrics["stop"] = exc.as_dict()
     finally:
+        if fast is not None:
+            extra_metrics["compiled_steps"] = fast.steps
         if bar is not None:
             bar.close()
         backend.close()

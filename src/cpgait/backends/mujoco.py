@@ -213,10 +213,46 @@ class MujocoBackend:
             raise CpgaitError(f"cannot find libmujoco next to the mujoco package ({os.path.dirname(mujoco.__file__)}); "
                               f"reinstall mujoco from PyPI (pip install --force-reinstall mujoco)")
 
+    def kernel_args(self) -> tuple:
+        """The arguments of :func:`._mujoco_kernel.control_period` after ``account``, with
+        ``n_substeps`` and ``account`` left out (``mj_step``, model and data addresses, then
+        ``q_ref`` ...), for compiled callers (:mod:`cpgait.walk_compiled`)."""
+        return (self._mj_step, self.model._address, self.data._address, self.n_substeps, self._q_ref,
+                *self._views, self._kidx, self._kpar, self._hfield, self._acc_sq, self._energy, self._sense,
+                self._diag)
+
     def _kernel(self, n_substeps: int, account: int) -> int:
-        return K.control_period(self._mj_step, self.model._address, self.data._address, n_substeps, account,
-                                self._q_ref, *self._views, self._kidx, self._kpar, self._hfield, self._acc_sq,
-                                self._energy, self._sense, self._diag)
+        mj_step, mp, dp, _, *rest = self.kernel_args()
+        return K.control_period(mj_step, mp, dp, n_substeps, account, *rest)
+
+    # ---- for compiled callers that step through kernel_args() ----------------------------------
+
+    @property
+    def video_path(self) -> str | None:
+        """The MP4 this run renders to, or None."""
+        return self._video_path
+
+    @property
+    def pending_stop(self) -> BackendStop | None:
+        """A fall while settling, raised by the first :meth:`apply`."""
+        return self._pending
+
+    @property
+    def stopped(self) -> BackendStop | None:
+        """The stop that ended the run, if any."""
+        return self._stop
+
+    def advanced(self, n_periods: int) -> None:
+        """Count ``n_periods`` control periods stepped through :meth:`kernel_args`."""
+        self._k += n_periods
+
+    def stop_for(self, status: int) -> None:
+        """Raise (and keep) the :class:`BackendStop` of a kernel status other than OK, as :meth:`apply` does."""
+        try:
+            self._raise_for(status, "run")
+        except BackendStop as exc:
+            self._stop = exc
+            raise
 
     @property
     def energy_j(self) -> float:
@@ -287,11 +323,7 @@ class MujocoBackend:
         status = self._kernel(n, 1)
         self._k += 1
         if status != K.OK:
-            try:
-                self._raise_for(status, "run")
-            except BackendStop as exc:
-                self._stop = exc
-                raise
+            self.stop_for(status)
         if self._video is not None:
             self._capture(self._k * self.dt)
 

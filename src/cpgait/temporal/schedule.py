@@ -9,6 +9,7 @@ to the new one, so the blended targets stay a consistent gait at every instant.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -69,6 +70,16 @@ class GaitSchedule:
                 return blend_offsets(cur, new, (t - c.t_s) / c.transition_s)
             cur = new
         return cur
+
+    def steady_until(self, t: float) -> float:
+        """The time [s] up to which :meth:`offsets_at` and :meth:`beta_at` keep their values at ``t``:
+        the next change's time (``inf`` after the last), or ``t`` itself while a soft transition blends."""
+        for c in self.changes:
+            if t < c.t_s:
+                return c.t_s
+            if c.transition_s > 0.0 and t < c.t_s + c.transition_s:
+                return t
+        return math.inf
 
     def beta_at(self, t: float, beta0: float) -> float:
         """The support factor in force at ``t`` (changes with a ``beta`` take effect at their time)."""

@@ -1,0 +1,350 @@
+"""The closed loop of a MuJoCo walk compiled: many control steps in one call.
+
+:func:`run_steps` runs control steps ``k0 .. k1-1`` of :func:`cpgait.walk.run_walk` without
+returning to Python: per step the controller (ACPO RK4 step, phase read-out, beta change at
+touch-down, Eq. 4.1 companding and reference forces, the parametric foot path and the analytic
+IK), one physics control period with sensing and checks (:func:`cpgait.backends._mujoco_kernel.
+control_period`), the measured COP (Eq. 5.1), the trace row, and the stability loop (PCRG
+reference, COP low-pass, PI with anti-windup, planned-COM feedforward, DF slew limit).
+
+It calls the same compiled kernels as the Python step (``_acpo_kernel``, ``_control_kernel``,
+``_parametric_kernel``, ``_mujoco_kernel``) and ports the rest of the Python step operation by
+operation: :func:`cpgait.stability.pcrg_reference` (its monotone-chain hull and centroids),
+:func:`cpgait.pi_control.pi_step`, :meth:`cpgait.stability_loop.StabilityLoop.step`. The test
+suite runs both paths and compares the traces. Why: one control step of the quadruped's physics
+costs about 150 us, the Python step about 60 us; this one costs a few.
+
+It returns early, before touching any state of the step, when that step needs the Python path:
+a foot target outside the workspace (the exact clamp of :mod:`cpgait.kinematics`); and after a
+physics stop (fall, divergence: the step ran, no row is written, as in Python).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ._control_kernel import _compand_serial, _phase_serial
+from .backends._mujoco_kernel import OK, control_period
+from .spatial._parametric_kernel import _serial as _spatial_serial
+from .temporal._acpo_kernel import _step_single
+
+#: ``run_steps`` statuses besides the physics ones of ``_mujoco_kernel`` (OK = 0 is "all done").
+NEEDS_PYTHON = -1
+
+#: PCRG kind codes.
+KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
+
+_CROSS_TOL = 1e-10   # as cpgait.stability
+_DUP_TOL2 = 1e-22
+
+# layout of the loop parameters ``lp``
+(L_KP, L_KI, L_LO, L_HI, L_SAFE_KI, L_HAS_I, L_I_LO, L_I_HI) = (0, 2, 4, 6, 8, 10, 12, 14)
+L_DT, L_FILTER_A, L_FF, L_FF_LOW_FRAC, L_FF_LOW_MULT, L_FF_HIGH_MULT, L_SLEW = 16, 17, 18, 19, 20, 21, 22
+N_LOOP_PARAMS = 23
+
+
+# ---- PCRG geometry (ports of the plain-Python geometry of cpgait.stability) -----------------
+
+@njit(cache=True)
+def _diag2(px, py, m):
+    """Squared diagonal of the bounding box of the first ``m`` points (``stability._tolerances``)."""
+    xmin, xmax, ymin, ymax = px[0], px[0], py[0], py[0]
+    for i in range(m):
+        xmin, xmax = min(xmin, px[i]), max(xmax, px[i])
+        ymin, ymax = min(ymin, py[i]), max(ymax, py[i])
+    return (xmax - xmin) ** 2 + (ymax - ymin) ** 2
+
+
+@njit(cache=True)
+def _chain(px, py, order, start, stop, step, tol):
+    """One monotone chain over the sorted points ``order[start:stop:step]``: ``(cx, cy, count)``."""
+    m = order.shape[0]
+    cx = np.empty(m)
+    cy = np.empty(m)
+    c = 0
+    for t in range(start, stop, step):
+        x, y = px[order[t]], py[order[t]]
+        while c >= 2:
+            ox, oy, ax, ay = cx[c - 2], cy[c - 2], cx[c - 1], cy[c - 1]
+            if (ax - ox) * (y - oy) - (ay - oy) * (x - ox) > tol:
+                break
+            c -= 1
+        cx[c], cy[c] = x, y
+        c += 1
+    return cx, cy, c
+
+
+@njit(cache=True)
+def _hull(px, py, m):
+    """CCW hull of the first ``m`` points (Andrew's monotone chain, as ``stability._hull_py``):
+    returns ``(hx, hy, h)``."""
+    hx = np.empty(2 * m + 2)
+    hy = np.empty(2 * m + 2)
+    if m <= 1:
+        for i in range(m):
+            hx[i], hy[i] = px[i], py[i]
+        return hx, hy, m
+    order = np.arange(m)
+    for i in range(1, m):   # insertion sort by (x, y), as sorted() on tuples
+        j = i
+        while j > 0 and (px[order[j - 1]] > px[order[j]] or
+                         (px[order[j - 1]] == px[order[j]] and py[order[j - 1]] > py[order[j]])):
+            order[j - 1], order[j] = order[j], order[j - 1]
+            j -= 1
+    diag2 = _diag2(px, py, m)
+    tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
+    lx, ly, nl = _chain(px, py, order, 0, m, 1, tol)
+    ux, uy, nu = _chain(px, py, order, m - 1, -1, -1, tol)
+    h = 0
+    for i in range(nl - 1):
+        hx[h], hy[h] = lx[i], ly[i]
+        h += 1
+    for i in range(nu - 1):
+        hx[h], hy[h] = ux[i], uy[i]
+        h += 1
+    if h == 2 and (hx[0] - hx[1]) ** 2 + (hy[0] - hy[1]) ** 2 <= dup2:
+        h = 1
+    return hx, hy, h
+
+
+@njit(cache=True)
+def _contour_centroid(hx, hy, m):
+    x0, y0 = hx[0], hy[0]
+    sl = sx = sy = 0.0
+    for i in range(m if m > 1 else 0):
+        ax, ay = hx[i], hy[i]
+        bx, by = hx[(i + 1) % m], hy[(i + 1) % m]
+        length = math.hypot(bx - ax, by - ay)
+        sl += length
+        sx += length * (0.5 * (ax + bx) - x0)
+        sy += length * (0.5 * (ay + by) - y0)
+    if sl == 0.0:
+        mx = my = 0.0
+        for i in range(m):
+            mx += hx[i]
+            my += hy[i]
+        return mx / m, my / m
+    return x0 + sx / sl, y0 + sy / sl
+
+
+@njit(cache=True)
+def _area_centroid(hx, hy, m):
+    if m < 3:
+        return _contour_centroid(hx, hy, m)
+    x0, y0 = hx[0], hy[0]
+    s = sx = sy = 0.0
+    for i in range(1, m - 1):
+        ax, ay = hx[i] - x0, hy[i] - y0
+        bx, by = hx[i + 1] - x0, hy[i + 1] - y0
+        c = ax * by - ay * bx
+        s += c
+        sx += c * (ax + bx)
+        sy += c * (ay + by)
+    if abs(s) <= _CROSS_TOL * _diag2(hx, hy, m):
+        gx, gy, g = _hull(hx, hy, m)
+        return _contour_centroid(gx, gy, g)
+    return x0 + sx / (3.0 * s), y0 + sy / (3.0 * s)
+
+
+@njit(cache=True)
+def pcrg_point(kind, feet, ref_f):
+    """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
+    (as :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
+    n = ref_f.shape[0]
+    if kind == 1:
+        total = 0.0
+        for i in range(n):
+            total += max(ref_f[i], 0.0)
+        rx = ry = 0.0
+        for i in range(n):
+            w = max(ref_f[i], 0.0) / total if total > 0.0 else 1.0 / n
+            rx += w * feet[i, 0]
+            ry += w * feet[i, 1]
+        return rx, ry
+    px = np.empty(n)
+    py = np.empty(n)
+    m = 0
+    for i in range(n):
+        if ref_f[i] > 0.0:
+            px[m], py[m] = feet[i, 0], feet[i, 1]
+            m += 1
+    if m == 0:
+        for i in range(n):
+            px[i], py[i] = feet[i, 0], feet[i, 1]
+        m = n
+    hx, hy, h = _hull(px, py, m)
+    if kind == 2:
+        return _area_centroid(hx, hy, h)
+    return _contour_centroid(hx, hy, h)
+
+
+# ---- the loop step (port of StabilityLoop.step with pi_step) --------------------------------
+
+@njit(cache=True)
+def loop_step(lp, integral, cop_b, ref_b, df, com_b, support_fraction, df_out):
+    """One stability-loop step per axis; updates ``integral`` (2,) and writes the new DF to ``df_out`` (2,)."""
+    ff_mult = lp[L_FF_LOW_MULT] if support_fraction <= lp[L_FF_LOW_FRAC] + 1e-9 else lp[L_FF_HIGH_MULT]
+    gain = ff_mult * lp[L_FF]
+    for a in range(2):
+        kp, ki, lo, hi = lp[L_KP + a], lp[L_KI + a], lp[L_LO + a], lp[L_HI + a]
+        e = cop_b[a] - ref_b[a]
+        i0 = integral[a]
+        i1 = i0 + e * lp[L_DT]
+        u1 = kp * e + ki * i1
+        up = (u1 > hi) and (e > 0.0)
+        if up or ((u1 < lo) and (e < 0.0)):
+            i_lim = ((hi if up else lo) - kp * e) / lp[L_SAFE_KI + a]
+            i_lim = min(max(i_lim, min(i0, i1)), max(i0, i1))
+            i1 = i_lim
+        if lp[L_HAS_I + a] == 0.0:
+            i1 = i0
+        i_new = min(max(i1, lp[L_I_LO + a]), lp[L_I_HI + a])
+        u = min(max(kp * e + ki * i_new, lo), hi)
+        if gain > 0.0:
+            ff = gain * (com_b[a] - (ref_b[a] - df[a]))
+            u = min(max(u + ff - 0.5 * (lo + hi), lo), hi)
+        if lp[L_SLEW] > 0.0:
+            step = lp[L_SLEW] * lp[L_DT]
+            u = min(max(u, df[a] - step), df[a] + step)
+        integral[a] = i_new
+        df_out[a] = u
+
+
+@njit(cache=True)
+def _to_body(px, py, pose):
+    c, s = np.cos(pose[5]), np.sin(pose[5])
+    dx, dy = px - pose[0], py - pose[1]
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+@njit(cache=True)
+def _to_world(bx, by, pose):
+    c, s = np.cos(pose[5]), np.sin(pose[5])
+    return c * bx - s * by + pose[0], s * bx + c * by + pose[1]
+
+
+# ---- the steps -------------------------------------------------------------------------------
+
+@njit(cache=True)
+def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengths, lo_q, hi_q, mount, yc, ys,
+              knee_up, kind, lp, loop_state, mj_step, model_ptr, data_ptr, n_substeps, q_ref, ctrl, qpos, qvel,
+              act_force, sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield, acc_sq,
+              energy, sense, diag, contact_n, tr_t, tr_phase, tr_cphase, tr_stance, tr_q, tr_feet_body,
+              tr_ref_force, tr_clamped, tr_df, tr_feet_world, tr_contact, tr_body_pose, tr_com, tr_cop, tr_force,
+              tr_acc, tr_pcrg, progress):
+    """Run steps ``k0 <= k < k1``. ``progress`` (2,) int: the next step index and the status, kept
+    current after every step (so a caller interrupted on return still knows how far it got):
+    ``k1, OK`` when done, else the step it stopped at and ``NEEDS_PYTHON`` or the physics status
+    (that step's controller update and physics ran, its row is not written).
+
+    Controller state (updated in place): ``ts`` (1,) time [s]; ``osc`` (1, N, 2); ``phase``, ``beta``
+    (1, N); ``tab`` (1, N) int; ``df`` (1, 2) [m]. Controller constants: ``cc`` (10,) dt [s], ACPO
+    r0, omega [rad/s], g [1/s], the target beta and its table index, force slope, weight [N], IK
+    reach [m] and limit [rad] tolerances; ``coupling`` (2, N, N) the ACPO rotation terms (wc, ws)
+    of the offsets in force; the parametric path's ``tables``, ``lengths``, ``lo_q``, ``hi_q``,
+    ``mount``, ``yc``, ``ys``, ``knee_up``. Loop: ``kind`` (0 none, 1 BFP, 2 AC, 3 CC), ``lp`` (module layout ``L_*``), ``loop_state`` (5,):
+    integral x, y [m s], filtered COP x, y [m, body], has-filtered flag. Backend: the arguments of
+    :func:`control_period` and the contact threshold ``contact_n`` [N]. Trace: the rows to fill
+    (``tr_pcrg`` is written when ``kind`` > 0).
+    """
+    n = phase.shape[1]
+    dt, r0, om, g = cc[0], cc[1], cc[2], cc[3]
+    beta_target, tab_target, slope, weight_n, reach_tol, limit_tol = cc[4], int(cc[5]), cc[6], cc[7], cc[8], cc[9]
+    wc, ws = coupling[0], coupling[1]
+    new_phase = np.empty((1, n))
+    cphase = np.empty((1, n))
+    ref = np.empty((1, n))
+    feet = np.empty((1, n, 3))
+    q = np.empty((1, n, 3))
+    bad = np.empty((1, n), dtype=np.bool_)
+    new_beta = np.empty((1, n))
+    new_tab = np.empty((1, n), dtype=np.int64)
+    df_new = np.empty(2)
+    progress[0], progress[1] = k0, OK
+    for k in range(k0, k1):
+        # controller: advance (Controller.advance) and output (Controller.output)
+        new_osc = _step_single(osc[0], dt, r0, om, g, wc, ws)
+        _phase_serial(new_osc.reshape(1, n, 2), new_phase)
+        for i in range(n):
+            wrapped = new_phase[0, i] < phase[0, i] - 0.5
+            if beta[0, i] != beta_target and wrapped:
+                new_beta[0, i], new_tab[0, i] = beta_target, tab_target
+            else:
+                new_beta[0, i], new_tab[0, i] = beta[0, i], tab[0, i]
+        _compand_serial(new_phase, new_beta, slope, weight_n, cphase, ref)
+        _spatial_serial(cphase, new_tab, tables, df, mount, yc, ys, lengths, lo_q, hi_q, knee_up, reach_tol,
+                        limit_tol, feet, q, bad)
+        for i in range(n):
+            if bad[0, i]:
+                progress[1] = NEEDS_PYTHON   # the exact workspace clamp is Python's: nothing of step k is kept
+                return
+        ts[0] = ts[0] + dt
+        osc[0] = new_osc
+        phase[:] = new_phase
+        beta[:] = new_beta
+        tab[:] = new_tab
+        # physics (MujocoBackend.apply)
+        for i in range(n):
+            for j in range(3):
+                q_ref[3 * i + j] = q[0, i, j]
+        status = control_period(mj_step, model_ptr, data_ptr, n_substeps, 1, q_ref, ctrl, qpos, qvel, act_force,
+                                sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield,
+                                acc_sq, energy, sense, diag)
+        if status != OK:
+            progress[1] = status
+            return
+        # sensing, measured COP (measured_cop_world) and the trace row (run_walk's record)
+        pose = sense[7 * n:7 * n + 6]
+        total = 0.0
+        for i in range(n):
+            total += sense[i]
+        if total > 0.0:
+            cx = cy = 0.0
+            for i in range(n):
+                cx += sense[i] * sense[4 * n + 3 * i]
+                cy += sense[i] * sense[4 * n + 3 * i + 1]
+            cx, cy = cx / total, cy / total
+        else:
+            cx, cy = sense[7 * n + 6], sense[7 * n + 7]
+        tr_t[k] = ts[0]
+        n_stance = 0
+        for i in range(n):
+            tr_phase[k, i] = phase[0, i]
+            tr_cphase[k, i] = cphase[0, i]
+            st = cphase[0, i] < 0.5
+            tr_stance[k, i] = st
+            n_stance += st
+            tr_ref_force[k, i] = ref[0, i]
+            tr_clamped[k, i] = bad[0, i]
+            tr_force[k, i] = sense[i]
+            tr_contact[k, i] = sense[i] > contact_n
+            tr_acc[k, i] = sense[7 * n + 9 + i]
+            for j in range(3):
+                tr_q[k, i, j] = q[0, i, j]
+                tr_feet_body[k, i, j] = feet[0, i, j]
+                tr_feet_world[k, i, j] = sense[4 * n + 3 * i + j]
+        for j in range(6):
+            tr_body_pose[k, j] = pose[j]
+        for j in range(3):
+            tr_com[k, j] = sense[7 * n + 6 + j]
+        tr_df[k, 0], tr_df[k, 1] = df[0, 0], df[0, 1]
+        tr_cop[k, 0], tr_cop[k, 1] = cx, cy
+        if kind > 0:   # the stability loop: DF for the next period (StabilityLoop)
+            rx, ry = pcrg_point(kind, feet[0], ref[0])
+            bx, by = _to_body(cx, cy, pose)
+            if loop_state[4] == 0.0 or lp[L_FILTER_A] >= 1.0:
+                fx, fy = bx, by
+            else:
+                a = lp[L_FILTER_A]
+                fx, fy = loop_state[2] + a * (bx - loop_state[2]), loop_state[3] + a * (by - loop_state[3])
+            loop_state[2], loop_state[3], loop_state[4] = fx, fy, 1.0
+            mx, my = _to_body(sense[7 * n + 6], sense[7 * n + 7], pose)
+            loop_step(lp, loop_state[:2], np.array((fx, fy)), np.array((rx, ry)), df[0], np.array((mx, my)),
+                      n_stance / n, df_new)
+            df[0, 0], df[0, 1] = df_new[0], df_new[1]
+            wx, wy = _to_world(rx, ry, pose)
+            tr_pcrg[k, 0], tr_pcrg[k, 1] = wx, wy
+        progress[0] = k + 1
