@@ -37,10 +37,6 @@ def test_no_controller_makes_the_robot_fall(table2):
 
 
 @pytest.mark.physics
-@pytest.mark.xfail(strict=False, reason=(
-    "not achieved yet (issue 5 stays open): in MuJoCo the loops raise the mean SSM on the quadruped at "
-    "beta 0.75 (+9 % to +18 %), the hexapod tripod (+3 %) and with the payload (BFP +12 %), but lower it by "
-    "up to 9 % on the quadruped at beta 0.85 and on uneven ground; see the README's Table 2"))
 def test_every_loop_raises_the_mean_margin_in_every_condition(table2):
     _, rows = table2
     conditions = {c for c, _ in rows}

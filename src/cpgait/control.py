@@ -213,6 +213,24 @@ class Controller:
         sp = self.spatial.solve(cphase, state.tab, state.df, signal)
         return ControlOutput(state.t, phase, cphase, cphase < 0.5, sp.feet_body, sp.q, ref, sp.clamped, signal)
 
+    def plan_ahead(self, state: ControllerState, horizons_s, frequency_hz: float) -> tuple[np.ndarray, np.ndarray]:
+        """The planned foot targets ``(M, N, 3)`` [m, body frame, DF = 0] and reference forces
+        ``(M, N)`` [N] of the first robot ``horizons_s`` ``(M,)`` [s] ahead of ``state``.
+
+        The raw phases are advanced at ``frequency_hz`` (the oscillators locked at their offsets,
+        as they are once a walk has started) with each leg's current beta; a gait change that is
+        still to come is not foreseen.
+        """
+        h = np.asarray(horizons_s, dtype=float)
+        phase = (state.phase[0][None, :] + frequency_hz * h[:, None]) % 1.0
+        beta = np.ascontiguousarray(np.broadcast_to(state.beta[0], phase.shape))
+        cphase = np.empty_like(phase)
+        ref = np.empty_like(phase)
+        _control_kernel.compand_and_forces(phase, beta, self.force_slope, self.weight_n, cphase, ref)
+        tab = np.ascontiguousarray(np.broadcast_to(state.tab[0], phase.shape))
+        sp = self.spatial.solve(cphase, tab, np.zeros((len(h), 2)))
+        return sp.feet_body, ref
+
     def step(self, state: ControllerState) -> tuple[ControllerState, ControlOutput]:
         """Advance one period and return the new state with its output."""
         new = self.advance(state)

@@ -17,6 +17,19 @@ chatter, the robot rocking on a diagonal), so it passes a first-order low-pass f
 constant ``cop_filter_s`` before the PI (a FlexiForce read-out is filtered the same way).
 ``df_rate_m_s`` > 0 limits how fast DF may change (a slew-rate limit, as hobby servos impose
 anyway): a DF that jumps with the reference throws the body and unloads feet in physics.
+
+**Reference preview** (``ref_window_s`` > 0): the reference the loop tracks is the mean of the
+planned PCRG reference over a window of ``ref_window_s`` centred ``ref_lead_s`` ahead (the CPG's
+plan: :meth:`cpgait.control.Controller.plan_ahead`). The raw reference jumps at every lift-off and
+touch-down (AC / CC of the quadruped at beta 0.85: +-60 mm in y and +-65 mm in x within the 0.6 s in
+which the two legs of one side swing one after the other; BFP sweeps to 170 mm), faster than a
+slowed-down loop can follow, so the body arrived after the lift-off it was meant for, or shifted
+fore and aft between two consecutive swings. The windowed mean keeps the lateral shift towards the
+side that stays down (both triangles of a side share it) and averages out the fore-aft jump
+between them; the lead makes the body arrive before the lift-off. Measured (MuJoCo Table 2, 30 s,
+2 repeats, window 0.5 s, lead 0.15 s, with the leg admittance of :mod:`cpgait.force_distribution`
+on the hexapod): every PCRG raises the mean margin in all seven conditions; without the preview
+the quadruped at beta 0.85 lost 0-9 % with AC / CC (the tuning range: ``WalkConfig``).
 """
 
 from __future__ import annotations
@@ -27,7 +40,7 @@ import numpy as np
 
 from .errors import CpgaitError, check_choice, check_range
 from .pi_control import PIParams, pi_step
-from .stability import PCRG_KINDS, pcrg_reference
+from .stability import PCRG_KINDS, pcrg_reference, pcrg_reference_batch
 
 #: Feedforward schedule by the planned support fraction (support legs / legs): pairs of
 #: ``(upper bound of the fraction, multiplier of the feedforward gain)``, first match wins.
@@ -54,15 +67,23 @@ class StabilityLoop:
     cop_filter_s: float = 0.0
     feedforward: float = 0.0
     df_rate_m_s: float = 0.0
+    ref_window_s: float = 0.0
+    ref_lead_s: float = 0.0
+
+    #: planned references averaged over the preview window
+    PREVIEW_SAMPLES = 11
 
     def __post_init__(self):
         check_choice("pcrg", self.kind, PCRG_KINDS)
         check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
         check_range("df_rate_m_s", self.df_rate_m_s, lo=0.0)
+        check_range("ref_window_s", self.ref_window_s, lo=0.0)
+        check_range("ref_lead_s", self.ref_lead_s, lo=0.0)
 
     @classmethod
     def build(cls, kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0),
-              cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0) -> "StabilityLoop":
+              cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0,
+              ref_window_s: float = 0.0, ref_lead_s: float = 0.0) -> "StabilityLoop":
         """Loop whose DF stays within ``df0 +- df_limit_m`` on each axis."""
         for name, v in (("--pi-gains KP", kp), ("--pi-gains KI", ki)):
             check_range(name, v, lo=0.0)
@@ -70,7 +91,7 @@ class StabilityLoop:
         df0 = np.asarray(df0, dtype=float)
         check_range("feedforward", feedforward, 0.0, 2.0)
         return cls(kind, PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt), cop_filter_s,
-                   feedforward, df_rate_m_s)
+                   feedforward, df_rate_m_s, ref_window_s, ref_lead_s)
 
     def filter_cop(self, cop_f: np.ndarray | None, cop: np.ndarray) -> np.ndarray:
         """One step of the COP low-pass (exact discretisation of a first-order lag); ``None`` starts it."""
@@ -88,6 +109,24 @@ class StabilityLoop:
         if not self.active:
             raise CpgaitError("pcrg 'none' has no reference")
         return pcrg_reference(self.kind, feet_body[:, :2], ref_force)
+
+    @property
+    def previews(self) -> bool:
+        """Whether the loop tracks the previewed reference (module docstring)."""
+        return self.active and self.ref_window_s > 0.0
+
+    def preview_horizons(self) -> np.ndarray:
+        """Times ahead [s] ``(PREVIEW_SAMPLES,)`` at which the planned reference is averaged."""
+        u = np.linspace(-0.5, 0.5, self.PREVIEW_SAMPLES)
+        return self.ref_lead_s + self.ref_window_s * u
+
+    def preview_reference(self, feet_body: np.ndarray, ref_force: np.ndarray) -> np.ndarray:
+        """Mean PCRG reference ``(2,)`` [m, body frame of the plan] of planned feet ``(M, N, 3)``
+        and reference forces ``(M, N)`` (:meth:`cpgait.control.Controller.plan_ahead` at
+        :meth:`preview_horizons`)."""
+        if not self.active:
+            raise CpgaitError("pcrg 'none' has no reference")
+        return pcrg_reference_batch(self.kind, feet_body[..., :2], ref_force).mean(axis=0)
 
     def initial_integral(self, df0) -> np.ndarray:
         """The integral that makes the PI output start at ``df0`` (bumpless start)."""

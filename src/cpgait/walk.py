@@ -139,11 +139,17 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
     from .backends.events import BackendStop
     from .backends.kinematic import KinematicBackend
 
+    from .force_distribution import ForceDistribution
+    from .kinematics import q_from_foot_body
     from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
 
     robot, controller, df0 = build_controller(cfg) if built is None else built
     loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
-                               cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3)
+                               cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3, cfg.ref_window_s,
+                               cfg.ref_lead_s)
+    # the leg admittance is part of the force control: only with a loop and with force sensing
+    fdist = ForceDistribution(cfg.force_ki_mm_ns * 1e-3, cfg.force_limit_mm * 1e-3, cfg.force_decay_s, cfg.dt,
+                              cfg.force_min_feet)
     backend = make_backend(cfg, robot) if backend is None else backend
     model = backend if getattr(backend, "senses", True) else KinematicBackend(robot, cfg.dt)
     n_steps = int(round(cfg.duration_s * cfg.control_hz)) + 1
@@ -171,13 +177,21 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
         if s.shoulder_acc_z is not None:
             row["acc_z"] = s.shoulder_acc_z
         if loop.active:  # the PI step on DF for the next control period (Fig. 13)
-            ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
+            if loop.previews:  # the planned reference ahead (DF = 0), moved with the current DF
+                feet_p, ref_p = controller.plan_ahead(state, loop.preview_horizons(), cfg.frequency_hz)
+                ref_b = loop.preview_reference(feet_p, ref_p) + state.df[0]
+            else:
+                ref_b = loop.reference(out.feet_body[0], out.ref_force[0])
             box["cop_f"] = loop.filter_cop(box.get("cop_f"), world_to_body_xy(cop, s.body_pose))
             df, box["integral"] = loop.step(box["integral"], box["cop_f"], ref_b, state.df[0],
                                             world_to_body_xy(s.com_world, s.body_pose),
                                             float(np.mean(out.stance[0])))
             box["state"] = state.with_df(df)
             row["pcrg"] = body_to_world_xy(ref_b, s.body_pose)
+            if fdist.active and s.forces is not None:  # vertical foot offsets for the next period
+                dz = box.get("dz", np.zeros(robot.n_legs))
+                box["dz"] = fdist.step(dz, out.stance[0], s.forces, out.ref_force[0], s.feet_world[:, :2])
+                row["foot_dz"] = box["dz"]
         if hasattr(backend, "last_pulses_us"):
             row["pulses"] = backend.last_pulses_us
         rec.record(k, **row)
@@ -188,6 +202,11 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None) 
         if k > 0:
             box["state"], box["out"] = controller.step(box["state"])
         q = box["out"].q[0]
+        if "dz" in box and np.any(box["dz"]):  # the leg admittance's offsets; a foot it would push
+            feet = box["out"].feet_body[0].copy()  # out of the workspace keeps its planned target
+            feet[:, 2] += box["dz"]
+            q_dz, bad = q_from_foot_body(robot, feet, clamp=True)
+            q = np.where(bad[:, None], q, q_dz)
         if model is not backend and k > 0:
             model.apply(q)
         return q
@@ -298,6 +317,7 @@ TRACE_LAYOUT = (
     ("ssm_m", "ssm_m", False, ()),
     ("ssm_com_m", "ssm_com_m", False, ()),
     ("pulses", "pulse", True, ("coxa", "femur", "tibia")),
+    ("foot_dz", "foot_dz", True, ()),
     ("df", "df", False, ("x", "y")),
     ("pcrg", "pcrg", False, ("x", "y")),
     ("body_pose", "body", False, ("x", "y", "z", "roll", "pitch", "yaw")),

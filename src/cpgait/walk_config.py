@@ -34,7 +34,21 @@ class WalkConfig:
     ``df_limit_mm`` (the PI output limit around the initial DF on each axis), ``cop_filter_s``
     (time constant of the measured COP's low-pass filter), ``feedforward`` (share of the DF that
     puts the planned COM on the reference, added to the PI), ``df_rate_mm_s`` (DF slew-rate limit,
-    0 = none).
+    0 = none), ``ref_window_s`` / ``ref_lead_s`` (the loop tracks the planned reference averaged
+    over a window of that length centred that far ahead; window 0 = the current reference; see
+    :mod:`cpgait.stability_loop`), ``force_ki_mm_ns`` (integral gain of the leg admittance [mm of
+    foot height per N of internal force error per s], 0 = off), ``force_limit_mm`` (bound of each
+    foot's offset), ``force_decay_s`` (time constant of its return to 0 in transfer),
+    ``force_min_feet`` (fewest planned-support feet at which it acts; see
+    :mod:`cpgait.force_distribution`). Preview and admittance act only with a loop (``pcrg`` not
+    none); the admittance needs measured forces (MuJoCo).
+    Preview defaults (window 0.5 s, lead 0.15 s), MuJoCo Table 2 (30 s): every cell above no
+    control for windows 0.4-0.5 s at leads 0.15-0.2 s and for leads 0.125-0.2 s at 0.5 s; the
+    quadruped at beta 0.85 with AC / CC is the narrow cell (-4 %..+3 %: lead 0.1 s -4 %, 0.25 s
+    -0.4 %, window 0.55-0.6 s -2 %). Leads of 0.2 s and more cut the kinematic walker's gain (the
+    hexapod at beta 0.8, AC: +1.7 mm without preview, +1.1 at lead 0.15 s, +0.9 at 0.2 s).
+    Admittance defaults (0.5 mm/(N s), 15 mm, 0.05 s, 5 feet): the hexapod on uneven ground
+    -2..-5 % -> +13..+17 % (2 mm/(N s): +25 %, but the flat hexapod at beta 0.8 -1 %; 5: -5 %).
     Loop defaults (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
     in MuJoCo and on the kinematic walker: the measured COP jumps +-100 mm per step (impacts, contact
     chatter, rocking onto diagonals) and BFP/AC/CC references jump or swing (+-150 mm laterally for
@@ -89,6 +103,12 @@ class WalkConfig:
     cop_filter_s: float = 0.2
     feedforward: float = 0.1
     df_rate_mm_s: float = 80.0
+    ref_window_s: float = 0.5
+    ref_lead_s: float = 0.15
+    force_ki_mm_ns: float = 0.5
+    force_limit_mm: float = 15.0
+    force_decay_s: float = 0.05
+    force_min_feet: int = 5
     spatial: str = "parametric"
     weights_file: str | None = None
     mode: float | None = None
@@ -130,6 +150,13 @@ class WalkConfig:
         check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
         check_range("feedforward", self.feedforward, 0.0, 2.0)
         check_range("df_rate_mm_s", self.df_rate_mm_s, lo=0.0)
+        check_range("ref_window_s", self.ref_window_s, 0.0, 10.0)
+        check_range("ref_lead_s", self.ref_lead_s, 0.0, 10.0)
+        check_range("force_ki_mm_ns", self.force_ki_mm_ns, lo=0.0)
+        check_range("force_limit_mm", self.force_limit_mm, 0.0, 50.0)
+        check_positive("force_decay_s", self.force_decay_s)
+        if int(self.force_min_feet) != self.force_min_feet or self.force_min_feet < 4:
+            raise CpgaitError(f"force_min_feet = {self.force_min_feet!r} must be an integer >= 4")
         check_choice("spatial", self.spatial, SPATIAL)
         if (self.spatial == "ffnn") != (self.weights_file is not None):
             raise CpgaitError("spatial = 'ffnn' and weights_file (--spatial ffnn, --weights FILE.npz) go together")

@@ -74,6 +74,14 @@ def add_arguments(p) -> None:
                    help=f"gain of the planned-COM feedforward onto the reference, 0 = none; default {d.feedforward:g}")
     g.add_argument("--df-rate-mm-s", type=float, default=d.df_rate_mm_s,
                    help=f"DF slew-rate limit [mm/s], 0 = none; default {d.df_rate_mm_s:g}")
+    g.add_argument("--ref-window-s", type=float, default=d.ref_window_s,
+                   help=f"track the planned reference averaged over this window [s], 0 = the current one; "
+                        f"default {d.ref_window_s:g}")
+    g.add_argument("--ref-lead-s", type=float, default=d.ref_lead_s,
+                   help=f"how far ahead the window is centred [s]; default {d.ref_lead_s:g}")
+    g.add_argument("--force-ki-mm-ns", type=float, default=d.force_ki_mm_ns,
+                   help=f"leg admittance gain [mm/(N s)] on the internal foot-force error (physics, "
+                        f">= {d.force_min_feet} feet down), 0 = off; default {d.force_ki_mm_ns:g}")
     g = p.add_argument_group("real robot (--backend ssc32)")
     g.add_argument("--port", default=None, help="serial port of the SSC-32, e.g. /dev/ttyUSB0")
     g.add_argument("--calibration", default=None, metavar="FILE.toml",
@@ -104,7 +112,7 @@ def config_from_args(args) -> WalkConfig:
             raise CpgaitError(f"--video {args.video!r}: an .mp4 file name is required")
         hardware["video"] = args.video
     for flag in ("duration", "control_hz", "frequency", "stroke_mm", "step_height_mm", "turn_rate", "transition",
-                 "cop_filter_s", "feedforward", "df_rate_mm_s"):
+                 "cop_filter_s", "feedforward", "df_rate_mm_s", "ref_window_s", "ref_lead_s", "force_ki_mm_ns"):
         v = getattr(args, flag)
         if v is not None and not math.isfinite(v):
             raise CpgaitError(f"--{flag.replace('_', '-')} = {v!r} is not finite; a finite number is required")
@@ -124,7 +132,8 @@ def config_from_args(args) -> WalkConfig:
         raise CpgaitError(f"--df-limit-mm = {args.df_limit_mm:g} must be > 0")
     return WalkConfig(
         pcrg=args.pcrg, pi_kp=kp, pi_ki=ki, df_limit_mm=args.df_limit_mm, cop_filter_s=args.cop_filter_s,
-        feedforward=args.feedforward, df_rate_mm_s=args.df_rate_mm_s,
+        feedforward=args.feedforward, df_rate_mm_s=args.df_rate_mm_s, ref_window_s=args.ref_window_s,
+        ref_lead_s=args.ref_lead_s, force_ki_mm_ns=args.force_ki_mm_ns,
         robot=args.robot, gait=args.gait, beta=args.beta, frequency_hz=args.frequency, temporal=args.temporal,
         topology=args.topology, ctrnn_file=args.ctrnn, switch_to=args.switch_to, switch_at_s=args.switch_at,
         switch_beta=args.switch_beta, transition_s=args.transition, shape=args.shape, stroke_mm=args.stroke_mm,
