@@ -16,9 +16,11 @@ CASES = {
     "quadruped, no control": dict(robot="quadruped", beta=0.85),
     "hexapod, BFP, uneven": dict(robot="hexapod", beta=0.8, terrain="uneven", roughness_mm=10, pcrg="bfp"),
     "quadruped, AC, slope": dict(robot="quadruped", beta=0.8, terrain="slope", slope_rad=0.02, pcrg="ac"),
-    "quadruped, CC, payload, fast PI": dict(robot="quadruped", beta=0.85, payload="0.3@40,30", pcrg="cc",
-                                             pi_kp=0.5, pi_ki=4.0, cop_filter_s=0.0, feedforward=0.0,
-                                             df_rate_mm_s=0.0),
+    "quadruped, CC, payload, fast PI, no preview": dict(robot="quadruped", beta=0.85, payload="0.3@40,30", pcrg="cc",
+                                                         pi_kp=0.5, pi_ki=4.0, cop_filter_s=0.0, feedforward=0.0,
+                                                         df_rate_mm_s=0.0, ref_window_s=0.0),
+    "hexapod, AC, admittance on four feet": dict(robot="hexapod", beta=0.8, pcrg="ac", force_min_feet=4,
+                                                  force_ki_mm_ns=2.0),
     "hexapod, gait switch with a soft transition": dict(robot="hexapod", gait="tripod", beta=0.5, switch_to="wave",
                                                         switch_at_s=1.0, switch_beta=0.8, transition_s=0.4,
                                                         pcrg="bfp"),
@@ -47,6 +49,8 @@ def _assert_same_trace(a, b, atol=1e-8):
 def test_compiled_steps_give_the_python_trace(name):
     cfg = WalkConfig(backend="mujoco", duration_s=2.5, **CASES[name])
     py, fast = _both(cfg)
+    if cfg.pcrg != "none":   # the leg admittance acted (on the hexapod) or was computed (quadruped)
+        assert "foot_dz" in fast.arrays and (cfg.robot == "quadruped" or np.abs(fast.arrays["foot_dz"]).max() > 0)
     # the sums of Eq. 5.1 run in another order (BLAS in Python, a loop compiled): rounding-level
     # differences, which a fast PI (kp 0.5) amplifies to ~1e-7 in 2.5 s
     _assert_same_trace(py, fast, atol=1e-6 if cfg.pi_kp > 0 else 1e-8)

@@ -28,7 +28,9 @@ from numba import njit
 
 from ._control_kernel import _compand_serial, _phase_serial
 from .backends._mujoco_kernel import OK, control_period
+from .force_distribution import admittance_step
 from .spatial._parametric_kernel import _serial as _spatial_serial
+from .spatial._parametric_kernel import feet_ik
 from .temporal._acpo_kernel import _step_single
 
 #: ``run_steps`` statuses besides the physics ones of ``_mujoco_kernel`` (OK = 0 is "all done").
@@ -39,6 +41,10 @@ KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
 
 _CROSS_TOL = 1e-10   # as cpgait.stability
 _DUP_TOL2 = 1e-22
+
+# layout of the leg admittance's parameters ``fp`` (cpgait.force_distribution)
+F_ACTIVE, F_KI, F_LIMIT, F_DECAY, F_MIN_FEET = range(5)
+N_FORCE_PARAMS = 5
 
 # layout of the loop parameters ``lp``
 (L_KP, L_KI, L_LO, L_HI, L_SAFE_KI, L_HAS_I, L_I_LO, L_I_HI) = (0, 2, 4, 6, 8, 10, 12, 14)
@@ -230,11 +236,11 @@ def _to_world(bx, by, pose):
 
 @njit(cache=True)
 def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengths, lo_q, hi_q, mount, yc, ys,
-              knee_up, kind, lp, loop_state, mj_step, model_ptr, data_ptr, n_substeps, q_ref, ctrl, qpos, qvel,
+              knee_up, kind, lp, loop_state, horizons, freq_hz, fp, dz, mj_step, model_ptr, data_ptr, n_substeps, q_ref, ctrl, qpos, qvel,
               act_force, sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield, acc_sq,
               energy, sense, diag, contact_n, tr_t, tr_phase, tr_cphase, tr_stance, tr_q, tr_feet_body,
               tr_ref_force, tr_clamped, tr_df, tr_feet_world, tr_contact, tr_body_pose, tr_com, tr_cop, tr_force,
-              tr_acc, tr_pcrg, progress):
+              tr_acc, tr_pcrg, tr_foot_dz, progress):
     """Run steps ``k0 <= k < k1``. ``progress`` (2,) int: the next step index and the status, kept
     current after every step (so a caller interrupted on return still knows how far it got):
     ``k1, OK`` when done, else the step it stopped at and ``NEEDS_PYTHON`` or the physics status
@@ -246,9 +252,12 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
     reach [m] and limit [rad] tolerances; ``coupling`` (2, N, N) the ACPO rotation terms (wc, ws)
     of the offsets in force; the parametric path's ``tables``, ``lengths``, ``lo_q``, ``hi_q``,
     ``mount``, ``yc``, ``ys``, ``knee_up``. Loop: ``kind`` (0 none, 1 BFP, 2 AC, 3 CC), ``lp`` (module layout ``L_*``), ``loop_state`` (5,):
-    integral x, y [m s], filtered COP x, y [m, body], has-filtered flag. Backend: the arguments of
+    integral x, y [m s], filtered COP x, y [m, body], has-filtered flag; ``horizons`` (M,) [s]
+    the reference preview's times ahead (M = 0: the current reference), ``freq_hz`` the stepping
+    frequency they advance the phases at (``Controller.plan_ahead``); the leg admittance ``fp``
+    (layout ``F_*``) and its foot offsets ``dz`` (N,) [m] (updated). Backend: the arguments of
     :func:`control_period` and the contact threshold ``contact_n`` [N]. Trace: the rows to fill
-    (``tr_pcrg`` is written when ``kind`` > 0).
+    (``tr_pcrg`` is written when ``kind`` > 0, ``tr_foot_dz`` when the admittance is active too).
     """
     n = phase.shape[1]
     dt, r0, om, g = cc[0], cc[1], cc[2], cc[3]
@@ -263,6 +272,22 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
     new_beta = np.empty((1, n))
     new_tab = np.empty((1, n), dtype=np.int64)
     df_new = np.empty(2)
+    n_h = horizons.shape[0]
+    p_phase = np.empty((n_h, n))
+    p_beta = np.empty((n_h, n))
+    p_tab = np.empty((n_h, n), dtype=np.int64)
+    p_cphase = np.empty((n_h, n))
+    p_ref = np.empty((n_h, n))
+    p_feet = np.empty((n_h, n, 3))
+    p_q = np.empty((n_h, n, 3))
+    p_bad = np.empty((n_h, n), dtype=np.bool_)
+    p_df = np.zeros((n_h, 2))
+    feet_dz = np.empty((n, 3))
+    q_dz = np.empty((n, 3))
+    ok_dz = np.empty(n, dtype=np.bool_)
+    stance = np.empty(n, dtype=np.bool_)
+    dz_new = np.empty(n)
+    fd_on = kind > 0 and fp[F_ACTIVE] > 0.0
     progress[0], progress[1] = k0, OK
     for k in range(k0, k1):
         # controller: advance (Controller.advance) and output (Controller.output)
@@ -277,19 +302,43 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
         _compand_serial(new_phase, new_beta, slope, weight_n, cphase, ref)
         _spatial_serial(cphase, new_tab, tables, df, mount, yc, ys, lengths, lo_q, hi_q, knee_up, reach_tol,
                         limit_tol, feet, q, bad)
+        if kind > 0 and n_h > 0:   # the planned references ahead (Controller.plan_ahead, DF = 0)
+            for h in range(n_h):
+                for i in range(n):
+                    p_phase[h, i] = (new_phase[0, i] + freq_hz * horizons[h]) % 1.0
+                    p_beta[h, i], p_tab[h, i] = new_beta[0, i], new_tab[0, i]
+            _compand_serial(p_phase, p_beta, slope, weight_n, p_cphase, p_ref)
+            _spatial_serial(p_cphase, p_tab, tables, p_df, mount, yc, ys, lengths, lo_q, hi_q, knee_up, reach_tol,
+                            limit_tol, p_feet, p_q, p_bad)
+            for h in range(n_h):
+                for i in range(n):
+                    if p_bad[h, i]:
+                        bad[0, i] = True
         for i in range(n):
-            if bad[0, i]:
-                progress[1] = NEEDS_PYTHON   # the exact workspace clamp is Python's: nothing of step k is kept
+            if bad[0, i]:   # the exact workspace clamp is Python's: nothing of step k is kept
+                progress[1] = NEEDS_PYTHON
                 return
         ts[0] = ts[0] + dt
         osc[0] = new_osc
         phase[:] = new_phase
         beta[:] = new_beta
         tab[:] = new_tab
-        # physics (MujocoBackend.apply)
+        # physics (MujocoBackend.apply), the admittance's foot offsets on top (run_walk's next_reference)
         for i in range(n):
             for j in range(3):
                 q_ref[3 * i + j] = q[0, i, j]
+        if fd_on:
+            any_dz = False
+            for i in range(n):
+                any_dz = any_dz or dz[i] != 0.0
+            if any_dz:
+                for i in range(n):
+                    feet_dz[i, 0], feet_dz[i, 1], feet_dz[i, 2] = feet[0, i, 0], feet[0, i, 1], feet[0, i, 2] + dz[i]
+                feet_ik(feet_dz, mount, yc, ys, lengths, lo_q, hi_q, knee_up, reach_tol, limit_tol, q_dz, ok_dz)
+                for i in range(n):
+                    if ok_dz[i]:   # a foot pushed out of the workspace keeps its planned target
+                        for j in range(3):
+                            q_ref[3 * i + j] = q_dz[i, j]
         status = control_period(mj_step, model_ptr, data_ptr, n_substeps, 1, q_ref, ctrl, qpos, qvel, act_force,
                                 sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield,
                                 acc_sq, energy, sense, diag)
@@ -315,6 +364,7 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
             tr_phase[k, i] = phase[0, i]
             tr_cphase[k, i] = cphase[0, i]
             st = cphase[0, i] < 0.5
+            stance[i] = st
             tr_stance[k, i] = st
             n_stance += st
             tr_ref_force[k, i] = ref[0, i]
@@ -333,7 +383,15 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
         tr_df[k, 0], tr_df[k, 1] = df[0, 0], df[0, 1]
         tr_cop[k, 0], tr_cop[k, 1] = cx, cy
         if kind > 0:   # the stability loop: DF for the next period (StabilityLoop)
-            rx, ry = pcrg_point(kind, feet[0], ref[0])
+            if n_h > 0:   # the previewed reference: the mean over the horizons, moved with the current DF
+                rx = ry = 0.0
+                for h in range(n_h):
+                    px_h, py_h = pcrg_point(kind, p_feet[h], p_ref[h])
+                    rx += px_h
+                    ry += py_h
+                rx, ry = rx / n_h + df[0, 0], ry / n_h + df[0, 1]
+            else:
+                rx, ry = pcrg_point(kind, feet[0], ref[0])
             bx, by = _to_body(cx, cy, pose)
             if loop_state[4] == 0.0 or lp[L_FILTER_A] >= 1.0:
                 fx, fy = bx, by
@@ -347,4 +405,10 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
             df[0, 0], df[0, 1] = df_new[0], df_new[1]
             wx, wy = _to_world(rx, ry, pose)
             tr_pcrg[k, 0], tr_pcrg[k, 1] = wx, wy
+            if fd_on:   # the leg admittance's offsets for the next period
+                admittance_step(dz, stance, sense[:n], ref[0], sense[4 * n:7 * n].reshape(n, 3), fp[F_KI],
+                                fp[F_LIMIT], fp[F_DECAY], int(fp[F_MIN_FEET]), dt, dz_new)
+                for i in range(n):
+                    dz[i] = dz_new[i]
+                    tr_foot_dz[k, i] = dz_new[i]
         progress[0] = k + 1

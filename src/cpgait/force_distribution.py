@@ -31,20 +31,91 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from .errors import CpgaitError, check_range
+
+
+@njit(cache=True)
+def _remove_fit(err, x, y, out):
+    """``out`` = ``err`` minus its least-squares fit by ``[1, x, y]`` (the normal equations, 3 x 3,
+    solved by Cramer's rule); zeros for fewer than 4 points or a degenerate (collinear) support."""
+    n = err.shape[0]
+    for i in range(n):
+        out[i] = 0.0
+    if n < 4:
+        return
+    sx = sy = sxx = sxy = syy = se = sxe = sye = 0.0
+    for i in range(n):
+        sx += x[i]
+        sy += y[i]
+        sxx += x[i] * x[i]
+        sxy += x[i] * y[i]
+        syy += y[i] * y[i]
+        se += err[i]
+        sxe += x[i] * err[i]
+        sye += y[i] * err[i]
+    m = np.array([[n, sx, sy], [sx, sxx, sxy], [sy, sxy, syy]], dtype=np.float64)
+    b = np.array([se, sxe, sye])
+    det = (m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]) - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
+           + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
+    scale = (sxx + syy) ** 2 + 1e-300
+    if abs(det) <= 1e-12 * n * scale:
+        return
+    c = np.empty(3)
+    for j in range(3):
+        mj = m.copy()
+        for r in range(3):
+            mj[r, j] = b[r]
+        c[j] = (mj[0, 0] * (mj[1, 1] * mj[2, 2] - mj[1, 2] * mj[2, 1])
+                - mj[0, 1] * (mj[1, 0] * mj[2, 2] - mj[1, 2] * mj[2, 0])
+                + mj[0, 2] * (mj[1, 0] * mj[2, 1] - mj[1, 1] * mj[2, 0])) / det
+    for i in range(n):
+        out[i] = err[i] - (c[0] + c[1] * x[i] + c[2] * y[i])
 
 
 def internal_forces(err: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
     """The part ``(n,)`` of the force errors ``(n,)`` [N] at feet ``(n, 2)`` [m] that changes neither
     the total force nor the centre of pressure: ``err`` minus its least-squares fit by ``[1, x, y]``
     (the projection onto the null space of the support's statics); zeros for fewer than 4 feet."""
-    n = len(err)
-    if n < 4:
-        return np.zeros(n)
-    a = np.column_stack([np.ones(n), feet_xy[:, 0], feet_xy[:, 1]])
-    coef, *_ = np.linalg.lstsq(a, err, rcond=None)
-    return err - a @ coef
+    err = np.ascontiguousarray(err, dtype=float)
+    feet = np.asarray(feet_xy, dtype=float)
+    out = np.empty_like(err)
+    _remove_fit(err, np.ascontiguousarray(feet[:, 0]), np.ascontiguousarray(feet[:, 1]), out)
+    return out
+
+
+@njit(cache=True)
+def admittance_step(dz, stance, forces, ref_force, feet, ki, limit, decay_factor, min_feet, dt, out):
+    """One step of the admittance (module docstring) on arrays: offsets ``dz`` (N,) [m], planned
+    support ``stance`` (N,) bool, measured / reference forces (N,) [N], feet (N, >= 2) [m] (x, y
+    used); ``decay_factor`` = exp(-dt / decay_s). Writes the new offsets to ``out`` (N,). Both the
+    Python step (:meth:`ForceDistribution.step`) and the compiled walk (:mod:`cpgait._walk_kernel`)
+    call it."""
+    n = dz.shape[0]
+    m = 0
+    for i in range(n):
+        out[i] = dz[i] * (1.0 if stance[i] else decay_factor)
+        if stance[i]:
+            m += 1
+    if m >= min_feet:
+        err = np.empty(m)
+        x = np.empty(m)
+        y = np.empty(m)
+        j = 0
+        for i in range(n):
+            if stance[i]:
+                err[j], x[j], y[j] = forces[i] - ref_force[i], feet[i, 0], feet[i, 1]
+                j += 1
+        e = np.empty(m)
+        _remove_fit(err, x, y, e)
+        j = 0
+        for i in range(n):
+            if stance[i]:
+                out[i] += ki * e[j] * dt
+                j += 1
+    for i in range(n):
+        out[i] = min(max(out[i], -limit), limit)
 
 
 @dataclass(frozen=True)
@@ -76,13 +147,18 @@ class ForceDistribution:
     def active(self) -> bool:
         return self.ki_m_per_ns > 0.0 and self.limit_m > 0.0
 
+    @property
+    def decay_factor(self) -> float:
+        """exp(-dt / decay_s): a transfer foot's offset shrinks by this factor per period."""
+        return float(np.exp(-self.dt / self.decay_s))
+
     def step(self, dz: np.ndarray, stance: np.ndarray, forces: np.ndarray, ref_force: np.ndarray,
              feet_xy: np.ndarray) -> np.ndarray:
         """New offsets ``(N,)`` [m] from the current ``dz``, the planned support ``stance`` ``(N,)``
         bool, measured and reference forces ``(N,)`` [N] and the feet's positions ``(N, 2)`` [m]."""
-        dz = dz * np.where(stance, 1.0, np.exp(-self.dt / self.decay_s))
-        idx = np.flatnonzero(stance)
-        if len(idx) >= self.min_feet:
-            e = internal_forces(forces[idx] - ref_force[idx], feet_xy[idx])
-            dz[idx] += self.ki_m_per_ns * e * self.dt
-        return np.clip(dz, -self.limit_m, self.limit_m)
+        out = np.empty(len(dz))
+        admittance_step(np.asarray(dz, dtype=float), np.asarray(stance, dtype=np.bool_),
+                        np.asarray(forces, dtype=float), np.asarray(ref_force, dtype=float),
+                        np.asarray(feet_xy, dtype=float), self.ki_m_per_ns, self.limit_m, self.decay_factor,
+                        int(self.min_feet), self.dt, out)
+        return out

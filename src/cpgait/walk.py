@@ -232,7 +232,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
             stop_reason = stats.stop_reason
             extra_metrics.update(stats.as_metrics())
         else:
-            fast = CompiledSteps.for_run(controller, loop, backend, rec) if compiled else None
+            fast = CompiledSteps.for_run(controller, loop, backend, rec, fdist, cfg.frequency_hz) if compiled else None
             k = 0
             while k < n_steps:
                 if fast is not None and k > 0:   # runs of compiled steps where they apply

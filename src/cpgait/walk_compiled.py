@@ -36,23 +36,32 @@ _TRACE = ("t", "phase", "cphase", "stance", "q", "feet_body", "ref_force", "clam
 class CompiledSteps:
     """Runs the steps it can of one walk; see the module docstring. Build with :meth:`for_run`."""
 
-    def __init__(self, controller, loop, backend, recorder):
+    def __init__(self, controller, loop, backend, recorder, fdist, frequency_hz: float):
         self.controller, self.loop, self.backend, self.rec = controller, loop, backend, recorder
         self._lp = self._loop_params(loop)
+        self._horizons = np.ascontiguousarray(loop.preview_horizons(), dtype=float) if loop.previews else np.zeros(0)
+        self._freq = float(frequency_hz)
+        self._fp = np.zeros(WK.N_FORCE_PARAMS)
+        self._fd_on = loop.active and fdist.active
+        if self._fd_on:
+            fp = self._fp
+            fp[WK.F_ACTIVE], fp[WK.F_KI], fp[WK.F_LIMIT] = 1.0, fdist.ki_m_per_ns, fdist.limit_m
+            fp[WK.F_DECAY], fp[WK.F_MIN_FEET] = fdist.decay_factor, fdist.min_feet
         self._kind = WK.KIND_CODES[loop.kind]
         self._terms_key = None
         self.steps = 0   # steps run compiled (for the tests and the benchmark)
 
     @classmethod
-    def for_run(cls, controller, loop, backend, recorder):
-        """A :class:`CompiledSteps` when this run can use it, else None."""
+    def for_run(cls, controller, loop, backend, recorder, fdist, frequency_hz: float):
+        """A :class:`CompiledSteps` when this run can use it, else None (``fdist``: the leg
+        admittance, ``frequency_hz``: the stepping frequency the reference preview assumes)."""
         from .backends.mujoco import MujocoBackend
         from .spatial.parametric import ParametricSpatial
         from .temporal.sources import ACPOSource
         if not (isinstance(backend, MujocoBackend) and backend.video_path is None and controller.batch == 1
                 and type(controller.source) is ACPOSource and type(controller.spatial) is ParametricSpatial):
             return None
-        return cls(controller, loop, backend, recorder)
+        return cls(controller, loop, backend, recorder, fdist, frequency_hz)
 
     @staticmethod
     def _loop_params(loop) -> np.ndarray:
@@ -81,7 +90,7 @@ class CompiledSteps:
     def run(self, k: int, n_steps: int, box: dict) -> int:
         """Run compiled steps from ``k`` (at most :data:`CHUNK_STEPS`); returns the next step index.
 
-        ``box`` holds run_walk's ``state``, ``integral`` and ``cop_f``; they are updated. Raises
+        ``box`` holds run_walk's ``state``, ``integral``, ``cop_f`` and ``dz``; they are updated. Raises
         :class:`BackendStop` as ``MujocoBackend.apply`` does.
         """
         be, ctl = self.backend, self.controller
@@ -109,11 +118,13 @@ class CompiledSteps:
             ls[2:4], ls[4] = cop_f, 1.0
         tr = [self.rec.column(name) for name in _TRACE]
         tr.append(self.rec.column("pcrg") if self._kind > 0 else np.zeros((1, 2)))
+        tr.append(self.rec.column("foot_dz") if self._fd_on else np.zeros((1, ctl.robot.n_legs)))
+        dz = np.array(box.get("dz", np.zeros(ctl.robot.n_legs)), dtype=float)
         progress = np.zeros(2, dtype=np.int64)
         try:
             WK.run_steps(k, k + m, ts, osc, phase, beta, tab, df, cc, coupling, sp._tables, sp._lengths, sp._lo,
-                         sp._hi, sp._mount, sp._yc, sp._ys, sp._knee_up, self._kind, self._lp, ls, *be.kernel_args(),
-                         be.contact_threshold_n, *tr, progress)
+                         sp._hi, sp._mount, sp._yc, sp._ys, sp._knee_up, self._kind, self._lp, ls, self._horizons,
+                         self._freq, self._fp, dz, *be.kernel_args(), be.contact_threshold_n, *tr, progress)
         finally:   # also when Ctrl-C arrived during the call: the steps it ran are kept
             k_end, status = int(progress[0]), int(progress[1])
             done = k_end - k
@@ -124,6 +135,8 @@ class CompiledSteps:
             box["integral"] = ls[:2].copy()
             if ls[4] != 0.0:
                 box["cop_f"] = ls[2:4].copy()
+            if self._fd_on:
+                box["dz"] = dz
         if status > 0:
             be.stop_for(status)   # raises BackendStop
         return k_end

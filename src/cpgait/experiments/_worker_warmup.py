@@ -1,4 +1,4 @@
-"""Imported once in the sweep pool's forkserver (never by users): import cpgait and run a tiny walk,
+"""Imported once in the sweep pool's forkserver (never by users): import cpgait and run tiny walks,
 so that every forked worker starts with the numba kernels already loaded from the on-disk cache
 (~1 s per worker otherwise, paid again in each worker's first trial).
 
@@ -22,5 +22,6 @@ try:
     from ..walk_config import WalkConfig
 
     run_walk(WalkConfig(duration_s=0.05))
+    run_walk(WalkConfig(backend="mujoco", pcrg="bfp", duration_s=0.06, extra={"settle_s": 0.0}))  # the compiled loop
 except Exception:   # a warm-up is an optimisation, never a reason to fail
     pass

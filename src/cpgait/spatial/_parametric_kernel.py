@@ -15,6 +15,53 @@ from numba import njit, prange
 PARALLEL_MIN_BATCH = 256
 
 
+@njit(cache=True, fastmath=True, inline="always")
+def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, l1, l2, l3, lo, hi, knee_up, reach_tol, limit_tol, q_out):
+    """Analytic IK of leg ``i`` for the body-frame foot target (px, py, pz) [m]: writes ``q_out``
+    (3,) [rad]; returns whether the target is inside the workspace (within the tolerances)."""
+    dx = px - mount[i, 0]
+    dy = py - mount[i, 1]
+    hx = yaw_c[i] * dx + yaw_s[i] * dy
+    hy = -yaw_s[i] * dx + yaw_c[i] * dy
+    hz = pz - mount[i, 2]
+    q1 = np.arctan2(hy, hx)
+    d = np.sqrt(hx * hx + hy * hy) - l1
+    r2 = d * d + hz * hz
+    c3 = (r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
+    if c3 > 1.0:
+        c3 = 1.0
+    elif c3 < -1.0:
+        c3 = -1.0
+    q3 = np.arccos(c3)
+    s3 = np.sqrt(1.0 - c3 * c3)  # sin(arccos c3), without two more transcendentals
+    if knee_up:
+        q3 = -q3
+        s3 = -s3
+    # q2 = atan2(hz, d) - atan2(l3 s3, l2 + l3 c3), as one atan2 of the angle difference
+    # (already wrapped to (-pi, pi], as kinematics._analytic_ik wraps it)
+    u = l3 * s3
+    v = l2 + l3 * c3
+    q2 = np.arctan2(hz * v - d * u, d * v + hz * u)
+    r = np.sqrt(r2)
+    ok = (r <= l2 + l3 + reach_tol) and (r >= abs(l2 - l3) - reach_tol)
+    ok = ok and (q1 >= lo[0] - limit_tol) and (q1 <= hi[0] + limit_tol)
+    ok = ok and (q2 >= lo[1] - limit_tol) and (q2 <= hi[1] + limit_tol)
+    ok = ok and (q3 >= lo[2] - limit_tol) and (q3 <= hi[2] + limit_tol)
+    q_out[0] = q1
+    q_out[1] = q2
+    q_out[2] = q3
+    return ok
+
+
+@njit(cache=True, fastmath=True)
+def feet_ik(feet, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up, reach_tol, limit_tol, q_out, ok_out):
+    """Analytic IK of body-frame foot targets ``feet`` (N, 3) [m]: writes ``q_out`` (N, 3) [rad] and
+    ``ok_out`` (N,) (inside the workspace)."""
+    for i in range(feet.shape[0]):
+        ok_out[i] = _leg_ik(i, feet[i, 0], feet[i, 1], feet[i, 2], mount, yaw_c, yaw_s, lengths[0], lengths[1],
+                            lengths[2], lo, hi, knee_up, reach_tol, limit_tol, q_out[i])
+
+
 def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up,
                  reach_tol, limit_tol, feet_out, q_out, bad_out):
     """cphase (B, N) in [0, 1); tab_idx (B, N) int; tables (T, K, N, 3); df (B, 2); mount (N, 3);
@@ -37,38 +84,8 @@ def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo,
             feet_out[b, i, 0] = px
             feet_out[b, i, 1] = py
             feet_out[b, i, 2] = pz
-            dx = px - mount[i, 0]
-            dy = py - mount[i, 1]
-            hx = yaw_c[i] * dx + yaw_s[i] * dy
-            hy = -yaw_s[i] * dx + yaw_c[i] * dy
-            hz = pz - mount[i, 2]
-            q1 = np.arctan2(hy, hx)
-            d = np.sqrt(hx * hx + hy * hy) - l1
-            r2 = d * d + hz * hz
-            c3 = (r2 - l2 * l2 - l3 * l3) / (2.0 * l2 * l3)
-            if c3 > 1.0:
-                c3 = 1.0
-            elif c3 < -1.0:
-                c3 = -1.0
-            q3 = np.arccos(c3)
-            s3 = np.sqrt(1.0 - c3 * c3)  # sin(arccos c3), without two more transcendentals
-            if knee_up:
-                q3 = -q3
-                s3 = -s3
-            # q2 = atan2(hz, d) - atan2(l3 s3, l2 + l3 c3), as one atan2 of the angle difference
-            # (already wrapped to (-pi, pi], as kinematics._analytic_ik wraps it)
-            u = l3 * s3
-            v = l2 + l3 * c3
-            q2 = np.arctan2(hz * v - d * u, d * v + hz * u)
-            r = np.sqrt(r2)
-            ok = (r <= l2 + l3 + reach_tol) and (r >= abs(l2 - l3) - reach_tol)
-            ok = ok and (q1 >= lo[0] - limit_tol) and (q1 <= hi[0] + limit_tol)
-            ok = ok and (q2 >= lo[1] - limit_tol) and (q2 <= hi[1] + limit_tol)
-            ok = ok and (q3 >= lo[2] - limit_tol) and (q3 <= hi[2] + limit_tol)
-            q_out[b, i, 0] = q1
-            q_out[b, i, 1] = q2
-            q_out[b, i, 2] = q3
-            bad_out[b, i] = not ok
+            bad_out[b, i] = not _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, l1, l2, l3, lo, hi, knee_up,
+                                        reach_tol, limit_tol, q_out[b, i])
 
 
 _serial = njit(cache=True, fastmath=True)(_spatial_body)
