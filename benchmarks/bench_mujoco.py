@@ -3,10 +3,16 @@
 For each robot: (1) the bare MuJoCo stepping speed of the same model (the default flat-ground model of
 :mod:`cpgait.robots.mjcf`) holding constant controls (the home pose), (2) the closed-loop walk at the
 default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
-trace), as real-time factors (simulated s / wall s), and their ratio (target >= 0.8). Then the
-frames per second of the offscreen video (640 x 480, EGL), rendering plus encoding.
+trace; the compiled loop of :mod:`cpgait.walk_compiled`), without a stability loop (the default)
+and with BFP (reference preview and leg admittance included), as real-time factors (simulated s /
+wall s), best of ``--repeats`` interleaved timings, and their ratio (target >= 0.8). The loop RTF
+excludes building the model and the controller (the bare figure excludes building the model) and
+includes the run's metrics; the whole-run RTF includes everything. The replay RTF is the physics
+alone of the same walk (its servo references stepped open loop): walking costs MuJoCo more than
+standing (contacts made and broken, sliding feet), so loop / replay is the controller's own share.
+Then the frames per second of the offscreen video (640 x 480, EGL), rendering plus encoding.
 
-    python benchmarks/bench_mujoco.py [--duration 20] [--video-seconds 4]
+    python benchmarks/bench_mujoco.py [--duration 20] [--repeats 3] [--video-seconds 4]
 """
 
 from __future__ import annotations
@@ -35,10 +41,12 @@ def bare_rtf(robot: str, seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def loop_rtf(robot: str, seconds: float) -> tuple[float, float]:
+def loop_rtf(robot: str, seconds: float, pcrg: str = "none") -> tuple[float, float, float]:
     """Real-time factors of the closed-loop walk: (run with the model and the controller built
-    beforehand, as the bare stepping's model is; the whole ``run_walk`` including building them)."""
-    cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, extra={"settle_s": 0.0})
+    beforehand, as the bare stepping's model is; the whole ``run_walk`` including building them;
+    the physics alone: the same model replaying the walk's servo references open loop)."""
+    cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
+                     extra={"settle_s": 0.0})
     run_walk(cfg.replace(duration_s=1.0))   # warm-up (numba compilation, caches)
     built = build_controller(cfg)
     backend = make_backend(cfg, built[0])
@@ -49,7 +57,22 @@ def loop_rtf(robot: str, seconds: float) -> tuple[float, float]:
     t0 = time.perf_counter()
     run_walk(cfg)
     whole = time.perf_counter() - t0
-    return seconds / wall, seconds / whole
+    return seconds / wall, seconds / whole, replay_rtf(res.arrays["q"], backend)
+
+
+def replay_rtf(q_refs, backend) -> float:
+    """Real-time factor of stepping ``backend``'s model through the references ``q_refs`` (K, N, 3)
+    [rad], one control period each, with nothing else per period (the planned references: the leg
+    admittance's small height offsets are not replayed)."""
+    m, d = backend.model, backend.data
+    backend.start(q_refs[0])
+    refs = q_refs.reshape(len(q_refs), -1)
+    n = backend.n_substeps
+    t0 = time.perf_counter()
+    for q in refs[1:]:
+        d.ctrl[:] = q
+        mujoco.mj_step(m, d, nstep=n)
+    return (len(refs) - 1) * backend.dt / (time.perf_counter() - t0)
 
 
 def video_fps(robot: str, seconds: float) -> float:
@@ -63,15 +86,25 @@ def video_fps(robot: str, seconds: float) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per measurement")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved timings of each figure (the best is kept)")
     ap.add_argument("--video-seconds", type=float, default=4.0)
     args = ap.parse_args()
-    print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz")
-    print(f"{'robot':<10} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} {'video fps':>10}")
+    print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz, "
+          f"load average before {os.getloadavg()[0]:.2f}; best of {args.repeats}")
+    print(f"{'robot':<10} {'loop':<5} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} "
+          f"{'replay RTF':>11} {'loop/replay':>12}")
     for robot in GAITS:
-        bare = bare_rtf(robot, args.duration)
-        loop, whole = loop_rtf(robot, args.duration)
-        fps = video_fps(robot, args.video_seconds)
-        print(f"{robot:<10} {bare:9.1f} {loop:9.1f} {loop / bare:6.2f} {whole:14.1f} {fps:10.1f}")
+        best = {"bare": 0.0, "none": (0.0, 0.0, 0.0), "bfp": (0.0, 0.0, 0.0)}
+        for _ in range(args.repeats):   # interleaved: other load on the machine only slows a run down
+            best["bare"] = max(best["bare"], bare_rtf(robot, args.duration))
+            for pcrg in ("none", "bfp"):
+                best[pcrg] = tuple(max(a, b) for a, b in zip(best[pcrg], loop_rtf(robot, args.duration, pcrg)))
+        for pcrg in ("none", "bfp"):
+            loop, whole, replay = best[pcrg]
+            print(f"{robot:<10} {pcrg:<5} {best['bare']:9.1f} {loop:9.1f} {loop / best['bare']:6.2f} {whole:14.1f} "
+                  f"{replay:11.1f} {loop / replay:12.2f}")
+    for robot in GAITS:
+        print(f"video, {robot}: {video_fps(robot, args.video_seconds):.1f} frames/s (render + encode, 640 x 480)")
 
 
 if __name__ == "__main__":
