@@ -9,8 +9,7 @@ reference, COP low-pass, PI with anti-windup, planned-COM feedforward, DF slew l
 
 It calls the same compiled kernels as the Python step (``_acpo_kernel``, ``_control_kernel``,
 ``_parametric_kernel``, ``_mujoco_kernel``) and ports the rest of the Python step operation by
-operation: :func:`cpgait.stability.pcrg_reference` (its monotone-chain hull and centroids),
-:func:`cpgait.pi_control.pi_step`, :meth:`cpgait.stability_loop.StabilityLoop.step`. The test
+operation: :func:`cpgait.pi_control.pi_step`, :meth:`cpgait.stability_loop.StabilityLoop.step`. The test
 suite runs both paths and compares the traces. Why: one control step of the quadruped's physics
 costs about 150 us, the Python step about 60 us; this one costs a few.
 
@@ -21,13 +20,12 @@ physics stop (fall, divergence: the step ran, no row is written, as in Python).
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from numba import njit
 
 from ._control_kernel import _compand_serial, _phase_serial
 from .backends._mujoco_kernel import OK, control_period
+from ._geometry_kernel import KIND_CODES, pcrg_point  # noqa: F401  (KIND_CODES: for callers)
 from .force_distribution import admittance_step
 from .spatial._parametric_kernel import _serial as _spatial_serial
 from .spatial._parametric_kernel import feet_ik
@@ -36,11 +34,6 @@ from .temporal._acpo_kernel import _step_single
 #: ``run_steps`` statuses besides the physics ones of ``_mujoco_kernel`` (OK = 0 is "all done").
 NEEDS_PYTHON = -1
 
-#: PCRG kind codes.
-KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
-
-_CROSS_TOL = 1e-10   # as cpgait.stability
-_DUP_TOL2 = 1e-22
 
 # layout of the leg admittance's parameters ``fp`` (cpgait.force_distribution)
 F_ACTIVE, F_KI, F_LIMIT, F_DECAY, F_MIN_FEET = range(5)
@@ -50,141 +43,6 @@ N_FORCE_PARAMS = 5
 (L_KP, L_KI, L_LO, L_HI, L_SAFE_KI, L_HAS_I, L_I_LO, L_I_HI) = (0, 2, 4, 6, 8, 10, 12, 14)
 L_DT, L_FILTER_A, L_FF, L_FF_LOW_FRAC, L_FF_LOW_MULT, L_FF_HIGH_MULT, L_SLEW = 16, 17, 18, 19, 20, 21, 22
 N_LOOP_PARAMS = 23
-
-
-# ---- PCRG geometry (ports of the plain-Python geometry of cpgait.stability) -----------------
-
-@njit(cache=True)
-def _diag2(px, py, m):
-    """Squared diagonal of the bounding box of the first ``m`` points (``stability._tolerances``)."""
-    xmin, xmax, ymin, ymax = px[0], px[0], py[0], py[0]
-    for i in range(m):
-        xmin, xmax = min(xmin, px[i]), max(xmax, px[i])
-        ymin, ymax = min(ymin, py[i]), max(ymax, py[i])
-    return (xmax - xmin) ** 2 + (ymax - ymin) ** 2
-
-
-@njit(cache=True)
-def _chain(px, py, order, start, stop, step, tol):
-    """One monotone chain over the sorted points ``order[start:stop:step]``: ``(cx, cy, count)``."""
-    m = order.shape[0]
-    cx = np.empty(m)
-    cy = np.empty(m)
-    c = 0
-    for t in range(start, stop, step):
-        x, y = px[order[t]], py[order[t]]
-        while c >= 2:
-            ox, oy, ax, ay = cx[c - 2], cy[c - 2], cx[c - 1], cy[c - 1]
-            if (ax - ox) * (y - oy) - (ay - oy) * (x - ox) > tol:
-                break
-            c -= 1
-        cx[c], cy[c] = x, y
-        c += 1
-    return cx, cy, c
-
-
-@njit(cache=True)
-def _hull(px, py, m):
-    """CCW hull of the first ``m`` points (Andrew's monotone chain, as ``stability._hull_py``):
-    returns ``(hx, hy, h)``."""
-    hx = np.empty(2 * m + 2)
-    hy = np.empty(2 * m + 2)
-    if m <= 1:
-        for i in range(m):
-            hx[i], hy[i] = px[i], py[i]
-        return hx, hy, m
-    order = np.arange(m)
-    for i in range(1, m):   # insertion sort by (x, y), as sorted() on tuples
-        j = i
-        while j > 0 and (px[order[j - 1]] > px[order[j]] or
-                         (px[order[j - 1]] == px[order[j]] and py[order[j - 1]] > py[order[j]])):
-            order[j - 1], order[j] = order[j], order[j - 1]
-            j -= 1
-    diag2 = _diag2(px, py, m)
-    tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
-    lx, ly, nl = _chain(px, py, order, 0, m, 1, tol)
-    ux, uy, nu = _chain(px, py, order, m - 1, -1, -1, tol)
-    h = 0
-    for i in range(nl - 1):
-        hx[h], hy[h] = lx[i], ly[i]
-        h += 1
-    for i in range(nu - 1):
-        hx[h], hy[h] = ux[i], uy[i]
-        h += 1
-    if h == 2 and (hx[0] - hx[1]) ** 2 + (hy[0] - hy[1]) ** 2 <= dup2:
-        h = 1
-    return hx, hy, h
-
-
-@njit(cache=True)
-def _contour_centroid(hx, hy, m):
-    x0, y0 = hx[0], hy[0]
-    sl = sx = sy = 0.0
-    for i in range(m if m > 1 else 0):
-        ax, ay = hx[i], hy[i]
-        bx, by = hx[(i + 1) % m], hy[(i + 1) % m]
-        length = math.hypot(bx - ax, by - ay)
-        sl += length
-        sx += length * (0.5 * (ax + bx) - x0)
-        sy += length * (0.5 * (ay + by) - y0)
-    if sl == 0.0:
-        mx = my = 0.0
-        for i in range(m):
-            mx += hx[i]
-            my += hy[i]
-        return mx / m, my / m
-    return x0 + sx / sl, y0 + sy / sl
-
-
-@njit(cache=True)
-def _area_centroid(hx, hy, m):
-    if m < 3:
-        return _contour_centroid(hx, hy, m)
-    x0, y0 = hx[0], hy[0]
-    s = sx = sy = 0.0
-    for i in range(1, m - 1):
-        ax, ay = hx[i] - x0, hy[i] - y0
-        bx, by = hx[i + 1] - x0, hy[i + 1] - y0
-        c = ax * by - ay * bx
-        s += c
-        sx += c * (ax + bx)
-        sy += c * (ay + by)
-    if abs(s) <= _CROSS_TOL * _diag2(hx, hy, m):
-        gx, gy, g = _hull(hx, hy, m)
-        return _contour_centroid(gx, gy, g)
-    return x0 + sx / (3.0 * s), y0 + sy / (3.0 * s)
-
-
-@njit(cache=True)
-def pcrg_point(kind, feet, ref_f):
-    """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
-    (as :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
-    n = ref_f.shape[0]
-    if kind == 1:
-        total = 0.0
-        for i in range(n):
-            total += max(ref_f[i], 0.0)
-        rx = ry = 0.0
-        for i in range(n):
-            w = max(ref_f[i], 0.0) / total if total > 0.0 else 1.0 / n
-            rx += w * feet[i, 0]
-            ry += w * feet[i, 1]
-        return rx, ry
-    px = np.empty(n)
-    py = np.empty(n)
-    m = 0
-    for i in range(n):
-        if ref_f[i] > 0.0:
-            px[m], py[m] = feet[i, 0], feet[i, 1]
-            m += 1
-    if m == 0:
-        for i in range(n):
-            px[i], py[i] = feet[i, 0], feet[i, 1]
-        m = n
-    hx, hy, h = _hull(px, py, m)
-    if kind == 2:
-        return _area_centroid(hx, hy, h)
-    return _contour_centroid(hx, hy, h)
 
 
 # ---- the loop step (port of StabilityLoop.step with pi_step) --------------------------------

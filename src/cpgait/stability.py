@@ -8,7 +8,7 @@ Support polygon and margins
     :func:`support_polygon`           convex hull of the feet in support, counter-clockwise
     :func:`static_stability_margin`   McGhee & Frank (1968) static stability margin (SSM)
     :func:`longitudinal_stability_margin`  McGhee & Frank's longitudinal margin (along x)
-    :func:`ssm_series`                the SSM over a time series / batch, vectorised
+    :func:`ssm_series`                the SSM over a time series / batch (compiled)
 
 Pressure-centre reference generators (PCRG), chapter section 5.1
     :func:`balanced_forces_point`     Eq. 5.1, force-weighted mean of the feet (BFP);
@@ -34,7 +34,8 @@ below 1e-10 times the squared diagonal are collinear.
 
 The single-step functions are plain Python on at most a few vertices (about 10 us a call for six
 legs; the controller calls them every step); :func:`ssm_series` and :func:`pcrg_reference_batch`
-run the same geometry vectorised over any leading axes (time or a batch of robots).
+run the same algorithms compiled (:mod:`cpgait._geometry_kernel`, ported operation by operation)
+over any leading axes (time or a batch of robots), about 1 us a row.
 """
 
 from __future__ import annotations
@@ -43,6 +44,7 @@ import math
 
 import numpy as np
 
+from . import _geometry_kernel
 from .errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
@@ -61,8 +63,6 @@ _REFERENCE_KINDS = PCRG_KINDS[:3]
 
 _CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
 _DUP_TOL2 = 1e-22    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2 (turns stay << _CROSS_TOL)
-_CHUNK = 65536       # rows per chunk of the batched geometry (bounds the temporaries)
-_SMALL_BATCH = 16    # up to this many rows the batched functions loop over the plain-Python path
 
 
 # ----------------------------------------------------------------------------------------------
@@ -388,125 +388,7 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
 
 
 # ----------------------------------------------------------------------------------------------
-# batched geometry: a gift-wrapping hull vectorised over rows (a Python loop over the few legs)
-
-def _hull_edge_list(p: np.ndarray, active: np.ndarray):
-    """Directed CCW hull edges of the active points of every row (Jarvis march, vectorised over rows).
-
-    p: (B, n, 2) points, already centred per row; active: (B, n) bool.
-    Returns (a, b, valid, tol, act): edge k of row r runs from p[r, a[r, k]] to p[r, b[r, k]] where
-    valid[r, k]; (B, n) each. A support segment (two feet or collinear feet) is its two directions;
-    a single foot has no edge. tol (B,) is the cross tolerance, act (B, n) the active points
-    without coincident repeats.
-    """
-    B, n = active.shape
-    x = np.ascontiguousarray(p[..., 0].T)                         # (n, B): contiguous per leg
-    y = np.ascontiguousarray(p[..., 1].T)
-    lo = np.where(active[..., None], p, np.inf).min(axis=1)
-    hi = np.where(active[..., None], p, -np.inf).max(axis=1)
-    diag2 = np.where(active.any(axis=1), np.sum((hi - lo) ** 2, axis=-1), 0.0)
-    tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
-    act = np.ascontiguousarray(active.T)                          # (n, B)
-    for k in range(1, n):
-        for j in range(k):
-            act[k] &= ~(act[j] & ((x[k] - x[j]) ** 2 + (y[k] - y[j]) ** 2 <= dup2))
-    rows = np.arange(B)
-    # start at the lowest-x point (lowest y among ties): always a hull vertex
-    xa = np.where(act, x, np.inf)
-    start = np.argmin(np.where(act & (xa == xa.min(axis=0)), y, np.inf), axis=0)
-    cur = start
-    done = act.sum(axis=0) < 2
-    ntol = -tol
-    a_idx = np.zeros((B, n), dtype=np.intp)
-    b_idx = np.zeros((B, n), dtype=np.intp)
-    valid = np.zeros((B, n), dtype=bool)
-    for step in range(n):
-        cx, cy = x[cur, rows], y[cur, rows]
-        nxt = cur.copy()
-        ux = np.zeros(B)
-        uy = np.zeros(B)
-        ud2 = np.zeros(B)
-        have = np.zeros(B, dtype=bool)
-        for k in range(n):
-            kx, ky = x[k] - cx, y[k] - cy
-            c = ux * ky - uy * kx
-            kd2 = kx * kx + ky * ky
-            # k is right of cur -> nxt, or collinear and further away: it wraps tighter
-            take = (c < ntol) | ((c <= tol) & (kd2 > ud2))
-            take |= ~have
-            take &= act[k] & (cur != k)
-            nxt = np.where(take, k, nxt)
-            ux = np.where(take, kx, ux)
-            uy = np.where(take, ky, uy)
-            ud2 = np.where(take, kd2, ud2)
-            have |= take
-        live = ~done
-        a_idx[:, step], b_idx[:, step], valid[:, step] = cur, nxt, live
-        done = done | (nxt == start)
-        cur = np.where(live, nxt, cur)
-    act = act.T
-    return a_idx, b_idx, valid, tol, act
-
-
-def _centre(p: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """(B, 2) mean of the active points of each row (zero for a row without any)."""
-    cnt = active.sum(axis=1)
-    s = np.einsum("bi,bij->bj", active.astype(float), p)
-    return s / np.maximum(cnt, 1)[:, None]
-
-
-def _edges(p: np.ndarray, active: np.ndarray):
-    """Edge end points pa, pb (B, n, 2), valid (B, n), tol (B,), act (B, n); p centred per row."""
-    a, b, valid, tol, act = _hull_edge_list(p, active)
-    pa = np.take_along_axis(p, a[..., None], axis=1)
-    pb = np.take_along_axis(p, b[..., None], axis=1)
-    return pa, pb, valid, tol, act
-
-
-def _ssm_rows(q: np.ndarray, p: np.ndarray, active: np.ndarray, no_support: float) -> np.ndarray:
-    """SSM for B rows: q (B, 2), p (B, n, 2), active (B, n) -> (B,)."""
-    ref = _centre(p, active)
-    p = p - ref[:, None, :]
-    q = q - ref
-    pa, pb, valid, tol, act = _edges(p, active)
-    rq = q[:, None, :] - p                                        # (B, n, 2) q - p_i
-    pdist = np.where(act, np.hypot(rq[..., 0], rq[..., 1]), np.inf).min(axis=1)
-    area2 = np.where(valid, pa[..., 0] * pb[..., 1] - pa[..., 1] * pb[..., 0], 0.0).sum(axis=1)
-    ex, ey = pb[..., 0] - pa[..., 0], pb[..., 1] - pa[..., 1]
-    rx, ry = q[:, None, 0] - pa[..., 0], q[:, None, 1] - pa[..., 1]
-    safe = np.where(valid, np.hypot(ex, ey), 1.0)
-    c = ex * ry - ey * rx
-    line = np.where(valid, c / safe, np.inf).min(axis=1)
-    inside = np.where(valid, c >= 0.0, True).all(axis=1)
-    tt = np.clip((rx * ex + ry * ey) / safe ** 2, 0.0, 1.0)
-    seg = np.where(valid, np.hypot(rx - tt * ex, ry - tt * ey), np.inf).min(axis=1)
-    degenerate = area2 <= tol
-    out = np.where(degenerate | ~inside, -np.minimum(seg, pdist), line)
-    return np.where(act.any(axis=1), out, no_support)
-
-
-def _centroids_rows(kind: str, p: np.ndarray, active: np.ndarray) -> np.ndarray:
-    """AC or CC of the hull of the active points of B rows: p (B, n, 2), active (B, n) -> (B, 2)."""
-    ref = _centre(p, active)
-    p = p - ref[:, None, :]
-    pa, pb, valid, tol, act = _edges(p, active)
-    length = np.where(valid, np.hypot(pb[..., 0] - pa[..., 0], pb[..., 1] - pa[..., 1]), 0.0)
-    sl = length.sum(axis=1)
-    cc = np.einsum("bk,bkj->bj", length, 0.5 * (pa + pb)) / np.where(sl > 0.0, sl, 1.0)[:, None]
-    cc = np.where((sl > 0.0)[:, None], cc, _centre(p, act))
-    if kind == "cc":
-        return cc + ref
-    cr = np.where(valid, pa[..., 0] * pb[..., 1] - pa[..., 1] * pb[..., 0], 0.0)
-    s = cr.sum(axis=1)
-    ok = s > tol
-    ac = np.einsum("bk,bkj->bj", cr, pa + pb) / (3.0 * np.where(ok, s, 1.0))[:, None]
-    return np.where(ok[:, None], ac, cc) + ref
-
-
-def _chunked(fn, n_rows: int, *arrays):
-    return np.concatenate([fn(*(a[s:s + _CHUNK] for a in arrays))
-                           for s in range(0, max(n_rows, 1), _CHUNK)], axis=0)
-
+# batched geometry: the same algorithms compiled (cpgait._geometry_kernel), looped over the rows
 
 def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM_M) -> np.ndarray:
     """Static stability margin over a time series or a batch, vectorised.
@@ -528,17 +410,9 @@ def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM
     _finite("point_xy", q)
     _finite("feet_xy", feet)
     rows = math.prod(lead)
-    if rows == 0:
-        return np.zeros(lead)
-    if rows <= _SMALL_BATCH:   # a handful of rows: the plain-Python path is cheaper
-        out = np.array([_ssm_py(px, py, _hull_py([tuple(p) for p, m in zip(fr, mr) if m]),
-                                float(no_support))
-                        for (px, py), fr, mr in zip(q.reshape(rows, 2).tolist(),
-                                                    feet.reshape(rows, n, 2).tolist(),
-                                                    mask.reshape(rows, n).tolist())])
-    else:
-        out = _chunked(lambda a, b, c: _ssm_rows(a, b, c, float(no_support)), rows,
-                       q.reshape(rows, 2), feet.reshape(rows, n, 2), mask.reshape(rows, n))
+    out = np.empty(rows)
+    _geometry_kernel.ssm_rows(np.ascontiguousarray(q.reshape(rows, 2)), np.ascontiguousarray(feet.reshape(rows, n, 2)),
+                              np.ascontiguousarray(mask.reshape(rows, n)), float(no_support), out)
     return out.reshape(lead)
 
 
@@ -555,15 +429,7 @@ def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.
         return balanced_forces_point(feet, f)
     lead, n = feet.shape[:-2], feet.shape[-2]
     rows = math.prod(lead)
-    if rows == 0:
-        return np.zeros(lead + (2,))
-    active = (f > 0.0).reshape(rows, n)
-    active |= ~active.any(axis=1, keepdims=True)                  # no loaded leg: all the feet
-    if rows <= _SMALL_BATCH:
-        centroid = _area_centroid_py if kind == "ac" else _contour_centroid_py
-        out = np.array([centroid(_hull_py([tuple(p) for p, m in zip(fr, mr) if m]))
-                        for fr, mr in zip(feet.reshape(rows, n, 2).tolist(), active.tolist())])
-    else:
-        out = _chunked(lambda a, b: _centroids_rows(kind, a, b), rows, feet.reshape(rows, n, 2),
-                       active)
+    out = np.empty((rows, 2))   # (no loaded leg in a row: the hull of all its feet, as pcrg_reference)
+    _geometry_kernel.pcrg_rows(_geometry_kernel.KIND_CODES[kind], np.ascontiguousarray(feet.reshape(rows, n, 2)),
+                               np.ascontiguousarray(f.reshape(rows, n)), out)
     return out.reshape(lead + (2,))

@@ -1,0 +1,213 @@
+"""Compiled support-polygon geometry: the plain-Python geometry of :mod:`cpgait.stability` ported
+operation by operation (Andrew's monotone-chain hull with the same tolerances, the centroids of
+Eq. 5.2 / 5.3, the SSM of a point, the PCRG references), for the batched functions of
+:mod:`cpgait.stability` (time series, batches of robots) and the compiled walk
+(:mod:`cpgait._walk_kernel`). The tests compare them with the plain-Python functions and shapely.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+_CROSS_TOL = 1e-10   # as cpgait.stability
+_DUP_TOL2 = 1e-22
+
+#: PCRG kind codes of :func:`pcrg_point` (0: no reference).
+KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
+
+
+@njit(cache=True)
+def _diag2(px, py, m):
+    """Squared diagonal of the bounding box of the first ``m`` points (``stability._tolerances``)."""
+    xmin, xmax, ymin, ymax = px[0], px[0], py[0], py[0]
+    for i in range(m):
+        xmin, xmax = min(xmin, px[i]), max(xmax, px[i])
+        ymin, ymax = min(ymin, py[i]), max(ymax, py[i])
+    return (xmax - xmin) ** 2 + (ymax - ymin) ** 2
+
+
+@njit(cache=True)
+def _chain(px, py, order, start, stop, step, tol):
+    """One monotone chain over the sorted points ``order[start:stop:step]``: ``(cx, cy, count)``."""
+    m = order.shape[0]
+    cx = np.empty(m)
+    cy = np.empty(m)
+    c = 0
+    for t in range(start, stop, step):
+        x, y = px[order[t]], py[order[t]]
+        while c >= 2:
+            ox, oy, ax, ay = cx[c - 2], cy[c - 2], cx[c - 1], cy[c - 1]
+            if (ax - ox) * (y - oy) - (ay - oy) * (x - ox) > tol:
+                break
+            c -= 1
+        cx[c], cy[c] = x, y
+        c += 1
+    return cx, cy, c
+
+
+@njit(cache=True)
+def _hull(px, py, m):
+    """CCW hull of the first ``m`` points (Andrew's monotone chain, as ``stability._hull_py``):
+    returns ``(hx, hy, h)``."""
+    hx = np.empty(2 * m + 2)
+    hy = np.empty(2 * m + 2)
+    if m <= 1:
+        for i in range(m):
+            hx[i], hy[i] = px[i], py[i]
+        return hx, hy, m
+    order = np.arange(m)
+    for i in range(1, m):   # insertion sort by (x, y), as sorted() on tuples
+        j = i
+        while j > 0 and (px[order[j - 1]] > px[order[j]] or
+                         (px[order[j - 1]] == px[order[j]] and py[order[j - 1]] > py[order[j]])):
+            order[j - 1], order[j] = order[j], order[j - 1]
+            j -= 1
+    diag2 = _diag2(px, py, m)
+    tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
+    lx, ly, nl = _chain(px, py, order, 0, m, 1, tol)
+    ux, uy, nu = _chain(px, py, order, m - 1, -1, -1, tol)
+    h = 0
+    for i in range(nl - 1):
+        hx[h], hy[h] = lx[i], ly[i]
+        h += 1
+    for i in range(nu - 1):
+        hx[h], hy[h] = ux[i], uy[i]
+        h += 1
+    if h == 2 and (hx[0] - hx[1]) ** 2 + (hy[0] - hy[1]) ** 2 <= dup2:
+        h = 1
+    return hx, hy, h
+
+
+@njit(cache=True)
+def _contour_centroid(hx, hy, m):
+    x0, y0 = hx[0], hy[0]
+    sl = sx = sy = 0.0
+    for i in range(m if m > 1 else 0):
+        ax, ay = hx[i], hy[i]
+        bx, by = hx[(i + 1) % m], hy[(i + 1) % m]
+        length = math.hypot(bx - ax, by - ay)
+        sl += length
+        sx += length * (0.5 * (ax + bx) - x0)
+        sy += length * (0.5 * (ay + by) - y0)
+    if sl == 0.0:
+        mx = my = 0.0
+        for i in range(m):
+            mx += hx[i]
+            my += hy[i]
+        return mx / m, my / m
+    return x0 + sx / sl, y0 + sy / sl
+
+
+@njit(cache=True)
+def _area_centroid(hx, hy, m):
+    if m < 3:
+        return _contour_centroid(hx, hy, m)
+    x0, y0 = hx[0], hy[0]
+    s = sx = sy = 0.0
+    for i in range(1, m - 1):
+        ax, ay = hx[i] - x0, hy[i] - y0
+        bx, by = hx[i + 1] - x0, hy[i + 1] - y0
+        c = ax * by - ay * bx
+        s += c
+        sx += c * (ax + bx)
+        sy += c * (ay + by)
+    if abs(s) <= _CROSS_TOL * _diag2(hx, hy, m):
+        gx, gy, g = _hull(hx, hy, m)
+        return _contour_centroid(gx, gy, g)
+    return x0 + sx / (3.0 * s), y0 + sy / (3.0 * s)
+
+
+@njit(cache=True)
+def pcrg_point(kind, feet, ref_f):
+    """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
+    (as :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
+    n = ref_f.shape[0]
+    if kind == 1:
+        total = 0.0
+        for i in range(n):
+            total += max(ref_f[i], 0.0)
+        rx = ry = 0.0
+        for i in range(n):
+            w = max(ref_f[i], 0.0) / total if total > 0.0 else 1.0 / n
+            rx += w * feet[i, 0]
+            ry += w * feet[i, 1]
+        return rx, ry
+    px = np.empty(n)
+    py = np.empty(n)
+    m = 0
+    for i in range(n):
+        if ref_f[i] > 0.0:
+            px[m], py[m] = feet[i, 0], feet[i, 1]
+            m += 1
+    if m == 0:
+        for i in range(n):
+            px[i], py[i] = feet[i, 0], feet[i, 1]
+        m = n
+    hx, hy, h = _hull(px, py, m)
+    if kind == 2:
+        return _area_centroid(hx, hy, h)
+    return _contour_centroid(hx, hy, h)
+
+
+@njit(cache=True)
+def ssm_point(px, py, hx, hy, m, no_support):
+    """SSM [m] of (px, py) for the convex polygon of the first ``m`` vertices of ``hx``, ``hy``
+    (either orientation): the distance to the nearest edge inside, minus the distance to the
+    polygon outside; ``no_support`` for an empty polygon (as ``stability._ssm_py``)."""
+    if m == 0:
+        return no_support
+    if m == 1:
+        return -math.hypot(px - hx[0], py - hy[0])
+    if m >= 3:
+        x0, y0 = hx[0], hy[0]
+        area2 = 0.0
+        lmin, lmax = math.inf, -math.inf
+        ax, ay = hx[m - 1], hy[m - 1]
+        for i in range(m):
+            bx, by = hx[i], hy[i]
+            ex, ey = bx - ax, by - ay
+            d = (ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey)
+            lmin, lmax = min(lmin, d), max(lmax, d)
+            area2 += (ax - x0) * (by - y0) - (ay - y0) * (bx - x0)
+            ax, ay = bx, by
+        if abs(area2) > _CROSS_TOL * _diag2(hx, hy, m):
+            line_min = lmin if area2 > 0.0 else -lmax
+            if line_min >= 0.0:
+                return line_min
+    seg_min = math.inf
+    ax, ay = hx[m - 1], hy[m - 1]
+    for i in range(m):
+        bx, by = hx[i], hy[i]
+        ex, ey = bx - ax, by - ay
+        l2 = ex * ex + ey * ey
+        t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
+        seg_min = min(seg_min, math.hypot(px - ax - t * ex, py - ay - t * ey))
+        ax, ay = bx, by
+    return -seg_min
+
+
+@njit(cache=True)
+def ssm_rows(points, feet, active, no_support, out):
+    """SSM ``out`` (R,) [m] of ``points`` (R, 2) for the hulls of the active feet of each row: feet
+    (R, N, 2), active (R, N) bool."""
+    r_n, n = active.shape
+    px = np.empty(n)
+    py = np.empty(n)
+    for r in range(r_n):
+        m = 0
+        for i in range(n):
+            if active[r, i]:
+                px[m], py[m] = feet[r, i, 0], feet[r, i, 1]
+                m += 1
+        hx, hy, h = _hull(px, py, m)
+        out[r] = ssm_point(points[r, 0], points[r, 1], hx, hy, h, no_support)
+
+
+@njit(cache=True)
+def pcrg_rows(kind, feet, ref_f, out):
+    """PCRG references ``out`` (R, 2) [m] of feet (R, N, >= 2) and reference forces (R, N)."""
+    for r in range(ref_f.shape[0]):
+        out[r, 0], out[r, 1] = pcrg_point(kind, feet[r], ref_f[r])
