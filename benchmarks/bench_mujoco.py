@@ -10,6 +10,9 @@ excludes building the model and the controller (the bare figure excludes buildin
 includes the run's metrics; the whole-run RTF includes everything. The replay RTF is the physics
 alone of the same walk (its servo references stepped open loop): walking costs MuJoCo more than
 standing (contacts made and broken, sliding feet), so loop / replay is the controller's own share.
+"controller us" is the wall time per control step of the same run with the physics steps removed,
+"share" that time over the replay's physics time per period (the issue's "the controller costs at
+most a fifth of the physics").
 Then the frames per second of the offscreen video (640 x 480, EGL), rendering plus encoding.
 
     python benchmarks/bench_mujoco.py [--duration 20] [--repeats 3] [--video-seconds 4]
@@ -60,6 +63,20 @@ def loop_rtf(robot: str, seconds: float, pcrg: str = "none") -> tuple[float, flo
     return seconds / wall, seconds / whole, replay_rtf(res.arrays["q"], backend)
 
 
+def controller_us(robot: str, seconds: float, pcrg: str) -> float:
+    """Wall time per control step [us] of the same closed-loop walk with the physics steps removed
+    (``n_substeps = 0``: the model stands still; controller, sensing, stability loop, trace and the
+    run's metrics run as usual): the controller's own cost."""
+    cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
+                     extra={"settle_s": 0.0})
+    built = build_controller(cfg)
+    backend = make_backend(cfg, built[0])
+    backend.n_substeps = 0
+    t0 = time.perf_counter()
+    res = run_walk(cfg, backend=backend, built=built)
+    return (time.perf_counter() - t0) / (len(res.arrays["t"]) - 1) * 1e6
+
+
 def replay_rtf(q_refs, backend) -> float:
     """Real-time factor of stepping ``backend``'s model through the references ``q_refs`` (K, N, 3)
     [rad], one control period each, with nothing else per period (the planned references: the leg
@@ -92,17 +109,20 @@ def main() -> None:
     print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz, "
           f"load average before {os.getloadavg()[0]:.2f}; best of {args.repeats}")
     print(f"{'robot':<10} {'loop':<5} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} "
-          f"{'replay RTF':>11} {'loop/replay':>12}")
+          f"{'replay RTF':>11} {'loop/replay':>12} {'controller us':>14} {'share':>6}")
     for robot in GAITS:
         best = {"bare": 0.0, "none": (0.0, 0.0, 0.0), "bfp": (0.0, 0.0, 0.0)}
+        ctl = {"none": float("inf"), "bfp": float("inf")}
         for _ in range(args.repeats):   # interleaved: other load on the machine only slows a run down
             best["bare"] = max(best["bare"], bare_rtf(robot, args.duration))
             for pcrg in ("none", "bfp"):
                 best[pcrg] = tuple(max(a, b) for a, b in zip(best[pcrg], loop_rtf(robot, args.duration, pcrg)))
+                ctl[pcrg] = min(ctl[pcrg], controller_us(robot, args.duration, pcrg))
         for pcrg in ("none", "bfp"):
             loop, whole, replay = best[pcrg]
+            physics_us = 0.02 / replay * 1e6   # one 20 ms control period of the walk's physics
             print(f"{robot:<10} {pcrg:<5} {best['bare']:9.1f} {loop:9.1f} {loop / best['bare']:6.2f} {whole:14.1f} "
-                  f"{replay:11.1f} {loop / replay:12.2f}")
+                  f"{replay:11.1f} {loop / replay:12.2f} {ctl[pcrg]:14.1f} {ctl[pcrg] / physics_us:6.2f}")
     for robot in GAITS:
         print(f"video, {robot}: {video_fps(robot, args.video_seconds):.1f} frames/s (render + encode, 640 x 480)")
 
