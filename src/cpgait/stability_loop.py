@@ -12,9 +12,9 @@ body frame. So e = COP - ref falls by DF: the loop converges with e -> 0, i.e. t
 PCRG reference, well inside the support polygon.
 
 Backends without force sensors (the kinematic walker) are quasi-static: their COP is the centre
-of mass projection. The measured COP of a physical robot jumps from step to step (impacts, contact
-chatter, the robot rocking on a diagonal), so it passes a first-order low-pass filter of time
-constant ``cop_filter_s`` before the PI (a FlexiForce read-out is filtered the same way).
+of mass projection. The measured COP of a physical robot moves with impacts and with the robot
+rocking on a diagonal (in MuJoCo a few mm per step), so it passes a first-order low-pass filter of
+time constant ``cop_filter_s`` before the PI (a FlexiForce read-out is filtered the same way).
 ``df_rate_m_s`` > 0 limits how fast DF may change (a slew-rate limit, as hobby servos impose
 anyway): a DF that jumps with the reference throws the body and unloads feet in physics.
 

@@ -50,10 +50,11 @@ class WalkConfig:
     Admittance defaults (0.5 mm/(N s), 15 mm, 0.05 s, 5 feet): the hexapod on uneven ground
     -2..-5 % -> +13..+17 % (2 mm/(N s): +25 %, but the flat hexapod at beta 0.8 -1 %; 5: -5 %).
     Loop defaults (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
-    in MuJoCo and on the kinematic walker: the measured COP jumps +-100 mm per step (impacts, contact
-    chatter, rocking onto diagonals) and BFP/AC/CC references jump or swing (+-150 mm laterally for
-    BFP on the crawl, where reference-force ramps overlap three-leg support), so a fast PI (the old
-    0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small planned-COM feedforward,
+    in MuJoCo and on the kinematic walker (the figures below at 100 Hz, before the preview): the
+    measured COP itself is smooth (quadruped beta 0.85: median change 1.7 mm per step, 7 mm from
+    the COM), but the BFP/AC/CC references jump or swing (+-150 mm laterally for BFP on the crawl,
+    where reference-force ramps overlap three-leg support) and a fast sway unloads the feet of
+    the position-servoed legs, so a fast PI (the old 0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small planned-COM feedforward,
     with DF slewing at most 80 mm/s (hobby-servo-like), keeps every Table 2 MuJoCo margin within
     about -15 %..+15 % of no control and still raises the kinematic walker's margin; larger
     feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but costs the
