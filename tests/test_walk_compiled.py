@@ -108,26 +108,30 @@ def test_ctrl_c_during_compiled_steps_keeps_what_ran():
     np.testing.assert_allclose(np.diff(a["t"]), cfg.dt, atol=1e-9)
 
 
-def test_compiled_pcrg_equals_the_python_pcrg_on_random_and_degenerate_feet():
-    from cpgait._walk_kernel import KIND_CODES, pcrg_point
-    from cpgait.stability import pcrg_reference
+def test_compiled_pcrg_matches_shapely_and_the_weighted_mean_on_random_and_degenerate_feet():
+    from shapely.geometry import MultiPoint
+
+    from cpgait._geometry_kernel import KIND_CODES, pcrg_point
     rng = np.random.default_rng(7)
     cases = []
     for _ in range(300):
         n = int(rng.integers(2, 9))
-        feet = rng.uniform(-0.2, 0.2, (n, 3))
-        f = rng.uniform(0, 5, n) * (rng.random(n) < 0.7)
-        cases.append((feet, f))
+        cases.append((rng.uniform(-0.2, 0.2, (n, 3)), rng.uniform(0, 5, n) * (rng.random(n) < 0.7)))
     line = np.array([[0.0, 0.0, 0], [0.1, 0.1, 0], [0.2, 0.2, 0], [0.05, 0.05, 0]])
     cases += [(line, np.ones(4)),                                   # collinear
               (np.zeros((4, 3)), np.ones(4)),                       # all feet on one point
               (np.array([[0.1, 0, 0], [0.1, 0, 0], [0, 0.1, 0]]), np.array([1.0, 1.0, 0.0])),  # a duplicate
               (rng.uniform(-0.2, 0.2, (6, 3)), np.zeros(6))]         # no reference force at all
     for feet, f in cases:
+        loaded = feet[f > 0] if (f > 0).any() else feet
+        hull = MultiPoint([tuple(p) for p in loaded[:, :2]]).convex_hull
+        ac = hull.centroid
+        cc = hull.exterior.centroid if hull.geom_type == "Polygon" else hull.centroid
+        w = np.maximum(f, 0) / f.sum() if f.sum() > 0 else np.full(len(f), 1 / len(f))
+        want = {"bfp": w @ feet[:, :2], "ac": (ac.x, ac.y), "cc": (cc.x, cc.y)}
         for kind in ("bfp", "ac", "cc"):
-            want = pcrg_reference(kind, feet[:, :2], f)
             got = pcrg_point(KIND_CODES[kind], np.ascontiguousarray(feet), f)
-            np.testing.assert_allclose(got, want, rtol=0, atol=1e-15, err_msg=(kind, feet, f))
+            np.testing.assert_allclose(got, want[kind], rtol=0, atol=1e-12, err_msg=(kind, feet, f))
 
 
 def test_compiled_loop_step_equals_the_python_loop_step():

@@ -1,8 +1,8 @@
-"""Compiled support-polygon geometry: the plain-Python geometry of :mod:`cpgait.stability` ported
-operation by operation (Andrew's monotone-chain hull with the same tolerances, the centroids of
-Eq. 5.2 / 5.3, the SSM of a point, the PCRG references), for the batched functions of
-:mod:`cpgait.stability` (time series, batches of robots) and the compiled walk
-(:mod:`cpgait._walk_kernel`). The tests compare them with the plain-Python functions and shapely.
+"""The support-polygon geometry, compiled: Andrew's monotone-chain hull, the SSM of a point, the
+centroids of Eq. 5.2 / 5.3 and the PCRG references, on the few vertices of one support. The
+public functions of :mod:`cpgait.stability` validate their inputs and call these, one step or a
+batch of rows at a time; the compiled walk (:mod:`cpgait._walk_kernel`) calls them directly. The
+tests compare them with shapely.
 """
 
 from __future__ import annotations
@@ -12,8 +12,8 @@ import math
 import numpy as np
 from numba import njit
 
-_CROSS_TOL = 1e-10   # as cpgait.stability
-_DUP_TOL2 = 1e-22
+_CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
+_DUP_TOL2 = 1e-22    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2 (turns stay << _CROSS_TOL)
 
 #: PCRG kind codes of :func:`pcrg_point` (0: no reference).
 KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
@@ -21,7 +21,7 @@ KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
 
 @njit(cache=True)
 def _diag2(px, py, m):
-    """Squared diagonal of the bounding box of the first ``m`` points (``stability._tolerances``)."""
+    """Squared diagonal of the bounding box of the first ``m`` points (the scale of the tolerances)."""
     xmin, xmax, ymin, ymax = px[0], px[0], py[0], py[0]
     for i in range(m):
         xmin, xmax = min(xmin, px[i]), max(xmax, px[i])
@@ -50,8 +50,9 @@ def _chain(px, py, order, start, stop, step, tol):
 
 @njit(cache=True)
 def _hull(px, py, m):
-    """CCW hull of the first ``m`` points (Andrew's monotone chain, as ``stability._hull_py``):
-    returns ``(hx, hy, h)``."""
+    """CCW hull of the first ``m`` points without repeated or collinear vertices (Andrew's monotone
+    chain; near-coincident points make a turn far below the collinearity tolerance, so the chain
+    drops them like collinear ones): returns ``(hx, hy, h)``."""
     hx = np.empty(2 * m + 2)
     hy = np.empty(2 * m + 2)
     if m <= 1:
@@ -123,7 +124,7 @@ def _area_centroid(hx, hy, m):
 @njit(cache=True)
 def pcrg_point(kind, feet, ref_f):
     """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
-    (as :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
+    (the geometry of :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
     n = ref_f.shape[0]
     if kind == 1:
         total = 0.0
@@ -156,7 +157,7 @@ def pcrg_point(kind, feet, ref_f):
 def ssm_point(px, py, hx, hy, m, no_support):
     """SSM [m] of (px, py) for the convex polygon of the first ``m`` vertices of ``hx``, ``hy``
     (either orientation): the distance to the nearest edge inside, minus the distance to the
-    polygon outside; ``no_support`` for an empty polygon (as ``stability._ssm_py``)."""
+    polygon outside; ``no_support`` for an empty polygon."""
     if m == 0:
         return no_support
     if m == 1:

@@ -30,12 +30,13 @@ run that loses all support shows it in both the mean and the minimum. Every marg
 
 Degenerate geometry is decided with a tolerance relative to the size of the foot set: two feet
 closer than 1e-11 times the bounding-box diagonal are one foot, three feet whose cross product is
-below 1e-10 times the squared diagonal are collinear.
+below 1e-10 times the squared diagonal are collinear (``_geometry_kernel._CROSS_TOL``, ``_DUP_TOL2``).
 
-The single-step functions are plain Python on at most a few vertices (about 10 us a call for six
-legs; the controller calls them every step); :func:`ssm_series` and :func:`pcrg_reference_batch`
-run the same algorithms compiled (:mod:`cpgait._geometry_kernel`, ported operation by operation)
-over any leading axes (time or a batch of robots), about 1 us a row.
+The geometry itself (Andrew's monotone-chain hull, the margins, the centroids, the PCRG points)
+is compiled once in :mod:`cpgait._geometry_kernel`; the functions here validate their inputs and
+call it, one step at a time or looped over any leading axes (:func:`ssm_series`,
+:func:`pcrg_reference_batch`: a time series or a batch of robots, about 0.5 us a row). The
+compiled walk (:mod:`cpgait._walk_kernel`) calls the same kernels.
 """
 
 from __future__ import annotations
@@ -61,131 +62,6 @@ PCRG_KINDS: tuple[str, ...] = ("bfp", "ac", "cc", "none")
 
 _REFERENCE_KINDS = PCRG_KINDS[:3]
 
-_CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
-_DUP_TOL2 = 1e-22    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2 (turns stay << _CROSS_TOL)
-
-
-# ----------------------------------------------------------------------------------------------
-# single-step geometry in plain Python (few vertices: faster than numpy's per-call overhead)
-
-def _tolerances(pts) -> tuple[float, float]:
-    """(cross tolerance, squared coincidence tolerance) for a list of (x, y) tuples."""
-    xs, ys = zip(*pts)
-    diag2 = (max(xs) - min(xs)) ** 2 + (max(ys) - min(ys)) ** 2
-    return _CROSS_TOL * diag2, _DUP_TOL2 * diag2
-
-
-def _hull_py(pts: list) -> list:
-    """Andrew's monotone chain: CCW hull of (x, y) tuples without collinear or repeated vertices.
-
-    Near-coincident points (within sqrt(_DUP_TOL2) * diag) make a turn far below the collinearity
-    tolerance, so the chain drops them like collinear points; only "all points coincide" needs the
-    explicit check at the end.
-    """
-    if len(pts) <= 1:
-        return list(pts)
-    pts = sorted(pts)
-    tol, dup2 = _tolerances(pts)
-    lower: list = []
-    for p in pts:
-        px, py = p
-        while len(lower) >= 2:
-            (ox, oy), (ax, ay) = lower[-2], lower[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > tol:
-                break
-            lower.pop()
-        lower.append(p)
-    upper: list = []
-    for p in reversed(pts):
-        px, py = p
-        while len(upper) >= 2:
-            (ox, oy), (ax, ay) = upper[-2], upper[-1]
-            if (ax - ox) * (py - oy) - (ay - oy) * (px - ox) > tol:
-                break
-            upper.pop()
-        upper.append(p)
-    hull = lower[:-1] + upper[:-1]
-    if len(hull) == 2 and (hull[0][0] - hull[1][0]) ** 2 + (hull[0][1] - hull[1][1]) ** 2 <= dup2:
-        hull = hull[:1]
-    return hull
-
-
-def _area2_py(poly: list) -> float:
-    """Twice the signed area (shoelace), coordinates taken relative to the first vertex."""
-    x0, y0 = poly[0]
-    s = 0.0
-    for i in range(1, len(poly) - 1):
-        ax, ay = poly[i][0] - x0, poly[i][1] - y0
-        bx, by = poly[i + 1][0] - x0, poly[i + 1][1] - y0
-        s += ax * by - ay * bx
-    return s
-
-
-def _ssm_py(px: float, py: float, poly: list, no_support: float) -> float:
-    """SSM of the point for a convex polygon, a list of tuples in either orientation."""
-    m = len(poly)
-    if m == 0:
-        return no_support
-    if m == 1:
-        return -math.hypot(px - poly[0][0], py - poly[0][1])
-    if m >= 3:
-        # one pass: signed edge distances and the signed area; the usual case (inside) ends here
-        x0, y0 = poly[0]
-        area2 = 0.0
-        lines = []
-        ax, ay = poly[-1]
-        for bx, by in poly:
-            ex, ey = bx - ax, by - ay
-            lines.append((ex * (py - ay) - ey * (px - ax)) / math.hypot(ex, ey))
-            area2 += (ax - x0) * (by - y0) - (ay - y0) * (bx - x0)
-            ax, ay = bx, by
-        if abs(area2) > _tolerances(poly)[0]:
-            line_min = min(lines) if area2 > 0.0 else -max(lines)
-            if line_min >= 0.0:
-                return line_min
-    seg_min = math.inf
-    ax, ay = poly[-1]
-    for bx, by in poly:
-        ex, ey = bx - ax, by - ay
-        l2 = ex * ex + ey * ey
-        t = 0.0 if l2 == 0.0 else min(1.0, max(0.0, ((px - ax) * ex + (py - ay) * ey) / l2))
-        seg_min = min(seg_min, math.hypot(px - ax - t * ex, py - ay - t * ey))
-        ax, ay = bx, by
-    return -seg_min
-
-
-def _contour_centroid_py(poly: list) -> tuple[float, float]:
-    m = len(poly)
-    x0, y0 = poly[0]
-    sl = sx = sy = 0.0
-    for i in range(m if m > 1 else 0):
-        ax, ay = poly[i]
-        bx, by = poly[(i + 1) % m]
-        length = math.hypot(bx - ax, by - ay)
-        sl += length
-        sx += length * (0.5 * (ax + bx) - x0)
-        sy += length * (0.5 * (ay + by) - y0)
-    if sl == 0.0:
-        return (sum(p[0] for p in poly) / m, sum(p[1] for p in poly) / m)
-    return (x0 + sx / sl, y0 + sy / sl)
-
-
-def _area_centroid_py(poly: list) -> tuple[float, float]:
-    m = len(poly)
-    if m < 3:
-        return _contour_centroid_py(poly)
-    x0, y0 = poly[0]
-    s = sx = sy = 0.0
-    for i in range(1, m - 1):
-        ax, ay = poly[i][0] - x0, poly[i][1] - y0
-        bx, by = poly[i + 1][0] - x0, poly[i + 1][1] - y0
-        c = ax * by - ay * bx
-        s += c
-        sx += c * (ax + bx)
-        sy += c * (ay + by)
-    if abs(s) <= _tolerances(poly)[0]:
-        return _contour_centroid_py(_hull_py(poly))
-    return (x0 + sx / (3.0 * s), y0 + sy / (3.0 * s))
 
 
 def _finite(name: str, arr: np.ndarray) -> None:
@@ -194,15 +70,15 @@ def _finite(name: str, arr: np.ndarray) -> None:
         raise CpgaitError(f"{name} holds NaN or inf; finite values are required")
 
 
-def _as_polygon(polygon) -> list:
-    """Validate an (m, 2) vertex array and return it as a list of (x, y) tuples (order kept)."""
+def _as_polygon(polygon) -> tuple[np.ndarray, np.ndarray]:
+    """Validate an (m, 2) vertex array; return its x and y columns as contiguous arrays (order kept)."""
     arr = np.asarray(polygon, dtype=float)
     if arr.size == 0:
-        return []
+        return np.zeros(0), np.zeros(0)
     if arr.ndim != 2 or arr.shape[1] != 2:
         raise CpgaitError(f"polygon has shape {arr.shape}; expected (m, 2)")
     _finite("polygon", arr)
-    return list(map(tuple, arr.tolist()))
+    return np.ascontiguousarray(arr[:, 0]), np.ascontiguousarray(arr[:, 1])
 
 
 def _as_point(name: str, point_xy) -> tuple[float, float]:
@@ -237,8 +113,9 @@ def support_polygon(feet_xy, in_support) -> np.ndarray:
     number of collinear feet (the two end points of the support segment), otherwise >= 3.
     """
     feet, mask = _feet_and_mask(feet_xy, in_support)
-    hull = _hull_py([tuple(p) for p, s in zip(feet.tolist(), mask.tolist()) if s])
-    return np.array(hull, dtype=float).reshape(-1, 2)
+    sel = feet[mask]
+    hx, hy, h = _geometry_kernel._hull(np.ascontiguousarray(sel[:, 0]), np.ascontiguousarray(sel[:, 1]), len(sel))
+    return np.column_stack((hx[:h], hy[:h]))
 
 
 def static_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
@@ -251,7 +128,8 @@ def static_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SS
     vertices) minus the distance to the foot / support segment; ``no_support`` for m = 0.
     """
     px, py = _as_point("point_xy", point_xy)
-    return _ssm_py(px, py, _as_polygon(polygon), float(no_support))
+    xs, ys = _as_polygon(polygon)
+    return _geometry_kernel.ssm_point(px, py, xs, ys, len(xs), float(no_support))
 
 
 def longitudinal_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
@@ -265,17 +143,18 @@ def longitudinal_stability_margin(point_xy, polygon, no_support: float = NO_SUPP
     polygon (so it is finite and negative). ``no_support`` for m = 0.
     """
     px, py = _as_point("point_xy", point_xy)
-    poly = _as_polygon(polygon)
-    m = len(poly)
+    vx, vy = _as_polygon(polygon)
+    m = len(vx)
     if m == 0:
         return float(no_support)
+    poly = list(zip(vx.tolist(), vy.tolist()))
     xs = [p[0] for p in poly if p[1] == py]
     for i in range(m if m > 1 else 0):
         (ax, ay), (bx, by) = poly[i], poly[(i + 1) % m]
         if (ay - py) * (by - py) < 0.0:
             xs.append(ax + (py - ay) * (bx - ax) / (by - ay))
     if not xs:   # the point is outside: minus its distance to the polygon
-        return _ssm_py(px, py, poly, float(no_support))
+        return _geometry_kernel.ssm_point(px, py, vx, vy, m, float(no_support))
     return min(px - min(xs), max(xs) - px)
 
 
@@ -317,10 +196,10 @@ def area_centroid(polygon) -> np.ndarray:
     polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. Degenerate polygons: a segment
     (m = 2, or collinear vertices) gives its midpoint, a single point itself.
     """
-    poly = _as_polygon(polygon)
-    if not poly:
+    xs, ys = _as_polygon(polygon)
+    if not len(xs):
         raise CpgaitError("polygon has no vertices; area_centroid needs at least one")
-    return np.array(_area_centroid_py(poly))
+    return np.array(_geometry_kernel._area_centroid(xs, ys, len(xs)))
 
 
 def contour_centroid(polygon) -> np.ndarray:
@@ -330,10 +209,10 @@ def contour_centroid(polygon) -> np.ndarray:
     polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. A segment (m = 2; its contour
     runs there and back) gives its midpoint, a single point itself.
     """
-    poly = _as_polygon(polygon)
-    if not poly:
+    xs, ys = _as_polygon(polygon)
+    if not len(xs):
         raise CpgaitError("polygon has no vertices; contour_centroid needs at least one")
-    return np.array(_contour_centroid_py(poly))
+    return np.array(_geometry_kernel._contour_centroid(xs, ys, len(xs)))
 
 
 def _check_kind(kind: str) -> str:
@@ -379,12 +258,9 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
         raise CpgaitError(f"feet_xy has shape {feet.shape}; expected (n_legs, 2)")
     feet, f = _pcrg_inputs(kind, feet, ref_forces, in_support)
     if kind == "bfp":
-        return balanced_forces_point(feet, f)
-    pts = feet.tolist()
-    sel = [tuple(p) for p, fi in zip(pts, f.tolist()) if fi > 0.0] or [tuple(p) for p in pts]
-    hull = _hull_py(sel)
-    c = _area_centroid_py(hull) if kind == "ac" else _contour_centroid_py(hull)
-    return np.array(c)
+        _finite("feet_xy", feet)
+        _finite("ref_forces", f)
+    return np.array(_geometry_kernel.pcrg_point(_geometry_kernel.KIND_CODES[kind], np.ascontiguousarray(feet), f))
 
 
 # ----------------------------------------------------------------------------------------------
