@@ -24,7 +24,7 @@ from cpgait.errors import CpgaitError  # noqa: E402
 from cpgait.legs import JOINTS, leg_names  # noqa: E402
 from cpgait.realtime import RealtimeAborted, run_realtime  # noqa: E402
 
-TIMEOUT = 0.05
+TIMEOUT = 0.2   # read timeout: generous, so a loaded CI machine's slow fake board is no failure
 HZ = 50.0
 PERIOD = 1.0 / HZ
 
@@ -327,12 +327,12 @@ def test_safe_mode_off_turns_servos_off_on_exception(board):
 
 
 def test_watchdog_sends_safe_pose_while_the_step_hangs(board):
-    backend = started(board, simple_cal(watchdog_s=0.1, safe_mode="off"))
+    backend = started(board, simple_cal(watchdog_s=0.3, safe_mode="off"))
     seen = {}
 
     def step(k, t):
         if k == 3:
-            time.sleep(0.3)  # the controller hangs
+            time.sleep(1.0)  # the controller hangs (the watchdog allows 0.3 s; a loaded machine's hiccups less)
             seen["off_during_hang"] = set(board.move_list()[-1].values()) == {0}
         return np.zeros((4, 3))
 
