@@ -83,6 +83,17 @@ def _hull(px, py, m):
 
 
 @njit(cache=True)
+def hull_into(px, py, m, out):
+    """The hull of :func:`_hull` written to ``out`` (>= m, 2); returns its vertex count. For callers
+    in Python: compiled functions here return no arrays to Python (numba's cache could hand back an
+    overload compiled for a compiled caller, whose arrays it cannot box: "descr is NULL")."""
+    hx, hy, h = _hull(px, py, m)
+    for i in range(h):
+        out[i, 0], out[i, 1] = hx[i], hy[i]
+    return h
+
+
+@njit(cache=True)
 def _contour_centroid(hx, hy, m):
     x0, y0 = hx[0], hy[0]
     sl = sx = sy = 0.0

@@ -114,8 +114,9 @@ def support_polygon(feet_xy, in_support) -> np.ndarray:
     """
     feet, mask = _feet_and_mask(feet_xy, in_support)
     sel = feet[mask]
-    hx, hy, h = _geometry_kernel._hull(np.ascontiguousarray(sel[:, 0]), np.ascontiguousarray(sel[:, 1]), len(sel))
-    return np.column_stack((hx[:h], hy[:h]))
+    out = np.empty((len(sel), 2))
+    h = _geometry_kernel.hull_into(np.ascontiguousarray(sel[:, 0]), np.ascontiguousarray(sel[:, 1]), len(sel), out)
+    return out[:h].copy()
 
 
 def static_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
