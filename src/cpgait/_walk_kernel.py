@@ -29,7 +29,7 @@ from ._geometry_kernel import KIND_CODES, pcrg_point  # noqa: F401  (KIND_CODES:
 from .force_distribution import admittance_step
 from .spatial._parametric_kernel import _serial as _spatial_serial
 from .spatial._parametric_kernel import feet_ik
-from .temporal._acpo_kernel import _step_single
+from .temporal._acpo_kernel import step_into
 
 #: ``run_steps`` statuses besides the physics ones of ``_mujoco_kernel`` (OK = 0 is "all done").
 NEEDS_PYTHON = -1
@@ -121,6 +121,8 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
     dt, r0, om, g = cc[0], cc[1], cc[2], cc[3]
     beta_target, tab_target, slope, weight_n, reach_tol, limit_tol = cc[4], int(cc[5]), cc[6], cc[7], cc[8], cc[9]
     wc, ws = coupling[0], coupling[1]
+    new_osc = np.empty((n, 2))
+    scratch = np.empty((5, n, 2))
     new_phase = np.empty((1, n))
     cphase = np.empty((1, n))
     ref = np.empty((1, n))
@@ -149,7 +151,8 @@ def run_steps(k0, k1, ts, osc, phase, beta, tab, df, cc, coupling, tables, lengt
     progress[0], progress[1] = k0, OK
     for k in range(k0, k1):
         # controller: advance (Controller.advance) and output (Controller.output)
-        new_osc = _step_single(osc[0], dt, r0, om, g, wc, ws)
+        step_into(osc[0], dt, r0, om, g, wc, ws, new_osc, scratch[0], scratch[1], scratch[2], scratch[3],
+                  scratch[4])
         _phase_serial(new_osc.reshape(1, n, 2), new_phase)
         for i in range(n):
             wrapped = new_phase[0, i] < phase[0, i] - 0.5

@@ -61,6 +61,15 @@ def _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp):
 
 
 @njit(cache=True)
+def step_into(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp):
+    """One RK4 step of one network, ``q`` (N, 2) -> ``out`` (N, 2), with caller-owned scratch
+    ``k1`` .. ``tmp`` (N, 2): for compiled callers (``cpgait._walk_kernel``), which so run the
+    arithmetic of :func:`_step_single` and of the serial batch kernel (the same inlined step, the
+    same flags) and pass no array across into Python."""
+    _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp)
+
+
+@njit(cache=True)
 def _step_single(q, dt, r0, om, g, wc, ws):
     n = q.shape[0]
     out = np.empty_like(q)
@@ -69,7 +78,7 @@ def _step_single(q, dt, r0, om, g, wc, ws):
     k3 = np.empty((n, 2))
     k4 = np.empty((n, 2))
     tmp = np.empty((n, 2))
-    _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp)
+    step_into(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp)
     return out
 
 
