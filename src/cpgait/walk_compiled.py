@@ -10,9 +10,9 @@ scheduled gait change, and a foot target outside the workspace (the exact clamp)
 produce the same trace (the test suite compares them).
 
 The state moves between the two paths through the run's own objects: the controller's
-:class:`~cpgait.control.ControllerState`, the loop's integral and filtered COP, the backend's
-step counter and stop, and the trace recorder's arrays (allocated by the first row, which the
-Python path records).
+:class:`~cpgait.control.ControllerState`, the loop's integral and filtered COP, the leg
+admittance's foot offsets, the backend's step counter and stop, and the trace recorder's arrays
+(allocated by the first row, which the Python path records).
 """
 
 from __future__ import annotations
@@ -48,7 +48,6 @@ class CompiledSteps:
             fp[WK.F_ACTIVE], fp[WK.F_KI], fp[WK.F_LIMIT] = 1.0, fdist.ki_m_per_ns, fdist.limit_m
             fp[WK.F_DECAY], fp[WK.F_MIN_FEET] = fdist.decay_factor, fdist.min_feet
         self._kind = WK.KIND_CODES[loop.kind]
-        self._terms_key = None
         self.steps = 0   # steps run compiled (for the tests and the benchmark)
 
     @classmethod
