@@ -1,6 +1,7 @@
 """The controller and the kinematic walker: the chapter's Model 3 without physics."""
 
 import contextlib
+import json
 
 import numpy as np
 import pytest
@@ -225,7 +226,7 @@ def test_loop_columns_and_cli_flags(tmp_path):
     assert np.abs(cols["df_x"]).max() > 1e-4  # the loop moved DF
 
 
-@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "invalid choice"), (["--pi-gains=-1,2"], ">= 0"),
+@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "invalid choice"), (["--pi-gains", "-1,2"], ">= 0"),
                                          (["--pi-gains", "1,nan"], "not finite"), (["--pi-gains", "1"], "X,Y")])
 def test_loop_bad_input(tmp_path, capsys, argv, needle):
     with pytest.raises(SystemExit) if needle == "invalid choice" else contextlib.nullcontext():
@@ -233,6 +234,17 @@ def test_loop_bad_input(tmp_path, capsys, argv, needle):
         assert rc == 2
     assert needle in capsys.readouterr().err
     assert not (tmp_path / "n").exists()
+
+
+def test_negative_values_after_an_option_are_values(tmp_path):
+    from cpgait.cli import join_negative_values
+    assert join_negative_values(["walk", "--df-mm", "-10,5", "--payload", "0.3@-40,-30", "--slope-rad", "-0.02",
+                                 "--pi-gains", "-.5,1", "--quiet", "--out", "-x"]) == [
+        "walk", "--df-mm=-10,5", "--payload", "0.3@-40,-30", "--slope-rad=-0.02", "--pi-gains=-.5,1", "--quiet",
+        "--out", "-x"]
+    out = tmp_path / "neg"
+    assert main(["walk", "--df-mm", "-10,5", "--duration", "2", "--quiet", "--out", str(out)]) == 0
+    assert json.loads((out / "metrics.json").read_text())["config"]["df_mm"] == [-10.0, 5.0]
 
 
 @pytest.mark.parametrize("temporal", ["uv", "ramp", "ctrnn"])

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import re
 import sys
 import warnings
 
@@ -51,11 +52,30 @@ def _one_line_warning(message, category, filename, lineno, file=None, line=None)
     return f"cpgait: warning: {message}\n"
 
 
+#: A value that starts with a minus sign: a number, a pair or a payload (``-10,5``, ``-0.2@0,0``).
+_NEGATIVE_VALUE = re.compile(r"^-\.?\d[\d.,eE+\-@]*$")
+
+
+def join_negative_values(argv: list[str]) -> list[str]:
+    """``--df-mm -10,5`` -> ``--df-mm=-10,5``.
+
+    argparse takes a token after an option as its value only when it looks like a plain negative
+    number (``-10``); ``-10,5`` it reads as an unknown option and says "expected one argument".
+    """
+    out: list[str] = []
+    for tok in argv:
+        if out and out[-1].startswith("--") and "=" not in out[-1] and _NEGATIVE_VALUE.match(tok):
+            out[-1] = f"{out[-1]}={tok}"
+        else:
+            out.append(tok)
+    return out
+
+
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``cpgait`` console script; returns the exit status."""
     warnings.formatwarning = _one_line_warning
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
     try:
         return int(args._run(args) or 0)
     except CpgaitError as exc:
