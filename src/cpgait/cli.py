@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import re
+import signal
 import sys
 import warnings
 
@@ -76,14 +77,24 @@ def main(argv: list[str] | None = None) -> int:
     warnings.formatwarning = _one_line_warning
     parser = build_parser()
     args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    terminated = []
+
+    def terminate_as_interrupt(signum, frame):
+        # SIGTERM (kill, timeout, a cluster's scheduler) ends a run as Ctrl-C does: what ran is kept
+        terminated.append(signum)
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt)
     try:
         return int(args._run(args) or 0)
     except CpgaitError as exc:
         print(f"cpgait {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print(f"cpgait {args.command}: interrupted", file=sys.stderr)
-        return 130
+        print(f"cpgait {args.command}: interrupted{' (SIGTERM)' if terminated else ''}", file=sys.stderr)
+        return 143 if terminated else 130
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover

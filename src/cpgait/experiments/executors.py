@@ -92,6 +92,7 @@ def make_executor(backend: str, workers: int | None = None, address: str | None 
 
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # and a terminate() from the parent ends the worker at once
     try:   # the pool is the parallelism: one thread per worker, no oversubscription by batch kernels
         import numba
         numba.set_num_threads(1)
