@@ -60,6 +60,7 @@ def main() -> None:
                 point, st.support_polygon(feet, mask)),
             "ssm_series (one step)": lambda: st.ssm_series(point, feet, mask),
             "longitudinal_stability_margin": lambda: st.longitudinal_stability_margin(point, poly),
+            "best_margin": lambda: st.best_margin(poly),
         }
         for kind in ("bfp", "ac", "cc"):
             rows[f"pcrg_reference({kind!r})"] = lambda kind=kind: st.pcrg_reference(kind, feet, forces)
@@ -76,6 +77,7 @@ def main() -> None:
     forces = rng.uniform(1.0, 10.0, (T, 6)) * mask
     points = rng.normal(scale=0.02, size=(T, 2))
     print(f"  ssm_series                            {_per_row_us(lambda: st.ssm_series(points, feet, mask), T):8.3f}")
+    print(f"  best_margin_series                    {_per_row_us(lambda: st.best_margin_series(feet, mask), T):8.3f}")
     for kind in ("bfp", "ac", "cc"):
         us = _per_row_us(lambda: st.pcrg_reference_batch(kind, feet, forces), T)
         print(f"  pcrg_reference_batch({kind!r:5})           {us:8.3f}")

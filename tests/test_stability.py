@@ -316,3 +316,49 @@ def test_vectorised_paths_agree_on_grid_feet_full_of_ties():
         batch = st.pcrg_reference_batch(kind, feet, forces)
         one = np.array([st.pcrg_reference(kind, feet[t], forces[t]) for t in range(T)])
         np.testing.assert_allclose(batch, one, atol=1e-12)
+
+
+def test_best_margin_is_the_linear_programs_optimum_and_no_point_beats_it():
+    """The largest inscribed circle against scipy's LP (max r s.t. each edge is >= r away), on random supports."""
+    from scipy.optimize import linprog
+    rng = np.random.default_rng(5)
+    for feet, hull, q in _random_cases(seed=4):
+        poly = st.support_polygon(feet, np.ones(len(feet), bool))
+        if len(poly) < 3:
+            continue
+        r, centre = st.best_margin(poly[::-1])   # either orientation
+        # edges of the CCW hull as a_i . p <= c_i, the distance inside c_i - a_i . p
+        e = np.roll(poly, -1, axis=0) - poly
+        normals = np.c_[e[:, 1], -e[:, 0]] / np.linalg.norm(e, axis=1)[:, None]   # outward
+        lp = linprog([0, 0, -1], A_ub=np.c_[normals, np.ones(len(poly))], b_ub=np.sum(normals * poly, axis=1),
+                     bounds=[(None, None), (None, None), (0, None)])
+        assert lp.success
+        assert r == pytest.approx(lp.x[2], abs=1e-10)
+        assert st.static_stability_margin(centre, poly) == pytest.approx(r, abs=1e-10)
+        assert Point(*centre).distance(hull.exterior) == pytest.approx(r, abs=1e-10)   # shapely agrees
+        for p in np.r_[[q, st.area_centroid(poly)], rng.uniform(feet.min(0), feet.max(0), size=(20, 2))]:
+            assert st.static_stability_margin(p, poly) <= r + 1e-12
+
+
+def test_best_margin_of_known_shapes_and_degenerate_supports():
+    assert st.best_margin([[0, 0], [4, 0], [0, 3]])[0] == pytest.approx(1.0)   # 3-4-5 triangle: inradius 1
+    r, c = st.best_margin([[0, 0], [0.41, 0], [0.41, 0.36], [0, 0.36]])      # a rectangle: half its width
+    assert r == pytest.approx(0.18) and c[1] == pytest.approx(0.18)
+    assert st.best_margin([[1, 2], [3, 2]]) == (0.0, pytest.approx(np.array([2.0, 2.0])))
+    assert st.best_margin([[1, 2]])[0] == 0.0
+    assert st.best_margin(np.zeros((0, 2)))[0] == st.NO_SUPPORT_SSM_M
+    assert st.best_margin(np.zeros((0, 2)), no_support=-5.0)[0] == -5.0
+
+
+def test_best_margin_series_equals_single_steps():
+    rng = np.random.default_rng(9)
+    feet = rng.normal(scale=0.2, size=(300, 6, 2))
+    mask = rng.random((300, 6)) < 0.7   # 0..6 feet down: every case, rows of different hull sizes in a row
+    r, c = st.best_margin_series(feet.reshape(30, 10, 6, 2), mask.reshape(30, 10, 6))
+    assert r.shape == (30, 10) and c.shape == (30, 10, 2)
+    for t in range(300):
+        r1, c1 = st.best_margin(st.support_polygon(feet[t], mask[t]))
+        assert r.reshape(-1)[t] == pytest.approx(r1, abs=1e-12)
+        np.testing.assert_allclose(c.reshape(-1, 2)[t], c1, atol=1e-12)
+    with pytest.raises(CpgaitError, match="in_support"):
+        st.best_margin_series(feet, mask[:, :5])

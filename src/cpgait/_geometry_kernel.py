@@ -202,20 +202,86 @@ def ssm_point(px, py, hx, hy, m, no_support):
 
 
 @njit(cache=True)
+def best_margin(hx, hy, m, no_support):
+    """The largest SSM [m] any point can have in the convex polygon of the first ``m`` vertices of
+    ``hx``, ``hy`` (counter-clockwise, without collinear vertices, as :func:`_hull` gives them):
+    ``(r, cx, cy)``, the radius and centre of the polygon's largest inscribed circle (its Chebyshev
+    centre). ``r = 0`` on a foot or a support segment (centre: their mean), ``no_support`` for none.
+
+    The linear program max r s.t. d_i(p) >= r for every edge i (d_i the distance inside edge i) has
+    an optimum with three active edges, so the triples of edges are enumerated: a support has a few
+    feet, so at most a few hundred 3 x 3 systems.
+    """
+    if m == 0:
+        return no_support, math.nan, math.nan
+    if m <= 2:
+        return 0.0, 0.5 * (hx[0] + hx[m - 1]), 0.5 * (hy[0] + hy[m - 1])
+    ax = np.empty(m)   # d_i(p) = ax[i] * px + ay[i] * py + b[i], positive inside (left of each CCW edge)
+    ay = np.empty(m)
+    b = np.empty(m)
+    for i in range(m):
+        prev = m - 1 if i == 0 else i - 1   # not hx[i - 1]: the arrays may be longer than m
+        x0, y0 = hx[prev], hy[prev]
+        ex, ey = hx[i] - x0, hy[i] - y0
+        norm = math.hypot(ex, ey)
+        ax[i], ay[i], b[i] = -ey / norm, ex / norm, (ey * x0 - ex * y0) / norm
+    tol = 1e-12 * math.sqrt(_diag2(hx, hy, m))
+    best, cx, cy = -math.inf, math.nan, math.nan
+    for i in range(m):
+        for j in range(i + 1, m):
+            for k in range(j + 1, m):
+                # [a_i -1; a_j -1; a_k -1] (px, py, r) = -(b_i, b_j, b_k), by Cramer's rule
+                det = (ax[i] * (ay[k] - ay[j]) - ay[i] * (ax[k] - ax[j]) - (ax[j] * ay[k] - ax[k] * ay[j]))
+                if abs(det) < 1e-12:
+                    continue
+                bi, bj, bk = -b[i], -b[j], -b[k]
+                px = (bi * (ay[k] - ay[j]) - ay[i] * (bk - bj) - (bj * ay[k] - bk * ay[j])) / det
+                py = (ax[i] * (bk - bj) - bi * (ax[k] - ax[j]) - (ax[j] * bk - ax[k] * bj)) / det
+                r = ax[i] * px + ay[i] * py + b[i]
+                if r <= best:
+                    continue
+                feasible = True
+                for q in range(m):
+                    if ax[q] * px + ay[q] * py + b[q] < r - tol:
+                        feasible = False
+                        break
+                if feasible:
+                    best, cx, cy = r, px, py
+    return best, cx, cy
+
+
+@njit(cache=True)
+def _active_hull(feet, active, r, px, py):
+    """The hull of the active feet of row ``r`` of feet (R, N, 2), active (R, N), using the
+    scratch ``px``, ``py`` (N,): ``(hx, hy, h)``."""
+    m = 0
+    for i in range(active.shape[1]):
+        if active[r, i]:
+            px[m], py[m] = feet[r, i, 0], feet[r, i, 1]
+            m += 1
+    return _hull(px, py, m)
+
+
+@njit(cache=True)
 def ssm_rows(points, feet, active, no_support, out):
     """SSM ``out`` (R,) [m] of ``points`` (R, 2) for the hulls of the active feet of each row: feet
     (R, N, 2), active (R, N) bool."""
-    r_n, n = active.shape
-    px = np.empty(n)
-    py = np.empty(n)
-    for r in range(r_n):
-        m = 0
-        for i in range(n):
-            if active[r, i]:
-                px[m], py[m] = feet[r, i, 0], feet[r, i, 1]
-                m += 1
-        hx, hy, h = _hull(px, py, m)
+    px = np.empty(active.shape[1])
+    py = np.empty(active.shape[1])
+    for r in range(active.shape[0]):
+        hx, hy, h = _active_hull(feet, active, r, px, py)
         out[r] = ssm_point(points[r, 0], points[r, 1], hx, hy, h, no_support)
+
+
+@njit(cache=True)
+def best_margin_rows(feet, active, no_support, out):
+    """Largest SSM ``out`` (R, 3) [m] (radius, centre x, y of :func:`best_margin`) of the hulls of the
+    active feet of each row: feet (R, N, 2), active (R, N) bool."""
+    px = np.empty(active.shape[1])
+    py = np.empty(active.shape[1])
+    for r in range(active.shape[0]):
+        hx, hy, h = _active_hull(feet, active, r, px, py)
+        out[r, 0], out[r, 1], out[r, 2] = best_margin(hx, hy, h, no_support)
 
 
 @njit(cache=True)

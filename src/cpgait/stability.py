@@ -9,6 +9,9 @@ Support polygon and margins
     :func:`static_stability_margin`   McGhee & Frank (1968) static stability margin (SSM)
     :func:`longitudinal_stability_margin`  McGhee & Frank's longitudinal margin (along x)
     :func:`ssm_series`                the SSM over a time series / batch (compiled)
+    :func:`best_margin`, :func:`best_margin_series`  the largest SSM any point can have on a
+                                      support (its largest inscribed circle): what a perfect
+                                      COP controller would reach, the bound of a stability loop
 
 Pressure-centre reference generators (PCRG), chapter section 5.1
     :func:`balanced_forces_point`     Eq. 5.1, force-weighted mean of the feet (BFP);
@@ -50,7 +53,7 @@ from .errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
     "NO_SUPPORT_SSM_M", "PCRG_KINDS", "support_polygon", "static_stability_margin",
-    "longitudinal_stability_margin", "ssm_series", "balanced_forces_point", "centre_of_pressure",
+    "longitudinal_stability_margin", "ssm_series", "best_margin", "best_margin_series", "balanced_forces_point", "centre_of_pressure",
     "area_centroid", "contour_centroid", "pcrg_reference", "pcrg_reference_batch",
 ]
 
@@ -131,6 +134,23 @@ def static_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SS
     px, py = _as_point("point_xy", point_xy)
     xs, ys = _as_polygon(polygon)
     return _geometry_kernel.ssm_point(px, py, xs, ys, len(xs), float(no_support))
+
+
+def best_margin(polygon, no_support: float = NO_SUPPORT_SSM_M) -> tuple[float, np.ndarray]:
+    """The largest static stability margin any point can have on a convex support polygon.
+
+    polygon: (m, 2) [m], convex, either orientation (e.g. :func:`support_polygon`). Returns
+    ``(r, centre)``: r [m] the radius of the polygon's largest inscribed circle and centre (2,) [m]
+    its centre (the Chebyshev centre), so ``static_stability_margin(centre, polygon) == r`` and no
+    point has a larger margin. r = 0 for a foot or a support segment (centre: its middle),
+    ``no_support`` for m = 0 (centre NaN).
+    """
+    xs, ys = _as_polygon(polygon)
+    out = np.empty((len(xs), 2))
+    h = _geometry_kernel.hull_into(xs, ys, len(xs), out)   # counter-clockwise, no collinear vertices
+    r, cx, cy = _geometry_kernel.best_margin(np.ascontiguousarray(out[:h, 0]), np.ascontiguousarray(out[:h, 1]),
+                                             h, float(no_support))
+    return float(r), np.array([cx, cy])
 
 
 def longitudinal_stability_margin(point_xy, polygon, no_support: float = NO_SUPPORT_SSM_M) -> float:
@@ -291,6 +311,26 @@ def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM
     _geometry_kernel.ssm_rows(np.ascontiguousarray(q.reshape(rows, 2)), np.ascontiguousarray(feet.reshape(rows, n, 2)),
                               np.ascontiguousarray(mask.reshape(rows, n)), float(no_support), out)
     return out.reshape(lead)
+
+
+def best_margin_series(feet_xy, in_support, no_support: float = NO_SUPPORT_SSM_M) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`best_margin` of the support of every row, vectorised.
+
+    feet_xy: (..., n_legs, 2) [m]; in_support: (..., n_legs) bool. Returns ``(r, centre)``: r (...) [m]
+    and centre (..., 2) [m], row-wise equal to ``best_margin(support_polygon(feet_xy[t], in_support[t]))``.
+    """
+    feet = np.asarray(feet_xy, dtype=float)
+    mask = np.asarray(in_support, dtype=bool)
+    check_shape("feet_xy", feet, (None, 2))
+    lead, n = feet.shape[:-2], feet.shape[-2]
+    if mask.shape != lead + (n,):
+        raise CpgaitError(f"in_support has shape {mask.shape}; expected {lead + (n,)}")
+    _finite("feet_xy", feet)
+    rows = math.prod(lead)
+    out = np.empty((rows, 3))
+    _geometry_kernel.best_margin_rows(np.ascontiguousarray(feet.reshape(rows, n, 2)),
+                                      np.ascontiguousarray(mask.reshape(rows, n)), float(no_support), out)
+    return out[:, 0].reshape(lead), out[:, 1:].reshape(lead + (2,))
 
 
 def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarray:

@@ -287,6 +287,11 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
     speed = float((x[settled][-1] - x[settled][0]) / dur) if dur > 0 else float("nan")
     ssm = a["ssm_m"][settled]
     path_len = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
+    feet = a["feet_world"][settled][..., :2]
+    best = {  # the bound of any stability loop: the largest margin a point could have had on each step's support
+        "ssm_best_mean_mm": float(np.mean(stability.best_margin_series(feet, a["contact"][settled])[0]) * 1e3),
+        "ssm_best_planned_mean_mm": float(np.mean(stability.best_margin_series(feet, a["stance"][settled])[0]) * 1e3),
+    }
     com_based = {}
     if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
         ssm_com = a["ssm_com_m"][settled]
@@ -303,6 +308,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "ssm_mean_mm": float(np.mean(ssm) * 1e3),
         "ssm_min_mm": float(np.min(ssm) * 1e3),
         "ssm_negative_fraction": float(np.mean(ssm < 0)),
+        **best,
         **com_based,
         "speed_mps": speed,
         "expected_speed_mps": cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(controller.beta0),

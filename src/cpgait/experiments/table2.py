@@ -7,8 +7,10 @@ or Ray), each is stored as it finishes in ``DIR/results.sqlite`` and an interrup
 when run again on the same folder. Repeats differ by seed (the uneven terrain's height field too).
 
 Writes ``table2.csv`` (condition, controller, ssm_mean_mm, ssm_std_mm over repeats, ssm_min_mm,
-speed_mps, fell, n), ``table2.md`` (ours beside the chapter's, and each loop's change over no
-control in %), ``table2.png``, and ``summary.md`` / ``summary.json``.
+ssm_com_mean_mm, ssm_best_planned_mean_mm (the bound: the margin of the best point of each step's
+planned support, :func:`cpgait.stability.best_margin`), speed_mps, fell, n), ``table2.md`` (ours
+beside the chapter's, each loop's change over no control in %, and the bound's), ``table2.png``,
+and ``summary.md`` / ``summary.json``.
 """
 
 from __future__ import annotations
@@ -65,7 +67,7 @@ def summarise(rows: list[dict], labels: list) -> dict:
         cond, ctrl = labels[r["index"]]
         tagged.append({**r, "config": {**r["config"], "condition": cond, "controller": ctrl}})
     groups = group_table(tagged, ["condition", "controller"],
-                         ["ssm_mean_mm", "ssm_min_mm", "ssm_com_mean_mm", "speed_mps", "fell"])
+                         ["ssm_mean_mm", "ssm_min_mm", "ssm_com_mean_mm", "ssm_best_planned_mean_mm", "speed_mps", "fell"])
     return {(g["key"]["condition"], g["key"]["controller"]): g for g in groups}
 
 
@@ -107,7 +109,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
         return None if g is None else g["stats"][metric]["std"]
 
     csv_rows = {k: [] for k in ("condition", "controller", "ssm_mean_mm", "ssm_std_mm", "ssm_min_mm",
-                                "ssm_com_mean_mm", "speed_mps", "fell", "n")}
+                                "ssm_com_mean_mm", "ssm_best_planned_mean_mm", "speed_mps", "fell", "n")}
     md_rows, ours, ours_std = [], {}, {}
     gains = []
     all_raise, any_fell = True, False
@@ -125,27 +127,34 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
             if change is not None:
                 gains.append(change)
                 all_raise &= change > 0
+            bound = mean(key, "ssm_best_planned_mean_mm")
             pub = published.get(key)
             pub_base = published.get((name, "none"))
             pub_change = None if k == "none" or pub is None or pub_base is None else 100.0 * (pub - pub_base) / pub_base
             for col, v in (("condition", name), ("controller", k), ("ssm_mean_mm", m),
                            ("ssm_std_mm", ours_std[key] if ours_std[key] is not None else float("nan")),
                            ("ssm_min_mm", mean(key, "ssm_min_mm")), ("ssm_com_mean_mm", mean(key, "ssm_com_mean_mm")),
+                           ("ssm_best_planned_mean_mm", mean(key, "ssm_best_planned_mean_mm")),
                            ("speed_mps", mean(key, "speed_mps")), ("fell", fell), ("n", stats[key]["n"])):
                 csv_rows[col].append(v)
             md_rows.append([name, k, _fmt(pub), _fmt(pub_change, "%"), _fmt(m), _fmt(ours_std[key]),
-                            _fmt(change, "%"), _fmt(mean(key, "ssm_min_mm")), _fmt(mean(key, "speed_mps"), "", 4),
+                            _fmt(change, "%"), _fmt(bound),
+                            _fmt(None if not base or bound is None else 100.0 * (bound - base) / abs(base), "%"),
+                            _fmt(mean(key, "ssm_min_mm")), _fmt(mean(key, "speed_mps"), "", 4),
                             f"{fell:.0%}"])
     write_csv(out_dir / "table2.csv", {k: np.asarray(v, dtype=object if k in ("condition", "controller") else float)
                                        for k, v in csv_rows.items()})
     header = ["condition", "PCRG", "chapter SSM [mm]", "chapter vs none", "our SSM [mm]", "std", "ours vs none",
-              "our min SSM [mm]", "speed [m/s]", "fell"]
+              "bound [mm]", "bound vs none", "our min SSM [mm]", "speed [m/s]", "fell"]
     table = md_table(header, md_rows)
     (out_dir / "table2.md").write_text(
         "# Table 2: measured SSM for hexapod and quadruped\n\n"
         f"{repeats} repeat(s) per cell, {duration or spec['defaults']['duration_s']:g} s each, MuJoCo. "
         "SSM from the measured centre of pressure (as the chapter measured it), averaged after the first "
-        "gait cycle. Empty chapter cells were lost in the extraction or not measured (n/a).\n\n" + table + "\n")
+        "gait cycle. Empty chapter cells were lost in the extraction or not measured (n/a). Bound: the mean of "
+        "the largest margin any point could have had on each step's planned support (its largest inscribed "
+        "circle), what a loop that put the COP at the best point at every instant would read; 'bound vs none' "
+        "is the most any controller could gain on that support.\n\n" + table + "\n")
     plot_table2(out_dir / "table2.png", names, ctrls, ours, ours_std, published,
                 title=f"Table 2 reproduced ({repeats} repeat(s), {duration or spec['defaults']['duration_s']:g} s)")
     lo = min(gains) if gains else float("nan")
