@@ -190,6 +190,9 @@ def test_walks_forward_without_falling(robot, beta):
     assert pose[:, 2].min() > 0.8 * spec.stance_height_m
     assert np.abs(pose[:, 3:5]).max() < 0.2
     assert res.metrics["speed_mps"] >= 0.5 * kin.metrics["speed_mps"] > 0
+    # the bound holds step by step: no measured COP has a larger margin than the best point of its support
+    assert res.metrics["ssm_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
+    assert res.metrics["ssm_com_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
 
 
 @pytest.mark.physics
