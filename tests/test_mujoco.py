@@ -193,6 +193,13 @@ def test_walks_forward_without_falling(robot, beta):
     # the bound holds step by step: no measured COP has a larger margin than the best point of its support
     assert res.metrics["ssm_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
     assert res.metrics["ssm_com_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
+    # a COP on a two-foot segment reads 0 up to rounding (+-1e-17 m): not a negative margin
+    from cpgait.walk import NEGATIVE_MARGIN_TOL_M
+    t, ssm = res.arrays["t"], res.arrays["ssm_m"]
+    settled = ssm[t >= 1.0 / cfg.frequency_hz]
+    assert res.metrics["ssm_negative_fraction"] == pytest.approx(np.mean(settled < -NEGATIVE_MARGIN_TOL_M))
+    if robot == "quadruped":   # it rests on diagonals: rounding would have counted many zeros as negative
+        assert np.mean(settled < 0) > res.metrics["ssm_negative_fraction"] + 0.05
 
 
 @pytest.mark.physics

@@ -279,3 +279,4 @@ def test_sigterm_keeps_the_trace_so_far(tmp_path):
     assert 0 < metrics["duration_s"] < 3600
     from cpgait.io import read_csv
     assert len(read_csv(out / "trace.csv")["t"]) == metrics["steps"]
+

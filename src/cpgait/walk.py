@@ -307,7 +307,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "steps": int(len(t)),
         "ssm_mean_mm": float(np.mean(ssm) * 1e3),
         "ssm_min_mm": float(np.min(ssm) * 1e3),
-        "ssm_negative_fraction": float(np.mean(ssm < 0)),
+        "ssm_negative_fraction": float(np.mean(ssm < -NEGATIVE_MARGIN_TOL_M)),
         **best,
         **com_based,
         "speed_mps": speed,
@@ -320,6 +320,10 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "config": cfg.to_dict(),
     }
 
+
+#: A margin counts as negative below this [m]: a COP on the segment between two feet reads 0 up to
+#: rounding (|SSM| ~ 1e-17 m), which would otherwise count as negative about half the time.
+NEGATIVE_MARGIN_TOL_M = 1e-9
 
 #: How each recorded array becomes CSV columns: (array name, column prefix, per-leg?, suffixes).
 #: Arrays a backend does not record are skipped, so physics runs add their columns by recording them.
