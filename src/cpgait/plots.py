@@ -97,9 +97,12 @@ def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: 
     _save(fig, path, title)
 
 
-def plot_ssm(path: Path, t, series: dict, title: str = "") -> None:
-    """``ssm.png``: static stability margin(s) over time. ``series``: label -> ``(T,)`` [m]."""
+def plot_ssm(path: Path, t, series: dict, title: str = "", bound=None) -> None:
+    """``ssm.png``: static stability margin(s) over time. ``series``: label -> ``(T,)`` [m];
+    ``bound`` (T,) [m]: the largest margin any point could have had on each step's support, dashed."""
     fig, ax = plt.subplots(figsize=(10, 4))
+    if bound is not None:
+        ax.plot(t, 1e3 * np.asarray(bound), color="0.5", lw=0.9, ls="--", label="bound (best point of the support)")
     for label, v in series.items():
         ax.plot(t, 1e3 * np.asarray(v), lw=1.0, label=label)
     ax.axhline(0.0, color="k", lw=0.8)
