@@ -13,6 +13,7 @@ import importlib
 import re
 import signal
 import sys
+import threading
 import warnings
 
 from .errors import CpgaitError
@@ -80,11 +81,14 @@ def main(argv: list[str] | None = None) -> int:
     terminated = []
 
     def terminate_as_interrupt(signum, frame):
-        # SIGTERM (kill, timeout, a cluster's scheduler) ends a run as Ctrl-C does: what ran is kept
+        # SIGTERM (kill, timeout, a cluster's scheduler) ends a run as Ctrl-C does: what ran is kept.
+        # A second one is ignored, so it cannot cut the writing of what ran (SIGKILL still ends it).
         terminated.append(signum)
+        signal.signal(signal.SIGTERM, signal.SIG_IGN)
         raise KeyboardInterrupt
 
-    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt)
+    in_main_thread = threading.current_thread() is threading.main_thread()   # signals live there only
+    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt) if in_main_thread else None
     try:
         return int(args._run(args) or 0)
     except CpgaitError as exc:
@@ -94,7 +98,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"cpgait {args.command}: interrupted{' (SIGTERM)' if terminated else ''}", file=sys.stderr)
         return 143 if terminated else 130
     finally:
-        signal.signal(signal.SIGTERM, previous)
+        if in_main_thread:
+            signal.signal(signal.SIGTERM, previous)
 
 
 if __name__ == "__main__":  # pragma: no cover
