@@ -98,7 +98,7 @@ def test_bad_grids_fail_before_anything_runs(base, grid, match):
 
 def test_sweep_file_tables(tmp_path):
     p = _write(tmp_path, '[base]\nduration_s = 1.0\n[grid]\nbeta = [0.75, 0.85]\n')
-    base, grid = load_sweep_file(p)
+    base, grid, _ = load_sweep_file(p)
     assert base == {"duration_s": 1.0} and grid == {"beta": [0.75, 0.85]}
     with pytest.raises(CpgaitError, match="'beta'.*put fixed fields under \\[base\\]"):
         load_sweep_file(_write(tmp_path, 'beta = 0.8\n[grid]\nseed = [0]\n', "b.toml"))
@@ -106,6 +106,29 @@ def test_sweep_file_tables(tmp_path):
         load_sweep_file(_write(tmp_path, '[grid\n', "c.toml"))
     with pytest.raises(CpgaitError, match="does not exist"):
         load_sweep_file(tmp_path / "missing.toml")
+
+
+def test_cases_times_the_grid(tmp_path):
+    """[[case]] tables: conditions that are not a product, each crossed with the grid, each overriding [base]."""
+    p = _write(tmp_path, '[base]\nduration_s = 1.0\nbeta = 0.8\n[grid]\npcrg = ["none", "ac"]\n'
+                         '[[case]]\nrobot = "quadruped"\nbeta = 0.85\n'
+                         '[[case]]\nrobot = "hexapod"\nstroke_mm = 40.0\n', "cases.toml")
+    base, grid, cases = load_sweep_file(p)
+    assert len(cases) == 2
+    trials = expand_grid(base, grid, cases)
+    got = [(t.config["robot"], t.config["beta"], t.config["stroke_mm"], t.config["pcrg"]) for t in trials]
+    assert got == [("quadruped", 0.85, 60.0, "none"), ("quadruped", 0.85, 60.0, "ac"),
+                   ("hexapod", 0.8, 40.0, "none"), ("hexapod", 0.8, 40.0, "ac")]
+    assert trials[2].varied == {"robot": "hexapod", "stroke_mm": 40.0, "pcrg": "none"}
+    assert load_sweep_file(_write(tmp_path, '[grid]\nbeta = [0.8]\n', "nocase.toml"))[2] is None
+    with pytest.raises(CpgaitError, match="'pcrg' is both in \\[\\[case\\]\\] 2 and in \\[grid\\]"):
+        expand_grid(base, grid, [{"robot": "hexapod"}, {"pcrg": "bfp"}])
+    with pytest.raises(CpgaitError, match="\\[\\[case\\]\\] 1 key 'robott' is not a walk parameter"):
+        expand_grid(base, grid, [{"robott": "hexapod"}])
+    with pytest.raises(CpgaitError, match="zero trials"):
+        expand_grid(base, grid, [])
+    with pytest.raises(CpgaitError, match="array of tables"):
+        load_sweep_file(_write(tmp_path, 'case = 3\n[grid]\nbeta = [0.8]\n', "badcase.toml"))
 
 
 # --- the trial function -------------------------------------------------------------------------
@@ -278,7 +301,7 @@ def test_sigkill_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
 
     resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
     assert resumed.returncode == 0, resumed.stderr
-    base, g = load_sweep_file(grid)
+    base, g, _ = load_sweep_file(grid)
     store = run_sweep(expand_grid(base, g), tmp_path / "clean", workers=2, progress=False)
     store.close()
     assert _id_counts(killed) == [1] * 12                  # every trial exactly once
@@ -321,8 +344,10 @@ def test_cli_sweep_results_and_refusal(tmp_path, capsys):
     assert capsys.readouterr().out.strip().endswith("4 trials")
 
 
-def test_example_grid_is_valid():
-    p = Path(__file__).resolve().parents[1] / "examples" / "sweep_small.toml"
-    base, grid = load_sweep_file(p)
-    assert len(expand_grid(base, grid)) == math.prod(len(v) for v in grid.values())
+@pytest.mark.parametrize("name", ["sweep_small.toml", "sweep_conditions.toml"])
+def test_example_grids_are_valid(name):
+    p = Path(__file__).resolve().parents[1] / "examples" / name
+    base, grid, cases = load_sweep_file(p)
+    n_cases = 1 if cases is None else len(cases)
+    assert len(expand_grid(base, grid, cases)) == n_cases * math.prod(len(v) for v in grid.values())
     json.dumps(grid)

@@ -24,7 +24,8 @@ HELP = "run a grid of walks in parallel (local processes or Ray) into a resumabl
 
 
 def add_arguments(p) -> None:
-    p.add_argument("grid", metavar="GRID.toml", help="sweep file: [base] fixed walk parameters, [grid] lists to combine")
+    p.add_argument("grid", metavar="GRID.toml", help="sweep file: [base] fixed walk parameters, [grid] lists to combine, "
+                   "optional [[case]] tables (each case x the grid)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (re-run the same command to resume)")
     p.add_argument("--workers", type=int, default=None, metavar="N",
                    help="parallel trials, default the number of CPUs (on Ray: the cluster's)")
@@ -42,8 +43,8 @@ def run(args) -> int:
     from ..experiments.store import STORE_FILE, Store
     from ..experiments.sweep import expand_grid, load_sweep_file, run_sweep
 
-    base, grid = load_sweep_file(args.grid)
-    trials = expand_grid(base, grid)                       # every trial validated before anything runs
+    base, grid, cases = load_sweep_file(args.grid)
+    trials = expand_grid(base, grid, cases)                # every trial validated before anything runs
     make_executor(args.backend, args.workers, args.address)
     if args.dry_run:
         for t in trials:
@@ -59,7 +60,7 @@ def run(args) -> int:
     if (out / STORE_FILE).exists():
         with Store.read(out) as s:
             done_before = len(s)
-    definition = {"base": base, "grid": grid}
+    definition = {"base": base, "grid": grid, **({"case": cases} if cases is not None else {})}
     t0 = time.perf_counter()
     try:
         try:

@@ -1,6 +1,6 @@
 """Parameter sweeps: a grid of walk configurations, run in parallel into a resumable results store.
 
-A sweep file is TOML with two tables::
+A sweep file is TOML with two tables and, optionally, a list of cases::
 
     [base]                 # fixed WalkConfig fields, shared by every trial
     duration_s = 20
@@ -10,6 +10,14 @@ A sweep file is TOML with two tables::
     robot = ["quadruped", "hexapod"]
     beta = [0.75, 0.85]
     seed = [0, 1, 2]
+
+    [[case]]               # optional: conditions that are not a product (each overrides [base]);
+    robot = "hexapod"      # the trials are then every case x the grid
+    terrain = "uneven"
+    [[case]]
+    robot = "quadruped"
+    terrain = "slope"
+    slope_rad = 0.02
 
 Any :class:`~cpgait.walk_config.WalkConfig` field may appear in either table (the grid keys are
 :func:`~cpgait.walk_config.parameter_names`), so fields added to WalkConfig later are sweepable
@@ -37,8 +45,8 @@ from pathlib import Path
 from ..errors import CpgaitError
 from ..walk_config import from_dict, parameter_names
 
-#: Tables a sweep file may hold.
-SWEEP_TABLES = ("base", "grid")
+#: Tables a sweep file may hold (``case`` as an array of tables, ``[[case]]``).
+SWEEP_TABLES = ("base", "grid", "case")
 
 
 def canonical_json(obj) -> str:
@@ -97,8 +105,9 @@ def _check_names(where: str, keys) -> None:
             raise CpgaitError(f"{where} key {k!r} is not a walk parameter; known: {', '.join(known)}")
 
 
-def load_sweep_file(path: str | Path) -> tuple[dict, dict]:
-    """Read a sweep TOML file; return ``(base, grid)`` (plain dicts, keys checked, values unchecked)."""
+def load_sweep_file(path: str | Path) -> tuple[dict, dict, list[dict] | None]:
+    """Read a sweep TOML file; return ``(base, grid, cases)`` (plain dicts and a list of them, keys
+    checked by :func:`expand_grid`, values unchecked); ``cases`` is ``None`` without ``[[case]]``."""
     from ..io import read_toml
 
     p = Path(path)
@@ -106,26 +115,38 @@ def load_sweep_file(path: str | Path) -> tuple[dict, dict]:
     for k in data:
         if k not in SWEEP_TABLES:
             hint = " (put fixed fields under [base])" if k in parameter_names() else ""
-            raise CpgaitError(f"sweep file {str(p)!r}: unknown table or key {k!r}{hint}; allowed: [base], [grid]")
-    base, grid = data.get("base", {}), data.get("grid", {})
+            raise CpgaitError(f"sweep file {str(p)!r}: unknown table or key {k!r}{hint}; "
+                              f"allowed: [base], [grid], [[case]]")
+    base, grid, cases = data.get("base", {}), data.get("grid", {}), data.get("case")
     for name, table in (("base", base), ("grid", grid)):
         if not isinstance(table, dict):
             raise CpgaitError(f"sweep file {str(p)!r}: {name} must be a table ([{name}])")
-    return base, grid
+    if cases is not None and (not isinstance(cases, list) or not all(isinstance(c, dict) for c in cases)):
+        raise CpgaitError(f"sweep file {str(p)!r}: case must be an array of tables ([[case]] headers)")
+    return base, grid, cases
 
 
-def expand_grid(base: dict, grid: dict) -> list[Trial]:
-    """The cartesian product of ``grid`` over ``base``, resolved and validated, duplicates dropped.
+def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list[Trial]:
+    """Every case x the cartesian product of ``grid``, over ``base``, resolved and validated,
+    duplicates dropped (no ``cases``: the grid alone).
 
     Every trial's configuration goes through :func:`~cpgait.walk_config.from_dict` here, so a bad key
     or value fails (naming the trial) before anything runs. Raises for a grid with zero trials (an
-    empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid``.
+    empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid`` or both
+    in a case and ``grid`` (a case may override ``base``).
     """
     _check_names("[base]", base)
     _check_names("[grid]", grid)
     both = sorted(set(base) & set(grid))
     if both:
         raise CpgaitError(f"{both[0]!r} is both in [base] and in [grid]; keep it in one of them")
+    if cases is not None and not cases:
+        raise CpgaitError("[[case]] lists no case: the sweep has zero trials")
+    for i, case in enumerate(cases or [], 1):
+        _check_names(f"[[case]] {i}", case)
+        both = sorted(set(case) & set(grid))
+        if both:
+            raise CpgaitError(f"{both[0]!r} is both in [[case]] {i} and in [grid]; keep it in one of them")
     keys = list(grid)
     for k in keys:
         if not isinstance(grid[k], list):
@@ -134,8 +155,8 @@ def expand_grid(base: dict, grid: dict) -> list[Trial]:
             raise CpgaitError(f"[grid] {k} = [] has no values: the grid has zero trials")
     trials: list[Trial] = []
     seen: set[str] = set()
-    for combo in itertools.product(*(grid[k] for k in keys)):
-        varied = dict(zip(keys, combo))
+    for case, combo in itertools.product(cases or [{}], itertools.product(*(grid[k] for k in keys))):
+        varied = {**case, **dict(zip(keys, combo))}
         try:
             cfg = from_dict({**base, **varied}).to_dict()
         except CpgaitError as exc:
@@ -147,7 +168,7 @@ def expand_grid(base: dict, grid: dict) -> list[Trial]:
             continue
         seen.add(tid)
         trials.append(Trial(tid, len(trials), cfg, varied))
-    n_total = 1
+    n_total = len(cases or [{}])
     for k in keys:
         n_total *= len(grid[k])
     if len(trials) < n_total:
