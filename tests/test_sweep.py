@@ -344,6 +344,42 @@ def test_cli_sweep_results_and_refusal(tmp_path, capsys):
     assert capsys.readouterr().out.strip().endswith("4 trials")
 
 
+def test_change_from_baseline_matches_the_other_keys():
+    from cpgait.experiments.tables import change_from_baseline, group_table
+    rows = [{"status": "ok", "config": {"beta": b, "pcrg": c}, "metrics": {"ssm_mean_mm": m}}
+            for b, c, m in [(0.75, "none", 50.0), (0.75, "ac", 60.0), (0.75, "ac", 62.0),
+                            (0.85, "none", 100.0), (0.85, "ac", 103.0), (0.9, "ac", 7.0)]]
+    groups = group_table(rows, ["beta", "pcrg"], ["ssm_mean_mm"])
+    got = change_from_baseline(groups, "pcrg", "none", "ssm_mean_mm")
+    assert [g["key"] for g in groups][:2] == [{"beta": 0.75, "pcrg": "none"}, {"beta": 0.75, "pcrg": "ac"}]
+    assert got == [0.0, pytest.approx(22.0), 0.0, pytest.approx(3.0), None]   # beta 0.9 has no baseline
+    assert change_from_baseline(groups, "beta", "0.75", "ssm_mean_mm")[2:4] == [pytest.approx(100.0), pytest.approx(4200 / 61)]
+    with pytest.raises(CpgaitError, match="no group has pcrg = 'bfp'; its values: none, ac"):
+        change_from_baseline(groups, "pcrg", "bfp", "ssm_mean_mm")
+    with pytest.raises(CpgaitError, match="'robot' is not one of the --group-by keys"):
+        change_from_baseline(groups, "robot", "quadruped", "ssm_mean_mm")
+
+
+def test_cli_results_baseline(tmp_path, capsys):
+    grid = _write(tmp_path, '[base]\nduration_s = 2.0\n[grid]\nbeta = [0.75, 0.85]\npcrg = ["none", "ac"]\n')
+    out = tmp_path / "out"
+    assert main(["sweep", str(grid), "--out", str(out), "--workers", "2", "--quiet"]) == 0
+    capsys.readouterr()
+    assert main(["results", str(out), "--group-by", "beta,pcrg", "--baseline", "pcrg=none"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[1].split()[-3:] == ["ssm_mean_mm", "vs", "pcrg=none"]
+    cells = {(ln.split()[0], ln.split()[1]): ln.split() for ln in lines[3:7]}   # (beta, pcrg) -> cells
+    for beta in ("0.75", "0.85"):
+        none, ac = float(cells[beta, "none"][4]), float(cells[beta, "ac"][4])   # the ssm_mean_mm column
+        assert cells[beta, "none"][-2] == "+0.0"
+        assert float(cells[beta, "ac"][-2]) == pytest.approx(100 * (ac - none) / none, abs=0.2)
+    for argv, needle in ((["--baseline", "pcrg=none"], "needs --group-by"),
+                         (["--group-by", "beta,pcrg", "--baseline", "pcrg"], "KEY=VALUE"),
+                         (["--group-by", "beta", "--baseline", "pcrg=none"], "not one of the --group-by keys")):
+        assert main(["results", str(out), *argv]) == 2
+        assert needle in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("name", ["sweep_small.toml", "sweep_conditions.toml"])
 def test_example_grids_are_valid(name):
     p = Path(__file__).resolve().parents[1] / "examples" / name

@@ -3,6 +3,7 @@
     cpgait results results/small                                  # one line per trial
     cpgait results results/small --group-by robot,beta            # mean ± std (n) per group
     cpgait results results/small --csv > small.csv                # one CSV row per trial, for scripts
+    cpgait results results/t2 --group-by beta,pcrg --baseline pcrg=none   # and each group's change from none
 
 The text table shows the configuration keys that vary between trials and the chosen metrics
 (default ``ssm_mean_mm, ssm_min_mm, speed_mps, fell``). ``--csv`` writes every configuration key and
@@ -28,6 +29,9 @@ def add_arguments(p) -> None:
                    help="comma-separated keys (e.g. robot,beta): mean ± std and count per group")
     p.add_argument("--metrics", default=",".join(DEFAULT_METRICS), metavar="M1,M2",
                    help=f"metrics to show, default {','.join(DEFAULT_METRICS)}")
+    p.add_argument("--baseline", default=None, metavar="KEY=VALUE",
+                   help="with --group-by: add the change [%%] of the first metric from the group with KEY=VALUE "
+                        "and the same other keys (e.g. pcrg=none)")
     p.add_argument("--csv", action="store_true", help="one CSV row per trial (all configuration and metrics) on stdout")
 
 
@@ -42,10 +46,19 @@ def _split(flag: str, text: str | None) -> list[str]:
 
 def run(args) -> int:
     from ..experiments.store import Store
-    from ..experiments.tables import check_keys, flat_row, fmt, group_table, text_table, varying_keys
+    from ..experiments.tables import (change_from_baseline, check_keys, flat_row, fmt, group_table, text_table,
+                                      varying_keys)
 
     keys = _split("--group-by", args.group_by)
     metrics = _split("--metrics", args.metrics)
+    baseline = None
+    if args.baseline is not None:
+        key, sep, value = args.baseline.partition("=")
+        if not sep or not key.strip() or not value.strip():
+            raise CpgaitError(f"--baseline = {args.baseline!r} must be KEY=VALUE, e.g. pcrg=none")
+        if not keys:
+            raise CpgaitError("--baseline needs --group-by (the groups to compare), e.g. --group-by beta,pcrg")
+        baseline = (key.strip(), value.strip())
     with Store.read(args.dir) as store:
         rows = store.rows()
         total, counts, meta = store.n_trials(), store.status_counts(), store.meta()
@@ -70,8 +83,12 @@ def run(args) -> int:
     if keys:
         groups = group_table(rows, keys, metrics)
         header = keys + ["n", "ok/fell/error"] + metrics
+        changes = None
+        if baseline is not None:
+            changes = change_from_baseline(groups, baseline[0], baseline[1], metrics[0])
+            header.append(f"{metrics[0]} vs {baseline[0]}={baseline[1]}")
         body = []
-        for g in groups:
+        for i, g in enumerate(groups):
             s = g["status"]
             cells = [fmt(g["key"][k]) for k in keys] + [str(g["n"]),
                                                          f"{s.get('ok', 0)}/{s.get('fell', 0)}/{s.get('error', 0)}"]
@@ -79,6 +96,8 @@ def run(args) -> int:
                 st = g["stats"][m]
                 cells.append("-" if st["mean"] is None else
                              fmt(st["mean"]) + (f" ± {fmt(st['std'], 2)}" if st["std"] is not None else ""))
+            if changes is not None:
+                cells.append("-" if changes[i] is None else f"{changes[i]:+.1f} %")
             body.append(cells)
         print(text_table(header, body))
         return 0

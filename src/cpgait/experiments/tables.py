@@ -76,6 +76,35 @@ def group_table(rows: list[dict], keys, metrics) -> list[dict]:
     return out
 
 
+def change_from_baseline(groups: list[dict], key: str, value: str, metric: str) -> list[float | None]:
+    """Per group, the change [%] of ``metric``'s mean from the baseline group: the one with the same
+    values of every other key and ``key`` equal to ``value`` (compared as text, as the table shows it).
+
+    groups: :func:`group_table` output grouped by keys that include ``key``. None where the
+    baseline or the group has no mean, or the baseline's mean is 0. Raises when ``key`` is not a
+    group key or no group has ``key = value``.
+    """
+    if not groups or key not in groups[0]["key"]:
+        known = ", ".join(groups[0]["key"]) if groups else ""
+        raise CpgaitError(f"--baseline key {key!r} is not one of the --group-by keys ({known})")
+
+    def matches(v) -> bool:
+        return value in (str(v), fmt(v))
+
+    def rest(g) -> str:
+        return json.dumps({k: v for k, v in g["key"].items() if k != key}, sort_keys=True, default=str)
+
+    base = {rest(g): g["stats"][metric]["mean"] for g in groups if matches(g["key"][key])}
+    if not base:
+        seen = ", ".join(dict.fromkeys(fmt(g["key"][key]) for g in groups))
+        raise CpgaitError(f"--baseline {key}={value}: no group has {key} = {value!r}; its values: {seen}")
+    out = []
+    for g in groups:
+        b, m = base.get(rest(g)), g["stats"][metric]["mean"]
+        out.append(None if b is None or m is None or b == 0 else 100.0 * (m - b) / abs(b))
+    return out
+
+
 def varying_keys(rows: list[dict]) -> list[str]:
     """The configuration keys whose values differ between rows (in config order)."""
     if not rows:
