@@ -278,6 +278,13 @@ def test_video_renders_30_fps(tmp_path):
     strip_h = GaitStrip(be.robot.leg_names, 320, 120).height
     assert len(frames) == 31 and frames[0].shape == (240 + strip_h, 320, 3)
     assert np.ptp(np.asarray(frames[-1][:240], dtype=float)) > 50   # a picture, not a blank frame
+    # the top view in the top-right corner: a light map, the standing support filled green, COP / COM dots
+    n, m = 240 // 4, 6
+    inset = np.asarray(frames[-1][m:m + n, 320 - m - n:320 - m], dtype=float)
+    r, g, b = inset[..., 0], inset[..., 1], inset[..., 2]
+    assert np.mean(inset.mean(axis=2) > 200) > 0.5                       # mostly light
+    assert np.mean((g > r + 10) & (g > b + 10)) > 0.2                    # the four-foot support, filled
+    assert np.any(((r > g + 80) & (r > b + 80)) | ((b > r + 80) & (b > g + 40)))   # the COP / COM dots
     # the gait diagram below it: a standing robot has every foot down, so each leg's row ends dark
     strip = np.asarray(frames[-1][240:], dtype=float).mean(axis=2)
     for i in range(be.robot.n_legs):

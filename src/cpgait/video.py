@@ -5,7 +5,8 @@ time: the MuJoCo backend steps to the first physics step at or after each frame 
 control period if need be) and renders there, so frame times are exact to one physics step (2 ms). The camera ``track`` of the model
 (:mod:`cpgait.robots.mjcf`) follows the robot's centre of mass from behind and to the right. Drawn on
 the ground: the support polygon (green lines between the feet in contact), the measured centre of
-pressure (red disc) and the true COM projection (blue disc). Below the picture, when the leg names
+pressure (red disc) and the true COM projection (blue disc), and the same in a top-down map in the
+top-right corner (the body hides the ground beneath it from the camera). Below the picture, when the leg names
 are given, a gait diagram of the last few seconds: one row per leg, dark where the foot is in
 contact, the newest frame at the right edge (drawn with numpy; labels with Pillow, which imageio
 depends on).
@@ -66,6 +67,7 @@ class VideoRecorder:
         self._next_t = 0.0
         self._writer = None
         self._strip = GaitStrip(legs, w, int(round(diagram_s * self.fps))) if legs else None
+        self._inset = SupportInset(min(w, h) // 4) if min(w, h) >= 128 else None
         gl = os.environ.get("MUJOCO_GL", "")
         if gl in ("disable", "disabled", "off", "false", "0"):
             raise CpgaitError(f"no OpenGL for offscreen rendering was found (MUJOCO_GL={gl}); {_GL_HELP}")
@@ -128,6 +130,8 @@ class VideoRecorder:
         if cop_xy is not None:
             self._disc(scn, (cop_xy[0], cop_xy[1], z + 0.0005), 0.006, (0.95, 0.15, 0.1, 1))
         frame = r.render()
+        if self._inset is not None:
+            self._inset.draw(frame, support_xyz, cop_xy, com_xy)
         if self._strip is not None:
             self._strip.push(contact)
             frame = np.concatenate((frame, self._strip.image()), axis=0)
@@ -192,6 +196,51 @@ class GaitStrip:
             for k in np.flatnonzero(self._history[:, i]):
                 img[y0:y1, cols[k]:max(cols[k + 1], cols[k] + 1)] = (30, 30, 30)
         return img
+
+
+class SupportInset:
+    """A top-down map in the top-right corner of a frame: the support polygon (green), the measured
+    COP (red) and the true COM (blue), centred on the COM, forward (+x) up, left (+y) to the left,
+    ``span_m`` across. Under the body the camera cannot see them on the ground; here it can."""
+
+    def __init__(self, size_px: int, span_m: float = 0.7, margin_px: int = 6):
+        self.size = int(size_px)
+        self.scale = self.size / float(span_m)   # px per m
+        self.margin = int(margin_px)
+
+    def _px(self, xy, centre) -> tuple[float, float]:
+        c = self.size / 2.0
+        return c - (xy[1] - centre[1]) * self.scale, c - (xy[0] - centre[0]) * self.scale
+
+    def draw(self, frame: np.ndarray, support_xyz, cop_xy, com_xy) -> None:
+        """Draw the map into ``frame`` (H, W, 3) uint8, in place."""
+        if com_xy is None:
+            return
+        try:
+            from PIL import Image, ImageDraw
+        except ImportError:  # the ground drawing carries the same information
+            return
+        n = self.size
+        pil = Image.new("RGB", (n, n), (250, 250, 250))
+        draw = ImageDraw.Draw(pil)
+        centre = np.asarray(com_xy, dtype=float)
+        if support_xyz is not None and len(support_xyz):
+            pts = np.asarray(support_xyz, dtype=float)
+            ring = [self._px(pts[i], centre) for i in _hull_order(pts)]
+            if len(ring) >= 3:
+                draw.polygon(ring, fill=(215, 240, 215), outline=(20, 150, 40))
+            elif len(ring) == 2:
+                draw.line(ring, fill=(20, 150, 40), width=2)
+            for u, v in ring:
+                draw.ellipse((u - 2, v - 2, u + 2, v + 2), fill=(20, 150, 40))
+        for xy, colour, r in ((com_xy, (25, 75, 240), 4), (cop_xy, (240, 40, 25), 3)):
+            if xy is not None:
+                u, v = self._px(xy, centre)
+                draw.ellipse((u - r, v - r, u + r, v + r), fill=colour)
+        draw.rectangle((0, 0, n - 1, n - 1), outline=(120, 120, 120))
+        draw.text((3, 2), "top view", fill=(90, 90, 90))
+        x0 = frame.shape[1] - n - self.margin
+        frame[self.margin:self.margin + n, x0:x0 + n] = np.asarray(pil)
 
 
 def _hull_order(pts: np.ndarray) -> list:
