@@ -26,6 +26,7 @@ import numpy as np
 
 from .backends import mujoco as _mj_backend  # noqa: F401  (selects the GL back end before mujoco loads)
 from .errors import CpgaitError
+from .stability import support_polygon
 
 import mujoco  # noqa: E402
 
@@ -120,11 +121,11 @@ class VideoRecorder:
         if support_xyz is not None and len(support_xyz):
             pts = np.asarray(support_xyz, dtype=float)
             z = float(pts[:, 2].mean()) + 0.001
-            hull = _hull_order(pts)
-            for i in range(len(hull)):
-                a, b = pts[hull[i]], pts[hull[(i + 1) % len(hull)]]
-                if len(hull) > 1:
-                    self._line(scn, a + [0, 0, 0.001], b + [0, 0, 0.001], (0.1, 0.8, 0.2, 1))
+            hull = support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))
+            hull = pts[[int(np.argmin(np.sum((pts[:, :2] - v) ** 2, axis=1))) for v in hull]]   # with its z
+            for i in range(len(hull) if len(hull) > 1 else 0):
+                a, b = hull[i], hull[(i + 1) % len(hull)]
+                self._line(scn, a + [0, 0, 0.001], b + [0, 0, 0.001], (0.1, 0.8, 0.2, 1))
         if com_xy is not None:
             self._disc(scn, (com_xy[0], com_xy[1], z), 0.008, (0.1, 0.3, 0.95, 1))
         if cop_xy is not None:
@@ -226,7 +227,7 @@ class SupportInset:
         centre = np.asarray(com_xy, dtype=float)
         if support_xyz is not None and len(support_xyz):
             pts = np.asarray(support_xyz, dtype=float)
-            ring = [self._px(pts[i], centre) for i in _hull_order(pts)]
+            ring = [self._px(p, centre) for p in support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))]
             if len(ring) >= 3:
                 draw.polygon(ring, fill=(215, 240, 215), outline=(20, 150, 40))
             elif len(ring) == 2:
@@ -242,24 +243,3 @@ class SupportInset:
         x0 = frame.shape[1] - n - self.margin
         frame[self.margin:self.margin + n, x0:x0 + n] = np.asarray(pil)
 
-
-def _hull_order(pts: np.ndarray) -> list:
-    """Indices of the convex hull of ``pts[:, :2]`` counter-clockwise (monotone chain; all points if <= 2)."""
-    n = len(pts)
-    if n <= 2:
-        return list(range(n))
-    order = sorted(range(n), key=lambda i: (pts[i, 0], pts[i, 1]))
-
-    def cross(o, a, b):
-        return (pts[a, 0] - pts[o, 0]) * (pts[b, 1] - pts[o, 1]) - (pts[a, 1] - pts[o, 1]) * (pts[b, 0] - pts[o, 0])
-
-    lower, upper = [], []
-    for i in order:
-        while len(lower) >= 2 and cross(lower[-2], lower[-1], i) <= 0:
-            lower.pop()
-        lower.append(i)
-    for i in reversed(order):
-        while len(upper) >= 2 and cross(upper[-2], upper[-1], i) <= 0:
-            upper.pop()
-        upper.append(i)
-    return lower[:-1] + upper[:-1]
