@@ -202,11 +202,13 @@ class GaitStrip:
 class SupportInset:
     """A top-down map in the top-right corner of a frame: the support polygon (green), the measured
     COP (red) and the true COM (blue), centred on the COM, forward (+x) up, left (+y) to the left,
-    ``span_m`` across. Under the body the camera cannot see them on the ground; here it can."""
+    ``span_m`` across (None: 2.5 x the farthest foot of the first support drawn, then fixed, so a
+    long robot fits and the scale does not change during the video). Under the body the camera
+    cannot see them on the ground; here it can."""
 
-    def __init__(self, size_px: int, span_m: float = 0.7, margin_px: int = 6):
+    def __init__(self, size_px: int, span_m: float | None = None, margin_px: int = 6):
         self.size = int(size_px)
-        self.scale = self.size / float(span_m)   # px per m
+        self.scale = None if span_m is None else self.size / float(span_m)   # px per m
         self.margin = int(margin_px)
 
     def _px(self, xy, centre) -> tuple[float, float]:
@@ -225,6 +227,11 @@ class SupportInset:
         pil = Image.new("RGB", (n, n), (250, 250, 250))
         draw = ImageDraw.Draw(pil)
         centre = np.asarray(com_xy, dtype=float)
+        if self.scale is None:
+            if support_xyz is None or not len(support_xyz):
+                return
+            reach = float(np.max(np.abs(np.asarray(support_xyz, dtype=float)[:, :2] - centre)))
+            self.scale = self.size / max(2.5 * reach, 0.1)
         if support_xyz is not None and len(support_xyz):
             pts = np.asarray(support_xyz, dtype=float)
             ring = [self._px(p, centre) for p in support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))]
