@@ -31,10 +31,9 @@ def main() -> None:
         record = table2.run(Path(tmp) / "table2", workers=args.workers, repeats=args.repeats,
                             duration=args.duration, progress=False)
         wall = time.perf_counter() - t0
-    trials = record.get("trials", record.get("record", {}).get("trials"))
-    print(f"reproduce table2: {trials} MuJoCo trials in {wall:.1f} s wall "
+    print(f"reproduce table2: {record['trials']} MuJoCo trials in {wall:.1f} s wall "
           f"({wall / 60:.2f} min; target <= 10 min)")
-    print(f"verdict: {record.get('verdict', '')}")
+    print(f"verdict: {record['verdict']}")
 
 
 if __name__ == "__main__":

@@ -118,11 +118,9 @@ class VideoRecorder:
         r.update_scene(data, camera=self.camera)
         scn = r.scene
         z = 0.001
-        if support_xyz is not None and len(support_xyz):
-            pts = np.asarray(support_xyz, dtype=float)
-            z = float(pts[:, 2].mean()) + 0.001
-            hull = support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))
-            hull = pts[[int(np.argmin(np.sum((pts[:, :2] - v) ** 2, axis=1))) for v in hull]]   # with its z
+        hull = _support_hull(support_xyz)
+        if len(hull):
+            z = float(np.asarray(support_xyz, dtype=float)[:, 2].mean()) + 0.001
             for i in range(len(hull) if len(hull) > 1 else 0):
                 a, b = hull[i], hull[(i + 1) % len(hull)]
                 self._line(scn, a + [0, 0, 0.001], b + [0, 0, 0.001], (0.1, 0.8, 0.2, 1))
@@ -132,7 +130,7 @@ class VideoRecorder:
             self._disc(scn, (cop_xy[0], cop_xy[1], z + 0.0005), 0.006, (0.95, 0.15, 0.1, 1))
         frame = r.render()
         if self._inset is not None:
-            self._inset.draw(frame, support_xyz, cop_xy, com_xy)
+            self._inset.draw(frame, hull, cop_xy, com_xy)
         if self._strip is not None:
             self._strip.push(contact)
             frame = np.concatenate((frame, self._strip.image()), axis=0)
@@ -215,8 +213,9 @@ class SupportInset:
         c = self.size / 2.0
         return c - (xy[1] - centre[1]) * self.scale, c - (xy[0] - centre[0]) * self.scale
 
-    def draw(self, frame: np.ndarray, support_xyz, cop_xy, com_xy) -> None:
-        """Draw the map into ``frame`` (H, W, 3) uint8, in place."""
+    def draw(self, frame: np.ndarray, hull_xyz, cop_xy, com_xy) -> None:
+        """Draw the map into ``frame`` (H, W, 3) uint8, in place; ``hull_xyz`` (K, 3) [m], the support
+        polygon in order (:func:`_support_hull`)."""
         if com_xy is None:
             return
         try:
@@ -228,13 +227,12 @@ class SupportInset:
         draw = ImageDraw.Draw(pil)
         centre = np.asarray(com_xy, dtype=float)
         if self.scale is None:
-            if support_xyz is None or not len(support_xyz):
+            if not len(hull_xyz):
                 return
-            reach = float(np.max(np.abs(np.asarray(support_xyz, dtype=float)[:, :2] - centre)))
+            reach = float(np.max(np.abs(hull_xyz[:, :2] - centre)))   # the farthest foot is a hull vertex
             self.scale = self.size / max(2.5 * reach, 0.1)
-        if support_xyz is not None and len(support_xyz):
-            pts = np.asarray(support_xyz, dtype=float)
-            ring = [self._px(p, centre) for p in support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))]
+        if len(hull_xyz):
+            ring = [self._px(p, centre) for p in hull_xyz]
             if len(ring) >= 3:
                 draw.polygon(ring, fill=(215, 240, 215), outline=(20, 150, 40))
             elif len(ring) == 2:
@@ -250,3 +248,12 @@ class SupportInset:
         x0 = frame.shape[1] - n - self.margin
         frame[self.margin:self.margin + n, x0:x0 + n] = np.asarray(pil)
 
+
+def _support_hull(support_xyz) -> np.ndarray:
+    """The support polygon (K, 3) [m] of the ground points ``support_xyz`` (K0, 3) or None, in hull
+    order (:func:`cpgait.stability.support_polygon`), each vertex with its own height."""
+    if support_xyz is None or not len(support_xyz):
+        return np.zeros((0, 3))
+    pts = np.asarray(support_xyz, dtype=float)
+    hull = support_polygon(pts[:, :2], np.ones(len(pts), dtype=bool))   # vertices are copies of input points
+    return pts[[int(np.argmin(np.sum((pts[:, :2] - v) ** 2, axis=1))) for v in hull]]

@@ -265,6 +265,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
     arrays = rec.arrays()
     arrays["ssm_com_m"] = stability.ssm_series(arrays["com_world"][:, :2], arrays["feet_world"][..., :2],
                                                arrays["contact"])
+    arrays["ssm_best_m"] = stability.best_margin_series(arrays["feet_world"][..., :2], arrays["contact"])[0]
     if "force" in arrays:  # as the chapter measured it: from the measured centre of pressure
         arrays["ssm_m"] = stability.ssm_series(arrays["cop"], arrays["feet_world"][..., :2], arrays["contact"])
     else:
@@ -274,6 +275,11 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
     metrics.update(extra_metrics)
     metrics["stop_reason"] = stop_reason
     return WalkResult(arrays, metrics, robot, cfg)
+
+
+#: A margin counts as negative below this [m]: a COP on the segment between two feet reads 0 up to
+#: rounding (|SSM| ~ 1e-17 m), which would otherwise count as negative about half the time.
+NEGATIVE_MARGIN_TOL_M = 1e-9
 
 
 def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
@@ -287,10 +293,10 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
     speed = float((x[settled][-1] - x[settled][0]) / dur) if dur > 0 else float("nan")
     ssm = a["ssm_m"][settled]
     path_len = float(np.sum(np.linalg.norm(np.diff(xy, axis=0), axis=1)))
-    feet = a["feet_world"][settled][..., :2]
+    best_planned = stability.best_margin_series(a["feet_world"][settled][..., :2], a["stance"][settled])[0]
     best = {  # the bound of any stability loop: the largest margin a point could have had on each step's support
-        "ssm_best_mean_mm": float(np.mean(stability.best_margin_series(feet, a["contact"][settled])[0]) * 1e3),
-        "ssm_best_planned_mean_mm": float(np.mean(stability.best_margin_series(feet, a["stance"][settled])[0]) * 1e3),
+        "ssm_best_mean_mm": float(np.mean(a["ssm_best_m"][settled]) * 1e3),
+        "ssm_best_planned_mean_mm": float(np.mean(best_planned) * 1e3),
     }
     com_based = {}
     if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
@@ -320,10 +326,6 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot, controller) -> dict:
         "config": cfg.to_dict(),
     }
 
-
-#: A margin counts as negative below this [m]: a COP on the segment between two feet reads 0 up to
-#: rounding (|SSM| ~ 1e-17 m), which would otherwise count as negative about half the time.
-NEGATIVE_MARGIN_TOL_M = 1e-9
 
 #: How each recorded array becomes CSV columns: (array name, column prefix, per-leg?, suffixes).
 #: Arrays a backend does not record are skipped, so physics runs add their columns by recording them.

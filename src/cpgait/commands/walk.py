@@ -159,9 +159,7 @@ def write_walk_outputs(out, result) -> None:
     plot_feet(out / "feet.png", a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title)
     series = {"SSM (COG)": a["ssm_m"]} if "ssm_com_m" not in a else {"SSM (measured COP)": a["ssm_m"],
                                                                      "SSM (true COM)": a["ssm_com_m"]}
-    from ..stability import best_margin_series
-    bound = best_margin_series(a["feet_world"][..., :2], a["contact"])[0]
-    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title, bound=bound)
+    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"])
 
 
 def run(args) -> int:

@@ -155,7 +155,8 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
             raise CpgaitError(f"[grid] {k} = [] has no values: the grid has zero trials")
     trials: list[Trial] = []
     seen: set[str] = set()
-    for case, combo in itertools.product(cases or [{}], itertools.product(*(grid[k] for k in keys))):
+    cases = cases or [{}]   # no [[case]]: the grid alone
+    for case, combo in itertools.product(cases, itertools.product(*(grid[k] for k in keys))):
         varied = {**case, **dict(zip(keys, combo))}
         try:
             cfg = from_dict({**base, **varied}).to_dict()
@@ -168,7 +169,7 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
             continue
         seen.add(tid)
         trials.append(Trial(tid, len(trials), cfg, varied))
-    n_total = len(cases or [{}])
+    n_total = len(cases)
     for k in keys:
         n_total *= len(grid[k])
     if len(trials) < n_total:

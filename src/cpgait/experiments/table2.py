@@ -23,6 +23,7 @@ import numpy as np
 
 from ..errors import CpgaitError, check_positive
 from ..io import write_csv
+from .tables import percent_change
 
 NAME = "table2"
 DATA_FILE = "table2.toml"
@@ -123,23 +124,23 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
             ours[key], ours_std[key] = m, std(key, "ssm_mean_mm")
             fell = mean(key, "fell") or 0.0
             any_fell |= fell > 0
-            change = None if k == "none" or not base else 100.0 * (m - base) / abs(base)
+            change = None if k == "none" else percent_change(m, base)
             if change is not None:
                 gains.append(change)
                 all_raise &= change > 0
             bound = mean(key, "ssm_best_planned_mean_mm")
             pub = published.get(key)
             pub_base = published.get((name, "none"))
-            pub_change = None if k == "none" or pub is None or pub_base is None else 100.0 * (pub - pub_base) / pub_base
+            pub_change = None if k == "none" else percent_change(pub, pub_base)
             for col, v in (("condition", name), ("controller", k), ("ssm_mean_mm", m),
                            ("ssm_std_mm", ours_std[key] if ours_std[key] is not None else float("nan")),
                            ("ssm_min_mm", mean(key, "ssm_min_mm")), ("ssm_com_mean_mm", mean(key, "ssm_com_mean_mm")),
-                           ("ssm_best_planned_mean_mm", mean(key, "ssm_best_planned_mean_mm")),
+                           ("ssm_best_planned_mean_mm", bound),
                            ("speed_mps", mean(key, "speed_mps")), ("fell", fell), ("n", stats[key]["n"])):
                 csv_rows[col].append(v)
             md_rows.append([name, k, _fmt(pub), _fmt(pub_change, "%"), _fmt(m), _fmt(ours_std[key]),
                             _fmt(change, "%"), _fmt(bound),
-                            _fmt(None if not base or bound is None else 100.0 * (bound - base) / abs(base), "%"),
+                            _fmt(percent_change(bound, base), "%"),
                             _fmt(mean(key, "ssm_min_mm")), _fmt(mean(key, "speed_mps"), "", 4),
                             f"{fell:.0%}"])
     write_csv(out_dir / "table2.csv", {k: np.asarray(v, dtype=object if k in ("condition", "controller") else float)

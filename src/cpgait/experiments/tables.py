@@ -76,6 +76,13 @@ def group_table(rows: list[dict], keys, metrics) -> list[dict]:
     return out
 
 
+def percent_change(value: float | None, base: float | None) -> float | None:
+    """``100 (value - base) / |base|`` [%]; None when either is None or ``base`` is 0."""
+    if value is None or base is None or base == 0:
+        return None
+    return 100.0 * (value - base) / abs(base)
+
+
 def change_from_baseline(groups: list[dict], key: str, value: str, metric: str) -> list[float | None]:
     """Per group, the change [%] of ``metric``'s mean from the baseline group: the one with the same
     values of every other key and ``key`` equal to ``value`` (compared as text, as the table shows it).
@@ -98,11 +105,7 @@ def change_from_baseline(groups: list[dict], key: str, value: str, metric: str) 
     if not base:
         seen = ", ".join(dict.fromkeys(fmt(g["key"][key]) for g in groups))
         raise CpgaitError(f"--baseline {key}={value}: no group has {key} = {value!r}; its values: {seen}")
-    out = []
-    for g in groups:
-        b, m = base.get(rest(g)), g["stats"][metric]["mean"]
-        out.append(None if b is None or m is None or b == 0 else 100.0 * (m - b) / abs(b))
-    return out
+    return [percent_change(g["stats"][metric]["mean"], base.get(rest(g))) for g in groups]
 
 
 def varying_keys(rows: list[dict]) -> list[str]:
