@@ -12,8 +12,8 @@ import time
 
 import numpy as np
 
-from cpgait.walk import build_controller
-from cpgait.walk_config import WalkConfig
+from cpgait.pipeline.walk import build_controller
+from cpgait.pipeline.config import WalkConfig
 
 
 def main() -> None:

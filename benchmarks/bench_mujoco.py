@@ -3,7 +3,7 @@
 For each robot: (1) the bare MuJoCo stepping speed of the same model (the default flat-ground model of
 :mod:`cpgait.robots.mjcf`) holding constant controls (the home pose), (2) the closed-loop walk at the
 default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
-trace; the compiled loop of :mod:`cpgait.walk_compiled`), without a stability loop (the default)
+trace; the compiled loop of :mod:`cpgait.pipeline.compiled`), without a stability loop (the default)
 and with BFP (reference preview and leg admittance included), as real-time factors (simulated s /
 wall s), best of ``--repeats`` interleaved timings, and their ratio (target >= 0.8). The loop RTF
 excludes building the model and the controller (the bare figure excludes building the model) and
@@ -25,10 +25,10 @@ import os
 import tempfile
 import time
 
-from cpgait.backends.mujoco import MujocoBackend, mujoco
+from cpgait.backends.mujoco.backend import MujocoBackend, mujoco
 from cpgait.robots import get_robot
-from cpgait.walk import build_controller, make_backend, run_walk
-from cpgait.walk_config import WalkConfig
+from cpgait.pipeline.walk import build_controller, make_backend, run_walk
+from cpgait.pipeline.config import WalkConfig
 
 GAITS = {"quadruped": 0.75, "hexapod": 0.5}
 

@@ -10,9 +10,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cpgait.backends.ssc32 import open_ssc32
-from cpgait.backends.ssc32_protocol import BAUD_RATES, BITS_PER_BYTE
-from cpgait.calibration import default_calibration_path, load_calibration
+from cpgait.backends.ssc32.driver import open_ssc32
+from cpgait.backends.ssc32.protocol import BAUD_RATES, BITS_PER_BYTE
+from cpgait.backends.ssc32.calibration import default_calibration_path, load_calibration
 
 
 def main():

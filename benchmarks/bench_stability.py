@@ -10,8 +10,8 @@ import time
 
 import numpy as np
 
-from cpgait import stability as st
-from cpgait.pi_control import PIParams, pi_step
+from cpgait.stability import geometry as st
+from cpgait.stability.pi import PIParams, pi_step
 
 
 def _per_call_us(fn, n: int) -> float:

@@ -22,7 +22,7 @@ from pathlib import Path
 
 from cpgait.experiments.executors import run_trial
 from cpgait.experiments.sweep import expand_grid, run_sweep
-from cpgait.walk_config import WalkConfig
+from cpgait.pipeline.config import WalkConfig
 
 
 def timed_sweep(trials, workers: int, backend: str = "local") -> tuple[float, float, float]:

@@ -4,7 +4,7 @@ import numpy as np
 
 from cpgait import _control_kernel
 from cpgait.companding import compand
-from cpgait.control import reference_forces, reference_weights
+from cpgait.pipeline.controller import reference_forces, reference_weights
 from cpgait.temporal.integrate import phase_of
 
 

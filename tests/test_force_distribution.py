@@ -1,12 +1,12 @@
-"""The leg admittance (cpgait.force_distribution) and the reference preview (Controller.plan_ahead)."""
+"""The leg admittance (cpgait.stability.admittance) and the reference preview (Controller.plan_ahead)."""
 
 import numpy as np
 import pytest
 
 from cpgait.errors import CpgaitError
-from cpgait.force_distribution import ForceDistribution, internal_forces
-from cpgait.walk import build_controller
-from cpgait.walk_config import WalkConfig
+from cpgait.stability.admittance import ForceDistribution, internal_forces
+from cpgait.pipeline.walk import build_controller
+from cpgait.pipeline.config import WalkConfig
 
 FEET = np.array([[0.2, 0.18], [0.2, -0.18], [0.0, 0.2], [0.0, -0.2], [-0.2, 0.18], [-0.2, -0.18]])
 

@@ -67,12 +67,12 @@ def test_slope_height():
 
 
 def _backend(robot="quadruped", dt=0.01, **kw):
-    from cpgait.backends.mujoco import MujocoBackend
+    from cpgait.backends.mujoco.backend import MujocoBackend
     return MujocoBackend(get_robot(robot), dt, **kw)
 
 
 def _load(xml):
-    import cpgait.backends.mujoco  # noqa: F401  (GL selection before mujoco loads)
+    import cpgait.backends.mujoco.backend  # noqa: F401  (GL selection before mujoco loads)
     import mujoco as mj
     m = mj.MjModel.from_xml_string(xml)
     return mj, m, mj.MjData(m)
@@ -127,7 +127,7 @@ def test_fk_matches_mujoco_foot_sites(robot):
 @pytest.mark.parametrize("robot,payload", [("quadruped", None), ("hexapod", None),
                                            ("quadruped", PayloadSpec(0.4, 0.06, 0.04))])
 def test_standing_cop_matches_com(robot, payload):
-    from cpgait.stability import centre_of_pressure
+    from cpgait.stability.geometry import centre_of_pressure
     be = _backend(robot, payload=payload, settle_s=1.0)
     spec = be.robot
     be.start(spec.neutral_q())
@@ -147,8 +147,8 @@ def test_standing_cop_matches_com(robot, payload):
 def test_touch_sensor_equals_contact_normal_forces():
     import mujoco as mj
     be = _backend("hexapod")
-    from cpgait.walk import build_controller
-    from cpgait.walk_config import WalkConfig
+    from cpgait.pipeline.walk import build_controller
+    from cpgait.pipeline.config import WalkConfig
     _, ctl, df0 = build_controller(WalkConfig(robot="hexapod", beta=0.5))
     st = ctl.initial_state(df=df0)
     be.start(ctl.output(st).q[0])
@@ -169,9 +169,9 @@ def test_touch_sensor_equals_contact_normal_forces():
 
 
 def _walk(robot, beta, duration, **kw):
-    from cpgait.backends.mujoco import EXTRA_KEYS, MujocoBackend
-    from cpgait.walk import run_walk
-    from cpgait.walk_config import WalkConfig
+    from cpgait.backends.mujoco.backend import EXTRA_KEYS, MujocoBackend
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.pipeline.config import WalkConfig
     extra = {k: v for k, v in kw.items() if k in EXTRA_KEYS}
     fields = {k: v for k, v in kw.items() if k not in EXTRA_KEYS}
     cfg = WalkConfig(robot=robot, beta=beta, duration_s=duration, backend="mujoco", extra=extra, **fields)
@@ -181,7 +181,7 @@ def _walk(robot, beta, duration, **kw):
 @pytest.mark.physics
 @pytest.mark.parametrize("robot,beta", [("quadruped", 0.75), ("hexapod", 0.5)])
 def test_walks_forward_without_falling(robot, beta):
-    from cpgait.walk import run_walk
+    from cpgait.pipeline.walk import run_walk
     cfg, res = _walk(robot, beta, 20.0)
     kin = run_walk(cfg.replace(backend="kinematic"))
     pose = res.arrays["body_pose"]
@@ -194,7 +194,7 @@ def test_walks_forward_without_falling(robot, beta):
     assert res.metrics["ssm_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
     assert res.metrics["ssm_com_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
     # a COP on a two-foot segment reads 0 up to rounding (+-1e-17 m): not a negative margin
-    from cpgait.walk import NEGATIVE_MARGIN_TOL_M
+    from cpgait.pipeline.walk import NEGATIVE_MARGIN_TOL_M
     t, ssm = res.arrays["t"], res.arrays["ssm_m"]
     settled = ssm[t >= 1.0 / cfg.frequency_hz]
     assert res.metrics["ssm_negative_fraction"] == pytest.approx(np.mean(settled < -NEGATIVE_MARGIN_TOL_M))
@@ -225,8 +225,8 @@ def test_control_period_must_be_a_multiple_of_the_timestep():
 @pytest.mark.physics
 def test_overload_ends_in_a_fall_not_a_hang():
     from cpgait.backends.events import BackendStop
-    from cpgait.walk import build_controller
-    from cpgait.walk_config import WalkConfig
+    from cpgait.pipeline.walk import build_controller
+    from cpgait.pipeline.config import WalkConfig
     _, ctl, df0 = build_controller(WalkConfig())
     st = ctl.initial_state(df=df0)
     be = _backend(payload=PayloadSpec(3.0, 0.1, 0.08))
@@ -274,7 +274,7 @@ def test_video_renders_30_fps(tmp_path):
     be.close()
     import imageio.v2 as imageio
     frames = imageio.mimread(str(tmp_path / "walk.mp4"))
-    from cpgait.video import GaitStrip
+    from cpgait.backends.mujoco.video import GaitStrip
     strip_h = GaitStrip(be.robot.leg_names, 320, 120).height
     assert len(frames) == 31 and frames[0].shape == (240 + strip_h, 320, 3)
     assert np.ptp(np.asarray(frames[-1][:240], dtype=float)) > 50   # a picture, not a blank frame
@@ -306,7 +306,7 @@ def test_model_command(tmp_path, capsys):
 @pytest.mark.physics
 def test_quaternion_angles_are_z_y_x_euler():
     import mujoco as mj
-    from cpgait.backends.mujoco import quat_to_rpy
+    from cpgait.backends.mujoco.backend import quat_to_rpy
     rng = np.random.default_rng(3)
     for _ in range(50):
         q = rng.normal(size=4)
@@ -324,7 +324,7 @@ def test_quaternion_angles_are_z_y_x_euler():
 def test_compiled_control_period_steps_and_senses_as_the_python_api_does():
     """The kernel (mj_step through ctypes from numba) against mujoco.mj_step and mjData read in Python."""
     import mujoco as mj
-    from cpgait.backends.mujoco import GRAVITY, MujocoBackend, quat_to_rpy
+    from cpgait.backends.mujoco.backend import GRAVITY, MujocoBackend, quat_to_rpy
     robot = get_robot("hexapod")
     be = MujocoBackend(robot, 0.02, terrain=make_terrain("uneven", roughness_mm=15, terrain_seed=2), settle_s=0.2)
     m, d = be.model, be.data

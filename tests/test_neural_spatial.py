@@ -114,8 +114,8 @@ def test_refuses_another_robot_input_or_mode(quad, net2, tmp_path):
 
 
 def test_model2_walks_forward_on_the_kinematic_backend(quad, net2, tmp_path):
-    from cpgait.walk import run_walk
-    from cpgait.walk_config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.pipeline.config import WalkConfig
 
     f = save_ffnn(net2, tmp_path / "m2.npz")
     res = run_walk(WalkConfig(robot="quadruped", temporal="acpo", spatial="ffnn", weights_file=str(f),
@@ -126,8 +126,8 @@ def test_model2_walks_forward_on_the_kinematic_backend(quad, net2, tmp_path):
 
 
 def test_model1_uv_walks_with_fixed_crawl_offsets(quad, tmp_path):
-    from cpgait.walk import run_walk
-    from cpgait.walk_config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.pipeline.config import WalkConfig
 
     f = save_ffnn(_net(quad, kind="uv", norm="raw", iterations=200_000), tmp_path / "uv.npz")
     res = run_walk(WalkConfig(robot="quadruped", gait="crawl", temporal="uv", spatial="ffnn",

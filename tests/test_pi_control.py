@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from cpgait.errors import CpgaitError
-from cpgait.pi_control import PIController, PIParams, pi_step
+from cpgait.stability.pi import PIController, PIParams, pi_step
 
 DT = 0.01
 TAU = 0.1

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from cpgait.cli import main
-from cpgait.commands.reproduce import REGISTRY, experiment
+from cpgait.cli.reproduce import REGISTRY, experiment
 from cpgait.errors import CpgaitError
 from cpgait.experiments.common import chapter_claims
 from cpgait.io import read_csv

@@ -15,14 +15,14 @@ import pytest
 sys.path.insert(0, str(Path(__file__).parent))
 from fake_ssc32 import FakeSsc32  # noqa: E402
 
-from cpgait.backends.ssc32 import SafetyClampWarning, Ssc32Backend, open_ssc32, ramp_pulses  # noqa: E402
-from cpgait.backends.ssc32_protocol import group_move, parse_group_move, query_pulse  # noqa: E402
-from cpgait.backends.ssc32_transport import dry_run_moves, read_dry_run  # noqa: E402
-from cpgait.calibration import (Calibration, calibration_from_dict, calibration_to_toml,  # noqa: E402
+from cpgait.backends.ssc32.driver import SafetyClampWarning, Ssc32Backend, open_ssc32, ramp_pulses  # noqa: E402
+from cpgait.backends.ssc32.protocol import group_move, parse_group_move, query_pulse  # noqa: E402
+from cpgait.backends.ssc32.transport import dry_run_moves, read_dry_run  # noqa: E402
+from cpgait.backends.ssc32.calibration import (Calibration, calibration_from_dict, calibration_to_toml,  # noqa: E402
                                 default_calibration_path, load_calibration, save_calibration)
 from cpgait.errors import CpgaitError  # noqa: E402
 from cpgait.legs import JOINTS, leg_names  # noqa: E402
-from cpgait.realtime import RealtimeAborted, run_realtime  # noqa: E402
+from cpgait.backends.ssc32.realtime import RealtimeAborted, run_realtime  # noqa: E402
 
 TIMEOUT = 0.2   # read timeout: generous, so a loaded CI machine's slow fake board is no failure
 HZ = 50.0

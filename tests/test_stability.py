@@ -8,7 +8,7 @@ import pytest
 shapely = pytest.importorskip("shapely")
 from shapely.geometry import LineString, MultiPoint, Point, Polygon  # noqa: E402
 
-from cpgait import stability as st  # noqa: E402
+from cpgait.stability import geometry as st  # noqa: E402
 from cpgait.errors import CpgaitError  # noqa: E402
 
 N_CASES = 200

@@ -22,7 +22,7 @@ from cpgait.experiments.executors import LocalExecutor, run_trial
 from cpgait.experiments.store import STORE_FILE, Store
 from cpgait.experiments.sweep import expand_grid, load_sweep_file, run_sweep, sweep_id, trial_id
 from cpgait.experiments.tables import flat_row, group_table
-from cpgait.walk_config import WalkConfig, from_dict
+from cpgait.pipeline.config import WalkConfig, from_dict
 
 QUICK = {"duration_s": 1.0, "backend": "kinematic"}
 
@@ -75,7 +75,7 @@ def test_duplicate_combinations_run_once():
 
 
 def test_grid_accepts_any_walk_parameter_including_pairs():
-    from cpgait.walk_config import parameter_names
+    from cpgait.pipeline.config import parameter_names
     trials = expand_grid(QUICK, {"df_mm": [[0, 0], [5, -3]], "frequency_hz": [0.4, 0.6]})
     assert {tuple(t.config["df_mm"]) for t in trials} == {(0.0, 0.0), (5.0, -3.0)}
     assert "df_mm" in parameter_names() and "frequency_hz" in parameter_names()
@@ -139,7 +139,7 @@ def test_run_trial_statuses(monkeypatch):
     bad = run_trial(WalkConfig(duration_s=1.0, stroke_mm=400.0).to_dict())   # beyond the legs' reach
     assert bad["status"] == "error" and "workspace" in bad["error"] and bad["metrics"] == {}
 
-    import cpgait.walk as walk
+    import cpgait.pipeline.walk as walk
     real = walk.run_walk
 
     def fell(cfg, **kw):

@@ -1,4 +1,4 @@
-"""The compiled closed loop (cpgait.walk_compiled) against the Python step of run_walk."""
+"""The compiled closed loop (cpgait.pipeline.compiled) against the Python step of run_walk."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import threading
 import numpy as np
 import pytest
 
-from cpgait.walk import build_controller, make_backend, run_walk
-from cpgait.walk_config import WalkConfig
+from cpgait.pipeline.walk import build_controller, make_backend, run_walk
+from cpgait.pipeline.config import WalkConfig
 
 CASES = {
     "quadruped, no control": dict(robot="quadruped", beta=0.85),
@@ -111,7 +111,7 @@ def test_ctrl_c_during_compiled_steps_keeps_what_ran():
 def test_compiled_pcrg_matches_shapely_and_the_weighted_mean_on_random_and_degenerate_feet():
     from shapely.geometry import MultiPoint
 
-    from cpgait._geometry_kernel import KIND_CODES, pcrg_point
+    from cpgait.stability._geometry_kernel import KIND_CODES, pcrg_point
     rng = np.random.default_rng(7)
     cases = []
     for _ in range(300):
@@ -135,9 +135,9 @@ def test_compiled_pcrg_matches_shapely_and_the_weighted_mean_on_random_and_degen
 
 
 def test_compiled_loop_step_equals_the_python_loop_step():
-    from cpgait._walk_kernel import loop_step
-    from cpgait.stability_loop import StabilityLoop
-    from cpgait.walk_compiled import CompiledSteps
+    from cpgait.pipeline._walk_kernel import loop_step
+    from cpgait.stability.loop import StabilityLoop
+    from cpgait.pipeline.compiled import CompiledSteps
     rng = np.random.default_rng(1)
     for kp, ki, ff, rate, filt in ((0.0, 0.05, 0.1, 0.08, 0.2), (0.5, 4.0, 0.0, 0.0, 0.0), (2.0, 0.0, 1.0, 0.02, 0.0)):
         loop = StabilityLoop.build("bfp", kp, ki, 0.03, 0.02, (0.004, -0.002), filt, ff, rate)

@@ -11,8 +11,8 @@ from cpgait.cli import main
 from cpgait.robots import get_robot
 from cpgait.spatial.parametric import ParametricSpatial
 from cpgait.spatial.trajectories import FootPath, foot_targets_body
-from cpgait.walk import build_controller, run_walk
-from cpgait.walk_config import WalkConfig
+from cpgait.pipeline.walk import build_controller, run_walk
+from cpgait.pipeline.config import WalkConfig
 
 
 def walk(**kw):

@@ -3,8 +3,8 @@
 import json
 
 
-from cpgait.backends.ssc32_transport import dry_run_moves
-from cpgait.calibration import default_calibration_path, load_calibration
+from cpgait.backends.ssc32.transport import dry_run_moves
+from cpgait.backends.ssc32.calibration import default_calibration_path, load_calibration
 from cpgait.cli import main
 from cpgait.io import read_csv
 from cpgait.legs import JOINTS, leg_names

@@ -2,7 +2,7 @@
 reference-force profile, fused so one control step costs a few microseconds.
 
 Each kernel has a plain-numpy twin in the library (:func:`cpgait.temporal.integrate.phase_of`,
-:func:`cpgait.companding.compand`, :func:`cpgait.control.reference_forces`) that the tests
+:func:`cpgait.companding.compand`, :func:`cpgait.pipeline.controller.reference_forces`) that the tests
 compare it with.
 """
 

@@ -68,7 +68,7 @@ def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: 
 
     Args: feet_body, feet_world ``(T, N, 3)`` [m]; contact ``(T, N)`` bool; t ``(T,)`` [s].
     """
-    from .stability import support_polygon
+    from .stability.geometry import support_polygon
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(13, 5.5))
     for i, name in enumerate(names):

@@ -11,6 +11,6 @@ an ideal kinematic model, a MuJoCo simulation or real servos:
 Backends are context managers (``with backend: ...`` closes them). Leg order is
 :func:`cpgait.legs.leg_names`, joint order :data:`cpgait.legs.JOINTS`.
 
-Modules: :mod:`.ssc32` (Lynxmotion SSC-32 / SSC-32U servo controller, with the wire protocol in
-:mod:`.ssc32_protocol` and the serial / dry-run transports in :mod:`.ssc32_transport`).
+Packages: :mod:`.kinematic` (the ideal walker), :mod:`.mujoco` (physics), :mod:`.ssc32` (Lynxmotion SSC-32 / SSC-32U servo controller: driver, wire protocol,
+serial and dry-run transports, calibration, real-time loop).
 """

@@ -18,8 +18,8 @@ if "numba" in sys.modules:  # numba read its environment already: set the layer 
     sys.modules["numba"].config.THREADING_LAYER = "forksafe"
 
 try:
-    from ..walk import run_walk
-    from ..walk_config import WalkConfig
+    from ..pipeline.walk import run_walk
+    from ..pipeline.config import WalkConfig
 
     run_walk(WalkConfig(duration_s=0.05))
     run_walk(WalkConfig(backend="mujoco", pcrg="bfp", duration_s=0.06, extra={"settle_s": 0.0}))  # the compiled loop

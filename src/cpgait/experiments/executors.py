@@ -43,8 +43,8 @@ def run_trial(config: dict) -> dict:
     """
     t0 = time.perf_counter()
     try:
-        from ..walk import run_walk
-        from ..walk_config import from_dict
+        from ..pipeline.walk import run_walk
+        from ..pipeline.config import from_dict
 
         metrics = dict(run_walk(from_dict(config)).metrics)
         metrics.pop("config", None)

@@ -24,7 +24,7 @@ from ..robots import get_robot
 from ..spatial.ffnn_io import save_ffnn
 from ..spatial.training import TrainConfig, ik_joint_targets, train, training_set
 from ..spatial.trajectories import FootPath
-from ..walk_config import WalkConfig
+from ..pipeline.config import WalkConfig
 from .common import md_table, write_summary
 
 NAME = "fig10"
@@ -36,7 +36,7 @@ def check_available() -> None:
     try:
         import mujoco  # noqa: F401
 
-        from ..backends import mujoco as _backend  # noqa: F401
+        from ..backends.mujoco import backend as _backend  # noqa: F401
     except ImportError as exc:
         raise CpgaitError(f"reproduce fig10 needs the MuJoCo backend (pip install mujoco): {exc}") from None
 
@@ -53,7 +53,7 @@ def _band_rms(x: np.ndarray, dt: float, f_lo: float) -> np.ndarray:
 def run(out_dir: Path, quick: bool = False) -> dict:
     """Train the FFNN, walk twice in MuJoCo, write ``fig10.csv``, ``fig10.png``, ``ffnn.npz`` and the summary."""
     from .. import plots
-    from ..walk import run_walk
+    from ..pipeline.walk import run_walk
 
     check_available()
     out_dir = Path(out_dir)

@@ -19,8 +19,8 @@ A sweep file is TOML with two tables and, optionally, a list of cases::
     terrain = "slope"
     slope_rad = 0.02
 
-Any :class:`~cpgait.walk_config.WalkConfig` field may appear in either table (the grid keys are
-:func:`~cpgait.walk_config.parameter_names`), so fields added to WalkConfig later are sweepable
+Any :class:`~cpgait.pipeline.config.WalkConfig` field may appear in either table (the grid keys are
+:func:`~cpgait.pipeline.config.parameter_names`), so fields added to WalkConfig later are sweepable
 without a change here. A pair-valued field lists pairs: ``df_mm = [[0, 0], [10, 0]]``.
 
 Every trial is resolved up front (``from_dict(...).to_dict()``: the full configuration with every
@@ -43,7 +43,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import CpgaitError
-from ..walk_config import from_dict, parameter_names
+from ..pipeline.config import from_dict, parameter_names
 
 #: Tables a sweep file may hold (``case`` as an array of tables, ``[[case]]``).
 SWEEP_TABLES = ("base", "grid", "case")
@@ -130,7 +130,7 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
     """Every case x the cartesian product of ``grid``, over ``base``, resolved and validated,
     duplicates dropped (no ``cases``: the grid alone).
 
-    Every trial's configuration goes through :func:`~cpgait.walk_config.from_dict` here, so a bad key
+    Every trial's configuration goes through :func:`~cpgait.pipeline.config.from_dict` here, so a bad key
     or value fails (naming the trial) before anything runs. Raises for a grid with zero trials (an
     empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid`` or both
     in a case and ``grid`` (a case may override ``base``).

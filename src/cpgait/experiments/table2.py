@@ -8,7 +8,7 @@ when run again on the same folder. Repeats differ by seed (the uneven terrain's 
 
 Writes ``table2.csv`` (condition, controller, ssm_mean_mm, ssm_std_mm over repeats, ssm_min_mm,
 ssm_com_mean_mm, ssm_best_planned_mean_mm (the bound: the margin of the best point of each step's
-planned support, :func:`cpgait.stability.best_margin`), speed_mps, fell, n), ``table2.md`` (ours
+planned support, :func:`cpgait.stability.geometry.best_margin`), speed_mps, fell, n), ``table2.md`` (ours
 beside the chapter's, each loop's change over no control in %, and the bound's), ``table2.png``,
 and ``summary.md`` / ``summary.json``.
 """

@@ -1,6 +1,6 @@
 """The FFNN spatial subsystem of Models 1 and 2 (sections 3 and 4) behind the controller's interface.
 
-:class:`FFNNSpatial` has the spatial-stage interface of :class:`~cpgait.control.Controller`
+:class:`FFNNSpatial` has the spatial-stage interface of :class:`~cpgait.pipeline.controller.Controller`
 (``neutral_body``, ``table_index(beta)``, ``solve(cphase, tab, df, signal) -> SpatialOutput``) and
 turns the temporal source's output into joint references through a trained :class:`~.ffnn.FFNN`.
 

@@ -1,7 +1,7 @@
 """The support-polygon geometry, compiled: Andrew's monotone-chain hull, the SSM of a point, the
 centroids of Eq. 5.2 / 5.3 and the PCRG references, on the few vertices of one support. The
-public functions of :mod:`cpgait.stability` validate their inputs and call these, one step or a
-batch of rows at a time; the compiled walk (:mod:`cpgait._walk_kernel`) calls them directly. The
+public functions of :mod:`cpgait.stability.geometry` validate their inputs and call these, one step or a
+batch of rows at a time; the compiled walk (:mod:`cpgait.pipeline._walk_kernel`) calls them directly. The
 tests compare them with shapely.
 """
 
@@ -135,7 +135,7 @@ def _area_centroid(hx, hy, m):
 @njit(cache=True)
 def pcrg_point(kind, feet, ref_f):
     """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
-    (the geometry of :func:`cpgait.stability.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
+    (the geometry of :func:`cpgait.stability.geometry.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
     n = ref_f.shape[0]
     if kind == 1:
         total = 0.0

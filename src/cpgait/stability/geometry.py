@@ -36,10 +36,10 @@ closer than 1e-11 times the bounding-box diagonal are one foot, three feet whose
 below 1e-10 times the squared diagonal are collinear (``_geometry_kernel._CROSS_TOL``, ``_DUP_TOL2``).
 
 The geometry itself (Andrew's monotone-chain hull, the margins, the centroids, the PCRG points)
-is compiled once in :mod:`cpgait._geometry_kernel`; the functions here validate their inputs and
+is compiled once in :mod:`cpgait.stability._geometry_kernel`; the functions here validate their inputs and
 call it, one step at a time or looped over any leading axes (:func:`ssm_series`,
 :func:`pcrg_reference_batch`: a time series or a batch of robots, about 0.5 us a row). The
-compiled walk (:mod:`cpgait._walk_kernel`) calls the same kernels.
+compiled walk (:mod:`cpgait.pipeline._walk_kernel`) calls the same kernels.
 """
 
 from __future__ import annotations
@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from . import _geometry_kernel
-from .errors import CpgaitError, check_choice, check_shape
+from ..errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
     "NO_SUPPORT_SSM_M", "PCRG_KINDS", "support_polygon", "static_stability_margin",
@@ -285,7 +285,7 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
 
 
 # ----------------------------------------------------------------------------------------------
-# batched geometry: the same algorithms compiled (cpgait._geometry_kernel), looped over the rows
+# batched geometry: the same algorithms compiled (cpgait.stability._geometry_kernel), looped over the rows
 
 def ssm_series(point_xy, feet_xy, in_support, no_support: float = NO_SUPPORT_SSM_M) -> np.ndarray:
     """Static stability margin over a time series or a batch, vectorised.

@@ -10,7 +10,7 @@
 Safety, in the order a reference meets it (nothing else in cpgait writes a pulse):
 
 1. ``q_ref`` must be finite and of shape ``(n_legs, 3)``.
-2. The pulse from the calibration (:mod:`cpgait.calibration`) is clamped to ``[min_us, max_us]``.
+2. The pulse from the calibration (:mod:`cpgait.backends.ssc32.calibration`) is clamped to ``[min_us, max_us]``.
 3. The change from the last pulse sent is clamped to ``max_speed_rad_s * us_per_rad * period``.
 4. The final gate (:meth:`Ssc32Backend._send`) refuses any pulse outside the calibrated range.
 
@@ -40,12 +40,12 @@ from typing import Callable
 
 import numpy as np
 
-from ..calibration import Calibration, load_calibration
-from ..errors import CpgaitError, check_choice, check_range, check_shape
-from ..legs import JOINTS, leg_names
-from .ssc32_protocol import (BITS_PER_BYTE, CR, PULSE_OFF, TIME_MAX_MS, check_baud, command_bytes_per_second,
+from .calibration import Calibration, load_calibration
+from ...errors import CpgaitError, check_choice, check_range, check_shape
+from ...legs import JOINTS, leg_names
+from .protocol import (BITS_PER_BYTE, CR, PULSE_OFF, TIME_MAX_MS, check_baud, command_bytes_per_second,
                              group_move, query_pulse, query_status, query_version)
-from .ssc32_transport import DryRunTransport, SerialTransport, Transport
+from .transport import DryRunTransport, SerialTransport, Transport
 
 
 class SafetyClampWarning(UserWarning):
@@ -91,7 +91,7 @@ class Ssc32Backend:
     """
 
     name = "ssc32"
-    realtime = True  # driven on the monotonic clock by cpgait.realtime.run_realtime
+    realtime = True  # driven on the monotonic clock by cpgait.backends.ssc32.realtime.run_realtime
     senses = False   # reports pulses only: walk shadows it with the kinematic model for the trace
 
     def __init__(self, calibration: Calibration, transport: Transport, control_hz: float = 50.0, *,
@@ -145,7 +145,7 @@ class Ssc32Backend:
 
     @property
     def watchdog_s(self) -> float:
-        """The calibration's watchdog timeout [s]; :func:`cpgait.realtime.run_realtime` enforces it."""
+        """The calibration's watchdog timeout [s]; :func:`cpgait.backends.ssc32.realtime.run_realtime` enforces it."""
         return self.calibration.safety.watchdog_s
 
     @property

@@ -1,16 +1,11 @@
 """The MuJoCo physics backend: the robot of a :class:`RobotSpec` in the model of
 :func:`cpgait.robots.mjcf.build_mjcf`, its position servos driven by the controller's references.
 
-This is the only module (with :mod:`cpgait.video`) that imports ``mujoco``. Before the import it picks
-a headless OpenGL back end if ``MUJOCO_GL`` is unset (Linux): ``egl`` when ``libEGL`` is found,
-else ``osmesa`` when ``libOSMesa`` is, else rendering is disabled (physics still runs; a video then
-fails with a message saying what to install).
-
 Interface (shared with the kinematic backend): ``start(q_ref)``, ``apply(q_ref)`` with ``q_ref``
 ``(N, 3)`` [rad] advancing one control period = ``n_substeps`` physics steps (the control period
 must be an integer multiple of the timestep, checked), ``read() -> Sensing``, ``close()``.
 
-Each control period is one call of the compiled :func:`._mujoco_kernel.control_period`: servo
+Each control period is one call of the compiled :func:`.kernel.control_period`: servo
 commands, the physics steps (MuJoCo's own ``mj_step``), servo work, accelerometers, sensing and the
 fall / divergence checks (the test suite checks it against the Python API step for step).
 
@@ -49,29 +44,19 @@ cost of transport ``energy_j / (m g distance)``.
 
 from __future__ import annotations
 
-import ctypes.util
 import math
 import os
-import platform
 
-if platform.system() == "Linux" and "MUJOCO_GL" not in os.environ:
-    if ctypes.util.find_library("EGL"):
-        os.environ["MUJOCO_GL"] = "egl"
-    elif ctypes.util.find_library("OSMesa"):
-        os.environ["MUJOCO_GL"] = "osmesa"
-    else:
-        os.environ["MUJOCO_GL"] = "disable"
+import mujoco
+import numpy as np
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-
-from ..errors import CpgaitError, check_range  # noqa: E402
-from ..robots.mjcf import PhysicsOptions, build_mjcf  # noqa: E402
-from ..robots.spec import RobotSpec  # noqa: E402
-from ..terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload  # noqa: E402
-from . import _mujoco_kernel as K  # noqa: E402
-from .events import BackendStop  # noqa: E402
-from .kinematic import Sensing  # noqa: E402
+from ...errors import CpgaitError, check_range
+from ...robots.mjcf import PhysicsOptions, build_mjcf
+from ...robots.spec import RobotSpec
+from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
+from . import kernel as K
+from ..events import BackendStop
+from ..kinematic import Sensing
 
 GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
@@ -152,7 +137,7 @@ class MujocoBackend:
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
-        """A backend from a :class:`~cpgait.walk_config.WalkConfig`: its terrain, payload and timestep
+        """A backend from a :class:`~cpgait.pipeline.config.WalkConfig`: its terrain, payload and timestep
         fields, and from ``cfg.extra`` the output options ``video`` (an MP4 path) and ``settle_s``."""
         ex = dict(cfg.extra or {})
         seed = cfg.terrain_seed
@@ -214,9 +199,9 @@ class MujocoBackend:
                               f"reinstall mujoco from PyPI (pip install --force-reinstall mujoco)")
 
     def kernel_args(self) -> tuple:
-        """The arguments of :func:`._mujoco_kernel.control_period` after ``account``, with
+        """The arguments of :func:`.kernel.control_period` after ``account``, with
         ``n_substeps`` and ``account`` left out (``mj_step``, model and data addresses, then
-        ``q_ref`` ...), for compiled callers (:mod:`cpgait.walk_compiled`)."""
+        ``q_ref`` ...), for compiled callers (:mod:`cpgait.pipeline.compiled`)."""
         return (self._mj_step, self.model._address, self.data._address, self.n_substeps, self._q_ref,
                 *self._views, self._kidx, self._kpar, self._hfield, self._acc_sq, self._energy, self._sense,
                 self._diag)
@@ -290,7 +275,7 @@ class MujocoBackend:
         else:
             self._pending = None
         if self._video_path is not None and self._video is None:
-            from ..video import VideoRecorder
+            from .video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
             self._capture(0.0)
@@ -358,7 +343,7 @@ class MujocoBackend:
         if t + 1e-9 < self._video._next_t:
             return
         s = self.read()
-        from ..stability import centre_of_pressure
+        from ...stability.geometry import centre_of_pressure
         feet = s.feet_world[:, :2]
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
         ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]

@@ -29,9 +29,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ..backends.ssc32 import Ssc32Backend, open_ssc32
-from ..backends.ssc32_protocol import BAUD_RATES, PULSE_MAX_US, PULSE_MIN_US
-from ..calibration import (ROBOT_LEGS, Calibration, default_calibration_path, load_calibration,
+from ..backends.ssc32.driver import Ssc32Backend, open_ssc32
+from ..backends.ssc32.protocol import BAUD_RATES, PULSE_MAX_US, PULSE_MIN_US
+from ..backends.ssc32.calibration import (ROBOT_LEGS, Calibration, default_calibration_path, load_calibration,
                            robot_leg_count, save_calibration)
 from ..errors import CpgaitError, check_positive
 from ..legs import JOINTS

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .errors import CpgaitError, check_range
+from ..errors import CpgaitError, check_range
 
 
 @njit(cache=True)
@@ -90,7 +90,7 @@ def admittance_step(dz, stance, forces, ref_force, feet, ki, limit, decay_factor
     """One step of the admittance (module docstring) on arrays: offsets ``dz`` (N,) [m], planned
     support ``stance`` (N,) bool, measured / reference forces (N,) [N], feet (N, >= 2) [m] (x, y
     used); ``decay_factor`` = exp(-dt / decay_s). Writes the new offsets to ``out`` (N,). Both the
-    Python step (:meth:`ForceDistribution.step`) and the compiled walk (:mod:`cpgait._walk_kernel`)
+    Python step (:meth:`ForceDistribution.step`) and the compiled walk (:mod:`cpgait.pipeline._walk_kernel`)
     call it."""
     n = dz.shape[0]
     m = 0

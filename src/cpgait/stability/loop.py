@@ -20,14 +20,14 @@ anyway): a DF that jumps with the reference throws the body and unloads feet in 
 
 **Reference preview** (``ref_window_s`` > 0): the reference the loop tracks is the mean of the
 planned PCRG reference over a window of ``ref_window_s`` centred ``ref_lead_s`` ahead (the CPG's
-plan: :meth:`cpgait.control.Controller.plan_ahead`). The raw reference jumps at every lift-off and
+plan: :meth:`cpgait.pipeline.controller.Controller.plan_ahead`). The raw reference jumps at every lift-off and
 touch-down (AC / CC of the quadruped at beta 0.85: +-60 mm in y and +-65 mm in x within the 0.6 s in
 which the two legs of one side swing one after the other; BFP sweeps to 170 mm), faster than a
 slowed-down loop can follow, so the body arrived after the lift-off it was meant for, or shifted
 fore and aft between two consecutive swings. The windowed mean keeps the lateral shift towards the
 side that stays down (both triangles of a side share it) and averages out the fore-aft jump
 between them; the lead makes the body arrive before the lift-off. Measured (MuJoCo Table 2, 30 s,
-2 repeats, window 0.5 s, lead 0.15 s, with the leg admittance of :mod:`cpgait.force_distribution`
+2 repeats, window 0.5 s, lead 0.15 s, with the leg admittance of :mod:`cpgait.stability.admittance`
 on the hexapod): every PCRG raises the mean margin in all seven conditions; without the preview
 the quadruped at beta 0.85 lost 0-9 % with AC / CC (the tuning range: ``WalkConfig``).
 """
@@ -38,9 +38,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import CpgaitError, check_choice, check_range
-from .pi_control import PIParams, pi_step
-from .stability import PCRG_KINDS, pcrg_reference, pcrg_reference_batch
+from ..errors import CpgaitError, check_choice, check_range
+from .pi import PIParams, pi_step
+from .geometry import PCRG_KINDS, pcrg_reference, pcrg_reference_batch
 
 #: Feedforward schedule by the planned support fraction (support legs / legs): pairs of
 #: ``(upper bound of the fraction, multiplier of the feedforward gain)``, first match wins.
@@ -122,7 +122,7 @@ class StabilityLoop:
 
     def preview_reference(self, feet_body: np.ndarray, ref_force: np.ndarray) -> np.ndarray:
         """Mean PCRG reference ``(2,)`` [m, body frame of the plan] of planned feet ``(M, N, 3)``
-        and reference forces ``(M, N)`` (:meth:`cpgait.control.Controller.plan_ahead` at
+        and reference forces ``(M, N)`` (:meth:`cpgait.pipeline.controller.Controller.plan_ahead` at
         :meth:`preview_horizons`)."""
         if not self.active:
             raise CpgaitError("pcrg 'none' has no reference")
@@ -168,7 +168,7 @@ class StabilityLoop:
 
 def measured_cop_world(sensing) -> np.ndarray:
     """Measured centre of pressure ``(2,)`` [m, world]: Eq. 5.1 with measured forces and foot
-    positions (the same as :func:`cpgait.stability.centre_of_pressure`, without its input checks:
+    positions (the same as :func:`cpgait.stability.geometry.centre_of_pressure`, without its input checks:
     this runs every control step on the backend's own arrays); the COM projection where the
     backend has no force sensing or no foot is loaded."""
     forces = sensing.forces

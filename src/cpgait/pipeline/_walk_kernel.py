@@ -1,15 +1,15 @@
 """The closed loop of a MuJoCo walk compiled: many control steps in one call.
 
-:func:`run_steps` runs control steps ``k0 .. k1-1`` of :func:`cpgait.walk.run_walk` without
+:func:`run_steps` runs control steps ``k0 .. k1-1`` of :func:`cpgait.pipeline.walk.run_walk` without
 returning to Python: per step the controller (ACPO RK4 step, phase read-out, beta change at
 touch-down, Eq. 4.1 companding and reference forces, the parametric foot path and the analytic
-IK), one physics control period with sensing and checks (:func:`cpgait.backends._mujoco_kernel.
+IK), one physics control period with sensing and checks (:func:`cpgait.backends.mujoco.kernel.
 control_period`), the measured COP (Eq. 5.1), the trace row, and the stability loop (PCRG
 reference, COP low-pass, PI with anti-windup, planned-COM feedforward, DF slew limit).
 
 It calls the same compiled kernels as the Python step (``_acpo_kernel``, ``_control_kernel``,
 ``_parametric_kernel``, ``_mujoco_kernel``) and ports the rest of the Python step operation by
-operation: :func:`cpgait.pi_control.pi_step`, :meth:`cpgait.stability_loop.StabilityLoop.step`. The test
+operation: :func:`cpgait.stability.pi.pi_step`, :meth:`cpgait.stability.loop.StabilityLoop.step`. The test
 suite runs both paths and compares the traces. Why: one control step of the quadruped's physics
 costs about 150 us, the Python step about 60 us; this one costs a few.
 
@@ -23,19 +23,19 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._control_kernel import _compand_serial, _phase_serial
-from .backends._mujoco_kernel import OK, control_period
-from ._geometry_kernel import KIND_CODES, pcrg_point  # noqa: F401  (KIND_CODES: for callers)
-from .force_distribution import admittance_step
-from .spatial._parametric_kernel import _serial as _spatial_serial
-from .spatial._parametric_kernel import feet_ik
-from .temporal._acpo_kernel import step_into
+from .._control_kernel import _compand_serial, _phase_serial
+from ..backends.mujoco.kernel import OK, control_period
+from ..stability._geometry_kernel import KIND_CODES, pcrg_point  # noqa: F401  (KIND_CODES: for callers)
+from ..stability.admittance import admittance_step
+from ..spatial._parametric_kernel import _serial as _spatial_serial
+from ..spatial._parametric_kernel import feet_ik
+from ..temporal._acpo_kernel import step_into
 
 #: ``run_steps`` statuses besides the physics ones of ``_mujoco_kernel`` (OK = 0 is "all done").
 NEEDS_PYTHON = -1
 
 
-# layout of the leg admittance's parameters ``fp`` (cpgait.force_distribution)
+# layout of the leg admittance's parameters ``fp`` (cpgait.stability.admittance)
 F_ACTIVE, F_KI, F_LIMIT, F_DECAY, F_MIN_FEET = range(5)
 N_FORCE_PARAMS = 5
 

@@ -30,8 +30,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Callable, Protocol
 
-from ..errors import CpgaitError
-from .ssc32_protocol import CR, GroupMove, check_baud, check_channel, parse_group_move
+from ...errors import CpgaitError
+from .protocol import CR, GroupMove, check_baud, check_channel, parse_group_move
 
 
 class Transport(Protocol):

@@ -90,7 +90,7 @@ def control_period(mj_step, model_ptr, data_ptr, n_substeps, account, q_ref, ctr
         diag: ``(3,)`` output for the messages: height above the ground [m], roll, pitch [rad].
 
     Returns ``OK``, ``DIVERGED`` (a MuJoCo warning counter grew past ``index[I_WARN0]``), ``BELLY``,
-    ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco`).
+    ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco.backend`).
     """
     n = acc_sq.shape[0]
     if n_substeps > 0:

@@ -29,7 +29,7 @@ import re
 from dataclasses import dataclass
 from typing import Mapping
 
-from ..errors import CpgaitError
+from ...errors import CpgaitError
 
 N_CHANNELS = 32
 """Channels of an SSC-32 / SSC-32U: 0..31."""

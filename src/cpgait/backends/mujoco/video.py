@@ -22,13 +22,11 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+import mujoco
 import numpy as np
 
-from .backends import mujoco as _mj_backend  # noqa: F401  (selects the GL back end before mujoco loads)
-from .errors import CpgaitError
-from .stability import support_polygon
-
-import mujoco  # noqa: E402
+from ...errors import CpgaitError
+from ...stability.geometry import support_polygon
 
 FPS = 30
 _GL_HELP = ("offscreen rendering needs EGL (Debian/Ubuntu: apt-get install libegl1 libgl1-mesa-dri) or "
@@ -251,7 +249,7 @@ class SupportInset:
 
 def _support_hull(support_xyz) -> np.ndarray:
     """The support polygon (K, 3) [m] of the ground points ``support_xyz`` (K0, 3) or None, in hull
-    order (:func:`cpgait.stability.support_polygon`), each vertex with its own height."""
+    order (:func:`cpgait.stability.geometry.support_polygon`), each vertex with its own height."""
     if support_xyz is None or not len(support_xyz):
         return np.zeros((0, 3))
     pts = np.asarray(support_xyz, dtype=float)

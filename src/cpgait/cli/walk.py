@@ -8,10 +8,10 @@ import sys
 from ..errors import CpgaitError, check_finite
 from ..gaits import gait_names
 from ..spatial.trajectories import SHAPES
-from ..stability import PCRG_KINDS
+from ..stability.geometry import PCRG_KINDS
 from ..temporal.sources import SOURCE_KINDS
 from ..terrain import TERRAINS
-from ..walk_config import BACKENDS, WalkConfig
+from ..pipeline.config import BACKENDS, WalkConfig
 from .common import create_out_dir, parse_float_pair, prepare_out_dir
 
 DEFAULT_VIDEO = "walk.mp4"
@@ -148,7 +148,7 @@ def write_walk_outputs(out, result) -> None:
     """Write ``trace.csv``, ``metrics.json``, ``gait.png``, ``feet.png`` and ``ssm.png`` of a run."""
     from ..io import write_csv, write_json
     from ..plots import plot_feet, plot_gait_diagram, plot_ssm
-    from ..walk import trace_columns
+    from ..pipeline.walk import trace_columns
 
     a, names = result.arrays, result.robot.leg_names
     write_csv(out / "trace.csv", trace_columns(a, names))
@@ -167,7 +167,7 @@ def run(args) -> int:
     import shutil
     from pathlib import Path
 
-    from ..walk import build_controller, run_walk
+    from ..pipeline.walk import build_controller, run_walk
 
     cfg = config_from_args(args)
     out = prepare_out_dir(args.out, args.force)

@@ -25,12 +25,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _control_kernel
-from .errors import CpgaitError, check_range
-from .gaits import get_gait
-from .robots.spec import RobotSpec
-from .spatial.parametric import ParametricSpatial
-from .temporal.schedule import GaitChange, GaitSchedule
+from .. import _control_kernel
+from ..errors import CpgaitError, check_range
+from ..gaits import get_gait
+from ..robots.spec import RobotSpec
+from ..spatial.parametric import ParametricSpatial
+from ..temporal.schedule import GaitChange, GaitSchedule
 
 GRAVITY = 9.81
 

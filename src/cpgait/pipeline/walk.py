@@ -17,16 +17,16 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import stability
-from .control import Controller
-from .errors import CpgaitError
-from .robots import get_robot
-from .spatial.parametric import ParametricSpatial
-from .spatial.trajectories import FootPath
-from .temporal.schedule import gait_schedule
-from .temporal.sources import make_source
+from ..stability import geometry as stability
+from .controller import Controller
+from ..errors import CpgaitError
+from ..robots import get_robot
+from ..spatial.parametric import ParametricSpatial
+from ..spatial.trajectories import FootPath
+from ..temporal.schedule import gait_schedule
+from ..temporal.sources import make_source
 from .trace import TraceRecorder
-from .walk_config import WalkConfig
+from .config import WalkConfig
 
 
 @dataclass
@@ -45,7 +45,7 @@ def load_ctrnn(path: str | None, frequency_hz: float):
         return None
     import json
 
-    from .temporal.ctrnn import CTRNNParams, CTRNNPacemaker
+    from ..temporal.ctrnn import CTRNNParams, CTRNNPacemaker
     try:
         d = json.loads(open(path).read())
         params = CTRNNParams(tau=d["tau"], weights=d["weights"], bias=d["bias"], inputs=d.get("input"))
@@ -73,7 +73,7 @@ def build_controller(cfg: WalkConfig, batch: int = 1):
         raise CpgaitError(f"a gait change needs coupled oscillators (temporal acpo); {cfg.temporal!r} is free-running")
     df0 = np.array(cfg.df_mm) * 1e-3
     if cfg.spatial == "ffnn":  # Models 1 and 2: the trained network (cpgait.spatial.neural)
-        from .spatial.neural import build_ffnn_spatial
+        from ..spatial.neural import build_ffnn_spatial
         spatial = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode)
         spatial.check_reachable(beta, df0)
     else:
@@ -89,14 +89,14 @@ def make_backend(cfg: WalkConfig, robot):
     """The backend named by ``cfg.backend``. Hardware settings (ssc32) come from ``cfg.extra``:
     ``port``, ``calibration``, ``baud``, ``dry_run``, ``safe_mode``."""
     if cfg.backend == "kinematic":
-        from .backends.kinematic import KinematicBackend
+        from ..backends.kinematic import KinematicBackend
         # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off
         # an exact ground: its walks count a foot within 1 mm of the ground as in contact
         tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
         return KinematicBackend(robot, cfg.dt, contact_tol_m=tol)
     if cfg.backend == "ssc32":
-        from .backends.ssc32 import open_ssc32
-        from .calibration import default_calibration_path
+        from ..backends.ssc32.driver import open_ssc32
+        from ..backends.ssc32.calibration import default_calibration_path
 
         x = cfg.extra
         cal = x.get("calibration") or default_calibration_path(robot.name)
@@ -107,7 +107,7 @@ def make_backend(cfg: WalkConfig, robot):
         return open_ssc32(cal, x.get("port"), baud=int(x.get("baud", 115200)), control_hz=cfg.control_hz,
                           dry_run=x.get("dry_run"), n_legs=robot.n_legs, safe_mode=x.get("safe_mode"), **kw)
     if cfg.backend == "mujoco":  # terrain, payload, timestep: cfg fields; video, settle_s: cfg.extra
-        from .backends.mujoco import MujocoBackend
+        from ..backends.mujoco.backend import MujocoBackend
         return MujocoBackend.from_config(cfg, robot)
     raise CpgaitError(f"backend {cfg.backend!r} is not available in this build of cpgait")
 
@@ -133,17 +133,17 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
 
     A backend that senses nothing (``senses = False``, the SSC-32 servos) is shadowed by the
     kinematic model, which supplies the planned body pose, feet and margins of the trace. A
-    real-time backend (``realtime = True``) is driven by :func:`cpgait.realtime.run_realtime` on the
+    real-time backend (``realtime = True``) is driven by :func:`cpgait.backends.ssc32.realtime.run_realtime` on the
     monotonic clock; the others step as fast as they can. A MuJoCo walk runs the steps it can
-    compiled (:mod:`cpgait.walk_compiled`, the same trace); ``compiled=False`` runs every step
+    compiled (:mod:`cpgait.pipeline.compiled`, the same trace); ``compiled=False`` runs every step
     in Python (the reference the tests compare with).
     """
-    from .backends.events import BackendStop
-    from .backends.kinematic import KinematicBackend
+    from ..backends.events import BackendStop
+    from ..backends.kinematic import KinematicBackend
 
-    from .force_distribution import ForceDistribution
-    from .kinematics import q_from_foot_body
-    from .stability_loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
+    from ..stability.admittance import ForceDistribution
+    from ..kinematics import q_from_foot_body
+    from ..stability.loop import StabilityLoop, body_to_world_xy, measured_cop_world, world_to_body_xy
 
     robot, controller, df0 = build_controller(cfg) if built is None else built
     loop = StabilityLoop.build(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
@@ -213,7 +213,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
             model.apply(q)
         return q
 
-    from .walk_compiled import CompiledSteps
+    from .compiled import CompiledSteps
     fast = None
     try:
         q0 = box["out"].q[0]
@@ -221,7 +221,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built=None, 
         if model is not backend:
             model.start(q0)
         if getattr(backend, "realtime", False):
-            from .realtime import RealtimeAborted, run_realtime
+            from ..backends.ssc32.realtime import RealtimeAborted, run_realtime
             try:
                 clock = {k: getattr(backend, k) for k in ("clock", "sleep") if hasattr(backend, k)}
                 stats = run_realtime(next_reference, cfg.dt, n_steps, backend,
@@ -354,7 +354,7 @@ TRACE_LAYOUT = (
 
 def trace_columns(arrays: dict, leg_names) -> dict:
     """The ``trace.csv`` columns of DESIGN.md section 5 from a run's arrays (``t`` first)."""
-    from .io import columns_per_leg
+    from ..io import columns_per_leg
 
     cols = {"t": arrays["t"]}
     for name, prefix, per_leg, suffixes in TRACE_LAYOUT:

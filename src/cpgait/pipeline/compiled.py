@@ -1,5 +1,5 @@
-"""The compiled path of :func:`cpgait.walk.run_walk`: runs of control steps in one call of
-:func:`cpgait._walk_kernel.run_steps` instead of a Python step each.
+"""The compiled path of :func:`cpgait.pipeline.walk.run_walk`: runs of control steps in one call of
+:func:`cpgait.pipeline._walk_kernel.run_steps` instead of a Python step each.
 
 It serves a MuJoCo walk (no video) of one robot with the ACPO network and the parametric foot
 path, with or without the stability loop: every Table 2 run and every sweep trial of that kind.
@@ -10,7 +10,7 @@ scheduled gait change, and a foot target outside the workspace (the exact clamp)
 produce the same trace (the test suite compares them).
 
 The state moves between the two paths through the run's own objects: the controller's
-:class:`~cpgait.control.ControllerState`, the loop's integral and filtered COP, the leg
+:class:`~cpgait.pipeline.controller.ControllerState`, the loop's integral and filtered COP, the leg
 admittance's foot offsets, the backend's step counter and stop, and the trace recorder's arrays
 (allocated by the first row, which the Python path records).
 """
@@ -22,9 +22,9 @@ import math
 import numpy as np
 
 from . import _walk_kernel as WK
-from . import kinematics
-from .control import ControllerState
-from .stability_loop import FEEDFORWARD_SCHEDULE
+from .. import kinematics
+from .controller import ControllerState
+from ..stability.loop import FEEDFORWARD_SCHEDULE
 
 #: Control steps per compiled call (the progress bar and Ctrl-C act between calls).
 CHUNK_STEPS = 50
@@ -54,9 +54,9 @@ class CompiledSteps:
     def for_run(cls, controller, loop, backend, recorder, fdist, frequency_hz: float):
         """A :class:`CompiledSteps` when this run can use it, else None (``fdist``: the leg
         admittance, ``frequency_hz``: the stepping frequency the reference preview assumes)."""
-        from .backends.mujoco import MujocoBackend
-        from .spatial.parametric import ParametricSpatial
-        from .temporal.sources import ACPOSource
+        from ..backends.mujoco.backend import MujocoBackend
+        from ..spatial.parametric import ParametricSpatial
+        from ..temporal.sources import ACPOSource
         if not (isinstance(backend, MujocoBackend) and backend.video_path is None and controller.batch == 1
                 and type(controller.source) is ACPOSource and type(controller.spatial) is ParametricSpatial):
             return None

@@ -28,7 +28,7 @@ import time
 from dataclasses import dataclass
 from typing import Any, Callable
 
-from .errors import CpgaitError, check_positive
+from ...errors import CpgaitError, check_positive
 
 
 @dataclass(frozen=True)

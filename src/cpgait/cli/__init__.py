@@ -1,6 +1,6 @@
 """The ``cpgait`` command line: thin on purpose.
 
-Each sub-command lives in its own module under :mod:`cpgait.commands` and exposes
+Each sub-command lives in its own module under :mod:`cpgait.cli` and exposes
 ``NAME`` (the sub-command), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
 This file only builds the parser from that list and turns a :class:`~cpgait.errors.CpgaitError`
 into a one-line message and exit status 2 (never a traceback).
@@ -16,7 +16,7 @@ import sys
 import threading
 import warnings
 
-from .errors import CpgaitError
+from ..errors import CpgaitError
 
 #: Sub-command modules, in the order ``cpgait --help`` lists them.
 COMMAND_MODULES = [
@@ -43,7 +43,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     sub.required = True
     for name in COMMAND_MODULES:
-        module = importlib.import_module(f"cpgait.commands.{name}")
+        module = importlib.import_module(f"cpgait.cli.{name}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)

@@ -9,9 +9,9 @@ from __future__ import annotations
 import dataclasses
 from dataclasses import dataclass, field
 
-from .errors import CpgaitError, check_choice, check_finite, check_positive, check_range
-from .stability import PCRG_KINDS
-from .temporal.sources import SOURCE_KINDS
+from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+from ..stability.geometry import PCRG_KINDS
+from ..temporal.sources import SOURCE_KINDS
 
 BACKENDS = ("kinematic", "mujoco", "ssc32")
 SPATIAL = ("parametric", "ffnn")
@@ -36,11 +36,11 @@ class WalkConfig:
     puts the planned COM on the reference, added to the PI), ``df_rate_mm_s`` (DF slew-rate limit,
     0 = none), ``ref_window_s`` / ``ref_lead_s`` (the loop tracks the planned reference averaged
     over a window of that length centred that far ahead; window 0 = the current reference; see
-    :mod:`cpgait.stability_loop`), ``force_ki_mm_ns`` (integral gain of the leg admittance [mm of
+    :mod:`cpgait.stability.loop`), ``force_ki_mm_ns`` (integral gain of the leg admittance [mm of
     foot height per N of internal force error per s], 0 = off), ``force_limit_mm`` (bound of each
     foot's offset), ``force_decay_s`` (time constant of its return to 0 in transfer),
     ``force_min_feet`` (fewest planned-support feet at which it acts; see
-    :mod:`cpgait.force_distribution`). Preview and admittance act only with a loop (``pcrg`` not
+    :mod:`cpgait.stability.admittance`). Preview and admittance act only with a loop (``pcrg`` not
     none); the admittance needs measured forces (MuJoCo).
     Preview defaults (window 0.5 s, lead 0.15 s), MuJoCo Table 2 (30 s): every cell above no
     control for windows 0.4-0.5 s at leads 0.15-0.2 s and for leads 0.125-0.2 s at 0.5 s; the
@@ -64,7 +64,7 @@ class WalkConfig:
     margin by -15..+2 %), the hexapod tripod gains only with feedforward >= 0.2, which costs the
     quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm.
     The feedforward is scheduled by the planned support fraction
-    (:data:`cpgait.stability_loop.FEEDFORWARD_SCHEDULE`): 3x on half the legs or fewer (the hexapod
+    (:data:`cpgait.stability.loop.FEEDFORWARD_SCHEDULE`): 3x on half the legs or fewer (the hexapod
     tripod: 0 % -> +3 % for every PCRG), 1x otherwise.
     """
 
@@ -135,7 +135,7 @@ class WalkConfig:
         check_choice("temporal source", self.temporal, SOURCE_KINDS)
         check_choice("topology", self.topology, ("all", "ladder"))
         check_choice("pcrg", self.pcrg, PCRG_KINDS)
-        from .terrain import make_terrain, parse_payload  # numpy-only specs: validate here, before any run
+        from ..terrain import make_terrain, parse_payload  # numpy-only specs: validate here, before any run
         make_terrain(self.terrain, roughness_mm=self.roughness_mm, terrain_seed=self.terrain_seed,
                      slope_rad=self.slope_rad)
         if self.payload is not None:

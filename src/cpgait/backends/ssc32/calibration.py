@@ -40,10 +40,10 @@ from pathlib import Path
 
 import numpy as np
 
-from .io import read_toml
-from .backends.ssc32_protocol import PULSE_MAX_US, PULSE_MIN_US, check_channel
-from .errors import CpgaitError, check_choice, check_positive, check_range
-from .legs import JOINTS, check_leg_count, leg_names
+from ...io import read_toml
+from .protocol import PULSE_MAX_US, PULSE_MIN_US, check_channel
+from ...errors import CpgaitError, check_choice, check_positive, check_range
+from ...legs import JOINTS, check_leg_count, leg_names
 
 SAFE_MODES = ("stance", "off")
 """What a stop does: hold the stance pose, or turn every servo off (``P0``)."""
@@ -57,7 +57,7 @@ JOINT_KEYS = ("channel", "neutral_us", "neutral_rad", "direction", "us_per_rad",
 def robot_leg_count(robot: str) -> int:
     """Number of legs of the robot called ``robot`` (``quadruped`` 4, ``hexapod`` 6)."""
     try:  # the robot registry, when it exists, is the authority
-        from .robots import get_robot  # type: ignore[attr-defined]
+        from ...robots import get_robot  # type: ignore[attr-defined]
 
         spec = get_robot(robot)
         n = getattr(spec, "n_legs", None)

@@ -28,7 +28,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import CpgaitError, check_positive
+from ..errors import CpgaitError, check_positive
 
 __all__ = ["PIParams", "pi_step", "PIController"]
 

@@ -1,0 +1,1 @@
+"""The Lynxmotion SSC-32 servo backend: driver, protocol, transports, calibration, real-time loop."""

@@ -1,0 +1,7 @@
+"""``python -m cpgait.cli``."""
+
+import sys
+
+from . import main
+
+sys.exit(main())

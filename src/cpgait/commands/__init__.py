@@ -1,1 +1,0 @@
-"""Sub-commands of the ``cpgait`` CLI, one module each (see :mod:`cpgait.cli`)."""

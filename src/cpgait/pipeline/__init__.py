@@ -1,0 +1,1 @@
+"""The pipeline: the one configuration, the controller, the one step loop, the trace, a walk."""
