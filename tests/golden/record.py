@@ -100,7 +100,7 @@ def cli_hooks():
 
     def write_csv(path, columns, precision: int = 6, *args, **kw):
         if Path(path).name == "trace.csv":
-            seen.append(Path(path))
+            seen.append(Path(path).resolve())
             precision = TRACE_PRECISION
         return original(path, columns, precision, *args, **kw)
 
@@ -131,7 +131,7 @@ def run_case(case: dict, workdir: Path) -> Path:
         rc = main([*case["args"], "--out", "out", "--quiet"])
     if rc != 0:
         raise RuntimeError(f"case {case['name']!r}: cpgait {' '.join(case['args'])} exited with {rc}")
-    if not any(p.resolve() == (workdir / "out" / "trace.csv").resolve() for p in seen):
+    if (workdir / "out" / "trace.csv").resolve() not in seen:
         raise RuntimeError(f"case {case['name']!r}: trace.csv was not written through cpgait.io.write_csv, so it "
                            f"is not at full precision; update cli_hooks() in {Path(__file__).name}")
     return workdir / "out"
