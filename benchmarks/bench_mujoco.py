@@ -49,7 +49,7 @@ def loop_rtf(robot: str, seconds: float, pcrg: str = "none") -> tuple[float, flo
     beforehand, as the bare stepping's model is; the whole ``run_walk`` including building them;
     the physics alone: the same model replaying the walk's servo references open loop)."""
     cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
-                     extra={"settle_s": 0.0})
+                     settle_s=0.0)
     run_walk(cfg.replace(duration_s=1.0))   # warm-up (numba compilation, caches)
     built = build_controller(cfg)
     backend = make_backend(cfg, built[0])
@@ -68,7 +68,7 @@ def controller_us(robot: str, seconds: float, pcrg: str) -> float:
     (``n_substeps = 0``: the model stands still; controller, sensing, stability loop, trace and the
     run's metrics run as usual): the controller's own cost."""
     cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
-                     extra={"settle_s": 0.0})
+                     settle_s=0.0)
     built = build_controller(cfg)
     backend = make_backend(cfg, built[0])
     backend.n_substeps = 0
@@ -95,7 +95,7 @@ def replay_rtf(q_refs, backend) -> float:
 def video_fps(robot: str, seconds: float) -> float:
     with tempfile.TemporaryDirectory() as tmp:
         cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds,
-                         extra={"video": os.path.join(tmp, "v.mp4")})
+                         video=os.path.join(tmp, "v.mp4"))
         m = run_walk(cfg).metrics
         return m["video_render_fps"]
 

@@ -13,7 +13,7 @@ def test_cpg_writes_csv_and_png(tmp_path):
     assert main(["cpg", "--legs", "6", "--gait", "wave", "--beta", "0.5", "--duration", "4", "--out", str(out)]) == 0
     cols = read_csv(out / "oscillators.csv")
     for leg in leg_names(6):
-        for p in ("x", "y", "phase", "cphase", "stance"):
+        for p in ("x", "y", "phase", "cphase", "stance", "beta"):
             assert f"{p}_{leg}" in cols
     assert len(cols["t"]) == 401
     assert set(np.unique(cols["stance_LF"])) <= {0.0, 1.0}
@@ -29,6 +29,18 @@ def test_cpg_switch(tmp_path):
     # after the switch the support fraction of every leg is the new beta
     late = cols["t"] > 6
     assert cols["stance_LF"][late].mean() == pytest.approx(0.8, abs=0.03)
+    # the walk's rule: each leg takes the new beta at its own first touch-down after the switch
+    # (raw phase wrapping to 0, where the companded phase is 0 whatever beta), not all at once
+    firsts = []
+    for leg in leg_names(4):
+        beta, phase = cols[f"beta_{leg}"], cols[f"phase_{leg}"]
+        k = int(np.argmax(beta == 0.8))
+        assert np.all(beta[:k] == 0.5) and np.all(beta[k:] == 0.8) and cols["t"][k] >= 3.0
+        assert phase[k] < phase[k - 1] - 0.5   # a touch-down
+        assert not np.any(np.diff(phase[(cols["t"] >= 3.0) & (np.arange(len(phase)) < k)]) < -0.5)
+        assert cols["cphase_" + leg][k] < 0.05    # companded phase continuous through 0
+        firsts.append(cols["t"][k])
+    assert len(set(firsts)) > 1   # the trot's two pairs touch down half a cycle apart
 
 
 @pytest.mark.parametrize("argv,needle", [
@@ -43,6 +55,8 @@ def test_cpg_switch(tmp_path):
     (["--legs", "2"], "legs"),
     (["--gait", "tripod"], "6 legs"),
     (["--switch-to", "trot"], "together"),
+    (["--switch-beta", "0.6"], "needs a gait switch"),
+    (["--duration", "1e5", "--dt", "0.001"], "at most"),
     (["--temporal", "uv", "--switch-to", "trot", "--switch-at", "1"], "coupled"),
 ])
 def test_bad_input_is_one_line_and_writes_nothing(tmp_path, capsys, argv, needle):

@@ -169,12 +169,10 @@ def test_touch_sensor_equals_contact_normal_forces():
 
 
 def _walk(robot, beta, duration, **kw):
-    from cpgait.backends.mujoco.backend import EXTRA_KEYS, MujocoBackend
+    from cpgait.backends.mujoco.backend import MujocoBackend
     from cpgait.pipeline.walk import run_walk
-    from cpgait.pipeline.config import WalkConfig
-    extra = {k: v for k, v in kw.items() if k in EXTRA_KEYS}
-    fields = {k: v for k, v in kw.items() if k not in EXTRA_KEYS}
-    cfg = WalkConfig(robot=robot, beta=beta, duration_s=duration, backend="mujoco", extra=extra, **fields)
+    from cpgait.pipeline.config import WalkConfig, resolve
+    cfg = resolve(WalkConfig(robot=robot, beta=beta, duration_s=duration, backend="mujoco", **kw))
     return cfg, run_walk(cfg, backend=MujocoBackend.from_config(cfg, get_robot(robot)))
 
 

@@ -22,7 +22,7 @@ from cpgait.experiments.executors import LocalExecutor, run_trial
 from cpgait.experiments.store import STORE_FILE, Store
 from cpgait.experiments.sweep import expand_grid, load_sweep_file, run_sweep, sweep_id, trial_id
 from cpgait.experiments.tables import flat_row, group_table
-from cpgait.pipeline.config import WalkConfig, from_dict
+from cpgait.pipeline.config import WalkConfig, from_dict, resolve
 
 QUICK = {"duration_s": 1.0, "backend": "kinematic"}
 
@@ -56,7 +56,7 @@ def test_grid_is_the_cartesian_product_with_resolved_configs_and_stable_ids():
     combos = {(t.config["robot"], t.config["beta"], t.config["seed"]) for t in trials}
     assert len(combos) == 12
     for t in trials:
-        assert t.config == from_dict({**QUICK, **t.varied}).to_dict()     # full resolved config
+        assert t.config == resolve(from_dict({**QUICK, **t.varied})).to_flat_dict()     # full resolved config
         assert set(t.config) >= {"robot", "gait", "beta", "frequency_hz", "shape", "seed"}
         assert t.id == trial_id(t.config)
     # the id is the config's, not the grid's: the same trial from another grid, key order or table
@@ -66,6 +66,26 @@ def test_grid_is_the_cartesian_product_with_resolved_configs_and_stable_ids():
     assert sweep_id([t.id for t in trials]) == sweep_id([t.id for t in reversed(trials)])
     assert expand_grid({"duration_s": 1}, {"seed": [2]})[0].id == expand_grid({"duration_s": 1.0}, {"seed": [2]})[0].id
     assert expand_grid(QUICK, {"seed": [2]})[0].id != expand_grid(QUICK, {"seed": [3]})[0].id
+
+
+def test_sectioned_tables_and_resolved_defaults(tmp_path):
+    """Sweep tables may group fields by the config's sections (as a ``--config`` TOML file does);
+    a trial's config is resolved, so beta = the gait's default is the same trial as no beta."""
+    p = _write(tmp_path, '[base.run]\nduration_s = 1.0\n[base]\nrobot = "hexapod"\n'
+                         '[grid.gait]\nbeta = [0.5, 0.8]\n[grid]\nseed = [0]\n', "sections.toml")
+    base, grid, _ = load_sweep_file(p)
+    trials = expand_grid(base, grid)
+    assert [(t.config["robot"], t.config["beta"], t.config["duration_s"]) for t in trials] == [
+        ("hexapod", 0.5, 1.0), ("hexapod", 0.8, 1.0)]
+    wave = {**QUICK, "robot": "hexapod"}
+    assert expand_grid(wave, {"seed": [0]})[0].id == expand_grid({**wave, "beta": 0.75}, {"seed": [0]})[0].id
+    with pytest.raises(CpgaitError, match="'beta' belongs in section \\[gait\\], not \\[run\\]"):
+        expand_grid({"run": {"beta": 0.8}}, {"seed": [0]})
+    uneven = expand_grid({**QUICK, "backend": "mujoco", "terrain": "uneven"}, {"seed": [3]})[0].config
+    assert uneven["terrain_seed"] == 3 and uneven["timestep_s"] == 0.002 and uneven["roughness_mm"] == 10.0
+    # a beta outside the gait's range is the trial's own error (recorded when it runs), not the sweep's
+    odd = expand_grid(QUICK, {"gait": ["crawl"], "beta": [0.6]})[0]
+    assert odd.config["beta"] == 0.6 and run_trial(odd.config)["error"].startswith("beta = 0.6 is outside")
 
 
 def test_duplicate_combinations_run_once():
@@ -88,7 +108,7 @@ def test_grid_accepts_any_walk_parameter_including_pairs():
     (QUICK, {"beta": 0.8}, "must be a list"),
     ({**QUICK, "beta": 0.8}, {"beta": [0.8]}, "both in \\[base\\] and in \\[grid\\]"),
     (QUICK, {"beta": [0.8, 1.5]}, "trial \\(beta=1.5\\).*beta"),
-    (QUICK, {"gait": ["wave", "wavy"]}, "gait 'wavy' is unknown"),
+    (QUICK, {"gait": ["wave", "wavy"]}, "gait = 'wavy': unknown gait"),
     (QUICK, {"robot": ["quadruped", "nosuchbot"]}, "unknown robot 'nosuchbot'"),
 ])
 def test_bad_grids_fail_before_anything_runs(base, grid, match):
@@ -266,7 +286,7 @@ def crash_on_big_beta(config):
 
 
 def test_a_trial_that_kills_its_worker_is_an_error_and_the_rest_run():
-    items = [(str(i), from_dict({**QUICK, "beta": b}).to_dict()) for i, b in enumerate([0.75, 0.85, 0.78, 0.76])]
+    items = [(str(i), from_dict({**QUICK, "beta": b}).to_flat_dict()) for i, b in enumerate([0.75, 0.85, 0.78, 0.76])]
     got = dict(LocalExecutor(2, fn=crash_on_big_beta).run(items))
     assert set(got) == {"0", "1", "2", "3"}
     assert got["1"]["status"] == "error" and "worker process died" in got["1"]["error"]

@@ -193,3 +193,28 @@ def test_free_running_references_keep_their_offsets(kind):
     trace = run_cpg(src, GaitSchedule(tuple(offsets)), 0.75, 3.0, 0.01)
     assert np.abs(phase_errors(trace.phase, offsets)).max() < 1e-9
     assert trace.signal.shape == (301, 4, src.dim)
+
+
+def test_beta_at_touchdown_is_the_one_rule():
+    """A leg takes the target beta exactly when its raw phase wraps (touch-down), else keeps its own."""
+    from cpgait.temporal.schedule import beta_at_touchdown
+    prev = np.array([0.95, 0.40, 0.99, 0.10])
+    now = np.array([0.02, 0.45, 0.01, 0.15])
+    beta = np.array([0.5, 0.5, 0.8, 0.5])
+    out = np.empty(4)
+    assert beta_at_touchdown(prev, now, beta, 0.8, out) == 1    # leg 2 already uses 0.8: not a change
+    np.testing.assert_array_equal(out, [0.8, 0.5, 0.8, 0.5])
+    assert beta_at_touchdown(prev, now, beta, 0.8, beta) == 1    # in place
+    np.testing.assert_array_equal(beta, out)
+
+
+def test_run_cpg_beta_is_per_leg():
+    trot = get_gait("trot").offsets(0.5, 4)
+    wave = get_gait("wave").offsets(0.75, 4)
+    schedule = GaitSchedule(tuple(trot), (GaitChange(2.0, tuple(wave), 0.0, 0.75, "wave"),))
+    trace = run_cpg(make_source("acpo", F_HZ), schedule, 0.5, 6.0, DT)
+    assert trace.beta.shape == trace.phase.shape
+    assert np.all(trace.beta[trace.t < 2.0] == 0.5) and np.all(trace.beta[-1] == 0.75)
+    for i in range(4):
+        k = int(np.argmax(trace.beta[:, i] == 0.75))
+        assert trace.phase[k, i] < trace.phase[k - 1, i] - 0.5 and trace.t[k] >= 2.0

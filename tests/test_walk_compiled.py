@@ -111,7 +111,7 @@ def test_ctrl_c_during_compiled_steps_keeps_what_ran():
 def test_compiled_pcrg_matches_shapely_and_the_weighted_mean_on_random_and_degenerate_feet():
     from shapely.geometry import MultiPoint
 
-    from cpgait.stability._geometry_kernel import KIND_CODES, pcrg_point
+    from cpgait.stability.pcrg import PCRG_CODES as KIND_CODES, pcrg_point
     rng = np.random.default_rng(7)
     cases = []
     for _ in range(300):

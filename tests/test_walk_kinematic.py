@@ -1,6 +1,5 @@
 """The controller and the kinematic walker: the chapter's Model 3 without physics."""
 
-import contextlib
 import json
 
 import numpy as np
@@ -152,7 +151,8 @@ def test_walk_writes_the_output_contract(tmp_path):
     for key in ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "distance_m", "duration_s", "fell", "robot", "gait",
                 "beta", "backend", "config", "ik_clamped_steps"):
         assert key in m
-    assert m["config"]["robot"] == "hexapod" and m["ik_clamped_steps"] == 0
+    assert m["config"]["robot"]["robot"] == "hexapod" and m["ik_clamped_steps"] == 0
+    assert m["config"]["gait"]["beta"] == 0.5   # resolved: the tripod's default
     for fig in ("gait.png", "feet.png", "ssm.png"):
         assert (out / fig).stat().st_size > 5000
 
@@ -226,13 +226,14 @@ def test_loop_columns_and_cli_flags(tmp_path):
     assert np.abs(cols["df_x"]).max() > 1e-4  # the loop moved DF
 
 
-@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "invalid choice"), (["--pi-gains", "-1,2"], ">= 0"),
+@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "--pcrg = 'xyz': unknown pcrg"),
+                                         (["--pi-gains", "-1,2"], "--pi-gains KP = -1 is out of range: must be >= 0"),
                                          (["--pi-gains", "1,nan"], "not finite"), (["--pi-gains", "1"], "X,Y")])
 def test_loop_bad_input(tmp_path, capsys, argv, needle):
-    with pytest.raises(SystemExit) if needle == "invalid choice" else contextlib.nullcontext():
-        rc = main(["walk", *argv, "--duration", "2", "--quiet", "--out", str(tmp_path / "n")])
-        assert rc == 2
-    assert needle in capsys.readouterr().err
+    rc = main(["walk", *argv, "--duration", "2", "--quiet", "--out", str(tmp_path / "n")])
+    assert rc == 2
+    err = capsys.readouterr().err.strip()
+    assert needle in err and "\n" not in err
     assert not (tmp_path / "n").exists()
 
 
@@ -244,7 +245,7 @@ def test_negative_values_after_an_option_are_values(tmp_path):
         "--out", "-x"]
     out = tmp_path / "neg"
     assert main(["walk", "--df-mm", "-10,5", "--duration", "2", "--quiet", "--out", str(out)]) == 0
-    assert json.loads((out / "metrics.json").read_text())["config"]["df_mm"] == [-10.0, 5.0]
+    assert json.loads((out / "metrics.json").read_text())["config"]["spatial"]["df_mm"] == [-10.0, 5.0]
 
 
 @pytest.mark.parametrize("temporal", ["uv", "ramp", "ctrnn"])

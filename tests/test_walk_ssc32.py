@@ -17,7 +17,8 @@ def test_dry_run_walk_writes_the_pulses_it_traces(tmp_path):
     assert rc == 0
     m = json.loads((out / "metrics.json").read_text())
     assert m["backend"] == "ssc32" and m["ssc32_range_clamps"] == 0 and m["steps_done"] == 101
-    assert m["config"]["control_hz"] == 50.0  # the ssc32 default rate
+    assert m["config"]["run"]["control_hz"] == 50.0  # the ssc32 default rate
+    assert m["config"]["hardware"]["baud"] == 115200 and m["config"]["hardware"]["dry_run"] == str(dry)  # resolved
     cols = read_csv(out / "trace.csv")
     cal = load_calibration(default_calibration_path("quadruped"))
     moves = [mv for _, mv in dry_run_moves(dry) if mv.time_ms == 20]  # the walk's group moves

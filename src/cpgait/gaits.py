@@ -63,16 +63,17 @@ class GaitSpec:
     legs: tuple[int, ...] | None
     offsets_fn: Callable[[float, int], np.ndarray] = field(repr=False)
 
-    def check(self, beta: float, n_legs: int) -> float:
-        """Validate ``beta`` and ``n_legs`` for this gait; returns beta as float."""
+    def check(self, beta: float, n_legs: int, name: str = "beta") -> float:
+        """Validate ``beta`` and ``n_legs`` for this gait; returns beta as float. ``name``: how the
+        message calls the value (a CLI flag such as ``--switch-beta``)."""
         n = check_leg_count(n_legs)
         if self.legs is not None and n not in self.legs:
             allowed = ", ".join(str(k) for k in self.legs)
             raise CpgaitError(f"gait {self.name!r} is defined for {allowed} legs, not legs = {n}")
-        b = check_beta(beta)
+        b = check_beta(beta, name)
         lo, hi = self.beta_range
         if not lo <= b <= hi:
-            raise CpgaitError(f"beta = {b:g} is outside the range [{lo:g}, {hi:g}] of gait {self.name!r}")
+            raise CpgaitError(f"{name} = {b:g} is outside the range [{lo:g}, {hi:g}] of gait {self.name!r}")
         return b
 
     def offsets(self, beta: float | None = None, n_legs: int = 4) -> np.ndarray:

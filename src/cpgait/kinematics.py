@@ -34,13 +34,28 @@ MuJoCo's foot sites to 1e-6):
 
 All functions are vectorised over leading axes; lengths are metres, angles radians. Body-frame
 functions take ``(..., n_legs, 3)`` arrays, legs in the order of :func:`cpgait.legs.leg_names`.
+
+**Compiled kernels** (numba, ``cache=True``; with ``NUMBA_DISABLE_JIT=1`` the same source runs as
+plain Python). They are the one implementation: the numpy API below loops them.
+
+* :func:`fk_hip_into` ``(l1, l2, l3, q (3,), out (3,))``: FK of one leg.
+* :func:`ik_hip_into` ``(px, py, pz, c, q_out (3,)) -> (bad, miss_m)``: IK of one hip-frame target
+  with the exact nearest-point clamp; ``c`` is the :class:`IKConsts` of ``ik_consts(leg, knee)``.
+* :func:`hip_from_body_into` / :func:`body_from_hip_into` ``(frames, i, x, y, z, out (3,))`` and
+  :func:`foot_body_into` ``(frames, i, q (3,), out (3,))``: the frames of leg ``i``, ``frames`` the
+  :class:`LegFrames` of ``leg_frames(robot)``.
+* :func:`q_from_feet_body_into` ``(frames, c, feet_body (N, 3), q_out (N, 3), bad_out (N,),
+  miss_out (N,))``: body-frame IK of every leg of one step.
 """
 
 from __future__ import annotations
 
+import math
 from functools import lru_cache
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from .errors import CpgaitError, check_shape
 from .legs import JOINTS
@@ -52,6 +67,8 @@ REACH_TOL_M = 1e-12
 """Reach tolerance [m] before a target counts as beyond the femur-tibia reach."""
 
 _MISS_TOL_M = 1e-9
+_TWO_PI = 2.0 * np.pi
+_AXIS_TOL_M = 1e-12   # a boundary candidate this far behind the coxa axis still counts (round-off)
 
 
 class WorkspaceError(CpgaitError):
@@ -68,8 +85,51 @@ class WorkspaceError(CpgaitError):
 
 
 # --------------------------------------------------------------------------------------------
-# hip frame
+# constants of the compiled kernels, built once per (leg, knee) / robot
 # --------------------------------------------------------------------------------------------
+
+class IKConsts(NamedTuple):
+    """Everything :func:`ik_hip_into` needs about one leg and knee branch (build: :func:`ik_consts`).
+
+    ``lengths (3,)`` L1, L2, L3 [m]; ``lo``, ``hi (3,)`` branch joint limits [rad] and ``lo_tol``,
+    ``hi_tol (3,)`` the same widened by ``LIMIT_TOL_RAD``; ``r2_min``, ``r2_max`` the squared reach
+    bounds [m^2] (femur joint -> foot, with ``REACH_TOL_M``); ``knee_up``; the four arcs bounding the
+    planar (rho, z) workspace: ``arc_centre (4, 2)`` [m], ``arc_radius (4,)`` [m], ``arc_t0``,
+    ``arc_span (4,)`` [rad] (start angle, counter-clockwise extent), ``arc_is_b (4,)`` (tibia at a
+    limit; else the femur), ``arc_fixed (4,)`` (that limit) [rad], ``arc_offset (4,)`` (femur angle =
+    arc angle - offset on a tibia arc) [rad]; ``cand_a``, ``cand_b (k,)`` femur, tibia angles [rad] of
+    the constant candidate points (arc end points, arc crossings of the coxa axis).
+    """
+
+    lengths: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    lo_tol: np.ndarray
+    hi_tol: np.ndarray
+    r2_min: float
+    r2_max: float
+    knee_up: bool
+    arc_centre: np.ndarray
+    arc_radius: np.ndarray
+    arc_t0: np.ndarray
+    arc_span: np.ndarray
+    arc_is_b: np.ndarray
+    arc_fixed: np.ndarray
+    arc_offset: np.ndarray
+    cand_a: np.ndarray
+    cand_b: np.ndarray
+
+
+class LegFrames(NamedTuple):
+    """The legs of a robot for the compiled kernels (build: :func:`leg_frames`): ``lengths (3,)``
+    L1, L2, L3 [m], ``mount (N, 3)`` [m] hip origins in the body frame, ``yaw_c``, ``yaw_s (N,)``
+    cosine and sine of the mount yaws."""
+
+    lengths: np.ndarray
+    mount: np.ndarray
+    yaw_c: np.ndarray
+    yaw_s: np.ndarray
+
 
 def _lengths(leg):
     return float(leg.coxa_m), float(leg.femur_m), float(leg.tibia_m)
@@ -79,16 +139,348 @@ def _limits(leg):
     return np.asarray(leg.lower_rad, dtype=float), np.asarray(leg.upper_rad, dtype=float)
 
 
+def _branch_limits(leg, knee: str):
+    """Joint limits ``lo (3,)``, ``hi (3,)`` of the knee branch: the tibia range cut at 0."""
+    lo, hi = _limits(leg)
+    if knee == "up":
+        hi = np.array([hi[0], hi[1], min(hi[2], 0.0)])
+    else:
+        lo = np.array([lo[0], lo[1], max(lo[2], 0.0)])
+    if lo[2] > hi[2]:
+        raise CpgaitError(f"knee = {knee!r} needs tibia angles {'< 0' if knee == 'up' else '> 0'}, but the "
+                          f"tibia limits are [{np.degrees(leg.lower_rad[2]):g}, "
+                          f"{np.degrees(leg.upper_rad[2]):g}] deg")
+    return lo, hi
+
+
+def _knee_of(leg, knee):
+    k = leg.knee if knee is None else knee
+    if k not in ("up", "down"):
+        raise CpgaitError(f"knee = {k!r} is not allowed; 'up' or 'down' is required")
+    return k
+
+
+def _arcs(leg, lo, hi):
+    """The four circle arcs bounding the planar (u = horizontal from the coxa axis, z) workspace:
+    tuples ``(centre (2,), radius, t0, t1, kind, fixed)``; ``kind`` 'b' = tibia at limit ``fixed``
+    (arc about the femur joint, femur free), 'a' = femur at limit ``fixed`` (arc about the knee)."""
+    l1, l2, l3 = _lengths(leg)
+    arcs = []
+    for b in (lo[2], hi[2]):
+        w = complex(l2, 0.0) + l3 * np.exp(1j * b)
+        g = float(np.angle(w))
+        arcs.append((np.array([l1, 0.0]), float(abs(w)), lo[1] + g, hi[1] + g, "b", float(b)))
+    for a in (lo[1], hi[1]):
+        centre = np.array([l1 + l2 * np.cos(a), l2 * np.sin(a)])
+        arcs.append((centre, l3, a + lo[2], a + hi[2], "a", float(a)))
+    return arcs
+
+
+def _arrays(*arrays):
+    # not flagged read-only: numba types a read-only array through a slow path on every call
+    return [np.ascontiguousarray(a) for a in arrays]
+
+
+def ik_consts(leg, knee: str | None = None) -> IKConsts:
+    """The :class:`IKConsts` of ``leg`` (a :class:`~cpgait.robots.spec.LegSpec`) and knee branch
+    ``knee`` ('up' | 'down', default ``leg.knee``); cached: do not modify its arrays."""
+    return _ik_consts(leg, _knee_of(leg, knee))
+
+
 @lru_cache(maxsize=64)
-def _consts(leg, knee: str):
-    """Per (leg, knee branch): branch limits and the tolerance-widened bounds of the fast check."""
+def _ik_consts(leg, knee: str) -> IKConsts:
     lo, hi = _branch_limits(leg, knee)
     _, l2, l3 = _lengths(leg)
-    lo.flags.writeable = False
-    hi.flags.writeable = False
-    return (lo, hi, lo - LIMIT_TOL_RAD, hi + LIMIT_TOL_RAD,
-            (abs(l2 - l3) - REACH_TOL_M) ** 2, (l2 + l3 + REACH_TOL_M) ** 2)
+    arcs = _arcs(leg, lo, hi)
+    centre = np.array([c for c, *_ in arcs])
+    radius = np.array([r for _, r, *_ in arcs])
+    t0 = np.array([t for _, _, t, *_ in arcs])
+    span = np.array([t1 - t0_ for _, _, t0_, t1, *_ in arcs])
+    is_b = np.array([kind == "b" for *_, kind, _ in arcs])
+    fixed = np.array([f for *_, f in arcs])
+    offset = np.where(is_b, np.angle(l2 + l3 * np.exp(1j * fixed)), 0.0)
+    cand_a, cand_b = [], []
+    for k in range(4):
+        ts = [t0[k], t0[k] + span[k]]                               # arc end points (box corners)
+        if radius[k] >= abs(centre[k, 0]):                          # crossings of the axis rho = 0
+            h = np.sqrt(radius[k] ** 2 - centre[k, 0] ** 2)
+            for zc in (centre[k, 1] + h, centre[k, 1] - h):
+                dc = (np.arctan2(zc - centre[k, 1], -centre[k, 0]) - t0[k]) % (2.0 * np.pi)
+                if dc <= span[k] + 1e-12:
+                    ts.append(t0[k] + min(dc, span[k]))
+        for t in ts:
+            cand_a.append(t - offset[k] if is_b[k] else fixed[k])
+            cand_b.append(fixed[k] if is_b[k] else t - fixed[k])
+    lengths, lo, hi, lo_tol, hi_tol = _arrays(np.array(_lengths(leg)), lo, hi, lo - LIMIT_TOL_RAD,
+                                              hi + LIMIT_TOL_RAD)
+    arrays = _arrays(centre, radius, t0, span, is_b, fixed, offset, np.array(cand_a, dtype=float),
+                     np.array(cand_b, dtype=float))
+    return IKConsts(lengths, lo, hi, lo_tol, hi_tol, float((abs(l2 - l3) - REACH_TOL_M) ** 2),
+                    float((l2 + l3 + REACH_TOL_M) ** 2), knee == "up", *arrays)
 
+
+def _leg_frames(spec) -> LegFrames:
+    xyz, yaw = _frames(spec)
+    return LegFrames(*_arrays(np.array(_lengths(spec.leg)), xyz, np.cos(yaw), np.sin(yaw)))
+
+
+@lru_cache(maxsize=64)
+def _leg_frames_cached(spec) -> LegFrames:
+    return _leg_frames(spec)
+
+
+def leg_frames(spec) -> LegFrames:
+    """The :class:`LegFrames` of robot ``spec`` (cached per robot: do not modify its arrays)."""
+    try:
+        return _leg_frames_cached(spec)
+    except TypeError:  # an unhashable robot description
+        return _leg_frames(spec)
+
+
+def _frames(spec):
+    """``(mount xyz (n, 3) [m], mount yaw (n,) [rad])`` as arrays."""
+    return np.asarray(spec.mount_xyz_m, dtype=float), np.asarray(spec.mount_yaw_rad, dtype=float)
+
+
+# --------------------------------------------------------------------------------------------
+# compiled kernels: one leg
+# --------------------------------------------------------------------------------------------
+
+# The per-leg functions are inlined into their callers (``inline="always"``): a call that passes the
+# constants' arrays would otherwise cost more than the arithmetic (reference counts of every array).
+_INLINE = dict(cache=True, inline="always")
+
+
+@njit(**_INLINE)
+def _fk(l1, l2, l3, q1, q2, q3):
+    """Foot (x, y, z) [m, hip frame] of joint angles q1, q2, q3 [rad] (module docstring)."""
+    rho = l1 + l2 * math.cos(q2) + l3 * math.cos(q2 + q3)
+    z = l2 * math.sin(q2) + l3 * math.sin(q2 + q3)
+    return rho * math.cos(q1), rho * math.sin(q1), z
+
+
+@njit(**_INLINE)
+def fk_hip_into(l1, l2, l3, q, out):
+    """FK of one leg: writes the foot ``out (3,)`` [m, hip frame] for ``q (3,)`` [rad]; lengths [m]."""
+    x, y, z = _fk(l1, l2, l3, q[0], q[1], q[2])
+    out[0] = x
+    out[1] = y
+    out[2] = z
+
+
+@njit(**_INLINE)
+def _planar_ik(d, z, l2, l3, knee_up):
+    """Femur and tibia angles [rad] putting the foot at ``d`` [m] out from the femur joint and ``z``
+    [m] up, and ``r2`` [m^2], the squared femur-joint -> foot distance (the tibia angle of the
+    cosine rule clipped to [-1, 1], so a point out of reach gets the leg stretched towards it)."""
+    r2 = d * d + z * z
+    c3 = (r2 - (l2 * l2 + l3 * l3)) * (1.0 / (2.0 * l2 * l3))
+    c3 = min(max(c3, -1.0), 1.0)
+    q3 = math.acos(c3)
+    if knee_up:
+        q3 = -q3
+    q2 = math.atan2(z, d) - math.atan2(l3 * math.sin(q3), l2 + l3 * c3)
+    q2 = (q2 + math.pi) % _TWO_PI - math.pi
+    return q2, q3, r2
+
+
+@njit(**_INLINE)
+def _wrap(a):
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+@njit(**_INLINE)
+def _nearest_planar(u, z, c):
+    """Femur and tibia angles [rad] of the point of the planar workspace {(rho, z) : limits, rho >= 0}
+    nearest to ``(u, z)`` [m].
+
+    Exact: the candidates are the nearest points of the four boundary arcs (the radial projection
+    if within the arc, else the nearer end; when at rho >= 0), the arcs' end points and their
+    crossings of the axis rho = 0, the target itself and its projection on the axis rho = 0 (each
+    when reachable). The first nearest candidate in that order wins.
+    """
+    l1, l2, l3 = c.lengths[0], c.lengths[1], c.lengths[2]
+    lo_tol, hi_tol = c.lo_tol, c.hi_tol
+    best = np.inf
+    best_a = best_b = 0.0
+    n_cand = 4 + c.cand_a.shape[0] + 2
+    for k in range(n_cand):
+        ok = True
+        if k < 4:
+            theta = math.atan2(z - c.arc_centre[k, 1], u - c.arc_centre[k, 0])
+            t0, span = c.arc_t0[k], c.arc_span[k]
+            delta = (theta - t0) % _TWO_PI
+            if delta <= span:
+                t = t0 + delta
+            elif _TWO_PI - delta < delta - span:
+                t = t0
+            else:
+                t = t0 + span
+            if c.arc_is_b[k]:
+                a, b = t - c.arc_offset[k], c.arc_fixed[k]
+            else:
+                a, b = c.arc_fixed[k], t - c.arc_fixed[k]
+        elif k < n_cand - 2:
+            a, b = c.cand_a[k - 4], c.cand_b[k - 4]
+        else:  # the target itself (only the coxa limit violated), then its projection on rho = 0
+            d = (max(u, 0.0) if k == n_cand - 2 else 0.0) - l1
+            a, b, r2 = _planar_ik(d, z, l2, l3, c.knee_up)
+            ok = (lo_tol[1] <= a <= hi_tol[1] and lo_tol[2] <= b <= hi_tol[2]
+                  and c.r2_min <= r2 <= c.r2_max)
+        cu = l1 + l2 * math.cos(a) + l3 * math.cos(a + b)
+        cz = l2 * math.sin(a) + l3 * math.sin(a + b)
+        if k < n_cand - 2:
+            ok = cu >= -_AXIS_TOL_M
+        dist2 = (cu - u) * (cu - u) + (cz - z) * (cz - z) if ok else np.inf
+        if k == 0 or dist2 < best:
+            best, best_a, best_b = dist2, a, b
+    return min(max(best_a, c.lo[1]), c.hi[1]), min(max(best_b, c.lo[2]), c.hi[2])
+
+
+@njit(**_INLINE)
+def _ik_hip(px, py, pz, c):
+    """:func:`ik_hip_into` returning ``(q1, q2, q3, bad, miss_m)``."""
+    l1, l2, l3 = c.lengths[0], c.lengths[1], c.lengths[2]
+    q1 = math.atan2(py, px)
+    rho = math.hypot(px, py)
+    q2, q3, r2 = _planar_ik(rho - l1, pz, l2, l3, c.knee_up)
+    lo_tol, hi_tol = c.lo_tol, c.hi_tol
+    if (lo_tol[0] <= q1 <= hi_tol[0] and lo_tol[1] <= q2 <= hi_tol[1] and lo_tol[2] <= q3 <= hi_tol[2]
+            and c.r2_min <= r2 <= c.r2_max):
+        return q1, q2, q3, False, 0.0
+    lo0, hi0 = c.lo[0], c.hi[0]
+    if lo0 <= q1 <= hi0:
+        qc = q1
+    else:
+        qc = lo0 if abs(_wrap(q1 - lo0)) <= abs(_wrap(q1 - hi0)) else hi0
+    a, b = _nearest_planar(rho * math.cos(q1 - qc), pz, c)
+    x, y, z = _fk(l1, l2, l3, qc, a, b)
+    dx, dy, dz = x - px, y - py, z - pz
+    miss = math.sqrt(dx * dx + dy * dy + dz * dz)
+    if miss <= _MISS_TOL_M:   # a target the nearest-point search reaches to round-off is not a miss
+        return qc, a, b, False, 0.0
+    return qc, a, b, True, miss
+
+
+@njit(**_INLINE)
+def ik_hip_into(px, py, pz, c, q_out):
+    """IK of one leg: joint angles ``q_out (3,)`` [rad] putting the foot at ``(px, py, pz)`` [m, hip
+    frame], ``c`` the leg's :class:`IKConsts`. Returns ``(bad, miss_m)``: a target outside the
+    workspace gets the joint angles of the exact nearest reachable point, ``bad = True`` and its
+    distance ``miss_m`` [m] (a target reached to 1e-9 m is not bad, miss 0).
+
+    The workspace is a solid of revolution of the planar region about the coxa axis over the coxa
+    range: the nearest point lies in the half-plane of the target's azimuth, or of the nearer coxa limit.
+    """
+    q1, q2, q3, bad, miss = _ik_hip(px, py, pz, c)
+    q_out[0] = q1
+    q_out[1] = q2
+    q_out[2] = q3
+    return bad, miss
+
+
+@njit(**_INLINE)
+def _hip_from_body(frames, i, x, y, z):
+    dx = x - frames.mount[i, 0]
+    dy = y - frames.mount[i, 1]
+    c, s = frames.yaw_c[i], frames.yaw_s[i]
+    return c * dx + s * dy, c * dy - s * dx, z - frames.mount[i, 2]
+
+
+@njit(**_INLINE)
+def hip_from_body_into(frames, i, x, y, z, out):
+    """Hip-frame coordinates ``out (3,)`` of leg ``i`` of the body-frame point (x, y, z) [m]."""
+    hx, hy, hz = _hip_from_body(frames, i, x, y, z)
+    out[0] = hx
+    out[1] = hy
+    out[2] = hz
+
+
+@njit(**_INLINE)
+def _body_from_hip(frames, i, x, y, z):
+    c, s = frames.yaw_c[i], frames.yaw_s[i]
+    return (c * x - s * y + frames.mount[i, 0], s * x + c * y + frames.mount[i, 1], z + frames.mount[i, 2])
+
+
+@njit(**_INLINE)
+def body_from_hip_into(frames, i, x, y, z, out):
+    """Body-frame coordinates ``out (3,)`` of the point (x, y, z) [m] in the hip frame of leg ``i``."""
+    bx, by, bz = _body_from_hip(frames, i, x, y, z)
+    out[0] = bx
+    out[1] = by
+    out[2] = bz
+
+
+@njit(**_INLINE)
+def _foot_body(frames, i, q1, q2, q3):
+    l = frames.lengths
+    x, y, z = _fk(l[0], l[1], l[2], q1, q2, q3)
+    return _body_from_hip(frames, i, x, y, z)
+
+
+@njit(**_INLINE)
+def foot_body_into(frames, i, q, out):
+    """Foot of leg ``i`` ``out (3,)`` [m, body frame] for its joint angles ``q (3,)`` [rad]."""
+    bx, by, bz = _foot_body(frames, i, q[0], q[1], q[2])
+    out[0] = bx
+    out[1] = by
+    out[2] = bz
+
+
+@njit(cache=True)
+def q_from_feet_body_into(frames, c, feet, q_out, bad_out, miss_out):
+    """IK of one step, every leg: ``feet (N, 3)`` [m, body frame] -> ``q_out (N, 3)`` [rad] (nearest
+    reachable where unreachable), ``bad_out (N,)``, ``miss_out (N,)`` [m]; ``c`` the :class:`IKConsts`."""
+    for i in range(feet.shape[0]):
+        hx, hy, hz = _hip_from_body(frames, i, feet[i, 0], feet[i, 1], feet[i, 2])
+        q_out[i, 0], q_out[i, 1], q_out[i, 2], bad_out[i], miss_out[i] = _ik_hip(hx, hy, hz, c)
+
+
+# --------------------------------------------------------------------------------------------
+# compiled loops behind the numpy API
+# --------------------------------------------------------------------------------------------
+
+@njit(cache=True)
+def _fk_many(l1, l2, l3, q, out):
+    for k in range(q.shape[0]):
+        out[k, 0], out[k, 1], out[k, 2] = _fk(l1, l2, l3, q[k, 0], q[k, 1], q[k, 2])
+
+
+@njit(cache=True)
+def _ik_many(p, c, q_out, bad_out, miss_out):
+    for k in range(p.shape[0]):
+        q_out[k, 0], q_out[k, 1], q_out[k, 2], bad_out[k], miss_out[k] = _ik_hip(p[k, 0], p[k, 1], p[k, 2], c)
+
+
+@njit(cache=True)
+def _hip_from_body_many(frames, p, out):
+    for k in range(p.shape[0]):
+        for i in range(p.shape[1]):
+            out[k, i, 0], out[k, i, 1], out[k, i, 2] = _hip_from_body(frames, i, p[k, i, 0], p[k, i, 1], p[k, i, 2])
+
+
+@njit(cache=True)
+def _body_from_hip_many(frames, p, out):
+    for k in range(p.shape[0]):
+        for i in range(p.shape[1]):
+            out[k, i, 0], out[k, i, 1], out[k, i, 2] = _body_from_hip(frames, i, p[k, i, 0], p[k, i, 1], p[k, i, 2])
+
+
+@njit(cache=True)
+def _foot_body_many(frames, q, out):
+    for k in range(q.shape[0]):
+        for i in range(q.shape[1]):
+            out[k, i, 0], out[k, i, 1], out[k, i, 2] = _foot_body(frames, i, q[k, i, 0], q[k, i, 1], q[k, i, 2])
+
+
+def _rows(arr, width: int) -> np.ndarray:
+    """``arr (..., width)`` as a C-contiguous float ``(m, width)`` array."""
+    return np.ascontiguousarray(arr, dtype=float).reshape(-1, width)
+
+
+# --------------------------------------------------------------------------------------------
+# hip frame
+# --------------------------------------------------------------------------------------------
 
 def fk_hip(leg, q) -> np.ndarray:
     """Foot position in the hip frame [m], shape ``(..., 3)``, from joint angles ``q`` ``(..., 3)`` [rad].
@@ -97,11 +489,10 @@ def fk_hip(leg, q) -> np.ndarray:
     """
     q = np.asarray(q, dtype=float)
     check_shape("q", q, (3,))
-    l1, l2, l3 = _lengths(leg)
-    q1, q2, q3 = q[..., 0], q[..., 1], q[..., 2]
-    rho = l1 + l2 * np.cos(q2) + l3 * np.cos(q2 + q3)
-    z = l2 * np.sin(q2) + l3 * np.sin(q2 + q3)
-    return np.stack([rho * np.cos(q1), rho * np.sin(q1), z], axis=-1)
+    flat = _rows(q, 3)
+    out = np.empty(flat.shape)
+    _fk_many(*_lengths(leg), flat, out)
+    return out.reshape(q.shape)
 
 
 def jacobian_hip(leg, q) -> np.ndarray:
@@ -124,162 +515,9 @@ def jacobian_hip(leg, q) -> np.ndarray:
     ], axis=-2)
 
 
-def _branch_limits(leg, knee: str):
-    """Joint limits ``lo (3,)``, ``hi (3,)`` of the knee branch: the tibia range cut at 0."""
-    lo, hi = _limits(leg)
-    if knee == "up":
-        hi = np.array([hi[0], hi[1], min(hi[2], 0.0)])
-    else:
-        lo = np.array([lo[0], lo[1], max(lo[2], 0.0)])
-    if lo[2] > hi[2]:
-        raise CpgaitError(f"knee = {knee!r} needs tibia angles {'< 0' if knee == 'up' else '> 0'}, but the "
-                          f"tibia limits are [{np.degrees(leg.lower_rad[2]):g}, "
-                          f"{np.degrees(leg.upper_rad[2]):g}] deg")
-    return lo, hi
-
-
-def _analytic_ik(leg, p, knee: str):
-    """Unchecked analytic IK: ``q (..., 3)`` and ``r (...)``, the femur-joint -> foot distance [m]."""
-    q, r2 = _analytic_ik_r2(leg, p, knee)
-    return q, np.sqrt(r2)
-
-
-def _analytic_ik_r2(leg, p, knee: str):
-    """As :func:`_analytic_ik`, returning the squared distance ``r2``."""
-    l1, l2, l3 = _lengths(leg)
-    x, y, z = p[..., 0], p[..., 1], p[..., 2]
-    q = np.empty(p.shape)
-    np.arctan2(y, x, out=q[..., 0])
-    d = np.hypot(x, y)
-    d -= l1
-    r2 = d * d + z * z
-    c3 = np.clip((r2 - (l2 * l2 + l3 * l3)) * (1.0 / (2.0 * l2 * l3)), -1.0, 1.0)
-    q3 = q[..., 2]
-    np.arccos(c3, out=q3)
-    if knee == "up":
-        np.negative(q3, out=q3)
-    q2 = np.arctan2(z, d) - np.arctan2(l3 * np.sin(q3), l2 + l3 * c3)
-    q[..., 1] = np.remainder(q2 + np.pi, 2.0 * np.pi) - np.pi
-    return q, r2
-
-
-def _knee_of(leg, knee):
-    k = leg.knee if knee is None else knee
-    if k not in ("up", "down"):
-        raise CpgaitError(f"knee = {k!r} is not allowed; 'up' or 'down' is required")
-    return k
-
-
-def _wrap(a):
-    return (a + np.pi) % (2.0 * np.pi) - np.pi
-
-
-def _arcs(leg, lo, hi):
-    """The four circle arcs bounding the planar (u = horizontal from the coxa axis, z) workspace:
-    tuples ``(centre (2,), radius, t0, t1, kind, fixed)``; ``kind`` 'b' = tibia at limit ``fixed``
-    (arc about the femur joint, femur free), 'a' = femur at limit ``fixed`` (arc about the knee)."""
-    l1, l2, l3 = _lengths(leg)
-    arcs = []
-    for b in (lo[2], hi[2]):
-        w = complex(l2, 0.0) + l3 * np.exp(1j * b)
-        g = float(np.angle(w))
-        arcs.append((np.array([l1, 0.0]), float(abs(w)), lo[1] + g, hi[1] + g, "b", float(b)))
-    for a in (lo[1], hi[1]):
-        centre = np.array([l1 + l2 * np.cos(a), l2 * np.sin(a)])
-        arcs.append((centre, l3, a + lo[2], a + hi[2], "a", float(a)))
-    return arcs
-
-
-def _planar_fk(leg, a, b):
-    l1, l2, l3 = _lengths(leg)
-    return l1 + l2 * np.cos(a) + l3 * np.cos(a + b), l2 * np.sin(a) + l3 * np.sin(a + b)
-
-
-@lru_cache(maxsize=64)
-def _planar_consts(leg, knee: str):
-    """Cached boundary data of the planar workspace of (leg, knee): per arc (4,) the centre (4, 2),
-    radius, start angle, span, femur-angle offset and fixed-joint masks, and the constant candidate
-    points (arc end points and crossings of the coxa axis) as joint angles ``(k,)``, ``(k,)``."""
-    lo, hi = _consts(leg, knee)[:2]
-    l2, l3 = leg.femur_m, leg.tibia_m
-    arcs = _arcs(leg, lo, hi)
-    centre = np.array([c for c, *_ in arcs])
-    radius = np.array([r for _, r, *_ in arcs])
-    t0 = np.array([t for _, _, t, *_ in arcs])
-    span = np.array([t1 - t0_ for _, _, t0_, t1, *_ in arcs])
-    is_b = np.array([kind == "b" for *_, kind, _ in arcs])
-    fixed = np.array([f for *_, f in arcs])
-    offset = np.where(is_b, np.angle(l2 + l3 * np.exp(1j * fixed)), 0.0)
-    const_a, const_b = [], []
-    for k in range(4):
-        ts = [t0[k], t0[k] + span[k]]                               # arc end points (box corners)
-        if radius[k] >= abs(centre[k, 0]):                          # crossings of the axis rho = 0
-            h = np.sqrt(radius[k] ** 2 - centre[k, 0] ** 2)
-            for zc in (centre[k, 1] + h, centre[k, 1] - h):
-                dc = (np.arctan2(zc - centre[k, 1], -centre[k, 0]) - t0[k]) % (2.0 * np.pi)
-                if dc <= span[k] + 1e-12:
-                    ts.append(t0[k] + min(dc, span[k]))
-        for t in ts:
-            const_a.append(t - offset[k] if is_b[k] else fixed[k])
-            const_b.append(fixed[k] if is_b[k] else t - fixed[k])
-    return centre, radius, t0, span, is_b, fixed, offset, np.array(const_a), np.array(const_b)
-
-
-def _nearest_planar(leg, u, z, lo, hi, knee):
-    """Nearest point of the planar workspace {(rho, z) : limits, rho >= 0} to ``(u, z)`` ``(m,)``.
-
-    Exact: the candidates are the target itself and its projection on the coxa axis rho = 0 (each
-    when reachable), the nearest points of the four boundary arcs (when at rho >= 0), the arcs' end
-    points and their crossings of the axis rho = 0. Returns femur and tibia angles ``(m,)`` each.
-    """
-    centre, radius, t0, span, is_b, fixed, offset, const_a, const_b = _planar_consts(leg, knee)
-    m = u.shape[0]
-    # nearest point of each arc: the radial projection if within the arc, else the nearer end
-    theta = np.arctan2(z[:, None] - centre[:, 1], u[:, None] - centre[:, 0])        # (m, 4)
-    delta = (theta - t0) % (2.0 * np.pi)
-    t = np.where(delta <= span, t0 + delta, np.where(2.0 * np.pi - delta < delta - span, t0, t0 + span))
-    arc_a = np.where(is_b, t - offset, fixed)
-    arc_b = np.where(is_b, fixed, t - fixed)
-    # the target itself (inside the planar region when only the coxa limit is violated) and its
-    # projection on the coxa axis, each if reachable
-    _, _, lo_tol, hi_tol, r2_min, r2_max = _consts(leg, knee)
-    pts = np.zeros((2, m, 3))
-    pts[0, :, 0] = np.maximum(u, 0.0)
-    pts[:, :, 2] = z
-    q_x, r2_x = _analytic_ik_r2(leg, pts, knee)                                      # (2, m, 3)
-    ok_x = np.all((q_x[..., 1:] >= lo_tol[1:]) & (q_x[..., 1:] <= hi_tol[1:]), axis=-1)
-    ok_x &= (r2_x <= r2_max) & (r2_x >= r2_min)
-    a_all = np.concatenate([arc_a, np.broadcast_to(const_a, (m, const_a.size)), q_x[..., 1].T], axis=1)
-    b_all = np.concatenate([arc_b, np.broadcast_to(const_b, (m, const_b.size)), q_x[..., 2].T], axis=1)
-    cu, cz = _planar_fk(leg, a_all, b_all)
-    dist2 = (cu - u[:, None]) ** 2 + (cz - z[:, None]) ** 2
-    valid = cu >= -1e-12
-    valid[:, -2:] = ok_x.T
-    dist2[~valid] = np.inf
-    k = np.argmin(dist2, axis=1)
-    rows = np.arange(m)
-    return np.clip(a_all[rows, k], lo[1], hi[1]), np.clip(b_all[rows, k], lo[2], hi[2])
-
-
-def _nearest_reachable(leg, p, knee: str, lo, hi):
-    """Joint angles ``(m, 3)`` inside the limits whose foot is nearest to ``p`` ``(m, 3)`` [hip frame].
-
-    The workspace is a solid of revolution of the planar region about the coxa axis over the coxa
-    range: the nearest point lies in the half-plane of the target's azimuth, or of the nearer coxa limit.
-    """
-    phi = np.arctan2(p[:, 1], p[:, 0])
-    rho = np.hypot(p[:, 0], p[:, 1])
-    d_lo = np.abs(_wrap(phi - lo[0]))
-    d_hi = np.abs(_wrap(phi - hi[0]))
-    in_range = (phi >= lo[0]) & (phi <= hi[0])
-    q1 = np.where(in_range, phi, np.where(d_lo <= d_hi, lo[0], hi[0]))
-    u = rho * np.cos(phi - q1)
-    a, b = _nearest_planar(leg, u, p[:, 2], lo, hi, knee)
-    return np.stack([q1, a, b], axis=-1)
-
-
 def _solve(leg, p_hip, knee):
-    """Analytic IK plus, for unreachable targets, the nearest reachable solution.
+    """IK of hip-frame targets ``p_hip (..., 3)`` [m] with the nearest reachable solution for
+    unreachable ones (:func:`ik_hip_into`, one target at a time).
 
     Returns ``q (..., 3)`` (nearest reachable where unreachable), ``bad (...)`` and ``miss_m (...)``.
     """
@@ -288,32 +526,25 @@ def _solve(leg, p_hip, knee):
     if not np.isfinite(p_in).all():
         raise CpgaitError("foot target is not finite (NaN or inf)")
     shape = p_in.shape[:-1]
-    p = p_in.reshape(-1, 3)
-    knee = _knee_of(leg, knee)
-    lo, hi, lo_tol, hi_tol, r2_min, r2_max = _consts(leg, knee)
-    q, r2 = _analytic_ik_r2(leg, p, knee)
-    ok = (q >= lo_tol) & (q <= hi_tol)
-    bad = ~(ok[:, 0] & ok[:, 1] & ok[:, 2] & (r2 <= r2_max) & (r2 >= r2_min))
-    miss = np.zeros(bad.shape)
-    if bad.any():
-        idx = np.nonzero(bad)
-        q_n = _nearest_reachable(leg, p[idx], knee, lo, hi)
-        q[idx] = q_n
-        miss[idx] = np.linalg.norm(fk_hip(leg, q_n) - p[idx], axis=-1)
-        # a target the nearest-point search reaches to round-off is not a miss
-        tiny = bad & (miss <= _MISS_TOL_M)
-        miss[tiny] = 0.0
-        bad &= ~tiny
+    c = ik_consts(leg, _knee_of(leg, knee))
+    p = _rows(p_in, 3)
+    q = np.empty(p.shape)
+    bad = np.empty(p.shape[0], dtype=np.bool_)
+    miss = np.empty(p.shape[0])
+    _ik_many(p, c, q, bad, miss)
     return q.reshape(shape + (3,)), bad.reshape(shape), miss.reshape(shape)
 
 
 def _reason(leg, p, knee) -> str:
     """Why the hip-frame target ``p (3,)`` is unreachable, in words."""
     knee = _knee_of(leg, knee)
-    lo, hi = _consts(leg, knee)[:2]
+    c = ik_consts(leg, knee)
+    lo, hi = c.lo, c.hi
     _, l2, l3 = _lengths(leg)
-    q, r = _analytic_ik(leg, np.asarray(p, dtype=float), knee)
-    r = float(r)
+    x, y, z = (float(v) for v in p)
+    q2, q3, r2 = _planar_ik(math.hypot(x, y) - c.lengths[0], z, l2, l3, c.knee_up)
+    q = np.array([math.atan2(y, x), q2, q3])
+    r = math.sqrt(r2)
     if r > l2 + l3 + REACH_TOL_M:
         return f"{1e3 * r:.1f} mm from the femur joint, beyond the full reach {1e3 * (l2 + l3):.1f} mm"
     if r < abs(l2 - l3) - REACH_TOL_M:
@@ -374,15 +605,6 @@ def joint_margin_rad(leg, q) -> np.ndarray:
 # body frame
 # --------------------------------------------------------------------------------------------
 
-def _frames(spec):
-    """``(xyz (n, 3), rot (n, 3, 3))``: mount points and hip -> body rotations (cached on the spec)."""
-    frames = getattr(spec, "hip_frames", None)
-    if frames is not None:
-        return frames
-    t = _transforms(spec.mount_xyz_m, spec.mount_yaw_rad)
-    return t[:, :3, 3].copy(), t[:, :3, :3].copy()
-
-
 def _transforms(mount_xyz_m, mount_yaw_rad) -> np.ndarray:
     """Homogeneous hip -> body transforms ``(n_legs, 4, 4)`` of mounts ``(n, 3)`` [m], yaws ``(n,)`` [rad]."""
     xyz = np.asarray(mount_xyz_m, dtype=float)
@@ -399,28 +621,29 @@ def _check_legs(spec, name, arr):
     check_shape(name, arr, (spec.n_legs, 3))
 
 
+def _per_leg(kernel, spec, name, arr) -> np.ndarray:
+    """Apply the per-leg kernel ``kernel(frames, (m, N, 3), out)`` to ``arr (..., N, 3)``."""
+    a = np.asarray(arr, dtype=float)
+    _check_legs(spec, name, a)
+    flat = np.ascontiguousarray(a).reshape(-1, spec.n_legs, 3)
+    out = np.empty(flat.shape)
+    kernel(leg_frames(spec), flat, out)
+    return out.reshape(a.shape)
+
+
 def hip_from_body(spec, p_body) -> np.ndarray:
     """Per-leg hip-frame coordinates ``(..., n_legs, 3)`` of body-frame points ``(..., n_legs, 3)`` [m]."""
-    p = np.asarray(p_body, dtype=float)
-    _check_legs(spec, "p_body", p)
-    xyz, rot = _frames(spec)
-    # p_hip = R^T (p - mount), as row vectors: (p - mount) @ R
-    return np.matmul((p - xyz)[..., None, :], rot)[..., 0, :]
+    return _per_leg(_hip_from_body_many, spec, "p_body", p_body)
 
 
 def body_from_hip(spec, p_hip) -> np.ndarray:
     """Body-frame coordinates ``(..., n_legs, 3)`` of per-leg hip-frame points ``(..., n_legs, 3)`` [m]."""
-    p = np.asarray(p_hip, dtype=float)
-    _check_legs(spec, "p_hip", p)
-    xyz, rot = _frames(spec)
-    return np.matmul(rot, p[..., None])[..., 0] + xyz
+    return _per_leg(_body_from_hip_many, spec, "p_hip", p_hip)
 
 
 def foot_body_from_q(spec, q) -> np.ndarray:
     """Foot positions ``(..., n_legs, 3)`` [m, body frame] from joint angles ``(..., n_legs, 3)`` [rad]."""
-    q = np.asarray(q, dtype=float)
-    _check_legs(spec, "q", q)
-    return body_from_hip(spec, fk_hip(spec.leg, q))
+    return _per_leg(_foot_body_many, spec, "q", q)
 
 
 def q_from_foot_body(spec, p_body, *, clamp: bool = False, knee: str | None = None):

@@ -152,19 +152,20 @@ class PayloadSpec:
 _PAYLOAD_RE = re.compile(r"^\s*([^@\s]+)\s*(?:@\s*([^,\s]+)\s*,\s*([^,\s]+)\s*)?$")
 
 
-def parse_payload(text: str) -> PayloadSpec:
-    """``"KG@X_MM,Y_MM"`` (or ``"KG"``, at the body centre) -> :class:`PayloadSpec`, e.g. ``"0.3@40,-20"``."""
+def parse_payload(text: str, name: str = "--payload") -> PayloadSpec:
+    """``"KG@X_MM,Y_MM"`` (or ``"KG"``, at the body centre) -> :class:`PayloadSpec`, e.g. ``"0.3@40,-20"``.
+    ``name``: how messages call the value."""
     m = _PAYLOAD_RE.match(str(text))
     form = "KG@X_MM,Y_MM, e.g. 0.3@40,-20"
     if not m:
-        raise CpgaitError(f"--payload {text!r} is not of the form {form}")
+        raise CpgaitError(f"{name} {text!r} is not of the form {form}")
     try:
         mass = float(m.group(1))
         x = float(m.group(2)) if m.group(2) is not None else 0.0
         y = float(m.group(3)) if m.group(3) is not None else 0.0
     except ValueError:
-        raise CpgaitError(f"--payload {text!r} is not of the form {form}") from None
+        raise CpgaitError(f"{name} {text!r} is not of the form {form}") from None
     if not all(math.isfinite(v) for v in (mass, x, y)):
-        raise CpgaitError(f"--payload {text!r} has a non-finite number; {form}")
-    check_positive("--payload mass [kg]", mass)
+        raise CpgaitError(f"{name} {text!r} has a non-finite number; {form}")
+    check_positive(f"{name} mass [kg]", mass)
     return PayloadSpec(mass, x * 1e-3, y * 1e-3)

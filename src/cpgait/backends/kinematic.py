@@ -8,16 +8,25 @@ A foot is in contact when its height above the ground is at most ``contact_tol_m
 
 Backend interface (shared with the MuJoCo and SSC-32 backends):
 ``start(q_ref)``, ``apply(q_ref)`` with ``q_ref`` ``(N, 3)`` [rad], ``read() -> Sensing``, ``close()``.
+
+The plant is the compiled kernels (numba; plain Python with ``NUMBA_DISABLE_JIT=1``), which
+:class:`KinematicBackend` wraps: :func:`kinematic_start` ``(q, state, consts)``,
+:func:`kinematic_apply` ``(q, state, consts)`` and :func:`kinematic_sense` ``(state, consts,
+feet_world, contact, body_pose, com_world, q_out)``, with the :class:`KinematicState` of
+:func:`kinematic_state` and the :class:`KinematicConsts` of :func:`kinematic_consts`.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
+from numba import njit
 
 from .. import kinematics
-from ..robots.mass import com_body
+from ..robots.mass import MassModel, com_body_into, mass_model
 from ..robots.spec import RobotSpec
 
 
@@ -46,23 +55,184 @@ class Sensing:
     shoulder_acc_z: np.ndarray | None = None
 
 
-def _rot(yaw: float) -> np.ndarray:
-    c, s = np.cos(yaw), np.sin(yaw)
-    return np.array([[c, -s], [s, c]])
+class KinematicConsts(NamedTuple):
+    """What the compiled plant needs about the robot (build: :func:`kinematic_consts`): ``frames``
+    (:class:`~cpgait.kinematics.LegFrames`), ``mass`` (:class:`~cpgait.robots.mass.MassModel`),
+    ``stance_height_m`` (body origin above the ground) and ``contact_tol_m`` [m]."""
+
+    frames: kinematics.LegFrames
+    mass: MassModel
+    stance_height_m: float
+    contact_tol_m: float
+
+
+class KinematicState(NamedTuple):
+    """The plant's state, arrays the kernels update in place (build: :func:`kinematic_state`).
+
+    ``xy (2,)`` [m] and ``yaw (1,)`` [rad]: the body's planar pose in the world; ``feet_body (N, 3)``
+    [m] the feet and ``q (N, 3)`` [rad] the joint angles after the last step; scratch of the kernels:
+    ``feet_next (N, 3)``, ``fit_src``, ``fit_dst (N, 2)``, ``fit_work (2 N,)``.
+    """
+
+    xy: np.ndarray
+    yaw: np.ndarray
+    feet_body: np.ndarray
+    q: np.ndarray
+    feet_next: np.ndarray
+    fit_src: np.ndarray
+    fit_dst: np.ndarray
+    fit_work: np.ndarray
+
+
+def kinematic_consts(robot: RobotSpec, contact_tol_m: float = 1e-6) -> KinematicConsts:
+    """The :class:`KinematicConsts` of ``robot`` with contact tolerance ``contact_tol_m`` [m]."""
+    return KinematicConsts(kinematics.leg_frames(robot), mass_model(robot), float(robot.stance_height_m),
+                           float(contact_tol_m))
+
+
+def kinematic_state(n_legs: int) -> KinematicState:
+    """A zeroed :class:`KinematicState` for ``n_legs`` legs (start it with :func:`kinematic_start`)."""
+    return KinematicState(np.zeros(2), np.zeros(1), np.zeros((n_legs, 3)), np.zeros((n_legs, 3)),
+                          np.zeros((n_legs, 3)), np.zeros((n_legs, 2)), np.zeros((n_legs, 2)), np.zeros(2 * n_legs))
+
+
+@njit(cache=True)
+def _np_sum(x, lo, n):
+    """``x[lo:lo + n].sum()`` of a 1-D array in numpy's order (pairwise summation), for bit-equal sums."""
+    if n < 8:
+        res = 0.0
+        for i in range(lo, lo + n):
+            res += x[i]
+        return res
+    if n <= 128:
+        r0, r1, r2, r3 = x[lo], x[lo + 1], x[lo + 2], x[lo + 3]
+        r4, r5, r6, r7 = x[lo + 4], x[lo + 5], x[lo + 6], x[lo + 7]
+        i = 8
+        while i < n - n % 8:
+            j = lo + i
+            r0 += x[j]
+            r1 += x[j + 1]
+            r2 += x[j + 2]
+            r3 += x[j + 3]
+            r4 += x[j + 4]
+            r5 += x[j + 5]
+            r6 += x[j + 6]
+            r7 += x[j + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < n:
+            res += x[lo + i]
+            i += 1
+        return res
+    res = 0.0   # more than 128 points (legs): numpy recurses pairwise; a plain sum is close enough
+    for i in range(lo, lo + n):
+        res += x[i]
+    return res
+
+
+@njit(cache=True)
+def rigid_fit_2d_into(src, dst, work):
+    """Rotation angle and translation ``(yaw, tx, ty)`` minimising |R(yaw) src + t - dst| over ``(K, 2)``
+    points (a 2-D Kabsch fit); ``work (>= 2K,)`` scratch."""
+    k_n = src.shape[0]
+    if k_n == 1:
+        return 0.0, dst[0, 0] - src[0, 0], dst[0, 1] - src[0, 1]
+    csx = csy = cdx = cdy = 0.0
+    for k in range(k_n):
+        csx += src[k, 0]
+        csy += src[k, 1]
+        cdx += dst[k, 0]
+        cdy += dst[k, 1]
+    csx, csy, cdx, cdy = csx / k_n, csy / k_n, cdx / k_n, cdy / k_n
+    for k in range(k_n):
+        ax, ay = src[k, 0] - csx, src[k, 1] - csy
+        bx, by = dst[k, 0] - cdx, dst[k, 1] - cdy
+        work[k] = ax * by - ay * bx
+        work[k_n + k] = ax * bx + ay * by
+    yaw = math.atan2(_np_sum(work, 0, k_n), _np_sum(work, k_n, k_n))
+    c, s = math.cos(yaw), math.sin(yaw)
+    return yaw, cdx - (c * csx - s * csy), cdy - (s * csx + c * csy)
+
+
+@njit(cache=True, inline="always")
+def _world_xy(state, x, y):
+    c, s = math.cos(state.yaw[0]), math.sin(state.yaw[0])
+    return c * x - s * y + state.xy[0], s * x + c * y + state.xy[1]
+
+
+@njit(cache=True)
+def kinematic_start(q, state, consts):
+    """Place the robot at the world origin, heading +x, with joint angles ``q (N, 3)`` [rad]."""
+    state.xy[0] = 0.0
+    state.xy[1] = 0.0
+    state.yaw[0] = 0.0
+    feet = state.feet_body
+    for i in range(q.shape[0]):
+        for j in range(3):
+            state.q[i, j] = q[i, j]
+        feet[i, 0], feet[i, 1], feet[i, 2] = kinematics._foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
+
+
+@njit(cache=True)
+def kinematic_apply(q, state, consts):
+    """One control period of the ideal walker: move the joints to ``q (N, 3)`` [rad].
+
+    The feet in contact before and after (height above the ground <= ``contact_tol_m``) stay where
+    they are in the world: the body's new planar pose is the rigid fit of their new body-frame
+    positions to their old world positions. Updates ``state`` in place.
+    """
+    h, tol = consts.stance_height_m, consts.contact_tol_m
+    n = q.shape[0]
+    nxt = state.feet_next
+    for i in range(n):
+        nxt[i, 0], nxt[i, 1], nxt[i, 2] = kinematics._foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
+    k = 0
+    for i in range(n):
+        if state.feet_body[i, 2] + h <= tol and state.feet_next[i, 2] + h <= tol:
+            state.fit_src[k, 0] = state.feet_next[i, 0]
+            state.fit_src[k, 1] = state.feet_next[i, 1]
+            state.fit_dst[k, 0], state.fit_dst[k, 1] = _world_xy(state, state.feet_body[i, 0],
+                                                                 state.feet_body[i, 1])
+            k += 1
+    if k > 0:
+        yaw, tx, ty = rigid_fit_2d_into(state.fit_src[:k], state.fit_dst[:k], state.fit_work)
+        state.yaw[0], state.xy[0], state.xy[1] = yaw, tx, ty
+    for i in range(n):
+        for j in range(3):
+            state.feet_body[i, j] = state.feet_next[i, j]
+            state.q[i, j] = q[i, j]
+
+
+@njit(cache=True)
+def kinematic_sense(state, consts, feet_world, contact, body_pose, com_world, q_out):
+    """What the walker senses after the last step, into caller-owned arrays: ``feet_world (N, 3)``
+    [m], ``contact (N,)`` bool, ``body_pose (6,)`` (x, y, z [m], roll, pitch, yaw [rad]),
+    ``com_world (3,)`` [m], ``q_out (N, 3)`` [rad]."""
+    h, tol = consts.stance_height_m, consts.contact_tol_m
+    for i in range(state.q.shape[0]):
+        x, y = _world_xy(state, state.feet_body[i, 0], state.feet_body[i, 1])
+        feet_world[i, 0], feet_world[i, 1], feet_world[i, 2] = x, y, state.feet_body[i, 2] + h
+        contact[i] = state.feet_body[i, 2] + h <= tol
+        for j in range(3):
+            q_out[i, j] = state.q[i, j]
+    body_pose[0], body_pose[1], body_pose[2] = state.xy[0], state.xy[1], h
+    body_pose[3], body_pose[4], body_pose[5] = 0.0, 0.0, state.yaw[0]
+    com_body_into(state.q, consts.mass, com_world)
+    com_world[0], com_world[1] = _world_xy(state, com_world[0], com_world[1])
+    com_world[2] += h
 
 
 def rigid_fit_2d(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray]:
     """Rotation angle and translation ``(yaw, t (2,))`` minimising |R(yaw) src + t - dst| over ``(K, 2)`` points."""
-    if len(src) == 1:
-        return 0.0, dst[0] - src[0]
-    cs, cd = src.mean(axis=0), dst.mean(axis=0)
-    a, b = src - cs, dst - cd
-    yaw = float(np.arctan2(np.sum(a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]), np.sum(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1])))
-    return yaw, cd - _rot(yaw) @ cs
+    src = np.ascontiguousarray(src, dtype=float)
+    yaw, tx, ty = rigid_fit_2d_into(src, np.ascontiguousarray(dst, dtype=float), np.empty(2 * len(src)))
+    return float(yaw), np.array([tx, ty])
 
 
 class KinematicBackend:
-    """Ideal walker for one robot. ``dt`` is the control period [s]."""
+    """Ideal walker for one robot. ``dt`` is the control period [s]. The compiled kernels
+    :func:`kinematic_start`, :func:`kinematic_apply` and :func:`kinematic_sense` are the plant; this
+    class holds its :class:`KinematicState` (``state``) and :class:`KinematicConsts` (``consts``)."""
 
     name = "kinematic"
 
@@ -70,45 +240,32 @@ class KinematicBackend:
         self.robot = robot
         self.dt = dt
         self.contact_tol_m = contact_tol_m
+        self.consts = kinematic_consts(robot, contact_tol_m)
+        self.state = kinematic_state(robot.n_legs)
         self._t = 0.0
-        self._xy = np.zeros(2)
-        self._yaw = 0.0
-        self._feet_body = None
-        self._q = None
 
-    def _world(self, p_body: np.ndarray) -> np.ndarray:
-        out = np.empty_like(p_body)
-        out[..., :2] = p_body[..., :2] @ _rot(self._yaw).T + self._xy
-        out[..., 2] = p_body[..., 2] + self.robot.stance_height_m
-        return out
-
-    def _contact(self, feet_body: np.ndarray) -> np.ndarray:
-        return feet_body[:, 2] + self.robot.stance_height_m <= self.contact_tol_m
+    def _q(self, q_ref) -> np.ndarray:
+        q = np.ascontiguousarray(q_ref, dtype=float)
+        kinematics._check_legs(self.robot, "q_ref", q)
+        return q
 
     def start(self, q_ref: np.ndarray) -> None:
         """Place the robot at the world origin, heading +x, with joint angles ``q_ref`` ``(N, 3)``."""
-        self._t, self._xy, self._yaw = 0.0, np.zeros(2), 0.0
-        self._q = np.asarray(q_ref, dtype=float).copy()
-        self._feet_body = kinematics.foot_body_from_q(self.robot, self._q)
+        self._t = 0.0
+        kinematic_start(self._q(q_ref), self.state, self.consts)
 
     def apply(self, q_ref: np.ndarray) -> None:
         """Move the joints to ``q_ref`` ``(N, 3)`` [rad] and advance one control period."""
-        q = np.asarray(q_ref, dtype=float)
-        feet = kinematics.foot_body_from_q(self.robot, q)
-        held = self._contact(self._feet_body) & self._contact(feet)
-        if held.any():
-            dst = self._world(self._feet_body)[held, :2]  # contact feet stay put in the world
-            yaw, t = rigid_fit_2d(feet[held, :2], dst)
-            self._yaw, self._xy = yaw, t
-        self._feet_body, self._q = feet, q.copy()
+        kinematic_apply(self._q(q_ref), self.state, self.consts)
         self._t += self.dt
 
     def read(self) -> Sensing:
         """The state after the last :meth:`apply`."""
-        com = com_body(self.robot, self._q)
-        pose = np.array([self._xy[0], self._xy[1], self.robot.stance_height_m, 0.0, 0.0, self._yaw])
-        return Sensing(self._t, self._q.copy(), self._world(self._feet_body), self._contact(self._feet_body),
-                       pose, self._world(com), None, None)
+        n = self.robot.n_legs
+        feet, contact, pose, com, q = np.empty((n, 3)), np.empty(n, dtype=np.bool_), np.empty(6), np.empty(3), \
+            np.empty((n, 3))
+        kinematic_sense(self.state, self.consts, feet, contact, pose, com, q)
+        return Sensing(self._t, q, feet, contact, pose, com, None, None)
 
     def close(self) -> None:
         """Nothing to release."""

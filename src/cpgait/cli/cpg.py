@@ -7,12 +7,14 @@ import numpy as np
 from ..errors import CpgaitError, check_positive, check_range
 from ..gaits import gait_names
 from ..legs import check_leg_count, leg_names
+from ..pipeline.config import MAX_STEPS
 from ..temporal.schedule import gait_schedule
 from ..temporal.sources import SOURCE_KINDS, make_source
 from .common import create_out_dir, prepare_out_dir
 
 NAME = "cpg"
-HELP = "run the temporal subsystem (ACPO / UV / ramp / CTRNN) and write oscillators.csv and phases.png"
+HELP = ("run the temporal subsystem (ACPO / UV / ramp / CTRNN) and write oscillators.csv (x, y, phase, cphase, "
+        "stance, beta per leg) and phases.png")
 
 
 def add_arguments(p) -> None:
@@ -29,7 +31,8 @@ def add_arguments(p) -> None:
     p.add_argument("--normalise", action="store_true", help="normalise the ACPO vectors' magnitude (section 4.2)")
     p.add_argument("--switch-to", default=None, metavar="GAIT", help="gait to switch to at --switch-at")
     p.add_argument("--switch-at", type=float, default=None, metavar="S", help="time of the gait switch [s]")
-    p.add_argument("--switch-beta", type=float, default=None, help="beta after the switch (default: unchanged if valid)")
+    p.add_argument("--switch-beta", type=float, default=None,
+                   help="beta after the switch (default: unchanged if valid); each leg takes it at its next touch-down")
     p.add_argument("--transition", type=float, default=0.0, metavar="S",
                    help="soft transition time over which the target phases are blended [s], default 0")
     p.add_argument("--init", default="random", choices=("random", "locked"),
@@ -49,6 +52,8 @@ def run(args) -> int:
     check_positive("--duration", args.duration)
     check_positive("--dt", args.dt)
     check_range("--dt", args.dt, hi=args.duration / 2)
+    if args.duration / args.dt > MAX_STEPS:
+        raise CpgaitError(f"--duration / --dt = {args.duration / args.dt:.3g} steps; at most {MAX_STEPS} are allowed")
     check_range("--transition", args.transition, lo=0.0)
     check_positive("--coupling", args.coupling)
     if args.switch_at is not None:
@@ -71,6 +76,7 @@ def run(args) -> int:
     cols.update(columns_per_leg("phase", names, trace.phase))
     cols.update(columns_per_leg("cphase", names, trace.cphase))
     cols.update(columns_per_leg("stance", names, trace.stance))
+    cols.update(columns_per_leg("beta", names, trace.beta))
 
     create_out_dir(out, args.force)
     write_csv(out / "oscillators.csv", cols)

@@ -19,9 +19,9 @@ if "numba" in sys.modules:  # numba read its environment already: set the layer 
 
 try:
     from ..pipeline.walk import run_walk
-    from ..pipeline.config import WalkConfig
+    from ..pipeline.config import WalkConfig, resolve
 
-    run_walk(WalkConfig(duration_s=0.05))
-    run_walk(WalkConfig(backend="mujoco", pcrg="bfp", duration_s=0.06, extra={"settle_s": 0.0}))  # the compiled loop
+    run_walk(resolve(WalkConfig(duration_s=0.05)))
+    run_walk(resolve(WalkConfig(backend="mujoco", pcrg="bfp", duration_s=0.06, settle_s=0.0)))  # the compiled loop
 except Exception:   # a warm-up is an optimisation, never a reason to fail
     pass

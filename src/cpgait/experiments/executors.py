@@ -44,9 +44,9 @@ def run_trial(config: dict) -> dict:
     t0 = time.perf_counter()
     try:
         from ..pipeline.walk import run_walk
-        from ..pipeline.config import from_dict
+        from ..pipeline.config import from_dict, resolve
 
-        metrics = dict(run_walk(from_dict(config)).metrics)
+        metrics = dict(run_walk(resolve(from_dict(config))).metrics)
         metrics.pop("config", None)
         if metrics.get("stop_reason") == "interrupted":
             status, error = "interrupted", "interrupted"

@@ -24,7 +24,7 @@ from ..robots import get_robot
 from ..spatial.ffnn_io import save_ffnn
 from ..spatial.training import TrainConfig, ik_joint_targets, train, training_set
 from ..spatial.trajectories import FootPath
-from ..pipeline.config import WalkConfig
+from ..pipeline.config import WalkConfig, resolve
 from .common import md_table, write_summary
 
 NAME = "fig10"
@@ -69,7 +69,8 @@ def run(out_dir: Path, quick: bool = False) -> dict:
     duration = 4.0 if quick else 10.0
     base = WalkConfig(robot=robot.name, gait="wave", frequency_hz=FREQ_HZ, temporal="acpo", shape="bezier",
                       duration_s=duration, backend="mujoco")
-    runs = {"parametric": run_walk(base), "ffnn": run_walk(base.replace(spatial="ffnn", weights_file=str(weights)))}
+    runs = {"parametric": run_walk(resolve(base)),
+            "ffnn": run_walk(resolve(base.replace(spatial="ffnn", weights_file=str(weights))))}
     names = robot.leg_names
     t = runs["parametric"].arrays["t"]
     n = min(len(r.arrays["t"]) for r in runs.values())

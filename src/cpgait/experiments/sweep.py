@@ -19,13 +19,17 @@ A sweep file is TOML with two tables and, optionally, a list of cases::
     terrain = "slope"
     slope_rad = 0.02
 
-Any :class:`~cpgait.pipeline.config.WalkConfig` field may appear in either table (the grid keys are
-:func:`~cpgait.pipeline.config.parameter_names`), so fields added to WalkConfig later are sweepable
-without a change here. A pair-valued field lists pairs: ``df_mm = [[0, 0], [10, 0]]``.
+Any :class:`~cpgait.pipeline.config.WalkConfig` field may appear in any table, by its flat name (the
+grid keys are :func:`~cpgait.pipeline.config.parameter_names`, the names of ``cpgait walk --config``
+files), so fields added to WalkConfig later are sweepable without a change here. A table may also
+group them by the config's sections, as a ``cpgait walk --config`` TOML file does
+(``[grid.gait]`` / ``beta = [0.75, 0.85]``, ``[base.run]`` / ``duration_s = 20``). A pair-valued
+field lists pairs: ``df_mm = [[0, 0], [10, 0]]``.
 
-Every trial is resolved up front (``from_dict(...).to_dict()``: the full configuration with every
-default filled in) and gets a **stable id**, the first 16 hex digits of the SHA-256 of that
-resolved dict as canonical JSON. The same physical trial therefore has the same id whatever grid it
+Every trial is resolved up front (:func:`~cpgait.pipeline.config.resolve`: the full configuration
+with every value the run chooses filled in, as ``metrics.json`` records it, in the flat form) and
+gets a **stable id**, the first 16 hex digits of the SHA-256 of that resolved dict as canonical
+JSON. The same physical trial therefore has the same id whatever grid it
 came from, and the *sweep id* (the hash of the sorted trial ids) identifies the set of trials a
 results store belongs to (:mod:`cpgait.experiments.store`).
 
@@ -43,7 +47,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..errors import CpgaitError
-from ..pipeline.config import from_dict, parameter_names
+from ..pipeline.config import SECTIONS, flatten, from_dict, parameter_names, resolve
 
 #: Tables a sweep file may hold (``case`` as an array of tables, ``[[case]]``).
 SWEEP_TABLES = ("base", "grid", "case")
@@ -89,8 +93,9 @@ def sweep_id(trial_ids) -> str:
 
 @dataclass(frozen=True)
 class Trial:
-    """One resolved trial: ``id``, ``index`` (position in the grid), ``config`` (the full
-    ``WalkConfig.to_dict()``) and ``varied`` (the grid values that made it, for messages)."""
+    """One resolved trial: ``id``, ``index`` (position in the grid), ``config`` (the full resolved
+    config, flat: ``resolve(cfg).to_flat_dict()``) and ``varied`` (the grid values that made it, for
+    messages)."""
 
     id: str
     index: int
@@ -98,11 +103,23 @@ class Trial:
     varied: dict
 
 
-def _check_names(where: str, keys) -> None:
-    known = parameter_names()
-    for k in keys:
-        if k not in known:
-            raise CpgaitError(f"{where} key {k!r} is not a walk parameter; known: {', '.join(known)}")
+def _flat(where: str, table: dict) -> dict:
+    """A sweep table with flat keys (section tables flattened), every key a walk parameter."""
+    return flatten(table, where)
+
+
+def trial_config(d: dict) -> dict:
+    """The resolved flat configuration of one trial's (partial) config ``d``.
+
+    A value that no walk accepts raises (the sweep fails before anything runs). A problem that
+    needs the robot (a beta outside the gait's range) is the trial's own: its config stays as
+    given (validated, not resolved) and the trial records the error when it runs.
+    """
+    cfg = from_dict(d)
+    try:
+        return resolve(cfg).to_flat_dict()
+    except CpgaitError:
+        return cfg.to_flat_dict()
 
 
 def load_sweep_file(path: str | Path) -> tuple[dict, dict, list[dict] | None]:
@@ -114,7 +131,7 @@ def load_sweep_file(path: str | Path) -> tuple[dict, dict, list[dict] | None]:
     data = read_toml(p, "sweep file")
     for k in data:
         if k not in SWEEP_TABLES:
-            hint = " (put fixed fields under [base])" if k in parameter_names() else ""
+            hint = " (put fixed fields under [base])" if k in parameter_names() or k in SECTIONS else ""
             raise CpgaitError(f"sweep file {str(p)!r}: unknown table or key {k!r}{hint}; "
                               f"allowed: [base], [grid], [[case]]")
     base, grid, cases = data.get("base", {}), data.get("grid", {}), data.get("case")
@@ -135,15 +152,15 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
     empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid`` or both
     in a case and ``grid`` (a case may override ``base``).
     """
-    _check_names("[base]", base)
-    _check_names("[grid]", grid)
+    base = _flat("[base]", base)
+    grid = _flat("[grid]", grid)
+    cases = None if cases is None else [_flat(f"[[case]] {i}", c) for i, c in enumerate(cases, 1)]
     both = sorted(set(base) & set(grid))
     if both:
         raise CpgaitError(f"{both[0]!r} is both in [base] and in [grid]; keep it in one of them")
     if cases is not None and not cases:
         raise CpgaitError("[[case]] lists no case: the sweep has zero trials")
     for i, case in enumerate(cases or [], 1):
-        _check_names(f"[[case]] {i}", case)
         both = sorted(set(case) & set(grid))
         if both:
             raise CpgaitError(f"{both[0]!r} is both in [[case]] {i} and in [grid]; keep it in one of them")
@@ -159,7 +176,7 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
     for case, combo in itertools.product(cases, itertools.product(*(grid[k] for k in keys))):
         varied = {**case, **dict(zip(keys, combo))}
         try:
-            cfg = from_dict({**base, **varied}).to_dict()
+            cfg = trial_config({**base, **varied})
         except CpgaitError as exc:
             raise CpgaitError(f"trial {_describe(varied)}: {exc}") from None
         except TypeError as exc:   # a value of the wrong type (e.g. a table where a number is expected)
@@ -184,21 +201,14 @@ def _describe(varied: dict) -> str:
 
 
 def check_names_exist(trials: list[Trial]) -> None:
-    """Cheap registry checks before anything runs: every robot, gait and shape named exists.
+    """Cheap registry checks before anything runs: every robot named exists (gaits, shapes and the
+    other choices are fields of the configuration, checked when each trial is built).
 
     Deeper problems (a beta outside a gait's range, an unreachable stroke) are per-trial errors: the
     sweep records them and goes on.
     """
-    from ..gaits import gait_names
     from ..robots import get_robot
-    from ..spatial.trajectories import SHAPES
 
-    for field, known in (("gait", gait_names()), ("shape", SHAPES)):
-        for t in trials:
-            for f in (field, "switch_to") if field == "gait" else (field,):
-                v = t.config.get(f)
-                if v is not None and v not in known:
-                    raise CpgaitError(f"trial {_describe(t.varied)}: {f} {v!r} is unknown; known: {', '.join(known)}")
     for robot in sorted({str(t.config.get("robot")) for t in trials}):
         get_robot(robot)
 
@@ -210,7 +220,7 @@ def trials_from_configs(configs: list[dict]) -> list[Trial]:
     trials, seen = [], set()
     for i, c in enumerate(configs):
         try:
-            cfg = from_dict(dict(c)).to_dict()
+            cfg = trial_config(dict(c))
         except (CpgaitError, TypeError) as exc:
             raise CpgaitError(f"trial {i}: {exc}") from None
         tid = trial_id(cfg)

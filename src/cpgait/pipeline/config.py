@@ -1,207 +1,698 @@
-"""The full configuration of a walk: every parameter of every stage, validated in one place.
+"""The one configuration of a walk: every parameter of every stage, with its section, unit, allowed
+range and help, validated here and only here, and resolved once.
 
-A :class:`WalkConfig` is what ``cpgait walk`` builds from its flags, what ``metrics.json`` stores
-under ``config``, and what a sweep grid varies (its field names are the grid keys).
+* :class:`WalkConfig` is the table: each field is declared with :func:`_field`, which carries its
+  :class:`FieldSpec` (section, unit, range or choices, help, CLI flag). :data:`FIELDS` lists them
+  in order; :data:`SECTIONS` names the sections (``robot``, ``gait``, ``spatial``, ``stability``,
+  ``terrain``, ``run``, ``hardware``, ``output``).
+* Constructing a :class:`WalkConfig` validates every field (type, finiteness, range, choices) and
+  the rules between fields that need no robot (terrain options need MuJoCo, FFNN needs weights,
+  ...). :func:`resolve` then fills every value the run chooses itself (beta from the gait's
+  default, the terrain seed, the physics timestep, ...) and checks what needs the robot (beta
+  within the gait's range). Later stages receive the resolved config and neither validate nor
+  default it again.
+* ``cpgait walk`` builds its flags from the table (:mod:`cpgait.cli.walk`); ``metrics.json`` stores
+  ``resolve(cfg).to_dict()`` under ``config`` (sectioned); ``cpgait walk --config FILE`` reads it
+  back (:func:`load_config`, a metrics.json or a TOML file with the same sections); a sweep grid
+  varies the flat field names (:func:`parameter_names`).
+
+Messages: one line, ``<name> = <value> ...: must be <allowed> [<unit>]``, where ``<name>`` is the
+field name, or what the caller says the user typed (a CLI flag; :func:`from_dict` ``labels``).
 """
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
+import math
 from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable
 
-from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+from ..errors import CpgaitError
+from ..backends.ssc32.protocol import BAUD_RATES
+from ..robots.mjcf import DEFAULT_TIMESTEP_S
+from ..spatial.trajectories import SHAPES
 from ..stability.geometry import PCRG_KINDS
 from ..temporal.sources import SOURCE_KINDS
+from ..terrain import MAX_ROUGHNESS_M, MAX_SLOPE_RAD, TERRAINS, TerrainSpec, parse_payload
 
 BACKENDS = ("kinematic", "mujoco", "ssc32")
 SPATIAL = ("parametric", "ffnn")
 
+#: Sections in order, with the title ``cpgait walk --help`` gives each.
+SECTIONS: dict[str, str] = {
+    "robot": "robot",
+    "gait": "gait and CPG (temporal subsystem)",
+    "spatial": "spatial subsystem (foot paths)",
+    "stability": "stability loop (section 5.1)",
+    "terrain": "terrain and payload (--backend mujoco)",
+    "run": "run",
+    "hardware": "real robot (--backend ssc32)",
+    "output": "output",
+}
+
+#: Most control steps one run may take (``duration_s * control_hz``): the trace is held in memory
+#: (about 1 kB per step for a hexapod in MuJoCo) and written as CSV, so 1e6 steps is ~1 GB.
+MAX_STEPS = 1_000_000
+#: Highest control rate [Hz].
+MAX_CONTROL_HZ = 10_000.0
+#: The MuJoCo backend's settling time before the run [s] when none is given.
+DEFAULT_SETTLE_S = 0.5
+#: The SSC-32 link rate when none is given.
+DEFAULT_BAUD = 115200
+#: ``--video`` without a file name: this file in the output folder.
+DEFAULT_VIDEO = "walk.mp4"
+#: The text that sets an optional field back to "the run chooses" on the command line (``--beta default``).
+DEFAULT_WORD = "default"
+
+_HARDWARE = ("port", "calibration", "baud", "dry_run", "safe_mode")
+
+_LABELS: contextvars.ContextVar[dict] = contextvars.ContextVar("cpgait_config_labels", default={})
+
+
+def label(name: str) -> str:
+    """How messages call field ``name`` right now: the CLI flag the user typed, else the field name."""
+    return _LABELS.get().get(name, name)
+
+
+@contextlib.contextmanager
+def labelled(labels: dict[str, str] | None):
+    """Within the block, messages call field ``k`` ``labels[k]`` (e.g. ``{"duration_s": "--duration"}``)."""
+    token = _LABELS.set({**_LABELS.get(), **(labels or {})})
+    try:
+        yield
+    finally:
+        _LABELS.reset(token)
+
+
+def _fmt(v) -> str:
+    return f"{v:g}" if isinstance(v, float) else repr(v)
+
+
+@dataclass(frozen=True)
+class FieldSpec:
+    """One configuration field.
+
+    Attributes:
+        name: the flat field name (a :class:`WalkConfig` attribute, a sweep key).
+        section: one of :data:`SECTIONS`.
+        kind: ``float``, ``int``, ``bool``, ``str`` or ``pair`` (two floats).
+        default: the value when none is given (``None``: the run chooses, see ``default_help``, or unused).
+        help: one line for ``--help``.
+        unit: e.g. ``mm``, ``s``, ``Hz``; ``""`` for none.
+        lo, hi, lo_open, hi_open: the allowed range (``None``: unbounded); a pair's bounds apply to
+            each number.
+        choices: allowed values, or a callable returning them (a registry that can grow).
+        optional: ``None`` is allowed (the run chooses the value, or it is not used).
+        default_help: what ``None`` means, for ``--help`` (e.g. "the gait's").
+        flag: the ``cpgait walk`` flag; ``None``: file only.
+        metavar: the flag's value placeholder.
+        part: index of this field in a flag shared by a pair of fields (``--pi-gains KP,KI``).
+        const: the value of the flag given without one (``--video``).
+        check: extra validation ``check(value, label) -> value`` (e.g. the payload's form).
+    """
+
+    name: str
+    section: str
+    kind: str
+    default: Any
+    help: str
+    unit: str = ""
+    lo: float | None = None
+    hi: float | None = None
+    lo_open: bool = False
+    hi_open: bool = False
+    choices: tuple | Callable[[], tuple] | None = None
+    optional: bool = False
+    default_help: str | None = None
+    flag: str | None = None
+    metavar: str | None = None
+    part: int | None = None
+    const: Any = None
+    check: Callable | None = None
+
+    # ---- what is allowed ------------------------------------------------------------------
+    def choice_list(self) -> tuple | None:
+        c = self.choices
+        return tuple(c()) if callable(c) else c
+
+    def allowed(self) -> str:
+        """What is allowed, in words: ``> 0``, ``in [0, 0.25]``, ``one of: a, b``, ..."""
+        choices = self.choice_list()
+        if choices is not None:
+            return "one of: " + ", ".join(str(c) for c in choices)
+        if self.kind == "bool":
+            return "true or false"
+        if self.kind == "str":
+            return "a text"
+        what = {"int": "an integer", "pair": "two numbers X,Y", "float": "a number"}[self.kind]
+        lo, hi = self.lo, self.hi
+        if lo is not None and hi is not None:
+            rng = f"in {'(' if self.lo_open else '['}{lo:g}, {hi:g}{')' if self.hi_open else ']'}"
+        elif lo is not None:
+            rng = f"{'>' if self.lo_open else '>='} {lo:g}"
+        elif hi is not None:
+            rng = f"{'<' if self.hi_open else '<='} {hi:g}"
+        else:
+            return what + (", finite" if self.kind != "int" else "")
+        if self.kind == "float":
+            return rng
+        return f"{what} {rng}" if self.kind == "int" else f"{what}, each {rng}"
+
+    def _unit(self) -> str:
+        return f" [{self.unit}]" if self.unit else ""
+
+    def _range_error(self, lab: str, shown: str) -> CpgaitError:
+        return CpgaitError(f"{lab} = {shown} is out of range: must be {self.allowed()}{self._unit()}")
+
+    def _number(self, v, lab: str) -> float:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
+            raise CpgaitError(f"{lab} = {v!r} is not a number; must be {self.allowed()}{self._unit()}")
+        x = float(v)
+        if not math.isfinite(x):
+            raise CpgaitError(f"{lab} = {v!r} is not finite; a finite number is required")
+        bad_lo = self.lo is not None and (x <= self.lo if self.lo_open else x < self.lo)
+        bad_hi = self.hi is not None and (x >= self.hi if self.hi_open else x > self.hi)
+        if bad_lo or bad_hi:
+            raise self._range_error(lab, f"{x:g}")
+        return x
+
+    # ---- validation -----------------------------------------------------------------------
+    def coerce(self, value, lab: str | None = None):
+        """``value`` (plain data: a TOML or JSON value) checked and normalised (ints of an ``int``
+        field, floats, a pair as a tuple); raises a one-line :class:`CpgaitError` naming ``lab``."""
+        lab = self.name if lab is None else lab
+        if value is None:
+            if self.optional:
+                return None
+            raise CpgaitError(f"{lab} is required: must be {self.allowed()}{self._unit()}")
+        if self.kind == "float":
+            v = self._number(value, lab)
+        elif self.kind == "int":
+            if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__index__"):
+                raise CpgaitError(f"{lab} = {value!r} is not an integer; must be {self.allowed()}")
+            if isinstance(value, float) and (not math.isfinite(value) or value != int(value)):
+                raise CpgaitError(f"{lab} = {value!r} is not an integer; must be {self.allowed()}")
+            v = int(value)
+            bad_lo = self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo)
+            bad_hi = self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi)
+            if bad_lo or bad_hi:
+                raise self._range_error(lab, str(v))
+        elif self.kind == "bool":
+            if not isinstance(value, bool):
+                raise CpgaitError(f"{lab} = {value!r} is not true or false")
+            v = value
+        elif self.kind == "pair":
+            if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
+                raise CpgaitError(f"{lab} = {value!r} must be two numbers (X, Y)")
+            v = (self._number(value[0], lab), self._number(value[1], lab))
+        else:
+            if isinstance(value, Path):
+                value = str(value)
+            if not isinstance(value, str):
+                raise CpgaitError(f"{lab} = {value!r} is not a text")
+            v = value
+        choices = self.choice_list()
+        if choices is not None and v not in choices:
+            raise CpgaitError(f"{lab} = {_fmt(v)}: unknown {self.name}; known: {', '.join(str(c) for c in choices)}")
+        if self.check is not None:
+            v = self.check(v, lab)
+        return v
+
+    def parse_text(self, text: str, lab: str | None = None):
+        """A command-line value (text) as plain data for :meth:`coerce`; ``"default"`` is ``None``
+        for an optional field. A pair is ``X,Y``."""
+        lab = self.name if lab is None else lab
+        if not isinstance(text, str):
+            return text   # a flag's own value (True of --normalise, the const of --video)
+        if self.optional and text == DEFAULT_WORD:
+            return None
+        if self.kind == "pair":
+            return parse_pair(text, lab, self.metavar or "X,Y")
+        try:
+            if self.kind == "float":
+                return float(text)
+            if self.kind == "int":
+                return int(text)
+        except ValueError:
+            raise CpgaitError(f"{lab} = {text!r} is not {'an integer' if self.kind == 'int' else 'a number'}; "
+                              f"must be {self.allowed()}{self._unit()}") from None
+        return text
+
+    def cli_metavar(self) -> str:
+        """The flag's value placeholder: the spec's, else ``{a,b,c}`` for a few choices, ``X`` / ``N`` / ``NAME``."""
+        if self.metavar is not None:
+            return self.metavar
+        choices = self.choice_list()
+        if choices is not None:
+            text = "{" + ",".join(str(c) for c in choices) + "}"
+            return text if len(text) <= 24 else "NAME"
+        return {"float": "X", "int": "N", "pair": "X,Y"}.get(self.kind, "TEXT")
+
+    def help_text(self) -> str:
+        """The ``--help`` line: help, allowed values, unit, default."""
+        parts = [self.help]
+        choices = self.choice_list()
+        if choices is not None:
+            parts.append("one of " + ", ".join(str(c) for c in choices))
+        elif self.kind in ("float", "int", "pair") and self.choices is None:
+            parts.append(self.allowed())
+        text = "; ".join(parts) + self._unit()
+        if self.default is None:
+            text += f"; default {self.default_help}" if self.default_help else ""
+        elif self.kind == "pair":
+            text += f"; default {self.default[0]:g},{self.default[1]:g}"
+        elif self.kind == "bool":
+            text += f"; default {'on' if self.default else 'off'}"
+        else:
+            text += f"; default {_fmt(self.default) if not isinstance(self.default, str) else self.default}"
+        return text
+
+
+def parse_pair(text: str, lab: str, metavar: str = "X,Y") -> tuple[float, float]:
+    """``"X,Y"`` -> two floats (not yet range-checked), or raise naming ``lab``."""
+    parts = str(text).split(",")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        return float(parts[0]), float(parts[1])
+    except ValueError:
+        raise CpgaitError(f"{lab} = {text!r} is not of the form X,Y: two numbers ({metavar})") from None
+
+
+def _payload(v: str, lab: str) -> str:
+    parse_payload(v, lab)
+    return v
+
+
+def _gait_names() -> tuple[str, ...]:
+    from ..gaits import gait_names
+    return gait_names()
+
+
+def _field(section: str, default, help: str, kind: str = "float", *, flag: str | None = "", **kw):
+    """A :class:`WalkConfig` field with its :class:`FieldSpec` (``flag=""``: ``--name-with-dashes``)."""
+    return field(default=default, metadata={"spec": dict(section=section, kind=kind, default=default, help=help,
+                                                         flag=flag, **kw)})
+
 
 @dataclass(frozen=True)
 class WalkConfig:
-    """Everything a walk needs. Units in the names; see ``cpgait walk --help`` for each flag.
+    """Everything a walk needs, by section; each field's unit, range and help are in its
+    :class:`FieldSpec` (:data:`FIELDS`, ``cpgait walk --help``).
 
-    Temporal: ``gait``, ``beta`` (None = the gait's default), ``frequency_hz``, ``temporal``
-    (source kind), ``topology``, ``coupling``, ``normalise``, ``ctrnn_file``; an optional gait switch
-    ``switch_to`` / ``switch_at_s`` / ``switch_beta`` / ``transition_s``.
-    Spatial: ``shape``, ``stroke_mm``, ``step_height_mm``, ``df_mm`` (x, y), ``turn_rate``.
-    Run: ``robot`` (name or TOML path), ``duration_s``, ``control_hz``, ``backend``, ``seed``,
-    ``force_slope`` (reference-force ramps, companded phase units).
-    Physics (MuJoCo backend): ``terrain`` (flat | uneven | slope), ``roughness_mm`` and
-    ``terrain_seed`` (uneven; the seed defaults to ``seed``), ``slope_rad`` (slope, rising along +x),
-    ``payload`` ("KG@X_MM,Y_MM", a mass fixed on the body), ``timestep_s`` (None = the model's 2 ms).
-    Stability loop (section 5.1): ``pcrg`` (bfp | ac | cc | none), ``pi_kp`` [1], ``pi_ki`` [1/s],
-    ``df_limit_mm`` (the PI output limit around the initial DF on each axis), ``cop_filter_s``
-    (time constant of the measured COP's low-pass filter), ``feedforward`` (share of the DF that
-    puts the planned COM on the reference, added to the PI), ``df_rate_mm_s`` (DF slew-rate limit,
-    0 = none), ``ref_window_s`` / ``ref_lead_s`` (the loop tracks the planned reference averaged
-    over a window of that length centred that far ahead; window 0 = the current reference; see
-    :mod:`cpgait.stability.loop`), ``force_ki_mm_ns`` (integral gain of the leg admittance [mm of
-    foot height per N of internal force error per s], 0 = off), ``force_limit_mm`` (bound of each
-    foot's offset), ``force_decay_s`` (time constant of its return to 0 in transfer),
-    ``force_min_feet`` (fewest planned-support feet at which it acts; see
-    :mod:`cpgait.stability.admittance`). Preview and admittance act only with a loop (``pcrg`` not
-    none); the admittance needs measured forces (MuJoCo).
-    Preview defaults (window 0.5 s, lead 0.15 s), MuJoCo Table 2 (30 s): every cell above no
-    control for windows 0.4-0.5 s at leads 0.15-0.2 s and for leads 0.125-0.2 s at 0.5 s; the
-    quadruped at beta 0.85 with AC / CC is the narrow cell (-4 %..+3 %: lead 0.1 s -4 %, 0.25 s
-    -0.4 %, window 0.55-0.6 s -2 %). Leads of 0.2 s and more cut the kinematic walker's gain (the
-    hexapod at beta 0.8, AC: +1.7 mm without preview, +1.1 at lead 0.15 s, +0.9 at 0.2 s).
-    Admittance defaults (0.5 mm/(N s), 15 mm, 0.05 s, 5 feet): the hexapod on uneven ground
-    -2..-5 % -> +13..+17 % (2 mm/(N s): +25 %, but the flat hexapod at beta 0.8 -1 %; 5: -5 %).
-    Loop defaults (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots
-    in MuJoCo and on the kinematic walker (the figures below at 100 Hz, before the preview): the
-    measured COP itself is smooth (quadruped beta 0.85: median change 1.7 mm per step, 7 mm from
-    the COM), but the BFP/AC/CC references jump or swing (+-150 mm laterally for BFP on the crawl,
-    where reference-force ramps overlap three-leg support) and a fast sway unloads the feet of
-    the position-servoed legs, so a fast PI (the old 0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small planned-COM feedforward,
-    with DF slewing at most 80 mm/s (hobby-servo-like), keeps every Table 2 MuJoCo margin within
-    about -15 %..+15 % of no control and still raises the kinematic walker's margin; larger
-    feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but costs the
-    quadruped at beta 0.85 15-40 % (lateral sway during the short four-leg phase unloads feet).
-    ki 0.05 (was 0.15): 30 s MuJoCo Table 2 worst change -8 % (was -17 %); the quadruped at beta
-    0.85 loses 0-5 % with any loop (its static-DF landscape is chaotic: +-10 mm of DF moves its
+    Construction validates each field and the rules between fields; :func:`resolve` fills the
+    values the run chooses (``None`` fields: the gait's beta, the terrain seed, the timestep, ...).
+
+    Tuning notes of the defaults. Preview (window 0.5 s, lead 0.15 s), MuJoCo Table 2 (30 s): every
+    cell above no control for windows 0.4-0.5 s at leads 0.15-0.2 s and for leads 0.125-0.2 s at
+    0.5 s; the quadruped at beta 0.85 with AC / CC is the narrow cell (-4 %..+3 %: lead 0.1 s -4 %,
+    0.25 s -0.4 %, window 0.55-0.6 s -2 %). Leads of 0.2 s and more cut the kinematic walker's gain
+    (the hexapod at beta 0.8, AC: +1.7 mm without preview, +1.1 at lead 0.15 s, +0.9 at 0.2 s).
+    Admittance (0.5 mm/(N s), 15 mm, 0.05 s, 5 feet): the hexapod on uneven ground -2..-5 % ->
+    +13..+17 % (2 mm/(N s): +25 %, but the flat hexapod at beta 0.8 -1 %; 5: -5 %).
+    Loop (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots in MuJoCo
+    and on the kinematic walker (at 100 Hz, before the preview): the measured COP itself is smooth
+    (quadruped beta 0.85: median change 1.7 mm per step, 7 mm from the COM), but the BFP/AC/CC
+    references jump or swing (+-150 mm laterally for BFP on the crawl, where reference-force ramps
+    overlap three-leg support) and a fast sway unloads the feet of the position-servoed legs, so a
+    fast PI (the old 0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small
+    planned-COM feedforward, with DF slewing at most 80 mm/s (hobby-servo-like), keeps every Table 2
+    MuJoCo margin within about -15 %..+15 % of no control and still raises the kinematic walker's
+    margin; larger feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but
+    costs the quadruped at beta 0.85 15-40 % (lateral sway during the short four-leg phase unloads
+    feet). ki 0.05 (was 0.15): 30 s MuJoCo Table 2 worst change -8 % (was -17 %); the quadruped at
+    beta 0.85 loses 0-5 % with any loop (its static-DF landscape is chaotic: +-10 mm of DF moves its
     margin by -15..+2 %), the hexapod tripod gains only with feedforward >= 0.2, which costs the
-    quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm.
-    The feedforward is scheduled by the planned support fraction
+    quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm. The
+    feedforward is scheduled by the planned support fraction
     (:data:`cpgait.stability.loop.FEEDFORWARD_SCHEDULE`): 3x on half the legs or fewer (the hexapod
     tripod: 0 % -> +3 % for every PCRG), 1x otherwise.
     """
 
-    robot: str = "quadruped"
-    gait: str = "wave"
-    beta: float | None = None
-    frequency_hz: float = 0.5
-    temporal: str = "acpo"
-    topology: str = "all"
-    coupling: float = 4.0
-    normalise: bool = False
-    ctrnn_file: str | None = None
-    switch_to: str | None = None
-    switch_at_s: float | None = None
-    switch_beta: float | None = None
-    transition_s: float = 0.0
-    shape: str = "bezier"
-    stroke_mm: float = 60.0
-    step_height_mm: float = 30.0
-    df_mm: tuple[float, float] = (0.0, 0.0)
-    turn_rate: float = 0.0
-    duration_s: float = 10.0
-    control_hz: float = 50.0
-    backend: str = "kinematic"
-    seed: int = 0
-    force_slope: float = 0.1
-    terrain: str = "flat"
-    roughness_mm: float | None = None
-    terrain_seed: int | None = None
-    slope_rad: float | None = None
-    payload: str | None = None
-    timestep_s: float | None = None
-    pcrg: str = "none"
-    pi_kp: float = 0.0
-    pi_ki: float = 0.05
-    df_limit_mm: float = 30.0
-    cop_filter_s: float = 0.2
-    feedforward: float = 0.1
-    df_rate_mm_s: float = 80.0
-    ref_window_s: float = 0.5
-    ref_lead_s: float = 0.15
-    force_ki_mm_ns: float = 0.5
-    force_limit_mm: float = 15.0
-    force_decay_s: float = 0.05
-    force_min_feet: int = 5
-    spatial: str = "parametric"
-    weights_file: str | None = None
-    mode: float | None = None
-    extra: dict = field(default_factory=dict)
+    # ---- robot ----------------------------------------------------------------------------
+    robot: str = _field("robot", "quadruped", "quadruped, hexapod, octopod, or a robot TOML file", "str",
+                        metavar="NAME|FILE.toml")
+    # ---- gait and CPG -----------------------------------------------------------------------
+    gait: str = _field("gait", "wave", "gait (cpgait gaits lists them; wave on 4 legs is the crawl)", "str",
+                       choices=_gait_names)
+    beta: float | None = _field("gait", None, "support factor: the fraction of the cycle each foot is down",
+                                lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
+                                default_help="the gait's (wave 0.75)")
+    frequency_hz: float = _field("gait", 0.5, "stepping frequency", unit="Hz", lo=0.0, hi=20.0, lo_open=True,
+                                 flag="--frequency", metavar="HZ")
+    temporal: str = _field("gait", "acpo", "temporal source", "str", choices=SOURCE_KINDS)
+    topology: str = _field("gait", "all", "ACPO coupling: all-to-all (Eq. 1.5) or ladder (Fig. 12)", "str",
+                           choices=("all", "ladder"))
+    coupling: float = _field("gait", 4.0, "ACPO total coupling per node", unit="1/s", lo=0.0, hi=1000.0,
+                             lo_open=True)
+    normalise: bool = _field("gait", False, "normalise the ACPO vectors' magnitude (section 4.2)", "bool")
+    ctrnn_file: str | None = _field("gait", None, "CTRNN parameters (cpgait synthesize-ctrnn) for --temporal ctrnn",
+                                    "str", optional=True, default_help="Beer's 1995 oscillator",
+                                    flag="--ctrnn", metavar="FILE.json")
+    switch_to: str | None = _field("gait", None, "change gait at --switch-at", "str", choices=_gait_names,
+                                   optional=True, metavar="GAIT")
+    switch_at_s: float | None = _field("gait", None, "time of the gait switch", unit="s", lo=0.0, optional=True,
+                                       flag="--switch-at", metavar="S")
+    switch_beta: float | None = _field("gait", None, "beta after the switch (each leg takes it at its next "
+                                       "touch-down)", lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
+                                       default_help="unchanged if the new gait allows it, else its default")
+    transition_s: float = _field("gait", 0.0, "soft transition: the target phases blend over this time",
+                                 unit="s", lo=0.0, hi=1000.0, flag="--transition", metavar="S")
+    # ---- spatial subsystem --------------------------------------------------------------------
+    spatial: str = _field("spatial", "parametric", "parametric foot path (Model 3) or a trained FFNN (Models 1 "
+                          "and 2, needs --weights)", "str", choices=SPATIAL)
+    weights_file: str | None = _field("spatial", None, "FFNN weights (cpgait train) for --spatial ffnn", "str",
+                                      optional=True, flag="--weights", metavar="FILE.npz")
+    mode: float | None = _field("spatial", None, "the FFNN's shape input (Model 1 networks trained with "
+                                "--mode-shapes); outside the trained range is refused", optional=True,
+                                default_help="none (a network without a mode input)")
+    shape: str = _field("spatial", "bezier", "foot path shape", "str", choices=SHAPES)
+    stroke_mm: float = _field("spatial", 60.0, "stroke: the foot's travel in support", unit="mm", lo=0.0,
+                              hi=1000.0, lo_open=True)
+    step_height_mm: float = _field("spatial", 30.0, "step height in transfer", unit="mm", lo=0.0, hi=1000.0,
+                                   lo_open=True)
+    df_mm: tuple[float, float] = _field("spatial", (0.0, 0.0), "displacement factor: every foot target moved "
+                                        "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
+                                        metavar="X,Y")
+    turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
+    # ---- stability loop (section 5.1) -----------------------------------------------------------
+    pcrg: str = _field("stability", "none", "pressure-centre reference: balanced forces point, area or "
+                       "contour centroid; none = no loop", "str", choices=PCRG_KINDS)
+    pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
+                          flag="--pi-gains", metavar="KP,KI", part=0)
+    pi_ki: float = _field("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s", lo=0.0,
+                          flag="--pi-gains", metavar="KP,KI", part=1)
+    df_limit_mm: float = _field("stability", 30.0, "PI output limit around --df-mm on each axis", unit="mm",
+                                lo=0.0, hi=1000.0, lo_open=True)
+    cop_filter_s: float = _field("stability", 0.2, "low-pass time constant of the measured COP, 0 = none",
+                                 unit="s", lo=0.0, hi=100.0)
+    feedforward: float = _field("stability", 0.1, "gain of the planned-COM feedforward onto the reference, "
+                                "0 = none", lo=0.0, hi=2.0)
+    df_rate_mm_s: float = _field("stability", 80.0, "DF slew-rate limit, 0 = none", unit="mm/s", lo=0.0)
+    ref_window_s: float = _field("stability", 0.5, "track the planned reference averaged over this window, "
+                                 "0 = the current one (cpgait.stability.loop)", unit="s", lo=0.0, hi=10.0)
+    ref_lead_s: float = _field("stability", 0.15, "how far ahead the window is centred", unit="s", lo=0.0, hi=10.0)
+    force_ki_mm_ns: float = _field("stability", 0.5, "leg admittance gain on the internal foot-force error "
+                                   "(physics, with a loop), 0 = off", unit="mm/(N s)", lo=0.0)
+    force_limit_mm: float = _field("stability", 15.0, "bound of each foot's admittance offset", unit="mm",
+                                   lo=0.0, hi=50.0)
+    force_decay_s: float = _field("stability", 0.05, "time constant of the offset's return to 0 in transfer",
+                                  unit="s", lo=0.0, hi=100.0, lo_open=True)
+    force_min_feet: int = _field("stability", 5, "fewest planned-support feet at which the admittance acts",
+                                 "int", lo=4, hi=1000)
+    force_slope: float = _field("stability", 0.1, "width of the reference-force ramps after touch-down and "
+                                "before lift-off (companded phase)", lo=0.0, hi=0.25)
+    # ---- terrain and payload ------------------------------------------------------------------
+    terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
+                          "str", choices=TERRAINS)
+    roughness_mm: float | None = _field("terrain", None, "uneven terrain: height range", unit="mm", lo=0.0,
+                                        hi=1e3 * MAX_ROUGHNESS_M, optional=True,
+                                        default_help=f"{1e3 * TerrainSpec.roughness_m:g} on uneven terrain")
+    terrain_seed: int | None = _field("terrain", None, "uneven terrain: seed of the height field", "int", lo=0,
+                                      optional=True, default_help="--seed on uneven terrain")
+    slope_rad: float | None = _field("terrain", None, "slope terrain: rising along +x", unit="rad",
+                                     lo=-MAX_SLOPE_RAD, hi=MAX_SLOPE_RAD, optional=True,
+                                     default_help=f"{TerrainSpec.slope_rad:g} on slope terrain")
+    payload: str | None = _field("terrain", None, "a mass fixed on the body, e.g. 0.3@40,30 (the chapter's "
+                                 "uneven weight)", "str", optional=True, metavar="KG@X_MM,Y_MM", check=_payload,
+                                 default_help="none")
+    # ---- run ------------------------------------------------------------------------------------
+    duration_s: float = _field("run", 10.0, "duration of the walk", unit="s", lo=0.0, lo_open=True,
+                               flag="--duration", metavar="S")
+    control_hz: float = _field("run", 50.0, "control rate (50 Hz: a hobby servo's 20 ms pulse frame)", unit="Hz",
+                               lo=0.0, hi=MAX_CONTROL_HZ, lo_open=True)
+    backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS)
+    seed: int = _field("run", 0, "seed (terrain, initial states)", "int", lo=0)
+    timestep_s: float | None = _field("run", None, "physics timestep (MuJoCo)", unit="s", lo=1e-4, hi=0.01,
+                                      optional=True, flag="--timestep", metavar="S",
+                                      default_help=f"{DEFAULT_TIMESTEP_S:g} with --backend mujoco")
+    settle_s: float | None = _field("run", None, "MuJoCo: settling time holding the start pose before the run",
+                                    unit="s", lo=0.0, hi=10.0, optional=True, metavar="S",
+                                    default_help=f"{DEFAULT_SETTLE_S:g} with --backend mujoco")
+    # ---- real robot (SSC-32) ----------------------------------------------------------------------
+    port: str | None = _field("hardware", None, "serial port of the SSC-32, e.g. /dev/ttyUSB0", "str",
+                              optional=True, metavar="PORT")
+    calibration: str | None = _field("hardware", None, "servo calibration (cpgait calibrate)", "str",
+                                     optional=True, metavar="FILE.toml", default_help="the shipped one for the robot")
+    baud: int | None = _field("hardware", None, "SSC-32 link rate", "int", choices=BAUD_RATES, optional=True,
+                              default_help=f"{DEFAULT_BAUD} with --backend ssc32")
+    dry_run: str | None = _field("hardware", None, "write the exact byte stream with timestamps to FILE instead "
+                                 "of opening a port", "str", optional=True, metavar="FILE")
+    safe_mode: str | None = _field("hardware", None, "on stop: move to the stance pose or turn the servos off",
+                                   "str", choices=("stance", "off"), optional=True,
+                                   default_help="the calibration's")
+    # ---- output ----------------------------------------------------------------------------------
+    video: str | None = _field("output", None, "render a video (30 fps, camera following the robot; MuJoCo); "
+                               "a bare file name goes into --out DIR", "str", optional=True, metavar="FILE.mp4",
+                               const=DEFAULT_VIDEO, default_help=f"none; --video alone: DIR/{DEFAULT_VIDEO}")
 
     def __post_init__(self):
-        check_positive("frequency_hz", self.frequency_hz)
-        check_positive("duration_s", self.duration_s)
-        check_positive("control_hz", self.control_hz)
-        check_positive("stroke_mm", self.stroke_mm)
-        check_positive("step_height_mm", self.step_height_mm)
-        check_positive("coupling", self.coupling)
-        check_range("turn_rate", self.turn_rate, -1.0, 1.0)
-        check_range("transition_s", self.transition_s, lo=0.0)
-        check_range("force_slope", self.force_slope, 0.0, 0.25)
-        if self.beta is not None:
-            check_range("beta", self.beta, 0.0, 1.0, lo_open=True, hi_open=True)
-        if len(self.df_mm) != 2:
-            raise CpgaitError(f"df_mm = {self.df_mm!r} must be two numbers (x, y)")
-        check_finite("df_mm", self.df_mm)
-        object.__setattr__(self, "df_mm", (float(self.df_mm[0]), float(self.df_mm[1])))
-        check_choice("backend", self.backend, BACKENDS)
-        check_choice("temporal source", self.temporal, SOURCE_KINDS)
-        check_choice("topology", self.topology, ("all", "ladder"))
-        check_choice("pcrg", self.pcrg, PCRG_KINDS)
-        from ..terrain import make_terrain, parse_payload  # numpy-only specs: validate here, before any run
-        make_terrain(self.terrain, roughness_mm=self.roughness_mm, terrain_seed=self.terrain_seed,
-                     slope_rad=self.slope_rad)
-        if self.payload is not None:
-            parse_payload(self.payload)
-        if self.timestep_s is not None:
-            check_range("timestep_s", self.timestep_s, 1e-5, 0.02)
-        if self.backend != "mujoco" and (self.terrain != "flat" or self.payload is not None):
-            raise CpgaitError(f"terrain {self.terrain!r} / payload need the physics backend (--backend mujoco), "
-                              f"not {self.backend!r}")
-        check_range("pi_kp", self.pi_kp, lo=0.0)
-        check_range("pi_ki", self.pi_ki, lo=0.0)
-        check_positive("df_limit_mm", self.df_limit_mm)
-        check_range("cop_filter_s", self.cop_filter_s, lo=0.0)
-        check_range("feedforward", self.feedforward, 0.0, 2.0)
-        check_range("df_rate_mm_s", self.df_rate_mm_s, lo=0.0)
-        check_range("ref_window_s", self.ref_window_s, 0.0, 10.0)
-        check_range("ref_lead_s", self.ref_lead_s, 0.0, 10.0)
-        check_range("force_ki_mm_ns", self.force_ki_mm_ns, lo=0.0)
-        check_range("force_limit_mm", self.force_limit_mm, 0.0, 50.0)
-        check_positive("force_decay_s", self.force_decay_s)
-        if int(self.force_min_feet) != self.force_min_feet or self.force_min_feet < 4:
-            raise CpgaitError(f"force_min_feet = {self.force_min_feet!r} must be an integer >= 4")
-        check_choice("spatial", self.spatial, SPATIAL)
-        if (self.spatial == "ffnn") != (self.weights_file is not None):
-            raise CpgaitError("spatial = 'ffnn' and weights_file (--spatial ffnn, --weights FILE.npz) go together")
-        if self.mode is not None:
-            if self.spatial != "ffnn":
-                raise CpgaitError("mode (--mode) is the FFNN's shape input; it needs --spatial ffnn")
-            check_finite("mode", self.mode)
-        if self.duration_s * self.control_hz < 2:
-            raise CpgaitError(f"duration_s = {self.duration_s:g} at control_hz = {self.control_hz:g} gives fewer than 2 steps")
-        if (self.switch_to is None) != (self.switch_at_s is None):
-            raise CpgaitError("switch_to and switch_at_s (--switch-to, --switch-at) must be given together")
-        if self.switch_at_s is not None:
-            check_range("switch_at_s", self.switch_at_s, 0.0, self.duration_s)
-        if int(self.seed) != self.seed:
-            raise CpgaitError(f"seed = {self.seed!r} must be an integer")
+        for spec in FIELDS:
+            object.__setattr__(self, spec.name, spec.coerce(getattr(self, spec.name), label(spec.name)))
+        _check_rules(self)
 
     @property
     def dt(self) -> float:
         """Control period [s]."""
         return 1.0 / self.control_hz
 
+    @property
+    def n_steps(self) -> int:
+        """Control steps after the initial one: ``round(duration_s * control_hz)``."""
+        return int(round(self.duration_s * self.control_hz))
+
+    @property
+    def extra(self) -> dict:
+        """Read-only: the hardware / output / settling values that are set, by the old ``extra`` keys
+        (``port``, ``calibration``, ``baud``, ``dry_run``, ``safe_mode``, ``video``, ``settle_s``).
+        Transitional: read the fields (``cfg.video``, ``cfg.settle_s``, ...) instead."""
+        return {k: getattr(self, k) for k in (*_HARDWARE, "video", "settle_s") if getattr(self, k) is not None}
+
     def to_dict(self) -> dict:
-        """Plain-data form (for ``metrics.json`` and results stores)."""
-        d = dataclasses.asdict(self)
-        d["df_mm"] = list(self.df_mm)
-        return d
+        """The sectioned plain-data form ``{"robot": {...}, "gait": {...}, ...}`` (``metrics.json["config"]``)."""
+        out: dict = {s: {} for s in SECTIONS}
+        for spec in FIELDS:
+            v = getattr(self, spec.name)
+            out[spec.section][spec.name] = list(v) if isinstance(v, tuple) else v
+        return out
+
+    def to_flat_dict(self) -> dict:
+        """The flat plain-data form ``{"robot": ..., "beta": ..., ...}`` (sweep trials, results stores)."""
+        return {k: v for sec in self.to_dict().values() for k, v in sec.items()}
 
     def replace(self, **changes) -> "WalkConfig":
         """A validated copy with ``changes`` (unknown keys raise, naming them)."""
-        return from_dict({**self.to_dict(), **changes})
+        return from_dict({**self.to_flat_dict(), **changes})
+
+
+def _specs() -> tuple[FieldSpec, ...]:
+    out = []
+    for f in dataclasses.fields(WalkConfig):
+        kw = dict(f.metadata["spec"])
+        if kw["flag"] == "":
+            kw["flag"] = "--" + f.name.replace("_", "-")
+        if kw["section"] not in SECTIONS:  # pragma: no cover - a typo in the table
+            raise RuntimeError(f"field {f.name}: unknown section {kw['section']!r}")
+        out.append(FieldSpec(name=f.name, **kw))
+    return tuple(out)
+
+
+#: Every field's spec, in table order (sections in :data:`SECTIONS` order).
+FIELDS: tuple[FieldSpec, ...] = _specs()
+FIELD_BY_NAME: dict[str, FieldSpec] = {s.name: s for s in FIELDS}
+
+
+def field_spec(name: str) -> FieldSpec:
+    """The spec of field ``name``; an unknown name lists the known ones."""
+    if name not in FIELD_BY_NAME:
+        raise CpgaitError(f"{name!r} is not a walk parameter; known: {', '.join(parameter_names())}")
+    return FIELD_BY_NAME[name]
 
 
 def parameter_names() -> tuple[str, ...]:
-    """Every field of :class:`WalkConfig` (the keys a sweep grid may vary)."""
-    return tuple(f.name for f in dataclasses.fields(WalkConfig) if f.name != "extra")
+    """Every field of :class:`WalkConfig`, flat, in table order (the keys a sweep grid may vary)."""
+    return tuple(s.name for s in FIELDS)
 
 
-def from_dict(d: dict) -> WalkConfig:
-    """Build a config from plain data; an unknown key raises naming it and listing the known ones."""
-    known = {f.name for f in dataclasses.fields(WalkConfig)}
-    unknown = [k for k in d if k not in known]
-    if unknown:
-        raise CpgaitError(f"{unknown[0]!r} is not a walk parameter; known: {', '.join(parameter_names())}")
-    d = dict(d)
-    if "df_mm" in d and d["df_mm"] is not None:
-        d["df_mm"] = tuple(d["df_mm"])
-    return WalkConfig(**d)
+def section_of(name: str) -> str:
+    """The section of field ``name``."""
+    return field_spec(name).section
+
+
+# ---- rules between fields (no robot needed) --------------------------------------------------------
+
+def _need(cond: bool, message: str) -> None:
+    if not cond:
+        raise CpgaitError(message)
+
+
+def _check_rules(c: WalkConfig) -> None:
+    L = label
+    steps = c.duration_s * c.control_hz
+    _need(steps >= 2, f"{L('duration_s')} = {c.duration_s:g} s at {L('control_hz')} = {c.control_hz:g} Hz gives "
+                      f"fewer than 2 control steps")
+    _need(steps <= MAX_STEPS, f"{L('duration_s')} = {c.duration_s:g} s at {L('control_hz')} = {c.control_hz:g} Hz "
+                              f"is {steps:.3g} control steps; at most {MAX_STEPS} are allowed in one run "
+                              f"(the trace is held in memory)")
+    # gait switch
+    _need((c.switch_to is None) == (c.switch_at_s is None),
+          f"{L('switch_to')} and {L('switch_at_s')} must be given together")
+    if c.switch_at_s is not None:
+        _need(c.switch_at_s <= c.duration_s, f"{L('switch_at_s')} = {c.switch_at_s:g} s is after the end of the walk "
+                                             f"({L('duration_s')} = {c.duration_s:g} s)")
+        _need(c.temporal == "acpo", f"a gait change ({L('switch_to')}) needs coupled oscillators "
+                                    f"({L('temporal')} acpo); {c.temporal!r} is free-running")
+    _need(c.switch_beta is None or c.switch_to is not None,
+          f"{L('switch_beta')} needs a gait switch ({L('switch_to')})")
+    _need(c.ctrnn_file is None or c.temporal == "ctrnn",
+          f"{L('ctrnn_file')} applies to {L('temporal')} ctrnn, not {c.temporal!r}")
+    # spatial stage
+    _need((c.spatial == "ffnn") == (c.weights_file is not None),
+          f"{L('spatial')} ffnn and {L('weights_file')} FILE.npz go together")
+    _need(c.mode is None or c.spatial == "ffnn", f"{L('mode')} is the FFNN's shape input; it needs {L('spatial')} ffnn")
+    # terrain and payload
+    _need(c.terrain == "uneven" or (c.roughness_mm is None and c.terrain_seed is None),
+          f"{L('roughness_mm') if c.roughness_mm is not None else L('terrain_seed')} applies to "
+          f"{L('terrain')} uneven, not {c.terrain!r}")
+    _need(c.terrain == "slope" or c.slope_rad is None, f"{L('slope_rad')} applies to {L('terrain')} slope, "
+                                                       f"not {c.terrain!r}")
+    if c.backend != "mujoco":
+        what = next((L(k) for k in ("terrain", "payload", "video") if getattr(c, k) not in (None, "flat")), None)
+        _need(what is None, f"{what} needs the physics backend ({L('backend')} mujoco), not {c.backend!r}")
+    _need(c.video is None or c.video.endswith(".mp4"), f"{L('video')} = {c.video!r}: an .mp4 file name is required")
+    # real robot
+    if c.backend != "ssc32":
+        given = next((k for k in _HARDWARE if getattr(c, k) is not None), None)
+        _need(given is None, f"{L(given)} is only for {L('backend')} ssc32, not {c.backend!r}" if given else "")
+    elif c.port is not None and c.dry_run is not None:
+        raise CpgaitError(f"{L('port')} and {L('dry_run')} exclude each other: the ssc32 backend writes to one")
+
+
+def _check_substeps(control_hz: float, timestep_s: float) -> None:
+    """MuJoCo: the control period must be an integer multiple of the physics timestep (the rule of
+    :func:`cpgait.backends.mujoco.backend.substeps`)."""
+    dt = 1.0 / control_hz
+    n = int(round(dt / timestep_s))
+    if n < 1 or abs(n * timestep_s - dt) > 1e-9 * max(dt, 1.0):
+        raise CpgaitError(f"{label('control_hz')} = {control_hz:g}: the control period {dt:g} s is not an integer "
+                          f"multiple of the physics timestep {label('timestep_s')} = {timestep_s:g} s; choose "
+                          f"1/control_hz = k * {timestep_s:g} s")
+
+
+# ---- resolve -------------------------------------------------------------------------------------
+
+def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig:
+    """The configuration the run will use: every value it chooses filled in, every check that needs
+    the robot done. Idempotent; the one place defaults that depend on other fields are chosen.
+
+    Fills: ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
+    allows it, else its default), both checked against their gait's range on this robot; on uneven
+    terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
+    ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
+    number of timesteps; with the SSC-32 ``baud``. ``timestep_s`` / ``settle_s`` are dropped (None)
+    for the backends that do not simulate. ``labels``: as for :func:`from_dict`.
+    """
+    from ..robots import get_robot
+    from ..temporal.schedule import gait_betas
+
+    with labelled(labels):
+        robot = get_robot(cfg.robot)
+        beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
+                                       names=(label("beta"), label("switch_beta")))
+        ch: dict = {"beta": beta, "switch_beta": switch_beta}
+        if cfg.terrain == "uneven":
+            ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
+            ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm
+        if cfg.terrain == "slope" and cfg.slope_rad is None:
+            ch["slope_rad"] = TerrainSpec.slope_rad
+        if cfg.backend == "mujoco":
+            ch["timestep_s"] = DEFAULT_TIMESTEP_S if cfg.timestep_s is None else cfg.timestep_s
+            ch["settle_s"] = DEFAULT_SETTLE_S if cfg.settle_s is None else cfg.settle_s
+            _check_substeps(cfg.control_hz, ch["timestep_s"])
+        else:
+            ch["timestep_s"] = ch["settle_s"] = None
+        if cfg.backend == "ssc32":
+            ch["baud"] = DEFAULT_BAUD if cfg.baud is None else cfg.baud
+            if cfg.port is None and cfg.dry_run is None:
+                raise CpgaitError(f"{label('backend')} ssc32 needs {label('port')} PORT or {label('dry_run')} FILE")
+        if all(getattr(cfg, k) == v for k, v in ch.items()):
+            return cfg
+        return dataclasses.replace(cfg, **ch)
+
+
+# ---- plain data and files ------------------------------------------------------------------------
+
+def flatten(d: dict, where: str = "config") -> dict:
+    """A sectioned (``{"gait": {"beta": 0.8}}``), flat (``{"beta": 0.8}``) or mixed dict as a flat one.
+
+    A key whose value is a table and that names a section is a section (``robot`` is both a section
+    and a field: ``{"robot": "hexapod"}`` is the field). Raises for an unknown key (listing the known
+    ones), a field under the wrong section, or a field given twice. An ``extra`` table (the
+    hardware / output options of older metrics.json files) is read as fields.
+    """
+    out: dict = {}
+
+    def put(k, v, sec=None):
+        spec = FIELD_BY_NAME.get(k)
+        if spec is None:
+            inside = f" (in [{sec}])" if sec else ""
+            raise CpgaitError(f"{where} key {k!r}{inside} is not a walk parameter; "
+                              f"known: {', '.join(parameter_names())}")
+        if sec is not None and sec != "extra" and spec.section != sec:
+            raise CpgaitError(f"{where} key {k!r} belongs in section [{spec.section}], not [{sec}]")
+        if k in out:
+            raise CpgaitError(f"{where} key {k!r} is given twice")
+        out[k] = v
+
+    for k, v in d.items():
+        if isinstance(v, dict) and (k in SECTIONS or k == "extra"):
+            for kk, vv in v.items():
+                put(kk, vv, k)
+        else:
+            put(k, v)
+    return out
+
+
+def from_dict(d: dict, labels: dict[str, str] | None = None) -> WalkConfig:
+    """Build a config from plain data, sectioned or flat (:func:`flatten`); an unknown key raises
+    naming it and listing the known ones. ``labels``: field -> what the user typed (a CLI flag),
+    for the messages; the field name otherwise."""
+    flat = flatten(d)
+    with labelled(labels):
+        return WalkConfig(**flat)
+
+
+def read_config_file(path) -> dict:
+    """The flat field values of a config file: a ``metrics.json`` (its ``config``), a JSON file of a
+    config, or a TOML file with the sections of :data:`SECTIONS` (or flat keys). Names are checked,
+    values are not (:func:`from_dict` does)."""
+    import json
+
+    from ..io import read_toml
+
+    p = Path(path)
+    what = "config file"
+    if p.suffix.lower() == ".toml":
+        data = read_toml(p, what)
+    else:
+        try:
+            data = json.loads(p.read_text(encoding="utf-8"))
+        except FileNotFoundError:
+            raise CpgaitError(f"{what} {str(p)!r} does not exist") from None
+        except OSError as exc:
+            raise CpgaitError(f"{what} {str(p)!r} cannot be read: {exc.strerror}") from None
+        except ValueError as exc:
+            raise CpgaitError(f"{what} {str(p)!r} is not JSON ({exc}); give a metrics.json or a .toml file") from None
+        if isinstance(data, dict) and isinstance(data.get("config"), dict):
+            data = data["config"]   # a metrics.json
+    if not isinstance(data, dict):
+        raise CpgaitError(f"{what} {str(p)!r} holds no configuration table")
+    return flatten(data, f"{what} {str(p)!r}")
+
+
+def load_config(path) -> WalkConfig:
+    """The :class:`WalkConfig` of a file (:func:`read_config_file`), validated, not resolved."""
+    return from_dict(read_config_file(path))

@@ -1,49 +1,107 @@
-"""A run's trace: preallocated per-step arrays, truncated to what ran if the run stops early."""
+"""The trace of a run: its one schema, the buffers the step loop writes, and the ``trace.csv`` columns.
+
+:data:`TRACE_SCHEMA` is the only definition of what a run records. Each entry names an array, its
+shape per step, its unit, the ``trace.csv`` columns it becomes and when a run has it. The compiled
+step loop (:mod:`cpgait.pipeline.step`) writes rows into a :class:`TraceBuffers` (one preallocated
+``(n_steps, ...)`` array per entry, by name); arrays a run does not have are allocated with zero
+rows, so the loop's type is the same for every run. ``docs/output.md`` documents the same table.
+
+Shapes per step: ``()`` scalar, ``(N,)`` per leg, ``(N, 3)`` per leg and coordinate or joint,
+``(2,)`` / ``(3,)`` / ``(6,)`` ground point, point, pose.
+"""
 
 from __future__ import annotations
 
+from collections import namedtuple
+from dataclasses import dataclass
+
 import numpy as np
 
+#: ``(name, shape, dtype, csv prefix, csv suffixes, unit, when, description)``; ``shape`` uses ``N`` for
+#: the leg count; ``when``: always | physics (measured forces) | loop (a PCRG) | admittance | servos
+#: (SSC-32 pulses) | derived (computed from the others after the run) | internal (not in trace.csv).
+TRACE_SCHEMA = (
+    ("t", (), float, "t", (), "s", "always", "time since the start"),
+    ("phase", ("N",), float, "phase", (), "1", "always", "raw phase in [0, 1)"),
+    ("cphase", ("N",), float, "cphase", (), "1", "always", "companded phase (Eq. 4.1)"),
+    ("stance", ("N",), bool, "stance", (), "0/1", "always", "planned support (cphase < 0.5)"),
+    ("contact", ("N",), bool, "contact", (), "0/1", "always", "foot on the ground (measured)"),
+    ("q", ("N", 3), float, "q", ("coxa", "femur", "tibia"), "rad", "always", "joint references"),
+    ("feet_world", ("N", 3), float, "foot", ("x", "y", "z"), "m", "always", "feet, world frame"),
+    ("ref_force", ("N",), float, "ref_force", (), "N", "always", "reference normal forces (BFP weights)"),
+    ("clamped", ("N",), bool, "clamped", (), "0/1", "always", "IK target clamped to the workspace"),
+    ("force", ("N",), float, "force", (), "N", "physics", "measured foot normal force"),
+    ("acc_z", ("N",), float, "acc", ("z",), "m/s^2", "physics", "shoulder vertical acceleration"),
+    ("com_world", (3,), float, "cog", ("x", "y"), "m", "always", "whole-robot centre of mass"),
+    ("cop", (2,), float, "cop", ("x", "y"), "m", "physics", "measured centre of pressure (Eq. 5.1)"),
+    ("ssm_m", (), float, "ssm_m", (), "m", "derived", "static stability margin of the COP"),
+    ("ssm_com_m", (), float, "ssm_com_m", (), "m", "derived", "margin of the true centre of mass (physics)"),
+    ("pulses", ("N", 3), float, "pulse", ("coxa", "femur", "tibia"), "us", "servos", "servo pulses sent"),
+    ("foot_dz", ("N",), float, "foot_dz", (), "m", "admittance", "leg admittance's foot height offsets"),
+    ("df", (2,), float, "df", ("x", "y"), "m", "always", "displacement factor, body frame"),
+    ("pcrg", (2,), float, "pcrg", ("x", "y"), "m", "loop", "PCRG reference, world frame"),
+    ("body_pose", (6,), float, "body", ("x", "y", "z", "roll", "pitch", "yaw"), "m, rad", "always",
+     "body pose in the world"),
+    ("feet_body", ("N", 3), float, "", (), "m", "internal", "foot targets, body frame"),
+    ("ssm_best_m", (), float, "", (), "m", "derived", "the margin's bound on the measured support"),
+)
 
-class TraceRecorder:
-    """Collects named per-step arrays; ``record(k, name=value, ...)`` fills row ``k``.
+#: The arrays the step loop writes (everything but the derived ones), in schema order.
+RECORDED = tuple(e[0] for e in TRACE_SCHEMA if e[6] != "derived")
 
-    Arrays are allocated on first use with the value's shape, ``(n_steps, *value.shape)``.
-    """
+#: The loop's row buffers, one ``(n_rows, ...)`` array per recorded entry, by name.
+TraceBuffers = namedtuple("TraceBuffers", RECORDED)
 
-    def __init__(self, n_steps: int):
-        self.n_steps = n_steps
-        self.n_done = 0
-        self._data: dict[str, np.ndarray] = {}
 
-    def record(self, k: int, **values) -> None:
-        data = self._data
-        for name, v in values.items():
-            arr = data.get(name)
-            if arr is None:
-                arr = self._allocate(name, v)
-            arr[k] = v
-        if k >= self.n_done:
-            self.n_done = k + 1
+@dataclass(frozen=True)
+class TraceSpec:
+    """Which optional arrays a run has (:data:`TRACE_SCHEMA`'s ``when``)."""
 
-    def column(self, name: str) -> np.ndarray:
-        """The preallocated ``(n_steps, ...)`` array of ``name`` (allocated by its first row), for
-        compiled writers that fill rows themselves and then call :meth:`mark_done`."""
-        return self._data[name]
+    physics: bool = False
+    loop: bool = False
+    admittance: bool = False
+    servos: bool = False
 
-    def mark_done(self, n_rows: int) -> None:
-        """Rows ``0 .. n_rows-1`` are filled."""
-        self.n_done = max(self.n_done, n_rows)
+    def has(self, when: str) -> bool:
+        return when in ("always", "internal") or getattr(self, when, False)
 
-    def _allocate(self, name: str, v) -> np.ndarray:
-        v = np.asarray(v)
-        if v.dtype == bool:
-            arr = np.zeros((self.n_steps,) + v.shape, dtype=bool)
+
+def allocate(n_steps: int, n_legs: int, spec: TraceSpec) -> TraceBuffers:
+    """Zeroed buffers for ``n_steps`` rows of an ``n_legs`` robot; absent arrays get zero rows."""
+    arrays = {}
+    for name, shape, dtype, _, _, _, when, _ in TRACE_SCHEMA:
+        if when == "derived":
+            continue
+        rows = n_steps if spec.has(when) else 0
+        dims = tuple(n_legs if d == "N" else d for d in shape)
+        arrays[name] = np.zeros((rows,) + dims, dtype=np.bool_ if dtype is bool else np.float64)
+    return TraceBuffers(**arrays)
+
+
+def arrays_of(buffers: TraceBuffers, n_rows: int) -> dict[str, np.ndarray]:
+    """The recorded arrays by name, cut to the ``n_rows`` rows that ran (absent ones left out)."""
+    return {name: arr[:n_rows] for name, arr in zip(buffers._fields, buffers) if arr.shape[0] > 0}
+
+
+def trace_columns(arrays: dict, leg_names) -> dict:
+    """The ``trace.csv`` columns (docs/output.md) of a run's arrays, ``t`` first."""
+    cols = {}
+    for name, shape, _, prefix, suffixes, _, when, _ in TRACE_SCHEMA:
+        if name not in arrays or when == "internal":
+            continue
+        v = arrays[name]
+        if shape and shape[0] == "N":
+            if suffixes and v.ndim == 2:
+                v = v[..., None]
+            for i, leg in enumerate(leg_names):
+                if suffixes:
+                    for j, s in enumerate(suffixes):
+                        cols[f"{prefix}_{leg}_{s}"] = v[:, i, j]
+                else:
+                    cols[f"{prefix}_{leg}"] = v[:, i]
+        elif suffixes:
+            for j, s in enumerate(suffixes):
+                cols[f"{prefix}_{s}"] = v[:, j]
         else:
-            arr = np.full((self.n_steps,) + v.shape, np.nan)
-        self._data[name] = arr
-        return arr
-
-    def arrays(self) -> dict[str, np.ndarray]:
-        """The recorded arrays, cut to the rows that were filled."""
-        return {k: v[: self.n_done] for k, v in self._data.items()}
+            cols[prefix] = v
+    return cols

@@ -6,7 +6,12 @@
   :mod:`cpgait.spatial.ffnn_io` - its ``.npz`` weights files.
 """
 
-from .ffnn import FFNN, INPUT_KINDS, OUTPUTS
+SPATIAL_PARAMETRIC, SPATIAL_FFNN = 0, 1
+
+#: Every spatial stage and the code the compiled step loop (:mod:`cpgait.pipeline.step`) runs it by.
+SPATIAL_CODES = {"parametric": SPATIAL_PARAMETRIC, "ffnn": SPATIAL_FFNN}
+
+from .ffnn import FFNN, INPUT_KINDS, OUTPUTS  # noqa: E402
 from .trajectories import (
     SHAPES,
     SUPPORT_END,

@@ -28,7 +28,9 @@ kind       dim   signal
 A ``mode`` outside the range the network was trained on is **refused** (:class:`CpgaitError`):
 the chapter shows the network's modulation is unreliable even inside it (Fig. 6).
 
-This module is pure math (numpy only). File I/O of the weights is in :mod:`.ffnn_io`.
+The arithmetic is the compiled kernels of :mod:`._neural_kernel` (one implementation: the forward
+pass, the input normalisation and the output scaling); this module validates and wraps them. File
+I/O of the weights is in :mod:`.ffnn_io`.
 """
 
 from __future__ import annotations
@@ -39,6 +41,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ..errors import CpgaitError, check_choice, check_finite, check_shape
+from . import _neural_kernel as NK
 
 OUTPUTS: tuple[str, ...] = ("sigmoid", "linear")
 """Output layers: ``sigmoid`` (Model 1, scaled to the joint ranges) and ``linear`` (Model 2)."""
@@ -53,21 +56,20 @@ MODE_TOL = 1e-9
 """A mode this far outside the trained range still counts as inside."""
 
 
-def sigmoid(a):
-    """The logistic sigmoid 1 / (1 + e^-a) (Eq. 1.2), any shape."""
-    return 1.0 / (1.0 + np.exp(-np.asarray(a, dtype=float)))
-
-
 # --------------------------------------------------------------------------- pure math
 def forward(w1, b1, w2, b2, x, sigmoid_out: bool):
-    """Forward pass on normalised inputs.
+    """Forward pass on normalised inputs (kernel :func:`._neural_kernel.forward_into`).
 
     w1 (K, M), b1 (K,), w2 (N, K), b2 (N,); x (P, M). Returns ``(h (P, K), y (P, N))``: hidden
     activations and the output layer's values (before the output scaling).
     """
-    h = sigmoid(x @ w1.T + b1)
-    a = h @ w2.T + b2
-    return h, (sigmoid(a) if sigmoid_out else a)
+    w1, b1, w2, b2, x = (NK.as_kernel_array(a) for a in (w1, b1, w2, b2, x))
+    if x.ndim != 2 or x.shape[1] != w1.shape[1]:
+        raise ValueError(f"FFNN inputs have shape {x.shape}; (P, {w1.shape[1]}) is expected")
+    h = np.empty((x.shape[0], w1.shape[0]))
+    y = np.empty((x.shape[0], w2.shape[0]))
+    NK.forward_into(w1, b1, w2, b2, bool(sigmoid_out), x, h, y)
+    return h, y
 
 
 def loss(w1, b1, w2, b2, x, t, sigmoid_out: bool) -> float:
@@ -153,6 +155,8 @@ class FFNN:
     robot: str | None = None
     leg: str | None = None
     training: dict = field(default_factory=dict)
+    kernel: NK.FFNNArrays = field(init=False, repr=False, compare=False)
+    """The network as the kernels' named container (built here; writable copies of the weights)."""
 
     def __post_init__(self):
         check_choice("output", self.output, OUTPUTS)
@@ -185,6 +189,10 @@ class FFNN:
             object.__setattr__(self, "training", json.loads(json.dumps(dict(self.training))))
         except (TypeError, ValueError) as exc:
             raise CpgaitError(f"FFNN training record is not JSON-able: {exc}") from None
+        object.__setattr__(self, "kernel", NK.FFNNArrays(
+            *(np.array(getattr(self, name)) for name in ("w1", "b1", "w2", "b2", "in_offset", "in_scale",
+                                                        "out_offset", "out_scale")),
+            self.output == "sigmoid", self.input_norm == "unit", self.has_mode))
 
     # ---- architecture ---------------------------------------------------------------------
     @property
@@ -213,22 +221,15 @@ class FFNN:
                 "has_mode": self.has_mode}
 
     # ---- use --------------------------------------------------------------------------------
-    def network_input(self, ref, mode=None) -> np.ndarray:
-        """Normalised network inputs ``(..., M)`` from the reference ``(..., d)`` and ``mode``.
-
-        ``mode``: a scalar or ``(...)`` array, required iff the network has a mode input, inside
-        ``mode_range`` (else :class:`CpgaitError`). For ``input_norm = "unit"`` a 2-D reference is
-        rescaled to the unit circle here.
-        """
+    def _checked_input(self, ref, mode):
+        """Validated ``(ref (P, d), mode (P,), batch shape)`` for the kernels (see :meth:`network_input`)."""
         d = INPUT_KINDS[self.input_kind]
         ref = np.asarray(ref, dtype=float)
         if d == 1 and (ref.ndim == 0 or ref.shape[-1] != 1):
             ref = ref[..., None]
         check_shape("ref", ref, (d,))
         check_finite("ref", ref)
-        if self.input_norm == "unit":
-            r = np.linalg.norm(ref, axis=-1, keepdims=True)
-            ref = ref / np.maximum(r, 1e-12)
+        shape = ref.shape[:-1]
         if self.has_mode:
             if mode is None:
                 raise CpgaitError(f"mode is required: this network was trained with a mode input "
@@ -240,24 +241,39 @@ class FFNN:
                 bad = m.min() if m.min() < lo - MODE_TOL else m.max()
                 raise CpgaitError(f"mode = {bad:g} is outside the trained range [{lo:g}, {hi:g}]; "
                                   "the network refuses to extrapolate")
-            m = np.broadcast_to(m, ref.shape[:-1])[..., None]
-            ref = np.concatenate([ref, m], axis=-1)
+            m = NK.as_kernel_array(np.broadcast_to(m, shape)).reshape(-1)
         elif mode is not None:
             raise CpgaitError("mode was given but this network has no mode input")
-        return (ref - self.in_offset) * self.in_scale
+        else:
+            m = np.zeros(0)
+        return NK.as_kernel_array(ref).reshape(-1, d), m, shape
+
+    def network_input(self, ref, mode=None) -> np.ndarray:
+        """Normalised network inputs ``(..., M)`` from the reference ``(..., d)`` and ``mode``.
+
+        ``mode``: a scalar or ``(...)`` array, required iff the network has a mode input, inside
+        ``mode_range`` (else :class:`CpgaitError`). For ``input_norm = "unit"`` the reference is
+        rescaled to the unit circle here. Kernel :func:`._neural_kernel.network_input_into`.
+        """
+        rows, m, shape = self._checked_input(ref, mode)
+        out = np.empty((rows.shape[0], self.n_inputs))
+        NK.network_input_into(self.kernel, rows, m, out)
+        return out.reshape(shape + (self.n_inputs,))
 
     def output_layer(self, x_n) -> np.ndarray:
         """Output-layer values ``(..., N)`` (before the output scaling) of normalised inputs ``(..., M)``."""
         x_n = np.asarray(x_n, dtype=float)
-        shape = x_n.shape[:-1]
-        _, y = forward(self.w1, self.b1, self.w2, self.b2, x_n.reshape(-1, self.n_inputs),
-                       self.output == "sigmoid")
-        return y.reshape(shape + (self.n_outputs,))
+        k = self.kernel
+        _, y = forward(k.w1, k.b1, k.w2, k.b2, x_n.reshape(-1, self.n_inputs), k.sigmoid_out)
+        return y.reshape(x_n.shape[:-1] + (self.n_outputs,))
 
     def joint_angles(self, ref, mode=None) -> np.ndarray:
-        """Joint angles ``(..., N)`` [rad] for references ``(..., d)`` (and ``mode``)."""
-        y = self.output_layer(self.network_input(ref, mode))
-        return self.out_offset + self.out_scale * y
+        """Joint angles ``(..., N)`` [rad] for references ``(..., d)`` (and ``mode``); kernel
+        :func:`._neural_kernel.joint_angles_into` (input normalisation, forward pass, output scaling)."""
+        rows, m, shape = self._checked_input(ref, mode)
+        out = np.empty((rows.shape[0], self.n_outputs))
+        NK.joint_angles_into(self.kernel, rows, m, np.empty(NK.scratch_size(self.kernel)), out)
+        return out.reshape(shape + (self.n_outputs,))
 
     def with_weights(self, w1, b1, w2, b2, training: dict | None = None) -> "FFNN":
         """A copy with new weights (and optionally a new training record)."""

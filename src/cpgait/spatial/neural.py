@@ -38,6 +38,11 @@ with ``clamp=True``) and flagged in ``clamped``; ``feet_body`` is then FK of the
 
 The stage does not depend on beta beyond the companded phase (no tables): ``table_index`` only
 numbers the betas it has seen.
+
+**One implementation.** Network input, forward pass, FK and the hip -> body rotation are the
+compiled kernels of :mod:`._neural_kernel`; :attr:`FFNNSpatial.kernel` is their named container
+(:class:`~._neural_kernel.FFNNStageParams`), built once here, and the compiled walk calls
+:func:`~._neural_kernel.ffnn_offsets_into` with it. This class validates and wraps.
 """
 
 from __future__ import annotations
@@ -47,8 +52,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kinematics
-from ..errors import CpgaitError, check_shape
+from ..errors import CpgaitError, check_finite, check_shape
 from ..robots.spec import RobotSpec
+from . import _neural_kernel as NK
 from . import ffnn as F
 from .parametric import SpatialOutput
 
@@ -69,6 +75,7 @@ class FFNNSpatial:
         pacemaker: for ``ctrnn`` networks, the pacemaker whose cycle the network was trained on
             (default :func:`~.training.default_pacemaker`).
         knee: IK knee branch, default the leg's.
+        kernel: the stage as the kernels' named container (built here from the above).
     """
 
     robot: RobotSpec
@@ -78,6 +85,7 @@ class FFNNSpatial:
     pacemaker: object = None
     knee: str | None = None
     _betas: list = field(default_factory=list, init=False, repr=False)
+    kernel: NK.FFNNStageParams = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         net = self.net
@@ -104,6 +112,12 @@ class FFNNSpatial:
         xyz, rot = self.robot.hip_frames
         self._rot = rot[self._leg_index]                                      # hip -> body of the trained leg
         self._neutral_hip = self.robot.neutral_feet_hip()[self._leg_index]
+        self.kernel = stage_params(self)
+
+    @property
+    def input_dim(self) -> int:
+        """d, the dimension of the network's reference input."""
+        return F.INPUT_KINDS[self.net.input_kind]
 
     @property
     def neutral_body(self) -> np.ndarray:
@@ -123,32 +137,47 @@ class FFNNSpatial:
         return self._betas.index(beta)
 
     # ---- the stage ------------------------------------------------------------------------
+    def _rows(self, cphase, signal):
+        """``(cphase (R,), signal (R, d_s), batch shape)`` for the kernels; signal None: unit magnitude."""
+        c = np.asarray(cphase, dtype=float)
+        check_finite("cphase", c)
+        shape = c.shape
+        rows = NK.as_kernel_array(c).reshape(-1)
+        if signal is None or self.net.input_kind in ("ramp", "ctrnn"):   # magnitude unused / unit
+            return rows, np.ones((rows.shape[0], 1)), shape
+        sig = np.asarray(signal, dtype=float)
+        if sig.ndim == 0:
+            raise CpgaitError(f"signal has shape {sig.shape}; (..., d) matching cphase {shape} is expected")
+        check_finite("signal", sig)
+        sig = np.broadcast_to(sig, shape + sig.shape[-1:])
+        return rows, NK.as_kernel_array(sig).reshape(rows.shape[0], sig.shape[-1]), shape
+
     def network_reference(self, cphase: np.ndarray, signal=None) -> np.ndarray:
         """The network's reference input ``(..., d)`` for companded phases ``(...)`` (module docstring).
 
         signal: the temporal source's output ``(..., d_s)``; its magnitude is kept for ``acpo``/``uv``
-        (None: unit magnitude).
+        (None: unit magnitude). Kernel :func:`._neural_kernel.reference_into`.
         """
-        c = np.mod(np.asarray(cphase, dtype=float), 1.0)
-        kind = self.net.input_kind
-        if kind == "ramp":
-            return c[..., None]
-        if kind == "ctrnn":
-            return self.pacemaker.state_at_phase(c)
-        r = 1.0 if signal is None else np.linalg.norm(np.asarray(signal, dtype=float), axis=-1)
-        ang = 2.0 * np.pi * c
-        if kind == "acpo":
-            return np.stack((r * np.cos(ang), r * np.sin(ang)), axis=-1)
-        return np.stack((r * np.sin(ang), r * np.cos(ang)), axis=-1)
+        c, sig, shape = self._rows(cphase, signal)
+        out = np.empty((c.shape[0], self.input_dim))
+        NK.reference_into(self.kernel, c, sig, np.empty(NK.scratch_size(self.kernel)), out)
+        return out.reshape(shape + (self.input_dim,))
 
     def network_q(self, cphase: np.ndarray, signal=None) -> np.ndarray:
-        """The network's joint angles ``(..., 3)`` [rad] (the trained leg's joint space)."""
-        return self.net.joint_angles(self.network_reference(cphase, signal), self.mode)
+        """The network's joint angles ``(..., 3)`` [rad] (the trained leg's joint space); kernel
+        :func:`._neural_kernel.ffnn_q_into`."""
+        c, sig, shape = self._rows(cphase, signal)
+        out = np.empty((c.shape[0], 3))
+        NK.ffnn_q_into(c, sig, self.kernel, np.empty(NK.scratch_size(self.kernel)), out)
+        return out.reshape(shape + (3,))
 
     def path_offset_body(self, cphase: np.ndarray, signal=None) -> np.ndarray:
-        """Foot-path offsets ``(..., 3)`` [m, body frame] from the neutral foot: FK of the network's output."""
-        p_hip = kinematics.fk_hip(self.robot.leg, self.network_q(cphase, signal))
-        return (p_hip - self._neutral_hip) @ self._rot.T
+        """Foot-path offsets ``(..., 3)`` [m, body frame] from the neutral foot: FK of the network's
+        output, rotated hip -> body; kernel :func:`._neural_kernel.ffnn_offsets_into`."""
+        c, sig, shape = self._rows(cphase, signal)
+        out = np.empty((c.shape[0], 3))
+        NK.ffnn_offsets_into(c, sig, self.kernel, np.empty(NK.scratch_size(self.kernel)), out)
+        return out.reshape(shape + (3,))
 
     def solve(self, cphase: np.ndarray, tab_idx=None, df_xy=None, signal=None) -> SpatialOutput:
         """Joint references for companded phases ``(B, N)``, DF ``(B, 2)`` [m] and the source's
@@ -175,6 +204,23 @@ class FFNNSpatial:
         kinematics.check_reachable(self.robot, feet, what="FFNN foot path (with DF)", knee=self.knee)
 
 
+def stage_params(stage: FFNNSpatial) -> NK.FFNNStageParams:
+    """The named container of ``stage`` for the kernels (:class:`~._neural_kernel.FFNNStageParams`):
+    the network's :attr:`~.ffnn.FFNN.kernel` fields, the input kind code, the resolved mode, the trained
+    leg's lengths, neutral hip-frame foot and hip -> body rotation, and a ctrnn network's pacemaker cycle.
+    Owned, writable float64 copies, so every stage has the same kernel signature."""
+    net = stage.net
+    leg = stage.robot.leg
+    if net.input_kind == "ctrnn":
+        cycle = np.array(stage.pacemaker.cycle, dtype=float)
+    else:
+        cycle = np.zeros((1, 2))
+    return NK.FFNNStageParams(
+        *net.kernel, NK.KIND_CODES[net.input_kind], float(stage.mode) if stage.mode is not None else 0.0,
+        np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float),
+        np.array(stage._neutral_hip, dtype=float), np.array(stage._rot, dtype=float), cycle)
+
+
 def build_ffnn_spatial(robot: RobotSpec, weights_path, temporal_kind: str, mode: float | None = None,
                        pacemaker=None) -> FFNNSpatial:
     """Load ``weights_path`` (a ``cpgait train`` file) and build the stage for ``robot`` driven by a
@@ -189,4 +235,4 @@ def build_ffnn_spatial(robot: RobotSpec, weights_path, temporal_kind: str, mode:
     return FFNNSpatial(robot, net, temporal_kind, mode, pacemaker)
 
 
-__all__ = ["COMPATIBLE_SOURCES", "FFNNSpatial", "build_ffnn_spatial"]
+__all__ = ["COMPATIBLE_SOURCES", "FFNNSpatial", "build_ffnn_spatial", "stage_params"]

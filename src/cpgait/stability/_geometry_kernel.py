@@ -1,7 +1,7 @@
 """The support-polygon geometry, compiled: Andrew's monotone-chain hull, the SSM of a point, the
 centroids of Eq. 5.2 / 5.3 and the PCRG references, on the few vertices of one support. The
 public functions of :mod:`cpgait.stability.geometry` validate their inputs and call these, one step or a
-batch of rows at a time; the compiled walk (:mod:`cpgait.pipeline._walk_kernel`) calls them directly. The
+batch of rows at a time; the step loop (:mod:`cpgait.pipeline.step`) calls them directly. The
 tests compare them with shapely.
 """
 
@@ -14,10 +14,6 @@ from numba import njit
 
 _CROSS_TOL = 1e-10   # collinear: |cross| <= _CROSS_TOL * diag^2
 _DUP_TOL2 = 1e-22    # coincident: |p - q|^2 <= _DUP_TOL2 * diag^2 (turns stay << _CROSS_TOL)
-
-#: PCRG kind codes of :func:`pcrg_point` (0: no reference).
-KIND_CODES = {"none": 0, "bfp": 1, "ac": 2, "cc": 3}
-
 
 @njit(cache=True)
 def _diag2(px, py, m):
@@ -130,38 +126,6 @@ def _area_centroid(hx, hy, m):
         gx, gy, g = _hull(hx, hy, m)
         return _contour_centroid(gx, gy, g)
     return x0 + sx / (3.0 * s), y0 + sy / (3.0 * s)
-
-
-@njit(cache=True)
-def pcrg_point(kind, feet, ref_f):
-    """PCRG reference ``(x, y)`` [m] from feet ``(N, 3)`` (x, y used) and reference forces ``(N,)``
-    (the geometry of :func:`cpgait.stability.geometry.pcrg_reference`); ``kind`` 1 BFP, 2 AC, 3 CC."""
-    n = ref_f.shape[0]
-    if kind == 1:
-        total = 0.0
-        for i in range(n):
-            total += max(ref_f[i], 0.0)
-        rx = ry = 0.0
-        for i in range(n):
-            w = max(ref_f[i], 0.0) / total if total > 0.0 else 1.0 / n
-            rx += w * feet[i, 0]
-            ry += w * feet[i, 1]
-        return rx, ry
-    px = np.empty(n)
-    py = np.empty(n)
-    m = 0
-    for i in range(n):
-        if ref_f[i] > 0.0:
-            px[m], py[m] = feet[i, 0], feet[i, 1]
-            m += 1
-    if m == 0:
-        for i in range(n):
-            px[i], py[i] = feet[i, 0], feet[i, 1]
-        m = n
-    hx, hy, h = _hull(px, py, m)
-    if kind == 2:
-        return _area_centroid(hx, hy, h)
-    return _contour_centroid(hx, hy, h)
 
 
 @njit(cache=True)
@@ -282,10 +246,3 @@ def best_margin_rows(feet, active, no_support, out):
     for r in range(active.shape[0]):
         hx, hy, h = _active_hull(feet, active, r, px, py)
         out[r, 0], out[r, 1], out[r, 2] = best_margin(hx, hy, h, no_support)
-
-
-@njit(cache=True)
-def pcrg_rows(kind, feet, ref_f, out):
-    """PCRG references ``out`` (R, 2) [m] of feet (R, N, >= 2) and reference forces (R, N)."""
-    for r in range(ref_f.shape[0]):
-        out[r, 0], out[r, 1] = pcrg_point(kind, feet[r], ref_f[r])

@@ -18,17 +18,14 @@ Each planned-support foot's vertical target [m, body frame, + up] is offset by `
 Only the internal part of the error is used: the rest (total force, COP) is the body height's and
 the DF loop's business, and acting on it too would tilt the body against the DF loop.
 
-It acts only with at least ``min_feet`` feet in planned support (default 5). With four feet the
-only internal mode is the diagonal see-saw, and in the quadruped's crawl the four-foot phases are
-0.2-0.4 s transitions in which the ramped reference forces ask for the see-saw the wrong way for
-the next triangle: in MuJoCo Table 2 the admittance then costs the quadruped at beta 0.85 4-6 %
-(ki 0.5 mm/(N s)) to 14 % (ki 2-10) of its margin, while on the hexapod (five or six feet down) it
-raises the uneven-terrain margin by 13-25 %.
+It acts only with at least ``min_feet`` feet in planned support (default 5): with four feet the
+only internal mode is the diagonal see-saw. The measurements behind the defaults: ``docs/tuning.md``.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -85,20 +82,28 @@ def internal_forces(err: np.ndarray, feet_xy: np.ndarray) -> np.ndarray:
     return out
 
 
+class AdmittanceParams(NamedTuple):
+    """The admittance's parameters as the step loop reads them."""
+
+    active: bool          # acts at all (a gain and a limit > 0)
+    ki: float             # integral gain [m / (N s)]
+    limit: float          # bound of each foot's offset [m]
+    decay_factor: float   # exp(-dt / decay_s): a transfer foot's offset shrinks by this per period
+    min_feet: int         # fewest planned-support feet at which it acts
+
+
 @njit(cache=True)
-def admittance_step(dz, stance, forces, ref_force, feet, ki, limit, decay_factor, min_feet, dt, out):
+def admittance_step(dz, stance, forces, ref_force, feet, ap, dt, out):
     """One step of the admittance (module docstring) on arrays: offsets ``dz`` (N,) [m], planned
     support ``stance`` (N,) bool, measured / reference forces (N,) [N], feet (N, >= 2) [m] (x, y
-    used); ``decay_factor`` = exp(-dt / decay_s). Writes the new offsets to ``out`` (N,). Both the
-    Python step (:meth:`ForceDistribution.step`) and the compiled walk (:mod:`cpgait.pipeline._walk_kernel`)
-    call it."""
+    used), parameters ``ap`` (:class:`AdmittanceParams`). Writes the new offsets to ``out`` (N,)."""
     n = dz.shape[0]
     m = 0
     for i in range(n):
-        out[i] = dz[i] * (1.0 if stance[i] else decay_factor)
+        out[i] = dz[i] * (1.0 if stance[i] else ap.decay_factor)
         if stance[i]:
             m += 1
-    if m >= min_feet:
+    if m >= ap.min_feet:
         err = np.empty(m)
         x = np.empty(m)
         y = np.empty(m)
@@ -112,10 +117,10 @@ def admittance_step(dz, stance, forces, ref_force, feet, ki, limit, decay_factor
         j = 0
         for i in range(n):
             if stance[i]:
-                out[i] += ki * e[j] * dt
+                out[i] += ap.ki * e[j] * dt
                 j += 1
     for i in range(n):
-        out[i] = min(max(out[i], -limit), limit)
+        out[i] = min(max(out[i], -ap.limit), ap.limit)
 
 
 @dataclass(frozen=True)
@@ -152,6 +157,11 @@ class ForceDistribution:
         """exp(-dt / decay_s): a transfer foot's offset shrinks by this factor per period."""
         return float(np.exp(-self.dt / self.decay_s))
 
+    def params(self) -> AdmittanceParams:
+        """The parameters the step loop reads."""
+        return AdmittanceParams(bool(self.active), float(self.ki_m_per_ns), float(self.limit_m), self.decay_factor,
+                                int(self.min_feet))
+
     def step(self, dz: np.ndarray, stance: np.ndarray, forces: np.ndarray, ref_force: np.ndarray,
              feet_xy: np.ndarray) -> np.ndarray:
         """New offsets ``(N,)`` [m] from the current ``dz``, the planned support ``stance`` ``(N,)``
@@ -159,6 +169,5 @@ class ForceDistribution:
         out = np.empty(len(dz))
         admittance_step(np.asarray(dz, dtype=float), np.asarray(stance, dtype=np.bool_),
                         np.asarray(forces, dtype=float), np.asarray(ref_force, dtype=float),
-                        np.asarray(feet_xy, dtype=float), self.ki_m_per_ns, self.limit_m, self.decay_factor,
-                        int(self.min_feet), self.dt, out)
+                        np.asarray(feet_xy, dtype=float), self.params(), self.dt, out)
         return out

@@ -49,6 +49,7 @@ import math
 import numpy as np
 
 from . import _geometry_kernel
+from .pcrg import PCRG_CODES, PCRG_KINDS, pcrg_point, pcrg_rows
 from ..errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
@@ -60,8 +61,6 @@ __all__ = [
 NO_SUPPORT_SSM_M: float = -1.0
 """Margin [m] reported when no foot is in support (see the module docstring)."""
 
-PCRG_KINDS: tuple[str, ...] = ("bfp", "ac", "cc", "none")
-"""PCRG kinds of section 5.1: balanced forces point, area centroid, contour centroid, and no control."""
 
 _REFERENCE_KINDS = PCRG_KINDS[:3]
 
@@ -281,7 +280,7 @@ def pcrg_reference(kind: str, feet_xy, ref_forces, in_support=None) -> np.ndarra
     if kind == "bfp":
         _finite("feet_xy", feet)
         _finite("ref_forces", f)
-    return np.array(_geometry_kernel.pcrg_point(_geometry_kernel.KIND_CODES[kind], np.ascontiguousarray(feet), f))
+    return np.array(pcrg_point(PCRG_CODES[kind], np.ascontiguousarray(feet), f))
 
 
 # ----------------------------------------------------------------------------------------------
@@ -347,6 +346,6 @@ def pcrg_reference_batch(kind: str, feet_xy, ref_forces, in_support=None) -> np.
     lead, n = feet.shape[:-2], feet.shape[-2]
     rows = math.prod(lead)
     out = np.empty((rows, 2))   # (no loaded leg in a row: the hull of all its feet, as pcrg_reference)
-    _geometry_kernel.pcrg_rows(_geometry_kernel.KIND_CODES[kind], np.ascontiguousarray(feet.reshape(rows, n, 2)),
+    pcrg_rows(PCRG_CODES[kind], np.ascontiguousarray(feet.reshape(rows, n, 2)),
                                np.ascontiguousarray(f.reshape(rows, n)), out)
     return out.reshape(lead + (2,))

@@ -18,8 +18,9 @@ reference the integral stays bounded and the loop leaves saturation as soon as t
 sign. With ``ki = 0``
 on an axis the integral there is left unchanged.
 
-The core is the pure function :func:`pi_step`, vectorised over the last axis (x, y, or any
-number of axes) and any leading batch axes; :class:`PIController` is a small stateful wrapper.
+The core is the compiled :func:`pi_axis` (one axis, one step), which the step loop calls;
+:func:`pi_step` applies it over the last axis (x, y, or any number of axes) and any leading batch
+axes; :class:`PIController` is a small stateful wrapper.
 """
 
 from __future__ import annotations
@@ -27,10 +28,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import CpgaitError, check_positive
 
-__all__ = ["PIParams", "pi_step", "PIController"]
+__all__ = ["PIParams", "pi_axis", "pi_step", "PIController"]
 
 Scalars = float | tuple[float, ...]
 
@@ -92,6 +94,30 @@ class PIParams:
                                              safe_ki, has_i, bool(has_i.all()), i_lo, i_hi))
 
 
+@njit(cache=True)
+def pi_axis(kp, ki, lo, hi, safe_ki, has_i, i_lo, i_hi, dt, e, i0):
+    """One axis of one PI step (module docstring): error ``e`` [m], integral ``i0`` [m s] ->
+    ``(u [m], new integral)``. ``safe_ki`` is ``ki`` where ``has_i`` else 1; ``i_lo``, ``i_hi``
+    bound the integral (``ki * I`` within [min(lo, 0), max(hi, 0)]). The one implementation: the
+    step loop's stability loop and :func:`pi_step` call it."""
+    i1 = i0 + e * dt
+    u1 = kp * e + ki * i1
+    up = (u1 > hi) and (e > 0.0)
+    if up or ((u1 < lo) and (e < 0.0)):   # integrate only as far as the limit (never past it, never back)
+        i_lim = ((hi if up else lo) - kp * e) / safe_ki
+        i1 = min(max(i_lim, min(i0, i1)), max(i0, i1))
+    if not has_i:
+        i1 = i0
+    i_new = min(max(i1, i_lo), i_hi)
+    return min(max(kp * e + ki * i_new, lo), hi), i_new
+
+
+@njit(cache=True)
+def _pi_rows(kp, ki, lo, hi, safe_ki, has_i, i_lo, i_hi, dt, e, i0, out, i_out):
+    for r in range(e.shape[0]):
+        out[r], i_out[r] = pi_axis(kp[r], ki[r], lo[r], hi[r], safe_ki[r], has_i[r], i_lo[r], i_hi[r], dt, e[r], i0[r])
+
+
 def pi_step(params: PIParams, integral, error):
     """One step of the PI controller with anti-windup (see the module docstring).
 
@@ -107,21 +133,13 @@ def pi_step(params: PIParams, integral, error):
                           "they must match")
     if not np.isfinite(e).all():
         raise CpgaitError("error holds NaN or inf; a finite error is required")
-    kp, ki, lo, hi, safe_ki, has_i, all_i, i_lo, i_hi = params._arrays
-    i1 = i0 + e * params.dt
-    u1 = kp * e + ki * i1
-    up = (u1 > hi) & (e > 0.0)
-    sat = up | ((u1 < lo) & (e < 0.0))
-    if sat.any():
-        # integrate only as far as the limit (never past it, never backwards)
-        i_lim = (np.where(up, hi, lo) - kp * e) / safe_ki
-        i_lim = np.minimum(np.maximum(i_lim, np.minimum(i0, i1)), np.maximum(i0, i1))
-        i1 = np.where(sat, i_lim, i1)
-    if not all_i:
-        i1 = np.where(has_i, i1, i0)
-    i_new = np.minimum(np.maximum(i1, i_lo), i_hi)
-    out = np.minimum(np.maximum(kp * e + ki * i_new, lo), hi)
-    return out, i_new
+    kp, ki, lo, hi, safe_ki, has_i, _all, i_lo, i_hi = params._arrays
+    cols = [np.ascontiguousarray(np.broadcast_to(v, e.shape), dtype=np.bool_ if v is has_i else float).ravel()
+            for v in (kp, ki, lo, hi, safe_ki, has_i, i_lo, i_hi)]
+    out = np.empty(e.size)
+    i_new = np.empty(e.size)
+    _pi_rows(*cols, float(params.dt), np.ascontiguousarray(e).ravel(), np.ascontiguousarray(i0).ravel(), out, i_new)
+    return out.reshape(e.shape), i_new.reshape(e.shape)
 
 
 class PIController:

@@ -8,7 +8,7 @@ import numpy as np
 
 from ..companding import compand, in_stance
 from ..errors import check_positive
-from .schedule import GaitSchedule
+from .schedule import GaitSchedule, beta_at_touchdown
 
 
 @dataclass(frozen=True)
@@ -23,7 +23,8 @@ class CPGTrace:
         cphase: ``(T, N)`` companded phase (Eq. 4.1).
         stance: ``(T, N)`` bool, companded phase < 0.5.
         offsets: ``(T, N)`` the target offsets in force.
-        beta: ``(T,)`` the support factor in force.
+        beta: ``(T, N)`` the support factor each leg uses: a change reaches each leg at its next
+            touch-down (:func:`~cpgait.temporal.schedule.beta_at_touchdown`, the walk's rule).
     """
 
     t: np.ndarray
@@ -55,19 +56,23 @@ def run_cpg(source, schedule: GaitSchedule, beta: float, duration_s: float, dt: 
     shape_state = np.shape(state)
     states = np.empty((n_steps + 1,) + shape_state)
     offsets = np.empty((n_steps + 1, n))
-    betas = np.empty(n_steps + 1)
+    phase = np.empty((n_steps + 1, n))
+    betas = np.empty((n_steps + 1, n))
     t = np.arange(n_steps + 1) * dt
+    leg_beta = np.full(n, float(beta))
     for k in range(n_steps + 1):
         off = schedule.offsets_at(t[k])
         offsets[k] = off
-        betas[k] = schedule.beta_at(t[k], beta)
         states[k] = state
+        phase[k] = source.phase(state)
+        if k > 0:
+            beta_at_touchdown(phase[k - 1], phase[k], leg_beta, float(schedule.beta_at(t[k], beta)), leg_beta)
+        betas[k] = leg_beta
         if k < n_steps:
             state = source.step(state, dt, off)
         if progress is not None:
             progress(1)
-    phase = source.phase(states)
-    cphase = compand(phase, betas[:, None])
+    cphase = compand(phase, betas)
     signal = source.signal(states)
     if states.ndim == 2:
         states = states[..., None]

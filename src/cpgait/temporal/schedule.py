@@ -5,6 +5,15 @@ offsets jump (section 4.1: "there will be always a continuous trajectory for the
 of q vector, even for abrupt phase reference changes"). A soft transition additionally blends the
 targets over ``transition_s``: each leg's offset moves along the shorter arc from the old target
 to the new one, so the blended targets stay a consistent gait at every instant.
+
+**The one rule for beta changes** (:func:`beta_at_touchdown`, used by ``cpgait cpg`` and by a walk):
+a leg takes a new support factor at its next touch-down, the step where its raw phase wraps from
+near 1 to near 0. There Eq. 4.1 gives c = 0 for every beta, so the companded phase, and with it
+every foot target and joint reference, stays continuous; legs therefore switch one by one, each at
+its own touch-down, not all at the switch time.
+
+After a gait switch without its own beta, the beta in force stays when the new gait allows it,
+else the new gait's default (:func:`gait_betas`, which :func:`cpgait.pipeline.config.resolve` calls).
 """
 
 from __future__ import annotations
@@ -13,6 +22,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..errors import CpgaitError, check_range
 
@@ -92,6 +102,57 @@ class GaitSchedule:
         return b
 
 
+@njit(cache=True)
+def beta_at_touchdown(prev_phase, phase, beta, target, out):
+    """The one rule for a beta change: ``out[i] = target`` for every leg ``i`` that touched down
+    during the step (its raw phase wrapped: ``phase[i] < prev_phase[i] - 0.5``), else ``beta[i]``.
+
+    Args:
+        prev_phase: ``(N,)`` raw phase in [0, 1) at the previous step.
+        phase: ``(N,)`` raw phase in [0, 1) now.
+        beta: ``(N,)`` support factor each leg used until now.
+        target: the support factor in force now (:meth:`GaitSchedule.beta_at`).
+        out: ``(N,)`` float64, written: each leg's support factor from now on (may be ``beta`` itself).
+
+    Returns the number of legs that changed their beta in this step. Element-wise, so any
+    C-contiguous arrays of one shape work (ravel a batch ``(B, N)``).
+    """
+    n_changed = 0
+    for i in range(phase.shape[0]):
+        b = beta[i]
+        if b != target and phase[i] < prev_phase[i] - 0.5:
+            out[i] = target
+            n_changed += 1
+        else:
+            out[i] = b
+    return n_changed
+
+
+def gait_betas(gait: str, beta: float | None, n_legs: int, switch_to: str | None = None,
+               switch_beta: float | None = None, names: tuple[str, str] = ("beta", "switch_beta")
+               ) -> tuple[float, float | None]:
+    """The support factors a gait (and an optional switch) will use on ``n_legs`` legs, checked
+    against each gait's range: ``(beta, switch_beta)``.
+
+    ``beta``: the given one, else the gait's default. ``switch_beta`` (``None`` without a switch): the
+    given one, else ``beta`` when ``switch_to`` allows it, else that gait's default. ``names``: how
+    the messages call the two values (field names or CLI flags).
+    """
+    from ..gaits import get_gait
+
+    g = get_gait(gait)
+    b = g.check(g.default_beta if beta is None else beta, n_legs, names[0])
+    if switch_to is None:
+        if switch_beta is not None:
+            raise CpgaitError(f"{names[1]} = {switch_beta!r} needs a gait switch (switch_to)")
+        return b, None
+    new = get_gait(switch_to)
+    if switch_beta is None:
+        lo, hi = new.beta_range
+        switch_beta = b if lo <= b <= hi else new.default_beta
+    return b, new.check(switch_beta, n_legs, names[1])
+
+
 def gait_schedule(gait: str, beta: float | None, n_legs: int, *, switch_to: str | None = None,
                   switch_at_s: float | None = None, switch_beta: float | None = None,
                   transition_s: float = 0.0) -> tuple[GaitSchedule, float]:
@@ -102,17 +163,11 @@ def gait_schedule(gait: str, beta: float | None, n_legs: int, *, switch_to: str 
     """
     from ..gaits import get_gait
 
-    g = get_gait(gait)
-    b = g.check(g.default_beta if beta is None else beta, n_legs)
-    changes = ()
     if (switch_to is None) != (switch_at_s is None):
         raise CpgaitError("--switch-to and --switch-at must be given together")
+    b, b2 = gait_betas(gait, beta, n_legs, switch_to, switch_beta)
+    changes = ()
     if switch_to is not None:
         new = get_gait(switch_to)
-        if switch_beta is not None:
-            b2 = new.check(switch_beta, n_legs)
-        else:
-            lo, hi = new.beta_range
-            b2 = new.check(b if lo <= b <= hi else new.default_beta, n_legs)
         changes = (GaitChange(switch_at_s, tuple(new.offsets(b2, n_legs)), transition_s, b2, new.name),)
-    return GaitSchedule(tuple(g.offsets(b, n_legs)), changes), b
+    return GaitSchedule(tuple(get_gait(gait).offsets(b, n_legs)), changes), b

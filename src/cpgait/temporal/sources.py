@@ -27,7 +27,12 @@ from .ctrnn import CTRNNPacemaker, sigmoid
 from .integrate import normalise, phase_of
 from .references import ramp, uv_circle
 
-SOURCE_KINDS = ("acpo", "uv", "ramp", "ctrnn")
+SOURCE_ACPO, SOURCE_UV, SOURCE_RAMP, SOURCE_CTRNN = 0, 1, 2, 3
+
+#: Every source kind and the code the compiled step loop (:mod:`cpgait.pipeline.step`) runs it by.
+SOURCE_CODES = {"acpo": SOURCE_ACPO, "uv": SOURCE_UV, "ramp": SOURCE_RAMP, "ctrnn": SOURCE_CTRNN}
+
+SOURCE_KINDS = tuple(SOURCE_CODES)
 
 
 @dataclass(frozen=True)

@@ -5,9 +5,10 @@ Interface (shared with the kinematic backend): ``start(q_ref)``, ``apply(q_ref)`
 ``(N, 3)`` [rad] advancing one control period = ``n_substeps`` physics steps (the control period
 must be an integer multiple of the timestep, checked), ``read() -> Sensing``, ``close()``.
 
-Each control period is one call of the compiled :func:`.kernel.control_period`: servo
-commands, the physics steps (MuJoCo's own ``mj_step``), servo work, accelerometers, sensing and the
-fall / divergence checks (the test suite checks it against the Python API step for step).
+Each control period is one call of the compiled :func:`.kernel.control_period` through the plant
+(:attr:`MujocoBackend.plant`, :mod:`cpgait.backends.plants`): servo commands, the physics steps
+(MuJoCo's own ``mj_step``), servo work, accelerometers, sensing and the fall / divergence checks.
+The step loop drives the plant directly; :meth:`MujocoBackend.apply` runs one period of it.
 
 ``start`` resets to the ``home`` keyframe with the joints at ``q_ref``, lets the robot drop the start
 clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
@@ -56,7 +57,8 @@ from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
 from ..events import BackendStop
-from ..kinematic import Sensing
+from ..kinematic import Sensing, kinematic_consts, kinematic_state
+from ..plants import PAUSED, PLANT_MUJOCO, Plant, empty_sense, plant_period
 
 GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
@@ -73,7 +75,7 @@ EXTRA_KEYS = {
 def quat_to_rpy(q) -> np.ndarray:
     """Roll, pitch, yaw [rad] (z-y-x Euler: R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion (w, x, y, z).
 
-    The reference for the body angles the compiled sensing (:mod:`._mujoco_kernel`) reads from the
+    The reference for the body angles the compiled sensing (:mod:`.kernel`) reads from the
     body's rotation matrix."""
     w, x, y, z = q
     roll = math.atan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
@@ -184,33 +186,22 @@ class MujocoBackend:
             hfield = np.ascontiguousarray(self.terrain.heights())
             c = self.terrain.grid_coords()
             par[K.P_H_X0], par[K.P_H_CELL], par[K.P_H_LIM] = c[0], self.terrain.cell_m, c[-1]
-        self._kidx, self._kpar, self._hfield = idx, par, hfield
-        self._sense = np.zeros(K.sense_size(n))
-        self._diag = np.zeros(3)
-        self._energy = np.zeros(1)
-        self._acc_sq = np.zeros(n)
-        self._q_ref = np.zeros(3 * n)
-        d = self.data   # numpy views of mjData's fixed buffers, in the kernel's argument order
-        self._views = (d.ctrl, d.qpos, d.qvel, d.actuator_force, d.sensordata, d.site_xpos, d.xpos, d.xmat,
-                       d.subtree_com, d.warning.number)
-        self._mj_step = K.mj_step_function()
-        if self._mj_step is None:
+        self._kidx = idx
+        mj_step = K.mj_step_function()
+        if mj_step is None:
             raise CpgaitError(f"cannot find libmujoco next to the mujoco package ({os.path.dirname(mujoco.__file__)}); "
                               f"reinstall mujoco from PyPI (pip install --force-reinstall mujoco)")
-
-    def kernel_args(self) -> tuple:
-        """The arguments of :func:`.kernel.control_period` after ``account``, with
-        ``n_substeps`` and ``account`` left out (``mj_step``, model and data addresses, then
-        ``q_ref`` ...), for compiled callers (:mod:`cpgait.pipeline.compiled`)."""
-        return (self._mj_step, self.model._address, self.data._address, self.n_substeps, self._q_ref,
-                *self._views, self._kidx, self._kpar, self._hfield, self._acc_sq, self._energy, self._sense,
-                self._diag)
-
-    def _kernel(self, n_substeps: int, account: int) -> int:
-        mj_step, mp, dp, _, *rest = self.kernel_args()
-        return K.control_period(mj_step, mp, dp, n_substeps, account, *rest)
-
-    # ---- for compiled callers that step through kernel_args() ----------------------------------
+        d = self.data   # numpy views of mjData's fixed buffers
+        self._mp = K.MujocoPlant(mj_step, self.model._address, self.data._address, self.n_substeps,
+                                 float(self.options.timestep_s), d.ctrl, d.qpos, d.qvel, d.actuator_force,
+                                 d.sensordata, d.site_xpos, d.xpos, d.xmat, d.subtree_com, d.warning.number, idx,
+                                 par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n))
+        #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
+        self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
+        #: The sensing buffers the plant writes after every step.
+        self.sense = empty_sense(n)
+        self._q_ref = np.zeros(3 * n)
+        self._resume = np.zeros(1, dtype=np.int64)
 
     @property
     def video_path(self) -> str | None:
@@ -218,8 +209,13 @@ class MujocoBackend:
         return self._video_path
 
     @property
+    def next_frame_t(self) -> float:
+        """The time [s] of the next video frame, or -1 without a video."""
+        return self._video._next_t if self._video is not None else -1.0
+
+    @property
     def pending_stop(self) -> BackendStop | None:
-        """A fall while settling, raised by the first :meth:`apply`."""
+        """A fall while settling, raised by the first step."""
         return self._pending
 
     @property
@@ -228,11 +224,11 @@ class MujocoBackend:
         return self._stop
 
     def advanced(self, n_periods: int) -> None:
-        """Count ``n_periods`` control periods stepped through :meth:`kernel_args`."""
+        """Count ``n_periods`` control periods stepped through :attr:`plant` by the step loop."""
         self._k += n_periods
 
     def stop_for(self, status: int) -> None:
-        """Raise (and keep) the :class:`BackendStop` of a kernel status other than OK, as :meth:`apply` does."""
+        """Raise (and keep) the :class:`BackendStop` of a plant status other than OK."""
         try:
             self._raise_for(status, "run")
         except BackendStop as exc:
@@ -242,7 +238,7 @@ class MujocoBackend:
     @property
     def energy_j(self) -> float:
         """Positive mechanical work of the servos since ``start`` [J]."""
-        return float(self._energy[0])
+        return float(self._mp.energy[0])
 
     # ---- interface -------------------------------------------------------------------------
 
@@ -260,17 +256,18 @@ class MujocoBackend:
             mujoco.mj_step(m, d, nstep=n_settle)
         self._t0 = float(d.time)
         self._k = 0
-        self._energy[0] = 0.0
-        self._acc_sq[:] = 0.0
+        self._mp.energy[0] = 0.0
+        self._mp.acc_sq[:] = 0.0
+        self._resume[0] = 0
         self._stop = None
         self._start_xy = d.xpos[self._body, :2].copy()
         self._kidx[K.I_WARN0] = 0            # settling: any warning at all is a divergence
-        status = self._kernel(0, 2)
+        status = K.control_period(self._mp, 0, 2, self._q_ref, self.sense)
         self._warn0 = np.array(d.warning.number)
         self._kidx[K.I_WARN0] = int(self._warn0.sum())
         try:
             self._raise_for(status, "settling")
-        except BackendStop as exc:   # reported by the first apply(), so the trace keeps the start row
+        except BackendStop as exc:   # reported by the first step, so the trace keeps the start row
             self._pending = exc
         else:
             self._pending = None
@@ -278,7 +275,7 @@ class MujocoBackend:
             from .video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
-            self._capture(0.0)
+            self.capture(0.0)
 
     def _check_q(self, q_ref) -> np.ndarray:
         q = np.asarray(q_ref, dtype=float)
@@ -287,7 +284,8 @@ class MujocoBackend:
         return q.ravel()
 
     def apply(self, q_ref: np.ndarray) -> None:
-        """Command ``q_ref`` ``(N, 3)`` [rad] to the servos and advance one control period.
+        """Command ``q_ref`` ``(N, 3)`` [rad] to the servos and advance one control period (the
+        plant's period, video frames inside it rendered at their times).
 
         Raises :class:`BackendStop` when the robot fell or the simulation diverged (module docstring).
         """
@@ -297,20 +295,18 @@ class MujocoBackend:
         if self._stop is not None:
             raise self._stop
         self._q_ref[:] = np.reshape(q_ref, self._nu)   # NaN here: MuJoCo's BADCTRL warning -> "diverged"
-        n = self.n_substeps
-        if self._video is not None:   # a frame time inside this period: step to it, render, go on
-            t = self._k * self.dt
-            j = math.ceil((self._video._next_t - t) / self.options.timestep_s - 1e-6)
-            if 0 < j < n:
-                self._kernel(j, 0)
-                self._capture(t + j * self.options.timestep_s)
-                n -= j
-        status = self._kernel(n, 1)
+        t = self._k * self.dt
+        while True:
+            pause = self.next_frame_t
+            status = plant_period(self.plant, self._q_ref, t, pause, self._resume, self.sense)
+            if status != PAUSED:
+                break
+            self.capture(pause)
         self._k += 1
         if status != K.OK:
             self.stop_for(status)
         if self._video is not None:
-            self._capture(self._k * self.dt)
+            self.capture(self._k * self.dt)
 
     def _raise_for(self, status: int, phase: str) -> None:
         """The :class:`BackendStop` of a kernel status (none for ``OK``)."""
@@ -323,7 +319,7 @@ class MujocoBackend:
             raise BackendStop("diverged", t, f"MuJoCo warning {which} during {phase}")
         if status == K.BELLY:
             raise BackendStop("fell", t, "the body touched the ground")
-        height, roll, pitch = self._diag
+        height, roll, pitch = self._mp.diag
         if status == K.LOW:
             raise BackendStop("fell", t, f"body {1e3 * height:.0f} mm above the ground, below "
                                          f"{self.fall_height_fraction:g} x stance height")
@@ -332,23 +328,22 @@ class MujocoBackend:
 
     def read(self) -> Sensing:
         """The measured state after the last step (module docstring table)."""
-        n = self.robot.n_legs
-        s = self._sense.copy()
-        forces = s[:n]
-        return Sensing(t=self._k * self.dt, q=s[n:4 * n].reshape(n, 3), feet_world=s[4 * n:7 * n].reshape(n, 3),
-                       contact=forces > self.contact_threshold_n, body_pose=s[7 * n:7 * n + 6],
-                       com_world=s[7 * n + 6:7 * n + 9], forces=forces, shoulder_acc_z=s[7 * n + 9:])
+        s = self.sense
+        return Sensing(t=self._k * self.dt, q=s.q.copy(), feet_world=s.feet.copy(), contact=s.contact.copy(),
+                       body_pose=s.pose.copy(), com_world=s.com.copy(), forces=s.forces.copy(),
+                       shoulder_acc_z=s.acc.copy())
 
-    def _capture(self, t: float) -> None:
-        if t + 1e-9 < self._video._next_t:
+    def capture(self, t: float) -> None:
+        """Render the video frame due at ``t`` [s] (if one is due) from the current state."""
+        if self._video is None or t + 1e-9 < self._video._next_t:
             return
-        s = self.read()
+        s = self.sense
         from ...stability.geometry import centre_of_pressure
-        feet = s.feet_world[:, :2]
+        feet = s.feet[:, :2]
         cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
-        ground = s.feet_world[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
-        self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com_world[:2],
-                                  contact=s.contact)
+        ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
+        self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com[:2],
+                                  contact=s.contact.copy())
 
     def metrics(self) -> dict:
         """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),
@@ -365,7 +360,7 @@ class MujocoBackend:
         else:
             dist = float("nan")
         out["cost_of_transport"] = self.energy_j / (self.mass_kg * GRAVITY * dist) if dist > 1e-3 else float("nan")
-        acc = np.sqrt(self._acc_sq / max(self._k, 1))
+        acc = np.sqrt(self._mp.acc_sq / max(self._k, 1))
         out.update({f"acc_rms_{leg}": float(v) for leg, v in zip(self.robot.leg_names, acc)})
         out.update({"physics_timestep_s": self.options.timestep_s, "physics_substeps": self.n_substeps,
                     "terrain": self.terrain.describe(),

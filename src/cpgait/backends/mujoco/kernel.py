@@ -12,8 +12,7 @@ The arrays it takes are numpy views of the model's ``mjData`` buffers (fixed for
 the ``MjData``), so it reads and writes MuJoCo's state in place.
 
 Where ``libmujoco`` cannot be found (an unusual build of the bindings), :func:`mj_step_function`
-returns None and the backend advances with ``mujoco.mj_step`` from Python and calls this kernel
-with ``n_substeps = 0`` for the rest: the same results, slower.
+returns None and the backend refuses to start, saying so.
 """
 
 from __future__ import annotations
@@ -22,6 +21,8 @@ import ctypes
 import glob
 import math
 import os
+
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
@@ -59,86 +60,74 @@ def mj_step_function():
     return None
 
 
-def sense_size(n_legs: int) -> int:
-    """Length of the packed sensing buffer (see :func:`control_period`)."""
-    return 8 * n_legs + 9
-
-
 @njit(cache=True)
-def control_period(mj_step, model_ptr, data_ptr, n_substeps, account, q_ref, ctrl, qpos, qvel, act_force,
-                   sensordata, site_xpos, xpos, xmat, subtree_com, warnings, index, params, hfield, acc_sq,
-                   energy, sense, diag):
+def control_period(mp, n_substeps, account, q_ref, se):
     """Advance one control period (or part of one) and sense; returns a status code.
 
     Args:
-        mj_step: the ctypes ``mj_step`` (:func:`mj_step_function`); ``model_ptr``, ``data_ptr``
-            the ``_address`` of the ``MjModel`` and ``MjData``.
+        mp: the :class:`MujocoPlant`.
         n_substeps: physics steps to take (0: only sense and check).
         account: 1 when this call ends a control period: add the servo work ``sum max(tau omega,
             0) * dt`` to ``energy[0]`` [J], the squared vertical shoulder accelerations to
             ``acc_sq`` ``(N,)`` and run the fall checks; 0 for a part of a period (a video frame
-            inside it) or the settling check (``account = 2``: divergence and fall checks only).
+            inside it) or for sensing only; 2 for the settling check (divergence and fall checks only).
         q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``.
-        ctrl ... warnings: the ``mjData`` views (``ctrl``, ``qpos``, ``qvel``, ``actuator_force``,
-            ``sensordata``, ``site_xpos``, ``xpos``, ``xmat``, ``subtree_com``, ``warning.number``).
-        index: int64 addresses (module layout ``I_*``, then 5 per leg).
-        params: float64 constants (module layout ``P_*``).
-        hfield: ``(n, n)`` [m] height-field samples (rows y, columns x) for the uneven ground.
-        sense: ``(8N + 9,)`` output: forces ``N`` [N], q ``3N`` [rad], feet ``3N`` [m] (world),
-            body x, y, z [m], roll, pitch, yaw [rad] (z-y-x Euler), COM ``3`` [m], shoulder
-            world-vertical acceleration ``N`` [m/s^2] (gravity removed).
-        diag: ``(3,)`` output for the messages: height above the ground [m], roll, pitch [rad].
+        se: the sensing buffers (:class:`cpgait.pipeline.step.Sense`), written: forces [N], q [rad],
+            feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
+            shoulder world-vertical accelerations [m/s^2] (gravity removed), contact (forces above
+            ``contact_n``).
 
     Returns ``OK``, ``DIVERGED`` (a MuJoCo warning counter grew past ``index[I_WARN0]``), ``BELLY``,
     ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco.backend`).
     """
-    n = acc_sq.shape[0]
+    index, params, xmat, sensordata = mp.index, mp.params, mp.xmat, mp.sensordata
+    n = mp.acc_sq.shape[0]
     if n_substeps > 0:
         for j in range(3 * n):
-            ctrl[j] = q_ref[j]
+            mp.ctrl[j] = q_ref[j]
         for _ in range(n_substeps):
-            mj_step(model_ptr, data_ptr)
+            mp.mj_step(mp.model_ptr, mp.data_ptr)
     body = index[I_BODY]
     qp0, qv0 = index[I_QPOS0], index[I_QVEL0]
     r20, r21, r22 = xmat[body, 6], xmat[body, 7], xmat[body, 8]
     g = params[P_GRAVITY]
-    leg0 = N_INDEX_HEAD
     for i in range(n):
-        base = leg0 + 5 * i
-        sense[i] = sensordata[index[base]]
+        base = N_INDEX_HEAD + 5 * i
+        f = sensordata[index[base]]
+        se.forces[i] = f
+        se.contact[i] = f > mp.contact_n
         site = index[base + 1]
         for k in range(3):
-            sense[n + 3 * i + k] = qpos[qp0 + 3 * i + k]
-            sense[4 * n + 3 * i + k] = site_xpos[site, k]
+            se.q[i, k] = mp.qpos[qp0 + 3 * i + k]
+            se.feet[i, k] = mp.site_xpos[site, k]
         a = index[base + 2]
         az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
-        sense[7 * n + 9 + i] = az
+        se.acc[i] = az
         if account == 1:
-            acc_sq[i] += az * az
-    p = 7 * n
-    x, y, z = xpos[body, 0], xpos[body, 1], xpos[body, 2]
+            mp.acc_sq[i] += az * az
+    x, y, z = mp.xpos[body, 0], mp.xpos[body, 1], mp.xpos[body, 2]
     roll = math.atan2(r21, r22)
     pitch = math.asin(max(-1.0, min(1.0, -r20)))
-    sense[p] = x
-    sense[p + 1] = y
-    sense[p + 2] = z
-    sense[p + 3] = roll
-    sense[p + 4] = pitch
-    sense[p + 5] = math.atan2(xmat[body, 3], xmat[body, 0])
+    se.pose[0] = x
+    se.pose[1] = y
+    se.pose[2] = z
+    se.pose[3] = roll
+    se.pose[4] = pitch
+    se.pose[5] = math.atan2(xmat[body, 3], xmat[body, 0])
     for k in range(3):
-        sense[p + 6 + k] = subtree_com[body, k]
+        se.com[k] = mp.subtree_com[body, k]
     if account == 0:
         return OK
     if account == 1:
         work = 0.0
         for j in range(3 * n):
-            pw = act_force[j] * qvel[qv0 + j]
+            pw = mp.act_force[j] * mp.qvel[qv0 + j]
             if pw > 0.0:
                 work += pw
-        energy[0] += work * params[P_DT]
+        mp.energy[0] += work * params[P_DT]
     total = 0
-    for w in range(warnings.shape[0]):
-        total += warnings[w]
+    for w in range(mp.warnings.shape[0]):
+        total += mp.warnings[w]
     if total != index[I_WARN0]:
         return DIVERGED
     if sensordata[index[I_BELLY]] > 0.0:
@@ -150,16 +139,57 @@ def control_period(mj_step, model_ptr, data_ptr, n_substeps, account, q_ref, ctr
     elif kind == GROUND_HFIELD:
         lim, x0, cell = params[P_H_LIM], params[P_H_X0], params[P_H_CELL]
         if abs(x) <= lim and abs(y) <= lim:   # grid point nearest to (x, y); outside the field z = 0
-            ground = hfield[int(round((y - x0) / cell)), int(round((x - x0) / cell))]
-    diag[0] = z - ground
-    diag[1] = roll
-    diag[2] = pitch
+            ground = mp.hfield[int(round((y - x0) / cell)), int(round((x - x0) / cell))]
+    mp.diag[0] = z - ground
+    mp.diag[1] = roll
+    mp.diag[2] = pitch
     if (z - ground) * params[P_COS_SLOPE] < params[P_FALL_HEIGHT]:
         return LOW
     tilt = params[P_FALL_TILT]
     if abs(roll) > tilt or abs(pitch - params[P_PITCH_REF]) > tilt:
         return TILTED
     return OK
+
+
+class MujocoPlant(NamedTuple):
+    """One MuJoCo model and its data as the compiled control period reads them."""
+
+    mj_step: object          # the ctypes mj_step (:func:`mj_step_function`)
+    model_ptr: int           # MjModel._address
+    data_ptr: int            # MjData._address
+    n_substeps: int          # physics steps per control period
+    timestep: float          # [s]
+    ctrl: np.ndarray         # the mjData views
+    qpos: np.ndarray
+    qvel: np.ndarray
+    act_force: np.ndarray
+    sensordata: np.ndarray
+    site_xpos: np.ndarray
+    xpos: np.ndarray
+    xmat: np.ndarray
+    subtree_com: np.ndarray
+    warnings: np.ndarray     # warning.number
+    index: np.ndarray        # int64 addresses (module layout I_*, then 5 slots per leg)
+    params: np.ndarray       # float64 constants (module layout P_*)
+    hfield: np.ndarray       # (n, n) [m] height-field samples (rows y, columns x)
+    acc_sq: np.ndarray       # (N,) summed squared shoulder accelerations
+    energy: np.ndarray       # (1,) [J] servo positive work
+    diag: np.ndarray         # (3,) height above the ground [m], roll, pitch [rad] of the last check
+    contact_n: float         # [N] contact threshold
+
+
+def placeholder(n_legs: int) -> MujocoPlant:
+    """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs)."""
+    z1, z2 = np.zeros(1), np.zeros((1, 1))
+    return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, np.zeros(1, dtype=np.int32),
+                       empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0)
+
+
+def _never(model, data):   # pragma: no cover - a placeholder is never stepped
+    raise RuntimeError("the placeholder MuJoCo plant was stepped")
+
+
+_NEVER_STEP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(_never)
 
 
 def empty_index(n_legs: int) -> np.ndarray:

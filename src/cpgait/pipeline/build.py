@@ -1,0 +1,184 @@
+"""From a resolved configuration to what the step loop runs: the stages' parameters, the initial
+state and the buffers (:mod:`cpgait.pipeline.step`), built once per run.
+
+Every value comes resolved (:func:`cpgait.pipeline.config.resolve`); what is checked here is only
+what needs the built stages themselves: a foot path (stroke, step height, DF) that leaves a leg's
+workspace, a gait change on a free-running source, an FFNN for another robot or input.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from .. import kinematics
+from ..backends.kinematic import kinematic_consts, kinematic_state
+from ..backends.mujoco.kernel import placeholder as mujoco_placeholder
+from ..backends.plants import PLANT_KINEMATIC, Plant, Sense, empty_sense
+from ..errors import CpgaitError
+from ..robots import get_robot
+from ..robots.spec import RobotSpec
+from ..spatial.parametric import ParametricSpatial
+from ..spatial.trajectories import FootPath
+from ..stability.admittance import ForceDistribution
+from ..stability.loop import LoopParams, initial_integral, loop_params, preview_horizons
+from ..temporal.acpo import coupling_from_offsets
+from ..temporal.schedule import GaitSchedule, gait_schedule
+from ..temporal.sources import SOURCE_CODES, make_source
+from . import step
+from .config import WalkConfig
+
+GRAVITY = 9.81
+
+
+@dataclass
+class Built:
+    """A run ready to step: its robot, schedule and stage objects, and the step loop's tuples."""
+
+    cfg: WalkConfig
+    robot: RobotSpec
+    schedule: GaitSchedule
+    beta0: float
+    source: object
+    spatial: object
+    params: step.Params
+    state: step.State
+    scratch: step.Scratch
+    sense: Sense
+
+    def with_plant(self, plant: Plant, sense: Sense | None = None) -> None:
+        """Drive ``plant`` (a backend's) instead of the kinematic walker; ``sense``: its buffers."""
+        self.params = self.params._replace(plant=plant)
+        if sense is not None:
+            self.sense = sense
+
+
+def load_ctrnn(path: str | None, frequency_hz: float):
+    """A CTRNN pacemaker from a JSON file of ``cpgait synthesize-ctrnn`` (None: Beer's 1995 oscillator)."""
+    if path is None:
+        return None
+    import json
+
+    from ..temporal.ctrnn import CTRNNPacemaker, CTRNNParams
+    try:
+        d = json.loads(open(path).read())
+        params = CTRNNParams(tau=d["tau"], weights=d["weights"], bias=d["bias"], inputs=d.get("input"))
+    except FileNotFoundError:
+        raise CpgaitError(f"--ctrnn {path!r} does not exist") from None
+    except (KeyError, ValueError, TypeError, UnicodeDecodeError) as exc:
+        raise CpgaitError(f"--ctrnn {path!r} is not a CTRNN parameter file ({exc})") from None
+    return CTRNNPacemaker.from_params(params, frequency_hz)
+
+
+def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSchedule, beta0: float) -> step.Temporal:
+    """The temporal source and the schedule as the step loop reads them."""
+    n = robot.n_legs
+    sets = [np.asarray(schedule.initial, dtype=float)] + [np.asarray(c.offsets, dtype=float) for c in schedule.changes]
+    terms_c = np.zeros((len(sets), n, n))
+    terms_s = np.zeros((len(sets), n, n))
+    weights = np.zeros((n, n))
+    r0 = g = 0.0
+    if source.kind == "acpo":
+        r0, g = source.params.r0, source.params.g
+        weights = coupling_from_offsets(sets[0], source.topology, source.coupling).weights
+        for j, off in enumerate(sets):
+            terms_c[j], terms_s[j] = coupling_from_offsets(off, source.topology, source.coupling).rotation_terms()
+    ct = (np.ones((1, 2)), np.zeros((1, 2, 2)), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(2), 1.0)
+    if source.kind == "ctrnn":
+        pk = source.pacemaker.kernel
+        ct = (pk.tau, pk.weights, pk.bias, pk.inputs, pk.center, float(pk.direction))
+    ch = schedule.changes
+    return step.Temporal(
+        SOURCE_CODES[source.kind], float(cfg.dt), 2.0 * np.pi * float(cfg.frequency_hz), float(r0), float(g),
+        bool(getattr(source, "normalised", False)), *(np.ascontiguousarray(a, dtype=float) for a in ct[:5]), ct[5],
+        np.array([c.t_s for c in ch], dtype=float), np.array([c.transition_s for c in ch], dtype=float),
+        np.array([np.nan if c.beta is None else c.beta for c in ch], dtype=float), np.stack(sets),
+        terms_c, terms_s, np.ascontiguousarray(weights, dtype=float), float(beta0), float(cfg.force_slope),
+        float(robot.total_mass_kg * GRAVITY))
+
+
+def spatial_stage(cfg: WalkConfig, robot: RobotSpec, betas, df0: np.ndarray):
+    """The spatial stage object (its tables for every beta the run can use), checked reachable."""
+    if cfg.spatial == "ffnn":   # Models 1 and 2: the trained network
+        from ..spatial.neural import build_ffnn_spatial
+        sp = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode)
+        sp.check_reachable(betas[0], df0)
+        for b in betas:
+            sp.table_index(b)
+        return sp
+    sp = ParametricSpatial(robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3), cfg.turn_rate)
+    for b in betas:
+        sp.check_reachable(b, df0)
+        sp.table_index(b)
+    return sp
+
+
+def _ffnn_placeholder():
+    """An FFNN stage of the right types for the parametric runs (never evaluated)."""
+    from ..spatial._neural_kernel import FFNNStageParams
+    z = np.zeros
+    return FFNNStageParams(z((1, 1)), z(1), z((3, 1)), z(3), z(1), np.ones(1), z(3), np.ones(3), False, False, False,
+                           0, 0.0, z(3), z(3), np.eye(3), z((1, 2)))
+
+
+def spatial_params(robot: RobotSpec, sp) -> step.Spatial:
+    """The spatial stage as the step loop reads it (the parametric kernel's leg constants, the IK
+    with the exact clamp, and the FFNN's container or a placeholder)."""
+    from ..spatial import SPATIAL_CODES
+    from ..spatial._neural_kernel import scratch_size
+    n = robot.n_legs
+    leg = robot.leg
+    knee = kinematics._knee_of(leg, getattr(sp, "knee", None))
+    lo, hi = kinematics._branch_limits(leg, knee)
+    xyz, yaw = robot.mounts()
+    if isinstance(sp, ParametricSpatial):
+        kind, tables, betas, ffnn = "parametric", sp._tables, sp._betas, _ffnn_placeholder()
+    else:
+        kind, tables, betas, ffnn = "ffnn", np.zeros((len(sp._betas), 1, n, 3)), sp._betas, sp.kernel
+    return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), np.ascontiguousarray(sp.neutral_body),
+                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw),
+                        np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
+                        np.ascontiguousarray(hi), knee == "up", kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
+                        kinematics.leg_frames(robot), kinematics.ik_consts(leg, knee), ffnn,
+                        np.zeros(scratch_size(ffnn)))
+
+
+def build(cfg: WalkConfig) -> Built:
+    """Everything a run of the resolved ``cfg`` steps, its plant the kinematic walker (a backend
+    replaces it with :meth:`Built.with_plant`)."""
+    robot = get_robot(cfg.robot)
+    n = robot.n_legs
+    schedule, beta0 = gait_schedule(cfg.gait, cfg.beta, n, switch_to=cfg.switch_to, switch_at_s=cfg.switch_at_s,
+                                    switch_beta=cfg.switch_beta, transition_s=cfg.transition_s)
+    source = make_source(cfg.temporal, cfg.frequency_hz, topology=cfg.topology, coupling=cfg.coupling,
+                         normalised=cfg.normalise, ctrnn=load_ctrnn(cfg.ctrnn_file, cfg.frequency_hz))
+    if schedule.changes and not source.coupled:
+        raise CpgaitError(f"a gait change needs coupled oscillators (temporal acpo); {cfg.temporal!r} is free-running")
+    df0 = np.array(cfg.df_mm, dtype=float) * 1e-3
+    betas = [beta0] + [c.beta for c in schedule.changes if c.beta is not None and c.beta != beta0]
+    sp = spatial_stage(cfg, robot, betas, df0)
+    lp: LoopParams = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
+                                 cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3)
+    horizons = preview_horizons(cfg.ref_window_s, cfg.ref_lead_s) if lp.kind > 0 else np.zeros(0)
+    adm = ForceDistribution(cfg.force_ki_mm_ns * 1e-3, cfg.force_limit_mm * 1e-3, cfg.force_decay_s, cfg.dt,
+                            cfg.force_min_feet).params()
+    # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off an exact
+    # ground: its kinematic walks count a foot within 1 mm of the ground as in contact
+    tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
+    plant = Plant(PLANT_KINEMATIC, mujoco_placeholder(n), kinematic_state(n), kinematic_consts(robot, tol))
+    params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, sp), lp, horizons,
+                         float(cfg.frequency_hz), adm, plant)
+    raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :])
+    osc = np.zeros((n, 2))
+    if raw.ndim == 2:   # angle sources: the running angle per leg
+        osc[:, 0] = raw[0]
+    else:
+        osc[:] = raw[0]
+    tab0 = sp.table_index(beta0)
+    state = step.State(np.zeros(1), osc, np.zeros((1, n)), np.full((1, n), float(beta0)),
+                       np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
+                       np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
+                       np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
+    return Built(cfg, robot, schedule, float(beta0), source, sp, params, state,
+                 step.empty_scratch(n, len(horizons)), empty_sense(n))

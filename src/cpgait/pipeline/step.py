@@ -1,0 +1,533 @@
+"""The one step loop of a walk (Fig. 11 closed through a plant), compiled.
+
+:func:`run_chunk` runs control steps ``k0 <= k < k1`` of one robot without returning to Python,
+any chunk from one step to the whole run. Per step, each stage is one call of its own kernel::
+
+    temporal source      ACPO (Eq. 1.3-1.5) | UV (Eq. 3.1) | ramp | CTRNN (Eq. 1.1-1.2), phase read-out
+    gait schedule        offsets in force (soft transitions blended), beta change at touch-down
+    companding           Eq. 4.1, reference forces (the BFP's weights)
+    spatial stage        parametric foot path | FFNN; DF; IK with the exact workspace clamp
+    leg admittance       foot height offsets on the planned targets (stability.admittance)
+    plant                kinematic walker | MuJoCo control period (physics, sensing, fall checks)
+    COP                  Eq. 5.1 from the measured forces (the COM where nothing is measured)
+    trace row            every recorded array of :data:`cpgait.pipeline.trace.TRACE_SCHEMA`
+    stability loop       PCRG reference (previewed), COP filter, PI + feedforward on DF (Fig. 13)
+
+Step 0 is the start row: the initial state's outputs and the plant's start pose, sensed, recorded
+and fed to the loop (no advance, no physics). Everything passes as named tuples built once per run
+by :mod:`cpgait.pipeline.build`: :class:`Params` (constant over a chunk), :class:`State` (updated
+in place) and :class:`Scratch` (per-step work arrays). With ``NUMBA_DISABLE_JIT=1`` the same source
+runs as plain Python.
+
+``progress`` (2,) int64 is kept current after every step: the next step index and the status,
+:data:`OK` when the chunk is done, :data:`PAUSED` when the physics stopped inside step ``k`` at
+``pause_t`` (a video frame; the next call resumes that step), else a plant stop code (the step ran,
+its row is not written).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+from .._control_kernel import _compand_serial, _phase_serial
+from ..backends.plants import PAUSED, plant_period, plant_sense
+from ..kinematics import _hip_from_body, foot_body_into, ik_hip_into
+from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
+from ..spatial._neural_kernel import ffnn_offsets_into
+from ..spatial._parametric_kernel import _serial as _table_path
+from ..spatial._parametric_kernel import feet_ik
+from ..stability.admittance import admittance_step
+from ..stability.loop import loop_step
+from ..stability.pcrg import pcrg_point
+from ..temporal._acpo_kernel import step_into as acpo_step_into
+from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
+from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
+from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
+
+#: Status of a chunk that ran to its end (the plant's stop codes are > 0; PAUSED: a video frame).
+OK = 0
+
+
+class Temporal(NamedTuple):
+    """The temporal source and the gait schedule. ``N`` legs, ``C`` scheduled changes."""
+
+    kind: int                 # SOURCE_* code of cpgait.temporal.sources
+    dt: float                 # control period [s]
+    omega: float              # [rad/s]
+    r0: float                 # ACPO radius
+    g: float                  # ACPO convergence gain [1/s]
+    normalise: bool           # ACPO: the signal at radius r0 (section 4.2)
+    ctrnn_tau: np.ndarray     # (1, 2) [s], the pacemaker at the run's frequency
+    ctrnn_w: np.ndarray       # (1, 2, 2)
+    ctrnn_bias: np.ndarray    # (1, 2)
+    ctrnn_input: np.ndarray   # (1, 2)
+    ctrnn_center: np.ndarray  # (2,) limit-cycle centre of the phase read-out
+    ctrnn_direction: float    # +1 counter-clockwise
+    change_t: np.ndarray      # (C,) [s] change times
+    change_transition: np.ndarray  # (C,) [s] soft-transition times
+    change_beta: np.ndarray   # (C,) beta after each change, NaN = unchanged
+    offsets: np.ndarray       # (C + 1, N) phase offsets: initial, then after each change
+    terms_c: np.ndarray       # (C + 1, N, N) ACPO coupling w cos(theta) of each offset set
+    terms_s: np.ndarray       # (C + 1, N, N) w sin(theta)
+    weights: np.ndarray       # (N, N) coupling weights w_ij [1/s] (blended offsets)
+    beta0: float              # initial support factor
+    force_slope: float        # reference-force ramp width [companded phase]
+    weight_n: float           # robot weight [N]
+
+
+class Spatial(NamedTuple):
+    """The spatial stage and the legs' IK. ``T`` foot-path tables (one per beta) of ``K`` samples."""
+
+    kind: int                 # SPATIAL_* code of cpgait.spatial
+    tables: np.ndarray        # (T, K, N, 3) [m, body] parametric paths (FFNN: unused)
+    table_beta: np.ndarray    # (T,) the beta of each table
+    neutral: np.ndarray       # (N, 3) [m, body] neutral feet
+    mount: np.ndarray         # (N, 3) [m] coxa mounts
+    yaw_c: np.ndarray         # (N,) cos of the mount yaws
+    yaw_s: np.ndarray         # (N,)
+    lengths: np.ndarray       # (3,) [m] coxa, femur, tibia
+    lo: np.ndarray            # (3,) [rad] joint limits of the knee branch
+    hi: np.ndarray            # (3,)
+    knee_up: bool
+    reach_tol: float          # [m]
+    limit_tol: float          # [rad]
+    frames: object            # cpgait.kinematics.LegFrames
+    ik: object                # cpgait.kinematics.IKConsts: the IK with the exact workspace clamp
+    ffnn: object              # cpgait.spatial._neural_kernel.FFNNStageParams (parametric: a placeholder)
+    ffnn_scratch: np.ndarray  # its work array
+
+
+class Params(NamedTuple):
+    """Everything constant over a chunk."""
+
+    temporal: Temporal
+    spatial: Spatial
+    loop: object              # cpgait.stability.loop.LoopParams
+    horizons: np.ndarray      # (M,) [s] reference preview times ahead (M = 0: the current reference)
+    preview_hz: float         # the stepping frequency the preview advances the phases at
+    admittance: object        # cpgait.stability.admittance.AdmittanceParams
+    plant: object             # cpgait.backends.plants.Plant
+
+
+class State(NamedTuple):
+    """The run's state, updated in place by every step."""
+
+    t: np.ndarray             # (1,) [s]
+    osc: np.ndarray           # (N, 2) source state (UV, ramp: the angle in column 0)
+    phase: np.ndarray         # (1, N) raw phase
+    beta: np.ndarray          # (1, N) each leg's support factor
+    tab: np.ndarray           # (1, N) int64 each leg's foot-path table
+    df: np.ndarray            # (1, 2) [m] displacement factor, body frame
+    integral: np.ndarray      # (2,) [m s] PI integral
+    cop_f: np.ndarray         # (3,) filtered COP x, y [m, body] and a started flag
+    dz: np.ndarray            # (N,) [m] leg admittance offsets
+    q_ref: np.ndarray         # (3N,) [rad] the references sent this step
+    resume: np.ndarray        # (1,) int64 physics steps of the current step already taken (video)
+    cphase: np.ndarray        # (1, N) this step's outputs ...
+    ref: np.ndarray           # (1, N) [N]
+    feet: np.ndarray          # (1, N, 3) [m, body]
+    q: np.ndarray             # (1, N, 3) [rad]
+    bad: np.ndarray           # (1, N) bool clamped
+
+
+class Scratch(NamedTuple):
+    """Work arrays of one step (allocated once per run)."""
+
+    new_osc: np.ndarray       # (N, 2)
+    k: np.ndarray             # (6, N, 2) RK4 stages
+    signal: np.ndarray        # (N, 2) the source's output vector
+    unit_signal: np.ndarray   # (N, 2) unit vectors (the preview plans with unit magnitude)
+    new_phase: np.ndarray     # (1, N)
+    new_beta: np.ndarray      # (1, N)
+    new_tab: np.ndarray       # (1, N) int64
+    wc: np.ndarray            # (N, N) coupling terms in force
+    ws: np.ndarray            # (N, N)
+    p_phase: np.ndarray       # (M, N) preview
+    p_beta: np.ndarray
+    p_tab: np.ndarray
+    p_cphase: np.ndarray
+    p_ref: np.ndarray
+    p_feet: np.ndarray        # (M, N, 3)
+    p_q: np.ndarray
+    p_bad: np.ndarray
+    p_df: np.ndarray          # (M, 2) zeros
+    feet_dz: np.ndarray       # (N, 3)
+    q_dz: np.ndarray
+    ok_dz: np.ndarray         # (N,) bool
+    stance: np.ndarray        # (N,) bool
+    dz_new: np.ndarray        # (N,)
+    vec2: np.ndarray          # (3, 2) COP, reference, COM in the body frame
+    df_new: np.ndarray        # (2,)
+
+
+# ---- temporal ----------------------------------------------------------------------------
+
+@njit(cache=True)
+def _copy2(src, dst):
+    """``dst[:] = src`` for 2-D float arrays of one shape (an explicit loop: numba's broadcasting
+    slice assignment costs seconds of compile time)."""
+    for i in range(src.shape[0]):
+        for j in range(src.shape[1]):
+            dst[i, j] = src[i, j]
+
+
+@njit(cache=True)
+def _schedule_at(change_t, change_transition, t):
+    """Index of the offset set in force at ``t`` [s] and the blend fraction towards the next one
+    (-1: none) (:meth:`cpgait.temporal.schedule.GaitSchedule.offsets_at`)."""
+    j = 0
+    for c in range(change_t.shape[0]):
+        if t < change_t[c]:
+            break
+        tr = change_transition[c]
+        if tr > 0.0 and t < change_t[c] + tr:
+            return j, (t - change_t[c]) / tr
+        j = c + 1
+    return j, -1.0
+
+
+@njit(cache=True)
+def _beta_target(beta0, change_t, change_beta, t):
+    """The support factor scheduled at ``t`` [s] (:meth:`GaitSchedule.beta_at`)."""
+    b = beta0
+    for c in range(change_t.shape[0]):
+        if t < change_t[c]:
+            break
+        if not math.isnan(change_beta[c]):
+            b = change_beta[c]
+    return b
+
+
+@njit(cache=True)
+def _coupling_at(tp, t, wc, ws):
+    """The ACPO coupling terms of the offsets in force at ``t`` into ``wc``, ``ws`` (N, N)."""
+    j, s = _schedule_at(tp.change_t, tp.change_transition, t)
+    n = wc.shape[0]
+    if s < 0.0:
+        _copy2(tp.terms_c[j], wc)
+        _copy2(tp.terms_s[j], ws)
+        return
+    old, new = tp.offsets[j], tp.offsets[j + 1]
+    off = np.empty(n)
+    for i in range(n):   # blend_offsets: along the shorter arc
+        d = (new[i] - old[i] + 0.5) % 1.0 - 0.5
+        off[i] = (old[i] + s * d) % 1.0
+    for i in range(n):
+        for m in range(n):
+            th = 2.0 * np.pi * (off[m] - off[i])
+            wc[i, m] = tp.weights[i, m] * np.cos(th)
+            ws[i, m] = tp.weights[i, m] * np.sin(th)
+
+
+@njit(cache=True)
+def _readout(tp, osc, phase):
+    """Raw phase (1, N) of the source state ``osc`` (N, 2)."""
+    n = osc.shape[0]
+    if tp.kind == SOURCE_ACPO:
+        _phase_serial(osc.reshape(1, n, 2), phase)
+    elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
+        for i in range(n):
+            phase[0, i] = (osc[i, 0] / (2.0 * np.pi)) % 1.0
+    elif tp.kind == SOURCE_CTRNN:
+        ctrnn_phase_into(osc, tp.ctrnn_center, tp.ctrnn_direction, phase[0])
+    else:
+        raise ValueError("unknown temporal source code")
+
+
+@njit(cache=True)
+def _advance_source(tp, osc, t, scr):
+    """The source state one control period after ``t`` into ``scr.new_osc``."""
+    n = osc.shape[0]
+    dt = tp.dt
+    out = scr.new_osc
+    if tp.kind == SOURCE_ACPO:
+        _coupling_at(tp, t, scr.wc, scr.ws)
+        k = scr.k
+        acpo_step_into(osc, dt, tp.r0, tp.omega, tp.g, scr.wc, scr.ws, out, k[0], k[1], k[2], k[3], k[4])
+    elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
+        for i in range(n):
+            out[i, 0] = osc[i, 0] + tp.omega * dt
+            out[i, 1] = 0.0
+    else:   # CTRNN (Eq. 1.1, RK4)
+        ctrnn_rk4_into(osc, dt, tp.ctrnn_tau, tp.ctrnn_w, tp.ctrnn_bias, tp.ctrnn_input, scr.k, out)
+
+
+@njit(cache=True)
+def _table_of(table_beta, beta):
+    for j in range(table_beta.shape[0]):
+        if table_beta[j] == beta:
+            return j
+    raise ValueError("no foot-path table for this beta")
+
+
+# ---- spatial -----------------------------------------------------------------------------
+
+@njit(cache=True)
+def _signal(tp, osc, out):
+    """The source's output vector per leg (N, 2) that a neural spatial stage reads (its magnitude):
+    the ACPO node (at radius r0 when normalised), the UV circle, for the ramp and the CTRNN unused."""
+    for i in range(osc.shape[0]):
+        if tp.kind == SOURCE_ACPO:
+            x, y = osc[i, 0], osc[i, 1]
+            if tp.normalise:
+                r = max(math.sqrt(x * x + y * y), 1e-12)
+                x, y = tp.r0 * x / r, tp.r0 * y / r
+            out[i, 0], out[i, 1] = x, y
+        elif tp.kind == SOURCE_UV:
+            out[i, 0], out[i, 1] = math.sin(osc[i, 0]), math.cos(osc[i, 0])
+        else:
+            out[i, 0], out[i, 1] = 1.0, 0.0
+
+
+@njit(cache=True)
+def _clamp_leg(sp, i, feet, q):
+    """The exact IK of leg ``i``'s target ``feet`` (3,) [m, body] into ``q`` (3,); a target outside
+    the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved."""
+    hx, hy, hz = _hip_from_body(sp.frames, i, feet[0], feet[1], feet[2])
+    moved, _miss = ik_hip_into(hx, hy, hz, sp.ik, q)
+    if moved:
+        foot_body_into(sp.frames, i, q, feet)
+    return moved
+
+
+@njit(cache=True)
+def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
+    """Foot targets (M, N, 3) [m, body] with DF (M, 2), their joints (M, N, 3) and clamp flags (M, N)
+    for companded phases (M, N) on tables ``tab`` (M, N) (parametric) or the source's ``signal``
+    (N, 2) (FFNN)."""
+    m_n, n = cphase.shape
+    if sp.kind == SPATIAL_PARAMETRIC:   # table look-up, DF, analytic IK; the rare misses clamped exactly
+        _table_path(cphase, tab, sp.tables, df, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up,
+                    sp.reach_tol, sp.limit_tol, feet, q, bad)
+        for m in range(m_n):
+            for i in range(n):
+                if bad[m, i]:
+                    bad[m, i] = _clamp_leg(sp, i, feet[m, i], q[m, i])
+    elif sp.kind == SPATIAL_FFNN:   # the network's path offsets, + neutral + DF, IK (clamped)
+        for m in range(m_n):
+            ffnn_offsets_into(cphase[m], signal, sp.ffnn, sp.ffnn_scratch, feet[m])
+            for i in range(n):
+                for j in range(3):
+                    feet[m, i, j] = sp.neutral[i, j] + feet[m, i, j]
+                feet[m, i, 0] += df[m, 0]
+                feet[m, i, 1] += df[m, 1]
+                bad[m, i] = _clamp_leg(sp, i, feet[m, i], q[m, i])
+    else:
+        raise ValueError("unknown spatial stage code")
+
+
+# ---- the steps ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
+    """Temporal source, schedule, companding and spatial stage: the step's outputs into ``S``
+    (``advance`` 0: the outputs of the current state, the start row)."""
+    n = S.phase.shape[1]
+    if advance > 0:
+        t0 = S.t[0]
+        _advance_source(tp, S.osc, t0, scr)
+        _readout(tp, scr.new_osc, scr.new_phase)
+        target = _beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
+        for i in range(n):   # a beta change takes effect at each leg's touch-down (raw phase wraps)
+            wrapped = scr.new_phase[0, i] < S.phase[0, i] - 0.5
+            if S.beta[0, i] != target and wrapped:
+                scr.new_beta[0, i], scr.new_tab[0, i] = target, _table_of(sp.table_beta, target)
+            else:
+                scr.new_beta[0, i], scr.new_tab[0, i] = S.beta[0, i], S.tab[0, i]
+    else:
+        _copy2(S.osc, scr.new_osc)
+        _readout(tp, S.osc, scr.new_phase)
+        _copy2(S.beta, scr.new_beta)
+        for i in range(n):
+            scr.new_tab[0, i] = S.tab[0, i]
+    _compand_serial(scr.new_phase, scr.new_beta, tp.force_slope, tp.weight_n, S.cphase, S.ref)
+    _signal(tp, scr.new_osc, scr.signal)
+    _spatial(sp, S.cphase, scr.new_tab, S.df, scr.signal, S.feet, S.q, S.bad)
+    n_h = horizons.shape[0]
+    if loop_kind > 0 and n_h > 0:   # the planned references ahead (DF = 0)
+        for h in range(n_h):
+            for i in range(n):
+                scr.p_phase[h, i] = (scr.new_phase[0, i] + preview_hz * horizons[h]) % 1.0
+                scr.p_beta[h, i], scr.p_tab[h, i] = scr.new_beta[0, i], scr.new_tab[0, i]
+        _compand_serial(scr.p_phase, scr.p_beta, tp.force_slope, tp.weight_n, scr.p_cphase, scr.p_ref)
+        _spatial(sp, scr.p_cphase, scr.p_tab, scr.p_df, scr.unit_signal, scr.p_feet, scr.p_q, scr.p_bad)
+    if advance > 0:
+        S.t[0] = S.t[0] + tp.dt
+    _copy2(scr.new_osc, S.osc)
+    _copy2(scr.new_phase, S.phase)
+    _copy2(scr.new_beta, S.beta)
+    for i in range(n):
+        S.tab[0, i] = scr.new_tab[0, i]
+
+
+@njit(cache=True)
+def _references(sp, admittance_on, S, scr):
+    """The joint references of this step into ``S.q_ref``: the spatial stage's, with the leg
+    admittance's height offsets where it acts (a foot it would push out of reach keeps its path)."""
+    n = S.dz.shape[0]
+    for i in range(n):
+        for j in range(3):
+            S.q_ref[3 * i + j] = S.q[0, i, j]
+    if admittance_on:
+        any_dz = False
+        for i in range(n):
+            any_dz = any_dz or S.dz[i] != 0.0
+        if any_dz:
+            for i in range(n):
+                scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
+                scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
+            feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
+                    sp.limit_tol, scr.q_dz, scr.ok_dz)
+            for i in range(n):
+                if scr.ok_dz[i]:
+                    for j in range(3):
+                        S.q_ref[3 * i + j] = scr.q_dz[i, j]
+
+
+@njit(cache=True)
+def _to_body(px, py, pose):
+    c, s = np.cos(pose[5]), np.sin(pose[5])
+    dx, dy = px - pose[0], py - pose[1]
+    return c * dx + s * dy, -s * dx + c * dy
+
+
+@njit(cache=True)
+def _to_world(bx, by, pose):
+    c, s = np.cos(pose[5]), np.sin(pose[5])
+    return c * bx - s * by + pose[0], s * bx + c * by + pose[1]
+
+
+@njit(cache=True)
+def _record(S, se, tr, k, cop_x, cop_y):
+    """Row ``k`` of every recorded array (cpgait.pipeline.trace.TRACE_SCHEMA)."""
+    n = S.dz.shape[0]
+    tr.t[k] = S.t[0]
+    physics = tr.force.shape[0] > 0
+    for i in range(n):
+        tr.phase[k, i] = S.phase[0, i]
+        tr.cphase[k, i] = S.cphase[0, i]
+        tr.stance[k, i] = S.cphase[0, i] < 0.5
+        tr.ref_force[k, i] = S.ref[0, i]
+        tr.clamped[k, i] = S.bad[0, i]
+        tr.contact[k, i] = se.contact[i]
+        for j in range(3):
+            tr.q[k, i, j] = S.q[0, i, j]
+            tr.feet_body[k, i, j] = S.feet[0, i, j]
+            tr.feet_world[k, i, j] = se.feet[i, j]
+        if physics:
+            tr.force[k, i] = se.forces[i]
+            tr.acc_z[k, i] = se.acc[i]
+    for j in range(6):
+        tr.body_pose[k, j] = se.pose[j]
+    for j in range(3):
+        tr.com_world[k, j] = se.com[j]
+    tr.df[k, 0], tr.df[k, 1] = S.df[0, 0], S.df[0, 1]
+    if physics:
+        tr.cop[k, 0], tr.cop[k, 1] = cop_x, cop_y
+
+
+@njit(cache=True)
+def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
+    """The stability loop after step ``k``: DF (and the admittance's offsets) for the next step;
+    ``n_h`` preview samples (0: the current reference), ``ap`` the admittance."""
+    if lp.kind <= 0:
+        return
+    n = S.dz.shape[0]
+    kind = lp.kind
+    if n_h > 0:   # the previewed reference: the mean over the horizons, moved with the current DF
+        rx = ry = 0.0
+        for h in range(n_h):
+            px_h, py_h = pcrg_point(kind, scr.p_feet[h], scr.p_ref[h])
+            rx += px_h
+            ry += py_h
+        rx, ry = rx / n_h + S.df[0, 0], ry / n_h + S.df[0, 1]
+    else:
+        rx, ry = pcrg_point(kind, S.feet[0], S.ref[0])
+    pose = se.pose
+    bx, by = _to_body(cop_x, cop_y, pose)
+    mx, my = _to_body(se.com[0], se.com[1], pose)
+    n_stance = 0
+    for i in range(n):
+        scr.stance[i] = S.cphase[0, i] < 0.5
+        n_stance += scr.stance[i]
+    v = scr.vec2
+    v[1, 0], v[1, 1] = rx, ry
+    v[2, 0], v[2, 1] = mx, my
+    loop_step(lp, S.integral, S.cop_f, bx, by, v, S.df[0], n_stance / n, scr.df_new)
+    S.df[0, 0], S.df[0, 1] = scr.df_new[0], scr.df_new[1]
+    tr.pcrg[k, 0], tr.pcrg[k, 1] = _to_world(rx, ry, pose)
+    if ap.active and tr.force.shape[0] > 0:   # the leg admittance's offsets for the next period
+        admittance_step(S.dz, scr.stance, se.forces, S.ref[0], se.feet, ap, dt, scr.dz_new)
+        for i in range(n):
+            S.dz[i] = scr.dz_new[i]
+            tr.foot_dz[k, i] = scr.dz_new[i]
+
+
+@njit(cache=True)
+def _cop(se, physics):
+    """Eq. 5.1: the force-weighted mean of the feet [m, world]; the COM where nothing is loaded."""
+    if physics:
+        total = 0.0
+        for i in range(se.forces.shape[0]):
+            total += se.forces[i]
+        if total > 0.0:
+            cx = cy = 0.0
+            for i in range(se.forces.shape[0]):
+                cx += se.forces[i] * se.feet[i, 0]
+                cy += se.forces[i] * se.feet[i, 1]
+            return cx / total, cy / total
+    return se.com[0], se.com[1]
+
+
+@njit(cache=True)
+def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
+    """Run steps ``k0 <= k < k1`` (module docstring); ``pause_t`` [s]: a physics time inside a step
+    at which to pause (a video frame), or a negative number."""
+    progress[0], progress[1] = k0, OK
+    physics = tr.force.shape[0] > 0
+    tp, lp = P.temporal, P.loop
+    n_h = P.horizons.shape[0]
+    adm_on = lp.kind > 0 and P.admittance.active
+    for k in range(k0, k1):
+        if S.resume[0] == 0:
+            _controller(tp, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
+            _references(P.spatial, adm_on, S, scr)
+        if k == 0:
+            status = plant_sense(P.plant, S.q_ref, se)
+        else:
+            status = plant_period(P.plant, S.q_ref, (k - 1) * tp.dt, pause_t, S.resume, se)
+        if status == PAUSED:
+            progress[1] = PAUSED
+            return
+        if status != OK:
+            progress[1] = status
+            return
+        cop_x, cop_y = _cop(se, physics)
+        _record(S, se, tr, k, cop_x, cop_y)
+        _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
+        progress[0] = k + 1
+
+
+@njit(cache=True)
+def start_references(P, S, scr):
+    """The start pose's joint references (3N,) [rad] into ``S.q_ref`` (the initial state's outputs)."""
+    k = S.resume.shape[0] - 1   # 0, typed as the step loop's step index
+    _controller(P.temporal, P.spatial, P.loop.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
+    _references(P.spatial, P.loop.kind > 0 and P.admittance.active, S, scr)
+
+
+def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:
+    """Work arrays for an ``n_legs`` robot and ``n_horizons`` preview samples."""
+    n, m = n_legs, n_horizons
+    unit = np.zeros((n, 2))
+    unit[:, 0] = 1.0
+    return Scratch(np.empty((n, 2)), np.empty((6, n, 2)), np.empty((n, 2)), unit, np.empty((1, n)), np.empty((1, n)),
+                   np.empty((1, n), dtype=np.int64), np.empty((n, n)), np.empty((n, n)), np.empty((m, n)),
+                   np.empty((m, n)), np.empty((m, n), dtype=np.int64), np.empty((m, n)), np.empty((m, n)),
+                   np.empty((m, n, 3)), np.empty((m, n, 3)), np.empty((m, n), dtype=np.bool_), np.zeros((m, 2)),
+                   np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_),
+                   np.empty(n), np.zeros((3, 2)), np.empty(2))
