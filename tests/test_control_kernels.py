@@ -4,7 +4,22 @@ import numpy as np
 
 from cpgait import _control_kernel
 from cpgait.companding import compand
-from cpgait.pipeline.controller import reference_forces, reference_weights
+
+
+def reference_weights(cphase, slope):
+    """The oracle: per-leg load share profile, 1 in support, 0 in transfer, linear ramps of width ``slope``."""
+    c = np.asarray(cphase)
+    if slope <= 0.0:
+        return (c < 0.5).astype(float)
+    w = np.minimum(1.0, np.minimum(c, 0.5 - c) / slope)
+    return np.where(c < 0.5, np.maximum(w, 0.0), 0.0)
+
+
+def reference_forces(cphase, slope, weight_n):
+    """The oracle: the weight shared in proportion to :func:`reference_weights`."""
+    w = reference_weights(cphase, slope)
+    total = w.sum(axis=-1, keepdims=True)
+    return np.where(total > 0, weight_n * w / np.where(total > 0, total, 1.0), 0.0)
 from cpgait.temporal.integrate import phase_of
 
 

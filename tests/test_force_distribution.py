@@ -5,7 +5,6 @@ import pytest
 
 from cpgait.errors import CpgaitError
 from cpgait.stability.admittance import ForceDistribution, internal_forces
-from cpgait.pipeline.walk import build_controller
 from cpgait.pipeline.config import WalkConfig
 
 FEET = np.array([[0.2, 0.18], [0.2, -0.18], [0.0, 0.2], [0.0, -0.2], [-0.2, 0.18], [-0.2, -0.18]])
@@ -49,17 +48,25 @@ def test_walk_config_validates_the_new_fields():
 
 
 @pytest.mark.parametrize("robot,beta", [("quadruped", 0.85), ("hexapod", 0.8)])
-def test_plan_ahead_matches_the_controller_later(robot, beta):
-    cfg = WalkConfig(robot=robot, beta=beta)
-    _, ctl, df0 = build_controller(cfg)
-    state = ctl.initial_state(df=df0)
-    for _ in range(20):
-        state, _ = ctl.step(state)
-    k = 12
-    feet, ref = ctl.plan_ahead(state, [0.0, k * cfg.dt], cfg.frequency_hz)
-    now = ctl.output(state)
-    assert np.allclose(feet[0], now.feet_body[0], atol=1e-9) and np.allclose(ref[0], now.ref_force[0])
-    later = state
-    for _ in range(k):
-        later, out = ctl.step(later)
-    assert np.abs(feet[1] - out.feet_body[0]).max() < 1e-3   # the locked CPG: within a millimetre
+def test_reference_preview_is_the_plan_the_walk_then_follows(robot, beta):
+    """The step loop's preview (the planned feet ahead, DF = 0) equals the feet the walk has when
+    it gets there (the locked CPG), here with DF held at 0 (no PI, no feedforward)."""
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    cfg = resolve(WalkConfig(robot=robot, beta=beta, pcrg="bfp", pi_kp=0.0, pi_ki=0.0, feedforward=0.0,
+                             ref_window_s=0.2, ref_lead_s=0.1, duration_s=3.0))
+    w = Walk(build(cfg))
+    w.start()
+    k0 = 40
+    w.run_to(k0 + 1)
+    scr, p = w.built.scratch, w.built.params
+    planned = scr.p_feet.copy()
+    w.run_to(w.n_steps)
+    feet = w.arrays()["feet_body"]
+    assert np.abs(w.arrays()["df"]).max() == 0.0
+    for h, ahead in enumerate(p.horizons):
+        j = int(round(ahead / cfg.dt))
+        assert abs(ahead - j * cfg.dt) < 1e-12
+        tol = 1e-9 if j == 0 else 1e-3   # the locked CPG: within a millimetre
+        assert np.abs(planned[h] - feet[k0 + j]).max() < tol, (h, j)

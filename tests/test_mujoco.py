@@ -147,17 +147,13 @@ def test_standing_cop_matches_com(robot, payload):
 def test_touch_sensor_equals_contact_normal_forces():
     import mujoco as mj
     be = _backend("hexapod")
-    from cpgait.pipeline.walk import build_controller
     from cpgait.pipeline.config import WalkConfig
-    _, ctl, df0 = build_controller(WalkConfig(robot="hexapod", beta=0.5))
-    st = ctl.initial_state(df=df0)
-    be.start(ctl.output(st).q[0])
+    w = _stepped(WalkConfig(robot="hexapod", beta=0.5), be)
     m, d = be.model, be.data
     foot_geoms = [mj.mj_name2id(m, mj.mjtObj.mjOBJ_GEOM, f"{k}_foot") for k in be.robot.leg_names]
     f6 = np.zeros(6)
-    for _ in range(120):
-        st, out = ctl.step(st)
-        be.apply(out.q[0])
+    for k in range(1, 121):
+        w.run_to(k + 1)
         per_foot = np.zeros(be.robot.n_legs)
         for c in range(d.ncon):
             g = d.contact[c].geom
@@ -166,6 +162,16 @@ def test_touch_sensor_equals_contact_normal_forces():
                 mj.mj_contactForce(m, d, c, f6)
                 per_foot[hit[0]] += f6[0]
         np.testing.assert_allclose(be.read().forces, per_foot, atol=1e-6)
+
+
+def _stepped(cfg, backend):
+    """A walk of ``cfg`` on ``backend`` in its start pose, to step with ``run_to``."""
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    w = Walk(build(resolve(cfg)), backend)
+    w.start()
+    return w
 
 
 def _walk(robot, beta, duration, **kw):
@@ -223,16 +229,11 @@ def test_control_period_must_be_a_multiple_of_the_timestep():
 @pytest.mark.physics
 def test_overload_ends_in_a_fall_not_a_hang():
     from cpgait.backends.events import BackendStop
-    from cpgait.pipeline.walk import build_controller
     from cpgait.pipeline.config import WalkConfig
-    _, ctl, df0 = build_controller(WalkConfig())
-    st = ctl.initial_state(df=df0)
     be = _backend(payload=PayloadSpec(3.0, 0.1, 0.08))
     with pytest.raises(BackendStop) as info:
-        be.start(ctl.output(st).q[0])
-        for _ in range(2000):
-            st, out = ctl.step(st)
-            be.apply(out.q[0])
+        w = _stepped(WalkConfig(), be)
+        w.run_to(2001)
     assert info.value.reason == "fell" and 0.0 <= info.value.t_s < 20.0
     assert set(info.value.as_dict()) == {"reason", "t_s", "detail"}
 

@@ -10,7 +10,7 @@ from cpgait.cli import main
 from cpgait.robots import get_robot
 from cpgait.spatial.parametric import ParametricSpatial
 from cpgait.spatial.trajectories import FootPath, foot_targets_body
-from cpgait.pipeline.walk import build_controller, run_walk
+from cpgait.pipeline.walk import run_walk
 from cpgait.pipeline.config import WalkConfig
 
 
@@ -80,30 +80,21 @@ def test_gait_and_beta_changes_keep_joint_references_continuous(switch):
 
 
 def test_run_time_frequency_change_keeps_phases_continuous():
-    robot, ctl, df0 = build_controller(WalkConfig(robot="quadruped"))
-    state = ctl.initial_state(df=df0)
-    qs = [ctl.output(state).q[0]]
-    for k in range(400):
-        if k == 200:
-            ctl.set_frequency(1.0)
-        state, out = ctl.step(state)
-        qs.append(out.q[0])
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    w = Walk(build(resolve(WalkConfig(robot="quadruped", duration_s=8.0))))
+    w.start()
+    w.run_to(201)
+    w.set_frequency(1.0)
+    w.run_to(401)
+    q = w.arrays()["q"]
     fast = walk(robot="quadruped", frequency_hz=1.0, duration_s=3.0)
-    assert _max_joint_step(np.array(qs)) < 1.1 * _max_joint_step(fast.arrays["q"])
-
-
-def test_batched_controller_equals_single():
-    cfg = WalkConfig(robot="hexapod", gait="tripod", beta=0.5)
-    _, single, df0 = build_controller(cfg)
-    _, batch, _ = build_controller(cfg, batch=3)
-    s1 = single.initial_state(df=df0)
-    sb = batch.initial_state(df=np.array([[0.0, 0.0], [0.005, -0.003], [0.0, 0.0]]))
-    for _ in range(150):
-        s1, o1 = single.step(s1)
-        sb, ob = batch.step(sb)
-    np.testing.assert_allclose(ob.q[0], o1.q[0], atol=1e-12)
-    np.testing.assert_allclose(ob.q[2], o1.q[0], atol=1e-12)
-    np.testing.assert_allclose(ob.feet_body[1], o1.feet_body[0] + [0.005, -0.003, 0.0], atol=1e-9)
+    assert _max_joint_step(q) < 1.1 * _max_joint_step(fast.arrays["q"])
+    # the phases advance twice as fast after the change
+    slow_rate = np.diff(np.unwrap(2 * np.pi * w.arrays()["phase"][100:200, 0])).mean()
+    fast_rate = np.diff(np.unwrap(2 * np.pi * w.arrays()["phase"][300:400, 0])).mean()
+    assert fast_rate == pytest.approx(2 * slow_rate, rel=1e-3)
 
 
 @pytest.mark.parametrize("shape", ["triangle", "rectangle", "rounded", "bezier"])

@@ -1,9 +1,8 @@
-"""Numba kernels of the controller's per-step glue: phase read-out, companding (Eq. 4.1) and the
-reference-force profile, fused so one control step costs a few microseconds.
-
-Each kernel has a plain-numpy twin in the library (:func:`cpgait.temporal.integrate.phase_of`,
-:func:`cpgait.companding.compand`, :func:`cpgait.pipeline.controller.reference_forces`) that the tests
-compare it with.
+"""Numba kernels of the step loop's glue (:mod:`cpgait.pipeline.step`): the ACPO phase read-out,
+companding (Eq. 4.1) and the reference-force profile (the BFP's weights, section 5.1), fused so
+one control step costs a few microseconds. The array forms of the read-out and of Eq. 4.1 for
+whole trajectories are :func:`cpgait.temporal.integrate.phase_of` and :func:`cpgait.companding.compand`
+(the tests compare them).
 """
 
 from __future__ import annotations

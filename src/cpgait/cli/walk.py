@@ -129,19 +129,18 @@ def run(args) -> int:
     from pathlib import Path
 
     from ..pipeline import walk as pipeline_walk
+    from ..pipeline.build import build
 
     cfg = config_from_args(args)   # validated and resolved: what metrics.json records
     out = prepare_out_dir(args.out, args.force)
-    # the checks against the robot's geometry (workspace) before anything is written; transitional:
-    # the redesigned pipeline builds with build(), the one before with build_controller()
-    (getattr(pipeline_walk, "build", None) or pipeline_walk.build_controller)(cfg)
     run_cfg = cfg
     if cfg.video is not None:  # the backend renders while it runs: a bare name goes into the output folder
         video = Path(cfg.video)
         run_cfg = dataclasses.replace(cfg, video=str(out / video if video.parent == Path(".") else video))
+    built = build(run_cfg)   # the checks against the robot's geometry (workspace) before anything is written
     create_out_dir(out, args.force)
     try:
-        result = pipeline_walk.run_walk(run_cfg, progress=not args.quiet)
+        result = pipeline_walk.run_walk(run_cfg, progress=not args.quiet, built=built)
         result.metrics["config"] = cfg.to_dict()   # the video as given: relative to --out, for --config re-runs
         write_walk_outputs(out, result)
     except BaseException as exc:  # no half-written folder: a failed run leaves nothing behind

@@ -182,3 +182,41 @@ def build(cfg: WalkConfig) -> Built:
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
     return Built(cfg, robot, schedule, float(beta0), source, sp, params, state,
                  step.empty_scratch(n, len(horizons)), empty_sense(n))
+
+
+def set_frequency(b: Built, frequency_hz: float) -> None:
+    """Change the stepping frequency from the next step on (the phases stay continuous): the
+    source at the new frequency and the reference preview with it."""
+    from ..errors import check_range
+    hz = float(check_range("frequency", frequency_hz, 0.0, lo_open=True))
+    b.source = b.source.with_frequency(hz)
+    b.cfg = b.cfg.replace(frequency_hz=hz)
+    b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
+                                 preview_hz=hz)
+
+
+def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | None = None,
+                transition_s: float = 0.0) -> None:
+    """Switch to ``gait`` (and/or ``beta``) at ``t_s`` [s], its offsets blended over ``transition_s``
+    [s]; each leg takes the new beta at its next touch-down (the one rule of the schedule)."""
+    from ..gaits import get_gait
+    from ..temporal.schedule import GaitChange
+    if gait is not None and not b.source.coupled:
+        raise CpgaitError(f"a gait change needs coupled oscillators (acpo); the {b.source.kind!r} source is free-running")
+    if any(c.t_s > t_s for c in b.schedule.changes):
+        raise CpgaitError(f"gait changes after t = {t_s:g} s are already planned")
+    n = b.robot.n_legs
+    new_beta = b.schedule.beta_at(t_s, b.beta0) if beta is None else float(beta)
+    offsets = b.schedule.offsets_at(t_s)
+    if gait is not None:
+        g = get_gait(gait)
+        new_beta = g.check(new_beta, n)
+        offsets = g.offsets(new_beta, n)
+    change = GaitChange(float(t_s), tuple(float(o) for o in offsets), float(transition_s), new_beta, gait)
+    b.schedule = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,))
+    if new_beta not in list(b.spatial._betas):
+        if hasattr(b.spatial, "check_reachable"):
+            b.spatial.check_reachable(new_beta, b.state.df[0])
+        b.spatial.table_index(new_beta)
+    b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
+                                 spatial=spatial_params(b.robot, b.spatial))

@@ -23,7 +23,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
-from .build import Built, build
+from .build import Built, build, change_gait, set_frequency
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -128,6 +128,15 @@ class Walk:
             elif frame_t >= 0.0:
                 be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0)
 
+    def set_frequency(self, frequency_hz: float) -> None:
+        """Change the stepping frequency from the next step on (the phases stay continuous)."""
+        set_frequency(self.built, frequency_hz)
+
+    def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0) -> None:
+        """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg
+        takes the new beta at its next touch-down)."""
+        change_gait(self.built, float(self.built.state.t[0]), gait, beta, transition_s)
+
     def step_once(self, k: int, t_s: float):
         """Step ``k`` alone (the real-time loop's step function): its joint references ``(N, 3)`` [rad]."""
         self.run_to(k + 1)
@@ -142,10 +151,11 @@ class Walk:
         return a
 
 
-def run_walk(cfg: WalkConfig, backend=None, progress: bool = False) -> WalkResult:
-    """Run one walk of ``cfg`` (resolved here) and return its arrays and metrics."""
+def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built | None = None) -> WalkResult:
+    """Run one walk of ``cfg`` (resolved here) and return its arrays and metrics; ``built``: the
+    :func:`~cpgait.pipeline.build.build` of ``cfg`` when the caller checked it that way already."""
     cfg = resolve(cfg)
-    built = build(cfg)
+    built = build(cfg) if built is None else built
     robot = built.robot
     backend = make_backend(cfg, robot) if backend is None else backend
     walk = Walk(built, backend)
