@@ -3,7 +3,7 @@
 For each robot: (1) the bare MuJoCo stepping speed of the same model (the default flat-ground model of
 :mod:`cpgait.robots.mjcf`) holding constant controls (the home pose), (2) the closed-loop walk at the
 default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
-trace; the compiled loop of :mod:`cpgait.pipeline.compiled`), without a stability loop (the default)
+trace; the one step loop of :mod:`cpgait.pipeline.step`), without a stability loop (the default)
 and with BFP (reference preview and leg admittance included), as real-time factors (simulated s /
 wall s), best of ``--repeats`` interleaved timings, and their ratio (target >= 0.8). The loop RTF
 excludes building the model and the controller (the bare figure excludes building the model) and
@@ -27,8 +27,9 @@ import time
 
 from cpgait.backends.mujoco.backend import MujocoBackend, mujoco
 from cpgait.robots import get_robot
-from cpgait.pipeline.walk import build_controller, make_backend, run_walk
-from cpgait.pipeline.config import WalkConfig
+from cpgait.pipeline.build import build
+from cpgait.pipeline.config import WalkConfig, resolve
+from cpgait.pipeline.walk import make_backend, run_walk
 
 GAITS = {"quadruped": 0.75, "hexapod": 0.5}
 
@@ -44,15 +45,18 @@ def bare_rtf(robot: str, seconds: float) -> float:
     return seconds / (time.perf_counter() - t0)
 
 
-def loop_rtf(robot: str, seconds: float, pcrg: str = "none") -> tuple[float, float, float]:
-    """Real-time factors of the closed-loop walk: (run with the model and the controller built
+def _walk_parts(cfg):
+    cfg = resolve(cfg)
+    built = build(cfg)
+    return cfg, built, make_backend(cfg, built.robot)
+
+
+def loop_rtf(cfg) -> tuple[float, float, float]:
+    """Real-time factors of the closed-loop walk of ``cfg``: (run with the model and the stages built
     beforehand, as the bare stepping's model is; the whole ``run_walk`` including building them;
     the physics alone: the same model replaying the walk's servo references open loop)."""
-    cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
-                     settle_s=0.0)
     run_walk(cfg.replace(duration_s=1.0))   # warm-up (numba compilation, caches)
-    built = build_controller(cfg)
-    backend = make_backend(cfg, built[0])
+    cfg, built, backend = _walk_parts(cfg)
     t0 = time.perf_counter()
     res = run_walk(cfg, backend=backend, built=built)
     wall = time.perf_counter() - t0
@@ -60,18 +64,15 @@ def loop_rtf(robot: str, seconds: float, pcrg: str = "none") -> tuple[float, flo
     t0 = time.perf_counter()
     run_walk(cfg)
     whole = time.perf_counter() - t0
-    return seconds / wall, seconds / whole, replay_rtf(res.arrays["q"], backend)
+    return cfg.duration_s / wall, cfg.duration_s / whole, replay_rtf(res.arrays["q"], backend)
 
 
-def controller_us(robot: str, seconds: float, pcrg: str) -> float:
+def controller_us(cfg) -> float:
     """Wall time per control step [us] of the same closed-loop walk with the physics steps removed
     (``n_substeps = 0``: the model stands still; controller, sensing, stability loop, trace and the
     run's metrics run as usual): the controller's own cost."""
-    cfg = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=seconds, pcrg=pcrg,
-                     settle_s=0.0)
-    built = build_controller(cfg)
-    backend = make_backend(cfg, built[0])
-    backend.n_substeps = 0
+    cfg, built, backend = _walk_parts(cfg)
+    backend.plant = backend.plant._replace(mujoco=backend.plant.mujoco._replace(n_substeps=0))
     t0 = time.perf_counter()
     res = run_walk(cfg, backend=backend, built=built)
     return (time.perf_counter() - t0) / (len(res.arrays["t"]) - 1) * 1e6
@@ -100,6 +101,28 @@ def video_fps(robot: str, seconds: float) -> float:
         return m["video_render_fps"]
 
 
+def ffnn_weights(robot: str, folder: str) -> str:
+    """A small Model 2 network for ``robot`` (trained in a few seconds; its quality does not matter here)."""
+    from cpgait.cli import main as cli
+    path = os.path.join(folder, f"{robot}.npz")
+    rc = cli(["train", "--robot", robot, "--input", "acpo", "--input-norm", "unit", "--shape", "bezier",
+              "--method", "online", "--hidden", "18", "--iterations", "200000", "--seed", "0", "--out", path,
+              "--no-progress"])
+    assert rc == 0
+    return path
+
+
+#: The walks measured: the default (no stability loop), BFP, and the sources and the spatial stage
+#: that used to run in a slower Python step (the issue's list).
+VARIANTS = {
+    "default": {},
+    "bfp": {"pcrg": "bfp"},
+    "ctrnn": {"temporal": "ctrnn"},
+    "uv": {"temporal": "uv"},
+    "ffnn": {"spatial": "ffnn"},
+}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per measurement")
@@ -108,21 +131,29 @@ def main() -> None:
     args = ap.parse_args()
     print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz, "
           f"load average before {os.getloadavg()[0]:.2f}; best of {args.repeats}")
-    print(f"{'robot':<10} {'loop':<5} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} "
+    print(f"{'robot':<10} {'walk':<8} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} "
           f"{'replay RTF':>11} {'loop/replay':>12} {'controller us':>14} {'share':>6}")
-    for robot in GAITS:
-        best = {"bare": 0.0, "none": (0.0, 0.0, 0.0), "bfp": (0.0, 0.0, 0.0)}
-        ctl = {"none": float("inf"), "bfp": float("inf")}
-        for _ in range(args.repeats):   # interleaved: other load on the machine only slows a run down
-            best["bare"] = max(best["bare"], bare_rtf(robot, args.duration))
-            for pcrg in ("none", "bfp"):
-                best[pcrg] = tuple(max(a, b) for a, b in zip(best[pcrg], loop_rtf(robot, args.duration, pcrg)))
-                ctl[pcrg] = min(ctl[pcrg], controller_us(robot, args.duration, pcrg))
-        for pcrg in ("none", "bfp"):
-            loop, whole, replay = best[pcrg]
-            physics_us = 0.02 / replay * 1e6   # one 20 ms control period of the walk's physics
-            print(f"{robot:<10} {pcrg:<5} {best['bare']:9.1f} {loop:9.1f} {loop / best['bare']:6.2f} {whole:14.1f} "
-                  f"{replay:11.1f} {loop / replay:12.2f} {ctl[pcrg]:14.1f} {ctl[pcrg] / physics_us:6.2f}")
+    with tempfile.TemporaryDirectory() as tmp:
+        for robot in GAITS:
+            weights = ffnn_weights(robot, tmp)
+            cfgs = {}
+            for name, kw in VARIANTS.items():
+                kw = {**kw, "weights_file": weights} if kw.get("spatial") == "ffnn" else kw
+                cfgs[name] = WalkConfig(robot=robot, beta=GAITS[robot], backend="mujoco", duration_s=args.duration,
+                                        settle_s=0.0, **kw)
+            bare = 0.0
+            best = {name: (0.0, 0.0, 0.0) for name in cfgs}
+            ctl = {name: float("inf") for name in cfgs}
+            for _ in range(args.repeats):   # interleaved: other load on the machine only slows a run down
+                bare = max(bare, bare_rtf(robot, args.duration))
+                for name, cfg in cfgs.items():
+                    best[name] = tuple(max(a, b) for a, b in zip(best[name], loop_rtf(cfg)))
+                    ctl[name] = min(ctl[name], controller_us(cfg))
+            for name in cfgs:
+                loop, whole, replay = best[name]
+                physics_us = 0.02 / replay * 1e6   # one 20 ms control period of the walk's physics
+                print(f"{robot:<10} {name:<8} {bare:9.1f} {loop:9.1f} {loop / bare:6.2f} {whole:14.1f} "
+                      f"{replay:11.1f} {loop / replay:12.2f} {ctl[name]:14.1f} {ctl[name] / physics_us:6.2f}")
     for robot in GAITS:
         print(f"video, {robot}: {video_fps(robot, args.video_seconds):.1f} frames/s (render + encode, 640 x 480)")
 

@@ -109,7 +109,7 @@ def test_bounds_validation():
 
 def test_cli_writes_a_file_that_plugs_into_the_temporal_subsystem(tmp_path, capsys):
     from cpgait.temporal.sources import make_source
-    from cpgait.pipeline.walk import load_ctrnn
+    from cpgait.pipeline.build import load_ctrnn
 
     out = tmp_path / "osc.json"
     assert main(["synthesize-ctrnn", "--frequency", "2", "--seed", "0", "--population", "120",
@@ -140,7 +140,7 @@ def test_cli_unreachable_target_exits_nonzero_and_writes_nothing(tmp_path, capsy
 
 
 def test_non_oscillating_parameters_are_refused_as_a_pacemaker(tmp_path):
-    from cpgait.pipeline.walk import load_ctrnn
+    from cpgait.pipeline.build import load_ctrnn
 
     f = tmp_path / "dead.json"
     f.write_text(json.dumps({"tau": [1, 1], "weights": [[0, 0], [0, 0]], "bias": [0, 0], "input": [0, 0],

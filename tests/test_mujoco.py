@@ -198,7 +198,7 @@ def test_walks_forward_without_falling(robot, beta):
     assert res.metrics["ssm_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
     assert res.metrics["ssm_com_mean_mm"] <= res.metrics["ssm_best_mean_mm"]
     # a COP on a two-foot segment reads 0 up to rounding (+-1e-17 m): not a negative margin
-    from cpgait.pipeline.walk import NEGATIVE_MARGIN_TOL_M
+    from cpgait.pipeline.metrics import NEGATIVE_MARGIN_TOL_M
     t, ssm = res.arrays["t"], res.arrays["ssm_m"]
     settled = ssm[t >= 1.0 / cfg.frequency_hz]
     assert res.metrics["ssm_negative_fraction"] == pytest.approx(np.mean(settled < -NEGATIVE_MARGIN_TOL_M))

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 import math
 from pathlib import Path
-from typing import Mapping, Sequence
+from typing import Mapping
 
 import numpy as np
 
@@ -73,18 +73,6 @@ def _jsonable(obj):
 def write_json(path: Path, obj) -> None:
     """Write ``obj`` as indented JSON; numpy scalars and arrays become plain numbers and lists, NaN becomes null."""
     Path(path).write_text(json.dumps(_jsonable(obj), indent=2, sort_keys=False) + "\n")
-
-
-def columns_per_leg(prefix: str, names: Sequence[str], values: np.ndarray, suffixes: Sequence[str] = ()) -> dict:
-    """Columns ``{prefix}_{leg}`` from ``values`` ``(T, N)``, or ``{prefix}_{leg}_{suffix}`` from ``(T, N, k)``."""
-    out = {}
-    for i, leg in enumerate(names):
-        if suffixes:
-            for j, s in enumerate(suffixes):
-                out[f"{prefix}_{leg}_{s}"] = values[:, i, j]
-        else:
-            out[f"{prefix}_{leg}"] = values[:, i]
-    return out
 
 
 def read_toml(path, what: str) -> dict:

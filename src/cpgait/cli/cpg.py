@@ -43,7 +43,8 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from ..io import columns_per_leg, write_csv
+    from ..io import write_csv
+    from ..pipeline.trace import columns_per_leg
     from ..plots import plot_phases
     from ..temporal.run import run_cpg
 

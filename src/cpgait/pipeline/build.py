@@ -170,11 +170,11 @@ def build(cfg: WalkConfig) -> Built:
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :])
-    osc = np.zeros((n, 2))
+    osc = np.zeros((1, n, 2))
     if raw.ndim == 2:   # angle sources: the running angle per leg
-        osc[:, 0] = raw[0]
+        osc[0, :, 0] = raw[0]
     else:
-        osc[:] = raw[0]
+        osc[0] = raw[0]
     tab0 = sp.table_index(beta0)
     state = step.State(np.zeros(1), osc, np.zeros((1, n)), np.full((1, n), float(beta0)),
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),

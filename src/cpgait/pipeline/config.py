@@ -306,30 +306,8 @@ class WalkConfig:
     Construction validates each field and the rules between fields; :func:`resolve` fills the
     values the run chooses (``None`` fields: the gait's beta, the terrain seed, the timestep, ...).
 
-    Tuning notes of the defaults. Preview (window 0.5 s, lead 0.15 s), MuJoCo Table 2 (30 s): every
-    cell above no control for windows 0.4-0.5 s at leads 0.15-0.2 s and for leads 0.125-0.2 s at
-    0.5 s; the quadruped at beta 0.85 with AC / CC is the narrow cell (-4 %..+3 %: lead 0.1 s -4 %,
-    0.25 s -0.4 %, window 0.55-0.6 s -2 %). Leads of 0.2 s and more cut the kinematic walker's gain
-    (the hexapod at beta 0.8, AC: +1.7 mm without preview, +1.1 at lead 0.15 s, +0.9 at 0.2 s).
-    Admittance (0.5 mm/(N s), 15 mm, 0.05 s, 5 feet): the hexapod on uneven ground -2..-5 % ->
-    +13..+17 % (2 mm/(N s): +25 %, but the flat hexapod at beta 0.8 -1 %; 5: -5 %).
-    Loop (kp 0, ki 0.05 1/s, filter 0.2 s, feedforward 0.1, 80 mm/s), tuned on both robots in MuJoCo
-    and on the kinematic walker (at 100 Hz, before the preview): the measured COP itself is smooth
-    (quadruped beta 0.85: median change 1.7 mm per step, 7 mm from the COM), but the BFP/AC/CC
-    references jump or swing (+-150 mm laterally for BFP on the crawl, where reference-force ramps
-    overlap three-leg support) and a fast sway unloads the feet of the position-servoed legs, so a
-    fast PI (the old 0.5, 4) cut the MuJoCo margin by 10-60 %. A slow integral plus a small
-    planned-COM feedforward, with DF slewing at most 80 mm/s (hobby-servo-like), keeps every Table 2
-    MuJoCo margin within about -15 %..+15 % of no control and still raises the kinematic walker's
-    margin; larger feedforward (0.3-0.6) helps the quadruped crawl (beta 0.75, +25 % for BFP) but
-    costs the quadruped at beta 0.85 15-40 % (lateral sway during the short four-leg phase unloads
-    feet). ki 0.05 (was 0.15): 30 s MuJoCo Table 2 worst change -8 % (was -17 %); the quadruped at
-    beta 0.85 loses 0-5 % with any loop (its static-DF landscape is chaotic: +-10 mm of DF moves its
-    margin by -15..+2 %), the hexapod tripod gains only with feedforward >= 0.2, which costs the
-    quadruped; ki 0.03 / ff 0.03 (worst -3 %) leaves the kinematic walker's gain below 1 mm. The
-    feedforward is scheduled by the planned support fraction
-    (:data:`cpgait.stability.loop.FEEDFORWARD_SCHEDULE`): 3x on half the legs or fewer (the hexapod
-    tripod: 0 % -> +3 % for every PCRG), 1x otherwise.
+    How the defaults of the stability loop, the preview and the admittance were chosen, with the
+    measurements: ``docs/tuning.md``.
     """
 
     # ---- robot ----------------------------------------------------------------------------

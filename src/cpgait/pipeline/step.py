@@ -117,7 +117,7 @@ class State(NamedTuple):
     """The run's state, updated in place by every step."""
 
     t: np.ndarray             # (1,) [s]
-    osc: np.ndarray           # (N, 2) source state (UV, ramp: the angle in column 0)
+    osc: np.ndarray           # (1, N, 2) source state (UV, ramp: the angle in column 0)
     phase: np.ndarray         # (1, N) raw phase
     beta: np.ndarray          # (1, N) each leg's support factor
     tab: np.ndarray           # (1, N) int64 each leg's foot-path table
@@ -137,7 +137,7 @@ class State(NamedTuple):
 class Scratch(NamedTuple):
     """Work arrays of one step (allocated once per run)."""
 
-    new_osc: np.ndarray       # (N, 2)
+    new_osc: np.ndarray       # (1, N, 2)
     k: np.ndarray             # (6, N, 2) RK4 stages
     signal: np.ndarray        # (N, 2) the source's output vector
     unit_signal: np.ndarray   # (N, 2) unit vectors (the preview plans with unit magnitude)
@@ -203,14 +203,10 @@ def _beta_target(beta0, change_t, change_beta, t):
 
 
 @njit(cache=True)
-def _coupling_at(tp, t, wc, ws):
-    """The ACPO coupling terms of the offsets in force at ``t`` into ``wc``, ``ws`` (N, N)."""
-    j, s = _schedule_at(tp.change_t, tp.change_transition, t)
+def _blended_coupling(tp, j, s, wc, ws):
+    """The ACPO coupling terms (N, N) into ``wc``, ``ws`` of the offsets a fraction ``s`` of the way
+    from set ``j`` to set ``j + 1`` along the shorter arc (a soft transition)."""
     n = wc.shape[0]
-    if s < 0.0:
-        _copy2(tp.terms_c[j], wc)
-        _copy2(tp.terms_s[j], ws)
-        return
     old, new = tp.offsets[j], tp.offsets[j + 1]
     off = np.empty(n)
     for i in range(n):   # blend_offsets: along the shorter arc
@@ -225,15 +221,15 @@ def _coupling_at(tp, t, wc, ws):
 
 @njit(cache=True)
 def _readout(tp, osc, phase):
-    """Raw phase (1, N) of the source state ``osc`` (N, 2)."""
-    n = osc.shape[0]
+    """Raw phase (1, N) of the source state ``osc`` (1, N, 2)."""
+    n = osc.shape[1]
     if tp.kind == SOURCE_ACPO:
-        _phase_serial(osc.reshape(1, n, 2), phase)
+        _phase_serial(osc, phase)
     elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
         for i in range(n):
-            phase[0, i] = (osc[i, 0] / (2.0 * np.pi)) % 1.0
+            phase[0, i] = (osc[0, i, 0] / (2.0 * np.pi)) % 1.0
     elif tp.kind == SOURCE_CTRNN:
-        ctrnn_phase_into(osc, tp.ctrnn_center, tp.ctrnn_direction, phase[0])
+        ctrnn_phase_into(osc[0], tp.ctrnn_center, tp.ctrnn_direction, phase[0])
     else:
         raise ValueError("unknown temporal source code")
 
@@ -241,19 +237,24 @@ def _readout(tp, osc, phase):
 @njit(cache=True)
 def _advance_source(tp, osc, t, scr):
     """The source state one control period after ``t`` into ``scr.new_osc``."""
-    n = osc.shape[0]
+    n = osc.shape[1]
     dt = tp.dt
     out = scr.new_osc
-    if tp.kind == SOURCE_ACPO:
-        _coupling_at(tp, t, scr.wc, scr.ws)
+    if tp.kind == SOURCE_ACPO:   # the coupling of the offsets in force at t
         k = scr.k
-        acpo_step_into(osc, dt, tp.r0, tp.omega, tp.g, scr.wc, scr.ws, out, k[0], k[1], k[2], k[3], k[4])
+        j, s = _schedule_at(tp.change_t, tp.change_transition, t)
+        if s < 0.0:
+            acpo_step_into(osc[0], dt, tp.r0, tp.omega, tp.g, tp.terms_c[j], tp.terms_s[j], out[0], k[0], k[1], k[2],
+                           k[3], k[4])
+        else:
+            _blended_coupling(tp, j, s, scr.wc, scr.ws)
+            acpo_step_into(osc[0], dt, tp.r0, tp.omega, tp.g, scr.wc, scr.ws, out[0], k[0], k[1], k[2], k[3], k[4])
     elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
         for i in range(n):
-            out[i, 0] = osc[i, 0] + tp.omega * dt
-            out[i, 1] = 0.0
+            out[0, i, 0] = osc[0, i, 0] + tp.omega * dt
+            out[0, i, 1] = 0.0
     else:   # CTRNN (Eq. 1.1, RK4)
-        ctrnn_rk4_into(osc, dt, tp.ctrnn_tau, tp.ctrnn_w, tp.ctrnn_bias, tp.ctrnn_input, scr.k, out)
+        ctrnn_rk4_into(osc[0], dt, tp.ctrnn_tau, tp.ctrnn_w, tp.ctrnn_bias, tp.ctrnn_input, scr.k, out[0])
 
 
 @njit(cache=True)
@@ -270,15 +271,15 @@ def _table_of(table_beta, beta):
 def _signal(tp, osc, out):
     """The source's output vector per leg (N, 2) that a neural spatial stage reads (its magnitude):
     the ACPO node (at radius r0 when normalised), the UV circle, for the ramp and the CTRNN unused."""
-    for i in range(osc.shape[0]):
+    for i in range(osc.shape[1]):
         if tp.kind == SOURCE_ACPO:
-            x, y = osc[i, 0], osc[i, 1]
+            x, y = osc[0, i, 0], osc[0, i, 1]
             if tp.normalise:
                 r = max(math.sqrt(x * x + y * y), 1e-12)
                 x, y = tp.r0 * x / r, tp.r0 * y / r
             out[i, 0], out[i, 1] = x, y
         elif tp.kind == SOURCE_UV:
-            out[i, 0], out[i, 1] = math.sin(osc[i, 0]), math.cos(osc[i, 0])
+            out[i, 0], out[i, 1] = math.sin(osc[0, i, 0]), math.cos(osc[0, i, 0])
         else:
             out[i, 0], out[i, 1] = 1.0, 0.0
 
@@ -339,7 +340,7 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
             else:
                 scr.new_beta[0, i], scr.new_tab[0, i] = S.beta[0, i], S.tab[0, i]
     else:
-        _copy2(S.osc, scr.new_osc)
+        _copy2(S.osc[0], scr.new_osc[0])
         _readout(tp, S.osc, scr.new_phase)
         _copy2(S.beta, scr.new_beta)
         for i in range(n):
@@ -357,7 +358,7 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         _spatial(sp, scr.p_cphase, scr.p_tab, scr.p_df, scr.unit_signal, scr.p_feet, scr.p_q, scr.p_bad)
     if advance > 0:
         S.t[0] = S.t[0] + tp.dt
-    _copy2(scr.new_osc, S.osc)
+    _copy2(scr.new_osc[0], S.osc[0])
     _copy2(scr.new_phase, S.phase)
     _copy2(scr.new_beta, S.beta)
     for i in range(n):
@@ -525,7 +526,7 @@ def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:
     n, m = n_legs, n_horizons
     unit = np.zeros((n, 2))
     unit[:, 0] = 1.0
-    return Scratch(np.empty((n, 2)), np.empty((6, n, 2)), np.empty((n, 2)), unit, np.empty((1, n)), np.empty((1, n)),
+    return Scratch(np.empty((1, n, 2)), np.empty((6, n, 2)), np.empty((n, 2)), unit, np.empty((1, n)), np.empty((1, n)),
                    np.empty((1, n), dtype=np.int64), np.empty((n, n)), np.empty((n, n)), np.empty((m, n)),
                    np.empty((m, n)), np.empty((m, n), dtype=np.int64), np.empty((m, n)), np.empty((m, n)),
                    np.empty((m, n, 3)), np.empty((m, n, 3)), np.empty((m, n), dtype=np.bool_), np.zeros((m, 2)),

@@ -83,6 +83,18 @@ def arrays_of(buffers: TraceBuffers, n_rows: int) -> dict[str, np.ndarray]:
     return {name: arr[:n_rows] for name, arr in zip(buffers._fields, buffers) if arr.shape[0] > 0}
 
 
+def columns_per_leg(prefix: str, names, values: np.ndarray, suffixes=()) -> dict:
+    """Columns ``{prefix}_{leg}`` from ``values`` ``(T, N)``, or ``{prefix}_{leg}_{suffix}`` from ``(T, N, k)``."""
+    out = {}
+    for i, leg in enumerate(names):
+        if suffixes:
+            for j, s in enumerate(suffixes):
+                out[f"{prefix}_{leg}_{s}"] = values[:, i, j]
+        else:
+            out[f"{prefix}_{leg}"] = values[:, i]
+    return out
+
+
 def trace_columns(arrays: dict, leg_names) -> dict:
     """The ``trace.csv`` columns (docs/output.md) of a run's arrays, ``t`` first."""
     cols = {}
@@ -91,14 +103,7 @@ def trace_columns(arrays: dict, leg_names) -> dict:
             continue
         v = arrays[name]
         if shape and shape[0] == "N":
-            if suffixes and v.ndim == 2:
-                v = v[..., None]
-            for i, leg in enumerate(leg_names):
-                if suffixes:
-                    for j, s in enumerate(suffixes):
-                        cols[f"{prefix}_{leg}_{s}"] = v[:, i, j]
-                else:
-                    cols[f"{prefix}_{leg}"] = v[:, i]
+            cols.update(columns_per_leg(prefix, leg_names, v[..., None] if suffixes and v.ndim == 2 else v, suffixes))
         elif suffixes:
             for j, s in enumerate(suffixes):
                 cols[f"{prefix}_{s}"] = v[:, j]

@@ -6,7 +6,8 @@
     (('LF', 'RF', 'LH', 'RH'), (4, 3))
 """
 
-from .builtin import (LYNXMOTION_LEG, builtin_robot, example_robot_path, example_robots, get_robot, list_robots,
+from .lookup import get_robot
+from .builtin import (LYNXMOTION_LEG, builtin_robot, example_robot_path, example_robots, list_robots,
                       make_robot)
 from .spec import LegSpec, RobotSpec, ServoSpec, evenly_spaced_mounts
 from .toml_io import load_robot_toml, robot_from_dict, robot_to_dict, robot_to_toml, save_robot_toml

@@ -137,20 +137,3 @@ def example_robot_path(name: str):
     """Path of the shipped example file ``name.toml``."""
     check_choice("example robot", name, example_robots())
     return _examples_dir() / f"{name}.toml"
-
-
-def get_robot(name_or_path) -> RobotSpec:
-    """A robot by built-in name (``quadruped``, ``hexapod``), by shipped example name (``octopod``),
-    or loaded from a ``.toml`` file path."""
-    if isinstance(name_or_path, RobotSpec):
-        return name_or_path
-    text = str(name_or_path)
-    if text in _BUILTINS:
-        return builtin_robot(text)
-    from .toml_io import load_robot_toml
-    if text.lower().endswith(".toml"):
-        return load_robot_toml(text)
-    if text in example_robots():
-        return load_robot_toml(example_robot_path(text))
-    known = list(_BUILTINS) + [n for n in example_robots() if n not in _BUILTINS]
-    raise CpgaitError(f"unknown robot {text!r}; known: {', '.join(known)}, or a path to a .toml file")

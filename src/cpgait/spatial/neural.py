@@ -1,8 +1,8 @@
-"""The FFNN spatial subsystem of Models 1 and 2 (sections 3 and 4) behind the controller's interface.
+"""The FFNN spatial subsystem of Models 1 and 2 (sections 3 and 4).
 
-:class:`FFNNSpatial` has the spatial-stage interface of :class:`~cpgait.pipeline.controller.Controller`
-(``neutral_body``, ``table_index(beta)``, ``solve(cphase, tab, df, signal) -> SpatialOutput``) and
-turns the temporal source's output into joint references through a trained :class:`~.ffnn.FFNN`.
+:class:`FFNNSpatial` turns the temporal source's output into joint references through a trained
+:class:`~.ffnn.FFNN` (``neutral_body``, ``table_index(beta)``, ``solve(cphase, tab, df, signal) ->
+SpatialOutput``); the step loop (:mod:`cpgait.pipeline.step`) runs its compiled kernel.
 
 **Network input** (built from the controller's ``signal (B, N, d)`` and companded phase
 ``cphase (B, N)``, Eq. 4.1), per the network's ``input_kind``:

@@ -39,7 +39,7 @@ The geometry itself (Andrew's monotone-chain hull, the margins, the centroids, t
 is compiled once in :mod:`cpgait.stability._geometry_kernel`; the functions here validate their inputs and
 call it, one step at a time or looped over any leading axes (:func:`ssm_series`,
 :func:`pcrg_reference_batch`: a time series or a batch of robots, about 0.5 us a row). The
-compiled walk (:mod:`cpgait.pipeline._walk_kernel`) calls the same kernels.
+step loop (:mod:`cpgait.pipeline.step`) calls the same kernels.
 """
 
 from __future__ import annotations

@@ -63,7 +63,7 @@ def _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp):
 @njit(cache=True)
 def step_into(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp):
     """One RK4 step of one network, ``q`` (N, 2) -> ``out`` (N, 2), with caller-owned scratch
-    ``k1`` .. ``tmp`` (N, 2): for compiled callers (``cpgait.pipeline._walk_kernel``), which so run the
+    ``k1`` .. ``tmp`` (N, 2): for compiled callers (the step loop, :mod:`cpgait.pipeline.step`), which so run the
     arithmetic of :func:`_step_single` and of the serial batch kernel (the same inlined step, the
     same flags) and pass no array across into Python."""
     _rk4_one(q, dt, r0, om, g, wc, ws, out, k1, k2, k3, k4, tmp)

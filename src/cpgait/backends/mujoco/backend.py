@@ -64,13 +64,6 @@ GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
 _WARNING_BY_INDEX = {int(getattr(mujoco.mjtWarning, n)): n[len("mjWARN_"):] for n in WARNING_NAMES}
 
-#: ``WalkConfig.extra`` keys the backend reads (``from_config``), with their meaning; terrain,
-#: payload and timestep are WalkConfig fields.
-EXTRA_KEYS = {
-    "settle_s": "settling time before the run [s] (default 0.5)",
-    "video": "MP4 path to render to (None: no video)",
-}
-
 
 def quat_to_rpy(q) -> np.ndarray:
     """Roll, pitch, yaw [rad] (z-y-x Euler: R = Rz(yaw) Ry(pitch) Rx(roll)) of a unit quaternion (w, x, y, z).
@@ -139,18 +132,13 @@ class MujocoBackend:
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
-        """A backend from a :class:`~cpgait.pipeline.config.WalkConfig`: its terrain, payload and timestep
-        fields, and from ``cfg.extra`` the output options ``video`` (an MP4 path) and ``settle_s``."""
-        ex = dict(cfg.extra or {})
-        seed = cfg.terrain_seed
-        if cfg.terrain == "uneven" and seed is None:
-            seed = cfg.seed
-        terrain = make_terrain(cfg.terrain, roughness_mm=cfg.roughness_mm, terrain_seed=seed,
+        """A backend from a resolved :class:`~cpgait.pipeline.config.WalkConfig`: its terrain,
+        payload, timestep, settling time and video fields."""
+        terrain = make_terrain(cfg.terrain, roughness_mm=cfg.roughness_mm, terrain_seed=cfg.terrain_seed,
                                slope_rad=cfg.slope_rad)
         payload = parse_payload(cfg.payload) if cfg.payload is not None else None
-        opts = PhysicsOptions(timestep_s=cfg.timestep_s) if cfg.timestep_s is not None else None
-        return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=opts,
-                   settle_s=ex.get("settle_s", 0.5), video=ex.get("video"))
+        return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=PhysicsOptions(timestep_s=cfg.timestep_s),
+                   settle_s=cfg.settle_s, video=cfg.video)
 
     # ---- set-up ----------------------------------------------------------------------------
 
