@@ -1,6 +1,6 @@
 """Backends: where joint references go.
 
-Every backend offers the same small interface, so the controller does not care whether it drives
+Every backend offers the same small interface, so a walk does not care whether it drives
 an ideal kinematic model, a MuJoCo simulation or real servos:
 
     start(q_stance)   move safely to the stance pose q_stance, shape (n_legs, 3) [rad]
@@ -14,3 +14,6 @@ Backends are context managers (``with backend: ...`` closes them). Leg order is
 Packages: :mod:`.kinematic` (the ideal walker), :mod:`.mujoco` (physics), :mod:`.ssc32` (Lynxmotion SSC-32 / SSC-32U servo controller: driver, wire protocol,
 serial and dry-run transports, calibration, real-time loop).
 """
+
+#: Every backend a walk can drive (``--backend``): the kinematic walker, MuJoCo physics, SSC-32 servos.
+BACKEND_KINDS = {"kinematic": "the ideal walker", "mujoco": "MuJoCo physics", "ssc32": "SSC-32 servos"}

@@ -122,9 +122,10 @@ def _ffnn_placeholder():
                            0, 0.0, z(3), z(3), np.eye(3), z((1, 2)))
 
 
-def spatial_params(robot: RobotSpec, sp) -> step.Spatial:
-    """The spatial stage as the step loop reads it (the parametric kernel's leg constants, the IK
-    with the exact clamp, and the FFNN's container or a placeholder)."""
+def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
+    """The spatial stage ``sp`` of ``kind`` (a key of SPATIAL_CODES) as the step loop reads it (the
+    parametric kernel's leg constants, the IK with the exact clamp, and the FFNN's container or a
+    placeholder)."""
     from ..spatial import SPATIAL_CODES
     from ..spatial._neural_kernel import scratch_size
     n = robot.n_legs
@@ -132,10 +133,11 @@ def spatial_params(robot: RobotSpec, sp) -> step.Spatial:
     knee = kinematics._knee_of(leg, getattr(sp, "knee", None))
     lo, hi = kinematics._branch_limits(leg, knee)
     xyz, yaw = robot.mounts()
-    if isinstance(sp, ParametricSpatial):
-        kind, tables, betas, ffnn = "parametric", sp._tables, sp._betas, _ffnn_placeholder()
+    if kind == "parametric":
+        tables, ffnn = sp._tables, _ffnn_placeholder()
     else:
-        kind, tables, betas, ffnn = "ffnn", np.zeros((len(sp._betas), 1, n, 3)), sp._betas, sp.kernel
+        tables, ffnn = np.zeros((len(sp._betas), 1, n, 3)), sp.kernel
+    betas = sp._betas
     return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), np.ascontiguousarray(sp.neutral_body),
                         np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw),
                         np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
@@ -167,7 +169,7 @@ def build(cfg: WalkConfig) -> Built:
     # ground: its kinematic walks count a foot within 1 mm of the ground as in contact
     tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
     plant = Plant(PLANT_KINEMATIC, mujoco_placeholder(n), kinematic_state(n), kinematic_consts(robot, tol))
-    params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, sp), lp, horizons,
+    params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :])
     osc = np.zeros((1, n, 2))
@@ -219,4 +221,4 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
             b.spatial.check_reachable(new_beta, b.state.df[0])
         b.spatial.table_index(new_beta)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
-                                 spatial=spatial_params(b.robot, b.spatial))
+                                 spatial=spatial_params(b.robot, b.cfg.spatial, b.spatial))

@@ -34,12 +34,14 @@ from ..errors import CpgaitError
 from ..backends.ssc32.protocol import BAUD_RATES
 from ..robots.mjcf import DEFAULT_TIMESTEP_S
 from ..spatial.trajectories import SHAPES
-from ..stability.geometry import PCRG_KINDS
+from ..backends import BACKEND_KINDS
+from ..spatial import SPATIAL_CODES
+from ..stability.pcrg import PCRG_KINDS
 from ..temporal.sources import SOURCE_KINDS
 from ..terrain import MAX_ROUGHNESS_M, MAX_SLOPE_RAD, TERRAINS, TerrainSpec, parse_payload
 
-BACKENDS = ("kinematic", "mujoco", "ssc32")
-SPATIAL = ("parametric", "ffnn")
+BACKENDS = tuple(BACKEND_KINDS)
+SPATIAL = tuple(SPATIAL_CODES)
 
 #: Sections in order, with the title ``cpgait walk --help`` gives each.
 SECTIONS: dict[str, str] = {
@@ -357,8 +359,8 @@ class WalkConfig:
                                         metavar="X,Y")
     turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
     # ---- stability loop (section 5.1) -----------------------------------------------------------
-    pcrg: str = _field("stability", "none", "pressure-centre reference: balanced forces point, area or "
-                       "contour centroid; none = no loop", "str", choices=PCRG_KINDS)
+    pcrg: str = _field("stability", "none", "pressure-centre reference of the loop (cpgait.stability.pcrg); "
+                       "none = no loop", "str", choices=PCRG_KINDS)
     pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
                           flag="--pi-gains", metavar="KP,KI", part=0)
     pi_ki: float = _field("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s", lo=0.0,

@@ -46,6 +46,7 @@ from ..stability.pcrg import pcrg_point
 from ..temporal._acpo_kernel import step_into as acpo_step_into
 from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
 from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
+from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
 from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
 #: Status of a chunk that ran to its end (the plant's stop codes are > 0; PAUSED: a video frame).
@@ -176,42 +177,12 @@ def _copy2(src, dst):
 
 
 @njit(cache=True)
-def _schedule_at(change_t, change_transition, t):
-    """Index of the offset set in force at ``t`` [s] and the blend fraction towards the next one
-    (-1: none) (:meth:`cpgait.temporal.schedule.GaitSchedule.offsets_at`)."""
-    j = 0
-    for c in range(change_t.shape[0]):
-        if t < change_t[c]:
-            break
-        tr = change_transition[c]
-        if tr > 0.0 and t < change_t[c] + tr:
-            return j, (t - change_t[c]) / tr
-        j = c + 1
-    return j, -1.0
-
-
-@njit(cache=True)
-def _beta_target(beta0, change_t, change_beta, t):
-    """The support factor scheduled at ``t`` [s] (:meth:`GaitSchedule.beta_at`)."""
-    b = beta0
-    for c in range(change_t.shape[0]):
-        if t < change_t[c]:
-            break
-        if not math.isnan(change_beta[c]):
-            b = change_beta[c]
-    return b
-
-
-@njit(cache=True)
 def _blended_coupling(tp, j, s, wc, ws):
     """The ACPO coupling terms (N, N) into ``wc``, ``ws`` of the offsets a fraction ``s`` of the way
     from set ``j`` to set ``j + 1`` along the shorter arc (a soft transition)."""
     n = wc.shape[0]
-    old, new = tp.offsets[j], tp.offsets[j + 1]
     off = np.empty(n)
-    for i in range(n):   # blend_offsets: along the shorter arc
-        d = (new[i] - old[i] + 0.5) % 1.0 - 0.5
-        off[i] = (old[i] + s * d) % 1.0
+    blend_into(tp.offsets[j], tp.offsets[j + 1], s, off)
     for i in range(n):
         for m in range(n):
             th = 2.0 * np.pi * (off[m] - off[i])
@@ -242,7 +213,7 @@ def _advance_source(tp, osc, t, scr):
     out = scr.new_osc
     if tp.kind == SOURCE_ACPO:   # the coupling of the offsets in force at t
         k = scr.k
-        j, s = _schedule_at(tp.change_t, tp.change_transition, t)
+        j, s = schedule_index(tp.change_t, tp.change_transition, t)
         if s < 0.0:
             acpo_step_into(osc[0], dt, tp.r0, tp.omega, tp.g, tp.terms_c[j], tp.terms_s[j], out[0], k[0], k[1], k[2],
                            k[3], k[4])
@@ -253,8 +224,10 @@ def _advance_source(tp, osc, t, scr):
         for i in range(n):
             out[0, i, 0] = osc[0, i, 0] + tp.omega * dt
             out[0, i, 1] = 0.0
-    else:   # CTRNN (Eq. 1.1, RK4)
+    elif tp.kind == SOURCE_CTRNN:   # Eq. 1.1, RK4
         ctrnn_rk4_into(osc[0], dt, tp.ctrnn_tau, tp.ctrnn_w, tp.ctrnn_bias, tp.ctrnn_input, scr.k, out[0])
+    else:
+        raise ValueError("unknown temporal source code")
 
 
 @njit(cache=True)
@@ -280,7 +253,7 @@ def _signal(tp, osc, out):
             out[i, 0], out[i, 1] = x, y
         elif tp.kind == SOURCE_UV:
             out[i, 0], out[i, 1] = math.sin(osc[0, i, 0]), math.cos(osc[0, i, 0])
-        else:
+        else:   # the ramp's and the CTRNN's references do not depend on it (the FFNN reads the phase)
             out[i, 0], out[i, 1] = 1.0, 0.0
 
 
@@ -332,13 +305,10 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         t0 = S.t[0]
         _advance_source(tp, S.osc, t0, scr)
         _readout(tp, scr.new_osc, scr.new_phase)
-        target = _beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
-        for i in range(n):   # a beta change takes effect at each leg's touch-down (raw phase wraps)
-            wrapped = scr.new_phase[0, i] < S.phase[0, i] - 0.5
-            if S.beta[0, i] != target and wrapped:
-                scr.new_beta[0, i], scr.new_tab[0, i] = target, _table_of(sp.table_beta, target)
-            else:
-                scr.new_beta[0, i], scr.new_tab[0, i] = S.beta[0, i], S.tab[0, i]
+        target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
+        beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
+        for i in range(n):   # the legs that took the new beta use its foot-path table
+            scr.new_tab[0, i] = S.tab[0, i] if scr.new_beta[0, i] == S.beta[0, i] else _table_of(sp.table_beta, target)
     else:
         _copy2(S.osc[0], scr.new_osc[0])
         _readout(tp, S.osc, scr.new_phase)

@@ -43,7 +43,7 @@ TRACE_SCHEMA = (
     ("body_pose", (6,), float, "body", ("x", "y", "z", "roll", "pitch", "yaw"), "m, rad", "always",
      "body pose in the world"),
     ("feet_body", ("N", 3), float, "", (), "m", "internal", "foot targets, body frame"),
-    ("ssm_best_m", (), float, "", (), "m", "derived", "the margin's bound on the measured support"),
+    ("ssm_best_m", (), float, "", (), "m", "derived", "the margin's bound on the measured support (metrics only)"),
 )
 
 #: The arrays the step loop writes (everything but the derived ones), in schema order.
@@ -99,7 +99,7 @@ def trace_columns(arrays: dict, leg_names) -> dict:
     """The ``trace.csv`` columns (docs/output.md) of a run's arrays, ``t`` first."""
     cols = {}
     for name, shape, _, prefix, suffixes, _, when, _ in TRACE_SCHEMA:
-        if name not in arrays or when == "internal":
+        if name not in arrays or not prefix:   # internal arrays have no column
             continue
         v = arrays[name]
         if shape and shape[0] == "N":

@@ -80,7 +80,7 @@ class Walk:
         self.built, self.backend = built, backend
         cfg, robot = built.cfg, built.robot
         self.n_steps = cfg.n_steps + 1
-        physics = getattr(backend, "name", "") == "mujoco"
+        physics = hasattr(backend, "plant")   # a backend with a plant of its own (MuJoCo) senses forces
         if physics:
             built.with_plant(backend.plant, backend.sense)
         p = built.params

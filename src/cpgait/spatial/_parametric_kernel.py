@@ -1,9 +1,9 @@
 """Numba kernel of the parametric spatial stage: path table look-up, DF, body->hip, analytic IK.
 
-The same formulas as :func:`cpgait.kinematics._analytic_ik` and ``_inside`` (tested equal); legs
-whose analytic solution is outside the workspace are flagged, and the caller replaces them with
-the exact nearest reachable point from :mod:`cpgait.kinematics` (rare: only when a target leaves
-the workspace).
+Its analytic IK is the in-workspace branch of :func:`cpgait.kinematics.ik_hip_into`, written as
+one atan2 of the angle difference for speed (tested equal to 1e-12); legs whose analytic solution
+is outside the workspace are flagged, and the step loop gives them the exact nearest reachable
+point of :func:`cpgait.kinematics.ik_hip_into` (rare: only when a target leaves the workspace).
 """
 
 from __future__ import annotations

@@ -62,7 +62,7 @@ NO_SUPPORT_SSM_M: float = -1.0
 """Margin [m] reported when no foot is in support (see the module docstring)."""
 
 
-_REFERENCE_KINDS = PCRG_KINDS[:3]
+_REFERENCE_KINDS = tuple(k for k in PCRG_KINDS if k != "none")
 
 
 

@@ -74,7 +74,7 @@ def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, d
     check_range("df limit", df_limit_m, lo=0.0, lo_open=True)
     df0 = np.asarray(df0, dtype=float)
     pi = PIParams(kp, ki, tuple(df0 - df_limit_m), tuple(df0 + df_limit_m), dt)
-    kp_a, ki_a, lo, hi, safe_ki, has_i, _all, i_lo, i_hi = pi._arrays
+    kp_a, ki_a, lo, hi, safe_ki, has_i, _all, i_lo, i_hi = pi.derived
 
     def two(v, dtype=float):
         return np.ascontiguousarray(np.broadcast_to(np.asarray(v), (2,)), dtype=dtype)

@@ -29,7 +29,7 @@ PCRG_NONE, PCRG_BFP, PCRG_AC, PCRG_CC = 0, 1, 2, 3
 PCRG_CODES = {"none": PCRG_NONE, "bfp": PCRG_BFP, "ac": PCRG_AC, "cc": PCRG_CC}
 
 #: The kinds, references first (the CLI's choices).
-PCRG_KINDS: tuple[str, ...] = ("bfp", "ac", "cc", "none")
+PCRG_KINDS: tuple[str, ...] = tuple(sorted(PCRG_CODES, key=lambda k: (k == "none", PCRG_CODES[k])))
 
 
 @njit(cache=True)

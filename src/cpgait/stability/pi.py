@@ -8,7 +8,8 @@ business; this module only implements
 
     u = clip(kp * e + ki * I, out_min, out_max),   I <- I + e * dt   (with anti-windup)
 
-with e = reference - measured [m], I the integral of the error [m s] and u the DF [m].
+with e the error [m] (the stability loop's: measured COP - reference), I the integral of the
+error [m s] and u the DF [m].
 
 Anti-windup is conditional integration plus clamping: while the error pushes the output into a
 limit, the integral advances only as far as needed to reach that limit (and never past it or
@@ -93,6 +94,12 @@ class PIParams:
         object.__setattr__(self, "_arrays", (kp, ki, np.asarray(self.out_min), np.asarray(self.out_max),
                                              safe_ki, has_i, bool(has_i.all()), i_lo, i_hi))
 
+    @property
+    def derived(self) -> tuple:
+        """``(kp, ki, out_min, out_max, safe_ki, has_i, all_i, i_lo, i_hi)`` as arrays: the gains and
+        limits with ``safe_ki`` (ki where > 0, else 1) and the integral bounds ``i_lo``, ``i_hi``."""
+        return self._arrays
+
 
 @njit(cache=True)
 def pi_axis(kp, ki, lo, hi, safe_ki, has_i, i_lo, i_hi, dt, e, i0):
@@ -122,7 +129,7 @@ def pi_step(params: PIParams, integral, error):
     """One step of the PI controller with anti-windup (see the module docstring).
 
     params: :class:`PIParams`. integral: (..., n_axes) integral of the error [m s] (start at zeros).
-    error: (..., n_axes) reference - measured [m], same shape as ``integral``.
+    error: (..., n_axes) the error [m], same shape as ``integral``.
     Returns (output (..., n_axes) [m], clamped to [out_min, out_max]; new_integral (..., n_axes)).
     Pure: the inputs are not modified.
     """
@@ -133,7 +140,7 @@ def pi_step(params: PIParams, integral, error):
                           "they must match")
     if not np.isfinite(e).all():
         raise CpgaitError("error holds NaN or inf; a finite error is required")
-    kp, ki, lo, hi, safe_ki, has_i, _all, i_lo, i_hi = params._arrays
+    kp, ki, lo, hi, safe_ki, has_i, _all, i_lo, i_hi = params.derived
     cols = [np.ascontiguousarray(np.broadcast_to(v, e.shape), dtype=np.bool_ if v is has_i else float).ravel()
             for v in (kp, ki, lo, hi, safe_ki, has_i, i_lo, i_hi)]
     out = np.empty(e.size)

@@ -27,10 +27,50 @@ from numba import njit
 from ..errors import CpgaitError, check_range
 
 
+@njit(cache=True)
+def blend_into(old, new, s, out):
+    """Offsets ``out`` (N,) a fraction ``s`` in [0, 1] of the way from ``old`` to ``new`` (N,) along
+    the shorter arc, in [0, 1) (a soft transition's targets)."""
+    for i in range(old.shape[0]):
+        d = (new[i] - old[i] + 0.5) % 1.0 - 0.5
+        out[i] = (old[i] + s * d) % 1.0
+
+
 def blend_offsets(old: np.ndarray, new: np.ndarray, s: float) -> np.ndarray:
     """Offsets a fraction ``s`` in [0, 1] of the way from ``old`` to ``new`` along the shorter arc, in [0, 1)."""
-    d = np.mod(np.asarray(new) - np.asarray(old) + 0.5, 1.0) - 0.5
-    return np.mod(np.asarray(old) + s * d, 1.0)
+    old = np.ascontiguousarray(old, dtype=float)
+    out = np.empty_like(old)
+    blend_into(old, np.ascontiguousarray(new, dtype=float), float(s), out)
+    return out
+
+
+@njit(cache=True)
+def schedule_index(change_t, change_transition, t):
+    """Index of the offset set in force at ``t`` [s] (0: the initial one, ``c + 1``: after change
+    ``c``) and the blend fraction towards the next set while a soft transition runs (-1: none);
+    ``change_t``, ``change_transition`` (C,) [s]: the changes' times and transition times."""
+    j = 0
+    for c in range(change_t.shape[0]):
+        if t < change_t[c]:
+            break
+        tr = change_transition[c]
+        if tr > 0.0 and t < change_t[c] + tr:
+            return j, (t - change_t[c]) / tr
+        j = c + 1
+    return j, -1.0
+
+
+@njit(cache=True)
+def beta_target(beta0, change_t, change_beta, t):
+    """The support factor scheduled at ``t`` [s]: the last change's (``change_beta`` (C,), NaN =
+    unchanged) at or before ``t``, else ``beta0``."""
+    b = beta0
+    for c in range(change_t.shape[0]):
+        if t < change_t[c]:
+            break
+        if not math.isnan(change_beta[c]):
+            b = change_beta[c]
+    return b
 
 
 @dataclass(frozen=True)
@@ -69,17 +109,15 @@ class GaitSchedule:
         for a in arrays:
             a.flags.writeable = False
         object.__setattr__(self, "_arrays", tuple(arrays))
+        object.__setattr__(self, "_times", np.array([c.t_s for c in self.changes], dtype=float))
+        object.__setattr__(self, "_transitions", np.array([c.transition_s for c in self.changes], dtype=float))
+        object.__setattr__(self, "_betas", np.array([np.nan if c.beta is None else c.beta for c in self.changes],
+                                                    dtype=float))
 
     def offsets_at(self, t: float) -> np.ndarray:
         """Target offsets ``(N,)`` at time ``t`` [s] (read-only: the same array while they hold)."""
-        cur = self._arrays[0]
-        for c, new in zip(self.changes, self._arrays[1:]):
-            if t < c.t_s:
-                break
-            if c.transition_s > 0.0 and t < c.t_s + c.transition_s:
-                return blend_offsets(cur, new, (t - c.t_s) / c.transition_s)
-            cur = new
-        return cur
+        j, s = schedule_index(self._times, self._transitions, float(t))
+        return self._arrays[j] if s < 0.0 else blend_offsets(self._arrays[j], self._arrays[j + 1], s)
 
     def steady_until(self, t: float) -> float:
         """The time [s] up to which :meth:`offsets_at` and :meth:`beta_at` keep their values at ``t``:
@@ -93,13 +131,7 @@ class GaitSchedule:
 
     def beta_at(self, t: float, beta0: float) -> float:
         """The support factor in force at ``t`` (changes with a ``beta`` take effect at their time)."""
-        b = beta0
-        for c in self.changes:
-            if t < c.t_s:
-                break
-            if c.beta is not None:
-                b = c.beta
-        return b
+        return float(beta_target(float(beta0), self._times, self._betas, float(t)))
 
 
 @njit(cache=True)

@@ -1,7 +1,7 @@
 """One step interface over every temporal source: ACPO network, UV circle, ramp, CTRNN pacemaker.
 
 A source is an immutable description; its state is an explicit array the caller holds. Every
-source offers the same four calls, so the controller composes any of them the same way:
+source offers the same four calls (the array API; the step loop runs each kind by its code):
 
     state = source.init_state(offsets)            # (..., N, d) legs locked at the offsets
     state = source.step(state, dt, offsets)       # one control period
@@ -10,7 +10,7 @@ source offers the same four calls, so the controller composes any of them the sa
 
 Only the ACPO network is coupled: it re-locks to new ``offsets`` smoothly while running (a gait
 change). The other sources are free-running per leg (Model 1's fixed offsets): they take the
-offsets at ``init_state`` only, and ``coupled`` is False so the controller can refuse a gait change.
+offsets at ``init_state`` only, and ``coupled`` is False so a gait change is refused.
 """
 
 from __future__ import annotations
@@ -97,7 +97,7 @@ class ACPOSource:
         return acpo_rk4_step(state, dt, self.params, self.terms(offsets))
 
     def phase(self, state: np.ndarray) -> np.ndarray:
-        if state.ndim == 3 and state.dtype == np.float64:  # the controller's (B, N, 2): numba read-out
+        if state.ndim == 3 and state.dtype == np.float64:  # (B, N, 2): the numba read-out
             out = np.empty(state.shape[:2])
             _control_kernel.phase_from_xy(state, out)
             return out

@@ -4,7 +4,8 @@
 ``n_substeps`` calls of MuJoCo's own ``mj_step`` (the C function of the ``libmujoco`` the ``mujoco``
 wheel ships, called through ctypes from numba: the same function ``mujoco.mj_step`` calls, so the
 trajectory is the same bit for bit), then accumulates the servo work and the shoulder
-accelerations, packs the sensing into one buffer and runs the fall / divergence checks. A Python
+accelerations, writes the sensing into the named buffers of a
+:class:`cpgait.backends.plants.Sense` and runs the fall / divergence checks. A Python
 loop around ``mujoco.mj_step`` costs as much as the physics of a control period; this call costs
 a few microseconds (``benchmarks/bench_mujoco.py``).
 
@@ -72,7 +73,7 @@ def control_period(mp, n_substeps, account, q_ref, se):
             ``acc_sq`` ``(N,)`` and run the fall checks; 0 for a part of a period (a video frame
             inside it) or for sensing only; 2 for the settling check (divergence and fall checks only).
         q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``.
-        se: the sensing buffers (:class:`cpgait.pipeline.step.Sense`), written: forces [N], q [rad],
+        se: the sensing buffers (:class:`cpgait.backends.plants.Sense`), written: forces [N], q [rad],
             feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
             shoulder world-vertical accelerations [m/s^2] (gravity removed), contact (forces above
             ``contact_n``).
