@@ -166,6 +166,14 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
         from tqdm import tqdm
         bar = tqdm(total=walk.n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
                    leave=False)
+    notice = None
+    if progress:   # the first run of an install compiles the step loop: say so while it does
+        import sys
+        import threading
+        notice = threading.Timer(2.0, lambda: print("cpgait: compiling the step loop (once per install; about a "
+                                                     "minute or two)", file=sys.stderr, flush=True))
+        notice.daemon = True
+        notice.start()
     try:
         walk.start()
         if getattr(backend, "realtime", False):
@@ -173,6 +181,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
 
             def sent(k: int, t_s: float, q) -> None:
                 walk.tr.pulses[k] = backend.last_pulses_us
+                if notice is not None:
+                    notice.cancel()
             try:
                 clock = {k: getattr(backend, k) for k in ("clock", "sleep") if hasattr(backend, k)}
                 stats = run_realtime(walk.step_once, cfg.dt, walk.n_steps, backend, on_step=sent, **clock)
@@ -185,6 +195,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
             while walk.k < walk.n_steps:
                 k0 = walk.k
                 walk.run_to(min(walk.n_steps, walk.k + CHUNK_STEPS))
+                if notice is not None:
+                    notice.cancel()
                 if bar is not None:
                     bar.update(walk.k - max(k0, 1))
     except KeyboardInterrupt:
@@ -193,6 +205,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
         stop_reason = exc.reason
         extra["stop"] = exc.as_dict()
     finally:
+        if notice is not None:
+            notice.cancel()
         if bar is not None:
             bar.close()
         if backend is not None:
