@@ -1,7 +1,6 @@
 """Temporal-subsystem speed: one 6-node ACPO network per control step, and 10,000 networks batched.
 
 Prints the median microseconds per single-network RK4 step (the control step API, precomputed
-coupling terms as the controller holds them), the same through the plain-numpy reference path,
 and node-steps per second of 10,000 networks stepped together. Run: ``python benchmarks/bench_cpg.py``.
 """
 
@@ -14,8 +13,7 @@ import time
 import numpy as np
 
 from cpgait.gaits import get_gait
-from cpgait.temporal.acpo import ACPOParams, acpo_derivative, acpo_rk4_step, coupling_from_offsets, random_state
-from cpgait.temporal.integrate import rk4_step
+from cpgait.temporal.acpo import ACPOParams, acpo_rk4_step, coupling_from_offsets, random_state
 
 
 def median_us(fn, repeats: int = 20000) -> float:
@@ -35,7 +33,6 @@ def main() -> None:
     q = random_state(np.random.default_rng(0), n)
     acpo_rk4_step(q, 0.01, params, terms)  # compile / load from cache
     single = median_us(lambda: acpo_rk4_step(q, 0.01, params, terms))
-    numpy_ref = median_us(lambda: rk4_step(acpo_derivative, q, 0.01, params, graph), 3000)
 
     batch = 10_000
     qb = random_state(np.random.default_rng(1), n, (batch,))
@@ -49,7 +46,6 @@ def main() -> None:
 
     print(f"machine: {platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python {platform.python_version()}")
     print(f"single 6-node ACPO RK4 step (numba):      {single:8.2f} us median   (target <= 10 us)")
-    print(f"single 6-node ACPO RK4 step (numpy ref):  {numpy_ref:8.2f} us median")
     print(f"batched, {batch} networks x {n} nodes:      {rate:10.3e} node-steps/s (target >= 3e7)")
 
 

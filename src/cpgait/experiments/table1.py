@@ -33,8 +33,8 @@ from ..spatial.ffnn_io import save_ffnn
 from ..spatial.neural import FFNNSpatial
 from ..spatial.training import TrainConfig, ik_joint_targets, train, training_set
 from ..spatial.trajectories import FootPath, foot_targets_body
-from ..temporal.acpo import ACPOParams, CouplingGraph, acpo_derivative
-from ..temporal.integrate import phase_of, rk4_step
+from ..temporal.acpo import ACPOParams, CouplingGraph, acpo_rk4_step
+from ..temporal.integrate import phase_of
 from .common import claim, md_table, write_summary
 
 NAME = "table1"
@@ -52,11 +52,11 @@ def acpo_node_cycle(samples: int, frequency_hz: float = 1.0, settle_cycles: int 
     dt = 1.0 / frequency_hz / samples
     q = np.array([[0.3, 0.0]])
     for _ in range(settle_cycles * samples):
-        q = rk4_step(acpo_derivative, q, dt, params, graph)
+        q = acpo_rk4_step(q, dt, params, graph)
     out = np.empty((samples, 2))
     for k in range(samples):
         out[k] = q[0]
-        q = rk4_step(acpo_derivative, q, dt, params, graph)
+        q = acpo_rk4_step(q, dt, params, graph)
     return out
 
 

@@ -19,9 +19,9 @@ The coupling graph is data (:class:`CouplingGraph`): weights ``(N, N)`` and phas
 (all-to-all, Eq. 1.5) or ``"ladder"`` (Fig. 12's hexapod scheme for any even leg count:
 contralateral legs 1-2, 3-4, ... and ipsilateral neighbours 1-3, 3-5, 2-4, 4-6, ...).
 
-Two step paths give the same numbers: :func:`acpo_derivative` + :func:`~.integrate.rk4_step` in
-plain numpy (the reference) and :func:`acpo_rk4_step` (numba, the fast path used by the
-controller). Both take a leading batch axis: ``q`` is ``(N, 2)`` or ``(B, N, 2)``.
+The step is the compiled :func:`acpo_rk4_step` (the step loop runs the same kernel);
+:func:`acpo_derivative` is the vector field itself in numpy, for integrations with scipy's
+``solve_ivp`` that check it. Both take a leading batch axis: ``q`` is ``(N, 2)`` or ``(B, N, 2)``.
 """
 
 from __future__ import annotations
