@@ -34,9 +34,7 @@ FREQ_HZ = 0.5
 def check_available() -> None:
     """Raise :class:`CpgaitError` when the MuJoCo backend cannot be used here."""
     try:
-        import mujoco  # noqa: F401
-
-        from ..backends.mujoco import backend as _backend  # noqa: F401
+        from ..backends.mujoco import backend as _backend  # noqa: F401  (it imports mujoco)
     except ImportError as exc:
         raise CpgaitError(f"reproduce fig10 needs the MuJoCo backend (pip install mujoco): {exc}") from None
 
