@@ -92,7 +92,8 @@ def test_rounded_lies_between_triangle_and_rectangle_and_is_inside_the_rectangle
 
 @pytest.mark.parametrize("beta", [0.5, 0.75, 0.85])
 def test_bezier_has_zero_ground_velocity_at_lift_off_and_touch_down(beta):
-    """Walk in time with companding: world foot velocity -> 0 at the transfer's ends."""
+    """Walk in time with companding: horizontal world foot velocity -> 0 at the transfer's ends,
+    where the foot moves vertically (up at lift-off, down at touch-down)."""
     path = FootPath("bezier", STROKE, HEIGHT)
     f = 1.0
     v_body = support_speed(path, f, beta)
@@ -109,7 +110,8 @@ def test_bezier_has_zero_ground_velocity_at_lift_off_and_touch_down(beta):
     for t_end, side in ((beta, +1), (1.0, -1)):                # lift-off (start of transfer), touch-down
         t0 = t_end + side * 1e-7
         v = (world(t0 + side * dt) - world(t0)) / (side * dt)
-        assert np.linalg.norm(v) < 1e-3 * v_scale
+        assert np.linalg.norm(v[:2]) < 1e-3 * v_scale          # no horizontal motion in the world:
+        assert side * v[2] > v_scale                           # the foot lifts / lands vertically
     # in the middle of the swing the foot does move in the world
     tm = beta + 0.5 * (1 - beta)
     assert np.linalg.norm((world(tm + dt) - world(tm)) / dt) > v_scale
@@ -233,3 +235,14 @@ def test_dataclass_is_frozen():
     assert path.corner_radius_m == pytest.approx(0.25 * min(STROKE, HEIGHT))
     with pytest.raises(Exception):
         path.stroke_m = 1.0  # type: ignore[misc]
+
+
+def test_bezier_clears_the_ground_early_in_the_transfer():
+    """The height profile rises fast: a quarter of the step height after 5 % of the transfer (the
+    loaded robot sinks a few mm: a slower rise scuffs the ground, issue 12)."""
+    path = FootPath("bezier", STROKE, HEIGHT)
+    for s in (0.05, 0.95):
+        z = foot_offset(path, 0.5 + 0.5 * s, beta=0.75)[2]
+        assert z > 0.25 * HEIGHT
+    z = foot_offset(path, np.linspace(0.5, 1.0, 1001, endpoint=False), beta=0.75)[:, 2]
+    assert z.max() == pytest.approx(HEIGHT, rel=1e-6) and z.min() >= 0.0

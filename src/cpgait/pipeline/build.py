@@ -19,6 +19,7 @@ from ..backends.plants import PLANT_KINEMATIC, Plant, Sense, empty_sense
 from ..errors import CpgaitError
 from ..robots import get_robot
 from ..robots.spec import RobotSpec
+from ..spatial.compliance import compliance_params
 from ..spatial.parametric import ParametricSpatial
 from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
@@ -169,8 +170,9 @@ def build(cfg: WalkConfig) -> Built:
     # ground: its kinematic walks count a foot within 1 mm of the ground as in contact
     tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
     plant = Plant(PLANT_KINEMATIC, mujoco_placeholder(n), kinematic_state(n), kinematic_consts(robot, tol))
+    cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
-                         float(cfg.frequency_hz), adm, plant)
+                         float(cfg.frequency_hz), adm, plant, cp)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :])
     osc = np.zeros((1, n, 2))
     if raw.ndim == 2:   # angle sources: the running angle per leg

@@ -383,6 +383,11 @@ class WalkConfig:
                                   unit="s", lo=0.0, hi=100.0, lo_open=True)
     force_min_feet: int = _field("stability", 5, "fewest planned-support feet at which the admittance acts",
                                  "int", lo=4, hi=1000)
+    leg_compliance_mm_n: float | None = _field(
+        "stability", None, "servo-compliance feedforward: each planned-support foot commanded this far below its "
+        "path per newton of its planned load (cpgait.spatial.compliance), 0 = off", unit="mm/N", lo=0.0, hi=10.0,
+        optional=True, metavar="MM_PER_N",
+        default_help="0 on the kinematic walker (ideal servos), the MuJoCo model's measured 0.385 otherwise")
     force_slope: float = _field("stability", 0.1, "width of the reference-force ramps after touch-down and "
                                 "before lift-off (companded phase)", lo=0.0, hi=0.25)
     # ---- terrain and payload ------------------------------------------------------------------
@@ -572,7 +577,8 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     allows it, else its default), both checked against their gait's range on this robot; on uneven
     terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
     ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
-    number of timesteps; with the SSC-32 ``baud``. ``timestep_s`` / ``settle_s`` are dropped (None)
+    number of timesteps; with the SSC-32 ``baud``; ``leg_compliance_mm_n`` (0 on the kinematic walker,
+    :data:`cpgait.spatial.compliance.MUJOCO_LEG_COMPLIANCE_MM_N` on MuJoCo and SSC-32). ``timestep_s`` / ``settle_s`` are dropped (None)
     for the backends that do not simulate. ``labels``: as for :func:`from_dict`.
     """
     from ..robots import get_robot
@@ -594,6 +600,9 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
             _check_substeps(cfg.control_hz, ch["timestep_s"])
         else:
             ch["timestep_s"] = ch["settle_s"] = None
+        if cfg.leg_compliance_mm_n is None:   # ideal servos on the kinematic walker; the model's measured value
+            from ..spatial.compliance import MUJOCO_LEG_COMPLIANCE_MM_N   # else (SSC-32: until its own is measured)
+            ch["leg_compliance_mm_n"] = 0.0 if cfg.backend == "kinematic" else MUJOCO_LEG_COMPLIANCE_MM_N
         if cfg.backend == "ssc32":
             ch["baud"] = DEFAULT_BAUD if cfg.baud is None else cfg.baud
             if cfg.port is None and cfg.dry_run is None:

@@ -7,7 +7,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..robots.mjcf import PhysicsOptions
 from ..stability import geometry
+from .metrics_contact import physics_contact_metrics
 from .config import WalkConfig
 
 #: A margin counts as negative below this [m]: a COP on the segment between two feet reads 0 up to
@@ -29,8 +31,11 @@ def add_margins(a: dict) -> None:
         a["ssm_m"] = ssm_com
 
 
-def walk_metrics(a: dict, cfg: WalkConfig, robot_name: str) -> dict:
-    """The summary of DESIGN.md section 5 from the arrays ``a`` of a run of the resolved ``cfg``."""
+def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
+    """The summary of DESIGN.md section 5 from the arrays ``a`` of a run of the resolved ``cfg`` on
+    ``robot`` (its :class:`~cpgait.robots.spec.RobotSpec`). Physics runs (``force`` recorded) add
+    the contact metrics of :func:`cpgait.pipeline.metrics_contact.physics_contact_metrics`: does the
+    robot walk the commanded gait (DESIGN.md 5a)?"""
     t = a["t"]
     settled = t >= min(1.0 / cfg.frequency_hz, t[-1] / 2)
     x = a["body_pose"][:, 0]
@@ -48,9 +53,13 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot_name: str) -> dict:
     com_based = {}
     if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
         ssm_com = a["ssm_com_m"][settled]
-        com_based = {"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3)}
+        com_based = {"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3),
+                     "ssm_com_negative_fraction": float(np.mean(ssm_com < -NEGATIVE_MARGIN_TOL_M))}
+    if "force" in a:   # physics: swing / stance contact against the plan and its statics, body height
+        planned_z = robot.stance_height_m + PhysicsOptions().foot_radius_m
+        com_based.update(physics_contact_metrics(a, robot, settled, planned_z))
     return {
-        "robot": robot_name,
+        "robot": robot.name,
         "gait": cfg.gait,
         "beta": float(cfg.beta),
         "frequency_hz": cfg.frequency_hz,

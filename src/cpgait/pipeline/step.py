@@ -7,9 +7,12 @@ any chunk from one step to the whole run. Per step, each stage is one call of it
     gait schedule        offsets in force (soft transitions blended), beta change at touch-down
     companding           Eq. 4.1, reference forces (the BFP's weights)
     spatial stage        parametric foot path | FFNN; DF; IK with the exact workspace clamp
+    compliance           support feet commanded below the path by their planned load's deflection
+                         (servo-compliance feedforward, spatial.compliance)
     leg admittance       foot height offsets on the planned targets (stability.admittance)
     plant                kinematic walker | MuJoCo control period (physics, sensing, fall checks)
-    COP                  Eq. 5.1 from the measured forces (the COM where nothing is measured)
+    COP                  Eq. 5.1 from the measured forces of the loaded feet (``se.contact``: the
+                         support polygon's feet, one threshold); the COM where none is loaded
     trace row            every recorded array of :data:`cpgait.pipeline.trace.TRACE_SCHEMA`
     stability loop       PCRG reference (previewed), COP filter, PI + feedforward on DF (Fig. 13)
 
@@ -40,6 +43,7 @@ from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
 from ..spatial._neural_kernel import ffnn_offsets_into
 from ..spatial._parametric_kernel import _serial as _table_path
 from ..spatial._parametric_kernel import feet_ik
+from ..spatial.compliance import lower_feet_into
 from ..stability.admittance import admittance_step
 from ..stability.loop import loop_step
 from ..stability.pcrg import pcrg_point
@@ -112,6 +116,7 @@ class Params(NamedTuple):
     preview_hz: float         # the stepping frequency the preview advances the phases at
     admittance: object        # cpgait.stability.admittance.AdmittanceParams
     plant: object             # cpgait.backends.plants.Plant
+    compliance: object        # cpgait.spatial.compliance.ComplianceParams (compliance 0: off)
 
 
 class State(NamedTuple):
@@ -336,21 +341,48 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
 
 
 @njit(cache=True)
-def _references(sp, admittance_on, S, scr):
-    """The joint references of this step into ``S.q_ref``: the spatial stage's, with the leg
-    admittance's height offsets where it acts (a foot it would push out of reach keeps its path)."""
+def _compliance(cp, sp, S):
+    """The servo-compliance feedforward (:mod:`cpgait.spatial.compliance`): every planned-support
+    foot of this step ``compliance * planned load`` below its path, into ``cp.feet_low`` (N, 3)
+    [m, body] and its joints ``cp.q_low`` (N, 3); the planned loads (``cp.loads``) from the planned
+    feet and the reference forces. A lowered target outside the workspace goes through the exact
+    clamp and flags the leg clamped (``S.bad``). Returns whether the stage acts (compliance > 0)."""
+    if cp.compliance_m_n <= 0.0:
+        return False
     n = S.dz.shape[0]
+    lower_feet_into(S.feet[0], S.ref[0], cp.weight_n, cp.compliance_m_n, cp.loads, cp.feet_low)
+    feet_ik(cp.feet_low, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
+            sp.limit_tol, cp.q_low, cp.ok_low)
+    for i in range(n):
+        if not cp.ok_low[i]:
+            if _clamp_leg(sp, i, cp.feet_low[i], cp.q_low[i]):
+                S.bad[0, i] = True
+    return True
+
+
+@njit(cache=True)
+def _references(sp, cp, admittance_on, S, scr):
+    """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
+    the servo-compliance feedforward (:func:`_compliance`) where it acts, with the leg admittance's
+    height offsets on top where that acts (a foot it would push out of reach keeps its target).
+    ``S.feet`` and ``S.q`` stay the plan (the trace's ``feet_body``, ``q``)."""
+    n = S.dz.shape[0]
+    lowered = _compliance(cp, sp, S)
     for i in range(n):
         for j in range(3):
-            S.q_ref[3 * i + j] = S.q[0, i, j]
+            S.q_ref[3 * i + j] = cp.q_low[i, j] if lowered else S.q[0, i, j]
     if admittance_on:
         any_dz = False
         for i in range(n):
             any_dz = any_dz or S.dz[i] != 0.0
         if any_dz:
             for i in range(n):
-                scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
-                scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
+                if lowered:
+                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = cp.feet_low[i, 0], cp.feet_low[i, 1]
+                    scr.feet_dz[i, 2] = cp.feet_low[i, 2] + S.dz[i]
+                else:
+                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
+                    scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
             feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
                     sp.limit_tol, scr.q_dz, scr.ok_dz)
             for i in range(n):
@@ -440,16 +472,21 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
 
 @njit(cache=True)
 def _cop(se, physics):
-    """Eq. 5.1: the force-weighted mean of the feet [m, world]; the COM where nothing is loaded."""
+    """Eq. 5.1 over the loaded feet [m, world]: the force-weighted mean of the feet that carry load
+    (``se.contact``: force above the plant's ``contact_n`` =
+    :data:`cpgait.stability.geometry.CONTACT_THRESHOLD_N`, the feet of the support polygon), so
+    the COP lies in the polygon's hull by construction; the COM where none is loaded."""
     if physics:
         total = 0.0
         for i in range(se.forces.shape[0]):
-            total += se.forces[i]
+            if se.contact[i]:
+                total += se.forces[i]
         if total > 0.0:
             cx = cy = 0.0
             for i in range(se.forces.shape[0]):
-                cx += se.forces[i] * se.feet[i, 0]
-                cy += se.forces[i] * se.feet[i, 1]
+                if se.contact[i]:
+                    cx += se.forces[i] * se.feet[i, 0]
+                    cy += se.forces[i] * se.feet[i, 1]
             return cx / total, cy / total
     return se.com[0], se.com[1]
 
@@ -466,7 +503,7 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     for k in range(k0, k1):
         if S.resume[0] == 0:
             _controller(tp, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
-            _references(P.spatial, adm_on, S, scr)
+            _references(P.spatial, P.compliance, adm_on, S, scr)
         if k == 0:
             status = plant_sense(P.plant, S.q_ref, se)
         else:
@@ -488,7 +525,7 @@ def start_references(P, S, scr):
     """The start pose's joint references (3N,) [rad] into ``S.q_ref`` (the initial state's outputs)."""
     k = S.resume.shape[0] - 1   # 0, typed as the step loop's step index
     _controller(P.temporal, P.spatial, P.loop.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
-    _references(P.spatial, P.loop.kind > 0 and P.admittance.active, S, scr)
+    _references(P.spatial, P.compliance, P.loop.kind > 0 and P.admittance.active, S, scr)
 
 
 def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:

@@ -202,7 +202,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
     if walk.k == 0:
         raise CpgaitError(f"the walk stopped before its first step ({stop_reason}): {extra.get('error', '')}")
     arrays = walk.arrays()
-    metrics = walk_metrics(arrays, cfg, robot.name)
+    metrics = walk_metrics(arrays, cfg, robot)
     metrics.update(extra)
     metrics["stop_reason"] = stop_reason
     return WalkResult(arrays, metrics, robot, cfg)

@@ -22,6 +22,44 @@ damping * speed``: the DC motor's torque-speed line, which caps the joint speed 
 no-load speed (5.82 rad/s) at full command. ``armature`` 1.5e-3 kg m² is the rotor inertia reflected
 through the gearbox (~2e-8 kg m² coreless rotor × ~270²). Joint ranges are the spec's limits.
 
+Where each servo and contact parameter comes from (HS-485HB, Lynxmotion 3-DOF leg):
+
+=====================  =================  =========================================================
+parameter              value              source
+=====================  =================  =========================================================
+stall torque           0.588 N m          Hitec HS-485HB datasheet, 6.0 V: 6.0 kg cm (4.8 V: 4.8)
+no-load speed          5.82 rad/s         datasheet, 6.0 V: 0.18 s / 60° (4.8 V: 0.22 s)
+servo mass             45 g               datasheet
+kp                     11.2 N m/rad       **guess**: stall torque at a 3° error. No datasheet
+                                          gives an analog servo's proportional band; the deadband
+                                          (datasheet: 8 us, ~0.8°) and gear backlash (~1°) are not
+                                          modelled. The walk does not depend on it being right: the
+                                          servo-compliance feedforward (:mod:`cpgait.spatial.
+                                          compliance`) uses the leg compliance *measured* on the
+                                          standing robot, which a real robot measures the same way
+damping                0.101 N m s/rad    stall torque / no-load speed: the DC motor's linear
+                                          torque-speed line (an approximation of the datasheet pair)
+armature               1.5e-3 kg m²       **guess**: a ~2e-8 kg m² rotor through a ~270:1 gearbox
+                                          (neither is published)
+foot                   sphere, r 10 mm    the leg's rubber foot cap (approximate size)
+foot friction          1.0                **guess** for rubber on a hard floor (0.6-1.2 typical)
+contact softness       solref 0.01 1,     numerical choice (10 ms, 5 physics steps); its
+                       solimp .95 .99     penetration, ~0.1 mm/N, is part of the measured leg
+                                          compliance (0.385 mm/N, standing on four feet)
+force reading          period mean        a FlexiForce read behind an anti-aliasing (RC) filter:
+                                          the touch sensor averaged over the control period
+                                          (:func:`cpgait.backends.mujoco.kernel.control_period`);
+                                          a design choice, the sensor itself is fast
+contact threshold      0.5 N              :data:`cpgait.stability.geometry.CONTACT_THRESHOLD_N`
+=====================  =================  =========================================================
+
+Measured torques (MuJoCo, 20 s, no loop): in planned support the femur servos stay below the
+stall torque (peak 0.42 N m on the crawl's ~8 N diagonal loads, 0.50 at beta 0.85, 0.44 on the
+hexapod tripod: the splayed legs' friction forces carry part of the load's moment), so the force
+limit does not act in stance. In transfer the bezier's vertical lift runs the femur at full torque
+(the servo's speed limit) for 6 % of the crawl's transfer time and 33 % of beta 0.85's (0 % on the
+tripod, whose transfer lasts 1 s).
+
 Masses and inertias: the body a uniform box of ``body_mass_kg`` (chassis, battery, electronics, coxa
 servos); each link a uniform rod of its mass along its length (coxa, femur, tibia masses of the
 spec, each carrying the servo of the next joint); inertia about the rod axis that of a 15 mm-radius

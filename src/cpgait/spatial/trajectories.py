@@ -18,8 +18,9 @@ Shapes (``SHAPES``), all with maximum height ``step_height_m``:
 ``rectangle``  straight up at the back, forward at height ``h``, straight down at the front
 ``rounded``    the rectangle with its two upper corners rounded to ``corner_radius_m``
                (the lower corners are lift-off and touch-down and stay on the support line)
-``bezier``     a smooth swing: quintic Hermite profile in ``x``, ``h * 64 s^3 (1 - s)^3`` in
-               ``z``; foot velocity *relative to the ground* is zero at lift-off and touch-down
+``bezier``     a smooth swing that lifts and lands vertically: quintic Hermite profile in
+               ``x`` (horizontal foot velocity *relative to the ground* zero at lift-off and
+               touch-down), ``h * (1 - |1 - 2 s|^3)`` in ``z``
 =============  ==========================================================================
 
 The three polygonal shapes are traversed at constant speed along their arc length (so the
@@ -34,11 +35,26 @@ normalised stroke coordinate ``xi = x / stroke`` the matching condition is
 
     d xi / d s = -(1 - beta) / beta     at s = 0 and s = 1,
 
-together with ``dz/ds = 0`` and zero second derivatives (zero world acceleration, since the support
-foot does not accelerate). It depends on the support factor ``beta``, which is why
+together with zero second derivatives of ``x`` (zero horizontal world acceleration, since the
+support foot does not accelerate). It depends on the support factor ``beta``, which is why
 :func:`foot_offset` takes ``beta`` (default 0.5, where the condition reduces to continuity of
 ``dx/dc``). The bezier foot overshoots the stroke slightly near the ends (it keeps moving
 backward for a moment after lift-off): :func:`max_reach` gives the extent.
+
+**Height profile of the bezier swing: vertical lift-off and touch-down.** With the horizontal
+world velocity zero at the transfer's ends, the foot leaves and meets the ground vertically, at
+``dz/ds = 2 n h`` (``n`` = :data:`BEZIER_LIFT_EXPONENT` = 3: 6 h per transfer; 30 mm over the
+crawl's 0.5 s transfer is 0.36 m/s, over beta 0.85's 0.3 s 0.6 m/s, which the HS-485HB's
+5.8 rad/s reaches only after its first control period), and is ``1 - 0.9^3`` = 27 % of the step
+height up after 5 % of the transfer. The earlier profile ``64 s^3 (1 - s)^3`` (zero vertical
+velocity at the ends, 0.7 % of the height at 5 %) stayed within the 1.5-3 mm by which the loaded
+robot sinks for the first and last 11 % of every transfer, so the foot scuffed at both ends
+(MuJoCo, issue 12: 21-34 % of the transfer time loaded). Measured (MuJoCo, 20 s, with the servo
+compliance feedforward of :mod:`cpgait.spatial.compliance`) on the crawl (beta 0.75), beta 0.85 and
+the hexapod tripod, each with no loop, BFP, AC and CC: loaded transfer time 0-0.7 %; ``n`` = 2
+also gives <= 1.2 % but leaves feet in planned support unloaded 5.2 points above statics at beta
+0.85 with AC; ``n`` = 4 passes too, at about 1.6 times the servo work of ``n`` = 3 (the servo's
+speed limit and damping).
 """
 
 from __future__ import annotations
@@ -151,6 +167,16 @@ def _bezier_xi(s: np.ndarray, beta: float) -> np.ndarray:
     return -0.5 * h00 + 0.5 * h01 + k * (h10 + h11)
 
 
+BEZIER_LIFT_EXPONENT: float = 3.0
+"""Exponent ``n`` of the bezier's height profile ``1 - |1 - 2 s|^n`` (module docstring)."""
+
+
+def _bezier_z(s: np.ndarray) -> np.ndarray:
+    """Normalised height z / step_height of the bezier swing at progress ``s`` in [0, 1]:
+    ``1 - |1 - 2 s|^n``, n = :data:`BEZIER_LIFT_EXPONENT` (module docstring)."""
+    return 1.0 - np.abs(1.0 - 2.0 * s) ** BEZIER_LIFT_EXPONENT
+
+
 def _stroke_and_height(path: FootPath, cphase, beta: float) -> tuple[np.ndarray, np.ndarray]:
     """x, z [m] of the path at ``cphase`` (any shape), the core of :func:`foot_offset`."""
     c = np.mod(np.asarray(cphase, dtype=float), 1.0)
@@ -162,7 +188,7 @@ def _stroke_and_height(path: FootPath, cphase, beta: float) -> tuple[np.ndarray,
     s = (c[tr] - SUPPORT_END) / (1.0 - SUPPORT_END)
     if path.shape == "bezier":
         x[tr] = path.stroke_m * _bezier_xi(s, beta)
-        z[tr] = path.step_height_m * 64.0 * (s * (1.0 - s)) ** 3
+        z[tr] = path.step_height_m * _bezier_z(s)
     else:
         x[tr], z[tr] = _polyline_transfer(s, path)
     return x, z

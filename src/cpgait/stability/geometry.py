@@ -53,10 +53,18 @@ from .pcrg import PCRG_CODES, PCRG_KINDS, pcrg_point, pcrg_rows
 from ..errors import CpgaitError, check_choice, check_shape
 
 __all__ = [
-    "NO_SUPPORT_SSM_M", "PCRG_KINDS", "support_polygon", "static_stability_margin",
+    "CONTACT_THRESHOLD_N", "NO_SUPPORT_SSM_M", "PCRG_KINDS", "loaded_centre_of_pressure",
+    "support_polygon", "static_stability_margin",
     "longitudinal_stability_margin", "ssm_series", "best_margin", "best_margin_series", "balanced_forces_point", "centre_of_pressure",
     "area_centroid", "contour_centroid", "pcrg_reference", "pcrg_reference_batch",
 ]
+
+CONTACT_THRESHOLD_N: float = 0.5
+"""The one definition of support [N]: a foot whose measured normal force exceeds it carries load.
+The support polygon, the measured centre of pressure (Eq. 5.1 over the loaded feet only, see
+:func:`loaded_centre_of_pressure`) and the contact metrics (:mod:`cpgait.pipeline.metrics_contact`)
+all use it. 0.5 N is ~3 % of a quadruped foot's share of the 16 N weight, above MuJoCo's contact
+noise and about a FlexiForce A201's resolution on a 10-bit ADC."""
 
 NO_SUPPORT_SSM_M: float = -1.0
 """Margin [m] reported when no foot is in support (see the module docstring)."""
@@ -208,6 +216,27 @@ def balanced_forces_point(feet_xy, forces) -> np.ndarray:
 
 centre_of_pressure = balanced_forces_point
 """Measured centre of pressure: Eq. 5.1 with measured foot forces (the same function as the BFP)."""
+
+
+def loaded_centre_of_pressure(feet_xy, forces, fallback_xy, threshold: float = CONTACT_THRESHOLD_N) -> np.ndarray:
+    """Measured centre of pressure over the loaded feet only: Eq. 5.1 with the forces of the feet
+    that carry more than ``threshold`` (the feet of the support polygon), so the point lies in
+    the polygon's hull by construction.
+
+    feet_xy: (..., n_legs, 2) [m]; forces: (..., n_legs) [N]; fallback_xy: (..., 2) [m], returned
+    where no foot is loaded (the COM projection). Returns (..., 2) [m].
+    """
+    feet = np.asarray(feet_xy, dtype=float)
+    f = np.asarray(forces, dtype=float)
+    if feet.ndim < 2 or feet.shape[-1] != 2 or f.shape != feet.shape[:-1]:
+        raise CpgaitError(f"feet_xy {feet.shape} / forces {f.shape}; expected (..., n_legs, 2) and (..., n_legs)")
+    fb = np.asarray(fallback_xy, dtype=float)
+    if fb.shape != feet.shape[:-2] + (2,):
+        raise CpgaitError(f"fallback_xy has shape {fb.shape}; expected {feet.shape[:-2] + (2,)}")
+    w = np.where(f > threshold, f, 0.0)
+    total = w.sum(axis=-1, keepdims=True)
+    cop = np.matmul(w[..., None, :], feet)[..., 0, :] / np.where(total > 0.0, total, 1.0)
+    return np.where(total > 0.0, cop, fb)
 
 
 def area_centroid(polygon) -> np.ndarray:

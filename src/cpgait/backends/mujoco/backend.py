@@ -21,8 +21,11 @@ field              unit       source
 =================  =========  ================================================================
 ``q``              rad        joint positions ``qpos`` (N, 3)
 ``feet_world``     m          foot sites (the FK foot point, the foot sphere's centre) (N, 3)
-``forces``         N          touch sensors around each foot: summed contact normal force (N,)
-``contact``        bool       ``forces > contact_threshold_n`` (0.5 N, ~3 % of a foot's share)
+``forces``         N          touch sensors around each foot: summed contact normal force (N,),
+                              the mean over the control period's physics steps (``force_period_mean``,
+                              default; False: the sample at the period's end; :func:`.kernel.control_period`)
+``contact``        bool       ``forces > contact_threshold_n`` (``CONTACT_THRESHOLD_N`` = 0.5 N, ~3 % of a
+                              foot's share; the one threshold of the polygon, the COP and the metrics)
 ``body_pose``      m, rad     body origin x, y, z; roll, pitch, yaw (z-y-x Euler angles)
 ``com_world``      m          true whole-robot centre of mass (``subtree_com`` of the body)
 ``shoulder_acc_z`` m/s^2      world-vertical acceleration of each shoulder site (accelerometer
@@ -57,6 +60,7 @@ from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
 from ..events import BackendStop
+from ...stability.geometry import CONTACT_THRESHOLD_N
 from ..kinematic import Sensing, kinematic_consts, kinematic_state
 from ..plants import PAUSED, PLANT_MUJOCO, Plant, empty_sense, plant_period
 
@@ -98,8 +102,8 @@ class MujocoBackend:
     def __init__(self, robot: RobotSpec, dt: float, *, terrain: TerrainSpec | None = None,
                  payload: PayloadSpec | None = None, options: PhysicsOptions | None = None,
                  settle_s: float = 0.5, video: str | None = None, video_size: tuple[int, int] = (640, 480),
-                 contact_threshold_n: float = 0.5, fall_height_fraction: float = 0.5,
-                 fall_tilt_rad: float = 0.6):
+                 contact_threshold_n: float = CONTACT_THRESHOLD_N, fall_height_fraction: float = 0.5,
+                 fall_tilt_rad: float = 0.6, force_period_mean: bool = True):
         self.robot = robot
         self.options = PhysicsOptions() if options is None else options
         self.terrain = terrain if terrain is not None else TerrainSpec("flat")
@@ -108,6 +112,7 @@ class MujocoBackend:
         self.n_substeps = substeps(self.dt, self.options.timestep_s)
         self.settle_s = check_range("settle_s", settle_s, 0.0, 10.0)
         self.contact_threshold_n = check_range("contact_threshold_n", contact_threshold_n, 0.0)
+        self.force_period_mean = bool(force_period_mean)
         self.fall_height_fraction = check_range("fall_height_fraction", fall_height_fraction, 0.0, 1.0)
         self.fall_tilt_rad = check_range("fall_tilt_rad", fall_tilt_rad, 0.0, math.pi, lo_open=True)
         self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
@@ -167,6 +172,7 @@ class MujocoBackend:
         par[K.P_TAN_SLOPE], par[K.P_COS_SLOPE] = self._tan_slope, self._cos_slope
         par[K.P_FALL_HEIGHT], par[K.P_FALL_TILT], par[K.P_PITCH_REF] = (self._fall_height_m, self.fall_tilt_rad,
                                                                         self._pitch_ref)
+        par[K.P_FORCE_MEAN] = 1.0 if self.force_period_mean else 0.0
         hfield = np.zeros((1, 1))
         kind = self.terrain.kind
         idx[K.I_GROUND] = {"flat": K.GROUND_FLAT, "slope": K.GROUND_SLOPE}.get(kind, K.GROUND_HFIELD)
@@ -183,7 +189,8 @@ class MujocoBackend:
         self._mp = K.MujocoPlant(mj_step, self.model._address, self.data._address, self.n_substeps,
                                  float(self.options.timestep_s), d.ctrl, d.qpos, d.qvel, d.actuator_force,
                                  d.sensordata, d.site_xpos, d.xpos, d.xmat, d.subtree_com, d.warning.number, idx,
-                                 par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n))
+                                 par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n),
+                                 np.zeros(n + 1))
         #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
         self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
         #: The sensing buffers the plant writes after every step.
@@ -246,6 +253,7 @@ class MujocoBackend:
         self._k = 0
         self._mp.energy[0] = 0.0
         self._mp.acc_sq[:] = 0.0
+        self._mp.force_acc[:] = 0.0
         self._resume[0] = 0
         self._stop = None
         self._start_xy = d.xpos[self._body, :2].copy()
@@ -326,9 +334,10 @@ class MujocoBackend:
         if self._video is None or t + 1e-9 < self._video._next_t:
             return
         s = self.sense
-        from ...stability.geometry import centre_of_pressure
+        from ...stability.geometry import loaded_centre_of_pressure
         feet = s.feet[:, :2]
-        cop = centre_of_pressure(feet, s.forces) if s.contact.any() else None
+        cop = loaded_centre_of_pressure(feet, s.forces, s.com[:2], self.contact_threshold_n) \
+            if s.contact.any() else None
         ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
         self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com[:2],
                                   contact=s.contact.copy())

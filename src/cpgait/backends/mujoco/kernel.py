@@ -35,8 +35,9 @@ OK, DIVERGED, BELLY, LOW, TILTED = 0, 1, 2, 3, 4
 GROUND_FLAT, GROUND_SLOPE, GROUND_HFIELD = 0, 1, 2
 
 # Layout of the ``params`` float array.
-P_DT, P_GRAVITY, P_TAN_SLOPE, P_COS_SLOPE, P_FALL_HEIGHT, P_FALL_TILT, P_PITCH_REF, P_H_X0, P_H_CELL, P_H_LIM = range(10)
-N_PARAMS = 10
+(P_DT, P_GRAVITY, P_TAN_SLOPE, P_COS_SLOPE, P_FALL_HEIGHT, P_FALL_TILT, P_PITCH_REF, P_H_X0, P_H_CELL, P_H_LIM,
+ P_FORCE_MEAN) = range(11)
+N_PARAMS = 11
 # Layout of the ``index`` int array: body id, belly touch sensor address, ground kind, first joint
 # qpos address, first joint qvel address, warning total at the start, then per leg the touch
 # sensor address, the foot site id and the 3 accelerometer addresses.
@@ -76,7 +77,15 @@ def control_period(mp, n_substeps, account, q_ref, se):
         se: the sensing buffers (:class:`cpgait.backends.plants.Sense`), written: forces [N], q [rad],
             feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
             shoulder world-vertical accelerations [m/s^2] (gravity removed), contact (forces above
-            ``contact_n``).
+            ``contact_n``, :data:`cpgait.stability.geometry.CONTACT_THRESHOLD_N`).
+
+    **Force reading.** With ``params[P_FORCE_MEAN]`` = 1 (the default of the backend) the sensed
+    forces are the touch sensors' mean over the physics steps of the control period so far
+    (``mp.force_acc`` (N + 1,): the summed forces and their count, kept across the calls of one
+    period that a video frame splits, reset when the period ends, ``account`` = 1): a sampled force
+    sensor behind an anti-aliasing filter. The servo references change in steps once a period and
+    the contact forces ring at that rate, so the sample at the period's end alone is biased. 0 gives
+    that sample (and so does a call that takes no physics step, the start row).
 
     Returns ``OK``, ``DIVERGED`` (a MuJoCo warning counter grew past ``index[I_WARN0]``), ``BELLY``,
     ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco.backend`).
@@ -86,15 +95,20 @@ def control_period(mp, n_substeps, account, q_ref, se):
     if n_substeps > 0:
         for j in range(3 * n):
             mp.ctrl[j] = q_ref[j]
+        acc = mp.force_acc
         for _ in range(n_substeps):
             mp.mj_step(mp.model_ptr, mp.data_ptr)
+            for i in range(n):
+                acc[i] += sensordata[index[N_INDEX_HEAD + 5 * i]]
+            acc[n] += 1.0
+    mean = params[P_FORCE_MEAN] > 0.0 and mp.force_acc[n] > 0.0
     body = index[I_BODY]
     qp0, qv0 = index[I_QPOS0], index[I_QVEL0]
     r20, r21, r22 = xmat[body, 6], xmat[body, 7], xmat[body, 8]
     g = params[P_GRAVITY]
     for i in range(n):
         base = N_INDEX_HEAD + 5 * i
-        f = sensordata[index[base]]
+        f = mp.force_acc[i] / mp.force_acc[n] if mean else sensordata[index[base]]
         se.forces[i] = f
         se.contact[i] = f > mp.contact_n
         site = index[base + 1]
@@ -117,6 +131,9 @@ def control_period(mp, n_substeps, account, q_ref, se):
     se.pose[5] = math.atan2(xmat[body, 3], xmat[body, 0])
     for k in range(3):
         se.com[k] = mp.subtree_com[body, k]
+    if account == 1:   # the period ended: the next one averages its own physics steps
+        for i in range(n + 1):
+            mp.force_acc[i] = 0.0
     if account == 0:
         return OK
     if account == 1:
@@ -176,14 +193,16 @@ class MujocoPlant(NamedTuple):
     acc_sq: np.ndarray       # (N,) summed squared shoulder accelerations
     energy: np.ndarray       # (1,) [J] servo positive work
     diag: np.ndarray         # (3,) height above the ground [m], roll, pitch [rad] of the last check
-    contact_n: float         # [N] contact threshold
+    contact_n: float         # [N] contact threshold (CONTACT_THRESHOLD_N)
+    force_acc: np.ndarray    # (N + 1,) touch forces summed over the period's physics steps, and their count
 
 
 def placeholder(n_legs: int) -> MujocoPlant:
     """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs)."""
     z1, z2 = np.zeros(1), np.zeros((1, 1))
     return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, np.zeros(1, dtype=np.int32),
-                       empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0)
+                       empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0,
+                       np.zeros(n_legs + 1))
 
 
 def _never(model, data):   # pragma: no cover - a placeholder is never stepped
