@@ -150,33 +150,43 @@ def test_loaded_centre_of_pressure_ignores_feet_under_the_threshold():
 # ---- the servo-compliance feedforward in the controller, and the walk it gives --------------------
 
 def test_leg_compliance_resolves_per_backend():
-    from cpgait.pipeline.config import WalkConfig
+    from cpgait.pipeline.config import WalkConfig, resolve
     from cpgait.spatial.compliance import MUJOCO_LEG_COMPLIANCE_MM_N
-    assert WalkConfig(backend="kinematic").leg_compliance_mm_n == 0.0      # ideal servos
-    assert WalkConfig(backend="mujoco").leg_compliance_mm_n == MUJOCO_LEG_COMPLIANCE_MM_N
-    assert WalkConfig(backend="mujoco", leg_compliance_mm_n=0.0).leg_compliance_mm_n == 0.0
-    with pytest.raises(CpgaitError, match="leg_compliance_mm_n"):
+    assert WalkConfig().leg_compliance_mm_n is None                          # chosen by resolve()
+    assert resolve(WalkConfig(backend="kinematic")).leg_compliance_mm_n == 0.0      # ideal servos
+    assert resolve(WalkConfig(backend="mujoco")).leg_compliance_mm_n == MUJOCO_LEG_COMPLIANCE_MM_N
+    assert resolve(WalkConfig(backend="mujoco", leg_compliance_mm_n=0.0)).leg_compliance_mm_n == 0.0
+    assert resolve(WalkConfig(leg_compliance_mm_n=0.3)).leg_compliance_mm_n == 0.3
+    with pytest.raises(CpgaitError, match="leg.compliance"):
         WalkConfig(backend="mujoco", leg_compliance_mm_n=-1.0)
 
 
-def test_controller_lowers_each_support_foot_by_its_planned_deflection():
-    from cpgait.pipeline.config import WalkConfig
-    from cpgait.pipeline.walk import build_controller
+def test_the_compliance_stage_lowers_each_support_foot_by_its_planned_deflection():
+    """The step loop's references: each planned-support foot c x its planned load (from the
+    planned feet and reference forces) below the plan; the plan itself (feet, q) unchanged."""
+    from cpgait.kinematics import foot_body_from_q
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import WalkConfig, resolve
+    from cpgait.pipeline.walk import Walk
     c = 0.4e-3
-    _, ideal, df0 = build_controller(WalkConfig(backend="mujoco", leg_compliance_mm_n=0.0))
-    robot, comp, _ = build_controller(WalkConfig(backend="mujoco", leg_compliance_mm_n=c * 1e3))
-    st_a, st_b = ideal.initial_state(df=df0), comp.initial_state(df=df0)
-    for _ in range(30):
-        st_a, a = ideal.step(st_a)
-        st_b, b = comp.step(st_b)
-        loads = planned_loads(a.feet_body[0], a.ref_force[0], comp.weight_n)
-        dz = b.feet_body[0, :, 2] - a.feet_body[0, :, 2]
-        np.testing.assert_allclose(dz, -c * loads, atol=1e-12)
-        np.testing.assert_allclose(b.feet_body[0, :, :2], a.feet_body[0, :, :2], atol=1e-12)
-        assert np.all(dz[~a.stance[0]] == 0.0)                         # feet in transfer keep their path
-        np.testing.assert_allclose(loads.sum(), comp.weight_n, rtol=1e-9)
-        from cpgait.kinematics import foot_body_from_q
-        np.testing.assert_allclose(foot_body_from_q(robot, b.q[0]), b.feet_body[0], atol=1e-9)
+    walks = [Walk(build(resolve(WalkConfig(leg_compliance_mm_n=v, duration_s=1.0)))) for v in (0.0, c * 1e3)]
+    for w in walks:
+        w.start()
+    robot = walks[0].built.robot
+    weight = robot.total_mass_kg * 9.81
+    for k in range(30):
+        q_ideal, q_comp = (w.step_once(k, 0.0) for w in walks)
+        a, b = walks[0].built.state, walks[1].built.state
+        np.testing.assert_array_equal(a.feet, b.feet)                       # the plan is the same
+        feet, ref = a.feet[0], a.ref[0]
+        np.testing.assert_allclose(foot_body_from_q(robot, q_ideal), feet, atol=1e-9)
+        loads = planned_loads(feet, ref, weight)
+        low = foot_body_from_q(robot, q_comp)
+        np.testing.assert_allclose(low[:, 2] - feet[:, 2], -c * loads, atol=1e-9)
+        np.testing.assert_allclose(low[:, :2], feet[:, :2], atol=1e-9)
+        stance = a.cphase[0] < 0.5
+        assert np.all(loads[~stance] == 0.0)                                 # feet in transfer keep their path
+        np.testing.assert_allclose(loads.sum(), weight, rtol=1e-9)
 
 
 @pytest.mark.physics

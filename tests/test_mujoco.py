@@ -146,7 +146,7 @@ def test_standing_cop_matches_com(robot, payload):
 @pytest.mark.physics
 def test_touch_sensor_equals_contact_normal_forces():
     import mujoco as mj
-    be = _backend("hexapod")
+    be = _backend("hexapod", force_period_mean=False)   # the sample at the period's end
     from cpgait.pipeline.config import WalkConfig
     w = _stepped(WalkConfig(robot="hexapod", beta=0.5), be)
     m, d = be.model, be.data
@@ -325,7 +325,8 @@ def test_compiled_control_period_steps_and_senses_as_the_python_api_does():
     import mujoco as mj
     from cpgait.backends.mujoco.backend import GRAVITY, MujocoBackend, quat_to_rpy
     robot = get_robot("hexapod")
-    be = MujocoBackend(robot, 0.02, terrain=make_terrain("uneven", roughness_mm=15, terrain_seed=2), settle_s=0.2)
+    be = MujocoBackend(robot, 0.02, terrain=make_terrain("uneven", roughness_mm=15, terrain_seed=2), settle_s=0.2,
+                       force_period_mean=False)
     m, d = be.model, be.data
     q0 = robot.neutral_q()
     be.start(q0)
@@ -350,6 +351,32 @@ def test_compiled_control_period_steps_and_senses_as_the_python_api_does():
         acc = np.array([ref.sensor(f"{k}_shoulder_acc").data for k in robot.leg_names])
         np.testing.assert_allclose(s.shoulder_acc_z, acc @ ref.xmat[body].reshape(3, 3)[2] - GRAVITY, atol=1e-9)
     assert be.energy_j > 0
+
+
+@pytest.mark.physics
+def test_sensed_forces_are_the_mean_over_the_control_period():
+    """The default force reading: the touch sensors averaged over the period's physics steps."""
+    import mujoco as mj
+    from cpgait.backends.mujoco.backend import MujocoBackend
+    robot = get_robot("quadruped")
+    be = MujocoBackend(robot, 0.02, settle_s=0.2)
+    m, d = be.model, be.data
+    q0 = robot.neutral_q()
+    be.start(q0)
+    ref = mj.MjData(m)
+    mj.mj_copyData(ref, m, d)
+    rng = np.random.default_rng(1)
+    for _ in range(10):
+        q = q0 + rng.uniform(-0.1, 0.1, q0.shape)
+        be.apply(q)
+        ref.ctrl[:] = q.ravel()
+        acc = np.zeros(robot.n_legs)
+        for _ in range(be.n_substeps):
+            mj.mj_step(m, ref)
+            acc += [ref.sensor(f"{k}_touch").data[0] for k in robot.leg_names]
+        s = be.read()
+        np.testing.assert_allclose(s.forces, acc / be.n_substeps, rtol=1e-12, atol=1e-12)
+        np.testing.assert_array_equal(s.contact, s.forces > be.contact_threshold_n)
 
 
 @pytest.mark.physics
