@@ -69,7 +69,8 @@ def empty_sense(n_legs: int) -> Sense:
 def plant_sense(plant, q_ref, se):
     """Sense the plant's current state into ``se`` without advancing it; returns a status."""
     if plant.kind == PLANT_MUJOCO:
-        return control_period(plant.mujoco, 0, 0, q_ref, se)
+        zero = plant.mujoco.n_substeps * 0   # a run-time int, not a literal: one compiled control_period
+        return control_period(plant.mujoco, zero, zero, q_ref, se)
     if plant.kind == PLANT_KINEMATIC:
         kinematic_sense(plant.kin_state, plant.kin_consts, se.feet, se.contact, se.pose, se.com, se.q)
         return OK
@@ -92,11 +93,11 @@ def plant_period(plant, q_ref, t_start, pause_t, resume, se):
         if pause_t >= 0.0:
             j = math.ceil((pause_t - t_start) / mp.timestep - 1e-6)
             if done < j < n:
-                control_period(mp, j - done, 0, q_ref, se)
+                control_period(mp, j - done, n * 0, q_ref, se)
                 resume[0] = j
                 return PAUSED
         resume[0] = 0
-        return control_period(mp, n - done, 1, q_ref, se)
+        return control_period(mp, n - done, n * 0 + 1, q_ref, se)
     if plant.kind == PLANT_KINEMATIC:
         kinematic_apply(q_ref.reshape(se.q.shape), plant.kin_state, plant.kin_consts)
         kinematic_sense(plant.kin_state, plant.kin_consts, se.feet, se.contact, se.pose, se.com, se.q)

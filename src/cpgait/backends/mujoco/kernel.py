@@ -200,7 +200,9 @@ class MujocoPlant(NamedTuple):
 def placeholder(n_legs: int) -> MujocoPlant:
     """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs)."""
     z1, z2 = np.zeros(1), np.zeros((1, 1))
-    return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, np.zeros(1, dtype=np.int32),
+    # mjData's warning.number is a strided view: the placeholder's is one too (one compiled type)
+    warnings = np.zeros(4, dtype=np.int32)[::2]
+    return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, warnings,
                        empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0,
                        np.zeros(n_legs + 1))
 
