@@ -170,8 +170,9 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
     if progress:   # the first run of an install compiles the step loop: say so while it does
         import sys
         import threading
-        notice = threading.Timer(2.0, lambda: print("cpgait: compiling the step loop (once per install; about a "
-                                                     "minute or two)", file=sys.stderr, flush=True))
+        notice = threading.Timer(2.0, lambda: print("cpgait: loading the compiled step loop (the first run after "
+                                                     "an install compiles it: a minute or two)", file=sys.stderr,
+                                                     flush=True))
         notice.daemon = True
         notice.start()
     try:
