@@ -97,16 +97,35 @@ def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: 
     _save(fig, path, title)
 
 
-def plot_ssm(path: Path, t, series: dict, title: str = "", bound=None) -> None:
+def plot_ssm(path: Path, t, series: dict, title: str = "", bound=None, stance=None, contact=None,
+             leg_names=None) -> None:
     """``ssm.png``: static stability margin(s) over time. ``series``: label -> ``(T,)`` [m];
-    ``bound`` (T,) [m]: the largest margin any point could have had on each step's support, dashed."""
-    fig, ax = plt.subplots(figsize=(10, 4))
+    ``bound`` (T,) [m]: the largest margin any point could have had on each step's support, dashed.
+    With ``stance`` and ``contact`` (T, N) bool and ``leg_names``, a panel below shows each leg's
+    planned support (light) against its measured contact (dark), on the same time axis."""
+    if stance is None or contact is None:
+        fig, ax = plt.subplots(figsize=(10, 4))
+    else:
+        fig, (ax, ax_c) = plt.subplots(2, 1, figsize=(10, 6), sharex=True, gridspec_kw={"height_ratios": [2, 1]})
+        stance, contact = np.asarray(stance, dtype=bool), np.asarray(contact, dtype=bool)
+        n = stance.shape[1]
+        for i in range(n):
+            y = n - 1 - i
+            ax_c.fill_between(t, y - 0.4, y + 0.4, where=stance[:, i], color="0.8", step="post", lw=0,
+                              label="planned support" if i == 0 else None)
+            ax_c.fill_between(t, y - 0.2, y + 0.2, where=contact[:, i], color="0.15", step="post", lw=0,
+                              label="measured contact" if i == 0 else None)
+        ax_c.set_yticks(range(n))
+        ax_c.set_yticklabels(list(leg_names)[::-1] if leg_names is not None else range(n - 1, -1, -1))
+        ax_c.set_xlabel("time [s]")
+        ax_c.legend(fontsize=8, loc="upper right", ncol=2)
     if bound is not None:
         ax.plot(t, 1e3 * np.asarray(bound), color="0.5", lw=0.9, ls="--", label="bound (best point of the support)")
     for label, v in series.items():
         ax.plot(t, 1e3 * np.asarray(v), lw=1.0, label=label)
     ax.axhline(0.0, color="k", lw=0.8)
-    ax.set_xlabel("time [s]")
+    if stance is None or contact is None:
+        ax.set_xlabel("time [s]")
     ax.set_ylabel("SSM [mm]")
     ax.set_title(title or "static stability margin (McGhee & Frank 1968)")
     ax.legend(fontsize=8)

@@ -120,7 +120,8 @@ def write_walk_outputs(out, result) -> None:
     plot_feet(out / "feet.png", a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title)
     series = {"SSM (COG)": a["ssm_m"]} if "ssm_com_m" not in a else {"SSM (measured COP)": a["ssm_m"],
                                                                      "SSM (true COM)": a["ssm_com_m"]}
-    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"])
+    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"],
+             stance=a["stance"], contact=a["contact"], leg_names=names)
 
 
 def run(args) -> int:
