@@ -329,8 +329,9 @@ class MujocoBackend:
                        body_pose=s.pose.copy(), com_world=s.com.copy(), forces=s.forces.copy(),
                        shoulder_acc_z=s.acc.copy())
 
-    def capture(self, t: float) -> None:
-        """Render the video frame due at ``t`` [s] (if one is due) from the current state."""
+    def capture(self, t: float, planned=None) -> None:
+        """Render the video frame due at ``t`` [s] (if one is due) from the current state;
+        ``planned`` ``(N,)`` bool: the planned support, for the gait strip (None: as measured)."""
         if self._video is None or t + 1e-9 < self._video._next_t:
             return
         s = self.sense
@@ -340,7 +341,7 @@ class MujocoBackend:
             if s.contact.any() else None
         ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
         self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com[:2],
-                                  contact=s.contact.copy())
+                                  contact=s.contact.copy(), planned=None if planned is None else planned.copy())
 
     def metrics(self) -> dict:
         """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),

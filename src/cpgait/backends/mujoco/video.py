@@ -100,12 +100,14 @@ class VideoRecorder:
                              np.asarray(b, dtype=float))
         scn.ngeom += 1
 
-    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None, contact=None) -> bool:
+    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None, contact=None,
+                      planned=None) -> bool:
         """Render and append a frame if ``t`` reached the next frame time; returns whether it did.
 
         ``support_xyz`` ``(K, 3)`` [m]: ground points under the feet in contact, in polygon order or
         not (the convex hull is drawn); ``cop_xy``, ``com_xy`` ``(2,)`` [m] or None; ``contact``
-        ``(N,)`` bool, the feet in contact, for the gait diagram.
+        ``(N,)`` bool, the feet in contact, and ``planned`` ``(N,)`` bool, the planned support (None: as
+        measured), for the gait diagram.
         """
         if t + 1e-9 < self._next_t:
             return False
@@ -130,7 +132,7 @@ class VideoRecorder:
         if self._inset is not None:
             self._inset.draw(frame, hull, cop_xy, com_xy)
         if self._strip is not None:
-            self._strip.push(contact)
+            self._strip.push(contact, planned)
             frame = np.concatenate((frame, self._strip.image()), axis=0)
         self._writer.append_data(frame)
         self.frames += 1
@@ -149,9 +151,14 @@ class GaitStrip:
     """A scrolling gait diagram ``(height, width, 3)`` uint8 for the bottom of a video frame.
 
     One row per leg (names on the left), one column block per video frame over the last
-    ``n_frames`` frames, dark where the foot was in contact. The height is a multiple of 16
-    (the video encoder's macro block).
+    ``n_frames`` frames: dark where the foot was in contact as planned, light grey where it was in
+    planned support but carried no load, red where it carried load in planned transfer (a dragging
+    swing foot). The height is a multiple of 16 (the video encoder's macro block).
     """
+
+    PLANNED_UNLOADED = (190, 190, 190)
+    CONTACT = (30, 30, 30)
+    DRAGGING = (200, 40, 40)
 
     ROW_PX = 12
     LABEL_PX = 40
@@ -163,6 +170,7 @@ class GaitStrip:
         rows = len(self.names) * self.ROW_PX + 8
         self.height = -(-rows // 16) * 16
         self._history = np.zeros((self.n_frames, len(self.names)), dtype=bool)
+        self._planned = np.zeros((self.n_frames, len(self.names)), dtype=bool)
         self._background = self._draw_background()
 
     def _draw_background(self) -> np.ndarray:
@@ -178,10 +186,13 @@ class GaitStrip:
             pass
         return img
 
-    def push(self, contact) -> None:
-        """Append one frame's contact flags ``(N,)`` (None: no foot down)."""
+    def push(self, contact, planned=None) -> None:
+        """Append one frame's contact flags ``(N,)`` (None: no foot down) and the planned support
+        ``(N,)`` (None: as measured)."""
         self._history = np.roll(self._history, -1, axis=0)
+        self._planned = np.roll(self._planned, -1, axis=0)
         self._history[-1] = False if contact is None else np.asarray(contact, dtype=bool)
+        self._planned[-1] = self._history[-1] if planned is None else np.asarray(planned, dtype=bool)
 
     def image(self) -> np.ndarray:
         img = self._background.copy()
@@ -190,8 +201,10 @@ class GaitStrip:
         for i in range(len(self.names)):
             y0 = 4 + i * self.ROW_PX + 1
             y1 = y0 + self.ROW_PX - 3
-            for k in np.flatnonzero(self._history[:, i]):
-                img[y0:y1, cols[k]:max(cols[k + 1], cols[k] + 1)] = (30, 30, 30)
+            for k in np.flatnonzero(self._history[:, i] | self._planned[:, i]):
+                loaded, planned = self._history[k, i], self._planned[k, i]
+                colour = self.CONTACT if loaded and planned else self.DRAGGING if loaded else self.PLANNED_UNLOADED
+                img[y0:y1, cols[k]:max(cols[k + 1], cols[k] + 1)] = colour
         return img
 
 
