@@ -75,7 +75,7 @@ def load_ctrnn(path: str | None, frequency_hz: float):
 def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSchedule, beta0: float) -> step.Temporal:
     """The temporal source and the schedule as the step loop reads them."""
     n = robot.n_legs
-    sets = [np.asarray(schedule.initial, dtype=float)] + [np.asarray(c.offsets, dtype=float) for c in schedule.changes]
+    times, transitions, betas, sets = schedule.kernel_arrays()
     terms_c = np.zeros((len(sets), n, n))
     terms_s = np.zeros((len(sets), n, n))
     weights = np.zeros((n, n))
@@ -89,12 +89,10 @@ def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSch
     if source.kind == "ctrnn":
         pk = source.pacemaker.kernel
         ct = (pk.tau, pk.weights, pk.bias, pk.inputs, pk.center, float(pk.direction))
-    ch = schedule.changes
     return step.Temporal(
         SOURCE_CODES[source.kind], float(cfg.dt), 2.0 * np.pi * float(cfg.frequency_hz), float(r0), float(g),
         bool(getattr(source, "normalised", False)), *(np.ascontiguousarray(a, dtype=float) for a in ct[:5]), ct[5],
-        np.array([c.t_s for c in ch], dtype=float), np.array([c.transition_s for c in ch], dtype=float),
-        np.array([np.nan if c.beta is None else c.beta for c in ch], dtype=float), np.stack(sets),
+        times, transitions, betas, sets,
         terms_c, terms_s, np.ascontiguousarray(weights, dtype=float), float(beta0), float(cfg.force_slope),
         float(robot.total_mass_kg * GRAVITY))
 

@@ -121,13 +121,13 @@ class Walk:
                 status = int(self.progress[1])
                 if be is not None and hasattr(be, "advanced"):
                     be.advanced(max(0, self.k - max(k0, 1)) + (1 if status > 0 else 0))
-            planned = b.state.cphase[0] < 0.5
             if status == PAUSED:
-                be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * b.params.plant.mujoco.timestep, planned)
+                be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * b.params.plant.mujoco.timestep,
+                           b.state.cphase[0] < 0.5)
             elif status > 0:
                 be.stop_for(status)
             elif frame_t >= 0.0:
-                be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0, planned)
+                be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0, b.state.cphase[0] < 0.5)
 
     def set_frequency(self, frequency_hz: float) -> None:
         """Change the stepping frequency from the next step on (the phases stay continuous)."""

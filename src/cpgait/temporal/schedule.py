@@ -114,6 +114,11 @@ class GaitSchedule:
         object.__setattr__(self, "_betas", np.array([np.nan if c.beta is None else c.beta for c in self.changes],
                                                     dtype=float))
 
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """``(change times (C,) [s], transition times (C,) [s], betas (C,) (NaN = unchanged),
+        offsets (C + 1, N))``: the schedule as :func:`schedule_index` and :func:`beta_target` read it."""
+        return self._times, self._transitions, self._betas, np.stack(self._arrays)
+
     def offsets_at(self, t: float) -> np.ndarray:
         """Target offsets ``(N,)`` at time ``t`` [s] (read-only: the same array while they hold)."""
         j, s = schedule_index(self._times, self._transitions, float(t))
