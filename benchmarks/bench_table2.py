@@ -1,5 +1,5 @@
-"""Wall time of ``cpgait reproduce table2`` at its defaults (7 conditions x 4 controllers x 2 repeats
-x 30 s in MuJoCo = 56 trials, the default workers); prints figures, asserts nothing.
+"""Wall time of ``cpgait reproduce table2`` at its defaults (7 conditions x 5 controllers x 5 repeats
+x 30 s in MuJoCo = 175 trials, the default workers); prints figures, asserts nothing.
 
     python benchmarks/bench_table2.py [--workers N] [--repeats N] [--duration S]
 
@@ -21,7 +21,7 @@ from cpgait.experiments import table2
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--workers", type=int, default=None, help="parallel trials (default: the number of CPUs)")
-    ap.add_argument("--repeats", type=int, default=None, help="repeats per cell (default: the table's, 2)")
+    ap.add_argument("--repeats", type=int, default=None, help="repeats per cell (default: the table's, 5)")
     ap.add_argument("--duration", type=float, default=None, help="seconds per trial (default: the table's, 30)")
     args = ap.parse_args()
     load = os.getloadavg()[0] if hasattr(os, "getloadavg") else float("nan")

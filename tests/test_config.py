@@ -70,7 +70,7 @@ def test_defaults_are_valid_and_resolve_is_idempotent():
     cfg = WalkConfig()
     r = resolve(cfg)
     assert resolve(r) is r
-    assert r.beta == 0.75 and cfg.beta is None
+    assert r.beta == 0.85 and cfg.beta is None
     assert r.extra == {}
 
 

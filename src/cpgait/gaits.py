@@ -118,11 +118,12 @@ def gait_table(name: str, beta: float | None, n_legs: int) -> dict[str, float]:
 # Quadruped offsets are in the order LF RF LH RH, hexapod ones in LF RF LM RM LH RH.
 register_gait(GaitSpec(
     "wave", "wave gait, any even leg count: ipsilateral legs lag by beta front to back, "
-    "contralateral by 0.5 (beta 0.75 = quadruped crawl, 0.5 = hexapod tripod)",
-    (0.5, 0.98), 0.75, None, wave_offsets))
+    "contralateral by 0.5 (beta 0.75 = the chapter's quadruped crawl, 0.5 = hexapod tripod; default 0.85, "
+    "at which the quadruped's crawl does not tip: docs/physics-walk.md)",
+    (0.5, 0.98), 0.85, None, wave_offsets))
 register_gait(GaitSpec(
     "crawl", "quadruped crawl: LF, RH, RF, LH in turn, one foot in the air at a time (wave gait)",
-    (0.75, 0.98), 0.75, (4,), wave_offsets))
+    (0.75, 0.98), 0.85, (4,), wave_offsets))
 register_gait(GaitSpec(
     "trot", "quadruped trot: diagonal pairs (LF+RH, RF+LH) in phase, the pairs half a cycle apart",
     (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.5, 0.0)))

@@ -44,7 +44,7 @@ def add_arguments(parser) -> None:
     parser.add_argument("--force", action="store_true", help="overwrite a non-empty --out folder")
     parser.add_argument("--quick", action="store_true", help="reduced size (fewer epochs / iterations / seconds)")
     g = parser.add_argument_group("table2 (a sweep of MuJoCo trials)")
-    g.add_argument("--repeats", type=int, default=None, help="trials per cell, default 2 (1 with --quick)")
+    g.add_argument("--repeats", type=int, default=None, help="trials per cell, default 5 (2 with --quick)")
     g.add_argument("--duration", type=float, default=None, metavar="S", help="seconds per trial, default 30 (8 quick)")
     g.add_argument("--workers", type=int, default=None, help="parallel trials, default: the number of cores")
     g.add_argument("--backend", default="local", choices=("local", "ray"), help="local process pool or Ray")

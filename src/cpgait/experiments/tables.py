@@ -83,6 +83,30 @@ def percent_change(value: float | None, base: float | None) -> float | None:
     return 100.0 * (value - base) / abs(base)
 
 
+def paired_change(values, baseline, level: float = 0.95) -> dict | None:
+    """The relative change [%] of paired samples over their baseline, with a ``level`` t-interval.
+
+    values, baseline: equal-length sequences, pair ``r`` measured under the same conditions (the
+    same repeat: seed, start perturbation, terrain). Per pair the change ``100 (v_r / b_r - 1)``;
+    returns ``{"mean", "lo", "hi", "std", "n"}`` of those changes (Student's t interval on their
+    mean; ``lo`` = ``hi`` = ``mean`` for one pair, where no interval exists), or None without a
+    usable pair (a missing value or a zero baseline drops the pair).
+    """
+    from scipy import stats
+
+    ch = [100.0 * (v / b - 1.0) for v, b in zip(values, baseline)
+          if v is not None and b is not None and math.isfinite(v) and math.isfinite(b) and b != 0]
+    n = len(ch)
+    if n == 0:
+        return None
+    mean = sum(ch) / n
+    if n == 1:
+        return {"mean": mean, "lo": mean, "hi": mean, "std": None, "n": 1}
+    std = math.sqrt(sum((c - mean) ** 2 for c in ch) / (n - 1))
+    half = float(stats.t.ppf(0.5 + level / 2.0, n - 1)) * std / math.sqrt(n)
+    return {"mean": mean, "lo": mean - half, "hi": mean + half, "std": std, "n": n}
+
+
 def change_from_baseline(groups: list[dict], key: str, value: str, metric: str) -> list[float | None]:
     """Per group, the change [%] of ``metric``'s mean from the baseline group: the one with the same
     values of every other key and ``key`` equal to ``value`` (compared as text, as the table shows it).

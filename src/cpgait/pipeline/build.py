@@ -23,6 +23,7 @@ from ..spatial.compliance import compliance_params
 from ..spatial.parametric import ParametricSpatial
 from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
+from .perturb import phase_offsets
 from ..stability.loop import LoopParams, initial_integral, loop_params, preview_horizons
 from ..temporal.acpo import coupling_from_offsets
 from ..temporal.schedule import GaitSchedule, gait_schedule
@@ -160,8 +161,9 @@ def build(cfg: WalkConfig) -> Built:
     betas = [beta0] + [c.beta for c in schedule.changes if c.beta is not None and c.beta != beta0]
     sp = spatial_stage(cfg, robot, betas, df0)
     lp: LoopParams = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
-                                 cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3)
-    horizons = preview_horizons(cfg.ref_window_s, cfg.ref_lead_s) if lp.kind > 0 else np.zeros(0)
+                                 cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3,
+                                 sway=sway_table(cfg) if cfg.pcrg == "sway" else None)
+    horizons = preview_horizons(cfg.pcrg, cfg.ref_window_s, cfg.ref_lead_s)
     adm = ForceDistribution(cfg.force_ki_mm_ns * 1e-3, cfg.force_limit_mm * 1e-3, cfg.force_decay_s, cfg.dt,
                             cfg.force_min_feet).params()
     # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off an exact
@@ -171,7 +173,8 @@ def build(cfg: WalkConfig) -> Built:
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant, cp)
-    raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :])
+    raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],
+                            shift=phase_offsets(cfg.seed, n, cfg.phase_jitter)[None, :])
     osc = np.zeros((1, n, 2))
     if raw.ndim == 2:   # angle sources: the running angle per leg
         osc[0, :, 0] = raw[0]
@@ -186,6 +189,59 @@ def build(cfg: WalkConfig) -> Built:
                  step.empty_scratch(n, len(horizons)), empty_sense(n))
 
 
+#: Samples of the sway reference's table over one cycle (:func:`sway_table`).
+SWAY_SAMPLES = 200
+
+#: The fields a sway plan's nominal walk resets: the plan is the controller's, on ideal servos,
+#: flat ground, without the run's start perturbation, gait switch or outputs.
+_NOMINAL = dict(pcrg="none", backend="kinematic", terrain="flat", roughness_mm=None, terrain_seed=None,
+                slope_rad=None, payload=None, video=None, port=None, calibration=None, baud=None, dry_run=None,
+                safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, phase_jitter=0.0,
+                pose_jitter_mm=0.0, yaw_jitter_deg=0.0, switch_to=None, switch_at_s=None, switch_beta=None)
+
+
+def sway_table(cfg: WalkConfig) -> np.ndarray:
+    """The ``sway`` reference of ``cfg``'s gait (:mod:`cpgait.stability.sway`): ``(SWAY_SAMPLES, 2)``
+    [m, body], at leg 0's raw phases ``k / SWAY_SAMPLES``, the point of the DF = 0 feet where the
+    centre of mass should stand.
+
+    The plan comes from a nominal walk of the same controller (``_NOMINAL``: the kinematic walker,
+    no loop) over two cycles; its second cycle (the planned feet less the DF, the supports, the
+    centre of mass in the body frame) goes into :func:`cpgait.stability.sway.optimal_sway` with the
+    loop's DF range (``df_mm`` +- ``df_limit_mm``) and slew rate (``df_rate_mm_s``).
+    """
+    import dataclasses
+
+    from ..stability.sway import optimal_sway, resample_cycle
+    from .config import resolve
+    from .walk import run_walk
+
+    cycle_s = 1.0 / cfg.frequency_hz
+    nominal = resolve(dataclasses.replace(cfg, duration_s=2.0 * cycle_s, **_NOMINAL))
+    a = run_walk(nominal).arrays
+    k = max(2, int(round(cycle_s * cfg.control_hz)))
+    sl = slice(len(a["t"]) - k, len(a["t"]))
+    idx = resample_cycle(k)
+    pose = a["body_pose"][sl][idx]
+    c, sn = np.cos(pose[:, 5]), np.sin(pose[:, 5])
+    d = a["com_world"][sl][idx, :2] - pose[:, :2]
+    com = np.stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1]], axis=1)
+    feet = a["feet_body"][sl][idx][..., :2] - a["df"][sl][idx][:, None, :]
+    slew = cfg.df_rate_mm_s * 1e-3 * cycle_s / len(idx)   # per sample of the (resampled) cycle
+    plan = optimal_sway(feet, a["stance"][sl][idx], com, np.asarray(cfg.df_mm) * 1e-3, cfg.df_limit_mm * 1e-3, slew)
+    target = com - plan.df
+    phase = a["phase"][sl][idx, 0] % 1.0
+    order = np.argsort(phase)
+    grid = np.arange(SWAY_SAMPLES) / SWAY_SAMPLES
+    return np.stack([np.interp(grid, phase[order], target[order, j], period=1.0) for j in range(2)], axis=1)
+
+
+def _replan_sway(b: Built) -> None:
+    """The sway reference again for ``b.cfg`` (after a gait or frequency change)."""
+    if b.cfg.pcrg == "sway":
+        b.params = b.params._replace(loop=b.params.loop._replace(sway=sway_table(b.cfg)))
+
+
 def set_frequency(b: Built, frequency_hz: float) -> None:
     """Change the stepping frequency from the next step on (the phases stay continuous): the
     source at the new frequency and the reference preview with it."""
@@ -195,6 +251,7 @@ def set_frequency(b: Built, frequency_hz: float) -> None:
     b.cfg = b.cfg.replace(frequency_hz=hz)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
                                  preview_hz=hz)
+    _replan_sway(b)
 
 
 def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | None = None,
@@ -222,3 +279,6 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
         b.spatial.table_index(new_beta)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
                                  spatial=spatial_params(b.robot, b.cfg.spatial, b.spatial))
+    if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
+        b.cfg = b.cfg.replace(gait=gait or b.cfg.gait, beta=new_beta)
+        _replan_sway(b)

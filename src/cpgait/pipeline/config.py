@@ -359,7 +359,7 @@ class WalkConfig:
                                         metavar="X,Y")
     turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
     # ---- stability loop (section 5.1) -----------------------------------------------------------
-    pcrg: str = _field("stability", "none", "pressure-centre reference of the loop (cpgait.stability.pcrg); "
+    pcrg: str = _field("stability", "bfp", "pressure-centre reference of the loop (cpgait.stability.pcrg); "
                        "none = no loop", "str", choices=PCRG_KINDS)
     pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
                           flag="--pi-gains", metavar="KP,KI", part=0)
@@ -369,7 +369,7 @@ class WalkConfig:
                                 lo=0.0, hi=1000.0, lo_open=True)
     cop_filter_s: float = _field("stability", 0.2, "low-pass time constant of the measured COP, 0 = none",
                                  unit="s", lo=0.0, hi=100.0)
-    feedforward: float = _field("stability", 0.1, "gain of the planned-COM feedforward onto the reference, "
+    feedforward: float = _field("stability", 0.5, "gain of the planned-COM feedforward onto the reference, "
                                 "0 = none", lo=0.0, hi=2.0)
     df_rate_mm_s: float = _field("stability", 80.0, "DF slew-rate limit, 0 = none", unit="mm/s", lo=0.0)
     ref_window_s: float = _field("stability", 0.5, "track the planned reference averaged over this window, "
@@ -411,6 +411,12 @@ class WalkConfig:
                                lo=0.0, hi=MAX_CONTROL_HZ, lo_open=True)
     backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS)
     seed: int = _field("run", 0, "seed (terrain, initial states)", "int", lo=0)
+    phase_jitter: float = _field("run", 0.0, "start: each oscillator's phase offset drawn uniformly in +-this "
+                                 "from --seed (cpgait.pipeline.perturb)", unit="cycle", lo=0.0, hi=0.25)
+    pose_jitter_mm: float = _field("run", 0.0, "MuJoCo start: the body set down off its home position by an offset "
+                                   "drawn uniformly in +-this in x and y from --seed", unit="mm", lo=0.0, hi=50.0)
+    yaw_jitter_deg: float = _field("run", 0.0, "MuJoCo start: the body's heading drawn uniformly in +-this "
+                                   "from --seed", unit="deg", lo=0.0, hi=30.0)
     timestep_s: float | None = _field("run", None, "physics timestep (MuJoCo)", unit="s", lo=1e-4, hi=0.01,
                                       optional=True, flag="--timestep", metavar="S",
                                       default_help=f"{DEFAULT_TIMESTEP_S:g} with --backend mujoco")
@@ -545,7 +551,8 @@ def _check_rules(c: WalkConfig) -> None:
     _need(c.terrain == "slope" or c.slope_rad is None, f"{L('slope_rad')} applies to {L('terrain')} slope, "
                                                        f"not {c.terrain!r}")
     if c.backend != "mujoco":
-        what = next((L(k) for k in ("terrain", "payload", "video") if getattr(c, k) not in (None, "flat")), None)
+        what = next((L(k) for k in ("terrain", "payload", "video", "pose_jitter_mm", "yaw_jitter_deg")
+                     if getattr(c, k) not in (None, "flat", 0.0)), None)
         _need(what is None, f"{what} needs the physics backend ({L('backend')} mujoco), not {c.backend!r}")
     _need(c.video is None or c.video.endswith(".mp4"), f"{L('video')} = {c.video!r}: an .mp4 file name is required")
     # real robot

@@ -51,6 +51,9 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
         "ssm_best_planned_mean_mm": float(np.mean(best_planned) * 1e3),
     }
     com_based = {}
+    if cfg.pcrg != "none":   # how often the loop asks for more sway than its DF range allows
+        excess = np.abs(a["df"][settled] - np.asarray(cfg.df_mm) * 1e-3) >= cfg.df_limit_mm * 1e-3 * (1 - 1e-6)
+        com_based["df_saturated_fraction"] = float(np.mean(excess.any(axis=1)))
     if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
         ssm_com = a["ssm_com_m"][settled]
         com_based = {"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3),

@@ -46,7 +46,7 @@ from ..spatial._parametric_kernel import feet_ik
 from ..spatial.compliance import lower_feet_into
 from ..stability.admittance import admittance_step
 from ..stability.loop import loop_step
-from ..stability.pcrg import pcrg_point
+from ..stability.pcrg import PCRG_SWAY, pcrg_point, sway_point
 from ..temporal._acpo_kernel import step_into as acpo_step_into
 from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
 from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
@@ -441,7 +441,10 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
         return
     n = S.dz.shape[0]
     kind = lp.kind
-    if n_h > 0:   # the previewed reference: the mean over the horizons, moved with the current DF
+    if kind == PCRG_SWAY:   # the planned sway at this phase, a point of the DF = 0 feet: moved with DF
+        rx, ry = sway_point(lp.sway, S.phase[0, 0])
+        rx, ry = rx + S.df[0, 0], ry + S.df[0, 1]
+    elif n_h > 0:   # the previewed reference: the mean over the horizons, moved with the current DF
         rx = ry = 0.0
         for h in range(n_h):
             px_h, py_h = pcrg_point(kind, scr.p_feet[h], scr.p_ref[h])

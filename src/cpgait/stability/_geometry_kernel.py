@@ -166,30 +166,42 @@ def ssm_point(px, py, hx, hy, m, no_support):
 
 
 @njit(cache=True)
-def best_margin(hx, hy, m, no_support):
-    """The largest SSM [m] any point can have in the convex polygon of the first ``m`` vertices of
-    ``hx``, ``hy`` (counter-clockwise, without collinear vertices, as :func:`_hull` gives them):
-    ``(r, cx, cy)``, the radius and centre of the polygon's largest inscribed circle (its Chebyshev
-    centre). ``r = 0`` on a foot or a support segment (centre: their mean), ``no_support`` for none.
-
-    The linear program max r s.t. d_i(p) >= r for every edge i (d_i the distance inside edge i) has
-    an optimum with three active edges, so the triples of edges are enumerated: a support has a few
-    feet, so at most a few hundred 3 x 3 systems.
-    """
-    if m == 0:
-        return no_support, math.nan, math.nan
-    if m <= 2:
-        return 0.0, 0.5 * (hx[0] + hx[m - 1]), 0.5 * (hy[0] + hy[m - 1])
-    ax = np.empty(m)   # d_i(p) = ax[i] * px + ay[i] * py + b[i], positive inside (left of each CCW edge)
-    ay = np.empty(m)
-    b = np.empty(m)
+def edge_lines_into(hx, hy, m, ax, ay, b, k0):
+    """The edges of the convex polygon of the first ``m`` vertices of ``hx``, ``hy`` (CCW, as
+    :func:`_hull` gives them) as half-planes ``d(p) = ax * px + ay * py + b >= 0`` (d the distance
+    inside the edge) into rows ``k0 ..`` of ``ax``, ``ay``, ``b``; a segment (``m = 2``) as its line
+    both ways. Returns the next free row."""
+    if m == 2:
+        ex, ey = hx[1] - hx[0], hy[1] - hy[0]
+        norm = math.hypot(ex, ey)
+        if norm == 0.0:
+            return k0
+        ax[k0], ay[k0], b[k0] = -ey / norm, ex / norm, (ey * hx[0] - ex * hy[0]) / norm
+        ax[k0 + 1], ay[k0 + 1], b[k0 + 1] = -ax[k0], -ay[k0], -b[k0]
+        return k0 + 2
+    if m < 3:
+        return k0
     for i in range(m):
         prev = m - 1 if i == 0 else i - 1   # not hx[i - 1]: the arrays may be longer than m
         x0, y0 = hx[prev], hy[prev]
         ex, ey = hx[i] - x0, hy[i] - y0
         norm = math.hypot(ex, ey)
-        ax[i], ay[i], b[i] = -ey / norm, ex / norm, (ey * x0 - ex * y0) / norm
-    tol = 1e-12 * math.sqrt(_diag2(hx, hy, m))
+        ax[k0 + i], ay[k0 + i], b[k0 + i] = -ey / norm, ex / norm, (ey * x0 - ex * y0) / norm
+    return k0 + m
+
+
+@njit(cache=True)
+def chebyshev_centre(ax, ay, b, m, scale):
+    """The point that maximises the smallest of the ``m`` half-plane distances
+    ``d_i(p) = ax[i] px + ay[i] py + b[i]``: ``(r, cx, cy)`` with ``r`` that smallest distance [m]
+    (the radius of the largest inscribed circle of the half-planes' intersection; negative where
+    they do not intersect: the point least outside). ``scale`` [m]: the polygons' size (tolerance).
+
+    The linear program max r s.t. d_i(p) >= r has an optimum with three active half-planes, so the
+    triples are enumerated: a support has a few feet, so at most a few thousand 3 x 3 systems.
+    ``r = -inf`` (centre NaN) when no triple bounds it (fewer than three independent directions).
+    """
+    tol = 1e-12 * scale
     best, cx, cy = -math.inf, math.nan, math.nan
     for i in range(m):
         for j in range(i + 1, m):
@@ -212,6 +224,25 @@ def best_margin(hx, hy, m, no_support):
                 if feasible:
                     best, cx, cy = r, px, py
     return best, cx, cy
+
+
+@njit(cache=True)
+def best_margin(hx, hy, m, no_support):
+    """The largest SSM [m] any point can have in the convex polygon of the first ``m`` vertices of
+    ``hx``, ``hy`` (counter-clockwise, without collinear vertices, as :func:`_hull` gives them):
+    ``(r, cx, cy)``, the radius and centre of the polygon's largest inscribed circle (its Chebyshev
+    centre, :func:`chebyshev_centre` of its edges). ``r = 0`` on a foot or a support segment
+    (centre: their mean), ``no_support`` for none.
+    """
+    if m == 0:
+        return no_support, math.nan, math.nan
+    if m <= 2:
+        return 0.0, 0.5 * (hx[0] + hx[m - 1]), 0.5 * (hy[0] + hy[m - 1])
+    ax = np.empty(m)
+    ay = np.empty(m)
+    b = np.empty(m)
+    edge_lines_into(hx, hy, m, ax, ay, b, 0)
+    return chebyshev_centre(ax, ay, b, m, math.sqrt(_diag2(hx, hy, m)))
 
 
 @njit(cache=True)

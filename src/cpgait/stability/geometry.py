@@ -70,7 +70,8 @@ NO_SUPPORT_SSM_M: float = -1.0
 """Margin [m] reported when no foot is in support (see the module docstring)."""
 
 
-_REFERENCE_KINDS = tuple(k for k in PCRG_KINDS if k != "none")
+#: The kinds with a reference of the feet of one step (``sway`` needs the planned cycle: the step loop).
+_REFERENCE_KINDS = tuple(k for k in PCRG_KINDS if k not in ("none", "sway"))
 
 
 

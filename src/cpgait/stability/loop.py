@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..errors import check_choice, check_range
+from ..errors import CpgaitError, check_choice, check_range
 from .pcrg import PCRG_CODES, PCRG_KINDS
 from .pi import PIParams, pi_axis
 
@@ -44,6 +44,7 @@ FEEDFORWARD_SCHEDULE = ((0.5, 3.0), (1.0, 1.0))
 
 #: Planned references averaged over the preview window.
 PREVIEW_SAMPLES = 11
+
 
 
 class LoopParams(NamedTuple):
@@ -65,11 +66,15 @@ class LoopParams(NamedTuple):
     ff_low_mult: float
     ff_high_mult: float
     slew_m: float          # [m] largest DF change per step, 0 = none
+    sway: np.ndarray       # (M, 2) [m, body] the sway reference over one cycle (kind sway), else (0, 2)
 
 
 def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0),
-                cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0) -> LoopParams:
-    """The loop of PCRG ``kind`` whose DF stays within ``df0 +- df_limit_m`` [m] on each axis."""
+                cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0,
+                sway=None) -> LoopParams:
+    """The loop of PCRG ``kind`` whose DF stays within ``df0 +- df_limit_m`` [m] on each axis.
+    ``sway``: the table (M, 2) of kind ``sway`` (:func:`cpgait.pipeline.build.sway_table`), whose
+    planned DF the feedforward applies in full (gain 1 on every support, whatever ``feedforward``)."""
     check_choice("pcrg", kind, PCRG_KINDS)
     check_range("df limit", df_limit_m, lo=0.0, lo_open=True)
     df0 = np.asarray(df0, dtype=float)
@@ -80,10 +85,15 @@ def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, d
         return np.ascontiguousarray(np.broadcast_to(np.asarray(v), (2,)), dtype=dtype)
 
     (low_frac, low_mult), (high_frac, high_mult) = FEEDFORWARD_SCHEDULE
+    if kind == "sway":
+        if sway is None:
+            raise CpgaitError("the sway reference needs its table (cpgait.pipeline.build.sway_table)")
+        feedforward, low_mult, high_mult = 1.0, 1.0, 1.0
+    table = np.zeros((0, 2)) if sway is None else np.ascontiguousarray(sway, dtype=float)
     filter_a = 1.0 - np.exp(-dt / cop_filter_s) if cop_filter_s > 0.0 else 1.0
     return LoopParams(PCRG_CODES[kind], two(kp_a), two(ki_a), two(lo), two(hi), two(safe_ki),
                       two(has_i, np.bool_), two(i_lo), two(i_hi), float(dt), float(filter_a), float(feedforward),
-                      float(low_frac), float(low_mult), float(high_mult), float(df_rate_m_s * dt))
+                      float(low_frac), float(low_mult), float(high_mult), float(df_rate_m_s * dt), table)
 
 
 def initial_integral(lp: LoopParams, df0) -> np.ndarray:
@@ -91,10 +101,12 @@ def initial_integral(lp: LoopParams, df0) -> np.ndarray:
     return np.where(lp.has_i, np.asarray(df0, dtype=float) / lp.safe_ki, 0.0)
 
 
-def preview_horizons(ref_window_s: float, ref_lead_s: float) -> np.ndarray:
-    """Times ahead [s] ``(PREVIEW_SAMPLES,)`` at which the planned reference is averaged; empty
-    when ``ref_window_s`` is 0 (the loop tracks the current reference)."""
-    if ref_window_s <= 0.0:
+def preview_horizons(kind: str, ref_window_s: float, ref_lead_s: float) -> np.ndarray:
+    """Times ahead [s] at which the step loop plans the reference, averaged: :data:`PREVIEW_SAMPLES`
+    samples over a window of ``ref_window_s`` centred ``ref_lead_s`` ahead; empty when
+    ``ref_window_s`` is 0 (the loop tracks the current reference), without a loop and for ``sway``
+    (planned over the whole cycle already)."""
+    if kind in ("none", "sway") or ref_window_s <= 0.0:
         return np.zeros(0)
     return ref_lead_s + ref_window_s * np.linspace(-0.5, 0.5, PREVIEW_SAMPLES)
 

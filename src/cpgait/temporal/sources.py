@@ -3,7 +3,8 @@
 A source is an immutable description; its state is an explicit array the caller holds. Every
 source offers the same four calls (the array API; the step loop runs each kind by its code):
 
-    state = source.init_state(offsets)            # (..., N, d) legs locked at the offsets
+    state = source.init_state(offsets, shift=0)   # (..., N, d) legs locked at the offsets, each
+                                                  # phase advanced by shift [cycle] (a start jitter)
     state = source.step(state, dt, offsets)       # one control period
     source.phase(state)   -> (..., N)   raw phase in [0, 1), leg i = phase of LF - offset_i
     source.signal(state)  -> (..., N, d) what a neural spatial subsystem reads (d = 2, ramp 1)
@@ -83,15 +84,16 @@ class ACPOSource:
         """The same network turning at ``frequency_hz`` (its state stays valid: phases continue)."""
         return dataclasses.replace(self, params=dataclasses.replace(self.params, omega=2.0 * np.pi * frequency_hz))
 
-    def init_state(self, offsets, rng: np.random.Generator | None = None) -> np.ndarray:
-        """Locked state at ``offsets`` (radius at lock), or random states when ``rng`` is given."""
+    def init_state(self, offsets, rng: np.random.Generator | None = None, shift=0.0) -> np.ndarray:
+        """Locked state at ``offsets`` (radius at lock), each phase advanced by ``shift`` [cycle]
+        (scalar or per leg), or random states when ``rng`` is given."""
         off = np.asarray(offsets, dtype=float)
         if rng is not None:
             from .acpo import random_state
             return random_state(rng, off.shape[-1], off.shape[:-1], self.params.r0)
         graph = coupling_from_offsets(off.reshape(-1, off.shape[-1])[0], self.topology, self.coupling)
         radius = locked_radius(self.params, graph)[0]
-        return state_from_phases(-off, radius)
+        return state_from_phases(np.asarray(shift, dtype=float) - off, radius)
 
     def step(self, state: np.ndarray, dt: float, offsets) -> np.ndarray:
         return acpo_rk4_step(state, dt, self.params, self.terms(offsets))
@@ -118,9 +120,9 @@ class _AngleSource:
     def __post_init__(self):
         check_positive("omega", self.omega)
 
-    def init_state(self, offsets, rng: np.random.Generator | None = None) -> np.ndarray:
+    def init_state(self, offsets, rng: np.random.Generator | None = None, shift=0.0) -> np.ndarray:
         off = np.asarray(offsets, dtype=float)
-        start = -2.0 * np.pi * off
+        start = 2.0 * np.pi * (np.asarray(shift, dtype=float) - off)
         if rng is not None:
             start = start + rng.uniform(0.0, 2.0 * np.pi, off.shape[:-1] + (1,))
         return start
@@ -166,8 +168,8 @@ class CTRNNSource:
     coupled: bool = field(default=False, init=False)
     dim: int = field(default=2, init=False)
 
-    def init_state(self, offsets, rng: np.random.Generator | None = None) -> np.ndarray:
-        off = np.asarray(offsets, dtype=float)
+    def init_state(self, offsets, rng: np.random.Generator | None = None, shift=0.0) -> np.ndarray:
+        off = np.asarray(offsets, dtype=float) - np.asarray(shift, dtype=float)
         if rng is not None:
             off = off + rng.uniform(0.0, 1.0, off.shape[:-1] + (1,))
         return self.pacemaker.state_at_phase(-off)

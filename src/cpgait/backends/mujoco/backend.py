@@ -54,6 +54,7 @@ import os
 import mujoco
 import numpy as np
 
+from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
 from ...robots.mjcf import PhysicsOptions, build_mjcf
 from ...robots.spec import RobotSpec
@@ -103,8 +104,10 @@ class MujocoBackend:
                  payload: PayloadSpec | None = None, options: PhysicsOptions | None = None,
                  settle_s: float = 0.5, video: str | None = None, video_size: tuple[int, int] = (640, 480),
                  contact_threshold_n: float = CONTACT_THRESHOLD_N, fall_height_fraction: float = 0.5,
-                 fall_tilt_rad: float = 0.6, force_period_mean: bool = True):
+                 fall_tilt_rad: float = 0.6, force_period_mean: bool = True,
+                 start_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)):
         self.robot = robot
+        self.start_offset = tuple(float(v) for v in start_offset)
         self.options = PhysicsOptions() if options is None else options
         self.terrain = terrain if terrain is not None else TerrainSpec("flat")
         self.payload = payload
@@ -143,7 +146,8 @@ class MujocoBackend:
                                slope_rad=cfg.slope_rad)
         payload = parse_payload(cfg.payload) if cfg.payload is not None else None
         return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=PhysicsOptions(timestep_s=cfg.timestep_s),
-                   settle_s=cfg.settle_s, video=cfg.video)
+                   settle_s=cfg.settle_s, video=cfg.video,
+                   start_offset=pose_offset(cfg.seed, cfg.pose_jitter_mm, cfg.yaw_jitter_deg))
 
     # ---- set-up ----------------------------------------------------------------------------
 
@@ -242,6 +246,12 @@ class MujocoBackend:
         m, d = self.model, self.data
         q = self._check_q(q_ref)
         mujoco.mj_resetDataKeyframe(m, d, self._home)
+        dx, dy, dyaw = self.start_offset
+        if dx or dy or dyaw:   # set down off the home pose (cpgait.pipeline.perturb.pose_offset)
+            d.qpos[0] += dx
+            d.qpos[1] += dy
+            turn = np.array([math.cos(0.5 * dyaw), 0.0, 0.0, math.sin(0.5 * dyaw)])
+            mujoco.mju_mulQuat(d.qpos[3:7], turn, d.qpos[3:7].copy())
         d.qpos[7:7 + self._nu] = q
         d.ctrl[:] = q
         self._q_ref[:] = q
