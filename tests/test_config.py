@@ -77,7 +77,7 @@ def test_defaults_are_valid_and_resolve_is_idempotent():
 def test_memory_and_time_limits_are_refused_before_anything_runs():
     with pytest.raises(CpgaitError, match=f"at most {MAX_STEPS}"):
         WalkConfig(duration_s=1e6)
-    with pytest.raises(CpgaitError, match="control_hz = 1e\\+06 is out of range"):
+    with pytest.raises(CpgaitError, match="control_hz = 1e\\+06: out of range"):
         WalkConfig(control_hz=1e6, duration_s=1.0)
     with pytest.raises(CpgaitError, match="fewer than 2"):
         WalkConfig(duration_s=0.01)
@@ -251,8 +251,8 @@ def test_typed_flags_only_override_the_file(tmp_path, capsys):
     assert main(["walk", "--config", str(bad), "--quiet", "--out", str(tmp_path / "n1")]) == 2
     assert main(["walk", "--config", str(bad), "--duration", "-2", "--quiet", "--out", str(tmp_path / "n2")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert err[0].endswith("duration_s = -1 is out of range: must be > 0 [s]")
-    assert err[1].endswith("--duration = -2 is out of range: must be > 0 [s]")
+    assert err[0].endswith(f"{bad} [run] duration_s = -1: out of range; must be > 0 [s]")
+    assert err[1].endswith("--duration -2: out of range; must be > 0 [s]")
     assert not (tmp_path / "n1").exists() and not (tmp_path / "n2").exists()
 
 

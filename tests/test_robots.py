@@ -169,8 +169,8 @@ width_m = 0.19
 @pytest.mark.parametrize("text, pattern", [
     ("[body]\nlength_m = 0.24\nwidth_m = 0.19\n", r"missing field n_legs"),
     ("n_legs = 4\n[body]\nwidth_m = 0.19\n", r"missing field \[body\] length_m"),
-    (GOOD.replace("n_legs = 4", "n_legs = 5"), r"n_legs = 5 is not allowed; an even number >= 4"),
-    (GOOD.replace("n_legs = 4", "n_legs = 2"), r"n_legs = 2 is not allowed"),
+    (GOOD.replace("n_legs = 4", "n_legs = 5"), r"n_legs = 5: not even; an even number in \\[4, 64\\]"),
+    (GOOD.replace("n_legs = 4", "n_legs = 2"), r"n_legs = 2: out of range"),
     (GOOD.replace("n_legs = 4", 'n_legs = "four"'), r"n_legs = 'four' is a str; an integer is required"),
     (GOOD.replace("length_m = 0.24", "length_m = -0.24"), r"\[body\] length_m = -0.24 is not allowed; a positive"),
     (GOOD + "[leg]\ntibia_m = 0\n", r"\[leg\] tibia_m = 0 is not allowed; a positive"),
@@ -209,15 +209,15 @@ def test_explicit_mounts_in_the_wrong_order_or_side_are_refused(tmp_path):
 
 def test_spec_validation_messages():
     spec = get_robot("quadruped")
-    with pytest.raises(CpgaitError, match=r"leg.femur_m = -0.07 is outside"):
+    with pytest.raises(CpgaitError, match=r"leg.femur_m = -0.07: out of range"):
         LegSpec(femur_m=-0.07)
     with pytest.raises(CpgaitError, match=r"leg femur limits: lower = 10 deg is not below upper = 10 deg"):
         LegSpec(lower_rad=(-1, math.radians(10), -2), upper_rad=(1, math.radians(10), -0.5))
     with pytest.raises(CpgaitError, match=r"mount_yaw_rad has shape \(3,\); \(4,\)"):
         spec.replace(mount_yaw_rad=(0.0, 0.0, 0.0))
-    with pytest.raises(CpgaitError, match=r"legs = 5 is not allowed"):
+    with pytest.raises(CpgaitError, match=r"legs = 5: not even"):
         spec.replace(n_legs=5)
-    with pytest.raises(CpgaitError, match=r"body_mass_kg = 0 is outside"):
+    with pytest.raises(CpgaitError, match=r"body_mass_kg = 0: out of range"):
         spec.replace(body_mass_kg=0.0)
     with pytest.raises(CpgaitError, match=r"leaves the body on the ground"):
         spec.replace(body_thickness_m=0.2)

@@ -89,6 +89,9 @@ def read_toml(path, what: str) -> dict:
         raise CpgaitError(f"{what} {str(p)!r} does not exist") from None
     except OSError as exc:
         raise CpgaitError(f"{what} {str(p)!r} cannot be read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise CpgaitError(f"{p}: the {what} is not a text file (byte {exc.start} is not UTF-8); "
+                          f"a TOML file is required") from None
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

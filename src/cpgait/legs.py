@@ -14,20 +14,23 @@ from __future__ import annotations
 
 from functools import lru_cache
 
-from .errors import CpgaitError
+from .errors import bad_value, check_int
 
 JOINTS: tuple[str, str, str] = ("coxa", "femur", "tibia")
 """Joint names of every 3-DOF leg, proximal to distal: coxa (yaw), femur (pitch), tibia (pitch)."""
 
 
-def check_leg_count(n_legs) -> int:
-    """Return ``n_legs`` as an int if it is even and >= 4, else raise :class:`CpgaitError`."""
-    try:
-        n = int(n_legs)
-    except (TypeError, ValueError):
-        raise CpgaitError(f"legs = {n_legs!r} is not an integer; an even number >= 4 is required") from None
-    if n != n_legs or n < 4 or n % 2:
-        raise CpgaitError(f"legs = {n_legs!r} is not allowed; an even number >= 4 is required")
+#: Most legs a robot may have (every stage and the trace grow with the legs; the chapter's robots have 4 and 6).
+MAX_LEGS = 64
+
+
+def check_leg_count(n_legs, name: str = "legs") -> int:
+    """Return ``n_legs`` as an int if it is even and in ``[4, MAX_LEGS]``, else raise
+    :class:`~cpgait.errors.CpgaitError` naming ``name``."""
+    allowed = f"an even number in [4, {MAX_LEGS}] is required"
+    n = check_int(name, n_legs)
+    if n < 4 or n > MAX_LEGS or n % 2:
+        raise bad_value(name, n, "out of range" if n % 2 == 0 else "not even", allowed)
     return n
 
 

@@ -1,9 +1,15 @@
 """The ``cpgait`` command line: thin on purpose.
 
 Each sub-command lives in its own module under :mod:`cpgait.cli` and exposes
-``NAME`` (the sub-command), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
-This file only builds the parser from that list and turns a :class:`~cpgait.errors.CpgaitError`
-into a one-line message and exit status 2 (never a traceback).
+``NAME`` (the sub-command), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``,
+and optionally ``LABELS`` (internal input name -> the flag that sets it, for names that are not a
+flag's ``dest``). This file builds the parser from that list and gives every error one line,
+``cpgait COMMAND: error: MESSAGE``, with exit status 2 (never a traceback, never the usage block):
+
+* a :class:`~cpgait.errors.CpgaitError` from the command, raised while the command's flags are
+  registered as labels (:func:`cpgait.errors.labelled`: each flag's ``dest`` and the module's
+  ``LABELS``), so that the library names an input by the flag the user typed;
+* argparse's own errors (unknown flag, missing value, not a number), shortened to that line.
 """
 
 from __future__ import annotations
@@ -16,7 +22,7 @@ import sys
 import threading
 import warnings
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, labelled, one_line
 
 #: Sub-command modules, in the order ``cpgait --help`` lists them.
 COMMAND_MODULES = [
@@ -34,9 +40,44 @@ COMMAND_MODULES = [
 ]
 
 
+#: argparse's messages -> (the flag and value first, as every other error): pattern, replacement.
+_ARGPARSE_MESSAGES = (
+    (re.compile(r"^argument (\S+?)(?:/\S+)?: invalid (int|float) value: (.*)$"),
+     lambda m: f"{m[1]} {m[3]}: not {'an integer' if m[2] == 'int' else 'a number'}"),
+    (re.compile(r"^argument (\S+?)(?:/\S+)?: invalid choice: (\S+) \(choose from (.*)\)$"),
+     lambda m: f"{m[1]} {m[2]}: unknown value; one of {m[3]}"),
+    (re.compile(r"^argument (\S+?)(?:/\S+)?: (.*)$"), lambda m: f"{m[1]}: {m[2]}"),
+)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """An argparse parser whose errors are one line (``cpgait walk: error: --seed 'x': not an
+    integer; see cpgait walk --help``), exit status 2; the usage stays on ``--help``."""
+
+    def error(self, message):
+        for pattern, replace in _ARGPARSE_MESSAGES:
+            m = pattern.match(message)
+            if m:
+                message = replace(m)
+                break
+        self.exit(2, f"{self.prog}: error: {one_line(message)}; see {self.prog} --help\n")
+
+
+def command_labels(parser: argparse.ArgumentParser, module) -> dict[str, str]:
+    """Internal input name -> the flag that sets it, for the messages of one command: every long
+    option's ``dest`` and the command module's ``LABELS``."""
+    labels = {}
+    for action in parser._actions:
+        longs = [o for o in action.option_strings if o.startswith("--")]
+        if longs and action.dest not in ("help", argparse.SUPPRESS):
+            labels[action.dest] = longs[0]
+    labels.update(getattr(module, "LABELS", {}))
+    return labels
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The top-level parser with every sub-command registered."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="cpgait",
         description="Central Pattern Generator gaits for legged robots.",
     )
@@ -46,7 +87,7 @@ def build_parser() -> argparse.ArgumentParser:
         module = importlib.import_module(f"cpgait.cli.{name}")
         p = sub.add_parser(module.NAME, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
-        p.set_defaults(_run=module.run)
+        p.set_defaults(_run=module.run, _labels=command_labels(p, module), _parser=p)
     return parser
 
 
@@ -77,7 +118,9 @@ def main(argv: list[str] | None = None) -> int:
     """Entry point of the ``cpgait`` console script; returns the exit status."""
     warnings.formatwarning = _one_line_warning
     parser = build_parser()
-    args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    args, unknown = parser.parse_known_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+    if unknown:   # the sub-command's parser says it, naming the command
+        args._parser.error(f"unrecognized argument{'s' if len(unknown) > 1 else ''}: {' '.join(unknown)}")
     terminated = []
 
     def terminate_as_interrupt(signum, frame):
@@ -90,9 +133,10 @@ def main(argv: list[str] | None = None) -> int:
     in_main_thread = threading.current_thread() is threading.main_thread()   # signals live there only
     previous = signal.signal(signal.SIGTERM, terminate_as_interrupt) if in_main_thread else None
     try:
-        return int(args._run(args) or 0)
+        with labelled(args._labels):
+            return int(args._run(args) or 0)
     except CpgaitError as exc:
-        print(f"cpgait {args.command}: error: {exc}", file=sys.stderr)
+        print(f"cpgait {args.command}: error: {one_line(exc)}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"cpgait {args.command}: interrupted{' (SIGTERM)' if terminated else ''}", file=sys.stderr)

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import CpgaitError, check_positive, check_range
+from ..errors import CpgaitError, check_positive, check_range, check_seed, check_size
 from ..gaits import gait_names
 from ..legs import check_leg_count, leg_names
-from ..pipeline.config import MAX_STEPS
+from ..pipeline.config import FIELD_BY_NAME, MAX_TRACE_BYTES, check_run_size
 from ..temporal.schedule import gait_schedule
 from ..temporal.sources import SOURCE_KINDS, make_source
 from .common import create_out_dir, prepare_out_dir
@@ -48,13 +48,16 @@ def run(args) -> int:
     from ..plots import plot_phases
     from ..temporal.run import run_cpg
 
-    n = check_leg_count(args.legs)
-    check_positive("--frequency", args.frequency)
-    check_positive("--duration", args.duration)
-    check_positive("--dt", args.dt)
-    check_range("--dt", args.dt, hi=args.duration / 2)
-    if args.duration / args.dt > MAX_STEPS:
-        raise CpgaitError(f"--duration / --dt = {args.duration / args.dt:.3g} steps; at most {MAX_STEPS} are allowed")
+    from ..temporal.run import BYTES_PER_LEG_STEP
+
+    n = check_leg_count(args.legs, "--legs")
+    FIELD_BY_NAME["frequency_hz"].coerce(args.frequency, "--frequency")   # the walk's range, the walk's rules
+    check_positive("--duration", args.duration, unit="s")
+    check_positive("--dt", args.dt, unit="s")
+    n_steps = check_run_size(args.duration, 1.0 / args.dt, args.frequency, names=("--duration", "1/--dt", "--frequency"))
+    check_size(f"{n_steps + 1} steps of {n} legs", (n_steps + 1) * n * BYTES_PER_LEG_STEP, MAX_TRACE_BYTES,
+               "--duration, --legs or raise --dt")
+    check_seed("--seed", args.seed)
     check_range("--transition", args.transition, lo=0.0)
     check_positive("--coupling", args.coupling)
     if args.switch_at is not None:

@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 import sys
 
-from ..pipeline.config import (DEFAULT_WORD, FIELDS, SECTIONS, from_dict, parse_pair, read_config_file,
-                               resolve)
+from ..pipeline.config import (DEFAULT_WORD, FIELD_BY_NAME, FIELDS, SECTIONS, from_dict, parse_pair,
+                               read_config_file, resolve)
 from .common import create_out_dir, prepare_out_dir
 
 NAME = "walk"
@@ -33,6 +33,8 @@ def _flags() -> dict[str, list]:
 
 #: Every configuration flag of ``cpgait walk`` and the fields it sets.
 FLAGS: dict[str, list] = _flags()
+#: Field name -> its flag: how every message of ``cpgait walk`` names a field (:mod:`cpgait.cli`).
+LABELS: dict[str, str] = {s.name: s.flag for specs in FLAGS.values() for s in specs if s.flag}
 #: Flags of ``cpgait walk`` that are not configuration fields.
 CLI_ONLY_FLAGS = ("--config", "--out", "--force", "--quiet")
 
@@ -95,12 +97,12 @@ def typed_values(args) -> tuple[dict, dict]:
 def config_from_args(args):
     """The resolved :class:`~cpgait.pipeline.config.WalkConfig` of ``--config FILE`` and the typed flags.
 
-    Messages name a value by the flag when it was typed or is a default, by the field name when it
-    came from the file."""
+    Messages name a value by the flag when it was typed or is a default, by the file, section and key
+    when it came from the file."""
     values, labels = typed_values(args)
     base = read_config_file(args.config) if getattr(args, "config", None) else {}
-    names = {s.name: s.flag for specs in FLAGS.values() for s in specs}
-    names.update({k: k for k in base})
+    names = dict(LABELS)
+    names.update({k: f"{args.config} [{FIELD_BY_NAME[k].section}] {k}" for k in base})
     names.update(labels)
     return resolve(from_dict({**base, **values}, names), names)
 

@@ -16,21 +16,20 @@ range and help, validated here and only here, and resolved once.
   back (:func:`load_config`, a metrics.json or a TOML file with the same sections); a sweep grid
   varies the flat field names (:func:`parameter_names`).
 
-Messages: one line, ``<name> = <value> ...: must be <allowed> [<unit>]``, where ``<name>`` is the
-field name, or what the caller says the user typed (a CLI flag; :func:`from_dict` ``labels``).
+Messages: one line in the style of :mod:`cpgait.errors` (``--beta 2: out of range; must be in (0, 1)``),
+naming the field by what the user typed (a CLI flag, or a file's table and key: :func:`from_dict`
+``labels``), else by its field name.
 """
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 import dataclasses
 import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, bad_value, check_size, label, labelled, shown
 from ..backends.ssc32.protocol import BAUD_RATES
 from ..robots.mjcf import DEFAULT_TIMESTEP_S
 from ..spatial.trajectories import SHAPES
@@ -60,6 +59,11 @@ SECTIONS: dict[str, str] = {
 MAX_STEPS = 1_000_000
 #: Highest control rate [Hz].
 MAX_CONTROL_HZ = 10_000.0
+#: Fewest control steps per stepping cycle (control rate / frequency): below it the oscillators'
+#: integration cannot follow the cycle and diverges.
+MIN_STEPS_PER_CYCLE = 4
+#: Most memory the recorded arrays of one run may take [bytes] (checked against the robot's legs).
+MAX_TRACE_BYTES = 4 * 2**30
 #: The MuJoCo backend's settling time before the run [s] when none is given.
 DEFAULT_SETTLE_S = 0.5
 #: The SSC-32 link rate when none is given.
@@ -70,24 +74,6 @@ DEFAULT_VIDEO = "walk.mp4"
 DEFAULT_WORD = "default"
 
 _HARDWARE = ("port", "calibration", "baud", "dry_run", "safe_mode")
-
-_LABELS: contextvars.ContextVar[dict] = contextvars.ContextVar("cpgait_config_labels", default={})
-
-
-def label(name: str) -> str:
-    """How messages call field ``name`` right now: the CLI flag the user typed, else the field name."""
-    return _LABELS.get().get(name, name)
-
-
-@contextlib.contextmanager
-def labelled(labels: dict[str, str] | None):
-    """Within the block, messages call field ``k`` ``labels[k]`` (e.g. ``{"duration_s": "--duration"}``)."""
-    token = _LABELS.set({**_LABELS.get(), **(labels or {})})
-    try:
-        yield
-    finally:
-        _LABELS.reset(token)
-
 
 def _fmt(v) -> str:
     return f"{v:g}" if isinstance(v, float) else repr(v)
@@ -166,19 +152,22 @@ class FieldSpec:
     def _unit(self) -> str:
         return f" [{self.unit}]" if self.unit else ""
 
-    def _range_error(self, lab: str, shown: str) -> CpgaitError:
-        return CpgaitError(f"{lab} = {shown} is out of range: must be {self.allowed()}{self._unit()}")
+    def _range_error(self, lab: str, shown) -> CpgaitError:
+        return self._error(lab, shown, "out of range")
+
+    def _error(self, lab: str, value, problem: str) -> CpgaitError:
+        return bad_value(lab, value, problem, f"must be {self.allowed()}{self._unit()}")
 
     def _number(self, v, lab: str) -> float:
         if isinstance(v, bool) or not isinstance(v, (int, float)) and not hasattr(v, "__float__"):
-            raise CpgaitError(f"{lab} = {v!r} is not a number; must be {self.allowed()}{self._unit()}")
+            raise self._error(lab, v, "not a number")
         x = float(v)
         if not math.isfinite(x):
-            raise CpgaitError(f"{lab} = {v!r} is not finite; a finite number is required")
+            raise self._error(lab, v, "not finite")
         bad_lo = self.lo is not None and (x <= self.lo if self.lo_open else x < self.lo)
         bad_hi = self.hi is not None and (x >= self.hi if self.hi_open else x > self.hi)
         if bad_lo or bad_hi:
-            raise self._range_error(lab, f"{x:g}")
+            raise self._range_error(lab, x)
         return x
 
     # ---- validation -----------------------------------------------------------------------
@@ -194,31 +183,31 @@ class FieldSpec:
             v = self._number(value, lab)
         elif self.kind == "int":
             if isinstance(value, bool) or not isinstance(value, (int, float)) and not hasattr(value, "__index__"):
-                raise CpgaitError(f"{lab} = {value!r} is not an integer; must be {self.allowed()}")
+                raise self._error(lab, value, "not an integer")
             if isinstance(value, float) and (not math.isfinite(value) or value != int(value)):
-                raise CpgaitError(f"{lab} = {value!r} is not an integer; must be {self.allowed()}")
+                raise self._error(lab, value, "not an integer")
             v = int(value)
             bad_lo = self.lo is not None and (v <= self.lo if self.lo_open else v < self.lo)
             bad_hi = self.hi is not None and (v >= self.hi if self.hi_open else v > self.hi)
             if bad_lo or bad_hi:
-                raise self._range_error(lab, str(v))
+                raise self._range_error(lab, v)
         elif self.kind == "bool":
             if not isinstance(value, bool):
-                raise CpgaitError(f"{lab} = {value!r} is not true or false")
+                raise self._error(lab, value, "not true or false")
             v = value
         elif self.kind == "pair":
             if isinstance(value, str) or not hasattr(value, "__len__") or len(value) != 2:
-                raise CpgaitError(f"{lab} = {value!r} must be two numbers (X, Y)")
+                raise self._error(lab, value, "not two numbers")
             v = (self._number(value[0], lab), self._number(value[1], lab))
         else:
             if isinstance(value, Path):
                 value = str(value)
             if not isinstance(value, str):
-                raise CpgaitError(f"{lab} = {value!r} is not a text")
+                raise self._error(lab, value, "not a text")
             v = value
         choices = self.choice_list()
         if choices is not None and v not in choices:
-            raise CpgaitError(f"{lab} = {_fmt(v)}: unknown {self.name}; known: {', '.join(str(c) for c in choices)}")
+            raise bad_value(lab, v, f"unknown {self.name}", f"known: {', '.join(str(c) for c in choices)}")
         if self.check is not None:
             v = self.check(v, lab)
         return v
@@ -239,8 +228,7 @@ class FieldSpec:
             if self.kind == "int":
                 return int(text)
         except ValueError:
-            raise CpgaitError(f"{lab} = {text!r} is not {'an integer' if self.kind == 'int' else 'a number'}; "
-                              f"must be {self.allowed()}{self._unit()}") from None
+            raise self._error(lab, text, "not an integer" if self.kind == "int" else "not a number") from None
         return text
 
     def cli_metavar(self) -> str:
@@ -281,7 +269,7 @@ def parse_pair(text: str, lab: str, metavar: str = "X,Y") -> tuple[float, float]
             raise ValueError
         return float(parts[0]), float(parts[1])
     except ValueError:
-        raise CpgaitError(f"{lab} = {text!r} is not of the form X,Y: two numbers ({metavar})") from None
+        raise bad_value(lab, text, "not of the form X,Y", f"two numbers ({metavar})") from None
 
 
 def _payload(v: str, lab: str) -> str:
@@ -516,12 +504,7 @@ def _need(cond: bool, message: str) -> None:
 
 def _check_rules(c: WalkConfig) -> None:
     L = label
-    steps = c.duration_s * c.control_hz
-    _need(steps >= 2, f"{L('duration_s')} = {c.duration_s:g} s at {L('control_hz')} = {c.control_hz:g} Hz gives "
-                      f"fewer than 2 control steps")
-    _need(steps <= MAX_STEPS, f"{L('duration_s')} = {c.duration_s:g} s at {L('control_hz')} = {c.control_hz:g} Hz "
-                              f"is {steps:.3g} control steps; at most {MAX_STEPS} are allowed in one run "
-                              f"(the trace is held in memory)")
+    check_run_size(c.duration_s, c.control_hz, c.frequency_hz)
     # gait switch
     _need((c.switch_to is None) == (c.switch_at_s is None),
           f"{L('switch_to')} and {L('switch_at_s')} must be given together")
@@ -556,6 +539,26 @@ def _check_rules(c: WalkConfig) -> None:
         raise CpgaitError(f"{L('port')} and {L('dry_run')} exclude each other: the ssc32 backend writes to one")
 
 
+def check_run_size(duration_s: float, control_hz: float, frequency_hz: float, names=None) -> int:
+    """The limits of one run, the same for every command that steps a walk or a CPG: at least 2 and
+    at most :data:`MAX_STEPS` control steps, and at least :data:`MIN_STEPS_PER_CYCLE` control steps
+    per stepping cycle (fewer cannot resolve the oscillators' motion: the integration diverges).
+    ``names``: the inputs' names (duration, control rate, frequency), default the field names. Returns
+    the number of steps."""
+    d, r, f = names or ("duration_s", "control_hz", "frequency_hz")
+    steps = duration_s * control_hz
+    at = f"{shown(d, duration_s)} s at {shown(r, control_hz)} Hz"
+    _need(steps >= 2, f"{at}: fewer than 2 control steps; make {label(d)} longer")
+    _need(steps <= MAX_STEPS, f"{at}: {steps:.3g} control steps; at most {MAX_STEPS} are allowed in one run "
+                              f"(the trace is held in memory): lower {label(d)} or {label(r)}")
+    per_cycle = control_hz / frequency_hz
+    _need(per_cycle >= MIN_STEPS_PER_CYCLE,
+          f"{shown(f, frequency_hz)} Hz at {shown(r, control_hz)} Hz: {per_cycle:.3g} control steps per cycle; at least "
+          f"{MIN_STEPS_PER_CYCLE} are needed: lower {label(f)} to at most {control_hz / MIN_STEPS_PER_CYCLE:g} Hz "
+          f"or raise {label(r)}")
+    return int(round(steps))
+
+
 def _check_substeps(control_hz: float, timestep_s: float) -> None:
     """MuJoCo: the control period must be an integer multiple of the physics timestep (the rule of
     :func:`cpgait.backends.mujoco.backend.substeps`)."""
@@ -586,6 +589,10 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
 
     with labelled(labels):
         robot = get_robot(cfg.robot)
+        from .trace import trace_bytes
+        check_size(f"{cfg.n_steps + 1} control steps of the {robot.n_legs}-legged {robot.name}",
+                   trace_bytes(cfg.n_steps, robot.n_legs), MAX_TRACE_BYTES,
+                   f"{label('duration_s')} or {label('control_hz')}")
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
         ch: dict = {"beta": beta, "switch_beta": switch_beta}

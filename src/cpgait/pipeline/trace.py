@@ -78,6 +78,16 @@ def allocate(n_steps: int, n_legs: int, spec: TraceSpec) -> TraceBuffers:
     return TraceBuffers(**arrays)
 
 
+def trace_bytes(n_steps: int, n_legs: int) -> int:
+    """Memory [bytes] of the buffers :func:`allocate` gives ``n_steps`` rows of an ``n_legs`` robot
+    when every optional array is recorded (an upper bound of any run's)."""
+    per_row = 0
+    for name, shape, dtype, _, _, _, when, _ in TRACE_SCHEMA:
+        if when != "derived":
+            per_row += int(np.prod([n_legs if d == "N" else d for d in shape])) * (1 if dtype is bool else 8)
+    return per_row * (n_steps + 1)
+
+
 def arrays_of(buffers: TraceBuffers, n_rows: int) -> dict[str, np.ndarray]:
     """The recorded arrays by name, cut to the ``n_rows`` rows that ran (absent ones left out)."""
     return {name: arr[:n_rows] for name, arr in zip(buffers._fields, buffers) if arr.shape[0] > 0}

@@ -55,7 +55,7 @@ from pathlib import Path
 
 from ..io import read_toml
 from ..errors import CpgaitError
-from ..legs import JOINTS, leg_names
+from ..legs import JOINTS, check_leg_count, leg_names
 from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LINK_MASSES_KG,
                       DEFAULT_STANCE_HEIGHT_M, DEFAULT_THICKNESS_M, LYNXMOTION_LEG, body_mass_model_kg)
 from .spec import LegSpec, RobotSpec, ServoSpec, evenly_spaced_mounts
@@ -203,9 +203,8 @@ def _wrap(top: _Reader, build):
 def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "robot") -> RobotSpec:
     """Build a :class:`RobotSpec` from parsed TOML ``data`` (format in the module docstring)."""
     top = _Reader(source, "", data, _TOP_KEYS)
-    n = top.integer("n_legs")
-    if n < 4 or n % 2:
-        top.fail(f"n_legs = {n} is not allowed; an even number >= 4 is required")
+    n_legs = top.integer("n_legs")
+    n = _wrap(top, lambda: check_leg_count(n_legs, "n_legs"))
     name = top.string("name", default_name)
     body = top.table_of("body", _BODY_KEYS)
     length = body.number("length_m", positive=True)

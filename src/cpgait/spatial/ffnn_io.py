@@ -63,20 +63,27 @@ def load_ffnn(path: str | os.PathLike, **expected) -> FFNN:
             arrays = {k: np.array(data[k]) for k in _ARRAYS}
     except FileNotFoundError:
         raise CpgaitError(f"weights file {str(path)!r} does not exist") from None
-    except (OSError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
+    except (OSError, EOFError, ValueError, zipfile.BadZipFile, json.JSONDecodeError) as exc:
         if isinstance(exc, CpgaitError):
             raise
-        raise CpgaitError(f"weights file {str(path)!r} cannot be read as .npz: {exc}") from None
+        why = "it is empty" if isinstance(exc, EOFError) else str(exc)
+        raise CpgaitError(f"weights file {str(path)!r} cannot be read as .npz ({why}); "
+                          f"a file written by cpgait train is required") from None
     if not isinstance(meta, dict) or meta.get("format") != FORMAT:
         raise CpgaitError(f"weights file {str(path)!r} is not a cpgait FFNN file (format {meta.get('format')!r})"
                           if isinstance(meta, dict) else f"weights file {str(path)!r} has no metadata record")
     if meta.get("version") != VERSION:
         raise CpgaitError(f"weights file {str(path)!r} has format version {meta.get('version')!r}; "
                           f"this cpgait reads version {VERSION}")
-    arch = meta["architecture"]
-    net = FFNN(**arrays, output=arch["output"], input_kind=arch["input_kind"], input_norm=arch["input_norm"],
-               mode_range=None if meta["mode_range"] is None else tuple(meta["mode_range"]),
-               robot=meta.get("robot"), leg=meta.get("leg"), training=meta.get("training") or {})
+    try:
+        arch = meta["architecture"]
+        net = FFNN(**arrays, output=arch["output"], input_kind=arch["input_kind"], input_norm=arch["input_norm"],
+                   mode_range=None if meta["mode_range"] is None else tuple(meta["mode_range"]),
+                   robot=meta.get("robot"), leg=meta.get("leg"), training=meta.get("training") or {})
+    except (KeyError, TypeError) as exc:
+        raise CpgaitError(f"weights file {str(path)!r} has an incomplete metadata record (no {exc})") from None
+    except CpgaitError as exc:
+        raise CpgaitError(f"weights file {str(path)!r}: {exc}") from None
     if net.architecture() != arch:
         raise CpgaitError(f"weights file {str(path)!r} is inconsistent: its arrays give {net.architecture()} "
                           f"but its metadata says {arch}")

@@ -37,6 +37,11 @@ class CPGTrace:
     beta: np.ndarray
 
 
+#: Memory of one leg's row of a :class:`CPGTrace` and its CSV columns [bytes] (state x, y; offset,
+#: phase, beta, companded phase, stance; their copies as columns), for the size check before a run.
+BYTES_PER_LEG_STEP = 10 * 8
+
+
 def run_cpg(source, schedule: GaitSchedule, beta: float, duration_s: float, dt: float,
             rng: np.random.Generator | None = None, progress=None) -> CPGTrace:
     """Step ``source`` for ``duration_s`` at ``dt`` following ``schedule``.

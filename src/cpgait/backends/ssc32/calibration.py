@@ -42,7 +42,7 @@ import numpy as np
 
 from ...io import read_toml
 from .protocol import PULSE_MAX_US, PULSE_MIN_US, check_channel
-from ...errors import CpgaitError, check_choice, check_positive, check_range
+from ...errors import CpgaitError, check_choice, check_positive, check_range, show_value
 from ...legs import JOINTS, check_leg_count, leg_names
 
 SAFE_MODES = ("stance", "off")
@@ -230,6 +230,11 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
     def fail(msg):
         raise CpgaitError(f"calibration {source}: {msg}")
 
+    def table(value, where: str) -> dict:
+        if not isinstance(value, dict):
+            fail(f"{where} = {show_value(value)} is a {type(value).__name__}; a table is required")
+        return value
+
     known_top = {"robot", "n_legs", "safety", "joints"}
     for key in data:
         if key not in known_top:
@@ -238,7 +243,10 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
     if not isinstance(robot, str):
         fail("robot = ... is missing (the robot's name, e.g. \"quadruped\")")
     if "n_legs" in data:
-        n_legs = check_leg_count(data["n_legs"])
+        try:
+            n_legs = check_leg_count(data["n_legs"], "n_legs")
+        except CpgaitError as exc:
+            fail(str(exc))
         if robot in ROBOT_LEGS and ROBOT_LEGS[robot] != n_legs:
             fail(f"n_legs = {n_legs} but a {robot} has {ROBOT_LEGS[robot]} legs")
     else:
@@ -246,7 +254,7 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
             n_legs = robot_leg_count(robot)
         except CpgaitError as exc:
             fail(f"{exc} (or give n_legs = N)")
-    safety_data = data.get("safety", {})
+    safety_data = table(data.get("safety", {}), "[safety]")
     unknown = set(safety_data) - set(SafetyConfig.__dataclass_fields__)
     if unknown:
         fail(f"unknown key safety.{sorted(unknown)[0]}; known: {', '.join(SafetyConfig.__dataclass_fields__)}")
@@ -254,12 +262,12 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
         safety = SafetyConfig(**safety_data)
     except CpgaitError as exc:
         fail(str(exc))
-    joints_data = data.get("joints", {})
+    joints_data = table(data.get("joints", {}), "[joints]")
     names = leg_names(n_legs)
     for leg in joints_data:
         if leg not in names:
             fail(f"unknown leg joints.{leg}; a {n_legs}-legged robot has {', '.join(names)}")
-        for j in joints_data[leg]:
+        for j in table(joints_data[leg], f"[joints.{leg}]"):
             if j not in JOINTS:
                 fail(f"unknown joint joints.{leg}.{j}; known: {', '.join(JOINTS)}")
     joints = []
@@ -268,6 +276,7 @@ def calibration_from_dict(data: dict, source: str = "<memory>") -> Calibration:
             entry = joints_data.get(leg, {}).get(j)
             if entry is None:
                 fail(f"joint {leg}.{j} is missing (every joint needs {', '.join(JOINT_KEYS)})")
+            table(entry, f"[joints.{leg}] {j}")
             for key in entry:
                 if key not in JOINT_KEYS:
                     fail(f"unknown key joints.{leg}.{j}.{key}; known: {', '.join(JOINT_KEYS)}")
