@@ -169,7 +169,7 @@ width_m = 0.19
 @pytest.mark.parametrize("text, pattern", [
     ("[body]\nlength_m = 0.24\nwidth_m = 0.19\n", r"missing field n_legs"),
     ("n_legs = 4\n[body]\nwidth_m = 0.19\n", r"missing field \[body\] length_m"),
-    (GOOD.replace("n_legs = 4", "n_legs = 5"), r"n_legs = 5: not even; an even number in \\[4, 64\\]"),
+    (GOOD.replace("n_legs = 4", "n_legs = 5"), r"n_legs = 5: not even; an even number in \[4, 64\]"),
     (GOOD.replace("n_legs = 4", "n_legs = 2"), r"n_legs = 2: out of range"),
     (GOOD.replace("n_legs = 4", 'n_legs = "four"'), r"n_legs = 'four' is a str; an integer is required"),
     (GOOD.replace("length_m = 0.24", "length_m = -0.24"), r"\[body\] length_m = -0.24 is not allowed; a positive"),

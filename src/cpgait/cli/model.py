@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, check_seed
 
 NAME = "model"
 HELP = "write the MuJoCo model (MJCF) of a robot, with its terrain and payload, to FILE.xml"
@@ -23,7 +23,8 @@ def add_arguments(parser) -> None:
     parser.add_argument("--terrain-seed", type=int, default=None, help="uneven terrain seed, default 0")
     parser.add_argument("--slope-rad", type=float, default=None, help="slope rising along +x [rad], default 0.02")
     parser.add_argument("--payload", default=None, metavar="KG@X_MM,Y_MM", help="a mass fixed on the body")
-    parser.add_argument("--timestep", type=float, default=None, metavar="S", help="physics timestep [s], default 0.002")
+    parser.add_argument("--timestep", dest="timestep_s", type=float, default=None, metavar="S",
+                        help="physics timestep [s], default 0.002")
     parser.add_argument("--force", action="store_true", help="overwrite an existing file")
 
 
@@ -39,11 +40,13 @@ def run(args) -> int:
         raise CpgaitError(f"--out {args.out!r} already exists; pass --force to overwrite it")
     if not out.resolve().parent.is_dir():
         raise CpgaitError(f"--out {args.out!r}: the folder {str(out.resolve().parent)!r} does not exist")
+    if args.terrain_seed is not None:
+        check_seed("terrain_seed", args.terrain_seed)
     robot = get_robot(args.robot)
     terrain = make_terrain(args.terrain, roughness_mm=args.roughness_mm, terrain_seed=args.terrain_seed,
                            slope_rad=args.slope_rad)
     payload = parse_payload(args.payload) if args.payload is not None else None
-    options = PhysicsOptions(timestep_s=args.timestep) if args.timestep is not None else PhysicsOptions()
+    options = PhysicsOptions(timestep_s=args.timestep_s) if args.timestep_s is not None else PhysicsOptions()
     text = build_mjcf(robot, terrain=terrain, payload=payload, options=options)
     try:
         out.write_text(text)

@@ -14,10 +14,13 @@ from __future__ import annotations
 import importlib
 import time
 
-from ..errors import CpgaitError, check_choice, check_positive
+from ..errors import CpgaitError, check_choice, check_int, check_positive
 
 NAME = "reproduce"
 HELP = "reproduce one of the chapter's figures or tables (CSV, PNG and a markdown summary in DIR)"
+
+#: Internal names -> the flags that set them (the table2 trials are walks: ``duration_s`` is ``--duration``).
+LABELS = {"duration_s": "--duration"}
 
 #: name -> module path; each module exposes ``run(out_dir: Path, quick: bool, **kw) -> dict``.
 REGISTRY: dict[str, str] = {
@@ -62,13 +65,16 @@ def run(args) -> int:
     if args.backend != "local":
         sweep_flags["backend"] = args.backend
     for flag in ("repeats", "workers"):
-        v = sweep_flags.get(flag)
-        if v is not None and v < 1:
-            raise CpgaitError(f"--{flag} = {v} must be >= 1")
+        if flag in sweep_flags:
+            check_int(flag, sweep_flags[flag], lo=1)
     if "duration" in sweep_flags:
-        check_positive("--duration", sweep_flags["duration"])
+        check_positive("duration", sweep_flags["duration"], unit="s")
     if args.name != "table2" and (sweep_flags or args.resume):
         raise CpgaitError(f"--{next(iter(sweep_flags), 'resume')} is only for reproduce table2")
+    if args.name == "table2":   # every trial validated (sizes included) before the folder is made
+        from ..experiments.sweep import trials_from_configs
+        from ..experiments.table2 import load_spec, table2_trials
+        trials_from_configs(table2_trials(load_spec(), sweep_flags.get("repeats", 1), sweep_flags.get("duration"))[0])
     if args.resume:
         from pathlib import Path
         out = Path(args.out)

@@ -12,12 +12,14 @@ the table.
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import time
+import warnings
 from pathlib import Path
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, check_int
 
 NAME = "sweep"
 HELP = "run a grid of walks in parallel (local processes or Ray) into a resumable results store"
@@ -35,17 +37,26 @@ def add_arguments(p) -> None:
                    help="Ray cluster address (e.g. auto or ray://host:10001); default: start a local Ray instance")
     p.add_argument("--force", action="store_true", help="discard whatever is in --out and start over")
     p.add_argument("--dry-run", action="store_true", help="list the trials and exit without running anything")
+    p.add_argument("--max-trials", type=int, default=None, metavar="N",
+                   help="refuse a grid of more trials than N (default 20000); a sweep of more than 2000 "
+                        "starts with a warning giving its estimated time")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
 
 def run(args) -> int:
     from ..experiments.executors import make_executor
     from ..experiments.store import STORE_FILE, Store
-    from ..experiments.sweep import expand_grid, load_sweep_file, run_sweep
+    from ..experiments.sweep import MAX_TRIALS, WARN_TRIALS, estimated_seconds, expand_grid, load_sweep_file, run_sweep
 
+    max_trials = MAX_TRIALS if args.max_trials is None else check_int("max_trials", args.max_trials, lo=1)
     base, grid, cases = load_sweep_file(args.grid)
-    trials = expand_grid(base, grid, cases)                # every trial validated before anything runs
+    trials = expand_grid(base, grid, cases, source=args.grid, max_trials=max_trials)   # all validated first
     make_executor(args.backend, args.workers, args.address)
+    if len(trials) > WARN_TRIALS and not args.dry_run:
+        workers = args.workers or os.cpu_count() or 1
+        hours = estimated_seconds(trials, workers) / 3600
+        warnings.warn(f"{len(trials):,} trials on {workers} workers: roughly {hours:.2g} h (nominal rates); "
+                      f"Ctrl-C stops it and the same command resumes", stacklevel=1)
     if args.dry_run:
         for t in trials:
             print(f"{t.id}  " + " ".join(f"{k}={v}" for k, v in t.varied.items()))

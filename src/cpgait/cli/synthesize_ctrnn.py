@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 import sys
 
-from ..errors import CpgaitError, check_positive
+from ..errors import CpgaitError, check_positive, check_seed
 from .common import prepare_out_file
 
 NAME = "synthesize-ctrnn"
@@ -47,7 +47,8 @@ def run(args) -> int:
     from ..temporal.ga import GABounds, GAConfig, synthesize_ctrnn
     from .common import parse_float_pair
 
-    check_positive("--frequency", args.frequency)
+    check_positive("frequency", args.frequency, unit="Hz")
+    check_seed("seed", args.seed)
     out = prepare_out_file(args.out, args.force, ".json")
     bounds = GABounds(parse_float_pair("--tau-range", args.tau_range),
                       parse_float_pair("--weight-range", args.weight_range),

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import sys
 
-from ..errors import CpgaitError, check_choice
+from ..errors import CpgaitError, check_choice, check_int, check_positive, check_seed
 from .common import prepare_out_file
 
 NAME = "train"
@@ -58,6 +58,9 @@ def add_arguments(parser) -> None:
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
+#: Most hidden units and training points per shape (the weights and the training set are held in memory).
+MAX_HIDDEN = 10_000
+MAX_POINTS = 1_000_000
 _DEFAULT_ITERATIONS = {"batch": 500, "online": 2_000_000, "adam": 2000}
 
 
@@ -89,6 +92,12 @@ def run(args) -> int:
     from ..spatial.trajectories import FootPath
 
     # ---- validate everything before any work --------------------------------------------
+    check_seed("seed", args.seed)
+    check_int("hidden", args.hidden, lo=1, hi=MAX_HIDDEN)
+    if args.points is not None:
+        check_int("points", args.points, lo=2, hi=MAX_POINTS)
+    if args.iterations is not None:
+        check_int("iterations", args.iterations, lo=1)
     shapes = _shapes(args)
     out = prepare_out_file(args.out, args.force, ".npz")
     iterations = _DEFAULT_ITERATIONS[args.method] if args.iterations is None else args.iterations
@@ -98,9 +107,8 @@ def run(args) -> int:
     spec = get_robot(args.robot)
     leg = spec.leg_names[0] if args.leg is None else args.leg
     check_choice("--leg", leg, spec.leg_names)
-    for flag, v in (("--stroke-mm", args.stroke_mm), ("--step-height-mm", args.step_height_mm)):
-        if not v > 0:
-            raise CpgaitError(f"{flag} = {v:g} is not allowed; a value > 0 is required")
+    check_positive("stroke_mm", args.stroke_mm, unit="mm")
+    check_positive("step_height_mm", args.step_height_mm, unit="mm")
     paths = []
     for s in shapes:
         r = None if (s != "rounded" or args.corner_radius_mm is None) else args.corner_radius_mm / 1000.0

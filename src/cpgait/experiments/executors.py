@@ -27,7 +27,7 @@ from collections import deque
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 
-from ..errors import CpgaitError, check_choice
+from ..errors import CpgaitError, check_choice, check_int
 
 EXECUTORS = ("local", "ray")
 
@@ -81,8 +81,8 @@ def default_workers() -> int:
 def make_executor(backend: str, workers: int | None = None, address: str | None = None, fn=None):
     """The executor called ``backend`` (``local`` | ``ray``); checks that it can run before anything is written."""
     check_choice("sweep backend", backend, EXECUTORS)
-    if workers is not None and (int(workers) != workers or workers < 1):
-        raise CpgaitError(f"workers = {workers!r} must be a whole number >= 1")
+    if workers is not None:
+        check_int("workers", workers, lo=1)
     if backend == "local":
         if address is not None:
             raise CpgaitError("--address is only for --backend ray")

@@ -164,8 +164,13 @@ class Store:
         try:
             con = _connect(path)
             fmt = con.execute("SELECT value FROM meta WHERE key = 'format'").fetchone()
+            damage = con.execute("PRAGMA quick_check(1)").fetchone()[0]   # every page, before any row is read
         except sqlite3.DatabaseError as exc:
             raise CpgaitError(f"{str(path)!r} is not a cpgait results store ({exc})") from None
+        if damage != "ok":
+            con.close()
+            raise CpgaitError(f"{str(path)!r} is damaged ({damage}); its finished trials cannot be trusted: "
+                              f"run the sweep again with --force, or into a new --out folder")
         if fmt is None or fmt[0] != FORMAT:
             con.close()
             raise CpgaitError(f"{str(path)!r} is not a cpgait results store (format {fmt and fmt[0]!r}, "

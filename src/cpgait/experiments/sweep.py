@@ -46,11 +46,19 @@ import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
-from ..errors import CpgaitError
-from ..pipeline.config import SECTIONS, flatten, from_dict, parameter_names, resolve
+from ..errors import CpgaitError, label, labelled
+from ..pipeline.config import SECTIONS, check_trace_size, flatten, from_dict, parameter_names, resolve
 
 #: Tables a sweep file may hold (``case`` as an array of tables, ``[[case]]``).
 SWEEP_TABLES = ("base", "grid", "case")
+#: Most trials one sweep may have unless its caller raises the limit (``cpgait sweep --max-trials``).
+MAX_TRIALS = 20_000
+#: A sweep of more trials than this starts with a warning giving its trial count and estimated time.
+WARN_TRIALS = 2_000
+#: Nominal control steps per second of one worker, by backend, and the start-up of one trial [s]:
+#: the basis of :func:`estimated_seconds` (a rough figure for the warning, not a measurement).
+NOMINAL_STEPS_PER_S = {"kinematic": 5_000.0, "mujoco": 500.0}
+NOMINAL_TRIAL_START_S = 0.5
 
 
 def canonical_json(obj) -> str:
@@ -108,18 +116,35 @@ def _flat(where: str, table: dict) -> dict:
     return flatten(table, where)
 
 
-def trial_config(d: dict) -> dict:
+def trial_config(d: dict, labels: dict[str, str] | None = None) -> dict:
     """The resolved flat configuration of one trial's (partial) config ``d``.
 
-    A value that no walk accepts raises (the sweep fails before anything runs). A problem that
-    needs the robot (a beta outside the gait's range) is the trial's own: its config stays as
-    given (validated, not resolved) and the trial records the error when it runs.
+    A value that no walk accepts, or a run too large for memory on its robot, raises (the sweep
+    fails before anything runs). Another problem that needs the robot (a beta outside the gait's
+    range) is the trial's own: its config stays as given (validated, not resolved) and the trial
+    records the error when it runs. ``labels``: how messages name each key (its file and table).
     """
-    cfg = from_dict(d)
+    from ..robots import get_robot
+
+    cfg = from_dict(d, labels)
+    with labelled(labels):
+        check_trace_size(cfg, get_robot(cfg.robot))
     try:
         return resolve(cfg).to_flat_dict()
     except CpgaitError:
         return cfg.to_flat_dict()
+
+
+def estimated_seconds(trials, workers: int) -> float:
+    """A rough wall time of ``trials`` on ``workers`` parallel workers [s], from
+    :data:`NOMINAL_STEPS_PER_S` (a real robot runs in real time)."""
+    total = 0.0
+    for t in trials:
+        c = t.config
+        steps = c["duration_s"] * c["control_hz"]
+        rate = NOMINAL_STEPS_PER_S.get(c["backend"], c["control_hz"])
+        total += NOMINAL_TRIAL_START_S + steps / rate
+    return total / max(1, workers)
 
 
 def load_sweep_file(path: str | Path) -> tuple[dict, dict, list[dict] | None]:
@@ -143,15 +168,22 @@ def load_sweep_file(path: str | Path) -> tuple[dict, dict, list[dict] | None]:
     return base, grid, cases
 
 
-def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list[Trial]:
+def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None, source: str = "",
+                max_trials: int = MAX_TRIALS, limit_name: str = "max_trials") -> list[Trial]:
     """Every case x the cartesian product of ``grid``, over ``base``, resolved and validated,
     duplicates dropped (no ``cases``: the grid alone).
 
     Every trial's configuration goes through :func:`~cpgait.pipeline.config.from_dict` here, so a bad key
     or value fails (naming the trial) before anything runs. Raises for a grid with zero trials (an
     empty list), a key that is not a walk parameter, or a key both in ``base`` and ``grid`` or both
-    in a case and ``grid`` (a case may override ``base``).
+    in a case and ``grid`` (a case may override ``base``), a sweep with nothing to vary (no grid and
+    no cases), and more than ``max_trials`` trials (counted before any is built; ``limit_name``: the
+    input that sets the limit, for the message). ``source``: the sweep file, for the messages.
     """
+    where = f"sweep file {source!r}: " if source else ""
+    if not grid and cases is None:
+        raise CpgaitError(f"{where}[grid] is missing or empty and there is no [[case]]: nothing to sweep; "
+                          f"list the values to combine, e.g. [grid] beta = [0.75, 0.85]")
     base = _flat("[base]", base)
     grid = _flat("[grid]", grid)
     cases = None if cases is None else [_flat(f"[[case]] {i}", c) for i, c in enumerate(cases, 1)]
@@ -170,13 +202,24 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
             raise CpgaitError(f"[grid] {k} = {grid[k]!r} must be a list of values (write [{grid[k]!r}] for one)")
         if not grid[k]:
             raise CpgaitError(f"[grid] {k} = [] has no values: the grid has zero trials")
+    cases = cases or [{}]   # no [[case]]: the grid alone
+    n_total = len(cases)
+    for k in keys:
+        n_total *= len(grid[k])
+    if n_total > max_trials:
+        raise CpgaitError(f"{where}the grid has {n_total:,} trials; at most {max_trials:,} are allowed "
+                          f"(raise {label(limit_name)} to run more)")
+    file = f"{source} " if source else ""
+    labels = {k: f"{file}[base] {k}" for k in base}
+    labels.update({k: f"{file}[grid] {k}" for k in keys})
     trials: list[Trial] = []
     seen: set[str] = set()
-    cases = cases or [{}]   # no [[case]]: the grid alone
-    for case, combo in itertools.product(cases, itertools.product(*(grid[k] for k in keys))):
+    for i, (case, combo) in enumerate(itertools.product(cases, itertools.product(*(grid[k] for k in keys)))):
         varied = {**case, **dict(zip(keys, combo))}
+        if len(cases) > 1 or case:
+            labels.update({k: f"{file}[[case]] {i // (n_total // len(cases)) + 1} {k}" for k in case})
         try:
-            cfg = trial_config({**base, **varied})
+            cfg = trial_config({**base, **varied}, labels)
         except CpgaitError as exc:
             raise CpgaitError(f"trial {_describe(varied)}: {exc}") from None
         except TypeError as exc:   # a value of the wrong type (e.g. a table where a number is expected)
@@ -186,9 +229,6 @@ def expand_grid(base: dict, grid: dict, cases: list[dict] | None = None) -> list
             continue
         seen.add(tid)
         trials.append(Trial(tid, len(trials), cfg, varied))
-    n_total = len(cases)
-    for k in keys:
-        n_total *= len(grid[k])
     if len(trials) < n_total:
         warnings.warn(f"the grid lists {n_total} combinations but only {len(trials)} distinct trials; "
                       f"duplicates run once", stacklevel=2)

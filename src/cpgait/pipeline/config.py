@@ -31,7 +31,7 @@ from typing import Any, Callable
 
 from ..errors import CpgaitError, bad_value, check_size, label, labelled, shown
 from ..backends.ssc32.protocol import BAUD_RATES
-from ..robots.mjcf import DEFAULT_TIMESTEP_S
+from ..robots.mjcf import DEFAULT_TIMESTEP_S, TIMESTEP_RANGE_S
 from ..spatial.trajectories import SHAPES
 from ..backends import BACKEND_KINDS
 from ..spatial import SPATIAL_CODES
@@ -399,7 +399,7 @@ class WalkConfig:
                                lo=0.0, hi=MAX_CONTROL_HZ, lo_open=True)
     backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS)
     seed: int = _field("run", 0, "seed (terrain, initial states)", "int", lo=0)
-    timestep_s: float | None = _field("run", None, "physics timestep (MuJoCo)", unit="s", lo=1e-4, hi=0.01,
+    timestep_s: float | None = _field("run", None, "physics timestep (MuJoCo)", unit="s", lo=TIMESTEP_RANGE_S[0], hi=TIMESTEP_RANGE_S[1],
                                       optional=True, flag="--timestep", metavar="S",
                                       default_help=f"{DEFAULT_TIMESTEP_S:g} with --backend mujoco")
     settle_s: float | None = _field("run", None, "MuJoCo: settling time holding the start pose before the run",
@@ -570,6 +570,15 @@ def _check_substeps(control_hz: float, timestep_s: float) -> None:
                           f"1/control_hz = k * {timestep_s:g} s")
 
 
+def check_trace_size(cfg: WalkConfig, robot) -> None:
+    """Refuse a run whose recorded arrays on ``robot`` would take more than :data:`MAX_TRACE_BYTES`."""
+    from .trace import trace_bytes
+
+    check_size(f"{cfg.n_steps + 1} control steps of the {robot.n_legs}-legged {robot.name}",
+               trace_bytes(cfg.n_steps, robot.n_legs), MAX_TRACE_BYTES,
+               f"{label('duration_s')} or {label('control_hz')}")
+
+
 # ---- resolve -------------------------------------------------------------------------------------
 
 def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig:
@@ -589,10 +598,7 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
 
     with labelled(labels):
         robot = get_robot(cfg.robot)
-        from .trace import trace_bytes
-        check_size(f"{cfg.n_steps + 1} control steps of the {robot.n_legs}-legged {robot.name}",
-                   trace_bytes(cfg.n_steps, robot.n_legs), MAX_TRACE_BYTES,
-                   f"{label('duration_s')} or {label('control_hz')}")
+        check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
         ch: dict = {"beta": beta, "switch_beta": switch_beta}

@@ -91,6 +91,9 @@ from ..terrain import PayloadSpec, TerrainSpec
 from .spec import RobotSpec
 
 DEFAULT_TIMESTEP_S = 0.002
+#: The allowed physics timesteps [s], the one range every entry point checks (``--timestep``,
+#: ``timestep_s`` in config and sweep files, :class:`PhysicsOptions`).
+TIMESTEP_RANGE_S = (1e-4, 0.01)
 PAYLOAD_SIZE_M = 0.04
 LINK_RADIUS_M = 0.015
 
@@ -113,7 +116,7 @@ class PhysicsOptions:
     start_clearance_m: float = 0.002
 
     def __post_init__(self):
-        object.__setattr__(self, "timestep_s", check_range("timestep_s", self.timestep_s, 1e-4, 0.01))
+        object.__setattr__(self, "timestep_s", check_range("timestep_s", self.timestep_s, *TIMESTEP_RANGE_S, unit="s"))
         object.__setattr__(self, "foot_radius_m", check_range("foot_radius_m", self.foot_radius_m, 1e-3, 0.05))
         object.__setattr__(self, "foot_friction", check_range("foot_friction", self.foot_friction, 0.05, 5.0))
         object.__setattr__(self, "saturation_rad", check_range("saturation_rad", self.saturation_rad, 1e-3, 1.0))
