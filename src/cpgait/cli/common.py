@@ -47,15 +47,11 @@ def create_out_dir(out: Path, force: bool) -> Path:
 
 def parse_float_pair(name: str, text: str) -> tuple[float, float]:
     """Parse ``"X,Y"`` into two finite floats, or raise naming the flag."""
-    parts = text.split(",")
-    if len(parts) != 2:
-        raise CpgaitError(f"{name} = {text!r} is not of the form X,Y")
-    try:
-        a, b = float(parts[0]), float(parts[1])
-    except ValueError:
-        raise CpgaitError(f"{name} = {text!r} is not of the form X,Y with two numbers") from None
-    check_finite(name, (a, b))
-    return a, b
+    from ..pipeline.config import parse_pair
+
+    pair = parse_pair(text, name)
+    check_finite(name, pair)
+    return pair
 
 
 def prepare_out_file(path: str | os.PathLike, force: bool, suffix: str, flag: str = "--out") -> Path:

@@ -565,9 +565,9 @@ def _check_substeps(control_hz: float, timestep_s: float) -> None:
     dt = 1.0 / control_hz
     n = int(round(dt / timestep_s))
     if n < 1 or abs(n * timestep_s - dt) > 1e-9 * max(dt, 1.0):
-        raise CpgaitError(f"{label('control_hz')} = {control_hz:g}: the control period {dt:g} s is not an integer "
-                          f"multiple of the physics timestep {label('timestep_s')} = {timestep_s:g} s; choose "
-                          f"1/control_hz = k * {timestep_s:g} s")
+        raise bad_value("control_hz", control_hz, f"the control period {dt:g} s is not an integer multiple of the "
+                        f"physics timestep {shown('timestep_s', timestep_s)} s",
+                        f"choose 1/{label('control_hz')} = k * {timestep_s:g} s")
 
 
 def check_trace_size(cfg: WalkConfig, robot) -> None:
