@@ -31,7 +31,7 @@ def test_payload_parsing():
 
 
 def test_terrain_choices_and_options():
-    with pytest.raises(CpgaitError, match="unknown terrain 'ice'"):
+    with pytest.raises(CpgaitError, match="terrain = 'ice': unknown terrain; known: flat"):
         make_terrain("ice")
     with pytest.raises(CpgaitError, match="--slope-rad"):
         make_terrain("flat", slope_rad=0.1)

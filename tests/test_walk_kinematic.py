@@ -217,8 +217,8 @@ def test_loop_columns_and_cli_flags(tmp_path):
     assert np.abs(cols["df_x"]).max() > 1e-4  # the loop moved DF
 
 
-@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "--pcrg = 'xyz': unknown pcrg"),
-                                         (["--pi-gains", "-1,2"], "--pi-gains KP = -1 is out of range: must be >= 0"),
+@pytest.mark.parametrize("argv,needle", [(["--pcrg", "xyz"], "--pcrg 'xyz': unknown pcrg; known: "),
+                                         (["--pi-gains", "-1,2"], "--pi-gains KP -1: out of range; must be >= 0"),
                                          (["--pi-gains", "1,nan"], "not finite"), (["--pi-gains", "1"], "X,Y")])
 def test_loop_bad_input(tmp_path, capsys, argv, needle):
     rc = main(["walk", *argv, "--duration", "2", "--quiet", "--out", str(tmp_path / "n")])
