@@ -65,3 +65,10 @@ def check_shape(name: str, arr: np.ndarray, expected: tuple) -> None:
     ):
         exp = "(..., " + ", ".join("*" if e is None else str(e) for e in expected) + ")"
         raise CpgaitError(f"{name} has shape {shape}; expected {exp}")
+
+
+class WriteError(CpgaitError):
+    """Results that could not be written (a full disk, a folder that became read-only): the message
+    says what was kept and where. The CLI exits with status 1 (a fault, not a bad input)."""
+
+    exit_status = 1

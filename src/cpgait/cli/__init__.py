@@ -13,10 +13,10 @@ import importlib
 import re
 import signal
 import sys
-import threading
 import warnings
 
 from ..errors import CpgaitError
+from . import interrupts
 
 #: Sub-command modules, in the order ``cpgait --help`` lists them.
 COMMAND_MODULES = [
@@ -73,33 +73,35 @@ def join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _with_notes(exc: BaseException, text: str) -> str:
+    """``text`` and the notes added to ``exc`` on its way out (e.g. what was kept and where), one line."""
+    return "; ".join([text, *getattr(exc, "__notes__", [])])
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``cpgait`` console script; returns the exit status."""
-    warnings.formatwarning = _one_line_warning
-    parser = build_parser()
-    args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
-    terminated = []
+    """Entry point of the ``cpgait`` console script; returns the exit status.
 
-    def terminate_as_interrupt(signum, frame):
-        # SIGTERM (kill, timeout, a cluster's scheduler) ends a run as Ctrl-C does: what ran is kept.
-        # A second one is ignored, so it cannot cut the writing of what ran (SIGKILL still ends it).
-        terminated.append(signum)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise KeyboardInterrupt
-
-    in_main_thread = threading.current_thread() is threading.main_thread()   # signals live there only
-    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt) if in_main_thread else None
+    SIGINT and SIGTERM end a command alike (:mod:`cpgait.cli.interrupts`): what ran is written, exit 130.
+    """
+    installed = interrupts.install()   # first: a SIGTERM during the imports below is an interrupt too
+    command = "cpgait"
     try:
+        warnings.formatwarning = _one_line_warning
+        parser = build_parser()
+        args = parser.parse_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        command = f"cpgait {args.command}"
+        interrupts.set_command(command)
         return int(args._run(args) or 0)
     except CpgaitError as exc:
-        print(f"cpgait {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"cpgait {args.command}: interrupted{' (SIGTERM)' if terminated else ''}", file=sys.stderr)
-        return 143 if terminated else 130
+        print(_with_notes(exc, f"{command}: error: {exc}"), file=sys.stderr)
+        return getattr(exc, "exit_status", 2)
+    except KeyboardInterrupt as exc:
+        term = signal.SIGTERM in interrupts.received()
+        print(_with_notes(exc, f"{command}: interrupted{' (SIGTERM)' if term else ''}"), file=sys.stderr)
+        return 130
     finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
+        if installed:
+            interrupts.uninstall()
 
 
 if __name__ == "__main__":  # pragma: no cover

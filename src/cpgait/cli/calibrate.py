@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from contextlib import nullcontext
 from dataclasses import replace
 from pathlib import Path
 
@@ -35,6 +36,7 @@ from ..backends.ssc32.calibration import (ROBOT_LEGS, Calibration, default_calib
                            robot_leg_count, save_calibration)
 from ..errors import CpgaitError, check_positive
 from ..legs import JOINTS
+from .common import Output, output_file
 
 NAME = "calibrate"
 HELP = "Calibrate the servos of a robot on an SSC-32 board (interactive), or --check a calibration."
@@ -75,28 +77,29 @@ def run(args: argparse.Namespace) -> int:
     if not args.check:
         if not args.out:
             raise CpgaitError("--out FILE.toml is required (or pass --check)")
-        out = Path(args.out)
-        if out.exists() and not args.force:
-            raise CpgaitError(f"--out {str(out)!r} already exists; pass --force to overwrite it")
-        if not out.resolve().parent.is_dir():
-            raise CpgaitError(f"--out {str(out)!r}: the folder {str(out.resolve().parent)!r} does not exist")
+        out = output_file(args.out, args.force, ".toml")
     speed = cal.safety.startup_speed_rad_s if args.speed_rad_s is None else check_positive("--speed-rad-s",
                                                                                            args.speed_rad_s)
     if speed > cal.safety.max_speed_rad_s:
         raise CpgaitError(f"--speed-rad-s = {speed:g} exceeds the calibration's max_speed_rad_s = "
                           f"{cal.safety.max_speed_rad_s:g}")
     session_cal = cal if args.check else widened(cal)
-    backend = open_ssc32(session_cal, port=args.port, dry_run=args.dry_run, baud=args.baud,
-                         timeout_s=args.timeout_s, heartbeat_s=0.0)
-    with backend:
-        print(f"SSC-32 {backend.version or '(no version)'} on {backend.transport.name}; moving slowly to the "
-              f"neutral pose", flush=True)
-        backend.start(cal.neutral_rad)
-        if args.check:
-            check_joints(backend, cal, speed, log=lambda m: print(m, flush=True))
-            print("check done", flush=True)
-            return 0
-        return interactive(backend, cal, out, sys.stdin)
+    opened = []   # a dry-run stream is kept once the board was opened (what was sent)
+    dry = output_file(args.dry_run, True, None, flag="--dry-run", worth_keeping=lambda p: bool(opened)) \
+        if args.dry_run else None
+    with dry or nullcontext():
+        backend = open_ssc32(session_cal, port=args.port, dry_run=dry.work if dry else None, baud=args.baud,
+                             timeout_s=args.timeout_s, heartbeat_s=0.0)
+        opened.append(True)
+        with backend:
+            print(f"SSC-32 {backend.version or '(no version)'} on {backend.transport.name}; moving slowly to the "
+                  f"neutral pose", flush=True)
+            backend.start(cal.neutral_rad)
+            if args.check:
+                check_joints(backend, cal, speed, log=lambda m: print(m, flush=True))
+                print("check done", flush=True)
+                return 0
+            return interactive(backend, cal, out, sys.stdin)
 
 
 def widened(cal: Calibration) -> Calibration:
@@ -127,8 +130,12 @@ def check_joints(backend: Ssc32Backend, cal: Calibration, speed_rad_s: float, lo
     return visited
 
 
-def interactive(backend: Ssc32Backend, cal: Calibration, out: Path, stream) -> int:
-    """The key loop of the module docstring, reading ``stream`` line by line; returns the exit status."""
+def interactive(backend: Ssc32Backend, cal: Calibration, out, stream) -> int:
+    """The key loop of the module docstring, reading ``stream`` line by line; returns the exit status.
+
+    ``out``: the :class:`~cpgait.cli.common.Output` (or a path) that ``s`` saves to, each save whole."""
+    if not isinstance(out, Output):
+        out = output_file(out, True, None)
     n = 3 * cal.n_legs
     k = 0
     pulses = cal.neutral_us.copy()
@@ -169,11 +176,12 @@ def interactive(backend: Ssc32Backend, cal: Calibration, out: Path, stream) -> i
                 move()
                 k = (k + (1 if key == "n" else -1)) % n
             elif key == "s":
-                save_calibration(cal, out, header=f"cpgait calibration of a {cal.robot}, written by "
-                                                  f"`cpgait calibrate`.\nFormat: see cpgait/data/calibration/"
-                                                  f"{cal.robot if cal.robot in ROBOT_LEGS else 'quadruped'}.toml")
+                with out as work:
+                    save_calibration(cal, work, header=f"cpgait calibration of a {cal.robot}, written by "
+                                                       f"`cpgait calibrate`.\nFormat: see cpgait/data/calibration/"
+                                                       f"{cal.robot if cal.robot in ROBOT_LEGS else 'quadruped'}.toml")
                 dirty = False
-                print(f"\nsaved {out}", flush=True)
+                print(f"\nsaved {out.path}", flush=True)
             elif key == "q":
                 if dirty and not quit_armed:
                     print("\nunsaved changes: s saves, q again quits without saving", flush=True)
@@ -187,6 +195,6 @@ def interactive(backend: Ssc32Backend, cal: Calibration, out: Path, stream) -> i
         status()
     print(flush=True)
     if dirty:
-        print(f"input ended with unsaved changes; {out} not written", file=sys.stderr)
+        print(f"input ended with unsaved changes; {out.path} not written", file=sys.stderr)
         return 1
     return 0

@@ -1,4 +1,4 @@
-"""Argument helpers shared by the sub-commands: output folders, number parsing."""
+"""Helpers shared by the sub-commands: outputs written whole or not at all (:class:`Output`), number parsing."""
 
 from __future__ import annotations
 
@@ -7,43 +7,222 @@ import shutil
 import tempfile
 from pathlib import Path
 
-from ..errors import CpgaitError, check_finite
+from ..errors import CpgaitError, WriteError, check_finite
 
 
-def prepare_out_dir(path: str | os.PathLike, force: bool) -> Path:
-    """Check that ``path`` can be written; return it as a Path, without creating anything.
-
-    Refuses an existing folder unless ``force`` (then it is emptied only when the run starts
-    writing, see :func:`create_out_dir`), and an unwritable parent. Call this during argument
-    validation so that nothing is written when any argument is invalid.
-    """
-    out = Path(path)
-    if out.exists():
-        if not out.is_dir():
-            raise CpgaitError(f"--out {str(out)!r} exists and is not a folder")
-        if any(out.iterdir()) and not force:
-            raise CpgaitError(f"--out {str(out)!r} already exists and is not empty; pass --force to overwrite it")
-    parent = out.resolve().parent
-    probe = parent
+def _probe_writable(out: Path, flag: str) -> None:
+    """Really create and remove a folder where ``out`` will be made (os.access misleads for root,
+    read-only mounts and /proc)."""
+    probe = out.resolve().parent
     while not probe.exists():
         probe = probe.parent
-    try:  # os.access is not enough (root, read-only mounts, /proc): really try
+    try:
         os.rmdir(tempfile.mkdtemp(prefix=".cpgait-probe-", dir=probe))
     except OSError:
-        raise CpgaitError(f"--out {str(out)!r} is not writable (cannot create anything in {str(probe)!r})") from None
-    return out
+        raise CpgaitError(f"{flag} {str(out)!r} is not writable (cannot create anything in {str(probe)!r})") from None
 
 
-def create_out_dir(out: Path, force: bool) -> Path:
-    """Create the folder checked by :func:`prepare_out_dir` (emptying it first if ``force``)."""
-    if out.exists() and force:
-        shutil.rmtree(out)
+def _has_content(path: Path) -> bool:
+    return path.is_file() or (path.is_dir() and any(path.iterdir()))
+
+
+def _exchange(a: Path, b: Path) -> bool:
+    """Swap two paths in one step (Linux ``renameat2(RENAME_EXCHANGE)``); False where unsupported."""
+    import ctypes
+    import errno
     try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise CpgaitError(f"--out {str(out)!r} cannot be created: {exc.strerror}") from None
-    return out
+        fn = ctypes.CDLL(None, use_errno=True).renameat2
+    except (OSError, AttributeError):
+        return False
+    at_fdcwd, rename_exchange = -100, 2
+    if fn(at_fdcwd, os.fsencode(a), at_fdcwd, os.fsencode(b), rename_exchange) == 0:
+        return True
+    err = ctypes.get_errno()
+    if err in (errno.EINVAL, errno.ENOSYS, errno.EOPNOTSUPP):   # the filesystem cannot: rename twice instead
+        return False
+    raise OSError(err, os.strerror(err), str(b))
 
+
+class Output:
+    """An output of a command (a folder, or a file), checked at once and written under a temporary
+    sibling name that replaces ``path`` only when the command succeeds.
+
+    Construct it while validating the arguments: it checks ``path`` (an existing folder must be empty
+    unless ``force``; a file must not exist unless ``force``; the place must be writable) and creates
+    nothing. ``with out as work:`` creates ``work``, the sibling ``.NAME.partial-XXXXXXXX`` (for a file
+    only its name, same suffix), and the command writes there. When the block ends:
+
+    - normally: ``work`` replaces ``path`` in one rename (an old folder is swapped out with
+      ``renameat2(RENAME_EXCHANGE)`` where the system has it, then deleted); old results are removed
+      only now;
+    - with an exception: what was written is dropped, unless ``worth_keeping(work)`` says it holds
+      something a user wants (a walk's metrics, a sweep's finished trials); that moves into place
+      when ``path`` holds nothing (or ``replace_partial``), else stays in ``work`` beside an
+      untouched old ``path``. The exception gets a note saying what was kept and where; an
+      :class:`OSError` (a full disk, a read-only folder) becomes a one-line :class:`WriteError`.
+
+    ``in_place`` (resumable sweeps: the store in the folder is the resume state): ``work`` is
+    ``path`` itself, an existing folder is accepted, and only a folder this block created is
+    removed on an exception with nothing worth keeping. Missing parent folders are created, and
+    removed again when nothing is kept. ``kept`` is where the output is after the block (None: nothing).
+    """
+
+    def __init__(self, path, force: bool, *, flag: str = "--out", folder: bool = True, suffix: str | None = None,
+                 in_place: bool = False, worth_keeping=None, replace_partial: bool = False):
+        out = Path(path)
+        self.path, self.flag, self.folder, self.in_place = out, flag, folder, in_place
+        self.worth_keeping, self.replace_partial = worth_keeping, replace_partial
+        if folder:
+            if out.exists() and not out.is_dir():
+                raise CpgaitError(f"{flag} {str(out)!r} exists and is not a folder")
+            if not in_place and not force and _has_content(out):
+                raise CpgaitError(f"{flag} {str(out)!r} already exists and is not empty; pass --force to overwrite it")
+        else:
+            if suffix is not None and out.suffix.lower() != suffix:
+                raise CpgaitError(f"{flag} {str(out)!r} must end in {suffix}")
+            if out.is_dir():
+                raise CpgaitError(f"{flag} {str(out)!r} is a folder")
+            if out.exists() and not force:
+                raise CpgaitError(f"{flag} {str(out)!r} already exists; pass --force to overwrite it")
+        _probe_writable(out, flag)
+        tag = os.urandom(4).hex()
+        self.work = out if in_place else out.with_name(f".{out.name}.partial-{tag}{'' if folder else out.suffix}")
+        self.kept: Path | None = None
+        self._made: list[Path] = []
+
+    def __enter__(self) -> Path:
+        from .interrupts import deferred
+        with deferred():   # what is created here is also removed on an interrupt
+            missing = [p for p in reversed(self.path.absolute().parents) if not p.exists()]
+            try:
+                for p in missing:
+                    p.mkdir()
+                    self._made.append(p)
+                if self.folder and not (self.in_place and self.work.exists()):
+                    self.work.mkdir()
+                    self._made.append(self.work)
+            except OSError as exc:
+                self._remove_made()
+                raise CpgaitError(f"{self.flag} {str(self.path)!r} cannot be created: {exc.strerror}") from None
+        return self.work
+
+    def __exit__(self, et, exc, tb):
+        from .interrupts import deferred
+        with deferred():   # a Ctrl-C now would leave the swap half done
+            return self._finish(exc)
+
+    def _finish(self, exc) -> bool:
+        old = not self.in_place and _has_content(self.path)
+        keep = self.work.exists() and (exc is None or (self.worth_keeping is not None and self.worth_keeping(self.work)))
+        if not keep:
+            self._discard()
+            note = "nothing was kept" + (f"; the old {str(self.path)!r} is untouched" if old else "")
+            return self._raise_with(exc, note, tell=old or isinstance(exc, WriteError) or not isinstance(exc, CpgaitError))
+        if self.in_place or not (exc is None or self.replace_partial or not old):
+            self.kept = self.work
+        else:
+            try:
+                self._move_into_place()
+                self.kept = self.path
+            except OSError as move_exc:
+                self.kept = self.work
+                where = f"{'they are' if exc is None else 'what was written is'} in {str(self.work)!r}"
+                if exc is None:
+                    raise WriteError(f"{self.flag} {str(self.path)!r}: the results cannot be moved there "
+                                     f"({move_exc.strerror}); {where}") from None
+                return self._raise_with(exc, f"it cannot be moved to {str(self.path)!r} ({move_exc.strerror}); {where}")
+        if exc is None:
+            return False
+        where = f"what was written is in {str(self.kept)!r}"
+        return self._raise_with(exc, where + (f" (the old {str(self.path)!r} is untouched)" if self.kept != self.path
+                                              and old else ""))
+
+    def _raise_with(self, exc, note: str, tell: bool = True) -> bool:
+        """Re-raise ``exc`` with ``note`` (an OSError as a one-line WriteError); False (nothing) without one."""
+        if exc is None:
+            return False
+        if isinstance(exc, OSError):
+            what = f"{Path(exc.filename).name}: " if exc.filename else ""
+            raise WriteError(f"cannot write {what}{exc.strerror or exc}; {note}") from None
+        if tell and note not in getattr(exc, "__notes__", ()):   # an output inside another says it once
+            exc.add_note(note)
+        return False
+
+    def _move_into_place(self) -> None:
+        if not self.folder or not self.path.exists() or not any(self.path.iterdir()):
+            os.replace(self.work, self.path)   # a file, a new folder, or over an empty one: one rename
+            return
+        if _exchange(self.work, self.path):
+            shutil.rmtree(self.work, ignore_errors=True)   # now the old results
+            return
+        aside = self.path.with_name(f".{self.path.name}.old-{os.urandom(4).hex()}")
+        os.rename(self.path, aside)
+        try:
+            os.rename(self.work, self.path)
+        except OSError:
+            os.rename(aside, self.path)
+            raise
+        shutil.rmtree(aside, ignore_errors=True)
+
+    def _discard(self) -> None:
+        if not self.in_place or self.work in self._made:
+            if self.work.is_dir():
+                shutil.rmtree(self.work, ignore_errors=True)
+            elif self.work.exists() or self.work.is_symlink():
+                self.work.unlink(missing_ok=True)
+        self._remove_made()
+
+    def _remove_made(self) -> None:
+        for p in reversed(self._made):
+            try:
+                p.rmdir()   # only if still empty
+            except OSError:
+                pass
+        self._made = []
+
+
+def output_folder(path, force: bool, **kw) -> Output:
+    """The checked output folder ``--out DIR`` of a command (:class:`Output`)."""
+    return Output(path, force, **kw)
+
+
+def output_file(path, force: bool, suffix: str | None, flag: str = "--out", **kw) -> Output:
+    """The checked output file ``FLAG FILE`` (ending in ``suffix``) of a command (:class:`Output`)."""
+    return Output(path, force, flag=flag, folder=False, suffix=suffix, **kw)
+
+
+def holds_finished_trials(folder: Path) -> bool:
+    """True when ``folder`` holds a sweep results store with at least one finished trial (worth keeping)."""
+    import sqlite3
+
+    from ..experiments.store import STORE_FILE, Store
+    if not (Path(folder) / STORE_FILE).exists():
+        return False
+    try:
+        with Store.read(folder) as s:
+            return len(s) > 0
+    except (CpgaitError, sqlite3.Error):   # unreadable (interrupted while it was created): nothing to resume
+        return False
+
+
+def write_files(folder: Path, writers: dict) -> None:
+    """Write ``{file name: writer(path)}`` into ``folder`` in order, each through a temporary name
+    renamed when complete, so that no file is ever half written. An OSError (a full disk) stops
+    there with a :class:`WriteError` naming what was written and what was not."""
+    names = list(writers)
+    for i, name in enumerate(names):
+        tmp = folder / f".partial-{name}"
+        try:
+            writers[name](tmp)
+            os.replace(tmp, folder / name)
+        except OSError as exc:
+            try:
+                tmp.unlink(missing_ok=True)
+            except OSError:
+                pass
+            done = ", ".join(names[:i]) or "nothing"
+            raise WriteError(f"cannot write {name} ({exc.strerror or exc}); written: {done}; "
+                             f"not written: {', '.join(names[i:])}") from None
 
 def parse_float_pair(name: str, text: str) -> tuple[float, float]:
     """Parse ``"X,Y"`` into two finite floats, or raise naming the flag."""
@@ -56,23 +235,3 @@ def parse_float_pair(name: str, text: str) -> tuple[float, float]:
         raise CpgaitError(f"{name} = {text!r} is not of the form X,Y with two numbers") from None
     check_finite(name, (a, b))
     return a, b
-
-
-def prepare_out_file(path: str | os.PathLike, force: bool, suffix: str, flag: str = "--out") -> Path:
-    """Check that the output file ``path`` (ending in ``suffix``) can be written, without writing it:
-    not a folder, not existing unless ``force``, and its folder writable (really tried)."""
-    out = Path(path)
-    if out.suffix != suffix:
-        raise CpgaitError(f"{flag} {str(out)!r} must end in {suffix}")
-    if out.is_dir():
-        raise CpgaitError(f"{flag} {str(out)!r} is a folder")
-    if out.exists() and not force:
-        raise CpgaitError(f"{flag} {str(out)!r} already exists; pass --force to overwrite it")
-    probe = out.resolve().parent
-    while not probe.exists():
-        probe = probe.parent
-    try:
-        os.rmdir(tempfile.mkdtemp(prefix=".cpgait-probe-", dir=probe))
-    except OSError:
-        raise CpgaitError(f"{flag} {str(out)!r} is not writable (cannot create anything in {str(probe)!r})") from None
-    return out

@@ -10,7 +10,7 @@ from ..legs import check_leg_count, leg_names
 from ..pipeline.config import MAX_STEPS
 from ..temporal.schedule import gait_schedule
 from ..temporal.sources import SOURCE_KINDS, make_source
-from .common import create_out_dir, prepare_out_dir
+from .common import output_folder, write_files
 
 NAME = "cpg"
 HELP = ("run the temporal subsystem (ACPO / UV / ramp / CTRNN) and write oscillators.csv (x, y, phase, cphase, "
@@ -65,7 +65,7 @@ def run(args) -> int:
                          normalised=args.normalise)
     if schedule.changes and not source.coupled:
         raise CpgaitError(f"a gait change needs coupled oscillators (--temporal acpo); {args.temporal!r} is free-running")
-    out = prepare_out_dir(args.out, args.force)
+    out = output_folder(args.out, args.force)
 
     rng = np.random.default_rng(args.seed) if args.init == "random" else None
     trace = run_cpg(source, schedule, beta, args.duration, args.dt, rng)
@@ -79,11 +79,12 @@ def run(args) -> int:
     cols.update(columns_per_leg("stance", names, trace.stance))
     cols.update(columns_per_leg("beta", names, trace.beta))
 
-    create_out_dir(out, args.force)
-    write_csv(out / "oscillators.csv", cols)
     title = f"{args.temporal} {args.gait} beta={beta:g} f={args.frequency:g} Hz, {n} legs"
     if schedule.changes:
         title += f"; switch to {args.switch_to} at {args.switch_at:g} s"
-    plot_phases(out / "phases.png", trace.t, trace.signal, trace.phase, trace.stance, names, title)
-    print(f"wrote {out / 'oscillators.csv'} and {out / 'phases.png'}")
+    with out as work:
+        write_files(work, {"oscillators.csv": lambda p: write_csv(p, cols),
+                           "phases.png": lambda p: plot_phases(p, trace.t, trace.signal, trace.phase, trace.stance,
+                                                               names, title)})
+    print(f"wrote {out.path / 'oscillators.csv'} and {out.path / 'phases.png'}")
     return 0

@@ -7,9 +7,7 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-from ..errors import CpgaitError
+from .common import output_file
 
 NAME = "model"
 HELP = "write the MuJoCo model (MJCF) of a robot, with its terrain and payload, to FILE.xml"
@@ -32,22 +30,14 @@ def run(args) -> int:
     from ..robots.mjcf import PhysicsOptions, build_mjcf
     from ..terrain import make_terrain, parse_payload
 
-    out = Path(args.out)
-    if out.suffix.lower() != ".xml":
-        raise CpgaitError(f"--out {args.out!r} must end in .xml")
-    if out.exists() and not args.force:
-        raise CpgaitError(f"--out {args.out!r} already exists; pass --force to overwrite it")
-    if not out.resolve().parent.is_dir():
-        raise CpgaitError(f"--out {args.out!r}: the folder {str(out.resolve().parent)!r} does not exist")
+    out = output_file(args.out, args.force, ".xml")
     robot = get_robot(args.robot)
     terrain = make_terrain(args.terrain, roughness_mm=args.roughness_mm, terrain_seed=args.terrain_seed,
                            slope_rad=args.slope_rad)
     payload = parse_payload(args.payload) if args.payload is not None else None
     options = PhysicsOptions(timestep_s=args.timestep) if args.timestep is not None else PhysicsOptions()
     text = build_mjcf(robot, terrain=terrain, payload=payload, options=options)
-    try:
-        out.write_text(text)
-    except OSError as exc:
-        raise CpgaitError(f"cannot write --out {args.out!r}: {exc.strerror}") from None
-    print(f"{robot.name}: {robot.n_legs} legs, {3 * robot.n_legs} position servos, terrain {terrain.describe()} -> {out}")
+    with out as work:
+        work.write_text(text)
+    print(f"{robot.name}: {robot.n_legs} legs, {3 * robot.n_legs} position servos, terrain {terrain.describe()} -> {out.path}")
     return 0

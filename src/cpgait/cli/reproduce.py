@@ -54,7 +54,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    from .common import create_out_dir, prepare_out_dir
+    from .common import holds_finished_trials, output_folder
 
     module = experiment(args.name)
     sweep_flags = {k: getattr(args, k) for k in ("repeats", "duration", "workers", "address")
@@ -71,19 +71,21 @@ def run(args) -> int:
         raise CpgaitError(f"--{next(iter(sweep_flags), 'resume')} is only for reproduce table2")
     if args.resume:
         from pathlib import Path
-        out = Path(args.out)
-        if not (out / "results.sqlite").exists():
-            raise CpgaitError(f"--resume: {str(out)!r} holds no results.sqlite of an earlier table2 run")
-    else:
-        out = prepare_out_dir(args.out, args.force)
+        if not (Path(args.out) / "results.sqlite").exists():
+            raise CpgaitError(f"--resume: {args.out!r} holds no results.sqlite of an earlier table2 run")
+    # a reproduction's sweep store keeps its finished trials on an interrupt or a fault (--resume goes on)
+    out = output_folder(args.out, args.force, in_place=args.resume, worth_keeping=holds_finished_trials,
+                        replace_partial=True)
     if hasattr(module, "check_available"):
         module.check_available()          # e.g. a backend that is not installed: fail before writing
-    if not args.resume:
-        create_out_dir(out, args.force)
+    if args.name == "table2":
+        from ..experiments.executors import make_executor
+        make_executor(args.backend, args.workers, args.address)   # Ray installed, --address with ray only
     start = time.perf_counter()
-    rec = module.run(out, args.quick, **sweep_flags)
-    if not isinstance(rec, dict):
-        raise CpgaitError(f"reproduction {args.name!r} returned {type(rec).__name__}, not a summary dict")
+    with out as work:
+        rec = module.run(work, args.quick, **sweep_flags)
+        if not isinstance(rec, dict):
+            raise CpgaitError(f"reproduction {args.name!r} returned {type(rec).__name__}, not a summary dict")
     print(f"reproduce {args.name}{' (quick)' if args.quick else ''}: {rec.get('verdict', '')} "
-          f"[{time.perf_counter() - start:.1f} s] -> {out / 'summary.md'}")
+          f"[{time.perf_counter() - start:.1f} s] -> {out.path / 'summary.md'}")
     return 0

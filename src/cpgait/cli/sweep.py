@@ -12,12 +12,12 @@ the table.
 
 from __future__ import annotations
 
-import shutil
 import sys
 import time
 from pathlib import Path
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, WriteError
+from .common import holds_finished_trials, output_folder
 
 NAME = "sweep"
 HELP = "run a grid of walks in parallel (local processes or Ray) into a resumable results store"
@@ -51,33 +51,33 @@ def run(args) -> int:
             print(f"{t.id}  " + " ".join(f"{k}={v}" for k, v in t.varied.items()))
         print(f"{len(trials)} trials")
         return 0
-    out = Path(args.out)
-    if out.exists() and args.force:
-        if not out.is_dir():
-            raise CpgaitError(f"--out {str(out)!r} exists and is not a folder")
-        shutil.rmtree(out)
+    # --force: a fresh store in a temporary sibling that replaces the old folder once a trial has finished;
+    # otherwise the store is written in place (it is the resume state)
+    out = output_folder(args.out, args.force, in_place=not args.force, worth_keeping=holds_finished_trials,
+                        replace_partial=True)
     done_before = 0
-    if (out / STORE_FILE).exists():
-        with Store.read(out) as s:
+    if not args.force and (out.path / STORE_FILE).exists():
+        with Store.read(out.path) as s:
             done_before = len(s)
     definition = {"base": base, "grid": grid, **({"case": cases} if cases is not None else {})}
     t0 = time.perf_counter()
     try:
-        try:
-            store = run_sweep(trials, out, workers=args.workers, backend=args.backend, address=args.address,
-                              progress=not args.quiet, definition=definition)
-        except CpgaitError as exc:
-            if "refusing to mix" in str(exc) or "no results store" in str(exc):
-                raise CpgaitError(f"{exc} (or pass --force to discard what is there)") from None
-            raise
-    except KeyboardInterrupt:
-        n = _count(out)
-        print(f"cpgait sweep: interrupted; {n} of {len(trials)} trials are safe in {out / STORE_FILE}; "
-              f"run the same command again to resume", file=sys.stderr)
-        return 130
-    with store:
-        counts = store.status_counts()
-        errors = [r for r in store.rows() if r["status"] == "error"]
+        with out as work:
+            try:
+                store = run_sweep(trials, work, workers=args.workers, backend=args.backend, address=args.address,
+                                  progress=not args.quiet, definition=definition)
+            except CpgaitError as exc:
+                if "refusing to mix" in str(exc) or "no results store" in str(exc):
+                    raise CpgaitError(f"{exc} (or pass --force to discard what is there)") from None
+                raise
+            with store:
+                counts = store.status_counts()
+                errors = [r for r in store.rows() if r["status"] == "error"]
+    except (KeyboardInterrupt, WriteError) as exc:
+        what = f"error: {exc}" if isinstance(exc, WriteError) else "interrupted"
+        print(f"cpgait sweep: {what}; {_kept(out, len(trials), args.force)}", file=sys.stderr)
+        return getattr(exc, "exit_status", 130)
+    out = out.path
     if not args.quiet:
         ran = len(trials) - done_before
         resumed = f" ({done_before} were already done)" if done_before else ""
@@ -92,10 +92,13 @@ def run(args) -> int:
     return 0
 
 
-def _count(out: Path) -> int:
-    from ..experiments.store import Store
-    try:
-        with Store.read(out) as s:
-            return len(s)
-    except CpgaitError:
-        return 0
+def _kept(out, n_trials: int, force: bool) -> str:
+    """Where the finished trials of a stopped sweep are, for its one-line message."""
+    from ..experiments.store import STORE_FILE, Store
+    if out.kept is None:
+        return "no trial had finished: nothing was kept" + (f"; the old {str(out.path)!r} is untouched" if force else "")
+    with Store.read(out.kept) as s:
+        n = len(s)
+    if out.kept != out.path:   # --force, and the new folder could not replace the old one
+        return f"{n} of {n_trials} trials are safe in {out.kept / STORE_FILE}; the old {str(out.path)!r} is untouched"
+    return f"{n} of {n_trials} trials are safe in {out.path / STORE_FILE}; run the same command again to resume"

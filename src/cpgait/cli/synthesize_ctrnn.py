@@ -17,7 +17,7 @@ import json
 import sys
 
 from ..errors import CpgaitError, check_positive
-from .common import prepare_out_file
+from .common import output_file
 
 NAME = "synthesize-ctrnn"
 HELP = "find 2-neuron CTRNN pacemaker parameters for a target frequency with a genetic algorithm; writes FILE.json"
@@ -48,7 +48,7 @@ def run(args) -> int:
     from .common import parse_float_pair
 
     check_positive("--frequency", args.frequency)
-    out = prepare_out_file(args.out, args.force, ".json")
+    out = output_file(args.out, args.force, ".json")
     bounds = GABounds(parse_float_pair("--tau-range", args.tau_range),
                       parse_float_pair("--weight-range", args.weight_range),
                       parse_float_pair("--bias-range", args.bias_range))
@@ -58,12 +58,9 @@ def run(args) -> int:
               desc=f"GA {args.frequency:g} Hz") as bar:
         res = synthesize_ctrnn(args.frequency, config, bounds,
                                progress=lambda g, best: (bar.update(1), bar.set_postfix(best=f"{best:.4f}")))
-    out.parent.mkdir(parents=True, exist_ok=True)
-    try:
-        out.write_text(json.dumps(res.to_json(), indent=2) + "\n")
-    except OSError as exc:
-        raise CpgaitError(f"--out {args.out!r} cannot be written: {exc.strerror}") from None
+    with out as work:
+        work.write_text(json.dumps(res.to_json(), indent=2) + "\n")
     print(f"CTRNN oscillator at {res.frequency_hz:.4f} Hz (target {args.frequency:g} Hz, error "
           f"{100 * res.error:.2f} %, amplitude {res.amplitude:.2f}) after {res.generations} generations "
-          f"in {res.seconds:.1f} s -> {out}")
+          f"in {res.seconds:.1f} s -> {out.path}")
     return 0

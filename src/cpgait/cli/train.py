@@ -17,7 +17,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import CpgaitError, check_choice
-from .common import prepare_out_file
+from .common import output_file
 
 NAME = "train"
 HELP = "train the feed-forward network (Models 1 and 2) on IK targets of a foot path; writes FILE.npz"
@@ -90,7 +90,7 @@ def run(args) -> int:
 
     # ---- validate everything before any work --------------------------------------------
     shapes = _shapes(args)
-    out = prepare_out_file(args.out, args.force, ".npz")
+    out = output_file(args.out, args.force, ".npz")
     iterations = _DEFAULT_ITERATIONS[args.method] if args.iterations is None else args.iterations
     config = TrainConfig(method=args.method, hidden=args.hidden, iterations=iterations,
                          learning_rate=args.learning_rate, n_points=args.points,
@@ -127,7 +127,9 @@ def run(args) -> int:
               unit_scale=args.method == "online", desc=f"train {args.method} K={config.hidden}") as bar:
         net = train(ts, config, input_kind=args.input, input_norm=args.input_norm, robot=spec.name, leg=leg,
                     progress=bar.update, extra_record=extra, init=init)
-    written = save_ffnn(net, out)
+    with out as work:
+        save_ffnn(net, work)
+    written = out.path
     rec = net.training
     print(f"trained {args.method} K={config.hidden} on {', '.join(shapes)} ({args.input}, {spec.name} {leg}): "
           f"LMS {rec['lms_pct']:.3f} % after {rec['iterations_run']} {unit} in {rec['seconds']:.2f} s -> {written}")

@@ -14,7 +14,7 @@ import sys
 
 from ..pipeline.config import (DEFAULT_WORD, FIELDS, SECTIONS, from_dict, parse_pair, read_config_file,
                                resolve)
-from .common import create_out_dir, prepare_out_dir
+from .common import output_file, output_folder, write_files
 
 NAME = "walk"
 HELP = "walk a robot (kinematic or physics backend) and write trace.csv, metrics.json and figures"
@@ -106,53 +106,63 @@ def config_from_args(args):
 
 
 def write_walk_outputs(out, result) -> None:
-    """Write ``trace.csv``, ``metrics.json``, ``gait.png``, ``feet.png`` and ``ssm.png`` of a run."""
+    """Write ``metrics.json``, ``trace.csv``, ``gait.png``, ``feet.png`` and ``ssm.png`` of a run, in
+    that order, each whole or not at all (:func:`~cpgait.cli.common.write_files`)."""
     from ..io import write_csv, write_json
     from ..plots import plot_feet, plot_gait_diagram, plot_ssm
     from ..pipeline.trace import trace_columns
 
     a, names = result.arrays, result.robot.leg_names
-    write_csv(out / "trace.csv", trace_columns(a, names))
-    write_json(out / "metrics.json", result.metrics)
     m = result.metrics
     title = f"{m['robot']} {m['gait']} beta={m['beta']:g} ({m['backend']})"
-    plot_gait_diagram(out / "gait.png", a["t"], a["stance"], names, "gait diagram: " + title)
-    plot_feet(out / "feet.png", a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title)
     series = {"SSM (COG)": a["ssm_m"]} if "ssm_com_m" not in a else {"SSM (measured COP)": a["ssm_m"],
                                                                      "SSM (true COM)": a["ssm_com_m"]}
-    plot_ssm(out / "ssm.png", a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"],
-             stance=a["stance"], contact=a["contact"], leg_names=names)
+    write_files(out, {
+        "metrics.json": lambda p: write_json(p, m),
+        "trace.csv": lambda p: write_csv(p, trace_columns(a, names)),
+        "gait.png": lambda p: plot_gait_diagram(p, a["t"], a["stance"], names, "gait diagram: " + title),
+        "feet.png": lambda p: plot_feet(p, a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title),
+        "ssm.png": lambda p: plot_ssm(p, a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"],
+                                      stance=a["stance"], contact=a["contact"], leg_names=names),
+    })
 
 
 def run(args) -> int:
     import dataclasses
-    import shutil
+    from contextlib import nullcontext
     from pathlib import Path
 
     from ..pipeline import walk as pipeline_walk
     from ..pipeline.build import build
 
     cfg = config_from_args(args)   # validated and resolved: what metrics.json records
-    out = prepare_out_dir(args.out, args.force)
-    run_cfg = cfg
+    out = output_folder(args.out, args.force, worth_keeping=lambda d: (d / "metrics.json").exists())
+    # the SSC-32 dry-run stream is kept exactly when the walk's results are
+    dry = output_file(cfg.dry_run, True, None, flag="--dry-run",
+                      worth_keeping=lambda p: out.kept is not None) if cfg.dry_run else None
+    run_cfg = dataclasses.replace(cfg, dry_run=str(dry.work) if dry else None)
     if cfg.video is not None:  # the backend renders while it runs: a bare name goes into the output folder
         video = Path(cfg.video)
-        run_cfg = dataclasses.replace(cfg, video=str(out / video if video.parent == Path(".") else video))
+        run_cfg = dataclasses.replace(run_cfg, video=str(out.work / video if video.parent == Path(".") else video))
     built = build(run_cfg)   # the checks against the robot's geometry (workspace) before anything is written
-    create_out_dir(out, args.force)
-    try:
-        result = pipeline_walk.run_walk(run_cfg, progress=not args.quiet, built=built)
-        result.metrics["config"] = cfg.to_dict()   # the video as given: relative to --out, for --config re-runs
-        write_walk_outputs(out, result)
-    except BaseException as exc:  # no half-written folder: a failed run leaves nothing behind
-        if not isinstance(exc, KeyboardInterrupt):
-            shutil.rmtree(out, ignore_errors=True)
-        raise
+    with dry or nullcontext():
+        # every backend check (calibration, port, timestep, control rate) before --out is created
+        backend = pipeline_walk.make_backend(run_cfg, built.robot)
+        try:
+            with out as work:
+                result = pipeline_walk.run_walk(run_cfg, backend=backend, progress=not args.quiet, built=built)
+                result.metrics["config"] = cfg.to_dict()   # the video as given: relative to --out, for --config re-runs
+                if isinstance(result.metrics.get("video"), str):
+                    result.metrics["video"] = result.metrics["video"].replace(str(work), str(out.path))
+                write_walk_outputs(work, result)
+        finally:
+            if backend is not None:
+                backend.close()   # idempotent; run_walk closed it unless --out could not be made
     m = result.metrics
     if not args.quiet:
         print(f"{m['robot']} {m['gait']} beta={m['beta']:g}: {m['duration_s']:.1f} s, speed {m['speed_mps'] * 1e3:.1f} mm/s, "
-              f"SSM mean {m['ssm_mean_mm']:.1f} mm, min {m['ssm_min_mm']:.1f} mm, fell {m['fell']} -> {out}")
+              f"SSM mean {m['ssm_mean_mm']:.1f} mm, min {m['ssm_min_mm']:.1f} mm, fell {m['fell']} -> {out.path}")
     if m.get("stop_reason") == "interrupted":
-        print("cpgait walk: interrupted; the trace so far and its metrics were written", file=sys.stderr)
+        print(f"cpgait walk: interrupted; the trace so far and its metrics were written to {out.path}", file=sys.stderr)
         return 130
     return 0

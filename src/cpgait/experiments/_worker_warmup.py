@@ -1,4 +1,5 @@
-"""Imported once in the sweep pool's forkserver (never by users): import cpgait and run tiny walks,
+"""Imported once in the sweep pool's forkserver (never by users): tie the forkserver's life to the
+sweep's (:func:`~cpgait.experiments.executors.die_with_parent`), import cpgait and run tiny walks,
 so that every forked worker starts with the numba kernels already loaded from the on-disk cache
 (~1 s per worker otherwise, paid again in each worker's first trial).
 
@@ -16,6 +17,12 @@ import sys
 os.environ["NUMBA_THREADING_LAYER"] = "forksafe"
 if "numba" in sys.modules:  # numba read its environment already: set the layer before first use
     sys.modules["numba"].config.THREADING_LAYER = "forksafe"
+
+try:   # the forkserver ends with the sweep that started it (SIGKILL included), and with it the workers
+    from .executors import die_with_parent
+    die_with_parent()
+except Exception:   # an optimisation of clean-up, never a reason to fail
+    pass
 
 try:
     from ..pipeline.walk import run_walk

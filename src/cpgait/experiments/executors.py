@@ -8,7 +8,9 @@ results store: the sweep's own process writes each result as it is yielded.
   context (``spawn`` where there is none); the server imports cpgait and runs a tiny walk once
   (:mod:`._worker_warmup`), so each forked worker starts with the library imported and its numba
   kernels loaded. Workers ignore SIGINT: a Ctrl-C reaches the parent,
-  which stops submitting and terminates the workers. A worker that dies (a segfault, the OOM killer)
+  which stops submitting and terminates the workers. Workers and the forkserver end when the sweep
+  process ends however it ends (SIGKILL too: :func:`die_with_parent` and a watchdog thread), so no
+  process goes on with trials whose results nobody would store. A worker that dies (a segfault, the OOM killer)
   breaks the pool; the trials in flight are then re-run one at a time in a fresh pool, and the one
   that kills its worker again is recorded as an ``error``, so the sweep goes on.
 - :class:`RayExecutor`: one ``@ray.remote`` task per trial (``num_cpus=1``, no retries), on the
@@ -21,6 +23,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import sys
 import time
 import traceback
 from collections import deque
@@ -90,14 +93,68 @@ def make_executor(backend: str, workers: int | None = None, address: str | None 
     return RayExecutor(workers, address, fn)
 
 
-def _worker_init() -> None:
+def _worker_init(sweep_pid: int | None = None) -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)   # Ctrl-C is the parent's to handle
     signal.signal(signal.SIGTERM, signal.SIG_DFL)  # and a terminate() from the parent ends the worker at once
+    if sweep_pid is not None:
+        die_with_parent()
+        _watch(sweep_pid)
     try:   # the pool is the parallelism: one thread per worker, no oversubscription by batch kernels
         import numba
         numba.set_num_threads(1)
     except Exception:   # numba without a threading layer: nothing to limit
         pass
+
+
+def die_with_parent() -> None:
+    """Linux: have the kernel SIGKILL this process when its parent dies (``prctl(PR_SET_PDEATHSIG)``).
+
+    A pool worker's parent is the forkserver, whose parent is the sweep; both set this, so a
+    SIGKILL of the sweep takes the whole tree down. Elsewhere a no-op (:func:`_watch` covers it)."""
+    if not sys.platform.startswith("linux"):
+        return
+    import ctypes
+    try:
+        pr_set_pdeathsig = 1
+        ctypes.CDLL(None, use_errno=True).prctl(pr_set_pdeathsig, int(signal.SIGKILL), 0, 0, 0)
+    except (OSError, AttributeError):   # no libc prctl: the watchdog is the fallback
+        pass
+
+
+def _watch(pid: int) -> None:
+    """Start a daemon thread that ends this worker when process ``pid`` (the sweep) ends: its
+    results would be lost, and on resume the trial runs again. Blocks on a pidfd where there is one
+    (Linux >= 5.3), else polls twice a second."""
+    import threading
+
+    def gone() -> None:
+        os._exit(70)
+
+    def wait_pidfd(fd: int) -> None:
+        import select
+        select.select([fd], [], [])
+        gone()
+
+    def poll(ppid: int) -> None:
+        while True:
+            time.sleep(0.5)
+            try:
+                os.kill(pid, 0)
+            except ProcessLookupError:
+                gone()
+            except PermissionError:   # alive, someone else's: the pid was reused, ours is gone
+                gone()
+            if os.getppid() != ppid:   # re-parented: the process that started us died
+                gone()
+
+    try:
+        fd = os.pidfd_open(pid)
+    except ProcessLookupError:   # already gone
+        gone()
+    except (AttributeError, OSError):
+        threading.Thread(target=poll, args=(os.getppid(),), name="cpgait-watchdog", daemon=True).start()
+        return
+    threading.Thread(target=wait_pidfd, args=(fd,), name="cpgait-watchdog", daemon=True).start()
 
 
 def _pool_context():
@@ -122,7 +179,7 @@ class LocalExecutor:
         """Nothing to do (see :meth:`start`)."""
 
     def _pool(self, n: int) -> ProcessPoolExecutor:
-        return ProcessPoolExecutor(n, mp_context=_pool_context(), initializer=_worker_init)
+        return ProcessPoolExecutor(n, mp_context=_pool_context(), initializer=_worker_init, initargs=(os.getpid(),))
 
     def run(self, items):
         """Yield ``(trial_id, result)`` as the trials finish (module docstring)."""

@@ -30,7 +30,7 @@ import os
 import sqlite3
 from pathlib import Path
 
-from ..errors import CpgaitError
+from ..errors import CpgaitError, WriteError
 
 STORE_FILE = "results.sqlite"
 LOCK_SUFFIX = ".lock"
@@ -144,12 +144,16 @@ class Store:
 
     @classmethod
     def _init(cls, path, con, sweep_id, n_trials, definition, lock=None) -> "Store":
-        con.executescript(_SCHEMA)
         meta = {"format": FORMAT, "sweep_id": sweep_id, "n_trials": str(n_trials), "definition": _json(definition),
                 "created_utc": _now(), "cpgait_version": _cpgait_version()}
-        with con:   # one transaction: the meta table is complete or absent
-            con.execute("BEGIN")
-            con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", meta.items())
+        try:
+            con.executescript(_SCHEMA)
+            with con:   # one transaction: the meta table is complete or absent
+                con.execute("BEGIN")
+                con.executemany("INSERT OR REPLACE INTO meta VALUES (?, ?)", meta.items())
+        except sqlite3.OperationalError as exc:
+            con.close()
+            raise WriteError(f"the results store {str(path)!r} cannot be created ({exc})") from None
         store = cls(path, con)
         store._lock_fd = lock
         return store
@@ -212,6 +216,8 @@ class Store:
                                result.get("wall_s"), _now()))
         except sqlite3.IntegrityError:
             raise CpgaitError(f"trial {trial_id} is already in the store {str(self.path)!r}") from None
+        except sqlite3.OperationalError as exc:   # a full disk, a read-only folder: the row is not in, the rest is
+            raise WriteError(f"the results store {str(self.path)!r} cannot be written ({exc})") from None
 
     # --- reading -------------------------------------------------------------------------------
     def meta(self) -> dict:

@@ -7,7 +7,8 @@ servos (which sense nothing: the walker supplies the planned pose, feet and marg
 driven in real time on the monotonic clock, one step per call. Chunks of :data:`CHUNK_STEPS` steps
 keep the progress bar and Ctrl-C responsive; a video renders between chunks at its frame times
 (a frame inside a control period pauses the physics there). A Ctrl-C or SIGTERM ends the run
-cleanly: the result holds the steps that ran and ``metrics["stop_reason"] = "interrupted"``.
+cleanly: the result holds the steps that ran and ``metrics["stop_reason"] = "interrupted"`` (one
+that arrives before the first step is re-raised: there is nothing to return).
 """
 
 from __future__ import annotations
@@ -216,6 +217,8 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
             if hasattr(backend, "metrics"):
                 extra.update(backend.metrics())
     if walk.k == 0:
+        if stop_reason == "interrupted":   # nothing ran: the interrupt is the caller's
+            raise KeyboardInterrupt
         raise CpgaitError(f"the walk stopped before its first step ({stop_reason}): {extra.get('error', '')}")
     arrays = walk.arrays()
     metrics = walk_metrics(arrays, cfg, robot)
