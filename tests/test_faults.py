@@ -15,13 +15,15 @@ import sqlite3
 import subprocess
 import sys
 import time
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
 
 from cpgait.backends.ssc32.calibration import default_calibration_path
 from cpgait.cli import main
-from cpgait.experiments.store import STORE_FILE
+from cpgait.experiments.store import STORE_FILE, Store
+from cpgait.experiments.sweep import expand_grid, load_sweep_file, run_sweep
 from cpgait.io import read_csv
 
 CLI = [sys.executable, "-m", "cpgait.cli"]
@@ -36,16 +38,30 @@ def _wait_for(predicate, proc, timeout: float = 120.0, what: str = "") -> None:
         time.sleep(0.005)
 
 
-def _running_steps(proc) -> None:
-    """Read the walk's stderr until its progress bar shows: the step loop is running."""
-    seen = b""
-    deadline = time.monotonic() + 120
-    while b"step/s" not in seen and time.monotonic() < deadline:
-        chunk = proc.stderr.read1(256)
-        if not chunk:
-            break
-        seen += chunk
-    assert b"step/s" in seen, seen[-500:]
+#: ``python -c`` program: the CLI as ``python -m cpgait.cli`` runs it, instrumented to print RUNNING on
+#: stdout once the step loop has run its first chunk, so a test signals a running walk without waiting.
+RUNNING_CLI = [sys.executable, "-c", """
+import sys
+import cpgait.pipeline.walk as w
+from cpgait.cli import main
+run_to = w.Walk.run_to
+def told_run_to(self, k_end):
+    run_to(self, k_end)
+    if not getattr(w, "told", False):
+        w.told = True
+        print("RUNNING", flush=True)
+w.Walk.run_to = told_run_to
+sys.exit(main(sys.argv[1:]))
+"""]
+
+
+def _running_walk(out: Path, *flags: str):
+    """A ``cpgait walk`` subprocess whose step loop is running (the walk is long: it runs until signalled)."""
+    proc = subprocess.Popen([*RUNNING_CLI, "walk", "--duration", "3600", "--out", str(out), *flags],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    line = proc.stdout.readline()
+    assert line == b"RUNNING\n", (line, proc.poll())
+    return proc
 
 
 def _last_line(stderr: bytes) -> str:
@@ -97,8 +113,7 @@ def test_sigterm_during_startup_exits_130_and_keeps_the_old_results(tmp_path):
 
 def test_sigterm_mid_run_writes_what_ran(tmp_path):
     out = tmp_path / "walk"
-    proc = subprocess.Popen([*CLI, "walk", "--duration", "3600", "--out", str(out)], stderr=subprocess.PIPE)
-    _running_steps(proc)
+    proc = _running_walk(out)
     proc.send_signal(signal.SIGTERM)
     err = proc.communicate(timeout=60)[1]
     assert proc.returncode == 130, err[-500:]
@@ -108,8 +123,7 @@ def test_sigterm_mid_run_writes_what_ran(tmp_path):
 
 def test_two_ctrl_c_50_ms_apart_keep_the_walk(tmp_path):
     out = tmp_path / "walk"
-    proc = subprocess.Popen([*CLI, "walk", "--duration", "3600", "--out", str(out)], stderr=subprocess.PIPE)
-    _running_steps(proc)
+    proc = _running_walk(out)
     proc.send_signal(signal.SIGINT)
     time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
@@ -184,6 +198,15 @@ def test_sigkill_of_a_sweeps_parent_leaves_no_process_and_resume_completes(tmp_p
     resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
     assert resumed.returncode == 0, resumed.stderr
     assert sorted(n for _, n in _store_rows(out)) == [1] * 6   # every trial once: the lost ones ran again
+    base, g, _ = load_sweep_file(grid)
+    run_sweep(expand_grid(base, g), tmp_path / "clean", workers=2, progress=False).close()
+    assert _final(out) == _final(tmp_path / "clean")            # the same results as an uninterrupted sweep
+
+
+def _final(store_dir) -> dict:
+    """id -> (status, error, config, metrics): everything of a store except timings."""
+    with Store.read(store_dir) as s:
+        return {r["id"]: (r["status"], r["error"], r["config"], r["metrics"]) for r in s.rows()}
 
 
 # ---- --force and a failing check -------------------------------------------------------------------
@@ -199,26 +222,32 @@ def test_force_with_a_failing_backend_check_keeps_the_old_results(tmp_path, caps
     flags = [str(dry) if f == "DRY" else f for f in flags]
     assert main(["walk", *flags, "--duration", "1", "--out", str(out), "--force", "--quiet"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
-    assert len(err) == 1 and says in err[0] and "the old" in err[0] and "untouched" in err[0]
+    assert len(err) == 1 and says in err[0]   # checked before anything was created
     _old_untouched(out)
     assert not dry.exists() and _siblings(dry) == []
 
 
 # ---- full and read-only filesystems ---------------------------------------------------------------
-@pytest.fixture
-def small_fs(tmp_path):
-    """A 256 KiB tmpfs at ``tmp_path / "fs"`` (root with mount only; else skip saying why)."""
-    mnt = tmp_path / "fs"
-    mnt.mkdir()
+@contextmanager
+def _tmpfs(mnt: Path, size: str):
+    """A tmpfs of ``size`` mounted at ``mnt`` (root with mount only; else the test skips saying why)."""
+    mnt.mkdir(exist_ok=True)
     if os.geteuid() != 0:
         pytest.skip("a small full filesystem needs root to mount a tmpfs")
-    r = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(mnt)], capture_output=True, text=True)
+    r = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(mnt)], capture_output=True, text=True)
     if r.returncode != 0:
         pytest.skip(f"cannot mount a tmpfs here: {r.stderr.strip()}")
     try:
         yield mnt
     finally:
         subprocess.run(["umount", "-l", str(mnt)], capture_output=True)
+
+
+@pytest.fixture
+def small_fs(tmp_path):
+    """A 256 KiB filesystem: room for a walk's metrics, not for its trace."""
+    with _tmpfs(tmp_path / "fs", "256k") as mnt:
+        yield mnt
 
 
 def test_a_full_disk_keeps_the_walks_metrics_and_says_so(small_fs):
@@ -233,33 +262,32 @@ def test_a_full_disk_keeps_the_walks_metrics_and_says_so(small_fs):
     assert _siblings(out) == []
 
 
-def test_a_disk_that_fills_mid_sweep_keeps_the_store_and_resume_completes(small_fs, tmp_path):
+def test_a_disk_that_fills_mid_sweep_keeps_the_store_and_resume_completes(tmp_path):
     grid = tmp_path / "grid.toml"
     grid.write_text(GRID)
-    out = small_fs / "sweep"
-    cmd = [*CLI, "sweep", str(grid), "--out", str(out), "--workers", "1", "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    filler = small_fs / "filler"
-    _wait_for(lambda: (out / STORE_FILE).exists() and _count_rows(out) >= 1, proc, what="a finished trial")
-    with open(filler, "wb") as f:   # fill the rest of the filesystem
-        try:
-            while True:
-                f.write(b"\0" * 4096)
-                f.flush()
+    with _tmpfs(tmp_path / "fs", "4m") as fs:
+        out = fs / "sweep"
+        cmd = [*CLI, "sweep", str(grid), "--out", str(out), "--workers", "1", "--quiet"]
+        filler = os.open(fs / "filler", os.O_WRONLY | os.O_CREAT)   # made now: a full disk has no room for it
+        proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+        _wait_for(lambda: (out / STORE_FILE).exists() and _count_rows(out) >= 1, proc, what="a finished trial")
+        try:   # fill the rest of the filesystem
+            while os.write(filler, b"\0" * 65536):
+                pass
         except OSError:
             pass
-    err = proc.communicate(timeout=120)[1].decode()
-    if proc.returncode == 0:
-        pytest.skip("the sweep finished before the disk filled")   # not expected with 6 trials x 4 s on one worker
-    assert proc.returncode == 1, err
-    lines = err.strip().splitlines()
-    assert len(lines) == 1 and "disk is full" in lines[0] and "trials are safe in" in lines[0], err
-    n = _count_rows(out)   # the store is consistent and keeps what finished
-    assert 1 <= n < 6 and f"{n} of 6 trials are safe" in lines[0]
-    filler.unlink()
-    resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
-    assert resumed.returncode == 0, resumed.stderr
-    assert sorted(c for _, c in _store_rows(out)) == [1] * 6
+        err = proc.communicate(timeout=120)[1].decode()
+        assert proc.returncode == 1, err   # 6 trials x 4 s on one worker: it cannot have finished
+        lines = [ln for ln in err.strip().splitlines() if ln.startswith("cpgait")]   # (not multiprocessing's tracker)
+        assert len(lines) == 1 and "disk is full" in lines[0] and "trials are safe in" in lines[0], err
+        assert "Traceback" not in err
+        n = _count_rows(out)   # the store is consistent and keeps what finished
+        assert 1 <= n < 6 and f"{n} of 6 trials are safe" in lines[0]
+        os.close(filler)
+        (fs / "filler").unlink()
+        resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+        assert resumed.returncode == 0, resumed.stderr
+        assert sorted(c for _, c in _store_rows(out)) == [1] * 6
 
 
 def test_an_output_place_that_becomes_read_only_mid_run_says_what_was_kept(tmp_path):
@@ -273,8 +301,7 @@ def test_an_output_place_that_becomes_read_only_mid_run_says_what_was_kept(tmp_p
             pytest.skip(f"root ignores chmod and no tmpfs can be mounted to remount read-only: {r.stderr.strip()}")
     out = parent / "walk"
     try:
-        proc = subprocess.Popen([*CLI, "walk", "--duration", "3600", "--out", str(out)], stderr=subprocess.PIPE)
-        _running_steps(proc)
+        proc = _running_walk(out)
         if root:
             r = subprocess.run(["mount", "-o", "remount,ro", str(parent)], capture_output=True, text=True)
             assert r.returncode == 0, r.stderr

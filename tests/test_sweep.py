@@ -1,4 +1,4 @@
-"""Sweeps: grid expansion and ids, the results store (resume, refusal), executors, SIGKILL + resume, Ray."""
+"""Sweeps: grid expansion and ids, the results store (resume, refusal), executors, Ray (SIGKILL + resume: test_faults)."""
 
 from __future__ import annotations
 
@@ -291,43 +291,6 @@ def test_a_trial_that_kills_its_worker_is_an_error_and_the_rest_run():
     assert set(got) == {"0", "1", "2", "3"}
     assert got["1"]["status"] == "error" and "worker process died" in got["1"]["error"]
     assert all(got[k]["status"] == "ok" for k in ("0", "2", "3"))
-
-
-def test_sigkill_mid_sweep_then_resume_equals_an_uninterrupted_sweep(tmp_path):
-    grid = _write(tmp_path, '[base]\nduration_s = 5.0\nbackend = "kinematic"\n'
-                            '[grid]\nbeta = [0.75, 0.8, 0.85]\nshape = ["bezier", "rectangle"]\nstroke_mm = [50.0, 60.0]\n')
-    killed = tmp_path / "killed"
-    cmd = [sys.executable, "-m", "cpgait.cli", "sweep", str(grid), "--out", str(killed), "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(cmd, start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
-    n_at_kill, deadline = 0, time.monotonic() + 30
-    try:
-        while time.monotonic() < deadline and proc.poll() is None:
-            if (killed / STORE_FILE).exists():
-                try:
-                    n_at_kill = len(_id_counts(killed))
-                except sqlite3.OperationalError:   # the schema is not there yet
-                    n_at_kill = 0
-                if n_at_kill >= 3:
-                    break
-            time.sleep(0.01)
-        os.killpg(proc.pid, signal.SIGKILL)   # the sweep and its pool workers, at once
-    finally:
-        proc.wait(timeout=10)
-    assert proc.returncode == -signal.SIGKILL, proc.stderr.read().decode()
-    with sqlite3.connect(str(killed / STORE_FILE)) as con:
-        assert con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
-    n_after_kill = len(_id_counts(killed))
-    assert 3 <= n_after_kill < 12, f"the kill did not land mid-sweep ({n_after_kill} of 12 done)"
-
-    resumed = subprocess.run(cmd, capture_output=True, text=True, timeout=60)
-    assert resumed.returncode == 0, resumed.stderr
-    base, g, _ = load_sweep_file(grid)
-    store = run_sweep(expand_grid(base, g), tmp_path / "clean", workers=2, progress=False)
-    store.close()
-    assert _id_counts(killed) == [1] * 12                  # every trial exactly once
-    a, b = _final(killed), _final(tmp_path / "clean")
-    assert set(a) == set(b) and len(a) == 12
-    assert a == b                                          # same status, config and metrics (deterministic)
 
 
 def test_ray_backend_matches_local(tmp_path):

@@ -243,32 +243,3 @@ def test_negative_values_after_an_option_are_values(tmp_path):
 def test_model1_references_drive_the_parametric_walker(temporal):
     m = walk(robot="quadruped", gait="crawl", temporal=temporal, duration_s=6.0).metrics
     assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.01)
-
-
-def test_sigterm_keeps_the_trace_so_far(tmp_path):
-    """A real SIGTERM (kill, timeout, a scheduler) mid-walk ends it as Ctrl-C does: trace and metrics written."""
-    import signal
-    import subprocess
-    import sys
-    import time
-    out = tmp_path / "term"
-    proc = subprocess.Popen([sys.executable, "-m", "cpgait.cli", "walk", "--duration", "3600", "--out", str(out)],
-                            stderr=subprocess.PIPE)
-    seen = b""
-    deadline = time.monotonic() + 120
-    while b"step/s" not in seen and time.monotonic() < deadline:   # the progress bar: the loop is running
-        chunk = proc.stderr.read1(256)
-        if not chunk:
-            break
-        seen += chunk
-    assert b"step/s" in seen, seen[-500:]
-    proc.send_signal(signal.SIGTERM)
-    rest = proc.communicate(timeout=60)[1]
-    assert proc.returncode == 130, rest[-500:]
-    assert b"interrupted" in rest
-    metrics = json.loads((out / "metrics.json").read_text())
-    assert metrics["stop_reason"] == "interrupted"
-    assert 0 < metrics["duration_s"] < 3600
-    from cpgait.io import read_csv
-    assert len(read_csv(out / "trace.csv")["t"]) == metrics["steps"]
-
