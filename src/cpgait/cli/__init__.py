@@ -3,7 +3,8 @@
 Each sub-command lives in its own module under :mod:`cpgait.cli` and exposes
 ``NAME`` (the sub-command), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``.
 This file only builds the parser from that list and turns a :class:`~cpgait.errors.CpgaitError`
-into a one-line message and exit status 2 (never a traceback).
+into a one-line message and exit status 2 (1 for a :class:`~cpgait.errors.WriteError`: a fault
+while writing), never a traceback; an interrupt exits 130 (:mod:`cpgait.cli.interrupts`).
 """
 
 from __future__ import annotations
