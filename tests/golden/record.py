@@ -99,13 +99,13 @@ def cli_hooks():
     seen: list[Path] = []
 
     def write_csv(path, columns, precision: int = 6, *args, **kw):
-        if Path(path).name == "trace.csv":
+        if Path(path).name.endswith("trace.csv"):   # the CLI writes it under a temporary name, then renames it
             seen.append(Path(path).resolve())
             precision = TRACE_PRECISION
         return original(path, columns, precision, *args, **kw)
 
-    def no_figure(*args, **kw):
-        return None
+    def no_figure(path, *args, **kw):   # an empty file where the figure would be
+        Path(path).touch()
 
     with contextlib.ExitStack() as stack:
         # the module attribute, and any cpgait module that imported the function by name
@@ -131,7 +131,7 @@ def run_case(case: dict, workdir: Path) -> Path:
         rc = main([*case["args"], "--out", "out", "--quiet"])
     if rc != 0:
         raise RuntimeError(f"case {case['name']!r}: cpgait {' '.join(case['args'])} exited with {rc}")
-    if (workdir / "out" / "trace.csv").resolve() not in seen:
+    if not (workdir / "out" / "trace.csv").exists() or not seen:
         raise RuntimeError(f"case {case['name']!r}: trace.csv was not written through cpgait.io.write_csv, so it "
                            f"is not at full precision; update cli_hooks() in {Path(__file__).name}")
     return workdir / "out"

@@ -152,8 +152,12 @@ def run(args) -> int:
             with out as work:
                 result = pipeline_walk.run_walk(run_cfg, backend=backend, progress=not args.quiet, built=built)
                 result.metrics["config"] = cfg.to_dict()   # the video as given: relative to --out, for --config re-runs
-                if isinstance(result.metrics.get("video"), str):
-                    result.metrics["video"] = result.metrics["video"].replace(str(work), str(out.path))
+                staged = {str(work): str(out.path), **({str(dry.work): str(dry.path)} if dry else {})}
+                for k, v in result.metrics.items():   # the video, the dry-run port: named by where they end up
+                    if isinstance(v, str):
+                        for tmp, final in staged.items():
+                            v = v.replace(tmp, final)
+                        result.metrics[k] = v
                 write_walk_outputs(work, result)
         finally:
             if backend is not None:
