@@ -177,3 +177,10 @@ def check_size(what: str, needed_bytes: float, limit_bytes: float, setters: str)
     if needed_bytes > limit_bytes:
         raise CpgaitError(f"{what} would need {needed_bytes / GIB:.3g} GiB of memory; at most "
                           f"{limit_bytes / GIB:g} GiB are allowed: lower {setters}")
+
+
+class WriteError(CpgaitError):
+    """Results that could not be written (a full disk, a folder that became read-only): the message
+    says what was kept and where. The CLI exits with status 1 (a fault, not a bad input)."""
+
+    exit_status = 1

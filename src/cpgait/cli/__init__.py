@@ -4,7 +4,9 @@ Each sub-command lives in its own module under :mod:`cpgait.cli` and exposes
 ``NAME`` (the sub-command), ``HELP`` (one line), ``add_arguments(parser)`` and ``run(args) -> int``,
 and optionally ``LABELS`` (internal input name -> the flag that sets it, for names that are not a
 flag's ``dest``). This file builds the parser from that list and gives every error one line,
-``cpgait COMMAND: error: MESSAGE``, with exit status 2 (never a traceback, never the usage block):
+``cpgait COMMAND: error: MESSAGE``, with exit status 2 (1 for a :class:`~cpgait.errors.WriteError`:
+a fault while writing; never a traceback, never the usage block); an interrupt exits 130
+(:mod:`cpgait.cli.interrupts`):
 
 * a :class:`~cpgait.errors.CpgaitError` from the command, raised while the command's flags are
   registered as labels (:func:`cpgait.errors.labelled`: each flag's ``dest`` and the module's
@@ -19,10 +21,10 @@ import importlib
 import re
 import signal
 import sys
-import threading
 import warnings
 
 from ..errors import CpgaitError, labelled, one_line
+from . import interrupts
 
 #: Sub-command modules, in the order ``cpgait --help`` lists them.
 COMMAND_MODULES = [
@@ -114,36 +116,38 @@ def join_negative_values(argv: list[str]) -> list[str]:
     return out
 
 
+def _with_notes(exc: BaseException, text: str) -> str:
+    """``text`` and the notes added to ``exc`` on its way out (e.g. what was kept and where), one line."""
+    return "; ".join([text, *getattr(exc, "__notes__", [])])
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the ``cpgait`` console script; returns the exit status."""
-    warnings.formatwarning = _one_line_warning
-    parser = build_parser()
-    args, unknown = parser.parse_known_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
-    if unknown:   # the sub-command's parser says it, naming the command
-        args._parser.error(f"unrecognized argument{'s' if len(unknown) > 1 else ''}: {' '.join(unknown)}")
-    terminated = []
+    """Entry point of the ``cpgait`` console script; returns the exit status.
 
-    def terminate_as_interrupt(signum, frame):
-        # SIGTERM (kill, timeout, a cluster's scheduler) ends a run as Ctrl-C does: what ran is kept.
-        # A second one is ignored, so it cannot cut the writing of what ran (SIGKILL still ends it).
-        terminated.append(signum)
-        signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        raise KeyboardInterrupt
-
-    in_main_thread = threading.current_thread() is threading.main_thread()   # signals live there only
-    previous = signal.signal(signal.SIGTERM, terminate_as_interrupt) if in_main_thread else None
+    SIGINT and SIGTERM end a command alike (:mod:`cpgait.cli.interrupts`): what ran is written, exit 130.
+    """
+    installed = interrupts.install()   # first: a SIGTERM during the imports below is an interrupt too
+    command = "cpgait"
     try:
+        warnings.formatwarning = _one_line_warning
+        parser = build_parser()
+        args, unknown = parser.parse_known_args(join_negative_values(sys.argv[1:] if argv is None else list(argv)))
+        command = f"cpgait {args.command}"
+        interrupts.set_command(command)
+        if unknown:   # the sub-command's parser says it, naming the command
+            args._parser.error(f"unrecognized argument{'s' if len(unknown) > 1 else ''}: {' '.join(unknown)}")
         with labelled(args._labels):
             return int(args._run(args) or 0)
     except CpgaitError as exc:
-        print(f"cpgait {args.command}: error: {one_line(exc)}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"cpgait {args.command}: interrupted{' (SIGTERM)' if terminated else ''}", file=sys.stderr)
-        return 143 if terminated else 130
+        print(_with_notes(exc, f"{command}: error: {one_line(exc)}"), file=sys.stderr)
+        return getattr(exc, "exit_status", 2)
+    except KeyboardInterrupt as exc:
+        term = signal.SIGTERM in interrupts.received()
+        print(_with_notes(exc, f"{command}: interrupted{' (SIGTERM)' if term else ''}"), file=sys.stderr)
+        return 130
     finally:
-        if in_main_thread:
-            signal.signal(signal.SIGTERM, previous)
+        if installed:
+            interrupts.uninstall()
 
 
 if __name__ == "__main__":  # pragma: no cover
