@@ -117,7 +117,7 @@ def test_resolve_fills_every_value_the_run_chooses():
     assert s.baud == 115200 and s.extra == {"baud": 115200, "dry_run": "bytes.txt"}
     # the gait switch keeps beta when the new gait allows it, else takes its default
     assert resolve(WalkConfig(gait="trot", switch_to="wave", switch_at_s=1.0)).switch_beta == 0.5
-    assert resolve(WalkConfig(gait="trot", switch_to="crawl", switch_at_s=1.0)).switch_beta == 0.75
+    assert resolve(WalkConfig(gait="trot", switch_to="crawl", switch_at_s=1.0)).switch_beta == 0.85
     # what only a simulator uses is not recorded for the others
     k = resolve(WalkConfig(timestep_s=0.001, settle_s=0.2))
     assert k.timestep_s is None and k.settle_s is None
@@ -273,7 +273,7 @@ def test_config_from_metrics_json_reruns_the_walk_exactly(tmp_path):
     assert main(["walk", "--robot", "hexapod", "--pcrg", "ac", "--df-mm", "5,-2", "--duration", "2", "--quiet",
                  "--out", str(a)]) == 0
     ma = json.loads((a / "metrics.json").read_text())
-    assert ma["config"]["gait"]["beta"] == 0.75    # resolved, not null
+    assert ma["config"]["gait"]["beta"] == 0.85    # resolved, not null
     assert main(["walk", "--config", str(a / "metrics.json"), "--quiet", "--out", str(b)]) == 0
     mb = json.loads((b / "metrics.json").read_text())
     _same_metrics(ma, mb)

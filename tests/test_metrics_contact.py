@@ -169,7 +169,7 @@ def test_the_compliance_stage_lowers_each_support_foot_by_its_planned_deflection
     from cpgait.pipeline.config import WalkConfig, resolve
     from cpgait.pipeline.walk import Walk
     c = 0.4e-3
-    walks = [Walk(build(resolve(WalkConfig(leg_compliance_mm_n=v, duration_s=1.0)))) for v in (0.0, c * 1e3)]
+    walks = [Walk(build(resolve(WalkConfig(leg_compliance_mm_n=v, duration_s=1.0, pcrg="none")))) for v in (0.0, c * 1e3)]
     for w in walks:
         w.start()
     robot = walks[0].built.robot

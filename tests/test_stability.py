@@ -274,7 +274,7 @@ def test_pcrg_reference_batch_equals_single_step():
 
 
 def test_pcrg_kinds_and_errors():
-    assert st.PCRG_KINDS == ("bfp", "ac", "cc", "none")
+    assert st.PCRG_KINDS == ("bfp", "ac", "cc", "sway", "none")
     feet = np.zeros((4, 2))
     with pytest.raises(CpgaitError, match="bfp, ac, cc"):
         st.pcrg_reference("centroid", feet, np.ones(4))

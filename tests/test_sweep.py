@@ -78,7 +78,7 @@ def test_sectioned_tables_and_resolved_defaults(tmp_path):
     assert [(t.config["robot"], t.config["beta"], t.config["duration_s"]) for t in trials] == [
         ("hexapod", 0.5, 1.0), ("hexapod", 0.8, 1.0)]
     wave = {**QUICK, "robot": "hexapod"}
-    assert expand_grid(wave, {"seed": [0]})[0].id == expand_grid({**wave, "beta": 0.75}, {"seed": [0]})[0].id
+    assert expand_grid(wave, {"seed": [0]})[0].id == expand_grid({**wave, "beta": 0.85}, {"seed": [0]})[0].id
     with pytest.raises(CpgaitError, match="'beta' belongs in section \\[gait\\], not \\[run\\]"):
         expand_grid({"run": {"beta": 0.8}}, {"seed": [0]})
     uneven = expand_grid({**QUICK, "backend": "mujoco", "terrain": "uneven"}, {"seed": [3]})[0].config

@@ -25,9 +25,31 @@ def test_table2_writes_its_files(table2):
     out, rows = table2
     for f in ("table2.csv", "table2.md", "table2.png", "summary.md", "results.sqlite"):
         assert (out / f).exists()
-    assert len(rows) == 7 * 4
+    assert len(rows) == 7 * 5
     md = (out / "table2.md").read_text()
     assert "31.7" in md and "78.3" in md  # the published values stand beside ours
+    assert "95% CI" in md and "share of bound" in md
+
+
+@pytest.mark.physics
+def test_table2_gains_intervals_and_targets(table2):
+    from cpgait.experiments.table2 import DEFAULT_TARGET_PCT
+    _, rows = table2
+    for (cond, k), r in rows.items():
+        if k == "none":
+            assert r["gain_pct"] in ("", "nan")
+            continue
+        g, lo, hi, target = (float(r[c]) for c in ("gain_pct", "gain_lo_pct", "gain_hi_pct", "target_pct"))
+        assert lo <= g <= hi
+        met = float(r["target_met"]) == 1.0
+        assert met == (g >= target and lo > 0), (cond, k)
+        share = float(r["bound_share"])
+        assert 0.0 < share < 1.0   # no loop reaches the bound of the planned support
+    # the chapter's gain where it gives one (AC at beta 0.75: 31.66 / 28.76 - 1), else the default
+    bound_gain = float(rows[("Quadruped beta = 0.75", "ac")]["bound_gain_pct"])
+    assert bound_gain > 10.1
+    assert float(rows[("Quadruped beta = 0.75", "ac")]["target_pct"]) == pytest.approx(100 * (31.66 / 28.76 - 1))
+    assert float(rows[("Quadruped beta = 0.75", "bfp")]["target_pct"]) == DEFAULT_TARGET_PCT
 
 
 @pytest.mark.physics

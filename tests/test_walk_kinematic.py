@@ -15,7 +15,9 @@ from cpgait.pipeline.config import WalkConfig
 
 
 def walk(**kw):
+    """A kinematic walk, open loop unless ``pcrg`` is given (the tests of the walker itself)."""
     kw.setdefault("duration_s", 8.0)
+    kw.setdefault("pcrg", "none")
     return run_walk(WalkConfig(**kw))
 
 
@@ -241,5 +243,5 @@ def test_negative_values_after_an_option_are_values(tmp_path):
 
 @pytest.mark.parametrize("temporal", ["uv", "ramp", "ctrnn"])
 def test_model1_references_drive_the_parametric_walker(temporal):
-    m = walk(robot="quadruped", gait="crawl", temporal=temporal, duration_s=6.0).metrics
+    m = walk(robot="quadruped", gait="crawl", beta=0.75, temporal=temporal, duration_s=6.0).metrics
     assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.01)

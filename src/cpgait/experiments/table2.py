@@ -17,7 +17,7 @@ change against no control is paired by repeat, with a Student's t interval
 **Targets.** Each controller's gain over no control is held against the chapter's gain in that row
 where the chapter gives one, else :data:`DEFAULT_TARGET_PCT`; where the row's bound gain (below) is
 lower than that, half the bound's gain. A cell meets its target when the mean gain reaches it and
-the interval lies above zero. ``isc`` (cpgait's own reference) is held against the row's largest
+the interval lies above zero. ``sway`` (cpgait's own reference) is held against the row's largest
 target.
 
 **Bound.** ``ssm_best_planned_mean_mm``: the mean over the walk of the largest margin any point
@@ -224,7 +224,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
         f"+{DEFAULT_TARGET_PCT:g}%, or half the bound's gain where that is lower; met = mean gain at the target "
         "and the interval above 0. Bound: the mean of the largest margin any point could have had on each "
         "step's planned support (its largest inscribed circle); share of bound = our SSM / bound. "
-        "isc is cpgait's own anticipating reference, not the chapter's.\n\n" + table + "\n")
+        "sway is cpgait's own reference (the optimal planned sway), not the chapter's.\n\n" + table + "\n")
     plot_table2(out_dir / "table2.png", names, ctrls, ours, ours_std, published,
                 title=f"Table 2 reproduced ({repeats} repeat(s), {dur:g} s)")
     gains = [g["mean"] for _n, k, _m, g, _t in verdicts if k in chapter_ctrls]

@@ -191,6 +191,8 @@ def build(cfg: WalkConfig) -> Built:
 
 #: Samples of the sway reference's table over one cycle (:func:`sway_table`).
 SWAY_SAMPLES = 200
+#: The share of the loop's slew rate the sway is planned with (the rest is the PI's headroom).
+SWAY_SLEW_SHARE = 0.5
 
 #: The fields a sway plan's nominal walk resets: the plan is the controller's, on ideal servos,
 #: flat ground, without the run's start perturbation, gait switch or outputs.
@@ -208,7 +210,8 @@ def sway_table(cfg: WalkConfig) -> np.ndarray:
     The plan comes from a nominal walk of the same controller (``_NOMINAL``: the kinematic walker,
     no loop) over two cycles; its second cycle (the planned feet less the DF, the supports, the
     centre of mass in the body frame) goes into :func:`cpgait.stability.sway.optimal_sway` with the
-    loop's DF range (``df_mm`` +- ``df_limit_mm``) and slew rate (``df_rate_mm_s``).
+    loop's DF range (``df_mm`` +- ``df_limit_mm``) and :data:`SWAY_SLEW_SHARE` of its slew rate
+    (``df_rate_mm_s``).
     """
     import dataclasses
 
@@ -227,7 +230,7 @@ def sway_table(cfg: WalkConfig) -> np.ndarray:
     d = a["com_world"][sl][idx, :2] - pose[:, :2]
     com = np.stack([c * d[:, 0] + sn * d[:, 1], -sn * d[:, 0] + c * d[:, 1]], axis=1)
     feet = a["feet_body"][sl][idx][..., :2] - a["df"][sl][idx][:, None, :]
-    slew = cfg.df_rate_mm_s * 1e-3 * cycle_s / len(idx)   # per sample of the (resampled) cycle
+    slew = SWAY_SLEW_SHARE * cfg.df_rate_mm_s * 1e-3 * cycle_s / len(idx)   # per sample of the (resampled) cycle
     plan = optimal_sway(feet, a["stance"][sl][idx], com, np.asarray(cfg.df_mm) * 1e-3, cfg.df_limit_mm * 1e-3, slew)
     target = com - plan.df
     phase = a["phase"][sl][idx, 0] % 1.0

@@ -56,8 +56,8 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
         com_based["df_saturated_fraction"] = float(np.mean(excess.any(axis=1)))
     if "ssm_com_m" in a:  # physics runs: the true-COM margins beside the measured-COP ones
         ssm_com = a["ssm_com_m"][settled]
-        com_based = {"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3),
-                     "ssm_com_negative_fraction": float(np.mean(ssm_com < -NEGATIVE_MARGIN_TOL_M))}
+        com_based.update({"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3),
+                          "ssm_com_negative_fraction": float(np.mean(ssm_com < -NEGATIVE_MARGIN_TOL_M))})
     if "force" in a:   # physics: swing / stance contact against the plan and its statics, body height
         planned_z = robot.stance_height_m + PhysicsOptions().foot_radius_m
         com_based.update(physics_contact_metrics(a, robot, settled, planned_z))
