@@ -3,9 +3,10 @@
 For each robot: (1) the bare MuJoCo stepping speed of the same model (the default flat-ground model of
 :mod:`cpgait.robots.mjcf`) holding constant controls (the home pose), (2) the closed-loop walk at the
 default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
-trace; the one step loop of :mod:`cpgait.pipeline.step`), without a stability loop (the default)
-and with BFP (reference preview and leg admittance included), as real-time factors (simulated s /
-wall s), best of ``--repeats`` interleaved timings, and their ratio (target >= 0.8). The loop RTF
+trace; the one step loop of :mod:`cpgait.pipeline.step`), without a stability loop, with BFP (the
+default; reference preview and leg admittance included) and with the sway reference, as real-time
+factors (simulated s / wall s), best of ``--repeats`` interleaved timings, and their ratio (target:
+>= 0.7 with a stability loop). The loop RTF
 excludes building the model and the controller (the bare figure excludes building the model) and
 includes the run's metrics; the whole-run RTF includes everything. The replay RTF is the physics
 alone of the same walk (its servo references stepped open loop): walking costs MuJoCo more than
@@ -112,11 +113,13 @@ def ffnn_weights(robot: str, folder: str) -> str:
     return path
 
 
-#: The walks measured: the default (no stability loop), BFP, and the sources and the spatial stage
-#: that used to run in a slower Python step (the issue's list).
+#: The walks measured: no stability loop, the default (the BFP loop), cpgait's sway reference (its
+#: plan at build time included in the whole-run figure), and the sources and the spatial stage that
+#: used to run in a slower Python step (the issue's list), all with the default loop.
 VARIANTS = {
-    "default": {},
-    "bfp": {"pcrg": "bfp"},
+    "none": {"pcrg": "none"},
+    "bfp": {},
+    "sway": {"pcrg": "sway"},
     "ctrnn": {"temporal": "ctrnn"},
     "uv": {"temporal": "uv"},
     "ffnn": {"spatial": "ffnn"},

@@ -358,7 +358,7 @@ class WalkConfig:
     cop_filter_s: float = _field("stability", 0.2, "low-pass time constant of the measured COP, 0 = none",
                                  unit="s", lo=0.0, hi=100.0)
     feedforward: float = _field("stability", 0.5, "gain of the planned-COM feedforward onto the reference, "
-                                "0 = none", lo=0.0, hi=2.0)
+                                "0 = none (bfp, ac, cc; sway applies its planned DF in full)", lo=0.0, hi=2.0)
     df_rate_mm_s: float = _field("stability", 80.0, "DF slew-rate limit, 0 = none", unit="mm/s", lo=0.0)
     ref_window_s: float = _field("stability", 0.5, "track the planned reference averaged over this window, "
                                  "0 = the current one (cpgait.stability.loop)", unit="s", lo=0.0, hi=10.0)
