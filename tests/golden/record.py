@@ -1,11 +1,12 @@
 """Record the golden outputs of ``cpgait walk`` listed in ``tests/golden/cases.toml``.
 
-The goldens pin the behaviour of one version of cpgait (they were recorded from commit 9d21193,
-before the CPG walking pipeline became one compiled step loop); ``tests/test_golden.py`` checks
+The goldens pin the behaviour of one version of cpgait (re-recorded from commit 733a78d after issue
+12's default changes; first recorded from 9d21193, before the CPG walking pipeline became one
+compiled step loop); ``tests/test_golden.py`` checks
 that the code under test reproduces them. Record from a frozen copy of the reference code, never
 from a working tree others are editing::
 
-    git worktree add /work/golden_wt 9d21193
+    git worktree add /work/golden_wt 733a78d
     PYTHONPATH=/work/golden_wt/src python tests/golden/record.py                 # every case
     PYTHONPATH=/work/golden_wt/src python tests/golden/record.py kin_acpo mj_quad_bfp   # some cases
     PYTHONPATH=/work/golden_wt/src python tests/golden/record.py --check         # record, then run
