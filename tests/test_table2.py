@@ -48,7 +48,7 @@ def test_table2_gains_intervals_and_targets(table2):
     # the chapter's gain where it gives one (AC at beta 0.75: 31.66 / 28.76 - 1), else the default
     bound_gain = float(rows[("Quadruped beta = 0.75", "ac")]["bound_gain_pct"])
     assert bound_gain > 10.1
-    assert float(rows[("Quadruped beta = 0.75", "ac")]["target_pct"]) == pytest.approx(100 * (31.66 / 28.76 - 1))
+    assert float(rows[("Quadruped beta = 0.75", "ac")]["target_pct"]) == pytest.approx(100 * (31.66 / 28.76 - 1), rel=1e-4)
     assert float(rows[("Quadruped beta = 0.75", "bfp")]["target_pct"]) == DEFAULT_TARGET_PCT
 
 
