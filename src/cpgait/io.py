@@ -96,3 +96,28 @@ def read_toml(path, what: str) -> dict:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise CpgaitError(f"{p}: the {what} is not valid TOML: {exc}") from None
+
+
+def toml_value(v) -> str:
+    """A TOML value of a string, bool, int, float or list of them (floats exact: ``repr``)."""
+    if isinstance(v, str):
+        return json.dumps(v, ensure_ascii=False)
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, float):
+        return repr(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    raise TypeError(f"cannot write {v!r} to TOML")
+
+
+def sections_to_toml(data: dict, header: str = "") -> str:
+    """TOML text of ``{section: {key: value}}`` (None values left out), after ``header`` comment lines."""
+    lines = [f"# {h}" for h in header.splitlines()] if header else []
+    for sec, table in data.items():
+        items = [(k, v) for k, v in table.items() if v is not None]
+        if items:
+            lines += ["", f"[{sec}]"] + [f"{k} = {toml_value(v)}" for k, v in items]
+    return "\n".join(lines).lstrip("\n") + "\n"

@@ -244,3 +244,17 @@ def plot_table2(path: Path, conditions: list[str], controllers: list[str], ours:
     ax.legend(fontsize=8, ncol=3)
     ax.grid(axis="y", alpha=0.3)
     _save(fig, path)
+
+
+def plot_convergence(path: Path, generations, best, population_mean, title: str = "") -> None:
+    """``convergence.png`` of ``cpgait optimize``: the best feasible objective so far and the mean of
+    each generation's feasible candidates, per generation."""
+    fig, ax = plt.subplots(figsize=(7, 4))
+    ax.plot(generations, best, "-o", markersize=3, label="best so far")
+    ax.plot(generations, population_mean, ".", alpha=0.6, label="generation mean (feasible)")
+    ax.set_xlabel("generation")
+    ax.set_ylabel("objective")
+    ax.set_title(title or "convergence")
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    _save(fig, path)

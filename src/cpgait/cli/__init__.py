@@ -38,6 +38,7 @@ COMMAND_MODULES = [
     "synthesize_ctrnn",
     "reproduce",
     "sweep",
+    "optimize",
     "results",
 ]
 

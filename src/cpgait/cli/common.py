@@ -231,3 +231,14 @@ def parse_float_pair(name: str, text: str) -> tuple[float, float]:
     pair = parse_pair(text, name)
     check_finite(name, pair)
     return pair
+
+
+def add_executor_arguments(p, what: str) -> None:
+    """The flags of the commands that run walks in parallel (sweep, optimize): ``--workers``,
+    ``--backend``, ``--address``; ``what`` names the parallel unit (e.g. "trials")."""
+    p.add_argument("--workers", type=int, default=None, metavar="N",
+                   help=f"parallel {what}, default the number of CPUs (on Ray: the cluster's)")
+    p.add_argument("--backend", default="local", choices=("local", "ray"),
+                   help="local process pool (default) or Ray tasks (pip install 'cpgait[ray]')")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="Ray cluster address (e.g. auto or ray://host:10001); default: start a local Ray instance")

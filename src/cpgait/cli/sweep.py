@@ -12,13 +12,14 @@ the table.
 
 from __future__ import annotations
 
+import os
 import sys
 import time
 import warnings
 from pathlib import Path
 
 from ..errors import CpgaitError, WriteError, check_int
-from .common import holds_finished_trials, output_folder
+from .common import add_executor_arguments, holds_finished_trials, output_folder
 
 NAME = "sweep"
 HELP = "run a grid of walks in parallel (local processes or Ray) into a resumable results store"
@@ -28,12 +29,7 @@ def add_arguments(p) -> None:
     p.add_argument("grid", metavar="GRID.toml", help="sweep file: [base] fixed walk parameters, [grid] lists to combine, "
                    "optional [[case]] tables (each case x the grid)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (re-run the same command to resume)")
-    p.add_argument("--workers", type=int, default=None, metavar="N",
-                   help="parallel trials, default the number of CPUs (on Ray: the cluster's)")
-    p.add_argument("--backend", default="local", choices=("local", "ray"),
-                   help="local process pool (default) or Ray tasks (pip install 'cpgait[ray]')")
-    p.add_argument("--address", default=None, metavar="ADDR",
-                   help="Ray cluster address (e.g. auto or ray://host:10001); default: start a local Ray instance")
+    add_executor_arguments(p, "trials")
     p.add_argument("--force", action="store_true", help="discard whatever is in --out and start over")
     p.add_argument("--dry-run", action="store_true", help="list the trials and exit without running anything")
     p.add_argument("--max-trials", type=int, default=None, metavar="N",

@@ -24,7 +24,8 @@ def value_of(row: dict, key: str):
     return row["metrics"].get(key)
 
 
-def _number(v) -> float | None:
+def as_number(v) -> float | None:
+    """A finite number (a bool as 0 / 1) as a float; None for anything else (NaN, text, None)."""
     if isinstance(v, bool):
         return float(v)
     if isinstance(v, (int, float)) and math.isfinite(v):
@@ -61,7 +62,7 @@ def group_table(rows: list[dict], keys, metrics) -> list[dict]:
         if r["status"] == "error":
             continue
         for m in metrics:
-            x = _number(r["metrics"].get(m))
+            x = as_number(r["metrics"].get(m))
             if x is not None:
                 g["values"][m].append(x)
     out = []

@@ -53,7 +53,7 @@ import json
 import math
 from pathlib import Path
 
-from ..io import read_toml
+from ..io import read_toml, toml_value as _value
 from ..errors import CpgaitError
 from ..legs import JOINTS, check_leg_count, leg_names
 from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LINK_MASSES_KG,
@@ -262,20 +262,6 @@ def robot_to_dict(spec: RobotSpec) -> dict:
         "mount": [{"leg": name, "xyz_m": [_num(v) for v in xyz], "yaw_deg": _num(math.degrees(yaw))}
                   for name, xyz, yaw in zip(spec.leg_names, spec.mount_xyz_m, spec.mount_yaw_rad)],
     }
-
-
-def _value(v) -> str:
-    if isinstance(v, str):
-        return json.dumps(v, ensure_ascii=False)
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {v!r} to TOML")
 
 
 def robot_to_toml(spec: RobotSpec) -> str:

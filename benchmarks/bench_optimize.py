@@ -1,0 +1,71 @@
+"""``cpgait optimize`` throughput and overhead (prints figures, asserts nothing).
+
+    python benchmarks/bench_optimize.py [--budget 42] [--duration 10]
+
+(1) Evaluations per minute of a search on the kinematic walker (quadruped, 4 searched fields,
+``--duration`` s walks) with 1 and 2 local workers, each into a fresh folder, and the speedup
+(target >= 1.7 x on this project's 2-core machine). (2) The optimiser's own cost per generation:
+CMA-ES's ask and tell and the state file written twice (what :func:`cpgait.experiments.optimize.optimize`
+does per generation besides running the walks), against the wall time of one evaluation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from cpgait.experiments.optimize import _save_state, load_space, optimize
+
+SPACE = {
+    "base": {"robot": "quadruped", "backend": "kinematic", "duration_s": 10.0},
+    "space": {"frequency_hz": [0.3, 1.5], "stroke_mm": [20.0, 90.0], "step_height_mm": [15.0, 45.0],
+              "beta": [0.8, 0.95]},
+    "objective": {"maximize": "speed_mps"},
+    "constraint": [{"metric": "ssm_min_mm", "op": ">=", "value": 5.0}],
+}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--budget", type=int, default=42)
+    ap.add_argument("--duration", type=float, default=10.0)
+    args = ap.parse_args()
+    spec = {**SPACE, "base": {**SPACE["base"], "duration_s": args.duration}}
+    space = load_space(spec, "bench")
+    rates = {}
+    per_eval = None
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as tmp:
+            t0 = time.perf_counter()
+            rec = optimize(space, Path(tmp) / "opt", budget=args.budget, workers=workers, progress=False)
+            wall = time.perf_counter() - t0
+        rates[workers] = rec["evaluations"] / wall * 60
+        if workers == 1:
+            per_eval = wall / rec["evaluations"]
+        print(f"{workers} worker(s): {rec['evaluations']} evaluations of {args.duration:g} s kinematic walks in "
+              f"{wall:.1f} s: {rates[workers]:.0f} evaluations/min")
+    print(f"speedup 2 / 1 workers: {rates[2] / rates[1]:.2f} x (target >= 1.7)")
+
+    import cma
+    es = cma.CMAEvolutionStrategy([0.5] * len(space.dims), 0.25, {"bounds": [0, 1], "verbose": -9, "seed": 1})
+    with tempfile.TemporaryDirectory() as tmp:
+        state = Path(tmp) / "state.pkl"
+        times = []
+        for _ in range(30):
+            t0 = time.perf_counter()
+            x = es.ask()
+            _save_state(state, {"es": es, "pending": x})
+            es.tell(x, [float(np.sum((np.asarray(xi) - 0.3) ** 2)) for xi in x])
+            _save_state(state, {"es": es, "pending": None})
+            times.append(time.perf_counter() - t0)
+    gen = float(np.median(times))
+    print(f"optimiser overhead per generation (ask, tell, state saved twice; popsize {es.popsize}): "
+          f"{gen * 1e3:.1f} ms median, {gen / per_eval:.3f} of one evaluation ({per_eval:.2f} s on 1 worker)")
+
+
+if __name__ == "__main__":
+    main()
