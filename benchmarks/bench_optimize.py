@@ -1,10 +1,11 @@
 """``cpgait optimize`` throughput and overhead (prints figures, asserts nothing).
 
-    python benchmarks/bench_optimize.py [--budget 42] [--duration 10]
+    python benchmarks/bench_optimize.py [--budget 48] [--duration 10] [--walk mujoco|kinematic]
 
-(1) Evaluations per minute of a search on the kinematic walker (quadruped, 4 searched fields,
-``--duration`` s walks) with 1 and 2 local workers, each into a fresh folder, and the speedup
-(target >= 1.7 x on this project's 2-core machine). (2) The optimiser's own cost per generation:
+(1) Evaluations per minute of a search (quadruped, 4 searched fields, ``--duration`` s walks on
+``--walk``, MuJoCo by default as the examples) with 1 and 2 local workers, each into a fresh folder
+after a warm-up, best of 2 interleaved runs, and the speedup (target >= 1.7 x on this project's
+2-core machine). (2) The optimiser's own cost per generation:
 CMA-ES's ask and tell and the state file written twice (what :func:`cpgait.experiments.optimize.optimize`
 does per generation besides running the walks), against the wall time of one evaluation.
 """
@@ -31,23 +32,28 @@ SPACE = {
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--budget", type=int, default=42)
+    ap.add_argument("--budget", type=int, default=48)
     ap.add_argument("--duration", type=float, default=10.0)
+    ap.add_argument("--walk", default="mujoco", choices=("mujoco", "kinematic"))
     args = ap.parse_args()
-    spec = {**SPACE, "base": {**SPACE["base"], "duration_s": args.duration}}
+    spec = {**SPACE, "base": {**SPACE["base"], "duration_s": args.duration, "backend": args.walk}}
     space = load_space(spec, "bench")
-    rates = {}
-    per_eval = None
+    with tempfile.TemporaryDirectory() as tmp:   # warm-up: the compiled step loop loaded, the pool's first start
+        optimize(space, Path(tmp) / "warm", budget=8, workers=2, progress=False)
+    rates = {1: 0.0, 2: 0.0}
+    walls = {}
+    for _repeat in range(2):   # interleaved, the best kept: other load on the machine only slows a run down
+        for workers in (1, 2):
+            with tempfile.TemporaryDirectory() as tmp:
+                t0 = time.perf_counter()
+                rec = optimize(space, Path(tmp) / "opt", budget=args.budget, workers=workers, progress=False)
+                wall = time.perf_counter() - t0
+            if rec["evaluations"] / wall * 60 > rates[workers]:
+                rates[workers], walls[workers] = rec["evaluations"] / wall * 60, wall
+    per_eval = walls[1] / args.budget
     for workers in (1, 2):
-        with tempfile.TemporaryDirectory() as tmp:
-            t0 = time.perf_counter()
-            rec = optimize(space, Path(tmp) / "opt", budget=args.budget, workers=workers, progress=False)
-            wall = time.perf_counter() - t0
-        rates[workers] = rec["evaluations"] / wall * 60
-        if workers == 1:
-            per_eval = wall / rec["evaluations"]
-        print(f"{workers} worker(s): {rec['evaluations']} evaluations of {args.duration:g} s kinematic walks in "
-              f"{wall:.1f} s: {rates[workers]:.0f} evaluations/min")
+        print(f"{workers} worker(s): {args.budget} evaluations of {args.duration:g} s {args.walk} walks in "
+              f"{walls[workers]:.1f} s: {rates[workers]:.0f} evaluations/min (best of 2)")
     print(f"speedup 2 / 1 workers: {rates[2] / rates[1]:.2f} x (target >= 1.7)")
 
     import cma

@@ -469,14 +469,19 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
         finally:
             if bar is not None:
                 bar.close()
+    except KeyboardInterrupt:   # keep what ran: the outputs of the finished generations, then stop
+        interrupted = True
+    else:
+        interrupted = False
     finally:
         executor.close()
         store.release()
-    try:
-        rows = store.rows()
-    finally:
         store.close()
-    return write_outputs(space, out, history, rows, time.perf_counter() - t0)
+    if interrupted:
+        if history:
+            write_outputs(space, out, history, time.perf_counter() - t0)
+        raise KeyboardInterrupt
+    return write_outputs(space, out, history, time.perf_counter() - t0)
 
 
 def _evaluate_generation(space, cands, store, executor, first_index, gen, run_missing, trials_from_configs) -> list[dict]:
@@ -505,7 +510,7 @@ def _best(history: list[dict]) -> dict | None:
     return min(feas, key=lambda h: h["loss"]) if feas else None
 
 
-def write_outputs(space: Space, out: Path, history: list[dict], rows: list[dict], wall_s: float) -> dict:
+def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -> dict:
     """``best.toml``, ``history.csv``, ``convergence.png``, ``summary.md``, ``summary.json``."""
     from ..io import sections_to_toml, write_csv, write_json
     from ..pipeline.config import resolve
