@@ -253,6 +253,8 @@ SIZES = [
      [r"the grid has 100,000 trials; at most 20,000 are allowed \(raise --max-trials to run more\)"]),
     (["sweep", "{file:sweep_base_only.toml}", "--out", "{out}"], [r"\[grid\] is missing or empty .*nothing to sweep"]),
     (["sweep", "{file:sweep_empty.toml}", "--out", "{out}", "--dry-run"], [r"nothing to sweep"]),
+    (["optimize", "{tmp}/space.toml", "--out", "{out}", "--budget", "0"], [r"--budget 0: out of range"]),
+    (["optimize", "{tmp}/nope.toml", "--out", "{out}"], [r"search file '.*nope.toml' does not exist"]),
     (["sweep", "{file:sweep_robot.toml}", "--out", "{out}"], [r"n_legs = 100000: out of range"]),
     (["reproduce", "table2", "--out", "{out}", "--duration", "1e12"],
      [r"--duration 1e\+12 s .* control steps; at most 1000000"]),
