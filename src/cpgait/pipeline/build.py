@@ -285,3 +285,30 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
     if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
         b.cfg = b.cfg.replace(gait=gait or b.cfg.gait, beta=new_beta)
         _replan_sway(b)
+
+
+def set_df(b: Built, df_m) -> None:
+    """Move the displacement factor's set-point to ``df_m`` (x, y) [m, body] from the next step on.
+
+    Without a loop the DF is this value. With one, the loop's DF window (``df_m +-
+    df_limit_mm``) and its PI state move with the set-point (the integral by the change over ``ki``:
+    bumpless), and the current DF by the same amount within the window, so the loop keeps its
+    correction about the new centre."""
+    new = np.asarray(df_m, dtype=float).reshape(2)
+    cfg = b.cfg
+    old = np.array(cfg.df_mm, dtype=float) * 1e-3
+    delta = new - old
+    if not delta.any():
+        return
+    b.cfg = cfg.replace(df_mm=(float(1e3 * new[0]), float(1e3 * new[1])))
+    lp = b.params.loop
+    s = b.state
+    if lp.kind > 0:
+        sway = lp.sway if lp.sway.shape[0] else None
+        lp = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, new, cfg.cop_filter_s,
+                         cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway)
+        s.integral[:] = np.where(lp.has_i, s.integral + delta / lp.safe_ki, s.integral)
+        s.df[0] = np.clip(s.df[0] + delta, lp.lo, lp.hi)
+        b.params = b.params._replace(loop=lp)
+    else:
+        s.df[0] = new

@@ -24,7 +24,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
-from .build import Built, build, change_gait, set_frequency
+from .build import Built, build, change_gait, set_df, set_frequency
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -133,6 +133,11 @@ class Walk:
     def set_frequency(self, frequency_hz: float) -> None:
         """Change the stepping frequency from the next step on (the phases stay continuous)."""
         set_frequency(self.built, frequency_hz)
+
+    def set_df(self, df_mm) -> None:
+        """Move the displacement factor's set-point to ``df_mm`` (x, y) [mm] from the next step on
+        (:func:`cpgait.pipeline.build.set_df`: with a loop, its DF window moves with it)."""
+        set_df(self.built, np.asarray(df_mm, dtype=float) * 1e-3)
 
     def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0) -> None:
         """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg
