@@ -52,6 +52,9 @@ def write(tmp_path, text, name="space.toml"):
     (("[space]\nfrequency_hz = [0.3, 1.2]\nstroke_mm = [20.0, 90.0]\nshape = [\"bezier\", \"rectangle\"]\n", "[space]\n"),
      "[space] is missing or empty"),
     (("duration_s = 4.0", "duration_s = -4.0"), "[base] duration_s"),
+    (("[space]\n", "[space]\nduration_s = [1.0, 1e9]\n"), "[space] duration_s = 1e+09 s"),
+    (("[space]\n", "[space]\nduration_s = [2.0, 10000.0]\ncontrol_hz = [50.0, 1000.0]\n"),
+     "the upper corner"),   # each bound alone runs; both at once would be 1e7 control steps
 ])
 def test_bad_search_files_get_one_line_naming_table_and_key(tmp_path, capsys, edit, needle):
     p = write(tmp_path, SPACE.replace(*edit))
@@ -111,7 +114,7 @@ def test_a_different_search_in_the_same_folder_is_refused(tmp_path, capsys):
 
 
 def test_sigkill_mid_generation_loses_nothing_and_runs_nothing_twice(tmp_path):
-    space = write(tmp_path, SPACE.replace("duration_s = 4.0", "duration_s = 6.0"))
+    space = write(tmp_path, SPACE.replace("duration_s = 4.0", "duration_s = 5.0"))
     out = tmp_path / "opt"
     cmd = [sys.executable, "-m", "cpgait.cli", "optimize", str(space), "--out", str(out), "--budget", "21",
            "--popsize", "7", "--workers", "1", "--quiet"]

@@ -38,7 +38,7 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..errors import check_int, check_seed
     from ..experiments.executors import make_executor
-    from ..experiments.optimize import MAX_BUDGET, check_metrics, load_space, optimize
+    from ..experiments.optimize import MAX_BUDGET, check_corners, check_metrics, load_space, optimize
     from ..experiments.store import STORE_FILE
     from .common import holds_finished_trials, output_folder
 
@@ -53,6 +53,7 @@ def run(args) -> int:
     from pathlib import Path
     if args.resume and not (Path(args.out) / STORE_FILE).exists():
         raise CpgaitError(f"--resume: {args.out!r} holds no results store of an earlier cpgait optimize run")
+    check_corners(space)
     check_metrics(space)
     out = output_folder(args.out, args.force, in_place=not args.force, worth_keeping=holds_finished_trials,
                         replace_partial=True)

@@ -296,6 +296,23 @@ def _constraint(source, i, c) -> tuple:
     return c["metric"], c["op"], float(v)
 
 
+def check_corners(space: Space) -> None:
+    """Refuse a search whose extreme candidates no walk could run: the trial configurations of every
+    case at the all-lower and the all-upper corner of the space (each choice at its first and last
+    value) are checked as a sweep's trials are (:func:`cpgait.experiments.sweep.trial_config`: the
+    walk's ranges and the memory of its trace), before anything runs."""
+    from .sweep import trial_config
+    for name, u in (("lower", 0.0), ("upper", 1.0)):
+        values = space.values([u] * len(space.dims))
+        for i, cfg in enumerate(space.configs(values)):
+            try:
+                trial_config(cfg)
+            except CpgaitError as exc:
+                where = ", ".join(f"{k} = {v!r}" for k, v in values.items())
+                case = f" (case {i})" if len(space.cases) > 1 else ""
+                raise CpgaitError(f"{space.source} [space]: the {name} corner ({where}){case} cannot run: {exc}") from None
+
+
 def check_metrics(space: Space) -> None:
     """Refuse an objective or constraint metric that a walk of the first case does not report: a
     short probe walk (two control steps past one cycle, written nowhere) gives the metric names."""
