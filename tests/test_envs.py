@@ -116,3 +116,13 @@ def test_mujoco_steps_and_renders():
     check_env(env.unwrapped)
     env.close()
     assert env.unwrapped._backend is None
+
+
+def test_stepping_past_the_horizon_is_refused_not_a_crash():
+    env = gymnasium.make(KIN, horizon=3, max_episode_steps=10).unwrapped
+    env.reset(seed=0)
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    results = [env.step(zero) for _ in range(3)]
+    assert results[-1][3] and not any(r[3] for r in results[:-1])   # truncated at its own horizon
+    with pytest.raises(RuntimeError, match="horizon of 3"):
+        env.step(zero)

@@ -184,6 +184,9 @@ class CpgaitEnv(gymnasium.Env):
     def step(self, action):
         if self._walk is None:
             raise RuntimeError("call reset() before step()")
+        if self._steps >= self._horizon:   # the trace holds the horizon's control steps, no more
+            raise RuntimeError(f"the episode ended at its horizon of {self._horizon} policy steps (truncated); "
+                               f"call reset() (horizon=N for longer episodes)")
         w = self._walk
         self._apply(self.parameters(action))
         k0 = w.k
