@@ -94,7 +94,7 @@ def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSch
         SOURCE_CODES[source.kind], float(cfg.dt), 2.0 * np.pi * float(cfg.frequency_hz), float(r0), float(g),
         bool(getattr(source, "normalised", False)), *(np.ascontiguousarray(a, dtype=float) for a in ct[:5]), ct[5],
         times, transitions, betas, sets,
-        terms_c, terms_s, np.ascontiguousarray(weights, dtype=float), float(beta0), float(cfg.force_slope),
+        terms_c, terms_s, np.array(weights, dtype=float), float(beta0), float(cfg.force_slope),
         float(robot.total_mass_kg * GRAVITY))
 
 
