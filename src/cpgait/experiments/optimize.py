@@ -117,11 +117,6 @@ class Space:
     source: str = ""
     definition: dict = field(default_factory=dict, compare=False)
 
-    @property
-    def metrics(self) -> tuple:
-        """Every metric the search reads."""
-        return tuple(dict.fromkeys([m for m, _w in self.objective] + [c[0] for c in self.constraints]))
-
     def values(self, x) -> dict:
         """The searched fields' values at the scaled point ``x`` (d,)."""
         out: dict = {}
@@ -425,7 +420,6 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
     from ..errors import check_int
     from .executors import make_executor
     from .store import Store, creation_interrupted, store_path
-    from .sweep import _run_missing, trials_from_configs
 
     if not isinstance(space, Space):
         space = load_space(space)
@@ -471,8 +465,7 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
                     _save_state(state_path, state)
                 cands = state["pending"]
                 gen = state["generation"]
-                rows = _evaluate_generation(space, cands, store, executor, len(history), gen, _run_missing,
-                                            trials_from_configs)
+                rows = _evaluate_generation(space, cands, store, executor, len(history), gen)
                 if len(cands) == popsize:
                     es.tell([np.asarray(c) for c in cands], [r["loss"] for r in rows])
                 history.extend(rows)
@@ -501,24 +494,22 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
     return write_outputs(space, out, history, time.perf_counter() - t0)
 
 
-def _evaluate_generation(space, cands, store, executor, first_index, gen, run_missing, trials_from_configs) -> list[dict]:
+def _evaluate_generation(space, cands, store, executor, first_index, gen) -> list[dict]:
     """Run the candidates' missing trials into ``store``; their history rows, in order."""
-    import dataclasses
-
-    from .sweep import trial_config, trial_id
+    from .sweep import _run_missing, resolve_trials
     per_cand = [space.configs(space.values(c)) for c in cands]
-    trials = trials_from_configs([cfg for cfgs in per_cand for cfg in cfgs])
-    trials = [dataclasses.replace(t, index=first_index * len(space.cases) + t.index) for t in trials]
-    run_missing(store, trials, executor, False)
-    done = {r["id"]: r for r in store.rows()}
+    n_cases = len(space.cases)
+    trials, ids = resolve_trials([cfg for cfgs in per_cand for cfg in cfgs], first_index * n_cases)
+    _run_missing(store, trials, executor, False)
+    done = {r["id"]: r for r in store.rows(set(ids))}
     out = []
-    for k, (c, cfgs) in enumerate(zip(cands, per_cand)):
-        ids = [trial_id(trial_config(dict(cfg))) for cfg in cfgs]
-        metrics = [(done[i]["metrics"] if done.get(i) and done[i]["status"] in ("ok", "fell") else None) for i in ids]
+    for k, c in enumerate(cands):
+        mine = ids[k * n_cases:(k + 1) * n_cases]
+        metrics = [(done[i]["metrics"] if done.get(i) and done[i]["status"] in ("ok", "fell") else None) for i in mine]
         ev = evaluate(space, metrics)
         out.append({"evaluation": first_index + k, "generation": gen, "x": c, "values": space.values(c),
-                    "trial_ids": ids, "status": ",".join(sorted({done[i]["status"] if done.get(i) else "missing"
-                                                                 for i in ids})), **ev})
+                    "trial_ids": mine, "status": ",".join(sorted({done[i]["status"] if done.get(i) else "missing"
+                                                                  for i in mine})), **ev})
     return out
 
 

@@ -99,6 +99,10 @@ def describe_difference(stored: dict, new: dict) -> str:
     return "; ".join(diffs[:3]) + more
 
 
+#: The most ids :meth:`Store.rows` asks SQLite for in one query (its default variable limit is 999).
+MAX_SQL_IDS = 900
+
+
 class Store:
     """A sweep's results store (see the module docstring). Open it with :meth:`open_for_sweep`
     (to run) or :meth:`read` (to report)."""
@@ -245,11 +249,19 @@ class Store:
         """``{status: count}`` of the finished trials."""
         return dict(self._con.execute("SELECT status, COUNT(*) FROM trials GROUP BY status").fetchall())
 
-    def rows(self) -> list[dict]:
-        """Every finished trial in grid order: ``{"id", "index", "status", "error", "config" (dict),
-        "metrics" (dict), "wall_s", "finished_utc"}``."""
-        cur = self._con.execute("SELECT id, idx, status, error, config, metrics, wall_s, finished_utc "
-                                "FROM trials ORDER BY idx")
+    def rows(self, ids=None) -> list[dict]:
+        """Every finished trial in grid order (of ``ids`` only, when given): ``{"id", "index",
+        "status", "error", "config" (dict), "metrics" (dict), "wall_s", "finished_utc"}``."""
+        sql = "SELECT id, idx, status, error, config, metrics, wall_s, finished_utc FROM trials"
+        wanted = None if ids is None else list(ids)
+        args: list = []
+        if wanted is not None and len(wanted) <= MAX_SQL_IDS:   # else filtered below (SQLite's variable limit)
+            sql += f" WHERE id IN ({','.join('?' * len(wanted))})"
+            args = wanted
+        cur = self._con.execute(sql + " ORDER BY idx", args)
+        if wanted is not None and len(wanted) > MAX_SQL_IDS:
+            keep = set(wanted)
+            cur = [r for r in cur if r[0] in keep]
         return [{"id": r[0], "index": r[1], "status": r[2], "error": r[3], "config": json.loads(r[4]),
                  "metrics": json.loads(r[5]), "wall_s": r[6], "finished_utc": r[7]} for r in cur]
 

@@ -255,20 +255,27 @@ def check_names_exist(trials: list[Trial]) -> None:
 
 def trials_from_configs(configs: list[dict]) -> list[Trial]:
     """Resolve a list of (partial) walk-config dicts into trials, as :func:`expand_grid` does."""
+    return resolve_trials(configs)[0]
+
+
+def resolve_trials(configs: list[dict], first_index: int = 0) -> tuple[list[Trial], list[str]]:
+    """The distinct trials of a list of (partial) walk-config dicts (indices from ``first_index``)
+    and, parallel to ``configs``, each one's trial id (equal configurations share a trial)."""
     if not configs:
         raise CpgaitError("the sweep has zero trials")
-    trials, seen = [], set()
+    trials, ids, seen = [], [], set()
     for i, c in enumerate(configs):
         try:
             cfg = trial_config(dict(c))
         except (CpgaitError, TypeError) as exc:
             raise CpgaitError(f"trial {i}: {exc}") from None
         tid = trial_id(cfg)
+        ids.append(tid)
         if tid not in seen:
             seen.add(tid)
-            trials.append(Trial(tid, len(trials), cfg, dict(c)))
+            trials.append(Trial(tid, first_index + len(trials), cfg, dict(c)))
     check_names_exist(trials)
-    return trials
+    return trials, ids
 
 
 def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local", address: str | None = None,
