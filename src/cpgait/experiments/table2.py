@@ -40,7 +40,7 @@ import numpy as np
 
 from ..errors import CpgaitError, check_positive
 from ..io import write_csv
-from .tables import paired_change, percent_change
+from .tables import as_number, paired_change, percent_change
 
 NAME = "table2"
 DATA_FILE = "table2.toml"
@@ -92,12 +92,10 @@ def chapter_gain(published: dict, name: str, ctrl: str) -> float | None:
 
 def gain_target(published: dict, name: str, ctrl: str, bound_gain: float | None, chapter_ctrls) -> float:
     """The gain [%] cell (``name``, ``ctrl``) must reach (module docstring: Targets)."""
-    if ctrl in chapter_ctrls:
-        target = chapter_gain(published, name, ctrl)
-        target = DEFAULT_TARGET_PCT if target is None else target
-    else:   # our own reference: the row's largest target
-        target = max(gain_target(published, name, k, bound_gain, chapter_ctrls) for k in chapter_ctrls)
-        return target
+    if ctrl not in chapter_ctrls:   # our own reference: the row's largest target
+        return max(gain_target(published, name, k, bound_gain, chapter_ctrls) for k in chapter_ctrls)
+    target = chapter_gain(published, name, ctrl)
+    target = DEFAULT_TARGET_PCT if target is None else target
     if bound_gain is not None and bound_gain < target:
         target = 0.5 * bound_gain
     return target
@@ -112,10 +110,7 @@ def collect(rows: list[dict], labels: list) -> dict:
             continue
         cell = out.setdefault((cond, ctrl), {m: {} for m in METRICS})
         for m in METRICS:
-            v = r["metrics"].get(m)
-            if isinstance(v, bool):
-                v = float(v)
-            cell[m][rep] = float(v) if isinstance(v, (int, float)) and np.isfinite(v) else None
+            cell[m][rep] = as_number(r["metrics"].get(m))
     return out
 
 

@@ -217,11 +217,14 @@ def sway_table(cfg: WalkConfig) -> np.ndarray:
 
     from ..stability.sway import optimal_sway, resample_cycle
     from .config import resolve
-    from .walk import run_walk
+    from .trace import arrays_of
+    from .walk import Walk
 
     cycle_s = 1.0 / cfg.frequency_hz
-    nominal = resolve(dataclasses.replace(cfg, duration_s=2.0 * cycle_s, **_NOMINAL))
-    a = run_walk(nominal).arrays
+    walk = Walk(build(resolve(dataclasses.replace(cfg, duration_s=2.0 * cycle_s, **_NOMINAL))))
+    walk.start()
+    walk.run_to(walk.n_steps)
+    a = arrays_of(walk.tr, walk.k)   # the plan's arrays only: no metrics, no margins
     k = max(2, int(round(cycle_s * cfg.control_hz)))
     sl = slice(len(a["t"]) - k, len(a["t"]))
     idx = resample_cycle(k)

@@ -31,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 
 from ..errors import CpgaitError
-from ._geometry_kernel import hull_into
+from ._geometry_kernel import edge_lines_into, hull_into
 
 #: The most steps of one cycle the program is set up over; a longer cycle is resampled to this many.
 MAX_SWAY_STEPS = 400
@@ -47,20 +47,14 @@ class SwayPlan(NamedTuple):
 
 def _edges(feet_xy: np.ndarray, mask: np.ndarray) -> np.ndarray:
     """Half-planes ``(a_x, a_y, b)`` (E, 3) of the support hull: ``a . p + b`` is the distance of p
-    inside an edge; a segment's line both ways; none for fewer than two feet."""
+    inside an edge (:func:`cpgait.stability._geometry_kernel.edge_lines_into`; a segment's line both
+    ways); none for fewer than two feet."""
     pts = np.ascontiguousarray(feet_xy[mask], dtype=float)
-    out = np.empty((2 * len(pts) + 2, 2))
-    h = hull_into(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), len(pts), out) if len(pts) else 0
-    if h < 2:
-        return np.zeros((0, 3))
-    hull = out[:h]
-    prev = np.roll(hull, 1, axis=0)
-    e = hull - prev
-    norm = np.hypot(e[:, 0], e[:, 1])
-    a = np.stack([-e[:, 1], e[:, 0]], axis=1) / norm[:, None]
-    b = (e[:, 1] * prev[:, 0] - e[:, 0] * prev[:, 1]) / norm
-    rows = np.column_stack([a, b])
-    return rows[:1] if h == 2 else rows   # h == 2: the two rows are the same line both ways
+    hull = np.empty((2 * len(pts) + 2, 2))
+    h = hull_into(np.ascontiguousarray(pts[:, 0]), np.ascontiguousarray(pts[:, 1]), len(pts), hull) if len(pts) else 0
+    ax, ay, b = np.empty(h + 2), np.empty(h + 2), np.empty(h + 2)
+    k = edge_lines_into(np.ascontiguousarray(hull[:h, 0]), np.ascontiguousarray(hull[:h, 1]), h, ax, ay, b, 0)
+    return np.column_stack([ax[:k], ay[:k], b[:k]])
 
 
 def optimal_sway(feet_xy, stance, com_xy, df0, df_limit_m: float, slew_m: float) -> SwayPlan:
