@@ -229,6 +229,7 @@ class LocalExecutor:
             raise
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
+            _forget(pool)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
@@ -242,6 +243,20 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
             pass
     for p in procs:
         p.join(timeout=5)
+    _forget(pool)
+
+
+def _forget(pool: ProcessPoolExecutor) -> None:
+    """Drop a shut-down pool from concurrent.futures' exit list once its manager thread has ended:
+    Python 3.11's exit handler would otherwise write to the thread's closed wake-up pipe ("Exception
+    ignored ... Bad file descriptor" after a stopped sweep; Python 3.12 checks for it itself)."""
+    import concurrent.futures.process as cfp
+    thread = getattr(pool, "_executor_manager_thread", None)
+    if thread is None:
+        return
+    thread.join(timeout=5)
+    if not thread.is_alive():
+        getattr(cfp, "_threads_wakeups", {}).pop(thread, None)
 
 
 class RayExecutor:
