@@ -99,6 +99,51 @@ def test_run_time_frequency_change_keeps_phases_continuous():
     assert fast_rate == pytest.approx(2 * slow_rate, rel=1e-3)
 
 
+def test_run_time_foot_path_change_is_taken_at_lift_off_and_scales_the_speed():
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    cfg = resolve(WalkConfig(robot="quadruped", duration_s=14.0, pcrg="none"))
+    w = Walk(build(cfg))
+    w.start()
+    k1 = int(6.0 * cfg.control_hz)
+    w.run_to(k1)
+    w.set_foot_path(stroke_mm=90.0, step_height_mm=40.0)
+    w.run_to(w.n_steps)
+    a = w.arrays()
+    c, fw, st = a["contact"], a["feet_world"], a["stance"]
+    # no stance foot moves on the ground: each leg finished its step on the old path
+    held = c[1:] & c[:-1]
+    assert 1e3 * np.linalg.norm(np.diff(fw[:, :, :2], axis=0), axis=2)[held].max() < 0.5
+    # each leg's table changed once, in the step where it lifted off (planned support ends)
+    for i in range(4):
+        lift = np.flatnonzero(st[k1 - 1:-1, i] & ~st[k1:, i])[0] + k1
+        z = fw[:, i, 2]
+        assert z[k1:lift].max() < 0.0305 + 1e-3   # the old step height until then
+    assert fw[~c][:, 2].max() == pytest.approx(0.040, abs=1e-3)
+    x = a["body_pose"][:, 0]
+    span = int(4.0 * cfg.control_hz)
+    before = (x[k1] - x[k1 - span]) / 4.0
+    after = (x[-1] - x[-1 - span]) / 4.0
+    assert after / before == pytest.approx(90.0 / 60.0, rel=0.02)
+    # the old path's tables are dropped once no leg uses them
+    w.set_foot_path(turn_rate=0.0)   # unchanged: nothing happens
+    w.set_foot_path(stroke_mm=80.0)
+    assert set(w.built.params.spatial.table_path.tolist()) <= {1, 2}
+
+
+def test_foot_path_change_out_of_reach_is_refused_and_changes_nothing():
+    from cpgait.errors import CpgaitError
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    w = Walk(build(resolve(WalkConfig(robot="quadruped", duration_s=2.0))))
+    w.start()
+    with pytest.raises(CpgaitError, match="stroke"):
+        w.set_foot_path(stroke_mm=400.0)
+    assert w.built.cfg.stroke_mm == 60.0 and w.built.spatial.path_id == 0
+
+
 @pytest.mark.parametrize("shape", ["triangle", "rectangle", "rounded", "bezier"])
 def test_parametric_kernel_matches_the_exact_numpy_pipeline(shape):
     robot = get_robot("hexapod")

@@ -133,12 +133,14 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
     knee = kinematics._knee_of(leg, getattr(sp, "knee", None))
     lo, hi = kinematics._branch_limits(leg, knee)
     xyz, yaw = robot.mounts()
-    if kind == "parametric":
-        tables, ffnn = sp._tables, _ffnn_placeholder()
-    else:
-        tables, ffnn = np.zeros((len(sp._betas), 1, n, 3)), sp.kernel
     betas = sp._betas
-    return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), np.ascontiguousarray(sp.neutral_body),
+    if kind == "parametric":
+        tables, ffnn, paths, now = sp._tables, _ffnn_placeholder(), sp.table_paths, sp.path_id
+    else:
+        tables, ffnn = np.zeros((len(betas), 1, n, 3)), sp.kernel
+        paths, now = np.zeros(len(betas), dtype=np.int64), 0
+    return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), paths, int(now),
+                        np.ascontiguousarray(sp.neutral_body),
                         np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw),
                         np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
                         np.ascontiguousarray(hi), knee == "up", kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
@@ -279,15 +281,55 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
         offsets = g.offsets(new_beta, n)
     change = GaitChange(float(t_s), tuple(float(o) for o in offsets), float(transition_s), new_beta, gait)
     b.schedule = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,))
-    if new_beta not in list(b.spatial._betas):
-        if hasattr(b.spatial, "check_reachable"):
-            b.spatial.check_reachable(new_beta, b.state.df[0])
-        b.spatial.table_index(new_beta)
-    b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
-                                 spatial=spatial_params(b.robot, b.cfg.spatial, b.spatial))
+    if new_beta not in list(b.spatial._betas) and hasattr(b.spatial, "check_reachable"):
+        b.spatial.check_reachable(new_beta, b.state.df[0])
+    b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0))
+    _refresh_tables(b)
     if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
         b.cfg = b.cfg.replace(gait=gait or b.cfg.gait, beta=new_beta)
         _replan_sway(b)
+
+
+def _refresh_tables(b: Built) -> None:
+    """The foot-path tables the step loop can reach from now on: every beta the schedule and the
+    legs use, on every path a leg is on and the current one; the other paths' dropped (the legs'
+    table indices renumbered), the step loop's spatial stage rebuilt."""
+    sp, s = b.spatial, b.state
+    betas = {b.beta0, *s.beta.ravel().tolist(), *(c.beta for c in b.schedule.changes if c.beta is not None)}
+    if hasattr(sp, "keep_tables"):
+        remap = sp.keep_tables(s.tab)
+        s.tab[:] = remap[s.tab]
+        for p in sorted(sp.paths_in_use(s.tab)):
+            for beta in sorted(betas):
+                sp.table_index(beta, p)
+    else:
+        for beta in sorted(betas):
+            sp.table_index(beta)
+    b.params = b.params._replace(spatial=spatial_params(b.robot, b.cfg.spatial, sp))
+
+
+def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: float | None = None,
+                  turn_rate: float | None = None) -> None:
+    """A new foot path (the parametric stage's stroke [mm], step height [mm] and turn rate [-1, 1];
+    None: unchanged), checked reachable at the DF set-point for every beta in use. Each leg
+    finishes its current step on the old path and takes the new one at its next lift-off (in the
+    air, so a stance foot never jumps)."""
+    sp = b.spatial
+    if not hasattr(sp, "set_path"):
+        raise CpgaitError(f"the foot path of the {b.cfg.spatial!r} spatial stage is its training: "
+                          "stroke, step height and turn rate change with the parametric stage only")
+    cfg = b.cfg.replace(**{k: float(v) for k, v in (("stroke_mm", stroke_mm), ("step_height_mm", step_height_mm),
+                                                   ("turn_rate", turn_rate)) if v is not None})
+    if (cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate) == (b.cfg.stroke_mm, b.cfg.step_height_mm, b.cfg.turn_rate):
+        return
+    trial = ParametricSpatial(b.robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3),
+                              cfg.turn_rate, knee=sp.knee)
+    for beta in sorted({float(v) for v in b.state.beta.ravel()} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}):
+        trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
+    sp.set_path(trial.path, trial.turn_rate)
+    b.cfg = cfg
+    _refresh_tables(b)
+    _replan_sway(b)
 
 
 def set_df(b: Built, df_m) -> None:

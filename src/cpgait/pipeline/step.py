@@ -90,6 +90,8 @@ class Spatial(NamedTuple):
     kind: int                 # SPATIAL_* code of cpgait.spatial
     tables: np.ndarray        # (T, K, N, 3) [m, body] parametric paths (FFNN: unused)
     table_beta: np.ndarray    # (T,) the beta of each table
+    table_path: np.ndarray    # (T,) int64 the foot path (number) of each table
+    path_now: int             # the current path's number: a leg moves to it at its lift-off
     neutral: np.ndarray       # (N, 3) [m, body] neutral feet
     mount: np.ndarray         # (N, 3) [m] coxa mounts
     yaw_c: np.ndarray         # (N,) cos of the mount yaws
@@ -236,11 +238,12 @@ def _advance_source(tp, osc, t, scr):
 
 
 @njit(cache=True)
-def _table_of(table_beta, beta):
-    for j in range(table_beta.shape[0]):
-        if table_beta[j] == beta:
+def _table_of(sp, beta, path):
+    """The table of ``beta`` on foot path ``path``."""
+    for j in range(sp.table_beta.shape[0]):
+        if sp.table_beta[j] == beta and sp.table_path[j] == path:
             return j
-    raise ValueError("no foot-path table for this beta")
+    raise ValueError("no foot-path table for this beta and path")
 
 
 # ---- spatial -----------------------------------------------------------------------------
@@ -312,8 +315,14 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         _readout(tp, scr.new_osc, scr.new_phase)
         target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
         beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
-        for i in range(n):   # the legs that took the new beta use its foot-path table
-            scr.new_tab[0, i] = S.tab[0, i] if scr.new_beta[0, i] == S.beta[0, i] else _table_of(sp.table_beta, target)
+        for i in range(n):   # a new beta (at touch-down) on the leg's path; the current path at lift-off
+            b, tab = scr.new_beta[0, i], S.tab[0, i]
+            if b != S.beta[0, i]:
+                scr.new_tab[0, i] = _table_of(sp, b, sp.table_path[tab])
+            elif sp.table_path[tab] != sp.path_now and S.phase[0, i] < b <= scr.new_phase[0, i]:
+                scr.new_tab[0, i] = _table_of(sp, b, sp.path_now)
+            else:
+                scr.new_tab[0, i] = tab
     else:
         _copy2(S.osc[0], scr.new_osc[0])
         _readout(tp, S.osc, scr.new_phase)

@@ -24,7 +24,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
-from .build import Built, build, change_gait, set_df, set_frequency
+from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -138,6 +138,12 @@ class Walk:
         """Move the displacement factor's set-point to ``df_mm`` (x, y) [mm] from the next step on
         (:func:`cpgait.pipeline.build.set_df`: with a loop, its DF window moves with it)."""
         set_df(self.built, np.asarray(df_mm, dtype=float) * 1e-3)
+
+    def set_foot_path(self, stroke_mm: float | None = None, step_height_mm: float | None = None,
+                      turn_rate: float | None = None) -> None:
+        """A new stroke [mm], step height [mm] and/or turn rate [-1, 1]; each leg takes it at its next
+        lift-off (:func:`cpgait.pipeline.build.set_foot_path`)."""
+        set_foot_path(self.built, stroke_mm, step_height_mm, turn_rate)
 
     def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0) -> None:
         """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg

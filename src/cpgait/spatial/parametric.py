@@ -40,20 +40,27 @@ class SpatialOutput:
 
 @dataclass
 class ParametricSpatial:
-    """Foot path + DF + IK for one robot (section 5, Fig. 11). Tables are built lazily per beta.
+    """Foot path + DF + IK for one robot (section 5, Fig. 11). Tables are built lazily per beta and
+    per path: :meth:`set_path` makes a new path current (its ``path_id`` one higher) while the
+    tables of the earlier ones stay until :meth:`keep_tables` drops them, so a leg can finish its
+    step on the path it started (the step loop moves a leg to the current path at its lift-off).
 
     Attributes:
         robot: the robot.
-        path: the foot path (shape, stroke, step height) every leg follows.
-        turn_rate: in [-1, 1], see :func:`foot_targets_body`.
+        path: the current foot path (shape, stroke, step height) every leg follows.
+        turn_rate: in [-1, 1], see :func:`foot_targets_body` (part of the path).
         knee: knee branch ('up' | 'down'), default the leg's.
+        path_id: the current path's number (0 for the first).
     """
 
     robot: RobotSpec
     path: FootPath
     turn_rate: float = 0.0
     knee: str | None = None
+    path_id: int = field(default=0, init=False)
     _betas: list = field(default_factory=list, init=False, repr=False)
+    _paths: list = field(default_factory=list, init=False, repr=False)
+    _path_of: dict = field(default_factory=dict, init=False, repr=False)
     _tables: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
@@ -73,21 +80,58 @@ class ParametricSpatial:
         """Neutral foot positions ``(N, 3)`` [m, body frame]."""
         return self._neutral
 
-    def planned_path(self, beta: float, samples: int = TABLE_SAMPLES) -> np.ndarray:
-        """Foot targets ``(samples, N, 3)`` [m, body frame, DF = 0] over one cycle of companded phase."""
+    def planned_path(self, beta: float, samples: int = TABLE_SAMPLES, path_id: int | None = None) -> np.ndarray:
+        """Foot targets ``(samples, N, 3)`` [m, body frame, DF = 0] over one cycle of companded phase,
+        on path ``path_id`` (default the current one)."""
+        path, turn = (self.path, self.turn_rate) if path_id is None or path_id == self.path_id \
+            else self._path_of[int(path_id)]
         c = np.arange(samples) / samples
         cph = np.broadcast_to(c[:, None], (samples, self.robot.n_legs))
-        return foot_targets_body(self.path, cph, self._neutral, None, self.turn_rate, beta)
+        return foot_targets_body(path, cph, self._neutral, None, turn, beta)
 
-    def table_index(self, beta: float) -> int:
-        """Index of the table for ``beta`` (built on first use)."""
-        for k, b in enumerate(self._betas):
-            if b == beta:
+    @property
+    def table_paths(self) -> np.ndarray:
+        """``(T,)`` int64: the path number of each table."""
+        return np.array(self._paths, dtype=np.int64)
+
+    def table_index(self, beta: float, path_id: int | None = None) -> int:
+        """Index of the table for ``beta`` on path ``path_id`` (default the current one; built on
+        first use: an earlier path only while :meth:`keep_tables` kept one of its tables)."""
+        pid = self.path_id if path_id is None else int(path_id)
+        for k, (b, p) in enumerate(zip(self._betas, self._paths)):
+            if b == beta and p == pid:
                 return k
-        table = self.planned_path(beta)[None]
+        if pid != self.path_id and pid not in self._path_of:
+            raise KeyError(f"path {pid} was dropped")
+        table = self.planned_path(beta, path_id=pid)[None]
         self._tables = table if self._tables is None else np.concatenate((self._tables, table))
         self._betas.append(float(beta))
+        self._paths.append(pid)
         return len(self._betas) - 1
+
+    def set_path(self, path: FootPath, turn_rate: float) -> None:
+        """Make ``path`` with ``turn_rate`` the current path (``path_id`` + 1); its tables are built
+        on first use (:meth:`table_index`)."""
+        self._path_of[self.path_id] = (self.path, self.turn_rate)
+        self.path, self.turn_rate = path, float(turn_rate)
+        self.path_id += 1
+
+    def keep_tables(self, in_use) -> np.ndarray:
+        """Drop the tables of every path that no table in ``in_use`` (indices) is on, except the
+        current path's. Returns ``(T_old,)`` int64: each old index's new one (-1: dropped)."""
+        live = self.paths_in_use(in_use)
+        keep = [k for k in range(len(self._betas)) if self._paths[k] in live]
+        remap = np.full(len(self._betas), -1, dtype=np.int64)
+        remap[keep] = np.arange(len(keep))
+        self._tables = self._tables[keep]
+        self._betas = [self._betas[k] for k in keep]
+        self._paths = [self._paths[k] for k in keep]
+        self._path_of = {p: v for p, v in self._path_of.items() if p in live}
+        return remap
+
+    def paths_in_use(self, in_use) -> set:
+        """The path numbers of the tables ``in_use`` (indices) and the current one."""
+        return {self._paths[int(k)] for k in np.ravel(in_use)} | {self.path_id}
 
     def check_reachable(self, beta: float, df_xy=(0.0, 0.0)) -> None:
         """Raise :class:`~cpgait.kinematics.WorkspaceError` if the path with DF leaves any leg's workspace."""
