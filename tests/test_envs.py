@@ -17,105 +17,205 @@ from cpgait.pipeline.walk import run_walk  # noqa: E402
 KIN = "cpgait/QuadrupedKinematic-v0"
 
 
+A = {name: i for i, (name, _) in enumerate(cpgait.envs.walker.PARAMETERS)}
+
+
+def _act(**kw):
+    a = np.zeros(len(A), dtype=np.float32)
+    for k, v in kw.items():
+        a[A[k]] = v
+    return a
+
+
 def _episode(env, action, n, seed=0):
     env.reset(seed=seed)
     out = [env.step(np.asarray(action, dtype=np.float32)) for _ in range(n)]
     return out
 
 
+def _mean_speed(steps, skip=20):
+    return float(np.mean([s[4]["speed_mps"] for s in steps[skip:]]))
+
+
 @pytest.mark.filterwarnings("ignore:.*Box observation space")
-def test_check_env_kinematic():
-    env = gymnasium.make(KIN)
+@pytest.mark.parametrize("env_id", sorted(cpgait.envs.ENV_IDS))
+def test_check_env_and_a_random_policy_for_1000_steps(env_id):
+    if "Kinematic" not in env_id:
+        os.environ.setdefault("MUJOCO_GL", "egl")
+    env = gymnasium.make(env_id)
     check_env(env.unwrapped)
-    assert env.unwrapped.observation_space.shape == (8 * 4 + 9,)
-
-
-def test_registered_ids():
-    assert set(cpgait.envs.ENV_IDS) <= set(gymnasium.registry)
-    env = gymnasium.make("cpgait/HexapodKinematic-v0", walk={"gait": "tripod"}, stroke_mm=50.0)
+    n = env.unwrapped.n_legs
+    assert env.observation_space.shape == (8 * n + 12,) and env.action_space.shape == (7,)
+    env.action_space.seed(0)
     obs, _ = env.reset(seed=0)
-    assert obs.shape == (8 * 6 + 9,)
-    assert env.unwrapped._walk.built.cfg.stroke_mm == 50.0
+    episodes = steps = 0
+    for _ in range(1000):
+        obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        steps += 1
+        assert env.observation_space.contains(obs) and np.isfinite(obs).all() and np.isfinite(reward)
+        if terminated or truncated:
+            episodes += 1
+            obs, _ = env.reset()
+    assert steps == 1000 and episodes >= 1000 // cpgait.envs.MAX_EPISODE_STEPS - 1
+    env.close()
 
 
 def test_reset_is_deterministic_by_seed():
     env = gymnasium.make(KIN)
-    a = [o for o, *_ in _episode(env, np.zeros(4), 5, seed=7)]
-    b = [o for o, *_ in _episode(env, np.zeros(4), 5, seed=7)]
-    c = [o for o, *_ in _episode(env, np.zeros(4), 5, seed=8)]
+    a = [o for o, *_ in _episode(env, _act(), 5, seed=7)]
+    b = [o for o, *_ in _episode(env, _act(), 5, seed=7)]
+    c = [o for o, *_ in _episode(env, _act(), 5, seed=8)]
     np.testing.assert_array_equal(np.array(a), np.array(b))
     assert not np.array_equal(np.array(a), np.array(c))   # phase_jitter drawn from the seed
 
 
 def test_zero_action_walks_the_default_walk():
     env = gymnasium.make(KIN)
-    steps = _episode(env, np.zeros(4), 200)
-    speeds = [s[4]["speed_mps"] for s in steps]
+    steps = _episode(env, _act(), 200)
     walk = run_walk(WalkConfig(duration_s=20.0, phase_jitter=0.02)).metrics["speed_mps"]
-    assert np.mean(speeds[20:]) == pytest.approx(walk, rel=0.03)
+    assert _mean_speed(steps) == pytest.approx(walk, rel=0.03)
     for key in ("reward_track", "reward_energy", "reward_margin", "ssm_m", "energy_j"):
         assert np.isfinite(steps[-1][4][key])
     assert steps[-1][1] == pytest.approx(sum(steps[-1][4][k] for k in ("reward_track", "reward_energy",
                                                                        "reward_margin")))
 
 
-def test_frequency_action_changes_the_speed():
+def test_frequency_and_stroke_actions_scale_the_speed():
     env = gymnasium.make(KIN)
-    speed = {a: np.mean([s[4]["speed_mps"] for s in _episode(env, [a, 0, 0, 0], 100)[20:]]) for a in (-1.0, 1.0)}
-    obs = _episode(env, [1.0, 0, 0, 0], 1)[0][0]
-    assert obs[-5] == pytest.approx(0.75)   # 1.5 x the default 0.5 Hz
-    assert speed[1.0] > 2.0 * speed[-1.0]
+    base = _mean_speed(_episode(env, _act(), 100))
+    fast = _episode(env, _act(frequency=1.0), 100)
+    assert fast[-1][0][-8] == pytest.approx(0.75)   # 1.5 x the default 0.5 Hz
+    assert _mean_speed(fast) == pytest.approx(1.5 * base, rel=0.05)
+    long = _episode(env, _act(stroke=1.0), 100)
+    assert long[-1][0][-7] == pytest.approx(90.0)   # 1.5 x the default 60 mm
+    assert _mean_speed(long, 40) == pytest.approx(1.5 * base, rel=0.05)
+
+
+def test_step_height_action_lifts_the_swing_feet_higher():
+    env = gymnasium.make(KIN).unwrapped
+    _episode(env, _act(step_height=1.0), 60)
+    tr, k = env._walk.tr, env._walk.k
+    late = slice(k // 2, k)
+    swing = ~tr.contact[late]
+    assert tr.feet_world[late][swing][:, 2].max() == pytest.approx(0.045, abs=1e-3)
+
+
+def test_turn_action_turns_the_robot_its_way():
+    env = gymnasium.make(KIN).unwrapped
+    yaw = {}
+    for a in (-1.0, 1.0):
+        _episode(env, _act(turn_rate=a), 100)
+        yaw[a] = env._walk.tr.body_pose[env._walk.k - 1, 5]
+    assert yaw[1.0] > 0.3 and yaw[-1.0] < -0.3
 
 
 def test_df_action_sets_the_displacement_factor():
     env = gymnasium.make(KIN, pcrg="none")   # without a loop the DF is the action's set-point
-    obs = _episode(env, [0, 0, 0.5, -1.0], 3)[-1][0]
-    np.testing.assert_allclose(obs[-3:-1], [10.0, -20.0], atol=1e-4)
+    obs = _episode(env, _act(df_x=0.5, df_y=-1.0), 3)[-1][0]
+    np.testing.assert_allclose(obs[-4:-2], [10.0, -20.0], atol=1e-4)
     df = env.unwrapped._walk.tr.df[: env.unwrapped._walk.k]
     np.testing.assert_allclose(df[-1], [0.010, -0.020])
 
 
 def test_beta_action_takes_effect_at_touch_down():
     env = gymnasium.make(KIN)
-    steps = _episode(env, [0, 1.0, 0, 0], 30)   # 3 s: every leg touched down
-    assert steps[-1][0][-4] == pytest.approx(0.95)
+    steps = _episode(env, _act(beta=1.0), 30)   # 3 s: every leg touched down
+    assert steps[-1][0][-5] == pytest.approx(0.95)
+
+
+def test_residual_mode_adds_joint_offsets_to_the_references():
+    env = gymnasium.make(KIN, action_mode="residual", pcrg="none").unwrapped
+    assert env.action_space.shape == (12,)
+    zero = _episode(env, np.zeros(12), 5)[-1][0]
+    a = np.zeros(12, dtype=np.float32)
+    a[1] = 0.5   # leg 0's femur +0.1 rad
+    env.reset(seed=0)
+    got = [env.step(a) for _ in range(5)][-1][0]
+    q = slice(5 * 4 + 4, 8 * 4 + 4)
+    diff = got[q] - zero[q]
+    assert diff[1] == pytest.approx(0.1, abs=1e-6) and np.abs(np.delete(diff, 1)).max() < 1e-6
+
+
+@pytest.mark.parametrize("mode,size", [("full", 8 * 4 + 12), ("blind", 6 * 4 + 12), ("cpg", 3 * 4 + 8)])
+def test_observation_modes(mode, size):
+    env = gymnasium.make(KIN, obs_mode=mode).unwrapped
+    obs, _ = env.reset(seed=0)
+    full = gymnasium.make(KIN).unwrapped
+    ref, _ = full.reset(seed=0)
+    assert obs.shape == (size,) == env.observation_space.shape
+    names = env.obs_names
+    assert names == [full.obs_names[i] for i in env._obs_rows]
+    np.testing.assert_array_equal(obs, ref[env._obs_rows])
+    assert names[-1] == "command_speed" and ("contact_leg0" in names) == (mode == "full")
+
+
+def test_command_speed_is_sampled_per_episode_from_its_range():
+    env = gymnasium.make(KIN, command_range_mps=(0.01, 0.05))
+    cmds = {env.reset(seed=s)[1]["command_speed_mps"] for s in range(5)}
+    assert len(cmds) == 5 and all(0.01 <= c <= 0.05 for c in cmds)
+    assert env.reset(seed=0, options={"command_speed_mps": 0.02})[1]["command_speed_mps"] == 0.02
 
 
 def test_truncation_at_max_episode_steps():
     env = gymnasium.make(KIN, max_episode_steps=7)
-    steps = _episode(env, np.zeros(4), 7)
+    steps = _episode(env, _act(), 7)
     assert [s[3] for s in steps] == [False] * 6 + [True]
     assert not any(s[2] for s in steps)
 
 
-@pytest.mark.parametrize("bad", [np.zeros(3), np.array([0, 0, 2.0, 0]), np.array([np.nan, 0, 0, 0])])
+@pytest.mark.parametrize("bad", [np.zeros(3), _act(beta=2.0), _act(frequency=np.nan)])
 def test_bad_action_is_refused(bad):
     env = gymnasium.make(KIN)
     env.reset(seed=0)
-    with pytest.raises(ValueError, match="action"):
+    with pytest.raises(ValueError, match=r"^action .*expected 7 finite numbers in \[-1, 1\]$"):
         env.unwrapped.step(bad)
 
 
-def test_bad_keyword_is_refused():
-    with pytest.raises(ValueError, match="strok"):
-        gymnasium.make(KIN, strok_mm=40.0)
-    with pytest.raises(ValueError, match="render_mode"):
-        gymnasium.make(KIN, render_mode="rgb_array")
+@pytest.mark.parametrize("kw,match", [
+    ({"strok_mm": 40.0}, "strok"),
+    ({"render_mode": "rgb_array"}, "render_mode"),
+    ({"action_mode": "joints"}, "action_mode='joints'"),
+    ({"obs_mode": "vision"}, "obs_mode='vision'"),
+    ({"decimation": 0}, "decimation=0"),
+    ({"stroke_span": 1.5}, "stroke_span=1.5"),
+    ({"df_span_mm": 150.0}, "leaves the workspace"),
+    ({"frequency_hz": -1.0}, "frequency"),
+])
+def test_bad_keyword_is_refused_in_one_line(kw, match):
+    with pytest.raises(ValueError, match=match) as exc:
+        gymnasium.make(KIN, **kw)
+    assert "\n" not in str(exc.value)
 
 
+@pytest.mark.physics
 @pytest.mark.filterwarnings("ignore:.*Box observation space")
-def test_mujoco_steps_and_renders():
+def test_mujoco_steps_and_renders_with_the_video_overlays():
     os.environ.setdefault("MUJOCO_GL", "egl")
     env = gymnasium.make("cpgait/Quadruped-v0", render_mode="rgb_array", render_size=(96, 128))
-    steps = _episode(env, np.zeros(4), 20)
+    steps = _episode(env, _act(), 20)
     assert not any(s[2] for s in steps)
     assert all(s[4]["energy_j"] > 0 for s in steps)
     assert np.ptp(steps[-1][0][16:20]) > 0   # foot forces measured
     frame = env.render()
-    assert frame.shape == (96, 128, 3) and frame.dtype == np.uint8 and frame.std() > 5
-    check_env(env.unwrapped)
+    assert frame.shape[1:] == (128, 3) and frame.shape[0] > 96 and frame.dtype == np.uint8
+    scene, strip = frame[:96], frame[96:]
+    assert scene.std() > 5
+    assert (strip.reshape(-1, 3) == (30, 30, 30)).all(axis=1).any()   # the gait strip's contact cells
     env.close()
     assert env.unwrapped._backend is None
+
+
+def test_make_vec_async_with_two_workers():
+    envs = gymnasium.make_vec(KIN, num_envs=2, vectorization_mode="async")
+    try:
+        obs, _ = envs.reset(seed=0)
+        assert obs.shape == (2, 8 * 4 + 12)
+        for _ in range(5):
+            obs, reward, term, trunc, info = envs.step(np.zeros((2, 7), dtype=np.float32))
+        assert reward.shape == (2,) and np.isfinite(reward).all()
+        assert not np.array_equal(obs[0], obs[1])   # seeds 0 and 1
+    finally:
+        envs.close()
 
 
 def test_stepping_past_the_horizon_is_refused_not_a_crash():

@@ -1,4 +1,4 @@
-"""The walking environment: CPG parameters as the action, the compiled step loop in between."""
+"""The walking environment: CPG parameters (or joint offsets) as the action, the compiled step loop in between."""
 
 from __future__ import annotations
 
@@ -11,54 +11,73 @@ from gymnasium import spaces
 from ..backends.events import BackendStop
 from ..errors import CpgaitError
 from ..gaits import get_gait
-from ..robots import get_robot
 from ..pipeline.build import GRAVITY, build
 from ..pipeline.config import MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.walk import Walk, make_backend
-from ..stability import geometry
+from ..robots import get_robot
+from ..stability import _geometry_kernel
+from ..stability.geometry import NO_SUPPORT_SSM_M
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
 POLICY_HZ = 10.0
 #: Policy steps of an episode when neither ``horizon`` nor the registration gives one.
 DEFAULT_HORIZON = 1000
-#: Beta actions are rounded to this step (each distinct beta tabulates its foot path once).
-BETA_STEP = 0.01
-#: Action names, in order (the class docstring's table).
-ACTION_NAMES = ("frequency_hz", "beta", "df_x_mm", "df_y_mm")
+#: The CPG parameters a ``"cpg"`` action sets, in order (the class docstring's table), with their units.
+PARAMETERS = (("frequency", "Hz"), ("stroke", "mm"), ("step_height", "mm"), ("beta", "1"), ("df_x", "mm"),
+              ("df_y", "mm"), ("turn_rate", "1"))
+#: Each parameter's rounding step (0: none): every distinct foot path or beta tabulates its path once.
+STEPS = np.array([0.0, 1.0, 1.0, 0.01, 0.0, 0.0, 0.01])
+ACTION_MODES = ("cpg", "residual")
+OBS_MODES = ("full", "blind", "cpg")
+
+
+def _bad(name: str, value, allowed: str) -> ValueError:
+    return ValueError(f"{name}={value!r}: {allowed}")
 
 
 class CpgaitEnv(gymnasium.Env):
     """A legged robot walking with a CPG whose parameters a policy sets (Gymnasium API).
 
     Every ``decimation`` control steps (default: the policy at :data:`POLICY_HZ`) the action sets
-    the CPG's parameters and the compiled step loop (:meth:`cpgait.pipeline.walk.Walk.run_to`)
-    walks that many steps with them on the kinematic walker or in MuJoCo.
+    the CPG's parameters (``action_mode="cpg"``) or offsets on its joint references
+    (``"residual"``), and the compiled step loop (:meth:`cpgait.pipeline.walk.Walk.run_to`) walks
+    that many steps on the kinematic walker or in MuJoCo.
 
-    **Action**: ``Box(-1, 1, (4,))``; each entry maps piecewise-linearly onto its range, 0 on the
-    walk's configured value (so the zero action walks the configured walk):
+    **Action, ``action_mode="cpg"``** (the default, CPG-RL style): ``Box(-1, 1, (7,))``; each entry
+    maps piecewise-linearly onto its range, 0 on the walk's configured value ``c`` (the zero action
+    walks the configured walk):
 
-    =====  =============  ======  ==================================================================
-    index  name           unit    range (``c``: the configured value)
-    =====  =============  ======  ==================================================================
-    0      frequency      Hz      ``c * [1 - frequency_span, 1 + frequency_span]`` (span 0.5), at most
-                                  ``control_hz / 4``; the phases stay continuous
-    1      beta           1       ``[max(lo, c - beta_span), min(hi, c + beta_span)]`` (span 0.1),
-                                  ``lo, hi`` the gait's range; rounded to 0.01; each leg takes it at
-                                  its next touch-down, the gait's offsets for it blended over a cycle
-    2      DF x           mm      ``c +- df_span_mm`` (20): the stability loop's DF set-point
-    3      DF y           mm      ``c +- df_span_mm``
-    =====  =============  ======  ==================================================================
+    =====  ===========  ====  ===================================================================
+    index  name         unit  range
+    =====  ===========  ====  ===================================================================
+    0      frequency    Hz    ``c * [1 - frequency_span, 1 + frequency_span]`` (0.5), at most
+                              ``control_hz / 4``; the phases stay continuous
+    1      stroke       mm    ``c * [1 - stroke_span, 1 + stroke_span]`` (0.5); rounded to 1 mm
+    2      step height  mm    ``c * [1 - height_span, 1 + height_span]`` (0.5); rounded to 1 mm
+    3      beta         1     ``[max(lo, c - beta_span), min(hi, c + beta_span)]`` (0.1), ``lo, hi``
+                              the gait's range; rounded to 0.01
+    4      DF x         mm    ``c +- df_span_mm`` (20): the displacement factor's set-point
+    5      DF y         mm    ``c +- df_span_mm``
+    6      turn rate    1     ``c +- turn_span`` (0.5) within [-1, 1]; rounded to 0.01
+    =====  ===========  ====  ===================================================================
 
-    With the stability loop on (``pcrg``, default ``bfp``) the loop sets the DF within
-    ``set-point +- df_limit_mm``, and the DF action moves that window
-    (:func:`cpgait.pipeline.build.set_df`).
+    The frequency is global: one ACPO network keeps the legs' phase relations, so a per-leg
+    frequency would fight its coupling. A new stroke, step height or turn rate is a new foot path
+    that each leg takes at its next lift-off; a new beta each leg takes at its next touch-down (the
+    gait's offsets for it blended over a cycle); a new frequency and DF act at the next step. With
+    the stability loop on (``pcrg``, default ``bfp``) the loop sets the DF within ``set-point +-
+    df_limit_mm``, and the DF action moves that window (:func:`cpgait.pipeline.build.set_df`).
 
-    **Observation**: ``Box(-inf, inf, (8 N + 9,), float32)`` for ``N`` legs, after the policy
-    step's last control step:
+    **Action, ``action_mode="residual"``**: ``Box(-1, 1, (3 N,))`` for ``N`` legs: leg by leg
+    (coxa, femur, tibia), ``residual_scale_rad`` (0.2) rad times the entry is added to the CPG's
+    joint references from the next step on; the CPG walks its configured parameters.
 
-    ==============  ===================================  =======
+    **Observation** (``obs_mode``), ``Box(-inf, inf, float32)`` after the policy step's last control
+    step; ``"full"`` (the default) has ``8 N + 12`` entries:
+
+    ==============  ===================================  =============================
     index           name                                 unit
-    ==============  ===================================  =======
+    ==============  ===================================  =============================
     0 .. N-1        cos(2 pi companded phase), per leg   1
     N .. 2N-1       sin(2 pi companded phase)            1
     2N .. 3N-1      planned support (cphase < 0.5)       0/1
@@ -69,10 +88,16 @@ class CpgaitEnv(gymnasium.Env):
                     control step)
     5N+4 .. 8N+3    joint angles, leg by leg (coxa,      rad
                     femur, tibia), measured
-    8N+4 .. 8N+7    frequency, beta in force (leg 0),    Hz, 1, mm, mm
-                    DF x, DF y (actual)
-    8N+8            command speed                        m/s
-    ==============  ===================================  =======
+    8N+4 .. 8N+10   the CPG parameters in force:         Hz, mm, mm, 1, mm, mm, 1
+                    frequency, stroke, step height,
+                    beta (leg 0), DF x, DF y (actual),
+                    turn rate
+    8N+11           command speed                        m/s
+    ==============  ===================================  =============================
+
+    ``"blind"`` (``6 N + 12``): the same without the measured contacts and forces (a robot without
+    foot sensors); ``"cpg"`` (``3 N + 8``): the phases (cos, sin), the planned support, the CPG
+    parameters and the command only. :attr:`obs_names` names every entry.
 
     **Reward** per policy step, each term in ``info`` (``reward_track``, ``reward_energy``,
     ``reward_margin``) with ``speed_mps``, ``energy_j``, ``ssm_m``:
@@ -80,7 +105,7 @@ class CpgaitEnv(gymnasium.Env):
     * ``w_track * exp(-((v - v_cmd) / track_scale_mps)^2)``: ``v`` the body's forward speed
       (along its heading) over the policy step [m/s], ``v_cmd`` ``command_speed_mps`` (default the
       walk's expected speed, stroke x frequency / beta; ``reset(options={"command_speed_mps": v})``
-      sets it per episode);
+      sets it per episode, and ``command_range_mps=(lo, hi)`` samples it per episode);
     * ``- w_energy * E``: ``E`` the servos' positive work over the step [J] (MuJoCo's
       ``energy_j``; 0 on the kinematic walker);
     * ``w_margin * ssm``: the mean static stability margin over the step [m] (of the measured COP
@@ -94,73 +119,185 @@ class CpgaitEnv(gymnasium.Env):
     :class:`~cpgait.pipeline.config.WalkConfig` field, directly or in a ``walk`` dict (flat or
     sectioned, as a config file); ``phase_jitter`` defaults to 0.02 cycle here, drawn from the
     reset's seed (the walk's ``seed``: also the MuJoCo pose jitter). ``render_mode="rgb_array"``
-    (MuJoCo): :meth:`render` returns the ``track`` camera's ``(height, width, 3)`` uint8 frame.
+    (MuJoCo): :meth:`render` returns the ``track`` camera's frame with the videos' overlays (support
+    polygon, COP, COM, the top view and the gait strip), ``(height + strip, width, 3)`` uint8.
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 30}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": int(POLICY_HZ)}
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
-                 decimation: int | None = None, horizon: int | None = None,
-                 command_speed_mps: float | None = None, w_track: float = 1.0, w_energy: float = 0.1,
-                 w_margin: float = 10.0, track_scale_mps: float = 0.02, frequency_span: float = 0.5,
-                 beta_span: float = 0.1, df_span_mm: float = 20.0, render_mode: str | None = None,
+                 action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,
+                 horizon: int | None = None, command_speed_mps: float | None = None,
+                 command_range_mps: tuple[float, float] | None = None, w_track: float = 1.0,
+                 w_energy: float = 0.1, w_margin: float = 10.0, track_scale_mps: float = 0.02,
+                 frequency_span: float = 0.5, stroke_span: float = 0.5, height_span: float = 0.5,
+                 beta_span: float = 0.1, df_span_mm: float = 20.0, turn_span: float = 0.5,
+                 residual_scale_rad: float = 0.2, render_mode: str | None = None,
                  render_size: tuple[int, int] = (480, 640), **fields):
         fields = {"phase_jitter": 0.02, **dict(walk or {}), **fields, "robot": robot, "backend": backend}
-        self._cfg0 = resolve(from_dict(fields))
-        cfg = self._cfg0
+        try:
+            self._cfg0 = cfg = resolve(from_dict(fields))
+        except CpgaitError as exc:
+            raise ValueError(str(exc)) from None
         if cfg.backend not in ("kinematic", "mujoco"):
-            raise ValueError(f"backend {cfg.backend!r}: the environment runs on 'kinematic' or 'mujoco'")
+            raise _bad("backend", cfg.backend, "the environment runs on 'kinematic' or 'mujoco'")
+        if action_mode not in ACTION_MODES:
+            raise _bad("action_mode", action_mode, f"must be one of {ACTION_MODES}")
+        if obs_mode not in OBS_MODES:
+            raise _bad("obs_mode", obs_mode, f"must be one of {OBS_MODES}")
+        if action_mode == "cpg" and cfg.spatial != "parametric":
+            raise _bad("action_mode", action_mode, "the 'cpg' action sets the parametric foot path; "
+                       f"spatial={cfg.spatial!r} takes action_mode='residual'")
         # the kinematic walker has no scene to draw: it offers no render mode
         self.metadata = {**self.metadata, "render_modes": ["rgb_array"] if cfg.backend == "mujoco" else []}
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(f"render_mode {render_mode!r}: must be None, or 'rgb_array' with backend 'mujoco'")
+            raise _bad("render_mode", render_mode, "must be None, or 'rgb_array' with backend 'mujoco'")
         self.render_mode, self.render_size = render_mode, tuple(int(v) for v in render_size)
+        if decimation is not None and (not isinstance(decimation, (int, np.integer)) or decimation < 1):
+            raise _bad("decimation", decimation, "must be an integer >= 1")
         self.decimation = int(decimation) if decimation is not None else max(1, round(cfg.control_hz / POLICY_HZ))
-        if self.decimation < 1:
-            raise ValueError(f"decimation {decimation!r}: must be an integer >= 1")
+        self.metadata["render_fps"] = cfg.control_hz / self.decimation   # one frame a policy step
+        if horizon is not None and (not isinstance(horizon, (int, np.integer)) or horizon < 1):
+            raise _bad("horizon", horizon, "must be an integer >= 1")
         self.horizon = horizon
+        spans = dict(frequency_span=frequency_span, stroke_span=stroke_span, height_span=height_span)
+        for name, v in spans.items():
+            if not 0.0 <= float(v) < 1.0:
+                raise _bad(name, v, "must be in [0, 1)")
+        for name, v in dict(beta_span=beta_span, df_span_mm=df_span_mm, turn_span=turn_span,
+                            residual_scale_rad=residual_scale_rad, track_scale_mps=track_scale_mps).items():
+            if not (math.isfinite(float(v)) and float(v) >= 0.0) or (name == "track_scale_mps" and float(v) == 0.0):
+                raise _bad(name, v, "must be a finite number >= 0" + (" (> 0)" if name == "track_scale_mps" else ""))
+        if command_range_mps is not None:
+            lo_c, hi_c = (float(v) for v in command_range_mps)
+            if not (math.isfinite(lo_c) and math.isfinite(hi_c) and lo_c <= hi_c):
+                raise _bad("command_range_mps", command_range_mps, "must be (low, high) finite, low <= high")
+        self._command_range = command_range_mps
+        self.action_mode, self.obs_mode = action_mode, obs_mode
         self.weights = {"track": float(w_track), "energy": float(w_energy), "margin": float(w_margin)}
         self.track_scale_mps = float(track_scale_mps)
         self._command0 = command_speed_mps
-        f0, b0, df0 = cfg.frequency_hz, float(cfg.beta), np.asarray(cfg.df_mm, dtype=float)
-        lo_b, hi_b = get_gait(cfg.gait).beta_range
-        f_hi = min(f0 * (1.0 + frequency_span), cfg.control_hz / MIN_STEPS_PER_CYCLE)
-        #: (3, 4): each action's value at -1, 0 and +1.
-        self.action_table = np.array([
-            [f0 * (1.0 - frequency_span), max(lo_b, b0 - beta_span), df0[0] - df_span_mm, df0[1] - df_span_mm],
-            [f0, b0, df0[0], df0[1]],
-            [f_hi, min(hi_b, b0 + beta_span), df0[0] + df_span_mm, df0[1] + df_span_mm]])
-        self.action_space = spaces.Box(-1.0, 1.0, (len(ACTION_NAMES),), np.float32)
-        self.n_legs = get_robot(cfg.robot).n_legs
-        self.observation_space = spaces.Box(-np.inf, np.inf, (8 * self.n_legs + 9,), np.float32)
+        self.n_legs = n = get_robot(cfg.robot).n_legs
+        self._c0 = np.array([cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, float(cfg.beta), cfg.df_mm[0],
+                             cfg.df_mm[1], cfg.turn_rate])
+        if action_mode == "cpg":
+            c = self._c0
+            lo_b, hi_b = get_gait(cfg.gait).beta_range
+            #: (3, 7): each parameter's value at -1, 0 and +1.
+            self.action_table = np.array([
+                [c[0] * (1 - frequency_span), c[1] * (1 - stroke_span), c[2] * (1 - height_span),
+                 max(lo_b, c[3] - beta_span), c[4] - df_span_mm, c[5] - df_span_mm, max(-1.0, c[6] - turn_span)],
+                c,
+                [min(c[0] * (1 + frequency_span), cfg.control_hz / MIN_STEPS_PER_CYCLE), c[1] * (1 + stroke_span),
+                 c[2] * (1 + height_span), min(hi_b, c[3] + beta_span), c[4] + df_span_mm, c[5] + df_span_mm,
+                 min(1.0, c[6] + turn_span)]])
+            self._check_corners(cfg)
+            self.action_space = spaces.Box(-1.0, 1.0, (len(PARAMETERS),), np.float32)
+        else:
+            self.residual_scale_rad = float(residual_scale_rad)
+            self.action_space = spaces.Box(-1.0, 1.0, (3 * n,), np.float32)
+        self._up = self._dn = None
+        if action_mode == "cpg":
+            t = self.action_table
+            self._up, self._dn = t[2] - t[1], t[1] - t[0]
+        self._obs_rows = self._obs_index()
+        #: The name of each observation entry (the class docstring's table).
+        self.obs_names = [self._obs_names(n)[i] for i in self._obs_rows]
+        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
         self._backend = None
         self._walk = None
         self._renderer = None
 
-    # ---- parameters ------------------------------------------------------------------------
-    def parameters(self, action) -> np.ndarray:
-        """The CPG parameters ``(4,)`` (frequency [Hz], beta, DF x, y [mm]) of ``action``."""
-        a = np.asarray(action, dtype=float)
-        if a.shape != self.action_space.shape or not np.all(np.isfinite(a)) or np.any(np.abs(a) > 1.0 + 1e-6):
-            raise ValueError(f"action {action!r}: expected {self.action_space.shape[0]} finite numbers in [-1, 1]")
+    def _check_corners(self, cfg) -> None:
+        """Refuse action ranges whose foot paths leave a leg's workspace (longest stroke, highest
+        step, sharpest turn, at the DF set-point's corners)."""
+        from ..spatial.parametric import ParametricSpatial
+        from ..spatial.trajectories import FootPath
         t = self.action_table
-        v = np.where(a >= 0.0, t[1] + a * (t[2] - t[1]), t[1] + a * (t[1] - t[0]))
-        v[1] = round(v[1] / BETA_STEP) * BETA_STEP
+        robot = get_robot(cfg.robot)
+        for turn in {t[0, 6], t[2, 6]}:
+            sp = ParametricSpatial(robot, FootPath(cfg.shape, t[2, 1] * 1e-3, t[2, 2] * 1e-3), turn)
+            for beta in {t[0, 3], t[2, 3]}:
+                for dx in (t[0, 4], t[2, 4]):
+                    for dy in (t[0, 5], t[2, 5]):
+                        try:
+                            sp.check_reachable(beta, (dx * 1e-3, dy * 1e-3))
+                        except CpgaitError as exc:
+                            raise ValueError(f"stroke_span/height_span/turn_span/df_span_mm: the action's corner "
+                                             f"(stroke {t[2, 1]:g} mm, step height {t[2, 2]:g} mm, turn {turn:g}, "
+                                             f"beta {beta:g}, DF {dx:g},{dy:g} mm) leaves the workspace; "
+                                             f"narrow the spans ({exc})") from None
+
+    @staticmethod
+    def _obs_names(n: int) -> list[str]:
+        legs = [f"leg{i}" for i in range(n)]
+        return ([f"cos_phase_{l}" for l in legs] + [f"sin_phase_{l}" for l in legs] + [f"planned_{l}" for l in legs]
+                + [f"contact_{l}" for l in legs] + [f"force_{l}" for l in legs]
+                + ["roll", "pitch", "roll_rate", "pitch_rate"]
+                + [f"q_{l}_{j}" for l in legs for j in ("coxa", "femur", "tibia")]
+                + [name for name, _ in PARAMETERS] + ["command_speed"])
+
+    def _obs_index(self) -> np.ndarray:
+        n = self.n_legs
+        full = np.arange(8 * n + 12)
+        if self.obs_mode == "full":
+            return full
+        if self.obs_mode == "blind":
+            return np.concatenate([full[:3 * n], full[5 * n:]])
+        return np.concatenate([full[:3 * n], full[8 * n + 4:]])
+
+    # ---- actions ---------------------------------------------------------------------------
+    def _checked(self, action) -> np.ndarray:
+        a = np.asarray(action, dtype=float)
+        if a.shape != self.action_space.shape or not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > 1.0 + 1e-6:
+            raise ValueError(f"action {np.array2string(np.asarray(action), threshold=12)}: expected "
+                             f"{self.action_space.shape[0]} finite numbers in [-1, 1]")
+        return a
+
+    def parameters(self, action) -> np.ndarray:
+        """The CPG parameters ``(7,)`` of a ``"cpg"`` ``action`` (the class docstring's order and units)."""
+        a = self._checked(action)
+        v = self.action_table[1] + a * np.where(a >= 0.0, self._up, self._dn)
+        q = STEPS > 0
+        v[q] = np.round(v[q] / STEPS[q]) * STEPS[q]
         return v
 
-    def _apply(self, v) -> None:
-        w, b = self._walk, self._walk.built
-        if abs(v[0] - b.cfg.frequency_hz) > 1e-9:
+    def _apply(self, action) -> None:
+        w = self._walk
+        if self.action_mode == "residual":
+            w.set_joint_offsets(self.residual_scale_rad * self._checked(action).reshape(self.n_legs, 3))
+            return
+        v = self.parameters(action)
+        changed = v != self._applied
+        if not changed.any():
+            return
+        b = w.built
+        if changed[0]:
             w.set_frequency(v[0])
-        if abs(v[1] - self._beta) > 1e-9:
-            w.change_gait(b.cfg.gait, float(v[1]), transition_s=1.0 / b.cfg.frequency_hz)
-            self._beta = float(v[1])
-        w.set_df(v[2:4])
+        # a leg takes a new path at its lift-off and a new beta at its touch-down: each is handed to
+        # the walk in the policy steps where a leg can reach that event (the phase advance of the
+        # step, with a margin), so a policy that changes them every step tabulates only the paths
+        # the legs take
+        s = b.state
+        adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
+        phase, beta = s.phase[0], s.beta[0]
+        if (changed[1] or changed[2] or changed[6]) and np.any((phase < beta) & (phase + adv >= beta)):
+            w.set_foot_path(v[1], v[2], v[6])
+            self._applied[[1, 2, 6]] = v[[1, 2, 6]]
+        if changed[3] and np.any(phase + adv >= 1.0):
+            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz)
+            self._applied[3] = v[3]
+        if changed[4] or changed[5]:
+            w.set_df(v[4:6])
+        self._applied[[0, 4, 5]] = v[[0, 4, 5]]
 
     # ---- Gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
         options = dict(options or {})
+        unknown = set(options) - {"command_speed_mps"}
+        if unknown:
+            raise _bad("options", sorted(unknown), "the reset takes 'command_speed_mps' only")
         horizon = self.horizon or (self.spec.max_episode_steps if self.spec is not None else None) or DEFAULT_HORIZON
         self._horizon = int(horizon)
         cfg = self._cfg0
@@ -174,11 +311,21 @@ class CpgaitEnv(gymnasium.Env):
         self._walk = Walk(build(cfg), self._backend)
         self._walk.start()
         self._walk.run_to(1)   # the start row
-        self._beta = float(cfg.beta)
-        self._command = float(options.get("command_speed_mps", self._command0 if self._command0 is not None else
-                                          cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta)))
+        self._applied = self._c0.copy()
+        if "command_speed_mps" in options:
+            self._command = float(options["command_speed_mps"])
+        elif self._command_range is not None:
+            self._command = float(self.np_random.uniform(*self._command_range))
+        elif self._command0 is not None:
+            self._command = float(self._command0)
+        else:
+            self._command = cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta)
         self._steps = 0
         self._weight_n = self._walk.built.robot.total_mass_kg * GRAVITY
+        self._margin = np.empty(self.decimation + 1)
+        if self._renderer is not None:   # a new episode's gait strip
+            self._renderer.close()
+            self._renderer = None
         return self._obs(), {"command_speed_mps": self._command, "seed": cfg.seed}
 
     def step(self, action):
@@ -188,7 +335,7 @@ class CpgaitEnv(gymnasium.Env):
             raise RuntimeError(f"the episode ended at its horizon of {self._horizon} policy steps (truncated); "
                                f"call reset() (horizon=N for longer episodes)")
         w = self._walk
-        self._apply(self.parameters(action))
+        self._apply(action)
         k0 = w.k
         e0 = self._energy()
         info: dict = {}
@@ -205,15 +352,19 @@ class CpgaitEnv(gymnasium.Env):
         yaw = pose0[5]
         v = ((pose1[0] - pose0[0]) * math.cos(yaw) + (pose1[1] - pose0[1]) * math.sin(yaw)) / max(k1 - k0, 1) / dt
         energy = self._energy() - e0
-        rows = slice(k0, max(k1, k0 + 1)) if k1 > k0 else slice(k0 - 1, k0)
-        point = tr.cop[rows] if tr.force.shape[0] else tr.com_world[rows, :2]
-        ssm = float(np.mean(geometry.ssm_series(point, tr.feet_world[rows, :, :2], tr.contact[rows])))
+        r0, r1 = (k0, k1) if k1 > k0 else (k0 - 1, k0)
+        point = tr.cop[r0:r1] if tr.force.shape[0] else tr.com_world[r0:r1, :2]
+        out = self._margin[:r1 - r0]
+        _geometry_kernel.ssm_rows(np.ascontiguousarray(point), np.ascontiguousarray(tr.feet_world[r0:r1, :, :2]),
+                                  tr.contact[r0:r1], NO_SUPPORT_SSM_M, out)
+        ssm = float(out.mean())
         terms = {"reward_track": self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2),
                  "reward_energy": -self.weights["energy"] * energy,
                  "reward_margin": self.weights["margin"] * ssm}
         info.update(terms, speed_mps=v, energy_j=energy, ssm_m=ssm, command_speed_mps=self._command)
         truncated = not terminated and self._steps >= self._horizon
-        return self._obs(), float(sum(terms.values())), terminated, truncated, info
+        return self._obs(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], terminated, \
+            truncated, info
 
     def _energy(self) -> float:
         return float(getattr(self._backend, "energy_j", 0.0))
@@ -222,24 +373,33 @@ class CpgaitEnv(gymnasium.Env):
         w = self._walk
         b, tr, n = w.built, w.tr, self.n_legs
         k = max(w.k - 1, 0)
-        s = b.sense
+        s, cfg = b.state, b.cfg
+        full = np.empty(8 * n + 12)
         c = 2.0 * np.pi * tr.cphase[k]
+        full[:n], full[n:2 * n] = np.cos(c), np.sin(c)
+        full[2 * n:3 * n], full[3 * n:4 * n] = tr.stance[k], tr.contact[k]
+        full[4 * n:5 * n] = tr.force[k] if tr.force.shape[0] else 0.0
         pose = tr.body_pose[k]
-        rate = (pose[3:5] - tr.body_pose[k - 1, 3:5]) / b.cfg.dt if k > 0 else np.zeros(2)
-        forces = tr.force[k] if tr.force.shape[0] else np.zeros(n)
-        params = [b.cfg.frequency_hz, b.state.beta[0, 0], 1e3 * b.state.df[0, 0], 1e3 * b.state.df[0, 1]]
-        return np.concatenate([np.cos(c), np.sin(c), tr.stance[k], tr.contact[k], forces, pose[3:5], rate,
-                               s.q.ravel(), params, [self._command]]).astype(np.float32)
+        full[5 * n:5 * n + 2] = pose[3:5]
+        full[5 * n + 2:5 * n + 4] = (pose[3:5] - tr.body_pose[k - 1, 3:5]) / cfg.dt if k > 0 else 0.0
+        full[5 * n + 4:8 * n + 4] = b.sense.q.ravel()
+        full[8 * n + 4:] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, s.beta[0, 0], 1e3 * s.df[0, 0],
+                            1e3 * s.df[0, 1], cfg.turn_rate, self._command)
+        if self.obs_mode == "full":
+            return full.astype(np.float32)
+        return full[self._obs_rows].astype(np.float32)
 
     def render(self):
         if self.render_mode != "rgb_array" or self._backend is None:
             return None
-        import mujoco
         if self._renderer is None:
+            from ..backends.mujoco.video import FrameRenderer
             h, wd = self.render_size
-            self._renderer = mujoco.Renderer(self._backend.model, height=h, width=wd)
-        self._renderer.update_scene(self._backend.data, camera="track")
-        return self._renderer.render()
+            self._renderer = FrameRenderer(self._backend.model, size=(wd, h), camera="track",
+                                           legs=self._walk.built.robot.leg_names,
+                                           strip_frames=round(4 * self.metadata["render_fps"]))
+        w = self._walk
+        return self._renderer.frame(self._backend.data, **self._backend.overlays(w.built.state.cphase[0] < 0.5))
 
     def close(self):
         if self._renderer is not None:

@@ -185,7 +185,7 @@ def build(cfg: WalkConfig) -> Built:
     tab0 = sp.table_index(beta0)
     state = step.State(np.zeros(1), osc, np.zeros((1, n)), np.full((1, n), float(beta0)),
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
-                       np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
+                       np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
     return Built(cfg, robot, schedule, float(beta0), source, sp, params, state,
                  step.empty_scratch(n, len(horizons)), empty_sense(n))
@@ -254,11 +254,16 @@ def set_frequency(b: Built, frequency_hz: float) -> None:
     """Change the stepping frequency from the next step on (the phases stay continuous): the
     source at the new frequency and the reference preview with it."""
     from ..errors import check_range
-    hz = float(check_range("frequency", frequency_hz, 0.0, lo_open=True))
+    import dataclasses
+    from .config import MIN_STEPS_PER_CYCLE
+    hz = float(check_range("frequency", frequency_hz, 0.0, b.cfg.control_hz / MIN_STEPS_PER_CYCLE, lo_open=True))
     b.source = b.source.with_frequency(hz)
-    b.cfg = b.cfg.replace(frequency_hz=hz)
-    b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0),
-                                 preview_hz=hz)
+    b.cfg = dataclasses.replace(b.cfg, frequency_hz=hz)
+    if b.source.kind == "ctrnn":   # its time constants scale with the frequency
+        temporal = temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0)
+    else:   # the other sources turn at omega
+        temporal = b.params.temporal._replace(omega=2.0 * np.pi * hz)
+    b.params = b.params._replace(temporal=temporal, preview_hz=hz)
     _replan_sway(b)
 
 
@@ -280,9 +285,13 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
         new_beta = g.check(new_beta, n)
         offsets = g.offsets(new_beta, n)
     change = GaitChange(float(t_s), tuple(float(o) for o in offsets), float(transition_s), new_beta, gait)
-    b.schedule = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,))
-    if new_beta not in list(b.spatial._betas) and hasattr(b.spatial, "check_reachable"):
-        b.spatial.check_reachable(new_beta, b.state.df[0])
+    b.schedule, b.beta0 = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,)).since(t_s, b.beta0)
+    sp = b.spatial
+    if hasattr(sp, "set_path"):   # a path not yet checked at this beta: at the set-point, as build()
+        from ..spatial.parametric import path_beta
+        if path_beta(sp.path, new_beta) not in {path_beta(sp.path, v) for v, p in zip(sp._betas, sp._paths)
+                                                if p == sp.path_id}:
+            sp.check_reachable(new_beta, np.array(b.cfg.df_mm) * 1e-3)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0))
     _refresh_tables(b)
     if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
@@ -291,19 +300,24 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
 
 
 def _refresh_tables(b: Built) -> None:
-    """The foot-path tables the step loop can reach from now on: every beta the schedule and the
-    legs use, on every path a leg is on and the current one; the other paths' dropped (the legs'
-    table indices renumbered), the step loop's spatial stage rebuilt."""
+    """The foot-path tables the step loop can reach from now on, the others dropped (the legs'
+    table indices renumbered), and the step loop's spatial stage rebuilt: each leg's own table, its
+    path at every beta it can take at a touch-down (the one in force and the ones scheduled), and
+    the current path at each of those and the legs' betas (taken at a lift-off)."""
     sp, s = b.spatial, b.state
-    betas = {b.beta0, *s.beta.ravel().tolist(), *(c.beta for c in b.schedule.changes if c.beta is not None)}
+    t = float(s.t[0])
+    coming = {b.schedule.beta_at(t, b.beta0), *(c.beta for c in b.schedule.changes if c.beta is not None and c.t_s > t)}
+    legs = [float(v) for v in s.beta.ravel()]
     if hasattr(sp, "keep_tables"):
-        remap = sp.keep_tables(s.tab)
+        paths = [sp._paths[int(k)] for k in s.tab.ravel()]
+        keys = {(beta, p) for p in paths for beta in coming} | {(beta, sp.path_id) for beta in coming | set(legs)}
+        keep = [int(k) for k in s.tab.ravel()] + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
+        remap = sp.keep_tables(keep)
         s.tab[:] = remap[s.tab]
-        for p in sorted(sp.paths_in_use(s.tab)):
-            for beta in sorted(betas):
-                sp.table_index(beta, p)
+        for beta, p in sorted(keys):
+            sp.table_index(beta, p)
     else:
-        for beta in sorted(betas):
+        for beta in sorted(coming | set(legs)):
             sp.table_index(beta)
     b.params = b.params._replace(spatial=spatial_params(b.robot, b.cfg.spatial, sp))
 
@@ -324,12 +338,23 @@ def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: floa
         return
     trial = ParametricSpatial(b.robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3),
                               cfg.turn_rate, knee=sp.knee)
-    for beta in sorted({float(v) for v in b.state.beta.ravel()} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}):
+    from ..spatial.parametric import path_beta
+    betas = {float(v) for v in b.state.beta.ravel()} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
+    for beta in sorted({path_beta(trial.path, v) for v in betas}):
         trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
     sp.set_path(trial.path, trial.turn_rate)
     b.cfg = cfg
     _refresh_tables(b)
     _replan_sway(b)
+
+
+def set_joint_offsets(b: Built, q_offset_rad) -> None:
+    """Add ``q_offset_rad`` ``(N, 3)`` [rad] (coxa, femur, tibia per leg) to the joint references
+    from the next step on (0: the CPG's references alone)."""
+    off = np.asarray(q_offset_rad, dtype=float)
+    if off.shape != (b.robot.n_legs, 3) or not np.all(np.isfinite(off)):
+        raise CpgaitError(f"joint offsets of shape {off.shape}: {b.robot.n_legs} x 3 finite angles [rad] are required")
+    b.state.q_offset[:] = off.ravel()
 
 
 def set_df(b: Built, df_m) -> None:

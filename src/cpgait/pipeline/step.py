@@ -134,6 +134,7 @@ class State(NamedTuple):
     cop_f: np.ndarray         # (3,) filtered COP x, y [m, body] and a started flag
     dz: np.ndarray            # (N,) [m] leg admittance offsets
     q_ref: np.ndarray         # (3N,) [rad] the references sent this step
+    q_offset: np.ndarray      # (3N,) [rad] added to every step's references (a residual policy's)
     resume: np.ndarray        # (1,) int64 physics steps of the current step already taken (video)
     cphase: np.ndarray        # (1, N) this step's outputs ...
     ref: np.ndarray           # (1, N) [N]
@@ -374,7 +375,7 @@ def _references(sp, cp, admittance_on, S, scr):
     """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
     the servo-compliance feedforward (:func:`_compliance`) where it acts, with the leg admittance's
     height offsets on top where that acts (a foot it would push out of reach keeps its target).
-    ``S.feet`` and ``S.q`` stay the plan (the trace's ``feet_body``, ``q``)."""
+    ``S.q_offset`` is added last. ``S.feet`` and ``S.q`` stay the plan (the trace's ``feet_body``, ``q``)."""
     n = S.dz.shape[0]
     lowered = _compliance(cp, sp, S)
     for i in range(n):
@@ -398,6 +399,8 @@ def _references(sp, cp, admittance_on, S, scr):
                 if scr.ok_dz[i]:
                     for j in range(3):
                         S.q_ref[3 * i + j] = scr.q_dz[i, j]
+    for j in range(3 * n):
+        S.q_ref[j] += S.q_offset[j]
 
 
 @njit(cache=True)

@@ -24,7 +24,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
-from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency
+from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -144,6 +144,10 @@ class Walk:
         """A new stroke [mm], step height [mm] and/or turn rate [-1, 1]; each leg takes it at its next
         lift-off (:func:`cpgait.pipeline.build.set_foot_path`)."""
         set_foot_path(self.built, stroke_mm, step_height_mm, turn_rate)
+
+    def set_joint_offsets(self, q_offset_rad) -> None:
+        """Add ``q_offset_rad`` ``(N, 3)`` [rad] to the joint references from the next step on."""
+        set_joint_offsets(self.built, q_offset_rad)
 
     def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0) -> None:
         """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg

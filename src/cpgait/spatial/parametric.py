@@ -11,6 +11,7 @@ workspace are clamped to the nearest reachable point by :mod:`cpgait.kinematics`
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -21,6 +22,26 @@ from . import _parametric_kernel
 from .trajectories import FootPath, foot_targets_body
 
 TABLE_SAMPLES = 4096
+#: Foot-path tables kept for reuse in a process (:func:`path_table`; each ~100-150 kB).
+TABLE_CACHE = 128
+
+
+def path_beta(path: FootPath, beta: float) -> float:
+    """The support factor ``path``'s targets depend on: ``beta`` for the bezier (its end velocity),
+    0.5 for the other shapes (the same targets at every beta)."""
+    return float(beta) if path.shape == "bezier" else 0.5
+
+
+@functools.lru_cache(maxsize=TABLE_CACHE)
+def path_table(robot: RobotSpec, path: FootPath, turn_rate: float, beta: float) -> np.ndarray:
+    """The foot targets ``(TABLE_SAMPLES, N, 3)`` [m, body frame, DF = 0] of ``robot``'s legs on
+    ``path`` at companded phases ``k / TABLE_SAMPLES``, read-only; the same arguments return the
+    same array (a policy that returns to a path reuses its table)."""
+    c = np.arange(TABLE_SAMPLES) / TABLE_SAMPLES
+    cph = np.broadcast_to(c[:, None], (TABLE_SAMPLES, robot.n_legs))
+    table = foot_targets_body(path, cph, robot.neutral_feet_body(), None, turn_rate, beta)
+    table.flags.writeable = False
+    return table
 
 
 @dataclass(frozen=True)
@@ -61,7 +82,8 @@ class ParametricSpatial:
     _betas: list = field(default_factory=list, init=False, repr=False)
     _paths: list = field(default_factory=list, init=False, repr=False)
     _path_of: dict = field(default_factory=dict, init=False, repr=False)
-    _tables: np.ndarray | None = field(default=None, init=False, repr=False)
+    _table_list: list = field(default_factory=list, init=False, repr=False)
+    _stacked: np.ndarray | None = field(default=None, init=False, repr=False)
 
     def __post_init__(self):
         self._neutral = self.robot.neutral_feet_body()
@@ -103,11 +125,19 @@ class ParametricSpatial:
                 return k
         if pid != self.path_id and pid not in self._path_of:
             raise KeyError(f"path {pid} was dropped")
-        table = self.planned_path(beta, path_id=pid)[None]
-        self._tables = table if self._tables is None else np.concatenate((self._tables, table))
+        path, turn = (self.path, self.turn_rate) if pid == self.path_id else self._path_of[pid]
+        self._table_list.append(path_table(self.robot, path, float(turn), path_beta(path, beta)))
+        self._stacked = None
         self._betas.append(float(beta))
         self._paths.append(pid)
         return len(self._betas) - 1
+
+    @property
+    def _tables(self) -> np.ndarray:
+        """``(T, TABLE_SAMPLES, N, 3)``: every table, in index order."""
+        if self._stacked is None:
+            self._stacked = np.stack(self._table_list)
+        return self._stacked
 
     def set_path(self, path: FootPath, turn_rate: float) -> None:
         """Make ``path`` with ``turn_rate`` the current path (``path_id`` + 1); its tables are built
@@ -116,22 +146,20 @@ class ParametricSpatial:
         self.path, self.turn_rate = path, float(turn_rate)
         self.path_id += 1
 
-    def keep_tables(self, in_use) -> np.ndarray:
-        """Drop the tables of every path that no table in ``in_use`` (indices) is on, except the
-        current path's. Returns ``(T_old,)`` int64: each old index's new one (-1: dropped)."""
-        live = self.paths_in_use(in_use)
-        keep = [k for k in range(len(self._betas)) if self._paths[k] in live]
+    def keep_tables(self, keep) -> np.ndarray:
+        """Keep the tables ``keep`` (indices), drop the others. Returns
+        ``(T_old,)`` int64: each old index's new one (-1: dropped)."""
+        wanted = {int(k) for k in np.ravel(keep)}
+        kept = sorted(k for k in wanted if 0 <= k < len(self._betas))
         remap = np.full(len(self._betas), -1, dtype=np.int64)
-        remap[keep] = np.arange(len(keep))
-        self._tables = self._tables[keep]
-        self._betas = [self._betas[k] for k in keep]
-        self._paths = [self._paths[k] for k in keep]
+        remap[kept] = np.arange(len(kept))
+        self._table_list = [self._table_list[k] for k in kept]
+        self._stacked = None
+        self._betas = [self._betas[k] for k in kept]
+        self._paths = [self._paths[k] for k in kept]
+        live = set(self._paths) | {self.path_id}
         self._path_of = {p: v for p, v in self._path_of.items() if p in live}
         return remap
-
-    def paths_in_use(self, in_use) -> set:
-        """The path numbers of the tables ``in_use`` (indices) and the current one."""
-        return {self._paths[int(k)] for k in np.ravel(in_use)} | {self.path_id}
 
     def check_reachable(self, beta: float, df_xy=(0.0, 0.0)) -> None:
         """Raise :class:`~cpgait.kinematics.WorkspaceError` if the path with DF leaves any leg's workspace."""

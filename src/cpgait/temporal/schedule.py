@@ -134,6 +134,20 @@ class GaitSchedule:
                 return t
         return math.inf
 
+    def since(self, t: float, beta0: float) -> tuple["GaitSchedule", float]:
+        """The same schedule for times ``>= t`` [s] without the changes it no longer needs: those
+        before the last change fully in force at ``t`` (its time plus its transition passed), which
+        becomes the initial state. Returns ``(schedule, beta0)``, ``beta0`` the support factor of
+        the new initial state."""
+        j = -1
+        for i, c in enumerate(self.changes):
+            if c.t_s + c.transition_s <= t:
+                j = i
+        if j < 0:
+            return self, float(beta0)
+        c = self.changes[j]
+        return GaitSchedule(c.offsets, self.changes[j + 1:]), self.beta_at(c.t_s, beta0)
+
     def beta_at(self, t: float, beta0: float) -> float:
         """The support factor in force at ``t`` (changes with a ``beta`` take effect at their time)."""
         return float(beta_target(float(beta0), self._times, self._betas, float(t)))

@@ -344,14 +344,19 @@ class MujocoBackend:
         ``planned`` ``(N,)`` bool: the planned support, for the gait strip (None: as measured)."""
         if self._video is None or t + 1e-9 < self._video._next_t:
             return
+        self._video.maybe_capture(self.data, t, **self.overlays(planned))
+
+    def overlays(self, planned=None) -> dict:
+        """The video's overlays of the current state (:meth:`~cpgait.backends.mujoco.video.FrameRenderer.frame`'s
+        keywords): the ground under the feet in contact, the measured COP, the COM, the contacts;
+        ``planned`` ``(N,)`` bool: the planned support."""
         s = self.sense
         from ...stability.geometry import loaded_centre_of_pressure
-        feet = s.feet[:, :2]
-        cop = loaded_centre_of_pressure(feet, s.forces, s.com[:2], self.contact_threshold_n) \
+        cop = loaded_centre_of_pressure(s.feet[:, :2], s.forces, s.com[:2], self.contact_threshold_n) \
             if s.contact.any() else None
         ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
-        self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com[:2],
-                                  contact=s.contact.copy(), planned=None if planned is None else planned.copy())
+        return dict(support_xyz=ground, cop_xy=cop, com_xy=s.com[:2].copy(), contact=s.contact.copy(),
+                    planned=None if planned is None else np.array(planned, dtype=bool))
 
     def metrics(self) -> dict:
         """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),

@@ -43,29 +43,17 @@ def _check_size(size) -> tuple[int, int]:
     return w, h
 
 
-class VideoRecorder:
-    """Render ``model`` with camera ``camera`` into ``path`` (MP4) at ``fps``; ``size`` = (width, height).
+class FrameRenderer:
+    """Offscreen frames of ``model`` from camera ``camera`` with the run's overlays (module
+    docstring), ``size`` = (width, height); a frame is ``(height + strip, width, 3)`` uint8.
+    ``render_s`` counts the time spent rendering [s]."""
 
-    ``maybe_capture(data, t, ...)`` renders a frame when simulated time ``t`` [s] reached the next frame
-    time; ``close()`` finishes the file. ``frames`` counts the frames written, ``render_s`` the time
-    spent rendering and encoding [s].
-    """
-
-    def __init__(self, model, path, *, size=(640, 480), fps: int = FPS, camera: str = "track",
-                 legs: tuple[str, ...] | None = None, diagram_s: float = 4.0):
-        self.path = Path(path)
-        if self.path.suffix.lower() != ".mp4":
-            raise CpgaitError(f"--video {str(path)!r} must end in .mp4")
-        if not self.path.parent.exists():
-            raise CpgaitError(f"--video {str(path)!r}: the folder {str(self.path.parent)!r} does not exist")
+    def __init__(self, model, *, size=(640, 480), camera: str = "track", legs: tuple[str, ...] | None = None,
+                 strip_frames: int = 4 * FPS):
         w, h = _check_size(size)
-        self.fps = int(fps)
         self.camera = camera
-        self.frames = 0
         self.render_s = 0.0
-        self._next_t = 0.0
-        self._writer = None
-        self._strip = GaitStrip(legs, w, int(round(diagram_s * self.fps))) if legs else None
+        self._strip = GaitStrip(legs, w, int(strip_frames)) if legs else None
         self._inset = SupportInset(min(w, h) // 4) if min(w, h) >= 128 else None
         gl = os.environ.get("MUJOCO_GL", "")
         if gl in ("disable", "disabled", "off", "false", "0"):
@@ -74,13 +62,6 @@ class VideoRecorder:
             self._renderer = mujoco.Renderer(model, height=h, width=w)
         except Exception as exc:  # noqa: BLE001  (GL back ends fail with many exception types)
             raise CpgaitError(f"cannot render offscreen with MUJOCO_GL={gl or '(default)'}: {exc}; {_GL_HELP}") from None
-        import imageio.v2 as imageio
-        try:
-            self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", quality=7,
-                                              pixelformat="yuv420p", macro_block_size=16)
-        except Exception as exc:  # noqa: BLE001
-            self._renderer.close()
-            raise CpgaitError(f"cannot write the video {str(path)!r}: {exc}") from None
 
     def _disc(self, scn, xyz, radius, rgba):
         if scn.ngeom >= scn.maxgeom:
@@ -100,20 +81,16 @@ class VideoRecorder:
                              np.asarray(b, dtype=float))
         scn.ngeom += 1
 
-    def maybe_capture(self, data, t: float, *, support_xyz=None, cop_xy=None, com_xy=None, contact=None,
-                      planned=None) -> bool:
-        """Render and append a frame if ``t`` reached the next frame time; returns whether it did.
+    def frame(self, data, *, support_xyz=None, cop_xy=None, com_xy=None, contact=None, planned=None) -> np.ndarray:
+        """The frame of ``data``'s state with its overlays.
 
         ``support_xyz`` ``(K, 3)`` [m]: ground points under the feet in contact, in polygon order or
         not (the convex hull is drawn); ``cop_xy``, ``com_xy`` ``(2,)`` [m] or None; ``contact``
         ``(N,)`` bool, the feet in contact, and ``planned`` ``(N,)`` bool, the planned support (None: as
-        measured), for the gait diagram.
+        measured), for the gait diagram (one column block per frame).
         """
-        if t + 1e-9 < self._next_t:
-            return False
         import time
         t0 = time.perf_counter()
-        self._next_t += 1.0 / self.fps
         r = self._renderer
         r.update_scene(data, camera=self.camera)
         scn = r.scene
@@ -134,7 +111,56 @@ class VideoRecorder:
         if self._strip is not None:
             self._strip.push(contact, planned)
             frame = np.concatenate((frame, self._strip.image()), axis=0)
-        self._writer.append_data(frame)
+        self.render_s += time.perf_counter() - t0
+        return frame
+
+    def close(self) -> None:
+        """Release the renderer (idempotent)."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+
+class VideoRecorder:
+    """Render ``model`` with camera ``camera`` into ``path`` (MP4) at ``fps``; ``size`` = (width, height).
+
+    ``maybe_capture(data, t, ...)`` renders a frame (:class:`FrameRenderer`) when simulated time
+    ``t`` [s] reached the next frame time; ``close()`` finishes the file. ``frames`` counts the
+    frames written, ``render_s`` the time spent rendering and encoding [s].
+    """
+
+    def __init__(self, model, path, *, size=(640, 480), fps: int = FPS, camera: str = "track",
+                 legs: tuple[str, ...] | None = None, diagram_s: float = 4.0):
+        self.path = Path(path)
+        if self.path.suffix.lower() != ".mp4":
+            raise CpgaitError(f"--video {str(path)!r} must end in .mp4")
+        if not self.path.parent.exists():
+            raise CpgaitError(f"--video {str(path)!r}: the folder {str(self.path.parent)!r} does not exist")
+        self.fps = int(fps)
+        self.camera = camera
+        self.frames = 0
+        self.render_s = 0.0
+        self._next_t = 0.0
+        self._writer = None
+        self._frames = FrameRenderer(model, size=size, camera=camera, legs=legs,
+                                     strip_frames=int(round(diagram_s * self.fps)))
+        import imageio.v2 as imageio
+        try:
+            self._writer = imageio.get_writer(str(self.path), fps=self.fps, codec="libx264", quality=7,
+                                              pixelformat="yuv420p", macro_block_size=16)
+        except Exception as exc:  # noqa: BLE001
+            self._frames.close()
+            raise CpgaitError(f"cannot write the video {str(path)!r}: {exc}") from None
+
+    def maybe_capture(self, data, t: float, **overlays) -> bool:
+        """Render and append a frame if ``t`` reached the next frame time; returns whether it did
+        (``overlays``: :meth:`FrameRenderer.frame`'s keywords)."""
+        if t + 1e-9 < self._next_t:
+            return False
+        import time
+        t0 = time.perf_counter()
+        self._next_t += 1.0 / self.fps
+        self._writer.append_data(self._frames.frame(data, **overlays))
         self.frames += 1
         self.render_s += time.perf_counter() - t0
         return True
@@ -144,7 +170,7 @@ class VideoRecorder:
         if self._writer is not None:
             self._writer.close()
             self._writer = None
-            self._renderer.close()
+            self._frames.close()
 
 
 class GaitStrip:
