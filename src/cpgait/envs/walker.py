@@ -11,7 +11,7 @@ from gymnasium import spaces
 from ..backends.events import BackendStop
 from ..errors import CpgaitError
 from ..gaits import get_gait
-from ..pipeline.build import GRAVITY, build
+from ..pipeline.build import GRAVITY, build, prepare_tables, tables_pending
 from ..pipeline.config import MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
@@ -269,27 +269,37 @@ class CpgaitEnv(gymnasium.Env):
             return
         v = self.parameters(action)
         changed = v != self._applied
+        b = w.built
+        if self._pending:   # the legs near an event whose table is not there yet
+            s = b.state
+            near = s.phase[0] + 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt >= s.beta[0]
+            pending = tables_pending(b)
+            if np.any(pending & near):
+                prepare_tables(b, near)
+            self._pending = bool(pending.any())
         if not changed.any():
             return
-        b = w.built
         if changed[0]:
             w.set_frequency(v[0])
         # a leg takes a new path at its lift-off and a new beta at its touch-down: each is handed to
         # the walk in the policy steps where a leg can reach that event (the phase advance of the
-        # step, with a margin), so a policy that changes them every step tabulates only the paths
-        # the legs take
+        # step, with a margin), tabulated for those legs only, so a policy that changes them every
+        # step tabulates only the paths the legs take
         s = b.state
         adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
         phase, beta = s.phase[0], s.beta[0]
-        if (changed[1] or changed[2] or changed[6]) and np.any((phase < beta) & (phase + adv >= beta)):
-            w.set_foot_path(v[1], v[2], v[6])
+        lift, touch = (phase < beta) & (phase + adv >= beta), phase + adv >= 1.0
+        near = lift | touch
+        if (changed[1] or changed[2] or changed[6]) and lift.any():
+            w.set_foot_path(v[1], v[2], v[6], prepare=near)
             self._applied[[1, 2, 6]] = v[[1, 2, 6]]
-        if changed[3] and np.any(phase + adv >= 1.0):
-            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz)
+        if changed[3] and touch.any():
+            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz, prepare=near)
             self._applied[3] = v[3]
         if changed[4] or changed[5]:
             w.set_df(v[4:6])
         self._applied[[0, 4, 5]] = v[[0, 4, 5]]
+        self._pending = True
 
     # ---- Gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -312,6 +322,7 @@ class CpgaitEnv(gymnasium.Env):
         self._walk.start()
         self._walk.run_to(1)   # the start row
         self._applied = self._c0.copy()
+        self._pending = False
         if "command_speed_mps" in options:
             self._command = float(options["command_speed_mps"])
         elif self._command_range is not None:

@@ -268,7 +268,7 @@ def set_frequency(b: Built, frequency_hz: float) -> None:
 
 
 def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | None = None,
-                transition_s: float = 0.0) -> None:
+                transition_s: float = 0.0, prepare=None) -> None:
     """Switch to ``gait`` (and/or ``beta``) at ``t_s`` [s], its offsets blended over ``transition_s``
     [s]; each leg takes the new beta at its next touch-down (the one rule of the schedule)."""
     from ..gaits import get_gait
@@ -293,41 +293,62 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
                                                 if p == sp.path_id}:
             sp.check_reachable(new_beta, np.array(b.cfg.df_mm) * 1e-3)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0))
-    _refresh_tables(b)
+    prepare_tables(b, prepare)
     if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
         b.cfg = b.cfg.replace(gait=gait or b.cfg.gait, beta=new_beta)
         _replan_sway(b)
 
 
-def _refresh_tables(b: Built) -> None:
-    """The foot-path tables the step loop can reach from now on, the others dropped (the legs'
-    table indices renumbered), and the step loop's spatial stage rebuilt: each leg's own table, its
-    path at every beta it can take at a touch-down (the one in force and the ones scheduled), and
-    the current path at each of those and the legs' betas (taken at a lift-off)."""
+def prepare_tables(b: Built, legs=None) -> None:
+    """Tabulate the foot paths the legs ``legs`` (``(N,)`` bool; None: every leg) take at their next
+    touch-down (their path at each beta in force or scheduled) and lift-off (the current path at
+    their beta and those), drop the tables no leg can reach, and rebuild the step loop's spatial
+    stage. A leg whose table is not there yet keeps its beta or path until the event after (the
+    step loop's rule): with ``legs=None`` none waits."""
     sp, s = b.spatial, b.state
     t = float(s.t[0])
     coming = {b.schedule.beta_at(t, b.beta0), *(c.beta for c in b.schedule.changes if c.beta is not None and c.t_s > t)}
-    legs = [float(v) for v in s.beta.ravel()]
+    mask = np.ones(b.robot.n_legs, dtype=bool) if legs is None else np.asarray(legs, dtype=bool)
     if hasattr(sp, "keep_tables"):
-        paths = [sp._paths[int(k)] for k in s.tab.ravel()]
-        keys = {(beta, p) for p in paths for beta in coming} | {(beta, sp.path_id) for beta in coming | set(legs)}
-        keep = [int(k) for k in s.tab.ravel()] + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
+        tabs = [int(k) for k in s.tab.ravel()]
+        keys = {(beta, sp.path_id) for beta in coming}
+        for i in np.flatnonzero(mask):
+            keys |= {(beta, sp._paths[tabs[i]]) for beta in coming} | {(float(s.beta[0, i]), sp.path_id)}
+        keep = tabs + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
         remap = sp.keep_tables(keep)
         s.tab[:] = remap[s.tab]
         for beta, p in sorted(keys):
             sp.table_index(beta, p)
     else:
-        for beta in sorted(coming | set(legs)):
+        for beta in sorted(coming | {float(v) for v in s.beta.ravel()}):
             sp.table_index(beta)
     b.params = b.params._replace(spatial=spatial_params(b.robot, b.cfg.spatial, sp))
 
 
+def tables_pending(b: Built) -> np.ndarray:
+    """``(N,)`` bool: the legs whose next touch-down or lift-off needs a table
+    :func:`prepare_tables` has not made (a beta or a path they have not taken yet)."""
+    sp, s = b.spatial, b.state
+    if not hasattr(sp, "keep_tables"):
+        return np.zeros(b.robot.n_legs, dtype=bool)
+    target = b.schedule.beta_at(float(s.t[0]), b.beta0)
+    have = set(zip(sp._betas, sp._paths))
+    out = np.zeros(b.robot.n_legs, dtype=bool)
+    for i, k in enumerate(s.tab.ravel()):
+        p = sp._paths[int(k)]
+        out[i] = (p != sp.path_id and (float(s.beta[0, i]), sp.path_id) not in have) or \
+            (float(s.beta[0, i]) != target and (target, p) not in have)
+    return out
+
+
 def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: float | None = None,
-                  turn_rate: float | None = None) -> None:
+                  turn_rate: float | None = None, prepare=None) -> None:
     """A new foot path (the parametric stage's stroke [mm], step height [mm] and turn rate [-1, 1];
-    None: unchanged), checked reachable at the DF set-point for every beta in use. Each leg
+    None: unchanged), checked reachable at the DF set-point for the betas in force. Each leg
     finishes its current step on the old path and takes the new one at its next lift-off (in the
-    air, so a stance foot never jumps)."""
+    air, so a stance foot never jumps). ``prepare``: the legs to tabulate now
+    (:func:`prepare_tables`; None: all); the others' tables are made by a later
+    :func:`prepare_tables` call, unchecked."""
     sp = b.spatial
     if not hasattr(sp, "set_path"):
         raise CpgaitError(f"the foot path of the {b.cfg.spatial!r} spatial stage is its training: "
@@ -339,12 +360,13 @@ def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: floa
     trial = ParametricSpatial(b.robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3),
                               cfg.turn_rate, knee=sp.knee)
     from ..spatial.parametric import path_beta
-    betas = {float(v) for v in b.state.beta.ravel()} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
+    legs = np.ones(b.robot.n_legs, dtype=bool) if prepare is None else np.asarray(prepare, dtype=bool)
+    betas = {float(v) for v in b.state.beta[0, legs]} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
     for beta in sorted({path_beta(trial.path, v) for v in betas}):
         trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
     sp.set_path(trial.path, trial.turn_rate)
     b.cfg = cfg
-    _refresh_tables(b)
+    prepare_tables(b, prepare)
     _replan_sway(b)
 
 

@@ -240,11 +240,11 @@ def _advance_source(tp, osc, t, scr):
 
 @njit(cache=True)
 def _table_of(sp, beta, path):
-    """The table of ``beta`` on foot path ``path``."""
+    """The table of ``beta`` on foot path ``path`` (-1: none yet)."""
     for j in range(sp.table_beta.shape[0]):
         if sp.table_beta[j] == beta and sp.table_path[j] == path:
             return j
-    raise ValueError("no foot-path table for this beta and path")
+    return -1
 
 
 # ---- spatial -----------------------------------------------------------------------------
@@ -316,14 +316,19 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         _readout(tp, scr.new_osc, scr.new_phase)
         target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
         beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
-        for i in range(n):   # a new beta (at touch-down) on the leg's path; the current path at lift-off
-            b, tab = scr.new_beta[0, i], S.tab[0, i]
+        for i in range(n):   # a new beta (at touch-down) on the leg's path; the current path at lift-off,
+            b, tab = scr.new_beta[0, i], S.tab[0, i]   # each once its table is there (else at the next one)
+            scr.new_tab[0, i] = tab
             if b != S.beta[0, i]:
-                scr.new_tab[0, i] = _table_of(sp, b, sp.table_path[tab])
+                j = _table_of(sp, b, sp.table_path[tab])
+                if j >= 0:
+                    scr.new_tab[0, i] = j
+                else:
+                    scr.new_beta[0, i] = S.beta[0, i]
             elif sp.table_path[tab] != sp.path_now and S.phase[0, i] < b <= scr.new_phase[0, i]:
-                scr.new_tab[0, i] = _table_of(sp, b, sp.path_now)
-            else:
-                scr.new_tab[0, i] = tab
+                j = _table_of(sp, b, sp.path_now)
+                if j >= 0:
+                    scr.new_tab[0, i] = j
     else:
         _copy2(S.osc[0], scr.new_osc[0])
         _readout(tp, S.osc, scr.new_phase)
