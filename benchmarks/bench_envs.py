@@ -1,11 +1,13 @@
 """Speed of the Gymnasium environments (``cpgait.envs``) against the bare step loop (prints figures).
 
-    python benchmarks/bench_envs.py [--steps 400] [--decimation 5]
+    python benchmarks/bench_envs.py [--steps 400] [--decimation 5] [--repeats 3]
 
-For the kinematic and the MuJoCo quadruped: policy steps per second of ``env.step`` with the zero
-action (``--decimation`` control steps each, the whole episode in one reset), the control steps per
-second that makes, and the same control steps through ``Walk.run_to`` alone in chunks of
-``--decimation`` (the env's fast path), best of 3; the env's overhead is the ratio less one.
+For each registered robot and backend: policy steps per second of ``env.step`` with the zero
+action (the whole episode in one reset) and with uniform random actions, the control steps per
+second the zero action makes, and the same control steps through ``Walk.run_to`` alone in chunks
+of ``--decimation`` (the env's fast path), best of ``--repeats``; the env's overhead is the ratio
+less one. Then ``gymnasium.make_vec(..., num_envs=2, vectorization_mode="async")`` of the
+kinematic quadruped: environment steps per second summed over its two workers.
 """
 
 from __future__ import annotations
@@ -16,25 +18,30 @@ import time
 import numpy as np
 
 
-def env_rate(env_id: str, steps: int, decimation: int) -> float:
+def env_rate(env_id: str, steps: int, decimation: int, random: bool) -> float:
     import gymnasium
     import cpgait.envs  # noqa: F401  (registers the ids)
     env = gymnasium.make(env_id, decimation=decimation, max_episode_steps=steps)
     env.reset(seed=0)
-    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    env.action_space.seed(0)
+    actions = [env.action_space.sample() if random else np.zeros(env.action_space.shape, dtype=np.float32)
+               for _ in range(steps)]
     t0 = time.perf_counter()
-    for _ in range(steps):
-        env.step(zero)
+    for a in actions:
+        _, _, terminated, _, _ = env.step(a)
+        if terminated:
+            env.reset()
     rate = steps / (time.perf_counter() - t0)
     env.close()
     return rate
 
 
-def walk_rate(backend: str, steps: int, decimation: int) -> float:
+def walk_rate(robot: str, backend: str, steps: int, decimation: int) -> float:
     from cpgait.pipeline.build import build
     from cpgait.pipeline.config import WalkConfig, resolve
     from cpgait.pipeline.walk import Walk, make_backend
-    cfg = resolve(WalkConfig(backend=backend, duration_s=steps * decimation / 50.0, phase_jitter=0.02))
+    cfg = resolve(WalkConfig(robot=robot, backend=backend, phase_jitter=0.02))
+    cfg = resolve(cfg.replace(duration_s=steps * decimation / cfg.control_hz))
     b = build(cfg)
     w = Walk(b, make_backend(cfg, b.robot) if backend == "mujoco" else None)
     w.start()
@@ -48,18 +55,40 @@ def walk_rate(backend: str, steps: int, decimation: int) -> float:
     return rate
 
 
+def vec_rate(env_id: str, steps: int, decimation: int) -> float:
+    import gymnasium
+    import cpgait.envs  # noqa: F401
+    envs = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async", decimation=decimation,
+                              max_episode_steps=steps)
+    envs.reset(seed=0)
+    zero = np.zeros((2,) + envs.single_action_space.shape, dtype=np.float32)
+    envs.step(zero)
+    t0 = time.perf_counter()
+    for _ in range(steps - 2):
+        envs.step(zero)
+    rate = 2 * (steps - 2) / (time.perf_counter() - t0)
+    envs.close()
+    return rate
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--steps", type=int, default=400)
     ap.add_argument("--decimation", type=int, default=5)
+    ap.add_argument("--repeats", type=int, default=3)
     args = ap.parse_args()
-    for name, env_id, backend in (("kinematic", "cpgait/QuadrupedKinematic-v0", "kinematic"),
-                                  ("mujoco", "cpgait/Quadruped-v0", "mujoco")):
-        env_best = max(env_rate(env_id, args.steps, args.decimation) for _ in range(3))
-        walk_best = max(walk_rate(backend, args.steps, args.decimation) for _ in range(3))
-        ctl = env_best * args.decimation
-        print(f"{name:9s} env: {env_best:7.0f} policy steps/s = {ctl:7.0f} control steps/s; Walk.run_to alone "
-              f"{walk_best:7.0f} control steps/s; env overhead {walk_best / ctl - 1:+.0%}")
+    n, d, r = args.steps, args.decimation, args.repeats
+    for robot in ("quadruped", "hexapod"):
+        for backend in ("kinematic", "mujoco"):
+            env_id = f"cpgait/{robot.capitalize()}{'Kinematic' if backend == 'kinematic' else ''}-v0"
+            zero = max(env_rate(env_id, n, d, False) for _ in range(r))
+            rand = max(env_rate(env_id, n, d, True) for _ in range(r))
+            bare = max(walk_rate(robot, backend, n, d) for _ in range(r))
+            print(f"{env_id:30s} zero action {zero:6.0f} policy steps/s = {zero * d:6.0f} control steps/s; "
+                  f"Walk.run_to alone {bare:6.0f}; overhead {bare / (zero * d) - 1:+.0%}; "
+                  f"random actions {rand:6.0f} policy steps/s", flush=True)
+    vec = max(vec_rate("cpgait/QuadrupedKinematic-v0", n, d) for _ in range(r))
+    print(f"make_vec(cpgait/QuadrupedKinematic-v0, num_envs=2, async): {vec:6.0f} env steps/s (both workers)")
 
 
 if __name__ == "__main__":

@@ -117,6 +117,17 @@ def test_df_action_sets_the_displacement_factor():
     np.testing.assert_allclose(df[-1], [0.010, -0.020])
 
 
+def test_df_action_moves_the_df_with_the_stability_loop_on():
+    # the loop (default BFP) settles with its DF moved by the set-point's move, not pulled back
+    env = gymnasium.make(KIN).unwrapped
+    mean = {}
+    for a in (-1.0, 0.0, 1.0):
+        _episode(env, _act(df_y=a), 100)
+        w = env._walk
+        mean[a] = 1e3 * w.tr.df[w.k // 2:w.k, 1].mean()
+    assert mean[1.0] - mean[0.0] > 12.0 and mean[0.0] - mean[-1.0] > 12.0   # of the +-20 mm asked
+
+
 def test_beta_action_takes_effect_at_touch_down():
     env = gymnasium.make(KIN)
     steps = _episode(env, _act(beta=1.0), 30)   # 3 s: every leg touched down

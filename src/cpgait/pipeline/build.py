@@ -384,8 +384,9 @@ def set_df(b: Built, df_m) -> None:
 
     Without a loop the DF is this value. With one, the loop's DF window (``df_m +-
     df_limit_mm``) and its PI state move with the set-point (the integral by the change over ``ki``:
-    bumpless), and the current DF by the same amount within the window, so the loop keeps its
-    correction about the new centre."""
+    bumpless), the current DF by the same amount within the window, and the loop's reference the
+    other way by the set-point's whole move (``LoopParams.df_shift``), so the loop keeps its
+    correction about the new centre instead of pulling the DF back."""
     new = np.asarray(df_m, dtype=float).reshape(2)
     cfg = b.cfg
     old = np.array(cfg.df_mm, dtype=float) * 1e-3
@@ -398,7 +399,7 @@ def set_df(b: Built, df_m) -> None:
     if lp.kind > 0:
         sway = lp.sway if lp.sway.shape[0] else None
         lp = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, new, cfg.cop_filter_s,
-                         cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway)
+                         cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway, df_shift=lp.df_shift + delta)
         s.integral[:] = np.where(lp.has_i, s.integral + delta / lp.safe_ki, s.integral)
         s.df[0] = np.clip(s.df[0] + delta, lp.lo, lp.hi)
         b.params = b.params._replace(loop=lp)

@@ -470,6 +470,7 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
         rx, ry = rx / n_h + S.df[0, 0], ry / n_h + S.df[0, 1]
     else:
         rx, ry = pcrg_point(kind, S.feet[0], S.ref[0])
+    rx, ry = rx - lp.df_shift[0], ry - lp.df_shift[1]   # a moved DF set-point: the DF settles moved by it
     pose = se.pose
     bx, by = _to_body(cop_x, cop_y, pose)
     mx, my = _to_body(se.com[0], se.com[1], pose)

@@ -67,14 +67,18 @@ class LoopParams(NamedTuple):
     ff_high_mult: float
     slew_m: float          # [m] largest DF change per step, 0 = none
     sway: np.ndarray       # (M, 2) [m, body] the sway reference over one cycle (kind sway), else (0, 2)
+    df_shift: np.ndarray   # (2,) [m] the DF set-point's move since the start: the reference moves back by it
 
 
 def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, df0=(0.0, 0.0),
                 cop_filter_s: float = 0.0, feedforward: float = 0.0, df_rate_m_s: float = 0.0,
-                sway=None) -> LoopParams:
+                sway=None, df_shift=(0.0, 0.0)) -> LoopParams:
     """The loop of PCRG ``kind`` whose DF stays within ``df0 +- df_limit_m`` [m] on each axis.
     ``sway``: the table (M, 2) of kind ``sway`` (:func:`cpgait.pipeline.build.sway_table`), whose
-    planned DF the feedforward applies in full (gain 1 on every support, whatever ``feedforward``)."""
+    planned DF the feedforward applies in full (gain 1 on every support, whatever ``feedforward``).
+    ``df_shift`` (2,) [m]: how far a run-time set-point (:func:`cpgait.pipeline.build.set_df`) moved
+    ``df0`` from the run's start; the reference is held that far the other way in the feet's frame,
+    so the loop settles with the DF moved by it."""
     check_choice("pcrg", kind, PCRG_KINDS)
     check_range("df limit", df_limit_m, lo=0.0, lo_open=True)
     df0 = np.asarray(df0, dtype=float)
@@ -93,7 +97,8 @@ def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, d
     filter_a = 1.0 - np.exp(-dt / cop_filter_s) if cop_filter_s > 0.0 else 1.0
     return LoopParams(PCRG_CODES[kind], two(kp_a), two(ki_a), two(lo), two(hi), two(safe_ki),
                       two(has_i, np.bool_), two(i_lo), two(i_hi), float(dt), float(filter_a), float(feedforward),
-                      float(low_frac), float(low_mult), float(high_mult), float(df_rate_m_s * dt), table)
+                      float(low_frac), float(low_mult), float(high_mult), float(df_rate_m_s * dt), table,
+                      two(df_shift))
 
 
 def initial_integral(lp: LoopParams, df0) -> np.ndarray:
