@@ -311,9 +311,12 @@ def prepare_tables(b: Built, legs=None) -> None:
     mask = np.ones(b.robot.n_legs, dtype=bool) if legs is None else np.asarray(legs, dtype=bool)
     if hasattr(sp, "keep_tables"):
         tabs = [int(k) for k in s.tab.ravel()]
-        keys = {(beta, sp.path_id) for beta in coming}
+        keys = {(beta, sp.path_id) for beta in coming} if legs is None else set()
         for i in np.flatnonzero(mask):
-            keys |= {(beta, sp._paths[tabs[i]]) for beta in coming} | {(float(s.beta[0, i]), sp.path_id)}
+            p, own = sp._paths[tabs[i]], float(s.beta[0, i])
+            keys |= {(beta, p) for beta in coming if beta != own}
+            if p != sp.path_id or legs is None:
+                keys.add((own, sp.path_id))
         keep = tabs + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
         remap = sp.keep_tables(keep)
         s.tab[:] = remap[s.tab]
