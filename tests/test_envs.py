@@ -60,6 +60,20 @@ def test_check_env_and_a_random_policy_for_1000_steps(env_id):
     env.close()
 
 
+def test_a_robot_toml_file_and_walk_sections_are_taken(tmp_path):
+    from importlib.resources import files
+    text = (files("cpgait") / "data" / "robots" / "octopod.toml").read_text()
+    path = tmp_path / "my_octopod.toml"
+    path.write_text(text)
+    env = gymnasium.make("cpgait/QuadrupedKinematic-v0", robot=str(path),
+                         walk={"gait": {"gait": "wave", "beta": 0.8}, "spatial": {"stroke_mm": 40.0}})
+    obs, _ = env.reset(seed=0)
+    assert env.unwrapped.n_legs == 8 and obs.shape == (8 * 8 + 12,)
+    cfg = env.unwrapped._walk.built.cfg
+    assert (cfg.gait, cfg.beta, cfg.stroke_mm) == ("wave", 0.8, 40.0)
+    assert np.isfinite(env.step(env.action_space.sample())[1])
+
+
 def test_reset_is_deterministic_by_seed():
     env = gymnasium.make(KIN)
     a = [o for o, *_ in _episode(env, _act(), 5, seed=7)]
