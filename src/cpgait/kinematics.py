@@ -22,6 +22,17 @@ MuJoCo's foot sites to 1e-6):
   hinge, axis ``(0, -1, 0)`` (so a positive angle raises the link); a child at ``(L2, 0, 0)`` with the
   tibia hinge, axis ``(0, -1, 0)``; the foot site at ``(L3, 0, 0)``. At ``q = 0`` every link lies along
   the hip ``x`` axis.
+* **Topologies** (``LegSpec.topology``; the same joint angles, FK and IK in the hip frame, only the
+  hip frame's orientation in the body frame differs, a topology code the compiled kernels dispatch
+  on, :data:`TOPOLOGIES`):
+
+  - ``yaw-pitch-pitch`` (code 0): the hip frame as above, z up; the coxa turns about the vertical.
+  - ``roll-pitch-pitch`` (code 1, a mammal's leg): the coxa axis is the body's x (hip abduction),
+    the femur and tibia pitch about the body's -y: hip frame ``x = -z_body`` (the leg straight down
+    at ``q = 0``), ``y = y_body``, ``z = x_body``, origin at the mount (mount yaws are 0). Positive
+    coxa angles swing the foot towards +y (out for a left leg); ``knee = "down"`` (``q3 > 0``) bends
+    the knee back.
+
 * **Knee branch**: ``knee="up"`` (the chapter's reptile-like sprawled posture, Fig. 3) puts the knee
   above the line femur-joint -> foot, i.e. ``q3 < 0``; ``knee="down"`` is the mirror, ``q3 > 0``.
   The coxa angle is always ``atan2(y, x)`` (the foot in front of the coxa axis, femur not flipped over).
@@ -69,6 +80,9 @@ REACH_TOL_M = 1e-12
 _MISS_TOL_M = 1e-9
 _TWO_PI = 2.0 * np.pi
 _AXIS_TOL_M = 1e-12   # a boundary candidate this far behind the coxa axis still counts (round-off)
+
+TOPOLOGIES = ("yaw-pitch-pitch", "roll-pitch-pitch")
+"""Leg topologies; the index is the code the compiled kernels dispatch on (``LegFrames.topology``)."""
 
 
 class WorkspaceError(CpgaitError):
@@ -123,12 +137,13 @@ class IKConsts(NamedTuple):
 class LegFrames(NamedTuple):
     """The legs of a robot for the compiled kernels (build: :func:`leg_frames`): ``lengths (3,)``
     L1, L2, L3 [m], ``mount (N, 3)`` [m] hip origins in the body frame, ``yaw_c``, ``yaw_s (N,)``
-    cosine and sine of the mount yaws."""
+    cosine and sine of the mount yaws, ``topology`` the leg's code in :data:`TOPOLOGIES`."""
 
     lengths: np.ndarray
     mount: np.ndarray
     yaw_c: np.ndarray
     yaw_s: np.ndarray
+    topology: int
 
 
 def _lengths(leg):
@@ -221,7 +236,12 @@ def _ik_consts(leg, knee: str) -> IKConsts:
 
 def _leg_frames(spec) -> LegFrames:
     xyz, yaw = _frames(spec)
-    return LegFrames(*_arrays(np.array(_lengths(spec.leg)), xyz, np.cos(yaw), np.sin(yaw)))
+    return LegFrames(*_arrays(np.array(_lengths(spec.leg)), xyz, np.cos(yaw), np.sin(yaw)), topology_code(spec.leg))
+
+
+def topology_code(leg) -> int:
+    """The code of ``leg``'s topology in :data:`TOPOLOGIES` (a leg without one: yaw-pitch-pitch)."""
+    return TOPOLOGIES.index(getattr(leg, "topology", TOPOLOGIES[0]))
 
 
 @lru_cache(maxsize=64)
@@ -380,11 +400,26 @@ def ik_hip_into(px, py, pz, c, q_out):
 
 
 @njit(**_INLINE)
+def hip_from_mount(topology, c, s, dx, dy, dz):
+    """Hip-frame coordinates of the body-frame offset (dx, dy, dz) [m] from a mount of yaw cosine
+    ``c`` and sine ``s``, for leg topology code ``topology`` (module docstring)."""
+    if topology == 1:      # roll-pitch-pitch: hip x = -z, y = y, z = x
+        return -dz, dy, dx
+    return c * dx + s * dy, c * dy - s * dx, dz
+
+
+@njit(**_INLINE)
+def mount_from_hip(topology, c, s, x, y, z):
+    """The inverse of :func:`hip_from_mount`: the body-frame offset from the mount of a hip-frame point."""
+    if topology == 1:
+        return z, y, -x
+    return c * x - s * y, s * x + c * y, z
+
+
+@njit(**_INLINE)
 def _hip_from_body(frames, i, x, y, z):
-    dx = x - frames.mount[i, 0]
-    dy = y - frames.mount[i, 1]
-    c, s = frames.yaw_c[i], frames.yaw_s[i]
-    return c * dx + s * dy, c * dy - s * dx, z - frames.mount[i, 2]
+    return hip_from_mount(frames.topology, frames.yaw_c[i], frames.yaw_s[i], x - frames.mount[i, 0],
+                          y - frames.mount[i, 1], z - frames.mount[i, 2])
 
 
 @njit(**_INLINE)
@@ -398,8 +433,8 @@ def hip_from_body_into(frames, i, x, y, z, out):
 
 @njit(**_INLINE)
 def _body_from_hip(frames, i, x, y, z):
-    c, s = frames.yaw_c[i], frames.yaw_s[i]
-    return (c * x - s * y + frames.mount[i, 0], s * x + c * y + frames.mount[i, 1], z + frames.mount[i, 2])
+    bx, by, bz = mount_from_hip(frames.topology, frames.yaw_c[i], frames.yaw_s[i], x, y, z)
+    return bx + frames.mount[i, 0], by + frames.mount[i, 1], bz + frames.mount[i, 2]
 
 
 @njit(**_INLINE)
@@ -605,14 +640,21 @@ def joint_margin_rad(leg, q) -> np.ndarray:
 # body frame
 # --------------------------------------------------------------------------------------------
 
-def _transforms(mount_xyz_m, mount_yaw_rad) -> np.ndarray:
-    """Homogeneous hip -> body transforms ``(n_legs, 4, 4)`` of mounts ``(n, 3)`` [m], yaws ``(n,)`` [rad]."""
+ROLL_HIP_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]])
+"""Hip -> body rotation of a roll-pitch-pitch leg (columns: the hip x, y, z axes in the body frame)."""
+
+
+def _transforms(mount_xyz_m, mount_yaw_rad, topology: str = TOPOLOGIES[0]) -> np.ndarray:
+    """Homogeneous hip -> body transforms ``(n_legs, 4, 4)`` of mounts ``(n, 3)`` [m], yaws ``(n,)`` [rad]
+    and the legs' ``topology``."""
     xyz = np.asarray(mount_xyz_m, dtype=float)
     yaw = np.asarray(mount_yaw_rad, dtype=float)
     t = np.zeros((len(yaw), 4, 4))
     c, s = np.cos(yaw), np.sin(yaw)
     t[:, 0, 0], t[:, 0, 1], t[:, 1, 0], t[:, 1, 1] = c, -s, s, c
     t[:, 2, 2] = t[:, 3, 3] = 1.0
+    if topology == "roll-pitch-pitch":
+        t[:, :3, :3] = ROLL_HIP_ROTATION
     t[:, :3, 3] = xyz
     return t
 

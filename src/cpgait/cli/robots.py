@@ -3,18 +3,20 @@
     cpgait robots                      # one line per robot
     cpgait robots --show hexapod       # geometry, masses, neutral stance (mm, deg)
     cpgait robots --toml quadruped > my_robot.toml   # a file to edit, then --robot my_robot.toml
+    cpgait robots --import dog.xml --out dog.toml    # a robot from a MuJoCo MJCF or a URDF file
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from ..errors import CpgaitError
 from ..legs import JOINTS
 from ..robots import example_robots, get_robot, list_robots, robot_to_toml
 from ..kinematics import joint_margin_rad
 
 NAME = "robots"
-HELP = "list the built-in robots, show one (--show) or print it as TOML (--toml)"
+HELP = "list the built-in robots, show one (--show), print it as TOML (--toml) or import a model file (--import)"
 
 
 def add_arguments(parser) -> None:
@@ -22,6 +24,26 @@ def add_arguments(parser) -> None:
     group.add_argument("--show", metavar="ROBOT",
                        help="print the geometry, masses and neutral stance of ROBOT (a name or a .toml path)")
     group.add_argument("--toml", metavar="ROBOT", help="print ROBOT as a TOML file (to edit and load with --robot)")
+    group.add_argument("--import", dest="import_file", metavar="FILE",
+                       help="find the legs of a MuJoCo MJCF (.xml) or URDF (.urdf) model and write a robot TOML "
+                            "(--out) that names the file, each leg's joints and foot and the neutral stance")
+    imp = parser.add_argument_group("import (with --import)")
+    imp.add_argument("--out", metavar="ROBOT.toml", help="where to write the robot file")
+    imp.add_argument("--base", metavar="BODY", help="the base body the legs hang from; default: the body with "
+                                                    "the free joint, else the world's only child")
+    imp.add_argument("--legs", metavar="LF=J1,J2,J3:FOOT,...",
+                     help="name the legs explicitly: per leg its 3 joints, base to foot, and its foot (a site, "
+                          "body or geom); default: found from the tree")
+    imp.add_argument("--knee", choices=("up", "down"), help="knee branch; default: the home keyframe's, else "
+                                                            "up for yaw legs, down (knees back) for roll legs")
+    imp.add_argument("--stance-height-mm", type=float, metavar="MM",
+                     help="neutral stance: body origin above the ground [mm]; default: the home keyframe's, "
+                          "else 0.8 x tibia (yaw legs) or 0.8 x leg length (roll legs)")
+    imp.add_argument("--foot-reach-mm", type=float, metavar="MM",
+                     help="neutral stance: foot out from the coxa axis (yaw legs) or sideways from the hip "
+                          "(roll legs) [mm]; default: the home keyframe's, else coxa + femur (yaw), 0 (roll)")
+    imp.add_argument("--name", help="the robot's name; default: the output file's name")
+    imp.add_argument("--force", action="store_true", help="overwrite an existing --out file")
 
 
 def _summary(spec) -> str:
@@ -56,7 +78,46 @@ def _show(spec) -> str:
     return "\n".join(lines)
 
 
+_IMPORT_ONLY = ("out", "base", "legs", "knee", "stance_height_mm", "foot_reach_mm", "name")
+
+
+def _import(args) -> int:
+    from ..backends.mujoco.model_file import read_tree
+    from ..errors import check_positive, check_range
+    from ..robots import imported
+    from ..robots.toml_io import robot_data_to_toml, robot_from_dict
+    from .common import output_file
+
+    if args.out is None:
+        raise CpgaitError("--import needs --out ROBOT.toml: where to write the robot file")
+    out = output_file(args.out, args.force, ".toml")
+    height = None if args.stance_height_mm is None else 1e-3 * check_positive("--stance-height-mm", args.stance_height_mm)
+    reach = None if args.foot_reach_mm is None else 1e-3 * check_range("--foot-reach-mm", args.foot_reach_mm, 0.0)
+    legs = imported.parse_legs(args.legs) if args.legs is not None else None
+    tree = read_tree(args.import_file)
+    base = imported.find_base(tree, args.base)
+    if legs is None:
+        named = imported.order_chains(tree.path, imported.detect_chains(tree, base))
+    else:
+        named = imported.explicit_chains(tree, base, legs)
+    folder = out.path.absolute().parent
+    data = imported.robot_data(tree, base, named, name=args.name or out.path.stem, toml_dir=folder,
+                               knee=args.knee, stance_height_m=height, foot_reach_m=reach)
+    spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)   # refuses what cannot stand
+    with out as work:
+        work.write_text(robot_data_to_toml(data))
+    print(f"{spec.name}: {spec.n_legs} {spec.leg.topology} legs ({', '.join(spec.leg_names)}), "
+          f"{spec.total_mass_kg:.2f} kg, stance {1e3 * spec.stance_height_m:.0f} mm high -> {out.path}")
+    return 0
+
+
 def run(args) -> int:
+    if args.import_file is None:
+        given = [k for k in _IMPORT_ONLY if getattr(args, k) is not None]
+        if given:
+            raise CpgaitError(f"--{given[0].replace('_', '-')} is only allowed with --import FILE")
+    else:
+        return _import(args)
     if args.show:
         print(_show(get_robot(args.show)))
         return 0

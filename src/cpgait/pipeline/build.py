@@ -139,7 +139,7 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
         tables, ffnn = np.zeros((len(sp._betas), 1, n, 3)), sp.kernel
     betas = sp._betas
     return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), np.ascontiguousarray(sp.neutral_body),
-                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw),
+                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw), kinematics.topology_code(leg),
                         np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
                         np.ascontiguousarray(hi), knee == "up", kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
                         kinematics.leg_frames(robot), kinematics.ik_consts(leg, knee), ffnn,

@@ -94,6 +94,7 @@ class Spatial(NamedTuple):
     mount: np.ndarray         # (N, 3) [m] coxa mounts
     yaw_c: np.ndarray         # (N,) cos of the mount yaws
     yaw_s: np.ndarray         # (N,)
+    topology: int             # leg topology code (cpgait.kinematics.TOPOLOGIES)
     lengths: np.ndarray       # (3,) [m] coxa, femur, tibia
     lo: np.ndarray            # (3,) [rad] joint limits of the knee branch
     hi: np.ndarray            # (3,)
@@ -280,7 +281,7 @@ def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
     (N, 2) (FFNN)."""
     m_n, n = cphase.shape
     if sp.kind == SPATIAL_PARAMETRIC:   # table look-up, DF, analytic IK; the rare misses clamped exactly
-        _table_path(cphase, tab, sp.tables, df, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up,
+        _table_path(cphase, tab, sp.tables, df, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up,
                     sp.reach_tol, sp.limit_tol, feet, q, bad)
         for m in range(m_n):
             for i in range(n):
@@ -351,7 +352,7 @@ def _compliance(cp, sp, S):
         return False
     n = S.dz.shape[0]
     lower_feet_into(S.feet[0], S.ref[0], cp.weight_n, cp.compliance_m_n, cp.loads, cp.feet_low)
-    feet_ik(cp.feet_low, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
+    feet_ik(cp.feet_low, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
             sp.limit_tol, cp.q_low, cp.ok_low)
     for i in range(n):
         if not cp.ok_low[i]:
@@ -383,7 +384,7 @@ def _references(sp, cp, admittance_on, S, scr):
                 else:
                     scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
                     scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
-            feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
+            feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
                     sp.limit_tol, scr.q_dz, scr.ok_dz)
             for i in range(n):
                 if scr.ok_dz[i]:

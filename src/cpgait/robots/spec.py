@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kinematics
-from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range
+from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range, show_value
 from ..legs import JOINTS, check_leg_count, leg_names, leg_side
 
 
@@ -46,6 +46,11 @@ class LegSpec:
     :mod:`cpgait.kinematics` (tibia relative to femur, all zero = leg stretched horizontally).
     ``knee = "up"`` (default) keeps the knee above the femur-joint -> foot line, the chapter's
     reptile-like sprawled posture (Fig. 3); it needs tibia angles < 0.
+
+    ``topology``: ``"yaw-pitch-pitch"`` (default; the coxa axis vertical, hip frame z up) or
+    ``"roll-pitch-pitch"`` (a mammal's leg: the coxa axis along the body x, abduction; hip frame z
+    forward, x down, so ``q = 0`` is the leg straight down and ``knee = "down"`` bends the knee
+    back). Same joint angles, FK and IK in the hip frame (:mod:`cpgait.kinematics`).
     """
 
     coxa_m: float = 0.033
@@ -54,6 +59,7 @@ class LegSpec:
     lower_rad: tuple[float, float, float] = (-math.pi / 2, -math.pi / 2, math.radians(-170.0))
     upper_rad: tuple[float, float, float] = (math.pi / 2, math.pi / 2, math.radians(-10.0))
     knee: str = "up"
+    topology: str = "yaw-pitch-pitch"
 
     def __post_init__(self):
         for f in ("coxa_m", "femur_m", "tibia_m"):
@@ -69,6 +75,7 @@ class LegSpec:
         object.__setattr__(self, "lower_rad", lo)
         object.__setattr__(self, "upper_rad", hi)
         check_choice("leg.knee", self.knee, ("up", "down"))
+        check_choice("leg.topology", self.topology, kinematics.TOPOLOGIES)
 
     @property
     def reach_m(self) -> float:
@@ -94,6 +101,43 @@ class ServoSpec:
             raise CpgaitError(f"servo.model = {self.model!r} is not a string")
         for f in ("stall_torque_nm", "speed_rad_s", "mass_kg"):
             object.__setattr__(self, f, check_positive(f"servo.{f}", getattr(self, f)))
+
+
+@dataclass(frozen=True)
+class ModelLeg:
+    """One leg of a robot imported from a model file: its model ``joints`` (coxa, femur, tibia
+    names), ``foot`` (site, body or geom name), and per joint ``sign``, ``offset_rad`` with
+    ``q_cpgait = sign * q_model + offset_rad`` [rad]."""
+
+    joints: tuple
+    foot: str
+    sign: tuple
+    offset_rad: tuple
+
+    def __post_init__(self):
+        if len(self.joints) != 3 or not all(isinstance(j, str) and j for j in self.joints):
+            raise CpgaitError(f"model leg joints = {self.joints!r}; 3 joint names are required")
+        object.__setattr__(self, "joints", tuple(self.joints))
+        sign = tuple(int(v) for v in self.sign)
+        if len(sign) != 3 or any(v not in (-1, 1) for v in sign):
+            raise CpgaitError(f"model leg sign = {self.sign!r}; 3 values of 1 or -1 are required")
+        object.__setattr__(self, "sign", sign)
+        object.__setattr__(self, "offset_rad", _triple("model leg offset_rad", self.offset_rad))
+
+
+@dataclass(frozen=True)
+class ModelRef:
+    """The model file a robot was imported from (:mod:`cpgait.robots.imported`): ``file`` (path),
+    ``base`` body, ``foot_radius_m`` [m], ``legs`` (one :class:`ModelLeg` per leg, in leg order)."""
+
+    file: str
+    base: str
+    foot_radius_m: float
+    legs: tuple
+
+    def __post_init__(self):
+        object.__setattr__(self, "legs", tuple(self.legs))
+        object.__setattr__(self, "foot_radius_m", check_range("model.foot_radius_m", self.foot_radius_m, 0.0, 1.0))
 
 
 def evenly_spaced_mounts(n_legs: int, body_length_m: float, body_width_m: float, *,
@@ -154,6 +198,7 @@ class RobotSpec:
     femur_mass_kg: float
     tibia_mass_kg: float
     servo: ServoSpec = field(default_factory=ServoSpec)
+    model: ModelRef | None = None
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -162,8 +207,11 @@ class RobotSpec:
             raise CpgaitError(f"description = {self.description!r} is not a string")
         n = check_leg_count(self.n_legs)
         object.__setattr__(self, "n_legs", n)
-        for f in ("body_length_m", "body_width_m", "body_thickness_m", "stance_height_m", "foot_reach_m",
-                  "body_mass_kg", "coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"):
+        roll = self.leg.topology == "roll-pitch-pitch" if isinstance(self.leg, LegSpec) else False
+        if roll:   # feet under (0) or beside the hips
+            object.__setattr__(self, "foot_reach_m", check_range("foot_reach_m", self.foot_reach_m, 0.0))
+        for f in ("body_length_m", "body_width_m", "body_thickness_m", "stance_height_m",
+                  *(() if roll else ("foot_reach_m",)), "body_mass_kg", "coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"):
             object.__setattr__(self, f, check_positive(f, getattr(self, f)))
         if not isinstance(self.leg, LegSpec):
             raise CpgaitError(f"leg = {self.leg!r} is not a LegSpec")
@@ -174,6 +222,11 @@ class RobotSpec:
         object.__setattr__(self, "mount_xyz_m", tuple(tuple(float(v) for v in row) for row in xyz))
         object.__setattr__(self, "mount_yaw_rad", tuple(float(v) for v in yaw))
         names = leg_names(n)
+        if roll and np.any(yaw != 0.0):
+            raise CpgaitError(f"mount_yaw_rad = {show_value(yaw)}: roll-pitch-pitch legs have their hip frames "
+                              f"aligned with the body; 0 for every leg is required")
+        if self.model is not None and (not isinstance(self.model, ModelRef) or len(self.model.legs) != n):
+            raise CpgaitError(f"model = {self.model!r}: a ModelRef with one leg per leg ({n}) is required")
         for i in range(n):
             if leg_side(i) * xyz[i, 1] <= 0:
                 side = "left" if leg_side(i) > 0 else "right"
@@ -231,7 +284,7 @@ class RobotSpec:
 
     def mount_transforms(self) -> np.ndarray:
         """Homogeneous transforms ``(n_legs, 4, 4)`` mapping hip-frame points to the body frame."""
-        return kinematics._transforms(self.mount_xyz_m, self.mount_yaw_rad)
+        return kinematics._transforms(self.mount_xyz_m, self.mount_yaw_rad, self.leg.topology)
 
     @functools.cached_property
     def hip_frames(self) -> tuple[np.ndarray, np.ndarray]:
@@ -243,9 +296,15 @@ class RobotSpec:
         return xyz, rot
 
     def neutral_feet_hip(self) -> np.ndarray:
-        """Neutral-stance foot positions ``(n_legs, 3)`` [m], each in its own hip frame."""
+        """Neutral-stance foot positions ``(n_legs, 3)`` [m], each in its own hip frame: the foot
+        ``stance_height_m`` below the body origin and ``foot_reach_m`` out from the coxa axis along the
+        mount direction (yaw-pitch-pitch legs), or sideways out from the hip (roll-pitch-pitch)."""
         xyz, _ = self.mounts()
         out = np.zeros((self.n_legs, 3))
+        if self.leg.topology == "roll-pitch-pitch":    # hip frame: x down, y left, z forward
+            out[:, 0] = self.stance_height_m + xyz[:, 2]
+            out[:, 1] = [leg_side(i) * self.foot_reach_m for i in range(self.n_legs)]
+            return out
         out[:, 0] = self.foot_reach_m
         out[:, 2] = -self.stance_height_m - xyz[:, 2]
         return out

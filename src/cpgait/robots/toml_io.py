@@ -44,6 +44,22 @@ and ``[body] length_m, width_m`` is optional and defaults to the Lynxmotion kit 
     leg = "LF"
     xyz_m = [0.12, 0.095, 0.0]
     yaw_deg = 45.0
+
+A robot imported from a model file (``cpgait robots --import``, :mod:`cpgait.robots.imported`)
+also has ``topology`` in ``[leg]`` ("yaw-pitch-pitch", the default, or "roll-pitch-pitch") and a
+``[model]`` table naming the file (relative to the TOML file's folder) and each leg's joints::
+
+    [model]
+    file = "dog.xml"
+    base = "torso"
+    foot_radius_m = 0.02
+
+    [[model.leg]]                    # one per leg, in cpgait.legs order
+    leg = "LF"
+    joints = ["lf_abduct", "lf_hip", "lf_knee"]
+    foot = "lf_foot"                 # a site, body or geom name
+    sign = [1, 1, 1]                 # q_cpgait = sign * q_model + offset
+    offset_deg = [0.0, 0.0, 0.0]
 """
 
 from __future__ import annotations
@@ -58,12 +74,14 @@ from ..errors import CpgaitError
 from ..legs import JOINTS, check_leg_count, leg_names
 from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LINK_MASSES_KG,
                       DEFAULT_STANCE_HEIGHT_M, DEFAULT_THICKNESS_M, LYNXMOTION_LEG, body_mass_model_kg)
-from .spec import LegSpec, RobotSpec, ServoSpec, evenly_spaced_mounts
+from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spaced_mounts
 
-_TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount"}
+_TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
+_MODEL_KEYS = {"file", "base", "foot_radius_m", "leg"}
+_MODEL_LEG_KEYS = {"leg", "joints", "foot", "sign", "offset_deg"}
 _BODY_KEYS = {"length_m", "width_m", "thickness_m", "mass_kg"}
 _STANCE_KEYS = {"height_m", "foot_reach_m"}
-_LEG_KEYS = {"coxa_m", "femur_m", "tibia_m", "lower_deg", "upper_deg", "knee", "coxa_mass_kg",
+_LEG_KEYS = {"topology", "coxa_m", "femur_m", "tibia_m", "lower_deg", "upper_deg", "knee", "coxa_mass_kg",
              "femur_mass_kg", "tibia_mass_kg"}
 _SERVO_KEYS = {"model", "stall_torque_nm", "speed_rad_s", "mass_kg"}
 _MOUNTS_KEYS = {"corner_splay_deg", "z_m"}
@@ -158,10 +176,12 @@ def _read_leg(top: _Reader) -> tuple[LegSpec, tuple[float, float, float]]:
     knee = r.string("knee", d.knee)
     if knee not in ("up", "down"):
         r.fail(f"[leg] knee = {knee!r} is not allowed; 'up' or 'down' is required")
+    topology = r.string("topology", d.topology)
     masses = tuple(r.number(k, m, positive=True)
                    for k, m in zip(("coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"), DEFAULT_LINK_MASSES_KG))
     leg = _wrap(top, lambda: LegSpec(**lengths, lower_rad=tuple(math.radians(v) for v in lo),
-                                     upper_rad=tuple(math.radians(v) for v in hi), knee=knee))
+                                     upper_rad=tuple(math.radians(v) for v in hi), knee=knee,
+                                     topology=topology))
     return leg, masses
 
 
@@ -193,6 +213,35 @@ def _read_mounts(top: _Reader, n: int, length: float, width: float):
     return xyz, yaw
 
 
+def _read_model(top: _Reader, n: int, base_dir: Path | None) -> ModelRef | None:
+    if not top.has("model"):
+        return None
+    r = top.table_of("model", _MODEL_KEYS)
+    file = Path(r.string("file"))
+    if base_dir is not None and not file.is_absolute():
+        file = base_dir / file
+    tables = r.data.get("leg")
+    names = leg_names(n)
+    if not isinstance(tables, list) or len(tables) != n:
+        r.fail(f"[model] needs one [[model.leg]] table per leg ({', '.join(names)})")
+    legs = []
+    for i, t in enumerate(tables):
+        lr = _Reader(top.source, f"model.leg {i + 1}", t, _MODEL_LEG_KEYS)
+        if lr.string("leg", names[i]) != names[i]:
+            lr.fail(f"[[model.leg]] number {i + 1} is for leg {t.get('leg')!r}; legs go in the order "
+                    f"{', '.join(names)}")
+        joints = lr.data.get("joints")
+        if not isinstance(joints, list) or len(joints) != 3 or not all(isinstance(j, str) for j in joints):
+            lr.fail(f"[model.leg] joints = {joints!r}; a list of 3 joint names is required")
+        sign = lr.numbers("sign", 3, (1.0, 1.0, 1.0), "(1 or -1) ")
+        if any(v not in (-1.0, 1.0) for v in sign):
+            lr.fail(f"[model.leg] sign = {list(sign)!r}; 1 or -1 per joint is required")
+        offset = lr.numbers("offset_deg", 3, (0.0, 0.0, 0.0), "in degrees ")
+        legs.append(ModelLeg(tuple(joints), lr.string("foot"), tuple(int(v) for v in sign),
+                             tuple(math.radians(v) for v in offset)))
+    return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs)))
+
+
 def _wrap(top: _Reader, build):
     try:
         return build()
@@ -200,8 +249,10 @@ def _wrap(top: _Reader, build):
         top.fail(str(exc))
 
 
-def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "robot") -> RobotSpec:
-    """Build a :class:`RobotSpec` from parsed TOML ``data`` (format in the module docstring)."""
+def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "robot",
+                    base_dir=None) -> RobotSpec:
+    """Build a :class:`RobotSpec` from parsed TOML ``data`` (format in the module docstring);
+    ``base_dir``: the folder a relative ``[model] file`` is in (the TOML file's)."""
     top = _Reader(source, "", data, _TOP_KEYS)
     n_legs = top.integer("n_legs")
     n = _wrap(top, lambda: check_leg_count(n_legs, "n_legs"))
@@ -212,7 +263,7 @@ def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "ro
     thickness = body.number("thickness_m", DEFAULT_THICKNESS_M, positive=True)
     stance = top.table_of("stance", _STANCE_KEYS)
     height = stance.number("height_m", DEFAULT_STANCE_HEIGHT_M, positive=True)
-    reach = stance.number("foot_reach_m", DEFAULT_FOOT_REACH_M, positive=True)
+    reach = stance.number("foot_reach_m", DEFAULT_FOOT_REACH_M)   # > 0, or >= 0 for roll legs: RobotSpec checks
     leg, (m_coxa, m_femur, m_tibia) = _read_leg(top)
     s = top.table_of("servo", _SERVO_KEYS)
     d = ServoSpec()
@@ -222,19 +273,20 @@ def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "ro
                                          mass_kg=s.number("mass_kg", d.mass_kg, positive=True)))
     body_mass = body.number("mass_kg", body_mass_model_kg(n, length, width, servo.mass_kg), positive=True)
     xyz, yaw = _read_mounts(top, n, length, width)
+    model = _read_model(top, n, None if base_dir is None else Path(base_dir))
     description = top.string("description", f"{n}-legged robot from {source}")
     return _wrap(top, lambda: RobotSpec(
         name=name, description=description, n_legs=n, body_length_m=length, body_width_m=width,
         body_thickness_m=thickness, mount_xyz_m=xyz, mount_yaw_rad=yaw, leg=leg, stance_height_m=height,
         foot_reach_m=reach, body_mass_kg=body_mass, coxa_mass_kg=m_coxa, femur_mass_kg=m_femur,
-        tibia_mass_kg=m_tibia, servo=servo))
+        tibia_mass_kg=m_tibia, servo=servo, model=model))
 
 
 def load_robot_toml(path) -> RobotSpec:
     """Load and validate a robot TOML file; errors name the file, the field and what was expected."""
     p = Path(path)
     data = read_toml(p, "robot file")
-    return robot_from_dict(data, source=str(p), default_name=p.stem)
+    return robot_from_dict(data, source=str(p), default_name=p.stem, base_dir=p.parent)
 
 
 def _num(v: float) -> float:
@@ -255,32 +307,63 @@ def robot_to_dict(spec: RobotSpec) -> dict:
         "leg": {"coxa_m": _num(leg.coxa_m), "femur_m": _num(leg.femur_m), "tibia_m": _num(leg.tibia_m),
                 "lower_deg": [_num(math.degrees(v)) for v in leg.lower_rad],
                 "upper_deg": [_num(math.degrees(v)) for v in leg.upper_rad], "knee": leg.knee,
+                **({"topology": leg.topology} if leg.topology != LegSpec.topology else {}),
                 "coxa_mass_kg": _num(spec.coxa_mass_kg), "femur_mass_kg": _num(spec.femur_mass_kg),
                 "tibia_mass_kg": _num(spec.tibia_mass_kg)},
         "servo": {"model": spec.servo.model, "stall_torque_nm": _num(spec.servo.stall_torque_nm),
                   "speed_rad_s": _num(spec.servo.speed_rad_s), "mass_kg": _num(spec.servo.mass_kg)},
         "mount": [{"leg": name, "xyz_m": [_num(v) for v in xyz], "yaw_deg": _num(math.degrees(yaw))}
                   for name, xyz, yaw in zip(spec.leg_names, spec.mount_xyz_m, spec.mount_yaw_rad)],
+        **({} if spec.model is None else {"model": _model_dict(spec)}),
     }
+
+
+def _model_dict(spec: RobotSpec) -> dict:
+    m = spec.model
+    return {"file": m.file, "base": m.base, "foot_radius_m": _num(m.foot_radius_m),
+            "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot, "sign": list(ml.sign),
+                     "offset_deg": [_num(math.degrees(v)) for v in ml.offset_rad]}
+                    for name, ml in zip(spec.leg_names, m.legs)]}
 
 
 def robot_to_toml(spec: RobotSpec) -> str:
     """TOML text of ``spec``; :func:`load_robot_toml` of it gives ``spec`` back (to ~1e-12)."""
-    data = robot_to_dict(spec)
+    return robot_data_to_toml(robot_to_dict(spec))
+
+
+def _tables(lines: list, name: str, table: dict) -> None:
+    """``[name]`` with ``table``'s plain keys, then its arrays of tables as ``[[name.key]]``."""
+    lines.append("")
+    lines.append(f"[{name}]")
+    lines.extend(f"{k} = {_value(x)}" for k, x in table.items() if not _is_tables(x))
+    for k, x in table.items():
+        if _is_tables(x):
+            for entry in x:
+                lines.append("")
+                lines.append(f"[[{name}.{k}]]")
+                lines.extend(f"{kk} = {_value(v)}" for kk, v in entry.items())
+
+
+def _is_tables(v) -> bool:
+    return isinstance(v, list) and bool(v) and isinstance(v[0], dict)
+
+
+def robot_data_to_toml(data: dict) -> str:
+    """TOML text of robot data in the layout of :func:`robot_to_dict` (numbers written exactly)."""
     lines = ["# cpgait robot description: units in the key names, angles in degrees.",
              "# Frames: body x forward, y left, z up, origin at the body centre (see cpgait.kinematics)."]
     for key, v in data.items():
-        if not isinstance(v, (dict, list)) or (isinstance(v, list) and v and not isinstance(v[0], dict)):
+        if not isinstance(v, dict) and not _is_tables(v):
             lines.append(f"{key} = {_value(v)}")
     for key, v in data.items():
-        if isinstance(v, dict):
-            lines.append("")
-            lines.append(f"[{key}]")
-            lines.extend(f"{k} = {_value(x)}" for k, x in v.items())
-    for entry in data["mount"]:
+        if isinstance(v, dict) and key != "model":
+            _tables(lines, key, v)
+    for entry in data.get("mount", ()):
         lines.append("")
         lines.append("[[mount]]")
         lines.extend(f"{k} = {_value(x)}" for k, x in entry.items())
+    if "model" in data:
+        _tables(lines, "model", data["model"])
     return "\n".join(lines) + "\n"
 
 

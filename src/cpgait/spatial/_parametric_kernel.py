@@ -16,14 +16,21 @@ PARALLEL_MIN_BATCH = 256
 
 
 @njit(cache=True, fastmath=True, inline="always")
-def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, l1, l2, l3, lo, hi, knee_up, reach_tol, limit_tol, q_out):
+def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, topology, l1, l2, l3, lo, hi, knee_up, reach_tol, limit_tol,
+            q_out):
     """Analytic IK of leg ``i`` for the body-frame foot target (px, py, pz) [m]: writes ``q_out``
-    (3,) [rad]; returns whether the target is inside the workspace (within the tolerances)."""
+    (3,) [rad]; returns whether the target is inside the workspace (within the tolerances).
+    ``topology``: the legs' code in :data:`cpgait.kinematics.TOPOLOGIES` (the hip frame's orientation)."""
     dx = px - mount[i, 0]
     dy = py - mount[i, 1]
-    hx = yaw_c[i] * dx + yaw_s[i] * dy
-    hy = -yaw_s[i] * dx + yaw_c[i] * dy
-    hz = pz - mount[i, 2]
+    if topology == 1:   # roll-pitch-pitch: hip x = -z, y = y, z = x (cpgait.kinematics.hip_from_mount)
+        hx = mount[i, 2] - pz
+        hy = dy
+        hz = dx
+    else:
+        hx = yaw_c[i] * dx + yaw_s[i] * dy
+        hy = -yaw_s[i] * dx + yaw_c[i] * dy
+        hz = pz - mount[i, 2]
     q1 = np.arctan2(hy, hx)
     d = np.sqrt(hx * hx + hy * hy) - l1
     r2 = d * d + hz * hz
@@ -54,18 +61,18 @@ def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, l1, l2, l3, lo, hi, knee_up, rea
 
 
 @njit(cache=True, fastmath=True)
-def feet_ik(feet, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up, reach_tol, limit_tol, q_out, ok_out):
+def feet_ik(feet, mount, yaw_c, yaw_s, topology, lengths, lo, hi, knee_up, reach_tol, limit_tol, q_out, ok_out):
     """Analytic IK of body-frame foot targets ``feet`` (N, 3) [m]: writes ``q_out`` (N, 3) [rad] and
     ``ok_out`` (N,) (inside the workspace)."""
     for i in range(feet.shape[0]):
-        ok_out[i] = _leg_ik(i, feet[i, 0], feet[i, 1], feet[i, 2], mount, yaw_c, yaw_s, lengths[0], lengths[1],
+        ok_out[i] = _leg_ik(i, feet[i, 0], feet[i, 1], feet[i, 2], mount, yaw_c, yaw_s, topology, lengths[0], lengths[1],
                             lengths[2], lo, hi, knee_up, reach_tol, limit_tol, q_out[i])
 
 
-def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo, hi, knee_up,
+def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, topology, lengths, lo, hi, knee_up,
                  reach_tol, limit_tol, feet_out, q_out, bad_out):
     """cphase (B, N) in [0, 1); tab_idx (B, N) int; tables (T, K, N, 3); df (B, 2); mount (N, 3);
-    yaw_c, yaw_s (N,); lengths (3,); lo, hi (3,) branch limits. Writes feet_out (B, N, 3) body frame,
+    yaw_c, yaw_s (N,); topology (int code); lengths (3,); lo, hi (3,) branch limits. Writes feet_out (B, N, 3) body frame,
     q_out (B, N, 3), bad_out (B, N)."""
     b_n, n = cphase.shape
     k_n = tables.shape[1]
@@ -84,7 +91,7 @@ def _spatial_body(cphase, tab_idx, tables, df, mount, yaw_c, yaw_s, lengths, lo,
             feet_out[b, i, 0] = px
             feet_out[b, i, 1] = py
             feet_out[b, i, 2] = pz
-            bad_out[b, i] = not _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, l1, l2, l3, lo, hi, knee_up,
+            bad_out[b, i] = not _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, topology, l1, l2, l3, lo, hi, knee_up,
                                         reach_tol, limit_tol, q_out[b, i])
 
 

@@ -108,7 +108,7 @@ class ParametricSpatial:
         _parametric_kernel.spatial_step(
             np.ascontiguousarray(cphase, dtype=np.float64), np.ascontiguousarray(tab_idx, dtype=np.int64),
             self._tables, np.ascontiguousarray(df_xy, dtype=np.float64), self._mount, self._yc, self._ys,
-            self._lengths, self._lo, self._hi, self._knee_up, kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
+            kinematics.topology_code(self.robot.leg), self._lengths, self._lo, self._hi, self._knee_up, kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
             feet, q, bad)
         if bad.any():
             q_fix, moved = kinematics.q_from_foot_body(self.robot, feet, clamp=True, knee=self.knee)

@@ -1,0 +1,515 @@
+"""Robots from a user's model file: find the legs in its kinematic tree, order them, express each
+leg in cpgait's leg convention, and write the robot TOML (numpy only; the tree comes from
+:func:`cpgait.backends.mujoco.model_file.read_tree`).
+
+**Legs.** Below the base body (``--base``, default: the body with the free joint, else the world's
+only child) every subtree that holds joints is followed down its one jointed branch to its end. A
+chain of exactly three hinges is a leg; its foot is the site of the last hinge's body (or of the
+bodies welded below it) farthest from that hinge, else the centre of the geom there farthest from
+it. Chains of other lengths, branching chains and chains with slide or ball joints are refused,
+each by a one-line error that lists what was found and says how to name the legs explicitly
+(``--legs LF=j1,j2,j3:foot,...``; the foot a site, body or geom name).
+
+**Order.** Left legs (y > 0 at the first joint, base frame) and right legs are paired front to
+back (largest x first), as :func:`cpgait.legs.leg_names`. The base frame is taken as cpgait's body
+frame: x forward, y left, z up.
+
+**Topologies** (at the model's reference pose, every hinge at 0), each with the closed-form IK of
+:mod:`cpgait.kinematics`:
+
+* ``yaw-pitch-pitch``: the first axis vertical (coxa yaw), the other two horizontal and normal to
+  the vertical plane of the leg (insect, reptile, cpgait's own legs). Hip frame: z up, x along the
+  leg at coxa angle 0 (the ``home`` keyframe's coxa angle where there is one, else the model's 0).
+* ``roll-pitch-pitch``: the first axis along the body x (hip abduction), the other two normal to the
+  plane of that axis and the leg (mammal). Hip frame: z forward (the roll axis), x straight down,
+  y left. ``knee = "down"`` (q3 > 0) bends the knee back, ``"up"`` forward.
+
+In both the femur joint lies on the leg's own x axis (``coxa_m`` out from the first axis, in the
+plane the other two joints swing in) and the knee and foot in that plane: a chain with an offset out
+of that plane (a lateral hip offset) is refused with the offset in mm. Each model joint relates to
+cpgait's angle by ``q_cpgait = sign * q_model + offset``.
+
+**Neutral stance**: the ``home`` keyframe's, when the model has one, else ``stance_height_m`` and
+``foot_reach_m`` (defaults: yaw legs 0.8 L3 and L1 + L2, the feet beside the hips; roll legs
+0.8 (L1 + L2 + L3) and 0, the feet under the hips).
+
+**Masses**: each link the mass of its body (the tibia with the bodies welded below it), averaged
+over the legs; the body the rest. cpgait's centre-of-mass model puts each at the middle of its link.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import CpgaitError
+from ..legs import JOINTS, check_leg_count, leg_names
+
+AXIS_TOL = 1e-6          # |cos| tolerance for parallel / normal axes
+OFFSET_TOL_M = 1e-5      # an offset out of the leg plane smaller than this is none
+SAME_TOL_M = 1e-5        # legs whose lengths differ by less are the same leg
+HOME_TOL_M = 2e-3        # home-keyframe feet within this of one stance height / reach
+TOPOLOGIES = ("yaw-pitch-pitch", "roll-pitch-pitch")
+_HOW = "name the legs with --legs LF=j1,j2,j3:foot,RF=...,"
+
+
+@dataclass(frozen=True)
+class Chain:
+    """One leg found in the tree: ``joints`` (3 names, base to foot), ``foot`` (site, body or geom
+    name), base-frame ``anchors (3, 3)`` [m], ``axes (3, 3)``, ``foot_m (3,)`` [m], ``ranges (3, 2)``
+    [rad] (NaN: unlimited), ``masses (3,)`` [kg] of the three links, ``foot_radius_m``."""
+
+    joints: tuple
+    foot: str
+    anchors: np.ndarray
+    axes: np.ndarray
+    foot_m: np.ndarray
+    ranges: np.ndarray
+    masses: np.ndarray
+    foot_radius_m: float
+
+
+@dataclass(frozen=True)
+class LegFit:
+    """A chain in cpgait's convention: ``topology``, ``mount (3,)`` [m], ``yaw`` [rad], ``lengths
+    (3,)`` [m], ``lo``, ``hi (3,)`` [rad] in cpgait angles, ``sign``, ``offset (3,)`` (``q_cpgait =
+    sign q_model + offset``), ``home_q (3,)`` [rad] cpgait angles of the home keyframe (or None)."""
+
+    topology: str
+    mount: np.ndarray
+    yaw: float
+    lengths: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    sign: np.ndarray
+    offset: np.ndarray
+    home_q: np.ndarray | None
+
+
+def _fail(path, msg: str):
+    raise CpgaitError(f"model file {str(path)!r}: {msg}")
+
+
+# ---- the tree --------------------------------------------------------------------------------
+
+def find_base(tree, base: str | None) -> int:
+    """Index of the base body: ``base`` by name, else the body with the free joint, else the
+    world's only child."""
+    if base is not None:
+        if base not in tree.body_name or base == tree.body_name[0]:
+            _fail(tree.path, f"--base {base!r}: no such body; bodies: {', '.join(tree.body_name[1:])}")
+        return tree.body_name.index(base)
+    free = sorted({int(tree.joint_body[j]) for j, k in enumerate(tree.joint_kind) if k == "free"})
+    if len(free) == 1:
+        return free[0]
+    tops = [b for b in range(1, len(tree.body_name)) if tree.body_parent[b] == 0]
+    if not free and len(tops) == 1:
+        return tops[0]
+    found = [tree.body_name[b] for b in (free or tops)]
+    _fail(tree.path, f"cannot tell the base body: {len(found)} candidates ({', '.join(found)}); "
+                     f"name it with --base BODY")
+
+
+def _children(tree, b):
+    return [c for c in range(1, len(tree.body_name)) if tree.body_parent[c] == b and c != b]
+
+
+def _subtree(tree, b):
+    out, todo = [], [b]
+    while todo:
+        x = todo.pop()
+        out.append(x)
+        todo.extend(_children(tree, x))
+    return out
+
+
+def _joints_of(tree, bodies):
+    return [j for j in range(len(tree.joint_name)) if tree.joint_body[j] in bodies]
+
+
+def _follow(tree, top):
+    """The joints of the one jointed branch from body ``top`` down, and the last jointed body;
+    raises on a branch with joints in two children."""
+    joints, last, b = [], top, top
+    while True:
+        own = _joints_of(tree, [b])
+        if own:
+            joints.extend(own)
+            last = b
+        jointed = [c for c in _children(tree, b) if _joints_of(tree, _subtree(tree, c))]
+        if not jointed:
+            return joints, last
+        if len(jointed) > 1:
+            _fail(tree.path, f"the chain below body {tree.body_name[top]!r} branches at body "
+                             f"{tree.body_name[b]!r} (into {', '.join(tree.body_name[c] for c in jointed)}); "
+                             f"a leg is one chain of 3 hinges: {_HOW}")
+        b = jointed[0]
+
+
+def _to_base(tree, base):
+    p0, rot = tree.body_pos[base], tree.body_rot[base]
+
+    def point(p):
+        return rot.T @ (np.asarray(p, dtype=float) - p0)
+
+    def axis(a):
+        return rot.T @ np.asarray(a, dtype=float)
+
+    return point, axis
+
+
+def _foot_of(tree, last, anchor, name=None):
+    """(foot name, world position, sphere radius) of the chain ending at body ``last``."""
+    bodies = _subtree(tree, last)
+    if name is not None:
+        for names, where, pos in ((tree.site_name, tree.site_body, tree.site_pos),
+                                  (tree.body_name, range(len(tree.body_name)), tree.body_pos),
+                                  (tree.geom_name, tree.geom_body, tree.geom_pos)):
+            if name in names:
+                k = names.index(name)
+                if where[k] not in bodies:
+                    _fail(tree.path, f"foot {name!r} is not on the leg's last body "
+                                     f"{tree.body_name[last]!r} or the bodies fixed below it")
+                return name, pos[k], _radius_at(tree, bodies, pos[k])
+        _fail(tree.path, f"foot {name!r}: no site, body or geom of that name")
+    sites = [s for s in range(len(tree.site_name)) if tree.site_body[s] in bodies]
+    if sites:
+        s = max(sites, key=lambda k: np.linalg.norm(tree.site_pos[k] - anchor))
+        return tree.site_name[s], tree.site_pos[s], _radius_at(tree, bodies, tree.site_pos[s])
+    geoms = [g for g in range(len(tree.geom_name)) if tree.geom_body[g] in bodies]
+    if not geoms:
+        _fail(tree.path, f"the chain ending at body {tree.body_name[last]!r} has no site or geom for a foot; "
+                         f"{_HOW} the foot a site")
+    g = max(geoms, key=lambda k: np.linalg.norm(tree.geom_pos[k] - anchor))
+    gname = tree.geom_name[g] or tree.body_name[tree.geom_body[g]]
+    return gname, tree.geom_pos[g], float(tree.geom_sphere_radius[g])
+
+
+def _radius_at(tree, bodies, pos):
+    for g in range(len(tree.geom_name)):
+        if tree.geom_body[g] in bodies and np.linalg.norm(tree.geom_pos[g] - pos) < 1e-6:
+            return float(tree.geom_sphere_radius[g])
+    return 0.0
+
+
+def _chain(tree, base, joints, last, foot=None) -> Chain:
+    point, axis = _to_base(tree, base)
+    for j in joints:
+        if tree.joint_kind[j] != "hinge":
+            _fail(tree.path, f"joint {tree.joint_name[j]!r} is a {tree.joint_kind[j]} joint; legs must be "
+                             f"chains of hinges")
+    name, foot_w, radius = _foot_of(tree, last, tree.joint_anchor[joints[-1]], foot)
+    masses = []
+    for k, j in enumerate(joints):
+        b = int(tree.joint_body[j])
+        body_set = _subtree(tree, b) if k == 2 else [b]
+        masses.append(float(sum(tree.body_mass[x] for x in body_set)))
+    return Chain(tuple(tree.joint_name[j] for j in joints), name,
+                 np.array([point(tree.joint_anchor[j]) for j in joints]),
+                 np.array([axis(tree.joint_axis[j]) for j in joints]), point(foot_w),
+                 np.array([tree.joint_range[j] for j in joints]), np.array(masses), radius)
+
+
+def detect_chains(tree, base: int) -> list[Chain]:
+    """The legs below body ``base`` (module docstring), unordered; raises listing what was found."""
+    found, bad = [], []
+    for top in _children(tree, base):
+        joints, last = _follow(tree, top)
+        if not joints:
+            continue
+        names = [tree.joint_name[j] for j in joints]
+        kinds = {tree.joint_kind[j] for j in joints}
+        if kinds != {"hinge"}:
+            other = next(tree.joint_name[j] for j in joints if tree.joint_kind[j] != "hinge")
+            bad.append(f"{tree.body_name[top]} ({', '.join(names)}): joint {other!r} is not a hinge, "
+                       f"legs must be hinge chains")
+        elif len(joints) != 3:
+            more = "more than three joints per leg are refused" if len(joints) > 3 else "a leg needs 3"
+            bad.append(f"{tree.body_name[top]} ({', '.join(names)}): {len(joints)} hinge joints, {more}")
+        else:
+            found.append(_chain(tree, base, joints, last))
+    if bad:
+        legs = f"; 3-hinge legs found: {len(found)}" if found else ""
+        _fail(tree.path, f"not every chain below base {tree.body_name[base]!r} is a leg of 3 hinges: "
+                         f"{'; '.join(bad)}{legs}; {_HOW} to use only those")
+    if not found:
+        _fail(tree.path, f"no legs found: no chain of 3 hinge joints below base body {tree.body_name[base]!r} "
+                         f"(bodies: {', '.join(tree.body_name[1:]) or 'none'}); check --base")
+    return found
+
+
+_LEG_RE = re.compile(r"\s*([A-Za-z0-9]+)\s*=\s*([^:=]+?)\s*:\s*([^,=]+?)\s*(?:,|$)")
+
+
+def parse_legs(text: str) -> list[tuple[str, tuple[str, str, str], str]]:
+    """``--legs LF=j1,j2,j3:foot,RF=...`` -> ``[(leg, (j1, j2, j3), foot), ...]``."""
+    out, pos = [], 0
+    while pos < len(text):
+        m = _LEG_RE.match(text, pos)
+        if not m:
+            raise CpgaitError(f"--legs {text!r}: cannot read it from {text[pos:]!r}; "
+                              f"LEG=joint1,joint2,joint3:foot,... is required (e.g. LF=hip,thigh,knee:LF_foot)")
+        joints = tuple(j.strip() for j in m.group(2).split(","))
+        if len(joints) != 3 or not all(joints):
+            raise CpgaitError(f"--legs {text!r}: leg {m.group(1)} names {len(joints)} joints; 3 "
+                              f"(coxa, femur, tibia, base to foot) are required")
+        out.append((m.group(1), joints, m.group(3)))
+        pos = m.end()
+    return out
+
+
+def explicit_chains(tree, base: int, legs) -> dict[str, Chain]:
+    """The chains named by :func:`parse_legs` (each checked to be the whole hinge chain from the
+    base to its foot)."""
+    out = {}
+    for leg, joints, foot in legs:
+        idx = []
+        for j in joints:
+            if j not in tree.joint_name:
+                _fail(tree.path, f"--legs {leg}: no joint {j!r}; joints: {', '.join(tree.joint_name)}")
+            idx.append(tree.joint_name.index(j))
+        last = int(tree.joint_body[idx[-1]])
+        path, b = [], last
+        while b != base and b != 0:
+            path.extend(_joints_of(tree, [b])[::-1])
+            b = int(tree.body_parent[b])
+        if b != base:
+            _fail(tree.path, f"--legs {leg}: joint {joints[-1]!r} is not below base {tree.body_name[base]!r}")
+        if path[::-1] != idx:
+            chain = ", ".join(tree.joint_name[j] for j in path[::-1])
+            _fail(tree.path, f"--legs {leg}: the joints from the base to {joints[-1]!r} are ({chain}), not "
+                             f"({', '.join(joints)}); a leg is the whole chain of 3 hinges")
+        out[leg] = _chain(tree, base, idx, last, foot)
+    return out
+
+
+def order_chains(path, chains: list[Chain]) -> dict[str, Chain]:
+    """Name the chains as :func:`cpgait.legs.leg_names`: left (y > 0) and right paired front to back."""
+    left = sorted((c for c in chains if c.anchors[0, 1] > 0), key=lambda c: -c.anchors[0, 0])
+    right = sorted((c for c in chains if c.anchors[0, 1] < 0), key=lambda c: -c.anchors[0, 0])
+    listing = ", ".join(f"{c.joints[0]} at ({1e3 * c.anchors[0, 0]:.0f}, {1e3 * c.anchors[0, 1]:.0f}) mm"
+                        for c in chains)
+    if len(left) != len(right) or len(left) + len(right) != len(chains) or len(chains) < 4:
+        _fail(path, f"{len(chains)} legs found ({listing}): {len(left)} left, {len(right)} right; an even "
+                    f"number >= 4, half on each side (y > 0 left), is required, or {_HOW}")
+    for side in (left, right):
+        for a, b in zip(side, side[1:]):
+            if a.anchors[0, 0] - b.anchors[0, 0] < 1e-4:
+                _fail(path, f"legs {a.joints[0]!r} and {b.joints[0]!r} are at the same x; cannot tell front "
+                            f"from back: {_HOW}")
+    names = leg_names(len(chains))
+    return {names[2 * k + s]: side[k] for k in range(len(left)) for s, side in enumerate((left, right))}
+
+
+# ---- one leg in cpgait's convention ------------------------------------------------------------
+
+def _unit(v):
+    return v / np.linalg.norm(v)
+
+
+def _angle_about(a, b, axis):
+    """Signed angle [rad] turning unit vector ``a`` onto ``b`` about ``axis``."""
+    return math.atan2(float(np.dot(np.cross(a, b), axis)), float(np.dot(a, b)))
+
+
+def _wrap(a):
+    return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+def fit_leg(path, leg: str, chain: Chain, home: dict | None) -> LegFit:
+    """Express ``chain`` in cpgait's leg convention (module docstring); raises on other topologies."""
+    a1, a2, a3 = (_unit(a) for a in chain.axes)
+    p1, p2, p3 = chain.anchors
+    f = chain.foot_m
+    ez, ex = np.array([0.0, 0.0, 1.0]), np.array([1.0, 0.0, 0.0])
+    if abs(abs(a1 @ ez) - 1) < AXIS_TOL:
+        topology, c = "yaw-pitch-pitch", ez
+    elif abs(abs(a1 @ ex) - 1) < AXIS_TOL:
+        topology, c = "roll-pitch-pitch", ex
+    else:
+        _fail(path, f"leg {leg}: joint {chain.joints[0]!r} turns about ({', '.join(f'{v:.3g}' for v in a1)}) in the "
+                    f"base frame, neither vertical (yaw) nor along x (roll); supported legs: "
+                    f"{', '.join(TOPOLOGIES)}")
+    mount = p1 + ((p2 - p1) @ c) * c
+    arm = p2 - mount
+    l1 = float(np.linalg.norm(arm))
+    if l1 < OFFSET_TOL_M:
+        _fail(path, f"leg {leg}: joint {chain.joints[1]!r} lies on the axis of {chain.joints[0]!r}; cpgait's "
+                    f"legs need the second joint out from the first (coxa length > 0)")
+    u = arm / l1
+    normal = np.cross(c, u)
+    for k, a in ((1, a2), (2, a3)):
+        if abs(abs(a @ normal) - 1) > AXIS_TOL:
+            _fail(path, f"leg {leg}: joint {chain.joints[k]!r} does not turn about the normal of its leg's plane "
+                        f"(its axis {', '.join(f'{v:.3g}' for v in a)}); supported legs: {', '.join(TOPOLOGIES)}")
+    for what, p in ((chain.joints[2], p3), (f"foot {chain.foot}", f)):
+        off = float((p - mount) @ normal)
+        if abs(off) > OFFSET_TOL_M:
+            _fail(path, f"leg {leg}: {what} is {1e3 * off:.1f} mm out of the plane its leg swings in "
+                        f"(a lateral offset); cpgait's {topology} legs have none")
+    sign = np.array([np.sign(a1 @ c), np.sign(-(a2 @ normal)), np.sign(-(a3 @ normal))])
+    femur, tibia = p3 - p2, f - p3
+    th2 = math.atan2(femur @ c, femur @ u)
+    th3 = _wrap(math.atan2(tibia @ c, tibia @ u) - th2)
+    h = None if home is None else np.array([home.get(j, 0.0) for j in chain.joints])
+    if topology == "yaw-pitch-pitch":
+        d0 = u if h is None else _rotate(u, c, sign[0] * h[0])
+        off1 = 0.0 if h is None else -sign[0] * h[0]
+        yaw = math.atan2(d0[1], d0[0])
+    else:
+        d0 = -ez
+        off1 = _angle_about(d0, u, c)
+        yaw = 0.0
+    offset = np.array([off1, th2, th3])
+    rng = np.where(np.isnan(chain.ranges), np.array([-math.pi, math.pi]), chain.ranges)
+    ends = sign[:, None] * rng + offset[:, None]
+    lo = np.clip(ends.min(axis=1), -math.pi, math.pi)
+    hi = np.clip(ends.max(axis=1), -math.pi, math.pi)
+    home_q = None if h is None else np.array([_wrap(v) for v in sign * h + offset])
+    lengths = np.array([l1, np.linalg.norm(femur), np.linalg.norm(tibia)])
+    return LegFit(topology, mount, yaw, lengths, lo, hi, sign, offset, home_q)
+
+
+def _rotate(v, axis, angle):
+    """``v`` turned by ``angle`` [rad] about unit ``axis`` (Rodrigues)."""
+    c, s = math.cos(angle), math.sin(angle)
+    return v * c + np.cross(axis, v) * s + axis * (axis @ v) * (1 - c)
+
+
+def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
+    """The one leg of the robot (cpgait has one :class:`LegSpec` for all legs): the lengths, which
+    must agree, the intersection of the joint ranges, the knee branch (``knee``, else the home
+    keyframe's, else yaw legs 'up' and roll legs 'down': knees back)."""
+    first_name, first = next(iter(fits.items()))
+    for name, fit in fits.items():
+        if fit.topology != first.topology:
+            _fail(path, f"legs {first_name} ({first.topology}) and {name} ({fit.topology}) differ; cpgait's "
+                        f"legs are all of one kind")
+        if np.max(np.abs(fit.lengths - first.lengths)) > SAME_TOL_M:
+            _fail(path, f"legs {first_name} and {name} differ: links "
+                        f"{', '.join(f'{1e3 * v:.1f}' for v in first.lengths)} mm vs "
+                        f"{', '.join(f'{1e3 * v:.1f}' for v in fit.lengths)} mm; cpgait's legs are all alike")
+    lo = np.max([f.lo for f in fits.values()], axis=0)
+    hi = np.min([f.hi for f in fits.values()], axis=0)
+    for j, joint in enumerate(JOINTS):
+        if not lo[j] < hi[j]:
+            _fail(path, f"the legs' {joint} ranges have no angle in common")
+    if knee is None:
+        homes = [f.home_q[2] for f in fits.values() if f.home_q is not None]
+        if homes:
+            knee = "up" if np.median(homes) < 0 else "down"
+        else:
+            knee = "up" if first.topology == "yaw-pitch-pitch" else "down"
+    return {"topology": first.topology, "lengths": first.lengths, "lo": lo, "hi": hi, "knee": knee}
+
+
+def home_stance(path, fits: dict[str, LegFit], leg: dict, n: int) -> tuple[float, float]:
+    """``(stance_height_m, foot_reach_m)`` of the home keyframe (module docstring); raises when the
+    home feet do not share one height and one reach."""
+    from .. import kinematics
+
+    heights, reaches = [], []
+    for i, (name, fit) in enumerate(fits.items()):
+        l1, l2, l3 = leg["lengths"]
+        x, y, z = kinematics._fk(l1, l2, l3, *fit.home_q)
+        side = 1.0 if i % 2 == 0 else -1.0
+        if leg["topology"] == "yaw-pitch-pitch":       # hip frame: x out, z up
+            heights.append(-z - fit.mount[2])
+            reaches.append(x)
+            ahead = y
+        else:                                          # hip frame: x down, y left, z forward
+            heights.append(x - fit.mount[2])
+            reaches.append(side * y)
+            ahead = z
+        if abs(ahead) > HOME_TOL_M:
+            _fail(path, f"home keyframe: foot {name} is {1e3 * ahead:.1f} mm off its leg's neutral plane; cpgait's "
+                        f"neutral stance has every foot in it: pass --stance-height-mm and --foot-reach-mm to "
+                        f"solve the stance instead")
+    for what, vals in (("height", heights), ("reach", reaches)):
+        if max(vals) - min(vals) > HOME_TOL_M:
+            _fail(path, f"home keyframe: the feet's stance {what}s differ ({', '.join(f'{1e3 * v:.1f}' for v in vals)} "
+                        f"mm); cpgait's neutral stance has one: pass --stance-height-mm and --foot-reach-mm")
+    return float(np.mean(heights)), float(np.mean(reaches))
+
+
+def default_stance(leg: dict) -> tuple[float, float]:
+    """``(stance_height_m, foot_reach_m)`` without a home keyframe (module docstring)."""
+    l1, l2, l3 = leg["lengths"]
+    if leg["topology"] == "yaw-pitch-pitch":
+        return 0.8 * l3, l1 + l2
+    return 0.8 * (l1 + l2 + l3), 0.0
+
+
+def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir, knee: str | None = None,
+               stance_height_m: float | None = None, foot_reach_m: float | None = None) -> dict:
+    """The robot TOML data (:mod:`cpgait.robots.toml_io`) of the legs ``named`` in ``tree``."""
+    n = check_leg_count(len(named), "legs")
+    order = leg_names(n)
+    if sorted(named) != sorted(order):
+        _fail(tree.path, f"--legs names {', '.join(named)}; a {n}-legged robot's legs are {', '.join(order)}")
+    named = {k: named[k] for k in order}
+    use_home = tree.home is not None and stance_height_m is None and foot_reach_m is None
+    fits = {k: fit_leg(tree.path, k, c, tree.home if use_home else None) for k, c in named.items()}
+    leg = common_leg(tree.path, fits, knee)
+    if use_home:
+        height, reach = home_stance(tree.path, fits, leg, n)
+        source = "the home keyframe"
+    else:
+        dh, dr = default_stance(leg)
+        height = dh if stance_height_m is None else stance_height_m
+        reach = dr if foot_reach_m is None else foot_reach_m
+        source = "solved for the stance height and foot reach"
+    masses = np.mean([c.masses for c in named.values()], axis=0)
+    leg_bodies = sum(float(c.masses.sum()) for c in named.values())
+    total = float(sum(tree.body_mass[b] for b in _subtree(tree, base)))
+    length, width, thickness = _body_box(tree, base, np.array([f.mount for f in fits.values()]), height)
+    model_path = Path(tree.path).resolve()
+    try:
+        file = str(model_path.relative_to(Path(toml_dir).resolve()))
+    except ValueError:
+        file = str(model_path)
+    radius = float(np.mean([c.foot_radius_m for c in named.values()]))
+    return _rounded({
+        "name": name,
+        "description": f"{n}-legged robot imported from {model_path.name} ({leg['topology']} legs, "
+                       f"neutral stance from {source})",
+        "n_legs": n,
+        "body": {"length_m": length, "width_m": width, "thickness_m": thickness, "mass_kg": total - leg_bodies},
+        "stance": {"height_m": height, "foot_reach_m": reach},
+        "leg": {"topology": leg["topology"], "coxa_m": float(leg["lengths"][0]), "femur_m": float(leg["lengths"][1]),
+                "tibia_m": float(leg["lengths"][2]), "lower_deg": [math.degrees(v) for v in leg["lo"]],
+                "upper_deg": [math.degrees(v) for v in leg["hi"]], "knee": leg["knee"],
+                "coxa_mass_kg": float(masses[0]), "femur_mass_kg": float(masses[1]),
+                "tibia_mass_kg": float(masses[2])},
+        "mount": [{"leg": k, "xyz_m": [float(v) for v in f.mount], "yaw_deg": math.degrees(f.yaw)}
+                  for k, f in fits.items()],
+        "model": {"file": file, "base": tree.body_name[base], "foot_radius_m": radius,
+                  "leg": [{"leg": k, "joints": list(c.joints), "foot": c.foot,
+                           "sign": [int(v) for v in fits[k].sign],
+                           "offset_deg": [math.degrees(v) for v in fits[k].offset]} for k, c in named.items()]},
+    })
+
+
+def _body_box(tree, base, mounts, height):
+    """``(length, width, thickness)`` [m] of the body: the base's largest box geom, else the mounts'
+    extent (and a thickness of 0.4 x the stance height); only plots and the stance check use them."""
+    boxes = [g for g in range(len(tree.geom_name)) if tree.geom_body[g] == base and tree.geom_box_half[g].all()]
+    if boxes:
+        g = max(boxes, key=lambda k: float(np.prod(tree.geom_box_half[k])))
+        return tuple(float(2 * v) for v in tree.geom_box_half[g])
+    return float(np.ptp(mounts[:, 0])) or 0.1, float(np.ptp(mounts[:, 1])), 0.4 * height
+
+
+def _rounded(v):
+    """Floats of nested data to 12 significant digits (what survives a model file's text)."""
+    if isinstance(v, float):
+        return float(f"{v:.12g}") + 0.0
+    if isinstance(v, dict):
+        return {k: _rounded(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_rounded(x) for x in v]
+    return v
