@@ -47,7 +47,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CpgaitError
-from ..legs import JOINTS, check_leg_count, leg_names
+from ..legs import JOINTS, leg_names
 
 AXIS_TOL = 1e-6          # |cos| tolerance for parallel / normal axes
 OFFSET_TOL_M = 1e-5      # an offset out of the leg plane smaller than this is none
@@ -447,7 +447,9 @@ def default_stance(leg: dict) -> tuple[float, float]:
 def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir, knee: str | None = None,
                stance_height_m: float | None = None, foot_reach_m: float | None = None) -> dict:
     """The robot TOML data (:mod:`cpgait.robots.toml_io`) of the legs ``named`` in ``tree``."""
-    n = check_leg_count(len(named), "legs")
+    n = len(named)
+    if n < 4 or n % 2:
+        _fail(tree.path, f"{n} legs ({', '.join(named)}); an even number >= 4 is required")
     order = leg_names(n)
     if sorted(named) != sorted(order):
         _fail(tree.path, f"--legs names {', '.join(named)}; a {n}-legged robot's legs are {', '.join(order)}")

@@ -92,7 +92,8 @@ def load_spec(path) -> mujoco.MjSpec:
 
 def _first_line(exc) -> str:
     text = str(exc).strip().splitlines()
-    return one_line(text[0] if text else type(exc).__name__)
+    line = one_line(text[0] if text else type(exc).__name__)
+    return line[len("Error: "):] if line.startswith("Error: ") else line
 
 
 def compile_spec(spec: mujoco.MjSpec, path) -> mujoco.MjModel:

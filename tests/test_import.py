@@ -1,0 +1,228 @@
+"""Robots imported from model files (issue 16): leg detection, ordering, the conversion to cpgait's
+leg convention checked against MuJoCo's own kinematics, the closed-form IK of both topologies, the
+built-ins exported to URDF and imported back, and the refusals of bad files.
+
+Test models (``tests/models/``): ``dog12.xml``, a 12 kg mammal-like quadruped (roll-pitch-pitch
+legs, knees back, hip and knee axes +y, a ``home`` keyframe, legs in the file out of cpgait's
+order); ``bug6.urdf``, an insect-like hexapod (yaw-pitch-pitch, femur and tibia axes +y, the tibia
+straight down at 0, no keyframe).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cpgait import kinematics
+from cpgait.cli import main
+from cpgait.errors import CpgaitError
+from cpgait.robots import LegSpec, get_robot, load_robot_toml
+from cpgait.robots.urdf import build_urdf
+
+mujoco = pytest.importorskip("mujoco")
+from cpgait.backends.mujoco.model_file import compile_spec, load_spec  # noqa: E402
+
+MODELS = Path(__file__).resolve().parent / "models"
+
+
+def _import(tmp_path, model, *flags, name="robot"):
+    out = tmp_path / f"{name}.toml"
+    assert main(["robots", "--import", str(model), "--out", str(out), *flags]) == 0
+    return load_robot_toml(out)
+
+
+def _mujoco_feet_body(spec, model, rng, n=30):
+    """Random model joint angles (within the legs' cpgait ranges), MuJoCo's feet in the base frame
+    ``(n, N, 3)`` [m] and the cpgait angles ``(n, N, 3)`` [rad] of the same poses."""
+    m = compile_spec(load_spec(model), model)
+    d = mujoco.MjData(m)
+    lo, hi = np.array(spec.leg.lower_rad), np.array(spec.leg.upper_rad)
+    base = m.body(spec.model.base).id
+    feet, qs = [], []
+    for _ in range(n):
+        q = rng.uniform(lo, hi, size=(spec.n_legs, 3))
+        for i, leg in enumerate(spec.model.legs):
+            for j, joint in enumerate(leg.joints):
+                d.qpos[m.jnt_qposadr[m.joint(joint).id]] = (q[i, j] - leg.offset_rad[j]) / leg.sign[j]
+        mujoco.mj_kinematics(m, d)
+        rot, pos = d.xmat[base].reshape(3, 3), d.xpos[base]
+        row = []
+        for leg in spec.model.legs:
+            sid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, leg.foot)
+            p = d.site_xpos[sid] if sid >= 0 else d.xpos[m.body(leg.foot).id]
+            row.append(rot.T @ (p - pos))
+        feet.append(row)
+        qs.append(q)
+    return np.array(feet), np.array(qs)
+
+
+@pytest.mark.parametrize("model", ["dog12.xml", "bug6.urdf"])
+def test_imported_fk_matches_mujoco_and_ik_round_trips(model, tmp_path):
+    spec = _import(tmp_path, MODELS / model)
+    feet, q = _mujoco_feet_body(spec, MODELS / model, np.random.default_rng(16))
+    np.testing.assert_allclose(kinematics.foot_body_from_q(spec, q), feet, atol=1e-9)
+    knee_side = q[..., 2] < 0 if spec.leg.knee == "up" else q[..., 2] > 0
+    q_back, clamped = kinematics.q_from_foot_body(spec, feet, clamp=True)
+    ok = knee_side & ~clamped
+    assert ok.mean() > 0.5
+    np.testing.assert_allclose(q_back[ok], q[ok], atol=1e-8)
+
+
+def test_dog12_legs_ordered_converted_and_standing_as_its_home_keyframe(tmp_path):
+    spec = _import(tmp_path, MODELS / "dog12.xml")
+    assert spec.leg.topology == "roll-pitch-pitch" and spec.leg.knee == "down"   # knees back
+    assert [leg.joints[0] for leg in spec.model.legs] == ["lf_abduct", "rf_abduct", "lh_abduct", "rh_abduct"]
+    assert [leg.foot for leg in spec.model.legs] == ["lf_foot", "rf_foot", "lh_foot", "rh_foot"]
+    assert spec.model.legs[0].sign == (1, -1, -1)                 # hip and knee turn about +y in the file
+    assert (spec.leg.coxa_m, spec.leg.femur_m, spec.leg.tibia_m) == pytest.approx((0.04, 0.2, 0.2))
+    assert spec.total_mass_kg == pytest.approx(12.0)
+    assert spec.stance_height_m == pytest.approx(0.30, abs=1e-6) and spec.foot_reach_m == pytest.approx(0.0, abs=1e-6)
+    assert spec.model.foot_radius_m == pytest.approx(0.02)
+    # the neutral stance is the home keyframe: feet under the hips, 0.30 m below the base
+    m = mujoco.MjModel.from_xml_path(str(MODELS / "dog12.xml"))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_kinematics(m, d)
+    base = m.body("torso").id
+    feet = np.array([d.xmat[base].reshape(3, 3).T @ (d.site_xpos[m.site(f"{k}_foot").id] - d.xpos[base])
+                     for k in ("lf", "rf", "lh", "rh")])
+    np.testing.assert_allclose(spec.neutral_feet_body(), feet, atol=1e-6)
+
+
+def test_roll_pitch_pitch_closed_form_ik_both_knees():
+    rng = np.random.default_rng(3)
+    for knee, lo3, hi3 in (("down", 0.2, 2.8), ("up", -2.8, -0.2)):
+        leg = LegSpec(coxa_m=0.04, femur_m=0.2, tibia_m=0.18, lower_rad=(-0.6, -1.5, lo3), upper_rad=(0.6, 1.5, hi3),
+                      knee=knee, topology="roll-pitch-pitch")
+        q = rng.uniform(leg.lower_rad, leg.upper_rad, size=(500, 3))
+        q = q[0.04 + 0.2 * np.cos(q[:, 1]) + 0.18 * np.cos(q[:, 1] + q[:, 2]) > 0]   # the foot below the hip
+        p = kinematics.fk_hip(leg, q)
+        q_back, clamped = kinematics.ik_hip(leg, p, clamp=True)
+        assert not clamped.any()
+        np.testing.assert_allclose(q_back, q, atol=1e-9)
+
+
+def test_bug6_urdf_signs_offsets_and_solved_stance(tmp_path):
+    spec = _import(tmp_path, MODELS / "bug6.urdf")
+    assert spec.leg.topology == "yaw-pitch-pitch" and spec.leg.knee == "up" and spec.n_legs == 6
+    assert [leg.joints[0] for leg in spec.model.legs] == ["l1_yaw", "r1_yaw", "l2_yaw", "r2_yaw", "l3_yaw", "r3_yaw"]
+    assert spec.model.legs[0].foot == "l1_tip"
+    np.testing.assert_allclose(spec.model.legs[0].offset_rad, (0.0, 0.0, -math.pi / 2), atol=1e-9)
+    assert spec.model.legs[0].sign == (1, -1, -1)
+    np.testing.assert_allclose(np.degrees(spec.mount_yaw_rad), (45, -45, 90, -90, 135, -135), atol=1e-6)
+    # no keyframe: the stance solved from the leg (0.8 tibia high, coxa + femur out), or from the flags
+    assert (spec.stance_height_m, spec.foot_reach_m) == pytest.approx((0.8 * 0.12, 0.04 + 0.08))
+    spec2 = _import(tmp_path, MODELS / "bug6.urdf", "--stance-height-mm", "80", "--foot-reach-mm", "110", name="b2")
+    assert (spec2.stance_height_m, spec2.foot_reach_m) == pytest.approx((0.08, 0.11))
+
+
+@pytest.mark.parametrize("name", ["quadruped", "hexapod"])
+def test_builtins_exported_to_urdf_import_back_and_walk_alike(name, tmp_path):
+    robot = get_robot(name)
+    urdf = tmp_path / f"{name}.urdf"
+    urdf.write_text(build_urdf(robot))
+    back = _import(tmp_path, urdf, "--stance-height-mm", "90", "--foot-reach-mm", "120", name=name)
+    for field in ("n_legs", "body_length_m", "body_width_m", "body_thickness_m", "stance_height_m",
+                  "foot_reach_m", "body_mass_kg", "coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"):
+        assert getattr(back, field) == pytest.approx(getattr(robot, field), abs=1e-9), field
+    np.testing.assert_allclose(back.mount_xyz_m, robot.mount_xyz_m, atol=1e-9)
+    np.testing.assert_allclose(back.mount_yaw_rad, robot.mount_yaw_rad, atol=1e-9)
+    for f in ("coxa_m", "femur_m", "tibia_m", "lower_rad", "upper_rad"):
+        np.testing.assert_allclose(getattr(back.leg, f), getattr(robot.leg, f), atol=1e-9)
+    assert back.leg.knee == robot.leg.knee
+    metrics = []
+    for r in (name, str(tmp_path / f"{name}.toml")):
+        out = tmp_path / f"walk_{len(metrics)}"
+        assert main(["walk", "--robot", r, "--duration", "4", "--out", str(out), "--quiet"]) == 0
+        metrics.append(json.loads((out / "metrics.json").read_text()))
+    for key in ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "distance_m", "ik_clamped_steps"):
+        assert metrics[1][key] == pytest.approx(metrics[0][key], rel=1e-6, abs=1e-9), key
+
+
+def _write(tmp_path, name, text):
+    p = tmp_path / name
+    p.write_text(text)
+    return p
+
+
+_TWO_JOINT_LEGS = """<mujoco><worldbody><body name="b"><freejoint/><geom type="box" size=".1 .05 .02"/>
+""" + "".join(f"""<body pos="{x} {y} 0"><joint name="{n}1" axis="0 0 1"/><geom size=".01"/>
+<body pos=".05 0 0"><joint name="{n}2" axis="0 1 0"/><geom size=".01" pos=".05 0 0"/></body></body>
+""" for n, x, y in (("a", .1, .05), ("b", .1, -.05), ("c", -.1, .05), ("d", -.1, -.05))) + "</body></worldbody></mujoco>"
+
+
+@pytest.mark.parametrize("case, pattern", [
+    ("text", r"MuJoCo cannot read it as MJCF or URDF"),
+    ("nolegs", r"no legs found: no chain of 3 hinge joints below base body 'b'"),
+    ("twojoints", r"\(a1, a2\): 2 hinge joints, a leg needs 3; .*--legs LF=j1,j2,j3:foot"),
+    ("mesh", r"MuJoCo cannot (read|compile) it: .*nowhere\.stl"),
+    ("zeromass", r"MuJoCo cannot compile it: mass and inertia of moving bodies must be larger than mjMINVAL"),
+    ("missing", r"model file '.*absent\.xml' does not exist"),
+])
+def test_bad_model_files_are_refused_in_one_line_and_nothing_written(case, pattern, tmp_path, capsys):
+    files = {
+        "text": ("notes.xml", "this is not a model\n"),
+        "nolegs": ("b.xml", '<mujoco><worldbody><body name="b"><freejoint/><geom size=".1"/></body></worldbody></mujoco>'),
+        "twojoints": ("two.xml", _TWO_JOINT_LEGS),
+        "mesh": ("m.urdf", '<robot name="m"><link name="a"><collision><geometry><mesh filename="nowhere.stl"/>'
+                           '</geometry></collision></link></robot>'),
+        "zeromass": ("z.urdf", '<robot name="z"><link name="a"><inertial><mass value="1"/><inertia ixx="1" ixy="0" '
+                               'ixz="0" iyy="1" iyz="0" izz="1"/></inertial></link><link name="b"><inertial>'
+                               '<mass value="0"/><inertia ixx="0" ixy="0" ixz="0" iyy="0" iyz="0" izz="0"/>'
+                               '</inertial></link><joint name="j" type="revolute"><parent link="a"/><child link="b"/>'
+                               '<axis xyz="0 0 1"/><limit lower="-1" upper="1" effort="1" velocity="1"/></joint></robot>'),
+        "missing": None,
+    }
+    model = tmp_path / "absent.xml" if files[case] is None else _write(tmp_path, *files[case])
+    out = tmp_path / "out" / "r.toml"
+    assert main(["robots", "--import", str(model), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and err.startswith("cpgait robots: error: "), err
+    import re
+    assert re.search(pattern, err), err
+    assert not out.exists() and not out.parent.exists()
+
+
+def test_explicit_legs_flag_and_its_errors(tmp_path, capsys):
+    model = MODELS / "dog12.xml"
+    legs = ",".join(f"{k.upper()}={k}_abduct,{k}_hip,{k}_knee:{k}_toe" for k in ("lf", "rf", "lh", "rh"))
+    spec = _import(tmp_path, model, "--legs", legs)
+    assert [leg.foot for leg in spec.model.legs] == ["lf_toe", "rf_toe", "lh_toe", "rh_toe"]   # geoms as feet
+    for bad, pattern in (("LF=lf_abduct,lf_hip:lf_foot", "names 2 joints"),
+                         ("LF=lf_hip,lf_knee,lf_abduct:lf_foot", r"the joints from the base to 'lf_abduct' are \(lf_abduct\)"),
+                         ("LF=lf_abduct,lf_hip,lf_knee:nothing", "foot 'nothing': no site, body or geom"),
+                         ("LF=lf_abduct,lf_hip,lf_knee:lf_foot,RF=rf_abduct,rf_hip,rf_knee:rf_foot", "2 legs (LF, RF); an even number >= 4")):
+        out = tmp_path / "bad.toml"
+        assert main(["robots", "--import", str(model), "--out", str(out), "--legs", bad]) == 2
+        err = capsys.readouterr().err
+        assert pattern in err or __import__("re").search(pattern, err), (bad, err)
+        assert not out.exists()
+    assert main(["robots", "--base", "torso"]) == 2
+    assert "--base is only allowed with --import FILE" in capsys.readouterr().err
+
+
+def test_more_than_three_joints_per_leg_refused(tmp_path, capsys):
+    text = (MODELS / "dog12.xml").read_text().replace(
+        '<site name="lf_foot"', '<body name="lf_ankle" pos="0 0 -0.2"><joint name="lf_ankle" axis="0 1 0"/>'
+        '<geom size="0.01" mass="0.01"/></body><site name="lf_foot"')
+    model = _write(tmp_path, "dog5.xml", text)
+    assert main(["robots", "--import", str(model), "--out", str(tmp_path / "r.toml")]) == 2
+    err = capsys.readouterr().err
+    assert "lf_hip (lf_abduct, lf_hip, lf_knee, lf_ankle): 4 hinge joints, more than three joints per leg are refused" in err
+    assert not (tmp_path / "r.toml").exists()
+
+
+def test_imported_robot_toml_round_trip(tmp_path):
+    from cpgait.robots import robot_to_toml
+    spec = _import(tmp_path, MODELS / "dog12.xml")
+    again = tmp_path / "again.toml"
+    again.write_text(robot_to_toml(spec))
+    back = load_robot_toml(again)
+    assert back == spec
+    with pytest.raises(CpgaitError, match=r"\[model.leg\] sign = \[1.0, 2.0, 1.0\]"):
+        again.write_text(robot_to_toml(spec).replace("sign = [1, -1, -1]", "sign = [1, 2, 1]", 1))
+        load_robot_toml(again)
