@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..robots.mjcf import PhysicsOptions
+from ..robots.mjcf import foot_radius_of
 from ..stability import geometry
 from .metrics_contact import physics_contact_metrics
 from .config import WalkConfig
@@ -59,7 +59,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
         com_based.update({"ssm_com_mean_mm": float(np.mean(ssm_com) * 1e3), "ssm_com_min_mm": float(np.min(ssm_com) * 1e3),
                           "ssm_com_negative_fraction": float(np.mean(ssm_com < -NEGATIVE_MARGIN_TOL_M))})
     if "force" in a:   # physics: swing / stance contact against the plan and its statics, body height
-        planned_z = robot.stance_height_m + PhysicsOptions().foot_radius_m
+        planned_z = robot.stance_height_m + foot_radius_of(robot)
         com_based.update(physics_contact_metrics(a, robot, settled, planned_z))
     return {
         "robot": robot.name,

@@ -125,6 +125,14 @@ class PhysicsOptions:
                            check_range("start_clearance_m", self.start_clearance_m, 0.0, 0.1))
 
 
+def foot_radius_of(robot: RobotSpec, options: PhysicsOptions | None = None) -> float:
+    """The foot radius [m] of ``robot`` in MuJoCo: its model file's for a robot imported from one,
+    else the generated model's (``options``, None = defaults)."""
+    if robot.model is not None:
+        return robot.model.foot_radius_m
+    return (PhysicsOptions() if options is None else options).foot_radius_m
+
+
 def servo_gains(robot: RobotSpec, options: PhysicsOptions) -> dict:
     """The servo class values: ``kp`` [N m/rad], ``force_limit`` [N m], ``damping`` [N m s/rad], ``armature``."""
     s = robot.servo

@@ -56,7 +56,8 @@ import numpy as np
 
 from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
-from ...robots.mjcf import PhysicsOptions, build_mjcf
+from ...robots.mjcf import PhysicsOptions, build_mjcf, foot_radius_of
+from ...legs import JOINTS
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
@@ -118,11 +119,19 @@ class MujocoBackend:
         self.force_period_mean = bool(force_period_mean)
         self.fall_height_fraction = check_range("fall_height_fraction", fall_height_fraction, 0.0, 1.0)
         self.fall_tilt_rad = check_range("fall_tilt_rad", fall_tilt_rad, 0.0, math.pi, lo_open=True)
-        self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
-        try:
-            self.model = mujoco.MjModel.from_xml_string(self.xml)
-        except ValueError as exc:  # a bug of the generator, not of the user's input
-            raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
+        if robot.model is None:
+            self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
+            try:
+                self.model = mujoco.MjModel.from_xml_string(self.xml)
+            except ValueError as exc:  # a bug of the generator, not of the user's input
+                raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
+            self._map = (np.ones(3 * robot.n_legs), np.zeros(3 * robot.n_legs), "home", "body")
+        else:
+            self.xml = None
+            self._scene = self._imported_scene(robot, payload)
+            self.model = self._scene.model
+            self._map = (self._scene.sign, self._scene.offset, self._scene.home, self._scene.base)
+        self.foot_radius_m = foot_radius_of(robot, self.options)
         self.data = mujoco.MjData(self.model)
         slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
         self._cos_slope, self._tan_slope = math.cos(slope), math.tan(slope)
@@ -137,6 +146,16 @@ class MujocoBackend:
         self._video = None
         self._video_path = video
         self._video_size = video_size
+
+    def _imported_scene(self, robot: RobotSpec, payload):
+        """The scene of a robot imported from a model file (:mod:`.scene`): flat ground only."""
+        from .scene import imported_scene
+        if self.terrain.kind != "flat" or payload is not None:
+            what = f"--terrain {self.terrain.kind}" if self.terrain.kind != "flat" else "--payload"
+            raise CpgaitError(f"{what} is not allowed with robot {robot.name!r} (imported from "
+                              f"{robot.model.file}); its scene has flat ground and no payload")
+        start = robot.stance_height_m + foot_radius_of(robot) + self.options.start_clearance_m
+        return imported_scene(robot, self.options.timestep_s, start, robot.neutral_q())
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
@@ -156,21 +175,32 @@ class MujocoBackend:
         n = robot.n_legs
         names = robot.leg_names
         obj = mujoco.mjtObj
-        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "body")
+        sign, offset, home, base = self._map
+        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, base)
         self._foot_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_foot") for k in names])
 
         def adr(name):
             return int(m.sensor_adr[mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, name)])
 
-        self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, "home")
+        self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, home)
         self.mass_kg = float(m.body_subtreemass[self._body])
         self._nu = 3 * n
+        free = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == self._body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+        self._free = int(m.jnt_qposadr[free])
+        servo = [mujoco.mj_name2id(m, obj.mjOBJ_ACTUATOR, f"{k}_{j}") for k in names for j in JOINTS]
+        joint = [int(m.actuator_trnid[a, 0]) for a in servo]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in joint])
+        self._cadr = np.array(servo)
+        self._sign, self._offset = sign, offset
         idx = K.empty_index(n)
         idx[K.I_BODY] = self._body
         idx[K.I_BELLY] = adr("body_touch")
-        idx[K.I_QPOS0], idx[K.I_QVEL0] = 7, 6           # after the body's free joint
         for i, (k, site) in enumerate(zip(names, self._foot_sites)):
-            idx[K.N_INDEX_HEAD + 5 * i: K.N_INDEX_HEAD + 5 * i + 3] = (adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc"))
+            b = K.N_INDEX_HEAD + K.LEG_SLOTS * i
+            idx[b + K.S_TOUCH], idx[b + K.S_SITE], idx[b + K.S_ACC] = adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc")
+            idx[b + K.S_QPOS: b + K.S_QPOS + 3] = self._qadr[3 * i: 3 * i + 3]
+            idx[b + K.S_QVEL: b + K.S_QVEL + 3] = [m.jnt_dofadr[j] for j in joint[3 * i: 3 * i + 3]]
+            idx[b + K.S_CTRL: b + K.S_CTRL + 3] = servo[3 * i: 3 * i + 3]
         par = np.zeros(K.N_PARAMS)
         par[K.P_DT], par[K.P_GRAVITY] = self.dt, GRAVITY
         par[K.P_TAN_SLOPE], par[K.P_COS_SLOPE] = self._tan_slope, self._cos_slope
@@ -194,7 +224,8 @@ class MujocoBackend:
                                  float(self.options.timestep_s), d.ctrl, d.qpos, d.qvel, d.actuator_force,
                                  d.sensordata, d.site_xpos, d.xpos, d.xmat, d.subtree_com, d.warning.number, idx,
                                  par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n),
-                                 np.zeros(n + 1))
+                                 np.zeros(n + 1), np.ascontiguousarray(sign, dtype=float),
+                                 np.ascontiguousarray(offset, dtype=float))
         #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
         self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
         #: The sensing buffers the plant writes after every step.
@@ -247,13 +278,15 @@ class MujocoBackend:
         q = self._check_q(q_ref)
         mujoco.mj_resetDataKeyframe(m, d, self._home)
         dx, dy, dyaw = self.start_offset
+        f = self._free
         if dx or dy or dyaw:   # set down off the home pose (cpgait.pipeline.perturb.pose_offset)
-            d.qpos[0] += dx
-            d.qpos[1] += dy
+            d.qpos[f] += dx
+            d.qpos[f + 1] += dy
             turn = np.array([math.cos(0.5 * dyaw), 0.0, 0.0, math.sin(0.5 * dyaw)])
-            mujoco.mju_mulQuat(d.qpos[3:7], turn, d.qpos[3:7].copy())
-        d.qpos[7:7 + self._nu] = q
-        d.ctrl[:] = q
+            mujoco.mju_mulQuat(d.qpos[f + 3:f + 7], turn, d.qpos[f + 3:f + 7].copy())
+        q_model = (q - self._offset) * self._sign
+        d.qpos[self._qadr] = q_model
+        d.ctrl[self._cadr] = q_model
         self._q_ref[:] = q
         mujoco.mj_forward(m, d)
         n_settle = int(round(self.settle_s / m.opt.timestep))
@@ -349,7 +382,7 @@ class MujocoBackend:
         feet = s.feet[:, :2]
         cop = loaded_centre_of_pressure(feet, s.forces, s.com[:2], self.contact_threshold_n) \
             if s.contact.any() else None
-        ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
+        ground = s.feet[s.contact] - [0.0, 0.0, self.foot_radius_m]
         self._video.maybe_capture(self.data, t, support_xyz=ground, cop_xy=cop, com_xy=s.com[:2],
                                   contact=s.contact.copy(), planned=None if planned is None else planned.copy())
 

@@ -38,11 +38,14 @@ GROUND_FLAT, GROUND_SLOPE, GROUND_HFIELD = 0, 1, 2
 (P_DT, P_GRAVITY, P_TAN_SLOPE, P_COS_SLOPE, P_FALL_HEIGHT, P_FALL_TILT, P_PITCH_REF, P_H_X0, P_H_CELL, P_H_LIM,
  P_FORCE_MEAN) = range(11)
 N_PARAMS = 11
-# Layout of the ``index`` int array: body id, belly touch sensor address, ground kind, first joint
-# qpos address, first joint qvel address, warning total at the start, then per leg the touch
-# sensor address, the foot site id and the 3 accelerometer addresses.
-I_BODY, I_BELLY, I_GROUND, I_QPOS0, I_QVEL0, I_WARN0 = range(6)
+# Layout of the ``index`` int array: body id, belly touch sensor address, ground kind, (two unused
+# slots), warning total at the start, then per leg (LEG_SLOTS) the touch sensor address, the foot
+# site id, the 3 accelerometer addresses, and per joint (coxa, femur, tibia) its qpos address, its
+# qvel address and its servo's actuator index.
+I_BODY, I_BELLY, I_GROUND, _I_UNUSED1, _I_UNUSED2, I_WARN0 = range(6)
 N_INDEX_HEAD = 6
+LEG_SLOTS = 14
+S_TOUCH, S_SITE, S_ACC, S_QPOS, S_QVEL, S_CTRL = 0, 1, 2, 5, 8, 11
 
 
 def mj_step_function():
@@ -73,7 +76,9 @@ def control_period(mp, n_substeps, account, q_ref, se):
             0) * dt`` to ``energy[0]`` [J], the squared vertical shoulder accelerations to
             ``acc_sq`` ``(N,)`` and run the fall checks; 0 for a part of a period (a video frame
             inside it) or for sensing only; 2 for the settling check (divergence and fall checks only).
-        q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``.
+        q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``. Joint
+            angles map to the model's as ``q_model = sign (q - offset)`` (``mp.joint_sign``,
+            ``mp.joint_offset``: 1 and 0 for cpgait's own models).
         se: the sensing buffers (:class:`cpgait.backends.plants.Sense`), written: forces [N], q [rad],
             feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
             shoulder world-vertical accelerations [m/s^2] (gravity removed), contact (forces above
@@ -92,30 +97,32 @@ def control_period(mp, n_substeps, account, q_ref, se):
     """
     index, params, xmat, sensordata = mp.index, mp.params, mp.xmat, mp.sensordata
     n = mp.acc_sq.shape[0]
+    sgn, off = mp.joint_sign, mp.joint_offset
     if n_substeps > 0:
-        for j in range(3 * n):
-            mp.ctrl[j] = q_ref[j]
+        for i in range(n):
+            for k in range(3):
+                j = 3 * i + k
+                mp.ctrl[index[N_INDEX_HEAD + LEG_SLOTS * i + S_CTRL + k]] = (q_ref[j] - off[j]) * sgn[j]
         acc = mp.force_acc
         for _ in range(n_substeps):
             mp.mj_step(mp.model_ptr, mp.data_ptr)
             for i in range(n):
-                acc[i] += sensordata[index[N_INDEX_HEAD + 5 * i]]
+                acc[i] += sensordata[index[N_INDEX_HEAD + LEG_SLOTS * i + S_TOUCH]]
             acc[n] += 1.0
     mean = params[P_FORCE_MEAN] > 0.0 and mp.force_acc[n] > 0.0
     body = index[I_BODY]
-    qp0, qv0 = index[I_QPOS0], index[I_QVEL0]
     r20, r21, r22 = xmat[body, 6], xmat[body, 7], xmat[body, 8]
     g = params[P_GRAVITY]
     for i in range(n):
-        base = N_INDEX_HEAD + 5 * i
-        f = mp.force_acc[i] / mp.force_acc[n] if mean else sensordata[index[base]]
+        base = N_INDEX_HEAD + LEG_SLOTS * i
+        f = mp.force_acc[i] / mp.force_acc[n] if mean else sensordata[index[base + S_TOUCH]]
         se.forces[i] = f
         se.contact[i] = f > mp.contact_n
-        site = index[base + 1]
+        site = index[base + S_SITE]
         for k in range(3):
-            se.q[i, k] = mp.qpos[qp0 + 3 * i + k]
+            se.q[i, k] = mp.qpos[index[base + S_QPOS + k]] * sgn[3 * i + k] + off[3 * i + k]
             se.feet[i, k] = mp.site_xpos[site, k]
-        a = index[base + 2]
+        a = index[base + S_ACC]
         az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
         se.acc[i] = az
         if account == 1:
@@ -138,10 +145,12 @@ def control_period(mp, n_substeps, account, q_ref, se):
         return OK
     if account == 1:
         work = 0.0
-        for j in range(3 * n):
-            pw = mp.act_force[j] * mp.qvel[qv0 + j]
-            if pw > 0.0:
-                work += pw
+        for i in range(n):
+            base = N_INDEX_HEAD + LEG_SLOTS * i
+            for k in range(3):
+                pw = mp.act_force[index[base + S_CTRL + k]] * mp.qvel[index[base + S_QVEL + k]]
+                if pw > 0.0:
+                    work += pw
         mp.energy[0] += work * params[P_DT]
     total = 0
     for w in range(mp.warnings.shape[0]):
@@ -187,7 +196,7 @@ class MujocoPlant(NamedTuple):
     xmat: np.ndarray
     subtree_com: np.ndarray
     warnings: np.ndarray     # warning.number
-    index: np.ndarray        # int64 addresses (module layout I_*, then 5 slots per leg)
+    index: np.ndarray        # int64 addresses (module layout I_*, then LEG_SLOTS per leg)
     params: np.ndarray       # float64 constants (module layout P_*)
     hfield: np.ndarray       # (n, n) [m] height-field samples (rows y, columns x)
     acc_sq: np.ndarray       # (N,) summed squared shoulder accelerations
@@ -195,6 +204,8 @@ class MujocoPlant(NamedTuple):
     diag: np.ndarray         # (3,) height above the ground [m], roll, pitch [rad] of the last check
     contact_n: float         # [N] contact threshold (CONTACT_THRESHOLD_N)
     force_acc: np.ndarray    # (N + 1,) touch forces summed over the period's physics steps, and their count
+    joint_sign: np.ndarray   # (3N,) q_model = sign (q - offset), leg order
+    joint_offset: np.ndarray  # (3N,) [rad]
 
 
 def placeholder(n_legs: int) -> MujocoPlant:
@@ -204,7 +215,7 @@ def placeholder(n_legs: int) -> MujocoPlant:
     warnings = np.zeros(4, dtype=np.int32)[::2]
     return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, warnings,
                        empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0,
-                       np.zeros(n_legs + 1))
+                       np.zeros(n_legs + 1), np.ones(3 * n_legs), np.zeros(3 * n_legs))
 
 
 def _never(model, data):   # pragma: no cover - a placeholder is never stepped
@@ -216,4 +227,4 @@ _NEVER_STEP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(_never)
 
 def empty_index(n_legs: int) -> np.ndarray:
     """A zeroed ``index`` array for ``n_legs`` legs."""
-    return np.zeros(N_INDEX_HEAD + 5 * n_legs, dtype=np.int64)
+    return np.zeros(N_INDEX_HEAD + LEG_SLOTS * n_legs, dtype=np.int64)

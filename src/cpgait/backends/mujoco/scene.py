@@ -1,0 +1,157 @@
+"""The MuJoCo scene of a robot imported from a model file (:mod:`cpgait.robots.imported`): the user's
+MJCF or URDF, read and never edited, with what a walk needs added to the compiled copy in memory.
+
+Added (names as in :mod:`cpgait.robots.mjcf`, so the backend reads both alike):
+
+* a free joint on the base body where it has none (a URDF's root is welded to the world);
+* contact settings as in cpgait's own models: the robot's collision geoms collide with the ground
+  only (``contype 1, conaffinity 0``; the world's ``contype 0, conaffinity 1``), so links that
+  overlap at the joints do not push each other apart;
+* a floor (plane ``floor``, friction 1) where the world has no plane; a light and the tracking camera
+  ``track``; the physics timestep of the run and the ``implicitfast`` integrator;
+* per leg joint a **position servo** ``<leg>_<joint>`` (the model's own actuators on the leg joints
+  are removed: torque motors cannot follow joint references). Stated gains, the built-in servo's
+  rules with the model's torque: ``forcerange = ± tau_max``, ``kp = tau_max / 3 deg`` (full torque at
+  a 3° error), ``kv = tau_max / speed_max`` (the motor's torque-speed line), with ``tau_max`` the
+  joint's actuator force range in the model (an actuator's force or control range times its gear,
+  else the joint's ``actuatorfrcrange``, a URDF's ``effort``), else ``M g (L2 + L3) / 2`` (half the
+  robot's weight at the femur + tibia length), and ``speed_max`` 10 rad/s;
+* per leg the sites ``<leg>_foot`` (the foot point), ``<leg>_touch`` (a sphere of 1.5 foot radii,
+  at least 15 mm, around it: the touch sensor ``<leg>_touch``, the summed normal force) and
+  ``<leg>_shoulder`` at the mount (accelerometer ``<leg>_shoulder_acc``); on the base the site
+  ``belly`` (the body box grown by 2 mm; touch sensor ``body_touch``);
+* the keyframe ``cpgait_home``: the base ``start_height`` above the floor, level, the legs in the
+  neutral stance.
+
+Joint angles map as the robot TOML says: ``q_model = sign (q_cpgait - offset)``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+import mujoco
+import numpy as np
+
+from ...errors import CpgaitError
+from ...legs import JOINTS
+from .model_file import compile_spec, load_spec
+
+SPEED_MAX_RAD_S = 10.0
+SATURATION_RAD = math.radians(3.0)
+GRAVITY = 9.81
+
+
+class Scene(NamedTuple):
+    """The compiled scene: ``model``, the key name ``home``, ``base`` body name, ``sign``,
+    ``offset (3N,)`` of the leg joints in leg order, ``tau_max (3N,)`` [N m], ``kp``, ``kv (3N,)``."""
+
+    model: mujoco.MjModel
+    home: str
+    base: str
+    sign: np.ndarray
+    offset: np.ndarray
+    tau_max: np.ndarray
+    kp: np.ndarray
+    kv: np.ndarray
+
+
+def _torque_limits(m: mujoco.MjModel, joints: list[str], fallback: float) -> np.ndarray:
+    out = np.full(len(joints), fallback)
+    for k, name in enumerate(joints):
+        j = m.joint(name).id
+        for a in range(m.nu):
+            if m.actuator_trntype[a] == mujoco.mjtTrn.mjTRN_JOINT and m.actuator_trnid[a, 0] == j:
+                if m.actuator_forcelimited[a]:
+                    out[k] = float(np.max(np.abs(m.actuator_forcerange[a])))
+                elif m.actuator_ctrllimited[a]:
+                    out[k] = float(np.max(np.abs(m.actuator_ctrlrange[a])) * abs(m.actuator_gear[a, 0]))
+                break
+        else:
+            if m.jnt_actfrclimited[j]:
+                out[k] = float(np.max(np.abs(m.jnt_actfrcrange[j])))
+    return out
+
+
+def _foot_frame(m: mujoco.MjModel, foot: str):
+    """``(body name, position (3,) in that body)`` of a foot named as a site, body or geom."""
+    for obj, pos, body in ((mujoco.mjtObj.mjOBJ_SITE, m.site_pos, m.site_bodyid),
+                           (mujoco.mjtObj.mjOBJ_GEOM, m.geom_pos, m.geom_bodyid)):
+        k = mujoco.mj_name2id(m, obj, foot)
+        if k >= 0:
+            return m.body(int(body[k])).name, pos[k].copy()
+    return m.body(foot).name, np.zeros(3)
+
+
+def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: np.ndarray) -> Scene:
+    """The :class:`Scene` of ``robot`` (a :class:`~cpgait.robots.spec.RobotSpec` with a ``model``),
+    physics step ``timestep_s`` [s], base ``start_height_m`` [m] above the floor in ``cpgait_home``,
+    legs at ``q_neutral (N, 3)`` [rad, cpgait angles]."""
+    ref = robot.model
+    path = ref.file
+    user = compile_spec(load_spec(path), path)
+    joints = [j for leg in ref.legs for j in leg.joints]
+    sign = np.array([s for leg in ref.legs for s in leg.sign], dtype=float)
+    offset = np.array([o for leg in ref.legs for o in leg.offset_rad])
+    weight = float(user.body_subtreemass[user.body(ref.base).id]) * GRAVITY
+    tau = _torque_limits(user, joints, 0.5 * weight * (robot.leg.femur_m + robot.leg.tibia_m))
+    kp, kv = tau / SATURATION_RAD, tau / SPEED_MAX_RAD_S
+    spec = load_spec(path)
+    spec.option.timestep = timestep_s
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.visual.global_.offwidth, spec.visual.global_.offheight = 1280, 720
+    base = spec.body(ref.base)
+    if not any(j.type == mujoco.mjtJoint.mjJNT_FREE for j in base.joints):
+        base.add_freejoint(name="root")
+    for act in list(spec.actuators):
+        if act.target in joints:
+            spec.delete(act)
+    world = spec.worldbody
+    for g in spec.geoms:   # collision geoms: the robot's touch the ground only, as in cpgait's own models
+        if g.contype or g.conaffinity:
+            ground = g.parent.name == world.name
+            g.contype, g.conaffinity = (0, 1) if ground else (1, 0)
+    if not any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in world.geoms):
+        world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], friction=[1, 0.005, 1e-4],
+                       rgba=[0.75, 0.77, 0.8, 1], contype=0, conaffinity=1)
+    world.add_light(name="cpgait_sun", pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
+                    diffuse=[0.5, 0.5, 0.5])
+    base.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[0.6, -1.4, 1.0],
+                    xyaxes=[0.919, 0.394, 0, -0.25, 0.58, 0.78])
+    radius = max(ref.foot_radius_m, 0.01)
+    for i, (name, leg) in enumerate(zip(robot.leg_names, ref.legs)):
+        for k, joint in enumerate(JOINTS):
+            a = spec.add_actuator(name=f"{name}_{joint}", target=leg.joints[k], trntype=mujoco.mjtTrn.mjTRN_JOINT)
+            a.set_to_position(kp=float(kp[3 * i + k]), kv=float(kv[3 * i + k]))
+            a.forcelimited = True
+            a.forcerange = [-float(tau[3 * i + k]), float(tau[3 * i + k])]
+        body, pos = _foot_frame(user, leg.foot)
+        foot_body = spec.body(body)
+        foot_body.add_site(name=f"{name}_foot", pos=pos, size=[0.004, 0, 0])
+        foot_body.add_site(name=f"{name}_touch", pos=pos, type=mujoco.mjtGeom.mjGEOM_SPHERE,
+                           size=[max(1.5 * radius, 0.015), 0, 0], rgba=[0.2, 0.8, 0.2, 0.2])
+        base.add_site(name=f"{name}_shoulder", pos=list(robot.mount_xyz_m[i]))
+        spec.add_sensor(name=f"{name}_touch", type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                        objname=f"{name}_touch")
+    for name in robot.leg_names:
+        spec.add_sensor(name=f"{name}_shoulder_acc", type=mujoco.mjtSensor.mjSENS_ACCELEROMETER,
+                        objtype=mujoco.mjtObj.mjOBJ_SITE, objname=f"{name}_shoulder")
+    half = [robot.body_length_m / 2 + 0.002, robot.body_width_m / 2 + 0.002, robot.body_thickness_m / 2 + 0.002]
+    base.add_site(name="belly", type=mujoco.mjtGeom.mjGEOM_BOX, size=half, rgba=[1, 0, 0, 0.1])
+    spec.add_sensor(name="body_touch", type=mujoco.mjtSensor.mjSENS_TOUCH, objtype=mujoco.mjtObj.mjOBJ_SITE,
+                    objname="belly")
+    m = compile_spec(spec, path)
+    qpos = m.qpos0.copy()
+    free = next(j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
+                and m.jnt_bodyid[j] == m.body(ref.base).id)
+    a0 = m.jnt_qposadr[free]
+    qpos[a0:a0 + 7] = [0.0, 0.0, start_height_m, 1.0, 0.0, 0.0, 0.0]
+    q_model = sign * (np.ravel(q_neutral) - offset)
+    for name, v in zip(joints, q_model):
+        qpos[m.jnt_qposadr[m.joint(name).id]] = v
+    spec.add_key(name="cpgait_home", qpos=qpos.tolist(), ctrl=np.zeros(m.nu).tolist())
+    model = compile_spec(spec, path)
+    return Scene(model, "cpgait_home", ref.base, sign, offset, tau, kp, kv)
+
+
