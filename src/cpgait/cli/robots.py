@@ -82,6 +82,7 @@ _IMPORT_ONLY = ("out", "base", "legs", "knee", "stance_height_mm", "foot_reach_m
 
 
 def _import(args) -> int:
+    from ..backends.mujoco.backend import measure_compliance_mm_n
     from ..backends.mujoco.model_file import read_tree
     from ..errors import check_positive, check_range
     from ..robots import imported
@@ -103,11 +104,14 @@ def _import(args) -> int:
     folder = out.path.absolute().parent
     data = imported.robot_data(tree, base, named, name=args.name or out.path.stem, toml_dir=folder,
                                knee=args.knee, stance_height_m=height, foot_reach_m=reach)
-    spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)   # refuses what cannot stand
+    spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)   # feet out of reach, limits
+    data["model"]["leg_compliance_mm_n"] = round(measure_compliance_mm_n(spec), 4)   # refuses what cannot stand
+    spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
     with out as work:
         work.write_text(robot_data_to_toml(data))
     print(f"{spec.name}: {spec.n_legs} {spec.leg.topology} legs ({', '.join(spec.leg_names)}), "
-          f"{spec.total_mass_kg:.2f} kg, stance {1e3 * spec.stance_height_m:.0f} mm high -> {out.path}")
+          f"{spec.total_mass_kg:.2f} kg, stance {1e3 * spec.stance_height_m:.0f} mm high, stands in MuJoCo "
+          f"(leg compliance {spec.model.leg_compliance_mm_n:.3g} mm/N) -> {out.path}")
     return 0
 
 

@@ -620,9 +620,11 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
             _check_substeps(cfg.control_hz, ch["timestep_s"])
         else:
             ch["timestep_s"] = ch["settle_s"] = None
-        if cfg.leg_compliance_mm_n is None:   # ideal servos on the kinematic walker; the model's measured value
-            from ..spatial.compliance import MUJOCO_LEG_COMPLIANCE_MM_N   # else (SSC-32: until its own is measured)
-            ch["leg_compliance_mm_n"] = 0.0 if cfg.backend == "kinematic" else MUJOCO_LEG_COMPLIANCE_MM_N
+        if cfg.leg_compliance_mm_n is None:   # ideal servos on the kinematic walker; else the model's measured
+            from ..spatial.compliance import MUJOCO_LEG_COMPLIANCE_MM_N   # value (SSC-32: until its own is measured;
+            measured = (MUJOCO_LEG_COMPLIANCE_MM_N if robot.model is None   # an imported robot's: at its import)
+                        else robot.model.leg_compliance_mm_n)
+            ch["leg_compliance_mm_n"] = 0.0 if cfg.backend == "kinematic" else measured
         if cfg.backend == "ssc32":
             ch["baud"] = DEFAULT_BAUD if cfg.baud is None else cfg.baud
             if cfg.port is None and cfg.dry_run is None:

@@ -128,14 +128,20 @@ class ModelLeg:
 @dataclass(frozen=True)
 class ModelRef:
     """The model file a robot was imported from (:mod:`cpgait.robots.imported`): ``file`` (path),
-    ``base`` body, ``foot_radius_m`` [m], ``legs`` (one :class:`ModelLeg` per leg, in leg order)."""
+    ``base`` body, ``foot_radius_m`` [m], ``legs`` (one :class:`ModelLeg` per leg, in leg order),
+    ``leg_compliance_mm_n`` [mm/N] the vertical leg compliance measured on the robot standing in
+    MuJoCo at import (:func:`cpgait.backends.mujoco.scene.measure_compliance`; the default of the
+    walk's servo-compliance feedforward on MuJoCo and SSC-32)."""
 
     file: str
     base: str
     foot_radius_m: float
     legs: tuple
+    leg_compliance_mm_n: float = 0.0
 
     def __post_init__(self):
+        object.__setattr__(self, "leg_compliance_mm_n",
+                           check_range("model.leg_compliance_mm_n", self.leg_compliance_mm_n, 0.0, 10.0))
         object.__setattr__(self, "legs", tuple(self.legs))
         object.__setattr__(self, "foot_radius_m", check_range("model.foot_radius_m", self.foot_radius_m, 0.0, 1.0))
 

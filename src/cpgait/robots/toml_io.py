@@ -53,6 +53,7 @@ also has ``topology`` in ``[leg]`` ("yaw-pitch-pitch", the default, or "roll-pit
     file = "dog.xml"
     base = "torso"
     foot_radius_m = 0.02
+    leg_compliance_mm_n = 0.05       # measured standing in MuJoCo at import
 
     [[model.leg]]                    # one per leg, in cpgait.legs order
     leg = "LF"
@@ -77,7 +78,7 @@ from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LI
 from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spaced_mounts
 
 _TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
-_MODEL_KEYS = {"file", "base", "foot_radius_m", "leg"}
+_MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg"}
 _MODEL_LEG_KEYS = {"leg", "joints", "foot", "sign", "offset_deg"}
 _BODY_KEYS = {"length_m", "width_m", "thickness_m", "mass_kg"}
 _STANCE_KEYS = {"height_m", "foot_reach_m"}
@@ -239,7 +240,8 @@ def _read_model(top: _Reader, n: int, base_dir: Path | None) -> ModelRef | None:
         offset = lr.numbers("offset_deg", 3, (0.0, 0.0, 0.0), "in degrees ")
         legs.append(ModelLeg(tuple(joints), lr.string("foot"), tuple(int(v) for v in sign),
                              tuple(math.radians(v) for v in offset)))
-    return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs)))
+    return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs),
+                                       r.number("leg_compliance_mm_n", 0.0)))
 
 
 def _wrap(top: _Reader, build):
@@ -321,6 +323,7 @@ def robot_to_dict(spec: RobotSpec) -> dict:
 def _model_dict(spec: RobotSpec) -> dict:
     m = spec.model
     return {"file": m.file, "base": m.base, "foot_radius_m": _num(m.foot_radius_m),
+            "leg_compliance_mm_n": _num(m.leg_compliance_mm_n),
             "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot, "sign": list(ml.sign),
                      "offset_deg": [_num(math.degrees(v)) for v in ml.offset_rad]}
                     for name, ml in zip(spec.leg_names, m.legs)]}

@@ -14,6 +14,12 @@ The step loop drives the plant directly; :meth:`MujocoBackend.apply` runs one pe
 clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
 planar start offset is what the trace shows at t = 0.
 
+A robot imported from a model file (``robot.model``) runs in the scene of :mod:`.scene` (the
+user's file with servos, sensors and a floor added), and must first **stand** in its neutral
+stance for ``STAND_CHECK_S`` (2 s, or ``settle_s`` if longer): a fall, a body more than
+``STAND_HEIGHT_TOL`` (15 %) of the stance height off its planned height, or a foot without load
+is a :class:`~cpgait.errors.CpgaitError` naming the reason, before the walk starts.
+
 Sensing (one :class:`~cpgait.backends.kinematic.Sensing` per control step):
 
 =================  =========  ================================================================
@@ -56,7 +62,7 @@ import numpy as np
 
 from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
-from ...robots.mjcf import PhysicsOptions, build_mjcf, foot_radius_of
+from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, build_mjcf, foot_radius_of
 from ...legs import JOINTS
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
@@ -90,6 +96,10 @@ def substeps(control_dt: float, timestep: float) -> int:
         raise CpgaitError(f"control period {control_dt:g} s is not an integer multiple of the physics timestep "
                           f"{timestep:g} s; choose --control-hz so that 1/control_hz = k * {timestep:g} s")
     return n
+
+
+STAND_CHECK_S = 2.0
+STAND_HEIGHT_TOL = 0.15
 
 
 class MujocoBackend:
@@ -276,6 +286,8 @@ class MujocoBackend:
         """Reset to ``home`` with the joints at ``q_ref`` ``(N, 3)`` [rad] and settle for ``settle_s``."""
         m, d = self.model, self.data
         q = self._check_q(q_ref)
+        if self.robot.model is not None:
+            self._check_stands()
         mujoco.mj_resetDataKeyframe(m, d, self._home)
         dx, dy, dyaw = self.start_offset
         f = self._free
@@ -310,11 +322,50 @@ class MujocoBackend:
             self._pending = exc
         else:
             self._pending = None
+
         if self._video_path is not None and self._video is None:
             from .video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
             self.capture(0.0)
+
+    def stand(self, extra_kg: float = 0.0) -> float:
+        """Stand the robot in its neutral stance for ``STAND_CHECK_S`` with ``extra_kg`` [kg] added to
+        the body; return the body origin's height [m]. Refuses a robot that cannot stand
+        (:meth:`_check_stands`)."""
+        m = self.model
+        base_mass = float(m.body_mass[self._body])
+        m.body_mass[self._body] = base_mass + extra_kg
+        try:
+            self._check_stands()
+        finally:
+            m.body_mass[self._body] = base_mass
+        return float(self.sense.pose[2])
+
+    def _check_stands(self) -> None:
+        """Refuse an imported robot that does not stand in its neutral stance (module docstring)."""
+        m, d, robot, s = self.model, self.data, self.robot, self.sense
+        mujoco.mj_resetDataKeyframe(m, d, self._home)   # the neutral stance
+        settle_s = max(self.settle_s, STAND_CHECK_S)
+        mujoco.mj_step(m, d, nstep=int(round(settle_s / m.opt.timestep)))
+        self._kidx[K.I_WARN0] = 0
+        status = K.control_period(self._mp, 0, 2, self._q_ref, s)
+        planned = robot.stance_height_m + self.foot_radius_m
+        why = None
+        try:
+            self._raise_for(status, "the stand check")
+        except BackendStop as exc:
+            why = f"it {exc.reason}: {exc.detail}"
+        if why is None and abs(s.pose[2] - planned) > STAND_HEIGHT_TOL * robot.stance_height_m:
+            why = (f"its body is {1e3 * s.pose[2]:.0f} mm above the ground, planned {1e3 * planned:.0f} mm "
+                   f"(servos too weak, or joints at their limits)")
+        if why is None and not s.contact.all():
+            free = [k for k, c in zip(robot.leg_names, s.contact) if not c]
+            why = f"feet {', '.join(free)} carry no load"
+        if why is not None:
+            raise CpgaitError(f"robot {robot.name!r} cannot stand in MuJoCo: {why}, {settle_s:g} s after it was "
+                              f"set down in its neutral stance ({1e3 * robot.stance_height_m:.0f} mm); change "
+                              f"the stance (robots --import --stance-height-mm, --foot-reach-mm) or the model")
 
     def _check_q(self, q_ref) -> np.ndarray:
         q = np.asarray(q_ref, dtype=float)
@@ -427,3 +478,18 @@ class MujocoBackend:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+COMPLIANCE_LOAD_FRACTION = 0.1
+
+
+def measure_compliance_mm_n(robot: RobotSpec) -> float:
+    """The vertical leg compliance [mm/N] of ``robot`` standing in MuJoCo in its neutral stance: how
+    much lower the body stands per newton of foot load when ``COMPLIANCE_LOAD_FRACTION`` (10 %) of
+    the robot's mass is added to the body (the measurement of :mod:`cpgait.spatial.compliance`).
+    Refuses a robot that cannot stand (:meth:`MujocoBackend.stand`)."""
+    with MujocoBackend(robot, 10 * DEFAULT_TIMESTEP_S) as be:
+        extra = COMPLIANCE_LOAD_FRACTION * be.mass_kg
+        h0 = be.stand()
+        h1 = be.stand(extra)
+    return max(0.0, 1e3 * (h0 - h1) / (extra * GRAVITY / robot.n_legs))

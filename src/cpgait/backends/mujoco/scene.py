@@ -148,9 +148,12 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
     a0 = m.jnt_qposadr[free]
     qpos[a0:a0 + 7] = [0.0, 0.0, start_height_m, 1.0, 0.0, 0.0, 0.0]
     q_model = sign * (np.ravel(q_neutral) - offset)
-    for name, v in zip(joints, q_model):
+    ctrl = np.zeros(m.nu)
+    servos = [f"{leg}_{joint}" for leg in robot.leg_names for joint in JOINTS]
+    for name, servo, v in zip(joints, servos, q_model):
         qpos[m.jnt_qposadr[m.joint(name).id]] = v
-    spec.add_key(name="cpgait_home", qpos=qpos.tolist(), ctrl=np.zeros(m.nu).tolist())
+        ctrl[m.actuator(servo).id] = v
+    spec.add_key(name="cpgait_home", qpos=qpos.tolist(), ctrl=ctrl.tolist())
     model = compile_spec(spec, path)
     return Scene(model, "cpgait_home", ref.base, sign, offset, tau, kp, kv)
 
