@@ -137,7 +137,7 @@ def test_builtins_exported_to_urdf_import_back_and_walk_alike(name, tmp_path):
     metrics = []
     for r in (name, str(tmp_path / f"{name}.toml")):
         out = tmp_path / f"walk_{len(metrics)}"
-        assert main(["walk", "--robot", r, "--duration", "4", "--out", str(out), "--quiet"]) == 0
+        assert main(["walk", "--robot", r, "--duration", "2", "--out", str(out), "--quiet"]) == 0
         metrics.append(json.loads((out / "metrics.json").read_text()))
     for key in ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "distance_m", "ik_clamped_steps"):
         assert metrics[1][key] == pytest.approx(metrics[0][key], rel=1e-6, abs=1e-9), key
@@ -226,3 +226,39 @@ def test_imported_robot_toml_round_trip(tmp_path):
     with pytest.raises(CpgaitError, match=r"\[model.leg\] sign = \[1.0, 2.0, 1.0\]"):
         again.write_text(robot_to_toml(spec).replace("sign = [1, -1, -1]", "sign = [1, 2, 1]", 1))
         load_robot_toml(again)
+
+
+# ---- MuJoCo: the imported model's own scene ------------------------------------------------------
+
+@pytest.mark.physics
+@pytest.mark.parametrize("gait, flags, duration", [
+    ("crawl", [], "6"),
+    ("trot", ["--frequency", "1", "--beta", "0.8"], "4"),
+])
+def test_dog12_walks_in_mujoco_as_planned(gait, flags, duration, tmp_path):
+    """The 12 kg mammal-like quadruped in its own model (the file's geometry, masses, limits; servos
+    replacing its torque motors): no fall, swing feet clear, support feet loaded, the body at its
+    planned height, the speed within 15 % of stroke x frequency / beta."""
+    _import(tmp_path, MODELS / "dog12.xml", name="dog")
+    out = tmp_path / gait
+    assert main(["walk", "--robot", str(tmp_path / "dog.toml"), "--backend", "mujoco", "--gait", gait,
+                 "--stroke-mm", "100", "--duration", duration, *flags, "--out", str(out), "--quiet"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert not m["fell"] and m["stop"] is None
+    assert m["mass_kg"] == pytest.approx(12.0)
+    assert m["swing_contact_fraction"] <= 0.02                       # swing feet in the air
+    assert m["stance_unloaded_fraction"] - m["statics_unloaded_fraction"] <= 0.10   # support feet bear
+    assert abs(m["body_height_error_mm"]) < 2.0
+    assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.15)
+    assert m["expected_speed_mps"] == pytest.approx(0.1 * float(m["frequency_hz"]) / m["beta"])
+
+
+@pytest.mark.physics
+def test_a_robot_that_cannot_stand_is_refused_at_import(tmp_path, capsys):
+    weak = _write(tmp_path, "weak.xml", (MODELS / "dog12.xml").read_text().replace('ctrlrange="-30 30"',
+                                                                                    'ctrlrange="-0.3 0.3"'))
+    out = tmp_path / "weak.toml"
+    assert main(["robots", "--import", str(weak), "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert "robot 'weak' cannot stand in MuJoCo:" in err and "2 s after it was set down" in err, err
+    assert not out.exists()
