@@ -10,7 +10,20 @@ import timeit
 import numpy as np
 
 from cpgait import kinematics as K
-from cpgait.robots import get_robot
+from cpgait.robots import LegSpec, get_robot
+
+
+def mammal_quadruped():
+    """A roll-pitch-pitch quadruped with dog12's legs (tests/models/dog12.xml: 40/200/200 mm, knees
+    back), built directly (no MuJoCo) for the roll topology's timings; None on a cpgait without it."""
+    if "topology" not in LegSpec.__dataclass_fields__:
+        return None
+    leg = LegSpec(coxa_m=0.04, femur_m=0.2, tibia_m=0.2, lower_rad=(-0.6, -1.6, 0.3), upper_rad=(0.6, 1.6, 2.7),
+                  knee="down", topology="roll-pitch-pitch")
+    base = get_robot("quadruped")
+    return base.replace(name="mammal", leg=leg, mount_xyz_m=((0.2, 0.1, 0), (0.2, -0.1, 0), (-0.2, 0.1, 0),
+                                                             (-0.2, -0.1, 0)),
+                        mount_yaw_rad=(0.0,) * 4, stance_height_m=0.3, foot_reach_m=0.0, body_thickness_m=0.1)
 
 
 def per_call_us(fn, number: int) -> float:
@@ -20,8 +33,9 @@ def per_call_us(fn, number: int) -> float:
 
 def main() -> None:
     rng = np.random.default_rng(0)
-    for name in ("quadruped", "hexapod"):
-        spec = get_robot(name)
+    robots = [get_robot("quadruped"), get_robot("hexapod"), mammal_quadruped()]
+    for spec in [r for r in robots if r is not None]:
+        name = f"{spec.name}, {getattr(spec.leg, 'topology', 'yaw-pitch-pitch')}"
         feet = spec.neutral_feet_body()
         q0 = spec.neutral_q()
         far = feet.copy()
@@ -35,6 +49,9 @@ def main() -> None:
         print(f"  q_from_foot_body, 10k steps         {t / 1e3:8.2f} ms  ({1e3 * t / 1e4:.0f} ns/step)")
         t = per_call_us(lambda: K.check_reachable(spec, traj), 5)
         print(f"  check_reachable, 10k steps          {t / 1e3:8.2f} ms")
+        q = K.q_from_foot_body(spec, traj)
+        err = np.abs(K.foot_body_from_q(spec, q) - traj).max()
+        print(f"  round trip FK(IK(p)) - p, 10k steps {1e9 * err:8.2f} nm (max)")
 
 
 if __name__ == "__main__":
