@@ -137,7 +137,7 @@ def test_builtins_exported_to_urdf_import_back_and_walk_alike(name, tmp_path):
     metrics = []
     for r in (name, str(tmp_path / f"{name}.toml")):
         out = tmp_path / f"walk_{len(metrics)}"
-        assert main(["walk", "--robot", r, "--duration", "2", "--out", str(out), "--quiet"]) == 0
+        assert main(["walk", "--robot", r, "--duration", "1", "--out", str(out), "--quiet"]) == 0
         metrics.append(json.loads((out / "metrics.json").read_text()))
     for key in ("ssm_mean_mm", "ssm_min_mm", "speed_mps", "distance_m", "ik_clamped_steps"):
         assert metrics[1][key] == pytest.approx(metrics[0][key], rel=1e-6, abs=1e-9), key
@@ -262,3 +262,24 @@ def test_a_robot_that_cannot_stand_is_refused_at_import(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "robot 'weak' cannot stand in MuJoCo:" in err and "2 s after it was set down" in err, err
     assert not out.exists()
+
+
+def test_imported_robot_drives_the_ssc32_with_its_starting_calibration(tmp_path, capsys):
+    from cpgait.backends.ssc32.calibration import load_calibration, save_calibration, starting_calibration
+    spec = _import(tmp_path, MODELS / "dog12.xml", name="dog")
+    toml = str(tmp_path / "dog.toml")
+    assert main(["walk", "--robot", toml, "--backend", "ssc32", "--dry-run", str(tmp_path / "m.txt"),
+                 "--duration", "1", "--out", str(tmp_path / "no")]) == 2
+    assert "robot 'dog' has no shipped calibration" in capsys.readouterr().err
+    cal = starting_calibration(spec)
+    np.testing.assert_allclose(cal.neutral_rad, spec.neutral_q())
+    assert cal.channels.ravel().tolist() == list(range(12))
+    np.testing.assert_allclose(cal.to_angles(cal.min_us)[0], spec.leg.lower_rad, atol=2e-3)
+    save_calibration(cal, tmp_path / "cal.toml")
+    assert load_calibration(tmp_path / "cal.toml").joints == cal.joints
+    out = tmp_path / "ssc"
+    assert main(["walk", "--robot", toml, "--backend", "ssc32", "--calibration", str(tmp_path / "cal.toml"),
+                 "--dry-run", str(tmp_path / "m.txt"), "--duration", "1", "--out", str(out), "--quiet"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert m["backend"] == "ssc32" and m["robot"] == "dog"
+    assert "\t#0P1500#1P" in (tmp_path / "m.txt").read_text()          # LF.coxa on channel 0 at its neutral

@@ -3,7 +3,8 @@
     cpgait calibrate --port /dev/ttyUSB0 --robot quadruped --out my_quadruped.toml
     cpgait calibrate --port /dev/ttyUSB0 --robot quadruped --calibration my_quadruped.toml --check
 
-Interactive mode starts from ``--calibration`` (default: the shipped file for ``--robot``), ramps
+Interactive mode starts from ``--calibration`` (default: the shipped file for ``--robot``; a robot
+TOML's own, e.g. an imported one: :func:`~cpgait.backends.ssc32.calibration.starting_calibration`), ramps
 slowly from the servos' queried pose to the neutral pose, then steps through the joints. Keys are
 read from standard input **line by line** (type the keys, then Enter; ``+++`` nudges 30 us):
 
@@ -33,7 +34,7 @@ import numpy as np
 from ..backends.ssc32.driver import Ssc32Backend, open_ssc32
 from ..backends.ssc32.protocol import BAUD_RATES, PULSE_MAX_US, PULSE_MIN_US
 from ..backends.ssc32.calibration import (ROBOT_LEGS, Calibration, default_calibration_path, load_calibration,
-                           robot_leg_count, save_calibration)
+                                          robot_leg_count, save_calibration, starting_calibration)
 from ..errors import CpgaitError, check_positive
 from ..legs import JOINTS
 from .common import Output, output_file
@@ -57,7 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                        "of a port (a simulated board whose servos sit at their neutral pulses)")
     p.add_argument("--baud", type=int, default=115200, choices=BAUD_RATES, help="the board's baud rate (default 115200)")
     p.add_argument("--calibration", metavar="FILE.toml",
-                   help="calibration to start from / to check (default: the one shipped for --robot)")
+                   help="calibration to start from / to check (default: the one shipped for --robot; for a "
+                        "robot TOML, a starting calibration from its geometry: channels 0.. in leg order)")
     p.add_argument("--out", metavar="FILE.toml", help="where the interactive mode saves (required without --check)")
     p.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     p.add_argument("--check", action="store_true", help="move each joint slowly through its calibrated range")
@@ -68,8 +70,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     n_legs = robot_leg_count(args.robot)
-    path = Path(args.calibration) if args.calibration else default_calibration_path(args.robot)
-    cal = load_calibration(path)
+    path = Path(args.calibration) if args.calibration else None
+    if path is None and args.robot not in ROBOT_LEGS:   # a robot of the user's: start from its geometry
+        from ..robots import get_robot
+        cal = starting_calibration(get_robot(args.robot))
+        path = Path(cal.source)
+    else:
+        path = path or default_calibration_path(args.robot)
+        cal = load_calibration(path)
     if cal.n_legs != n_legs:
         raise CpgaitError(f"--calibration {str(path)!r} is for a {cal.n_legs}-legged {cal.robot}; "
                           f"--robot {args.robot} has {n_legs} legs")

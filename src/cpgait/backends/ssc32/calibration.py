@@ -302,8 +302,36 @@ def load_calibration(path: str | os.PathLike) -> Calibration:
 
 def default_calibration_path(robot: str) -> Path:
     """The calibration shipped for ``robot`` (``quadruped`` or ``hexapod``)."""
-    check_choice("robot", robot, ROBOT_LEGS)
+    if robot not in ROBOT_LEGS:
+        raise CpgaitError(f"robot {robot!r} has no shipped calibration (known: {', '.join(ROBOT_LEGS)}); make one "
+                          f"with cpgait calibrate --robot ROBOT.toml --out CAL.toml and pass --calibration CAL.toml")
     return Path(str(resources.files("cpgait") / "data" / "calibration" / f"{robot}.toml"))
+
+
+STARTING_US_PER_RAD = 636.6
+"""A standard hobby servo's gain (2000 us per pi rad), the starting point of every joint."""
+
+
+def starting_calibration(spec) -> Calibration:
+    """A first calibration of any robot (a :class:`~cpgait.robots.spec.RobotSpec`, e.g. one
+    imported from a model file) for ``cpgait calibrate`` to refine on the real robot: channels 0,
+    1, ... in leg x joint order, every servo at 1500 us in the neutral stance (``neutral_rad`` its
+    joint angle), direction +1, :data:`STARTING_US_PER_RAD`, and ``min_us`` / ``max_us`` the joint
+    limits (inside the board's range)."""
+    n = spec.n_legs
+    if 3 * n > 32:
+        raise CpgaitError(f"robot {spec.name!r} has {3 * n} joints; an SSC-32 drives at most 32")
+    q0 = spec.neutral_q()
+    lo, hi = spec.leg.lower_rad, spec.leg.upper_rad
+    joints = []
+    for i, leg in enumerate(leg_names(n)):
+        for j, joint in enumerate(JOINTS):
+            ends = [1500 + STARTING_US_PER_RAD * (v - q0[i, j]) for v in (lo[j], hi[j])]
+            joints.append(JointCalibration(leg=leg, joint=joint, channel=3 * i + j, neutral_us=1500,
+                                           neutral_rad=float(q0[i, j]), direction=1, us_per_rad=STARTING_US_PER_RAD,
+                                           min_us=int(max(PULSE_MIN_US, math.ceil(ends[0]))),
+                                           max_us=int(min(PULSE_MAX_US, math.floor(ends[1])))))
+    return Calibration(robot=spec.name, n_legs=n, joints=tuple(joints), source=f"(starting calibration of {spec.name})")
 
 
 def calibration_to_toml(cal: Calibration, header: str = "") -> str:
