@@ -8,7 +8,8 @@ import pytest
 
 from cpgait import kinematics
 from cpgait.legs import JOINTS
-from cpgait.robots import get_robot
+from cpgait.robots import LegSpec, get_robot
+from cpgait.robots.mjcf import build_mjcf
 from cpgait.robots.urdf import build_urdf
 
 mujoco = pytest.importorskip("mujoco")
@@ -21,25 +22,39 @@ def _load(robot, tmp_path):
 
 
 def _link_origins_body(robot, q):
-    """Independent FK: the origins of the coxa, femur, tibia and foot links ``(N, 4, 3)`` [m, body]."""
-    xyz, yaw = robot.mounts()
+    """Independent FK: the origins of the coxa, femur, tibia and foot links ``(N, 4, 3)`` [m, body],
+    built in each hip frame and turned by the spec's hip rotation."""
+    xyz, rot = robot.hip_frames
     l1, l2, l3 = robot.leg.coxa_m, robot.leg.femur_m, robot.leg.tibia_m
     out = np.zeros((robot.n_legs, 4, 3))
     for i in range(robot.n_legs):
         q1, q2, q3 = q[i]
-        a = yaw[i] + q1
-        horiz = np.array([np.cos(a), np.sin(a), 0.0])
+        out_dir = np.array([np.cos(q1), np.sin(q1), 0.0])
         up = np.array([0.0, 0.0, 1.0])
-        out[i, 0] = xyz[i]
-        out[i, 1] = out[i, 0] + l1 * horiz
-        out[i, 2] = out[i, 1] + l2 * (np.cos(q2) * horiz + np.sin(q2) * up)
-        out[i, 3] = out[i, 2] + l3 * (np.cos(q2 + q3) * horiz + np.sin(q2 + q3) * up)
+        hip = [np.zeros(3)]
+        hip.append(hip[0] + l1 * out_dir)
+        hip.append(hip[1] + l2 * (np.cos(q2) * out_dir + np.sin(q2) * up))
+        hip.append(hip[2] + l3 * (np.cos(q2 + q3) * out_dir + np.sin(q2 + q3) * up))
+        out[i] = np.array(hip) @ rot[i].T + xyz[i]
     return out
 
 
-@pytest.mark.parametrize("name", ["quadruped", "hexapod"])
+def mammal():
+    """A roll-pitch-pitch quadruped (knees back), the built-in quadruped's other fields."""
+    leg = LegSpec(coxa_m=0.04, femur_m=0.2, tibia_m=0.2, lower_rad=(-0.6, -1.6, 0.3), upper_rad=(0.6, 1.6, 2.7),
+                  knee="down", topology="roll-pitch-pitch")
+    return get_robot("quadruped").replace(
+        name="mammal", leg=leg, mount_xyz_m=((0.2, 0.1, 0), (0.2, -0.1, 0), (-0.2, 0.1, 0), (-0.2, -0.1, 0)),
+        mount_yaw_rad=(0.0,) * 4, stance_height_m=0.3, foot_reach_m=0.0, body_thickness_m=0.1)
+
+
+def _robot(name):
+    return mammal() if name == "mammal" else get_robot(name)
+
+
+@pytest.mark.parametrize("name", ["quadruped", "hexapod", "mammal"])
 def test_urdf_link_poses_match_fk(name, tmp_path):
-    robot = get_robot(name)
+    robot = _robot(name)
     m = _load(robot, tmp_path)
     d = mujoco.MjData(m)
     assert m.nq == 3 * robot.n_legs                     # the root is fixed: body frame = world frame
@@ -87,3 +102,16 @@ def test_model_command_writes_urdf_and_refuses_scene_flags(tmp_path, capsys):
     assert main(["model", "--format", "urdf", "--payload", "0.3@0,0", "--out", str(tmp_path / "q.urdf")]) == 2
     assert "--payload is not allowed with --format urdf" in capsys.readouterr().err
     assert not (tmp_path / "q.urdf").exists()
+
+
+def test_mjcf_of_a_roll_pitch_pitch_robot_matches_fk():
+    robot = mammal()
+    m = mujoco.MjModel.from_xml_string(build_mjcf(robot))
+    d = mujoco.MjData(m)
+    q = np.random.default_rng(5).uniform(robot.leg.lower_rad, robot.leg.upper_rad, size=(robot.n_legs, 3))
+    d.qpos[7:] = q.ravel()
+    mujoco.mj_kinematics(m, d)
+    base = m.body("body").id
+    feet = np.array([d.xmat[base].reshape(3, 3).T @ (d.site_xpos[m.site(f"{k}_foot").id] - d.xpos[base])
+                     for k in robot.leg_names])
+    np.testing.assert_allclose(feet, kinematics.foot_body_from_q(robot, q), atol=1e-7)

@@ -644,6 +644,14 @@ ROLL_HIP_ROTATION = np.array([[0.0, 0.0, 1.0], [0.0, 1.0, 0.0], [-1.0, 0.0, 0.0]
 """Hip -> body rotation of a roll-pitch-pitch leg (columns: the hip x, y, z axes in the body frame)."""
 
 
+def hip_quat(yaw_rad: float, topology: str = TOPOLOGIES[0]) -> tuple[float, float, float, float]:
+    """The hip -> body rotation of a leg as a unit quaternion (w, x, y, z): a turn by the mount yaw
+    about z, or for a roll-pitch-pitch leg :data:`ROLL_HIP_ROTATION` (a quarter turn about y)."""
+    if topology == "roll-pitch-pitch":
+        return (math.sqrt(0.5), 0.0, math.sqrt(0.5), 0.0)
+    return (math.cos(yaw_rad / 2), 0.0, 0.0, math.sin(yaw_rad / 2))
+
+
 def _transforms(mount_xyz_m, mount_yaw_rad, topology: str = TOPOLOGIES[0]) -> np.ndarray:
     """Homogeneous hip -> body transforms ``(n_legs, 4, 4)`` of mounts ``(n, 3)`` [m], yaws ``(n,)`` [rad]
     and the legs' ``topology``."""

@@ -85,6 +85,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import kinematics
 from ..errors import CpgaitError, check_range
 from ..legs import JOINTS
 from ..terrain import PayloadSpec, TerrainSpec
@@ -197,8 +198,7 @@ def _leg(parent, robot: RobotSpec, i: int, options: PhysicsOptions):
     leg = robot.leg
     l1, l2, l3 = leg.coxa_m, leg.femur_m, leg.tibia_m
     x, y, z = robot.mount_xyz_m[i]
-    yaw = robot.mount_yaw_rad[i]
-    quat = _f(math.cos(yaw / 2), 0, 0, math.sin(yaw / 2))
+    quat = _f(*kinematics.hip_quat(robot.mount_yaw_rad[i], robot.leg.topology))
     masses = (robot.coxa_mass_kg, robot.femur_mass_kg, robot.tibia_mass_kg)
     coxa = _sub(parent, "body", name=f"{name}_coxa", pos=_f(x, y, z), quat=quat)
     _sub(coxa, "inertial", pos=_f(l1 / 2, 0, 0), mass=_f(masses[0]), diaginertia=_f(*_rod_inertia(masses[0], l1)))

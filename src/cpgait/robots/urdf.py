@@ -7,7 +7,7 @@ The kinematic tree is the MJCF's (:mod:`cpgait.robots.mjcf`, the convention of
 * link ``body`` (the root; URDF has no free joint: a simulator decides whether the root floats), a
   box ``body_length_m`` x ``body_width_m`` x ``body_thickness_m`` of ``body_mass_kg``;
 * per leg, revolute joint ``<leg>_coxa`` (parent ``body``, origin at ``mount_xyz_m`` turned by
-  ``mount_yaw_rad`` about z, axis ``0 0 1``) -> link ``<leg>_coxa`` -> revolute joint ``<leg>_femur``
+  ``mount_yaw_rad`` about z, or a quarter turn about y for roll-pitch-pitch legs; axis ``0 0 1``) -> link ``<leg>_coxa`` -> revolute joint ``<leg>_femur``
   at ``(L1, 0, 0)``, axis ``0 -1 0`` -> link ``<leg>_femur`` -> revolute joint ``<leg>_tibia`` at
   ``(L2, 0, 0)``, axis ``0 -1 0`` -> link ``<leg>_tibia`` -> fixed joint ``<leg>_foot`` at
   ``(L3, 0, 0)`` -> link ``<leg>_foot`` (URDF has no sites: the foot point is this link's origin,
@@ -102,7 +102,8 @@ def build_urdf(robot: RobotSpec, options: PhysicsOptions | None = None) -> str:
     masses = (robot.coxa_mass_kg, robot.femur_mass_kg, robot.tibia_mass_kg)
     radii = (0.012, 0.010, 0.007)
     for i, name in enumerate(robot.leg_names):
-        parent, xyz, rpy = "body", robot.mount_xyz_m[i], (0, 0, robot.mount_yaw_rad[i])
+        rpy = (0, math.pi / 2, 0) if robot.leg.topology == "roll-pitch-pitch" else (0, 0, robot.mount_yaw_rad[i])
+        parent, xyz = "body", robot.mount_xyz_m[i]
         for j, joint_name in enumerate(JOINTS):
             link = f"{name}_{joint_name}"
             _rod_link(root, link, masses[j], lengths[j], radii[j], collision=joint_name == "tibia")
