@@ -407,7 +407,7 @@ def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
     return {"topology": first.topology, "lengths": first.lengths, "lo": lo, "hi": hi, "knee": knee}
 
 
-def home_stance(path, fits: dict[str, LegFit], leg: dict, n: int) -> tuple[float, float]:
+def home_stance(path, fits: dict[str, LegFit], leg: dict) -> tuple[float, float]:
     """``(stance_height_m, foot_reach_m)`` of the home keyframe (module docstring); raises when the
     home feet do not share one height and one reach."""
     from .. import kinematics
@@ -458,7 +458,7 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
     fits = {k: fit_leg(tree.path, k, c, tree.home if use_home else None) for k, c in named.items()}
     leg = common_leg(tree.path, fits, knee)
     if use_home:
-        height, reach = home_stance(tree.path, fits, leg, n)
+        height, reach = home_stance(tree.path, fits, leg)
         source = "the home keyframe"
     else:
         dh, dr = default_stance(leg)

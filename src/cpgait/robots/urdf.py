@@ -15,7 +15,7 @@ The kinematic tree is the MJCF's (:mod:`cpgait.robots.mjcf`, the convention of
 * joint ``limit``: ``lower``/``upper`` the spec's limits [rad], ``effort`` the servo's stall
   torque [N m], ``velocity`` its no-load speed [rad/s]; ``dynamics damping`` stall torque /
   no-load speed [N m s/rad], as in the MJCF.
-* inertias as in the MJCF: uniform rods along the link (radius ``LINK_RADIUS_M``), the body a
+* inertias as in the MJCF: uniform rods along the link (radius ``cpgait.robots.mjcf.LINK_RADIUS_M``), the body a
   uniform box; the foot link massless (it is welded to the tibia).
 * collision: the body box, a tibia cylinder, the foot sphere; visual: the body box and a cylinder per
   link (URDF has no capsule).
@@ -38,7 +38,7 @@ import xml.etree.ElementTree as ET
 
 from ..errors import CpgaitError
 from ..legs import JOINTS
-from .mjcf import LINK_RADIUS_M, PhysicsOptions, _box_inertia, _f, _rod_inertia, _sub, servo_gains
+from .mjcf import PhysicsOptions, _box_inertia, _f, _rod_inertia, _sub, servo_gains
 from .spec import RobotSpec
 
 JOINT_AXES = {"coxa": (0, 0, 1), "femur": (0, -1, 0), "tibia": (0, -1, 0)}

@@ -34,7 +34,6 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from ...errors import CpgaitError
 from ...legs import JOINTS
 from .model_file import compile_spec, load_spec
 
