@@ -15,8 +15,8 @@ The kinematic tree is the MJCF's (:mod:`cpgait.robots.mjcf`, the convention of
 * joint ``limit``: ``lower``/``upper`` the spec's limits [rad], ``effort`` the servo's stall
   torque [N m], ``velocity`` its no-load speed [rad/s]; ``dynamics damping`` stall torque /
   no-load speed [N m s/rad], as in the MJCF.
-* inertias as in the MJCF: uniform rods along the link (radius ``cpgait.robots.mjcf.LINK_RADIUS_M``), the body a
-  uniform box; the foot link massless (it is welded to the tibia).
+* inertias as in the MJCF: uniform rods along the link (radius
+  ``cpgait.robots.mjcf.LINK_RADIUS_M``), the body a uniform box; the foot link massless (it is welded to the tibia).
 * collision: the body box, a tibia cylinder, the foot sphere; visual: the body box and a cylinder per
   link (URDF has no capsule).
 
