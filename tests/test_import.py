@@ -72,8 +72,12 @@ def test_imported_fk_matches_mujoco_and_ik_round_trips(model, tmp_path):
     np.testing.assert_allclose(q_back[ok], q[ok], atol=1e-8)
 
 
-def test_dog12_legs_ordered_converted_and_standing_as_its_home_keyframe(tmp_path):
+def test_dog12_legs_ordered_converted_and_standing_as_its_home_keyframe(tmp_path, capsys):
     spec = _import(tmp_path, MODELS / "dog12.xml")
+    capsys.readouterr()
+    assert main(["robots", "--show", str(tmp_path / "robot.toml")]) == 0
+    shown = capsys.readouterr().out
+    assert "LF    lf_abduct, lf_hip, lf_knee : lf_foot    +1 q +0.0, -1 q +0.0, -1 q +0.0" in shown
     assert spec.leg.topology == "roll-pitch-pitch" and spec.leg.knee == "down"   # knees back
     assert [leg.joints[0] for leg in spec.model.legs] == ["lf_abduct", "rf_abduct", "lh_abduct", "rh_abduct"]
     assert [leg.foot for leg in spec.model.legs] == ["lf_foot", "rf_foot", "lh_foot", "rh_foot"]

@@ -75,6 +75,14 @@ def _show(spec) -> str:
                      f"{1e3 * feet[i, 0]:7.1f} {1e3 * feet[i, 1]:7.1f} {1e3 * feet[i, 2]:6.1f}    "
                      + " ".join(f"{v:6.1f}" for v in np.degrees(q[i])) + "  "
                      + f"{np.degrees(margin[i].min()):6.1f}")
+    if spec.model is not None:
+        m = spec.model
+        lines += [f"  model       {m.file} (base {m.base}, {spec.leg.topology} legs, foot radius "
+                  f"{1e3 * m.foot_radius_m:.0f} mm, leg compliance {m.leg_compliance_mm_n:.3g} mm/N)",
+                  "  leg   joints (coxa, femur, tibia) : foot      q_cpgait = sign q_model + offset [deg]"]
+        for name, leg in zip(spec.leg_names, m.legs):
+            terms = ", ".join(f"{s:+d} q {np.degrees(o):+.1f}" for s, o in zip(leg.sign, leg.offset_rad))
+            lines.append(f"  {name:<5} {', '.join(leg.joints)} : {leg.foot}    {terms}")
     return "\n".join(lines)
 
 
