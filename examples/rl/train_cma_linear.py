@@ -52,13 +52,15 @@ def episode(env, w: np.ndarray, command: float, seed: int) -> tuple[float, float
     return float(np.mean(speeds[-k:])), float(np.mean(margins))
 
 
-def loss(env, flat: np.ndarray, seed: int) -> float:
+def loss(env, flat: np.ndarray, seed: int) -> tuple[float, float]:
+    """(the loss, the mean absolute relative speed error [%]) of policy ``flat`` ``(28,)``."""
     w = flat.reshape(7, 4)
-    total = 0.0
+    total = err = 0.0
     for c in COMMANDS:
         v, ssm = episode(env, w, c, seed)
         total += ((v - c) / c) ** 2 - ssm
-    return total / len(COMMANDS)
+        err += 100.0 * abs(v - c) / c
+    return total / len(COMMANDS), err / len(COMMANDS)
 
 
 def main() -> None:
@@ -76,17 +78,22 @@ def main() -> None:
     env = gymnasium.make("cpgait/QuadrupedKinematic-v0", obs_mode="cpg", max_episode_steps=EPISODE_STEPS)
     es = cma.CMAEvolutionStrategy(np.zeros(28), 0.3, {"popsize": args.popsize, "seed": args.seed + 1,
                                                        "verbose": -9})
-    best_curve, mean_curve = [], []
+    best_curve, mean_curve, error_curve = [], [], []
     for g in range(args.generations):
         xs = es.ask()
-        fs = [loss(env, np.asarray(x), seed=g) for x in xs]
+        out = [loss(env, np.asarray(x), seed=g) for x in xs]
+        fs = [f for f, _ in out]
         es.tell(xs, fs)
-        best_curve.append(min(fs))
+        best = int(np.argmin(fs))
+        best_curve.append(fs[best])
         mean_curve.append(float(np.mean(fs)))
-        print(f"generation {g + 1:3d}/{args.generations}: best {min(fs):.4f}, mean {np.mean(fs):.4f}", flush=True)
+        error_curve.append(out[best][1])
+        print(f"generation {g + 1:3d}/{args.generations}: best loss {fs[best]:.4f} (speed error "
+              f"{out[best][1]:.1f} %), mean {np.mean(fs):.4f}", flush=True)
     w = np.asarray(es.result.xbest).reshape(7, 4)
     np.save(out / "policy.npy", w)
     result = {"commands_mps": list(COMMANDS), "generations": args.generations, "popsize": args.popsize,
+              "best_loss": best_curve, "best_speed_error_pct": error_curve,
               "zero_policy_mps": [], "trained_mps": [], "trained_ssm_mm": [], "eval_seed": 1000}
     for c in COMMANDS:
         result["zero_policy_mps"].append(episode(env, np.zeros((7, 4)), c, seed=1000)[0])
@@ -99,15 +106,21 @@ def main() -> None:
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    fig, (ax, ax2) = plt.subplots(1, 2, figsize=(9, 3.5))
     gens = np.arange(1, len(best_curve) + 1)
     ax.plot(gens, best_curve, label="best of generation")
     ax.plot(gens, mean_curve, label="mean of generation", alpha=0.7)
     ax.set_xlabel("generation")
-    ax.set_ylabel("loss (relative speed error^2 - SSM [m])")
-    ax.set_yscale("symlog", linthresh=1e-2)
-    ax.set_title("CMA-ES on a linear CPG policy: speed tracking")
+    ax.set_ylabel("loss: rel. speed error^2 - SSM [m]")
+    ax.set_ylim(min(best_curve) - 0.05, max(0.3, min(max(mean_curve), 1.0)))
     ax.legend()
+    ax2.plot(gens, error_curve, color="C2")
+    ax2.axhline(float(np.mean(np.abs(result["zero_error_pct"]))), color="grey", ls="--", label="zero policy")
+    ax2.set_xlabel("generation")
+    ax2.set_ylabel("best's mean |speed error| [%]")
+    ax2.set_ylim(0, None)
+    ax2.legend()
+    fig.suptitle("CMA-ES on a linear CPG policy, cpgait/QuadrupedKinematic-v0: tracking 0.02 / 0.04 / 0.06 m/s")
     fig.tight_layout()
     fig.savefig(out / "learning_curve.png", dpi=120)
     print(json.dumps(result, indent=2))

@@ -141,7 +141,7 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
         paths, now = np.zeros(len(betas), dtype=np.int64), 0
     return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), paths, int(now),
                         np.ascontiguousarray(sp.neutral_body),
-                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw),
+                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw), kinematics.topology_code(leg),
                         np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
                         np.ascontiguousarray(hi), knee == "up", kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
                         kinematics.leg_frames(robot), kinematics.ik_consts(leg, knee), ffnn,

@@ -85,6 +85,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import kinematics
 from ..errors import CpgaitError, check_range
 from ..legs import JOINTS
 from ..terrain import PayloadSpec, TerrainSpec
@@ -123,6 +124,14 @@ class PhysicsOptions:
         object.__setattr__(self, "armature_kgm2", check_range("armature_kgm2", self.armature_kgm2, 0.0, 1.0))
         object.__setattr__(self, "start_clearance_m",
                            check_range("start_clearance_m", self.start_clearance_m, 0.0, 0.1))
+
+
+def foot_radius_of(robot: RobotSpec, options: PhysicsOptions | None = None) -> float:
+    """The foot radius [m] of ``robot`` in MuJoCo: its model file's for a robot imported from one,
+    else the generated model's (``options``, None = defaults)."""
+    if robot.model is not None:
+        return robot.model.foot_radius_m
+    return (PhysicsOptions() if options is None else options).foot_radius_m
 
 
 def servo_gains(robot: RobotSpec, options: PhysicsOptions) -> dict:
@@ -189,8 +198,7 @@ def _leg(parent, robot: RobotSpec, i: int, options: PhysicsOptions):
     leg = robot.leg
     l1, l2, l3 = leg.coxa_m, leg.femur_m, leg.tibia_m
     x, y, z = robot.mount_xyz_m[i]
-    yaw = robot.mount_yaw_rad[i]
-    quat = _f(math.cos(yaw / 2), 0, 0, math.sin(yaw / 2))
+    quat = _f(*kinematics.hip_quat(robot.mount_yaw_rad[i], robot.leg.topology))
     masses = (robot.coxa_mass_kg, robot.femur_mass_kg, robot.tibia_mass_kg)
     coxa = _sub(parent, "body", name=f"{name}_coxa", pos=_f(x, y, z), quat=quat)
     _sub(coxa, "inertial", pos=_f(l1 / 2, 0, 0), mass=_f(masses[0]), diaginertia=_f(*_rod_inertia(masses[0], l1)))

@@ -14,6 +14,12 @@ The step loop drives the plant directly; :meth:`MujocoBackend.apply` runs one pe
 clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
 planar start offset is what the trace shows at t = 0.
 
+A robot imported from a model file (``robot.model``) runs in the scene of :mod:`.scene` (the
+user's file with servos, sensors and a floor added), and must first **stand** in its neutral
+stance for ``STAND_CHECK_S`` (2 s, or ``settle_s`` if longer): a fall, a body more than
+``STAND_HEIGHT_TOL`` (15 %) of the stance height off its planned height, or a foot without load
+is a :class:`~cpgait.errors.CpgaitError` naming the reason, before the walk starts.
+
 Sensing (one :class:`~cpgait.backends.kinematic.Sensing` per control step):
 
 =================  =========  ================================================================
@@ -56,7 +62,8 @@ import numpy as np
 
 from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
-from ...robots.mjcf import PhysicsOptions, build_mjcf
+from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, build_mjcf, foot_radius_of
+from ...legs import JOINTS
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
@@ -91,6 +98,10 @@ def substeps(control_dt: float, timestep: float) -> int:
     return n
 
 
+STAND_CHECK_S = 2.0
+STAND_HEIGHT_TOL = 0.15
+
+
 class MujocoBackend:
     """The robot in MuJoCo. ``dt`` is the control period [s]; see the module docstring.
 
@@ -118,11 +129,19 @@ class MujocoBackend:
         self.force_period_mean = bool(force_period_mean)
         self.fall_height_fraction = check_range("fall_height_fraction", fall_height_fraction, 0.0, 1.0)
         self.fall_tilt_rad = check_range("fall_tilt_rad", fall_tilt_rad, 0.0, math.pi, lo_open=True)
-        self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
-        try:
-            self.model = mujoco.MjModel.from_xml_string(self.xml)
-        except ValueError as exc:  # a bug of the generator, not of the user's input
-            raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
+        if robot.model is None:
+            self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
+            try:
+                self.model = mujoco.MjModel.from_xml_string(self.xml)
+            except ValueError as exc:  # a bug of the generator, not of the user's input
+                raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
+            self._map = (np.ones(3 * robot.n_legs), np.zeros(3 * robot.n_legs), "home", "body")
+        else:
+            self.xml = None
+            self._scene = self._imported_scene(robot, payload)
+            self.model = self._scene.model
+            self._map = (self._scene.sign, self._scene.offset, self._scene.home, self._scene.base)
+        self.foot_radius_m = foot_radius_of(robot, self.options)
         self.data = mujoco.MjData(self.model)
         slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
         self._cos_slope, self._tan_slope = math.cos(slope), math.tan(slope)
@@ -137,6 +156,16 @@ class MujocoBackend:
         self._video = None
         self._video_path = video
         self._video_size = video_size
+
+    def _imported_scene(self, robot: RobotSpec, payload):
+        """The scene of a robot imported from a model file (:mod:`.scene`): flat ground only."""
+        from .scene import imported_scene
+        if self.terrain.kind != "flat" or payload is not None:
+            what = f"--terrain {self.terrain.kind}" if self.terrain.kind != "flat" else "--payload"
+            raise CpgaitError(f"{what} is not allowed with robot {robot.name!r} (imported from "
+                              f"{robot.model.file}); its scene has flat ground and no payload")
+        start = robot.stance_height_m + foot_radius_of(robot) + self.options.start_clearance_m
+        return imported_scene(robot, self.options.timestep_s, start, robot.neutral_q())
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
@@ -156,21 +185,32 @@ class MujocoBackend:
         n = robot.n_legs
         names = robot.leg_names
         obj = mujoco.mjtObj
-        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, "body")
+        sign, offset, home, base = self._map
+        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, base)
         self._foot_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_foot") for k in names])
 
         def adr(name):
             return int(m.sensor_adr[mujoco.mj_name2id(m, obj.mjOBJ_SENSOR, name)])
 
-        self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, "home")
+        self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, home)
         self.mass_kg = float(m.body_subtreemass[self._body])
         self._nu = 3 * n
+        free = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == self._body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+        self._free = int(m.jnt_qposadr[free])
+        servo = [mujoco.mj_name2id(m, obj.mjOBJ_ACTUATOR, f"{k}_{j}") for k in names for j in JOINTS]
+        joint = [int(m.actuator_trnid[a, 0]) for a in servo]
+        self._qadr = np.array([m.jnt_qposadr[j] for j in joint])
+        self._cadr = np.array(servo)
+        self._sign, self._offset = sign, offset
         idx = K.empty_index(n)
         idx[K.I_BODY] = self._body
         idx[K.I_BELLY] = adr("body_touch")
-        idx[K.I_QPOS0], idx[K.I_QVEL0] = 7, 6           # after the body's free joint
         for i, (k, site) in enumerate(zip(names, self._foot_sites)):
-            idx[K.N_INDEX_HEAD + 5 * i: K.N_INDEX_HEAD + 5 * i + 3] = (adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc"))
+            b = K.N_INDEX_HEAD + K.LEG_SLOTS * i
+            idx[b + K.S_TOUCH], idx[b + K.S_SITE], idx[b + K.S_ACC] = adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc")
+            idx[b + K.S_QPOS: b + K.S_QPOS + 3] = self._qadr[3 * i: 3 * i + 3]
+            idx[b + K.S_QVEL: b + K.S_QVEL + 3] = [m.jnt_dofadr[j] for j in joint[3 * i: 3 * i + 3]]
+            idx[b + K.S_CTRL: b + K.S_CTRL + 3] = servo[3 * i: 3 * i + 3]
         par = np.zeros(K.N_PARAMS)
         par[K.P_DT], par[K.P_GRAVITY] = self.dt, GRAVITY
         par[K.P_TAN_SLOPE], par[K.P_COS_SLOPE] = self._tan_slope, self._cos_slope
@@ -194,7 +234,8 @@ class MujocoBackend:
                                  float(self.options.timestep_s), d.ctrl, d.qpos, d.qvel, d.actuator_force,
                                  d.sensordata, d.site_xpos, d.xpos, d.xmat, d.subtree_com, d.warning.number, idx,
                                  par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n),
-                                 np.zeros(n + 1))
+                                 np.zeros(n + 1), np.ascontiguousarray(sign, dtype=float),
+                                 np.ascontiguousarray(offset, dtype=float))
         #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
         self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
         #: The sensing buffers the plant writes after every step.
@@ -245,15 +286,19 @@ class MujocoBackend:
         """Reset to ``home`` with the joints at ``q_ref`` ``(N, 3)`` [rad] and settle for ``settle_s``."""
         m, d = self.model, self.data
         q = self._check_q(q_ref)
+        if self.robot.model is not None:
+            self._check_stands()
         mujoco.mj_resetDataKeyframe(m, d, self._home)
         dx, dy, dyaw = self.start_offset
+        f = self._free
         if dx or dy or dyaw:   # set down off the home pose (cpgait.pipeline.perturb.pose_offset)
-            d.qpos[0] += dx
-            d.qpos[1] += dy
+            d.qpos[f] += dx
+            d.qpos[f + 1] += dy
             turn = np.array([math.cos(0.5 * dyaw), 0.0, 0.0, math.sin(0.5 * dyaw)])
-            mujoco.mju_mulQuat(d.qpos[3:7], turn, d.qpos[3:7].copy())
-        d.qpos[7:7 + self._nu] = q
-        d.ctrl[:] = q
+            mujoco.mju_mulQuat(d.qpos[f + 3:f + 7], turn, d.qpos[f + 3:f + 7].copy())
+        q_model = (q - self._offset) * self._sign
+        d.qpos[self._qadr] = q_model
+        d.ctrl[self._cadr] = q_model
         self._q_ref[:] = q
         mujoco.mj_forward(m, d)
         n_settle = int(round(self.settle_s / m.opt.timestep))
@@ -277,11 +322,50 @@ class MujocoBackend:
             self._pending = exc
         else:
             self._pending = None
+
         if self._video_path is not None and self._video is None:
             from .video import VideoRecorder
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
             self.capture(0.0)
+
+    def stand(self, extra_kg: float = 0.0) -> float:
+        """Stand the robot in its neutral stance for ``STAND_CHECK_S`` with ``extra_kg`` [kg] added to
+        the body; return the body origin's height [m]. Refuses a robot that cannot stand
+        (:meth:`_check_stands`)."""
+        m = self.model
+        base_mass = float(m.body_mass[self._body])
+        m.body_mass[self._body] = base_mass + extra_kg
+        try:
+            self._check_stands()
+        finally:
+            m.body_mass[self._body] = base_mass
+        return float(self.sense.pose[2])
+
+    def _check_stands(self) -> None:
+        """Refuse an imported robot that does not stand in its neutral stance (module docstring)."""
+        m, d, robot, s = self.model, self.data, self.robot, self.sense
+        mujoco.mj_resetDataKeyframe(m, d, self._home)   # the neutral stance
+        settle_s = max(self.settle_s, STAND_CHECK_S)
+        mujoco.mj_step(m, d, nstep=int(round(settle_s / m.opt.timestep)))
+        self._kidx[K.I_WARN0] = 0
+        status = K.control_period(self._mp, 0, 2, self._q_ref, s)
+        planned = robot.stance_height_m + self.foot_radius_m
+        why = None
+        try:
+            self._raise_for(status, "the stand check")
+        except BackendStop as exc:
+            why = f"it {exc.reason}: {exc.detail}"
+        if why is None and abs(s.pose[2] - planned) > STAND_HEIGHT_TOL * robot.stance_height_m:
+            why = (f"its body is {1e3 * s.pose[2]:.0f} mm above the ground, planned {1e3 * planned:.0f} mm "
+                   f"(servos too weak, or joints at their limits)")
+        if why is None and not s.contact.all():
+            free = [k for k, c in zip(robot.leg_names, s.contact) if not c]
+            why = f"feet {', '.join(free)} carry no load"
+        if why is not None:
+            raise CpgaitError(f"robot {robot.name!r} cannot stand in MuJoCo: {why}, {settle_s:g} s after it was "
+                              f"set down in its neutral stance ({1e3 * robot.stance_height_m:.0f} mm); change "
+                              f"the stance (robots --import --stance-height-mm, --foot-reach-mm) or the model")
 
     def _check_q(self, q_ref) -> np.ndarray:
         q = np.asarray(q_ref, dtype=float)
@@ -354,7 +438,7 @@ class MujocoBackend:
         from ...stability.geometry import loaded_centre_of_pressure
         cop = loaded_centre_of_pressure(s.feet[:, :2], s.forces, s.com[:2], self.contact_threshold_n) \
             if s.contact.any() else None
-        ground = s.feet[s.contact] - [0.0, 0.0, self.options.foot_radius_m]
+        ground = s.feet[s.contact] - [0.0, 0.0, self.foot_radius_m]
         return dict(support_xyz=ground, cop_xy=cop, com_xy=s.com[:2].copy(), contact=s.contact.copy(),
                     planned=None if planned is None else np.array(planned, dtype=bool))
 
@@ -399,3 +483,18 @@ class MujocoBackend:
     def __exit__(self, *exc):
         self.close()
         return False
+
+
+COMPLIANCE_LOAD_FRACTION = 0.1
+
+
+def measure_compliance_mm_n(robot: RobotSpec) -> float:
+    """The vertical leg compliance [mm/N] of ``robot`` standing in MuJoCo in its neutral stance: how
+    much lower the body stands per newton of foot load when ``COMPLIANCE_LOAD_FRACTION`` (10 %) of
+    the robot's mass is added to the body (the measurement of :mod:`cpgait.spatial.compliance`).
+    Refuses a robot that cannot stand (:meth:`MujocoBackend.stand`)."""
+    with MujocoBackend(robot, 10 * DEFAULT_TIMESTEP_S) as be:
+        extra = COMPLIANCE_LOAD_FRACTION * be.mass_kg
+        h0 = be.stand()
+        h1 = be.stand(extra)
+    return max(0.0, 1e3 * (h0 - h1) / (extra * GRAVITY / robot.n_legs))
