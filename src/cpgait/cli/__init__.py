@@ -40,6 +40,7 @@ COMMAND_MODULES = [
     "sweep",
     "optimize",
     "results",
+    "view",
 ]
 
 

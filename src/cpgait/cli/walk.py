@@ -49,14 +49,18 @@ def _pair_help(specs) -> str:
     return "; ".join(parts)
 
 
-def add_arguments(p) -> None:
+def add_config_arguments(p, skip_sections=()) -> dict:
+    """``--config FILE`` and every configuration flag, in their sections' groups (``cpgait walk``;
+    ``cpgait view`` without the ``hardware`` section, ``skip_sections``); returns the groups by section."""
     p.add_argument("--config", default=None, metavar="FILE",
                    help="start from a configuration file: a metrics.json of an earlier run (re-runs it) or a TOML "
                         f"file with the sections [{'], ['.join(SECTIONS)}]; the flags given here override it; "
                         f"'{DEFAULT_WORD}' resets an optional value (e.g. --beta {DEFAULT_WORD})")
-    groups = {sec: p.add_argument_group(title) for sec, title in SECTIONS.items()}
+    groups = {sec: p.add_argument_group(title) for sec, title in SECTIONS.items() if sec not in skip_sections}
     for flag, specs in FLAGS.items():
         spec = specs[0]
+        if spec.section in skip_sections:
+            continue
         g = groups[spec.section]
         kw = dict(dest=_dest(flag), default=argparse.SUPPRESS)
         if len(specs) > 1:
@@ -69,6 +73,11 @@ def add_arguments(p) -> None:
             g.add_argument(flag, nargs="?", const=spec.const, metavar=spec.cli_metavar(), help=text, **kw)
         else:
             g.add_argument(flag, metavar=spec.cli_metavar(), help=text, **kw)
+    return groups
+
+
+def add_arguments(p) -> None:
+    groups = add_config_arguments(p)
     g = groups["output"]
     g.add_argument("--out", required=True, metavar="DIR", help="output folder")
     g.add_argument("--force", action="store_true", help="overwrite a non-empty output folder")

@@ -120,3 +120,31 @@ def trace_columns(arrays: dict, leg_names) -> dict:
         else:
             cols[prefix] = v
     return cols
+
+
+def arrays_from_columns(cols: dict, leg_names) -> dict[str, np.ndarray]:
+    """The arrays by name of ``trace.csv`` columns (the inverse of :func:`trace_columns`): every
+    schema entry whose columns are all present, bool entries as bool; ``(T,)``, ``(T, N)``,
+    ``(T, N, k)`` or ``(T, k)`` as in the schema."""
+    out = {}
+    for name, shape, dtype, prefix, suffixes, _, _, _ in TRACE_SCHEMA:
+        if not prefix:
+            continue
+        if shape and shape[0] == "N":
+            keys = [[f"{prefix}_{leg}_{s}" for s in suffixes] if suffixes else [f"{prefix}_{leg}"] for leg in leg_names]
+            if not all(k in cols for row in keys for k in row):
+                continue
+            v = np.stack([np.stack([cols[k] for k in row], axis=-1) for row in keys], axis=1)
+            if not suffixes or len(shape) == 1:
+                v = v[..., 0]
+        elif suffixes:
+            keys = [f"{prefix}_{s}" for s in suffixes]
+            if not all(k in cols for k in keys):
+                continue
+            v = np.stack([cols[k] for k in keys], axis=-1)
+        else:
+            if prefix not in cols:
+                continue
+            v = np.asarray(cols[prefix])
+        out[name] = v.astype(bool) if dtype is bool else np.asarray(v, dtype=float)
+    return out

@@ -111,9 +111,16 @@ def step_view(robot: RobotSpec, a: dict, k: int, trail_rows: int) -> StepView:
 
     return StepView(float(a["t"][k]), to_world(link_points_body(robot, a["q"][k]), pose),
                     np.array(pose[:3], dtype=float), quat_wxyz_rpy(pose[3:]), contact,
-                    np.asarray(a["stance"][k], dtype=bool), ground, support, np.array(a["com_world"][k], dtype=float),
+                    np.asarray(a["stance"][k], dtype=bool), ground, support, com_point(a, k),
                     on_ground("cop"), on_ground("pcrg"),
                     np.swapaxes(a["feet_world"][max(0, k - trail_rows + 1):k + 1], 0, 1).copy())
+
+
+def com_point(a: dict, k: int) -> np.ndarray:
+    """The centre of mass ``(3,)`` [m, world] of row ``k``; a trace.csv records only its x, y: its
+    height is then the body's."""
+    com = np.asarray(a["com_world"][k], dtype=float)
+    return com if com.shape[0] == 3 else np.array([com[0], com[1], a["body_pose"][k][2]])
 
 
 def plot_window(a: dict, k: int, rows: int) -> dict:

@@ -1,0 +1,132 @@
+"""The three.js scene of ``cpgait view`` (viser): the ground, the robot, the overlays.
+
+Drawn from a :class:`~cpgait.viewer.frame.StepView` (world frame, metres):
+
+==================  =====================================================================
+node                what
+==================  =====================================================================
+``/ground``         flat: a grid on z = 0; slope: the grid tilted rising along +x; uneven:
+                    the height field as a mesh (the MuJoCo model's ground)
+``/robot/body``     the body box (the robot's length, width and thickness) at the body pose
+``/robot/legs``     each leg's coxa, femur and tibia as line segments (the kinematic model)
+``/robot/feet``     the feet: green in contact, orange in the air
+``/overlay/...``    ``support`` the support polygon of the feet in contact (filled, with its
+                    outline), ``com`` the centre of mass (red ball) and its ground point,
+                    ``cop`` the measured centre of pressure (magenta, physics runs),
+                    ``pcrg`` the loop's reference (green, runs with a loop), ``trails`` the
+                    feet's recent paths
+==================  =====================================================================
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..robots.spec import RobotSpec
+from .frame import StepView
+
+BODY_RGB = (70, 110, 200)
+LEG_RGB = (40, 40, 48)
+CONTACT_RGB = (30, 170, 60)
+AIR_RGB = (240, 140, 20)
+SUPPORT_RGB = (60, 120, 255)
+COM_RGB = (220, 30, 30)
+COP_RGB = (210, 40, 210)
+PCRG_RGB = (20, 160, 20)
+TRAIL_RGB = (120, 120, 140)
+#: Ground grid side [m] and cell [m].
+GROUND_SIZE_M = 6.0
+GROUND_CELL_M = 0.1
+
+
+def _rgb(n: int, rgb) -> np.ndarray:
+    return np.tile(np.array(rgb, dtype=np.uint8), (n, 1))
+
+
+def _closed_loop(points: np.ndarray) -> np.ndarray:
+    """Segments ``(M, 2, 3)`` of the closed polygon through ``points`` ``(M, 3)``."""
+    return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
+
+
+class SceneView:
+    """The scene of one robot on ``terrain`` (a :class:`~cpgait.terrain.TerrainSpec` or None for
+    the flat ground) in ``server`` (a ``viser.ViserServer``); :meth:`draw` moves it to a step."""
+
+    def __init__(self, server, robot: RobotSpec, terrain=None):
+        self.server, self.robot = server, robot
+        sc = server.scene
+        sc.set_up_direction("+z")
+        self._ground(terrain)
+        n = robot.n_legs
+        self.body = sc.add_box("/robot/body", color=BODY_RGB,
+                               dimensions=(robot.body_length_m, robot.body_width_m, robot.body_thickness_m))
+        seg = np.zeros((3 * n, 2, 3))
+        self.legs = sc.add_line_segments("/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
+                                         thickness=0.012)
+        self.feet = sc.add_point_cloud("/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.03,
+                                       point_shape="circle")
+        self.support_fill = sc.add_mesh_simple("/overlay/support_fill", np.zeros((3, 3)), np.array([[0, 1, 2]]),
+                                               color=SUPPORT_RGB, opacity=0.35, side="double", cast_shadow=False)
+        self.support_line = sc.add_line_segments("/overlay/support", np.zeros((3, 2, 3)), SUPPORT_RGB, thickness=0.006)
+        self.com = sc.add_icosphere("/overlay/com", radius=0.014, color=COM_RGB)
+        self.com_ground = sc.add_icosphere("/overlay/com_ground", radius=0.008, color=COM_RGB)
+        self.cop = sc.add_icosphere("/overlay/cop", radius=0.01, color=COP_RGB, visible=False)
+        self.pcrg = sc.add_icosphere("/overlay/pcrg", radius=0.01, color=PCRG_RGB, visible=False)
+        self.trails = sc.add_line_segments("/overlay/trails", np.zeros((1, 2, 3)), TRAIL_RGB, thickness=0.003)
+        self.follow = True
+
+    def _ground(self, terrain) -> None:
+        sc = self.server.scene
+        kind = "flat" if terrain is None else terrain.kind
+        if kind == "uneven":
+            c = terrain.grid_coords()
+            h = terrain.heights()
+            xx, yy = np.meshgrid(c, c)
+            verts = np.column_stack([xx.ravel(), yy.ravel(), h.ravel()])
+            n = len(c)
+            i = np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]
+            i = i.ravel()
+            faces = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
+            sc.add_mesh_simple("/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
+            return
+        wxyz = (1.0, 0.0, 0.0, 0.0)
+        if kind == "slope":   # rising along +x: a rotation about -y by the slope
+            a = 0.5 * terrain.slope_rad
+            wxyz = (math.cos(a), 0.0, -math.sin(a), 0.0)
+        sc.add_grid("/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
+                    section_size=1.0, wxyz=wxyz)
+
+    def draw(self, v: StepView) -> None:
+        """Move the scene to the step ``v``."""
+        n = self.robot.n_legs
+        self.body.position, self.body.wxyz = v.body_xyz, v.body_wxyz
+        self.legs.points = np.stack([v.links[:, :-1], v.links[:, 1:]], axis=2).reshape(3 * n, 2, 3)
+        self.feet.points = v.links[:, -1]
+        self.feet.colors = np.where(v.contact[:, None], np.array(CONTACT_RGB), np.array(AIR_RGB)).astype(np.uint8)
+        m = len(v.support)
+        if m >= 3:
+            self.support_fill.vertices = v.support
+            self.support_fill.faces = np.stack([np.zeros(m - 2, int), np.arange(1, m - 1), np.arange(2, m)], 1)
+        self.support_fill.visible = m >= 3
+        if m >= 2:
+            self.support_line.points = _closed_loop(v.support) if m >= 3 else v.support[None]
+        self.support_line.visible = m >= 2
+        self.com.position = v.com
+        self.com_ground.position = (v.com[0], v.com[1], v.ground_z)
+        for handle, point in ((self.cop, v.cop), (self.pcrg, v.pcrg)):
+            handle.visible = point is not None
+            if point is not None:
+                handle.position = point
+        tr = v.trails
+        if tr.shape[1] >= 2:
+            self.trails.points = np.stack([tr[:, :-1], tr[:, 1:]], axis=2).reshape(-1, 2, 3)
+
+    def look_at(self, target, distance: float = 1.2) -> None:
+        """Every connected client's camera looking at ``target`` ``(3,)`` [m] from behind and above."""
+        t = np.asarray(target, dtype=float)
+        for client in self.server.get_clients().values():
+            client.camera.look_at = t
+            client.camera.position = t + np.array([-0.8, -0.9, 0.6]) * distance
+            client.camera.up_direction = (0.0, 0.0, 1.0)
