@@ -30,6 +30,8 @@ from .scene import SceneView
 FPS = 30.0
 #: Plot updates per second.
 PLOT_HZ = 5.0
+#: The camera's offset from the robot it looks at [m, world]: behind, to the right, above.
+CAMERA_OFFSET_M = np.array([-0.5, -0.7, 0.4])
 
 
 def check_port(host: str, port: int) -> int:
@@ -75,7 +77,7 @@ class ViewerApp:
         self._frames: list[float] = []
         self._last_body: np.ndarray | None = None
         self.shown = None   # the StepView on the page
-        self.server.on_client_connect(self._on_connect)
+        self._aimed: set = set()   # the pages whose camera was aimed at the robot once
 
     @property
     def port(self) -> int:
@@ -92,27 +94,33 @@ class ViewerApp:
         f = self._frames
         return (len(f) - 1) / (f[-1] - f[0]) if len(f) > 1 and f[-1] > f[0] else 0.0
 
-    def _on_connect(self, client) -> None:
-        if self.shown is not None:
-            self._aim(client, self.shown.body_xyz)
-
-    def _aim(self, client, target) -> None:
+    def aim(self, target) -> None:
+        """Point the page's cameras (and the "reset view" pose) at ``target`` ``(3,)`` [m] from
+        behind, to the right and above (:data:`CAMERA_OFFSET_M`)."""
         t = np.asarray(target, dtype=float)
-        client.camera.up_direction = (0.0, 0.0, 1.0)
-        client.camera.look_at = t
-        client.camera.position = t + np.array([-0.55, -0.75, 0.45])
+        cam = self.server.initial_camera
+        cam.look_at, cam.position = t, t + CAMERA_OFFSET_M
+        for client in self.server.get_clients().values():
+            client.camera.look_at, client.camera.position = t, t + CAMERA_OFFSET_M
 
     def _draw(self, view, follow: bool) -> None:
         self.scene.draw(view)
+        target = np.array([view.body_xyz[0], view.body_xyz[1], view.ground_z])
+        if self.shown is None:
+            self.aim(target)
+        elif follow and np.linalg.norm(target[:2] - self._last_body[:2]) > 1e-3:
+            # the cameras look at the robot, each from where its user put it relative to the robot
+            cam = self.server.initial_camera   # the pose a new page (and "reset view") starts from
+            cam.look_at, cam.position = target, target + CAMERA_OFFSET_M
+            for cid, client in self.server.get_clients().items():
+                off = CAMERA_OFFSET_M
+                if cid in self._aimed:
+                    off = np.asarray(client.camera.position) - np.asarray(client.camera.look_at)
+                self._aimed.add(cid)
+                client.camera.look_at, client.camera.position = target, target + off
+        if self.shown is None or not follow or np.linalg.norm(target[:2] - self._last_body[:2]) > 1e-3:
+            self._last_body = target
         self.shown = view
-        if follow and self._last_body is not None:   # the cameras move with the robot, the user's view kept
-            d = view.body_xyz - self._last_body
-            d[2] = 0.0
-            if np.any(np.abs(d) > 1e-6):
-                for client in self.server.get_clients().values():
-                    client.camera.look_at = np.asarray(client.camera.look_at) + d
-                    client.camera.position = np.asarray(client.camera.position) + d
-        self._last_body = view.body_xyz.copy()
         now = time.monotonic()
         self._frames.append(now)
         while self._frames and self._frames[0] < now - 2.0:

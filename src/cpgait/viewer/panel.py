@@ -43,6 +43,10 @@ LABELS = {"gait": "gait", "beta": "beta", "frequency_hz": "frequency [Hz]", "str
           "pcrg": "PCRG", "pi_kp": "PI kp", "pi_ki": "PI ki [1/s]"}
 
 
+#: The plots' x axis: seconds, not dates.
+_X = {"x": uplot.Scale(time=False)}
+
+
 def robot_gaits(n_legs: int) -> list[str]:
     """The gaits defined for an ``n_legs`` robot."""
     return [g for g in gait_names() if get_gait(g).legs is None or n_legs in get_gait(g).legs]
@@ -67,15 +71,15 @@ class Plots:
             gait_series += [uplot.Series(label=f"{leg} planned", stroke=c, width=2),
                             uplot.Series(label=f"{leg} contact", stroke="#333333", width=1)]
         self.gait = gui.add_uplot(z * (1 + 2 * n), tuple(gait_series), title="gait: planned (colour) vs contact",
-                                  aspect=1.6, scales={"y": uplot.Scale(auto=False, range=(0.0, n + 1.0))},
+                                  aspect=1.6, scales={"x": uplot.Scale(time=False), "y": uplot.Scale(auto=False, range=(0.0, n + 1.0))},
                                   legend=uplot.Legend(show=False))
         self.ssm = gui.add_uplot(z * 3, (uplot.Series(label="t [s]"), uplot.Series(label="SSM [mm]", stroke="#1f77b4", width=2),
                                          uplot.Series(label="bound [mm]", stroke="#999999", width=1, dash=(4.0, 4.0))),
-                                 title="static stability margin [mm]", aspect=2.0)
+                                 title="static stability margin [mm]", aspect=2.0, scales=_X)
         what = "measured" if measured else "reference (BFP)"
         self.force = gui.add_uplot(z * (1 + n), (uplot.Series(label="t [s]"),) + tuple(
             uplot.Series(label=leg, stroke=LEG_COLOURS[i % len(LEG_COLOURS)], width=1.5) for i, leg in enumerate(self.names)),
-            title=f"foot forces [N], {what}", aspect=2.0)
+            title=f"foot forces [N], {what}", aspect=2.0, scales=_X)
 
     def update(self, w: dict) -> None:
         t = w["t"]

@@ -58,6 +58,12 @@ class SceneView:
         self.server, self.robot = server, robot
         sc = server.scene
         sc.set_up_direction("+z")
+        # offline-safe lighting: no environment map (viser fetches its HDR images from a CDN), the default
+        # lights without shadows (cheap on software WebGL) and an ambient light; no fog
+        sc.configure_environment_map(None)
+        sc.configure_default_lights(True, cast_shadow=False)
+        sc.add_light_ambient("/light/ambient", intensity=0.6)
+        sc.configure_fog(10.0, 20.0, enabled=False)
         self._ground(terrain)
         n = robot.n_legs
         self.body = sc.add_box("/robot/body", color=BODY_RGB,
@@ -65,7 +71,7 @@ class SceneView:
         seg = np.zeros((3 * n, 2, 3))
         self.legs = sc.add_line_segments("/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
                                          thickness=0.012)
-        self.feet = sc.add_point_cloud("/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.03,
+        self.feet = sc.add_point_cloud("/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
                                        point_shape="circle")
         self.support_fill = sc.add_mesh_simple("/overlay/support_fill", np.zeros((3, 3)), np.array([[0, 1, 2]]),
                                                color=SUPPORT_RGB, opacity=0.35, side="double", cast_shadow=False)
@@ -122,11 +128,3 @@ class SceneView:
         tr = v.trails
         if tr.shape[1] >= 2:
             self.trails.points = np.stack([tr[:, :-1], tr[:, 1:]], axis=2).reshape(-1, 2, 3)
-
-    def look_at(self, target, distance: float = 1.2) -> None:
-        """Every connected client's camera looking at ``target`` ``(3,)`` [m] from behind and above."""
-        t = np.asarray(target, dtype=float)
-        for client in self.server.get_clients().values():
-            client.camera.look_at = t
-            client.camera.position = t + np.array([-0.8, -0.9, 0.6]) * distance
-            client.camera.up_direction = (0.0, 0.0, 1.0)
