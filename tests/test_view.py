@@ -1,0 +1,273 @@
+"""``cpgait view`` without a browser: the live session (controls through the walk's own calls, the
+rolling window, the TOML it writes), the step view (links by FK against the trace's feet), the
+replay source (trace.csv read back, a results-store trial walked again) and the CLI's errors.
+The page itself: tests/test_view_browser.py (marker ``browser``)."""
+
+from __future__ import annotations
+
+import socket
+
+import numpy as np
+import pytest
+
+from cpgait.cli import main
+from cpgait.pipeline.config import WalkConfig, from_dict, read_config_file, resolve
+from cpgait.pipeline.trace import arrays_from_columns, trace_columns
+from cpgait.pipeline.walk import run_walk
+from cpgait.stability.geometry import support_polygon
+from cpgait.viewer.frame import link_points_body, plot_window, step_view, to_world
+from cpgait.viewer.replay import load, load_folder
+from cpgait.viewer.session import LiveSession, Pacer
+
+
+def _session(**kw) -> LiveSession:
+    return LiveSession(WalkConfig(robot=kw.pop("robot", "quadruped"), **kw), window_s=kw.pop("window_s", 20.0))
+
+
+def _speed(s: LiveSession, steps: int) -> float:
+    """Body speed along x [m/s] over the next ``steps`` steps."""
+    x0, t0 = s.walk.built.params.plant.kin_state.xy[0], s.t
+    s.advance(steps)
+    return (s.walk.built.params.plant.kin_state.xy[0] - x0) / (s.t - t0)
+
+
+# ---- pacing ----------------------------------------------------------------------------------------
+
+def test_pacer_runs_the_steps_of_the_wall_time_at_the_real_time_factor():
+    p = Pacer(0.02, rtf=2.0, max_lag_s=1.0)
+    assert p.due(10.0) == 0
+    assert p.due(10.1) == 10                      # 0.1 s wall x 2 = 0.2 s = 10 steps of 20 ms
+    assert p.due(10.105) + p.due(10.11) == 1     # fractions carried over, not lost
+    assert p.due(20.0) == 100                     # a stall owes at most max_lag_s x rtf: 2 s, not 20 s
+
+
+def test_pacer_achieved_factor():
+    p = Pacer(0.02)
+    for i in range(11):
+        p.ran(i * 0.1, 5)   # 5 steps of 20 ms every 100 ms: real time
+    assert p.achieved == pytest.approx(1.0)
+
+
+# ---- the live session ----------------------------------------------------------------------------------
+
+def test_frequency_control_lands_at_the_next_chunk_and_speeds_the_walk_up():
+    s = _session()
+    s.advance(100)
+    v_before = _speed(s, 100)
+    s.request("frequency_hz", 1.0)
+    assert s.walk.built.cfg.frequency_hz == 0.5      # queued, not yet applied
+    s.advance(1)
+    assert s.walk.built.cfg.frequency_hz == 1.0 and s.controls()["frequency_hz"] == 1.0
+    s.advance(50)
+    v_after = _speed(s, 100)
+    # the kinematic walker's speed is stroke x frequency / beta: doubled
+    assert v_after == pytest.approx(2.0 * v_before, rel=0.05)
+    assert v_before == pytest.approx(0.06 * 0.5 / s.cfg.beta, rel=0.05)
+
+
+def test_beta_change_reaches_every_leg_at_its_touch_down_and_gait_change_keeps_the_phases():
+    s = _session()
+    s.advance(20)
+    s.request("beta", 0.85)
+    s.advance(1)
+    assert s.cfg.beta == 0.85
+    s.advance(int(2 / s.cfg.frequency_hz / s.cfg.dt))   # two cycles: every leg touched down
+    assert np.allclose(s.walk.built.state.beta, 0.85)
+    t = s.t
+    s.request("gait", "trot")   # the trot's range excludes 0.85 on 4 legs: its default beta
+    s.advance(1)
+    assert s.cfg.gait == "trot" and s.cfg.beta == s.walk.built.schedule.changes[-1].beta
+    assert s.t == pytest.approx(t + s.cfg.dt)
+
+
+def test_df_control_moves_the_set_point():
+    s = _session(pcrg="none")
+    s.request("df_mm", (12.0, -5.0))
+    s.advance(2)
+    assert np.allclose(s.walk.built.state.df[0], [0.012, -0.005])
+    assert s.cfg.df_mm == (12.0, -5.0)
+
+
+def test_pcrg_change_rebuilds_at_the_current_time_without_a_jump():
+    s = _session(pcrg="none")
+    s.advance(80)
+    k, t = s.walk.k, s.t
+    xy = s.walk.built.params.plant.kin_state.xy.copy()
+    history = s.arrays()["body_pose"][:k].copy()
+    s.request("pcrg", "cc")
+    s.request("pi_ki", 0.1)
+    s.advance(1)
+    assert s.cfg.pcrg == "cc" and s.cfg.pi_ki == 0.1 and s.walk.built.params.loop.kind > 0
+    assert s.t == pytest.approx(t + s.cfg.dt)
+    step = np.linalg.norm(s.walk.built.params.plant.kin_state.xy - xy)
+    assert step < 0.01            # one step of walking, not a jump back to the start
+    a = s.arrays()
+    assert np.array_equal(a["body_pose"][:k], history)   # the window so far is kept
+    assert "pcrg" in a and len(a["pcrg"]) == k + 1
+
+
+def test_foot_path_control_changes_the_stroke():
+    s = _session()
+    s.advance(50)
+    v0 = _speed(s, 100)
+    s.request("stroke_mm", 30.0)
+    s.advance(int(2 / s.cfg.frequency_hz / s.cfg.dt))
+    assert s.cfg.stroke_mm == 30.0
+    assert _speed(s, 100) == pytest.approx(0.5 * v0, rel=0.08)
+
+
+def test_a_control_out_of_reach_is_refused_and_the_walk_goes_on():
+    s = _session()
+    s.advance(10)
+    s.request("stroke_mm", 900.0)
+    s.advance(5)
+    assert "stroke_mm" in s.status and s.cfg.stroke_mm == 60.0
+    assert s.walk.k == 16
+    s.request("frequency_hz", 0.7)
+    s.advance(1)
+    assert s.status == "" and s.cfg.frequency_hz == 0.7
+
+
+def test_pause_step_reset():
+    s = _session()
+    s.request("pause")
+    assert s.advance(10) == 0
+    s.request("step")
+    assert s.advance(10) == 1
+    s.request("resume")
+    s.request("frequency_hz", 0.8)
+    assert s.advance(10) == 10
+    s.request("reset")
+    s.advance(0)
+    assert s.t == 0.0 and s.walk.k == 1 and s.cfg.frequency_hz == 0.8   # a fresh walk of the controls in force
+
+
+def test_rolling_window_keeps_the_walk_going_with_bounded_memory():
+    s = LiveSession(WalkConfig(), window_s=2.0, keep_s=0.5)
+    s.advance(400)   # 8 s of walking in a 2 s window
+    a = s.arrays()
+    assert s.t == pytest.approx(8.0)
+    assert len(a["t"]) <= 101 and a["t"][-1] == pytest.approx(8.0)
+    assert np.all(np.diff(a["t"]) > 0)
+    assert np.all(np.isfinite(a["ssm_m"])) and np.all(a["ssm_best_m"] >= a["ssm_m"] - 1e-9)
+
+
+def test_config_toml_runs_as_cpgait_walk_config(tmp_path):
+    s = _session(robot="hexapod", gait="tripod")
+    for name, value in (("frequency_hz", 0.8), ("beta", 0.55), ("df_mm", (5.0, 2.0)), ("pcrg", "cc")):
+        s.request(name, value)
+    s.advance(3)
+    path = tmp_path / "view.toml"
+    path.write_text(s.config_toml())
+    back = resolve(from_dict(read_config_file(path)))
+    assert back == s.cfg
+    assert main(["walk", "--config", str(path), "--duration", "1", "--out", str(tmp_path / "run"), "--quiet"]) == 0
+
+
+def test_live_view_refuses_what_it_cannot_drive():
+    from cpgait.errors import CpgaitError
+    with pytest.raises(CpgaitError, match="--switch-to"):
+        LiveSession(WalkConfig(switch_to="trot", switch_at_s=1.0))
+
+
+# ---- the step view ----------------------------------------------------------------------------------
+
+def test_step_view_feet_are_the_traces_feet_and_the_support_its_polygon():
+    s = _session(robot="hexapod", gait="tripod")
+    s.advance(37)
+    a = s.arrays()
+    k = len(a["t"]) - 1
+    v = step_view(s.robot, a, k, 20)
+    # FK of the recorded joint angles placed by the recorded body pose = the recorded feet (world)
+    assert np.allclose(v.links[:, -1], a["feet_world"][k], atol=1e-9)
+    # the coxa joints are the mounts
+    assert np.allclose(v.links[:, 0], to_world(np.array(s.robot.mount_xyz_m), a["body_pose"][k]))
+    hull = support_polygon(a["feet_world"][k][:, :2], a["contact"][k])
+    assert np.allclose(v.support[:, :2], hull) and v.trails.shape == (6, 20, 3)
+    w = plot_window(a, k, 30)
+    assert w["stance"].shape == (6, 30) and not w["measured"]
+
+
+def test_link_points_lie_on_the_leg_lengths():
+    s = _session()
+    q = s.arrays()["q"][0]
+    p = link_points_body(s.robot, q)
+    leg = s.robot.leg
+    seg = np.linalg.norm(np.diff(p, axis=1), axis=2)
+    assert np.allclose(seg, [leg.coxa_m, leg.femur_m, leg.tibia_m])
+
+
+# ---- replay ----------------------------------------------------------------------------------------------
+
+def test_trace_columns_read_back_as_the_arrays():
+    r = run_walk(WalkConfig(duration_s=1.0))
+    cols = trace_columns(r.arrays, r.robot.leg_names)
+    back = arrays_from_columns(cols, r.robot.leg_names)
+    for name, v in back.items():
+        want = r.arrays[name]
+        if name == "com_world":
+            want = want[:, :2]
+        assert np.array_equal(v, want), name
+
+
+def test_replay_of_a_run_folder(tmp_path):
+    out = tmp_path / "run"
+    assert main(["walk", "--robot", "hexapod", "--gait", "tripod", "--duration", "2", "--out", str(out), "--quiet"]) == 0
+    r = load_folder(out)
+    assert r.robot.name == "hexapod" and r.metrics["gait"] == "tripod"
+    k = r.index_at(1.234)
+    assert r.t[k] <= 1.234 < r.t[k + 1]
+    v = step_view(r.robot, r.arrays, k, 10)
+    # the pose from trace.csv (6 digits) agrees with the feet it recorded
+    assert np.allclose(v.links[:, -1], r.arrays["feet_world"][k], atol=1e-5)
+
+
+def test_replay_of_a_store_trial_walks_it_again(tmp_path):
+    from cpgait.experiments.store import Store
+    cfg = resolve(WalkConfig(duration_s=1.0, beta=0.8))
+    stored = run_walk(cfg).metrics
+    with Store.open_for_sweep(tmp_path, "s1", 1, {"trials": []}) as store:
+        store.write("t0", 0, cfg.to_flat_dict(), {"status": "ok", "metrics": stored, "wall_s": 0.1})
+    r = load(tmp_path, "t0")
+    assert r.metrics["ssm_mean_mm"] == pytest.approx(stored["ssm_mean_mm"])   # the same deterministic run
+    assert r.config == cfg
+    from cpgait.errors import CpgaitError
+    with pytest.raises(CpgaitError, match="--trial"):
+        load(tmp_path)
+    with pytest.raises(CpgaitError, match="not in the results store"):
+        load(tmp_path, "nope")
+
+
+# ---- the command line --------------------------------------------------------------------------------
+
+def _one_line_error(capsys, argv, *words):
+    try:
+        status = main(argv)
+    except SystemExit as exc:   # argparse's own errors exit from the parser
+        status = exc.code
+    assert status == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and err.startswith("cpgait view: error:") and "Traceback" not in err
+    for w in words:
+        assert w in err
+    return err
+
+
+def test_view_flag_errors_are_one_line(capsys, tmp_path):
+    pytest.importorskip("viser")
+    _one_line_error(capsys, ["view", "--frequency", "x"], "--frequency")
+    _one_line_error(capsys, ["view", "--bogus"], "--bogus")
+    _one_line_error(capsys, ["view", "--port", "70000"], "--port 70000")
+    _one_line_error(capsys, ["view", "--trial", "a"], "--trial", "--replay")
+    _one_line_error(capsys, ["view", "--replay", str(tmp_path / "none")], "--replay")
+    _one_line_error(capsys, ["view", "--backend", "ssc32", "--port", "0"], "--backend")
+    _one_line_error(capsys, ["view", "--host", "no.such.host.invalid"], "--host")
+
+
+def test_view_busy_port_is_one_line(capsys):
+    pytest.importorskip("viser")
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        sock.listen(1)
+        port = sock.getsockname()[1]
+        _one_line_error(capsys, ["view", "--port", str(port)], f"--port {port}", "in use")
