@@ -1,0 +1,178 @@
+"""``cpgait view`` in a real browser: headless Chromium (Debian's ``chromium``, driven by Playwright)
+opens the page, the tests take screenshots and check that the scene is drawn (not blank; the robot's
+pixels where the robot is: they go when the robot is hidden), move a slider and check that the walk
+changed (the frequency the app applied, the speed of the walk), and replay a run folder to a given
+time and check the pose shown.
+
+Marker ``browser``: skipped with the reason where chromium or playwright is missing
+(``tests/setup.sh`` installs both). Each app listens on a free port (port 0).
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import shutil
+import time
+
+import numpy as np
+import pytest
+
+pytestmark = pytest.mark.browser
+
+CHROMIUM_ARGS = ["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader", "--disable-gpu-vsync"]
+VIEWPORT = {"width": 960, "height": 640}
+#: Save the screenshots here (e.g. to refresh docs/img), when set.
+SHOTS_DIR = os.environ.get("CPGAIT_VIEW_SHOTS")
+
+
+def _chromium() -> str | None:
+    for path in ("/usr/bin/chromium", shutil.which("chromium"), shutil.which("chromium-browser")):
+        if path and os.path.exists(path):
+            return path
+    return None
+
+
+@pytest.fixture(scope="module")
+def browser():
+    path = _chromium()
+    if path is None:
+        pytest.skip("no chromium installed (tests/setup.sh installs Debian's chromium)")
+    pytest.importorskip("viser", reason="the viewer extra is not installed (pip install -e '.[test]')")
+    sync_api = pytest.importorskip("playwright.sync_api", reason="playwright is not installed (pip install -e '.[test]')")
+    with sync_api.sync_playwright() as p:
+        b = p.chromium.launch(executable_path=path, args=CHROMIUM_ARGS)
+        yield b
+        b.close()
+
+
+def _open(browser, app):
+    """The app's page once its scene is drawn (software WebGL under load takes seconds)."""
+    page = browser.new_page(viewport=VIEWPORT)
+    page.goto(app.url)
+    page.wait_for_function("() => document.querySelectorAll('[role=slider]').length > 0", timeout=60_000)
+    close = page.locator(".mantine-Notification-closeButton")   # "software WebGL rendering detected"
+    t0 = time.monotonic()
+    while _scene_pixels(page).std() < 5.0:
+        if time.monotonic() - t0 > 60.0:
+            raise AssertionError("the scene was not drawn within 60 s")
+        page.wait_for_timeout(250)
+    if close.count():
+        close.first.click()
+    return page
+
+
+def _scene_pixels(page) -> np.ndarray:
+    import imageio.v3 as iio
+    clip = {"x": 0, "y": 0, "width": VIEWPORT["width"] // 2, "height": VIEWPORT["height"]}
+    return iio.imread(io.BytesIO(page.screenshot(clip=clip)))[..., :3].astype(int)
+
+
+def _shot(page, name: str) -> np.ndarray:
+    import imageio.v3 as iio
+    png = page.screenshot()
+    if SHOTS_DIR:
+        with open(os.path.join(SHOTS_DIR, f"view-{name}.png"), "wb") as f:
+            f.write(png)
+    return iio.imread(io.BytesIO(png))[..., :3].astype(int)
+
+
+def _robot_pixels(img: np.ndarray) -> int:
+    """Pixels of the robot's body colour (scene.BODY_RGB, shaded) in the middle of the scene (the
+    cameras look at the robot: it is drawn about the centre of the canvas)."""
+    h, w = img.shape[:2]
+    mid = img[h // 2 - 150:h // 2 + 150, w // 2 - 220:w // 2 + 120]
+    r, g, b = mid[..., 0], mid[..., 1], mid[..., 2]
+    return int(np.count_nonzero((b > 100) & (b > r + 60) & (b > g + 30) & (r < 130)))
+
+
+def _wait(cond, timeout: float = 5.0) -> float:
+    t0 = time.monotonic()
+    while not cond():
+        if time.monotonic() - t0 > timeout:
+            raise AssertionError("timed out")
+        time.sleep(0.005)
+    return time.monotonic() - t0
+
+
+def _robot_visible(app, on: bool) -> None:
+    for h in (app.scene.body, app.scene.legs, app.scene.feet):
+        h.visible = on
+
+
+def _scene_is_drawn(page, app, name: str) -> None:
+    img = _shot(page, name)
+    assert img.std() > 5.0, "the page is blank"
+    seen = _robot_pixels(img)
+    assert seen > 300, f"only {seen} pixels of the robot's colour in the middle of the scene"
+    _robot_visible(app, False)
+    page.wait_for_timeout(400)
+    hidden = _robot_pixels(_shot(page, name + "-hidden"))
+    _robot_visible(app, True)
+    assert hidden < 0.2 * seen, f"{hidden} of the {seen} robot pixels stay when the robot is hidden"
+
+
+def test_live_page_draws_the_robot_and_a_slider_steers_the_walk(browser):
+    from cpgait.pipeline.config import WalkConfig
+    from cpgait.viewer.app import LiveApp
+    from cpgait.viewer.session import LiveSession
+
+    app = LiveApp(LiveSession(WalkConfig(robot="quadruped")), host="127.0.0.1", port=0).start()
+    try:
+        page = _open(browser, app)
+        page.wait_for_timeout(800)
+        _scene_is_drawn(page, app, "live")
+        # the frequency slider, moved with the keyboard as a user would (4 steps of 0.05 Hz)
+        thumb = page.locator("xpath=//*[text()='frequency [Hz]']/ancestor::*[.//*[@role='slider']][1]"
+                             "//*[@role='slider']").first
+        assert float(thumb.get_attribute("aria-valuenow")) == 0.5
+        feet0 = app.state()["feet"]
+        thumb.focus()
+        for _ in range(4):
+            page.keyboard.press("ArrowRight")
+        latency = _wait(lambda: app.state()["controls"]["frequency_hz"] == pytest.approx(0.7))
+        assert latency < 10.0   # the browser under load; the app side lands within a chunk (docs/benchmarks.md)
+        s = app.session
+        assert s.walk.built.cfg.frequency_hz == pytest.approx(0.7)   # what the step loop runs
+        t_change = s.t
+        _wait(lambda: s.t > t_change + 2.0 / 0.7 + 0.2, timeout=20.0)   # two cycles at the new frequency
+        a = {k: v.copy() for k, v in s.arrays().items() if k in ("t", "body_pose")}
+        sel = a["t"] >= a["t"][-1] - 1.0 / 0.7
+        speed = (a["body_pose"][sel][-1, 0] - a["body_pose"][sel][0, 0]) / (a["t"][sel][-1] - a["t"][sel][0])
+        assert speed == pytest.approx(s.cfg.stroke_mm * 1e-3 * 0.7 / s.cfg.beta, rel=0.1)
+        assert np.abs(app.state()["feet"] - feet0).max() > 0.02   # the feet drawn have moved on
+        assert app.fps > 5.0
+        page.close()
+    finally:
+        app.stop()
+
+
+def test_replay_page_scrubs_to_a_time_and_shows_its_pose(browser, tmp_path):
+    from cpgait.cli.walk import write_walk_outputs
+    from cpgait.pipeline.config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.viewer.app import ReplayApp
+    from cpgait.viewer.replay import load
+
+    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", duration_s=4.0))
+    result.metrics["config"] = result.config.to_dict()
+    write_walk_outputs(tmp_path, result)
+    replay = load(tmp_path)
+    app = ReplayApp(replay, host="127.0.0.1", port=0).start()
+    try:
+        page = _open(browser, app)
+        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
+        box.fill("2.5")
+        box.press("Enter")
+        _wait(lambda: app.state()["t"] == pytest.approx(2.5, abs=1e-6))
+        k = replay.index_at(2.5)
+        st = app.state()
+        assert st["row"] == k
+        assert np.allclose(st["body"], replay.arrays["body_pose"][k, :3])
+        assert np.allclose(st["feet"], replay.arrays["feet_world"][k], atol=1e-5)
+        assert not np.allclose(st["body"], replay.arrays["body_pose"][0, :3])
+        page.wait_for_timeout(600)
+        _scene_is_drawn(page, app, "replay")
+        page.close()
+    finally:
+        app.stop()
