@@ -202,8 +202,8 @@ class LiveApp(ViewerApp):
                 refused = s.status
                 if s.status and s.stopped is None:
                     self.panel.sync()
-            if now - last_draw >= 1.0 / FPS:
-                last_draw = now
+            if now - last_draw >= 1.0 / FPS - 1e-3:
+                last_draw = max(now - 0.5 / FPS, last_draw + 1.0 / FPS)   # on schedule, not drifting late
                 self._draw_now()
                 self.panel.status.content = (f"t = {s.t:.2f} s, {'paused, ' if s.paused else ''}"
                                              f"{self.fps:.0f} fps, real time x{s.pacer.achieved:.2f}"
@@ -212,7 +212,8 @@ class LiveApp(ViewerApp):
                 last_plot = now
                 a = s.arrays()
                 self.panel.plots.update(plot_window(a, len(a["t"]) - 1, int(PLOT_S * s.cfg.control_hz)))
-            self._stop.wait(max(0.0, min(s.cfg.dt, 1.0 / FPS) - (time.monotonic() - now)))
+            wake = min(now + s.cfg.dt, last_draw + 1.0 / FPS)   # the next step or frame, whichever is first
+            self._stop.wait(max(0.0, wake - time.monotonic()))
         s.close()
 
 

@@ -1,0 +1,113 @@
+"""Frame rate and responsiveness of ``cpgait view``'s live walk (docs/benchmarks.md, docs/view.md).
+
+For the kinematic walker and MuJoCo, quadruped and hexapod: a :class:`~cpgait.viewer.app.LiveApp`
+runs for ``--seconds`` at real time, a control (the frequency) is changed every half second from
+another thread, and the script prints
+
+* the real-time factor achieved (simulated / wall time, the pacer's) and the scene frames per
+  second the server drew and sent;
+* the control latency: the wall time from a control's request to its being in force in the walk
+  (median and largest);
+* with ``--browser`` (headless Chromium, as the browser tests): the frames per second the page
+  rendered (``requestAnimationFrame`` over two seconds);
+* the headroom: the real-time factor achieved when asked for ``--headroom-rtf``.
+
+    python benchmarks/bench_view.py [--seconds 8] [--browser] [--only kinematic]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import threading
+import time
+
+from cpgait.pipeline.config import WalkConfig
+from cpgait.viewer.app import LiveApp
+from cpgait.viewer.session import LiveSession
+
+CASES = (("kinematic", "quadruped", "wave"), ("kinematic", "hexapod", "tripod"),
+         ("mujoco", "quadruped", "wave"), ("mujoco", "hexapod", "tripod"))
+
+RAF_JS = """() => new Promise(done => { let n = 0; const t0 = performance.now();
+  function f(t) { n++; if (t - t0 < 2000) requestAnimationFrame(f); else done(n / ((t - t0) / 1000)); }
+  requestAnimationFrame(f); })"""
+
+
+def _latencies(app: LiveApp, seconds: float) -> list[float]:
+    s, out = app.session, []
+    t_end = time.monotonic() + seconds
+    value = 0.5
+    while time.monotonic() < t_end:
+        value = 0.6 if value == 0.5 else 0.5
+        t0 = time.monotonic()
+        s.request("frequency_hz", value)
+        while s.walk.built.cfg.frequency_hz != value and time.monotonic() - t0 < 2.0:
+            time.sleep(0.0005)
+        out.append(time.monotonic() - t0)
+        time.sleep(0.5)
+    return out
+
+
+def run_case(backend: str, robot: str, gait: str, seconds: float, headroom_rtf: float, page_factory=None) -> dict:
+    app = LiveApp(LiveSession(WalkConfig(robot=robot, gait=gait, backend=backend)), port=0).start()
+    page = None
+    try:
+        if page_factory is not None:
+            page = page_factory(app.url)
+        time.sleep(1.0)
+        lat = _latencies(app, seconds)
+        res = {"rtf": app.session.pacer.achieved, "fps": app.fps, "lat_med_ms": 1e3 * statistics.median(lat),
+               "lat_max_ms": 1e3 * max(lat)}
+        if page is not None:
+            res["browser_fps"] = page.evaluate(RAF_JS)
+        app.session.request("rtf", headroom_rtf)
+        time.sleep(3.0)
+        res["headroom_rtf"] = app.session.pacer.achieved
+    finally:
+        if page is not None:
+            page.close()
+        app.stop()
+    return res
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--seconds", type=float, default=8.0, help="seconds of real-time walking per case")
+    ap.add_argument("--headroom-rtf", type=float, default=20.0, help="real-time factor asked for the headroom")
+    ap.add_argument("--browser", action="store_true", help="connect headless Chromium (/usr/bin/chromium)")
+    ap.add_argument("--only", default=None, help="kinematic or mujoco")
+    args = ap.parse_args()
+    print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
+    pw = browser = None
+    factory = None
+    if args.browser:
+        from playwright.sync_api import sync_playwright
+        pw = sync_playwright().start()
+        browser = pw.chromium.launch(executable_path="/usr/bin/chromium",
+                                     args=["--no-sandbox", "--use-angle=swiftshader", "--enable-unsafe-swiftshader"])
+
+        def factory(url):
+            page = browser.new_page(viewport={"width": 960, "height": 640})
+            page.goto(url)
+            page.wait_for_function("() => document.querySelectorAll('[role=slider]').length > 0", timeout=60_000)
+            return page
+    try:
+        for backend, robot, gait in CASES:
+            if args.only and backend != args.only:
+                continue
+            r = run_case(backend, robot, gait, args.seconds, args.headroom_rtf, factory)
+            extra = f", browser {r['browser_fps']:.1f} fps" if "browser_fps" in r else ""
+            print(f"{backend:9s} {robot:9s}: real time x{r['rtf']:.2f}, scene {r['fps']:.1f} fps{extra}, control "
+                  f"latency median {r['lat_med_ms']:.1f} ms, max {r['lat_max_ms']:.1f} ms; asked x{args.headroom_rtf:g}: "
+                  f"x{r['headroom_rtf']:.1f}", flush=True)
+    finally:
+        if browser is not None:
+            browser.close()
+            pw.stop()
+    print(f"load average after {os.getloadavg()[0]:.2f}")
+
+
+if __name__ == "__main__":
+    main()
