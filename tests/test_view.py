@@ -110,9 +110,11 @@ def test_foot_path_control_changes_the_stroke():
     s = _session()
     s.advance(50)
     v0 = _speed(s, 100)
+    walk = s.walk
     s.request("stroke_mm", 30.0)
     s.advance(int(2 / s.cfg.frequency_hz / s.cfg.dt))
-    assert s.cfg.stroke_mm == 30.0
+    assert s.cfg.stroke_mm == 30.0 and s.walk.built.cfg.stroke_mm == 30.0
+    assert s.walk is walk   # Walk.set_foot_path on the running walk, not a rebuild
     assert _speed(s, 100) == pytest.approx(0.5 * v0, rel=0.08)
 
 

@@ -13,8 +13,8 @@ control             applied through
                     the current beta takes its default one
 ``frequency_hz``    :meth:`Walk.set_frequency` (phases continuous)
 ``df_mm``           :meth:`Walk.set_df` (with a loop its window moves along)
-``stroke_mm``,      ``Walk.set_foot_path`` (each leg takes the new path at its next lift-off) where the
-``step_height_mm``, walk has it, else a rebuild at the current time (below)
+``stroke_mm``,      :meth:`Walk.set_foot_path` (each leg takes the new path at its next lift-off)
+``step_height_mm``,
 ``turn_rate``
 ``pcrg``, ``pi_kp``, a rebuild at the current time: the walk is built again from the changed configuration
 ``pi_ki``            and takes over the running one's controller state (time, oscillators, outputs, the
@@ -58,7 +58,7 @@ CHUNK_WALL_S = 0.04
 #: The controls of a live walk (configuration fields) in panel order.
 CONTROLS = ("gait", "beta", "frequency_hz", "stroke_mm", "step_height_mm", "df_mm", "turn_rate", "pcrg", "pi_kp",
             "pi_ki")
-#: Controls of the foot path (``Walk.set_foot_path`` where the walk has it).
+#: Controls of the foot path (:meth:`Walk.set_foot_path`).
 FOOT_PATH = ("stroke_mm", "step_height_mm", "turn_rate")
 #: Controls applied by rebuilding the walk at the current time.
 REBUILT = ("pcrg", "pi_kp", "pi_ki")
@@ -248,7 +248,7 @@ class LiveSession:
         elif name == "df_mm":
             new = cfg.replace(df_mm=v)
             w.set_df(v)
-        elif name in FOOT_PATH and hasattr(w, "set_foot_path"):
+        elif name in FOOT_PATH:
             new = cfg.replace(**{name: v})
             w.set_foot_path(**{name: v})
         else:   # a rebuild at the current time
