@@ -31,7 +31,10 @@ FPS = 30.0
 #: Plot updates per second.
 PLOT_HZ = 5.0
 #: The camera's offset from the robot it looks at [m, world]: behind, to the right, above.
-CAMERA_OFFSET_M = np.array([-0.5, -0.7, 0.4])
+CAMERA_OFFSET_M = np.array([-0.6, -0.85, 0.5])
+#: Where the camera looks, from the robot [m, world]: a little to the right of it on the screen, so
+#: that the panel (on the right of the page) does not hide it.
+LOOK_OFFSET_M = np.array([0.12, -0.09, 0.0])
 
 
 def check_port(host: str, port: int) -> int:
@@ -66,7 +69,7 @@ def _server(host: str, port: int):
 class ViewerApp:
     """The server and the scene; subclasses add the source (live or replay) and its loop."""
 
-    def __init__(self, robot, terrain, host: str = "127.0.0.1", port: int = 8080, title: str = "cpgait view"):
+    def __init__(self, robot, terrain, host: str = "127.0.0.1", port: int = 8080):
         self.server = _server(host, port)
         self.host = host
         self.server.gui.configure_theme(control_width="large")
@@ -75,9 +78,8 @@ class ViewerApp:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._frames: list[float] = []
-        self._last_body: np.ndarray | None = None
         self.shown = None   # the StepView on the page
-        self._aimed: set = set()   # the pages whose camera was aimed at the robot once
+        self._origin = np.zeros(2)   # the world point drawn at the origin (follow) [m]
 
     @property
     def port(self) -> int:
@@ -97,7 +99,7 @@ class ViewerApp:
     def aim(self, target) -> None:
         """Point the page's cameras (and the "reset view" pose) at ``target`` ``(3,)`` [m] from
         behind, to the right and above (:data:`CAMERA_OFFSET_M`)."""
-        t = np.asarray(target, dtype=float)
+        t = np.asarray(target, dtype=float) + LOOK_OFFSET_M
         cam = self.server.initial_camera
         cam.look_at, cam.position = t, t + CAMERA_OFFSET_M
         for client in self.server.get_clients().values():
@@ -105,21 +107,11 @@ class ViewerApp:
 
     def _draw(self, view, follow: bool) -> None:
         self.scene.draw(view)
-        target = np.array([view.body_xyz[0], view.body_xyz[1], view.ground_z])
+        if follow or self.shown is None:   # the robot stays in view: the world moves under it
+            self._origin = view.body_xyz[:2].copy()
+            self.scene.follow(self._origin)
         if self.shown is None:
-            self.aim(target)
-        elif follow and np.linalg.norm(target[:2] - self._last_body[:2]) > 1e-3:
-            # the cameras look at the robot, each from where its user put it relative to the robot
-            cam = self.server.initial_camera   # the pose a new page (and "reset view") starts from
-            cam.look_at, cam.position = target, target + CAMERA_OFFSET_M
-            for cid, client in self.server.get_clients().items():
-                off = CAMERA_OFFSET_M
-                if cid in self._aimed:
-                    off = np.asarray(client.camera.position) - np.asarray(client.camera.look_at)
-                self._aimed.add(cid)
-                client.camera.look_at, client.camera.position = target, target + off
-        if self.shown is None or not follow or np.linalg.norm(target[:2] - self._last_body[:2]) > 1e-3:
-            self._last_body = target
+            self.aim((0.0, 0.0, view.ground_z))
         self.shown = view
         now = time.monotonic()
         self._frames.append(now)

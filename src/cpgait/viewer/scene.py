@@ -5,12 +5,13 @@ Drawn from a :class:`~cpgait.viewer.frame.StepView` (world frame, metres):
 ==================  =====================================================================
 node                what
 ==================  =====================================================================
-``/ground``         flat: a grid on z = 0; slope: the grid tilted rising along +x; uneven:
+``/world``          the parent of the rest, shifted to keep the robot in view (:meth:`follow`)
+``/world/ground``   flat: a grid on z = 0; slope: the grid tilted rising along +x; uneven:
                     the height field as a mesh (the MuJoCo model's ground)
-``/robot/body``     the body box (the robot's length, width and thickness) at the body pose
-``/robot/legs``     each leg's coxa, femur and tibia as line segments (the kinematic model)
-``/robot/feet``     the feet: green in contact, orange in the air
-``/overlay/...``    ``support`` the support polygon of the feet in contact (filled, with its
+``.../robot/body``  the body box (the robot's length, width and thickness) at the body pose
+``.../robot/legs``  each leg's coxa, femur and tibia as line segments (the kinematic model)
+``.../robot/feet``  the feet: green in contact, orange in the air
+``.../overlay/...`` ``support`` the support polygon of the feet in contact (filled, with its
                     outline), ``com`` the centre of mass (red ball) and its ground point,
                     ``cop`` the measured centre of pressure (magenta, physics runs),
                     ``pcrg`` the loop's reference (green, runs with a loop), ``trails`` the
@@ -64,24 +65,25 @@ class SceneView:
         sc.configure_default_lights(True, cast_shadow=False)
         sc.add_light_ambient("/light/ambient", intensity=0.6)
         sc.configure_fog(10.0, 20.0, enabled=False)
+        # everything hangs under /world, which follow() shifts so that the robot stays in view
+        self.world = sc.add_frame("/world", show_axes=False)
         self._ground(terrain)
         n = robot.n_legs
-        self.body = sc.add_box("/robot/body", color=BODY_RGB,
+        self.body = sc.add_box("/world/robot/body", color=BODY_RGB,
                                dimensions=(robot.body_length_m, robot.body_width_m, robot.body_thickness_m))
         seg = np.zeros((3 * n, 2, 3))
-        self.legs = sc.add_line_segments("/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
+        self.legs = sc.add_line_segments("/world/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
                                          thickness=0.012)
-        self.feet = sc.add_point_cloud("/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
+        self.feet = sc.add_point_cloud("/world/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
                                        point_shape="circle")
-        self.support_fill = sc.add_mesh_simple("/overlay/support_fill", np.zeros((3, 3)), np.array([[0, 1, 2]]),
+        self.support_fill = sc.add_mesh_simple("/world/overlay/support_fill", np.zeros((3, 3)), np.array([[0, 1, 2]]),
                                                color=SUPPORT_RGB, opacity=0.35, side="double", cast_shadow=False)
-        self.support_line = sc.add_line_segments("/overlay/support", np.zeros((3, 2, 3)), SUPPORT_RGB, thickness=0.006)
-        self.com = sc.add_icosphere("/overlay/com", radius=0.014, color=COM_RGB)
-        self.com_ground = sc.add_icosphere("/overlay/com_ground", radius=0.008, color=COM_RGB)
-        self.cop = sc.add_icosphere("/overlay/cop", radius=0.01, color=COP_RGB, visible=False)
-        self.pcrg = sc.add_icosphere("/overlay/pcrg", radius=0.01, color=PCRG_RGB, visible=False)
-        self.trails = sc.add_line_segments("/overlay/trails", np.zeros((1, 2, 3)), TRAIL_RGB, thickness=0.003)
-        self.follow = True
+        self.support_line = sc.add_line_segments("/world/overlay/support", np.zeros((3, 2, 3)), SUPPORT_RGB, thickness=0.006)
+        self.com = sc.add_icosphere("/world/overlay/com", radius=0.014, color=COM_RGB)
+        self.com_ground = sc.add_icosphere("/world/overlay/com_ground", radius=0.008, color=COM_RGB)
+        self.cop = sc.add_icosphere("/world/overlay/cop", radius=0.01, color=COP_RGB, visible=False)
+        self.pcrg = sc.add_icosphere("/world/overlay/pcrg", radius=0.01, color=PCRG_RGB, visible=False)
+        self.trails = sc.add_line_segments("/world/overlay/trails", np.zeros((1, 2, 3)), TRAIL_RGB, thickness=0.003)
 
     def _ground(self, terrain) -> None:
         sc = self.server.scene
@@ -95,13 +97,13 @@ class SceneView:
             i = np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]
             i = i.ravel()
             faces = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
-            sc.add_mesh_simple("/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
+            sc.add_mesh_simple("/world/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
             return
         wxyz = (1.0, 0.0, 0.0, 0.0)
         if kind == "slope":   # rising along +x: a rotation about -y by the slope
             a = 0.5 * terrain.slope_rad
             wxyz = (math.cos(a), 0.0, -math.sin(a), 0.0)
-        sc.add_grid("/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
+        sc.add_grid("/world/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
                     section_size=1.0, wxyz=wxyz)
 
     def draw(self, v: StepView) -> None:
@@ -128,3 +130,8 @@ class SceneView:
         tr = v.trails
         if tr.shape[1] >= 2:
             self.trails.points = np.stack([tr[:, :-1], tr[:, 1:]], axis=2).reshape(-1, 2, 3)
+
+    def follow(self, xy) -> None:
+        """Shift the world so that the world point ``xy`` ``(2,)`` [m] is drawn at the origin (the
+        cameras stay where their users put them while the robot walks)."""
+        self.world.position = (-float(xy[0]), -float(xy[1]), 0.0)
