@@ -273,3 +273,44 @@ def test_view_busy_port_is_one_line(capsys):
         sock.listen(1)
         port = sock.getsockname()[1]
         _one_line_error(capsys, ["view", "--port", str(port)], f"--port {port}", "in use")
+
+
+# ---- the apps without a browser (the server, its loop, what it would show) -----------------------------
+
+def test_live_app_steps_in_real_time_draws_and_saves_its_config(tmp_path):
+    pytest.importorskip("viser")
+    import time
+
+    from cpgait.viewer.app import LiveApp
+    app = LiveApp(LiveSession(WalkConfig()), host="127.0.0.1", port=0, save_dir=tmp_path).start()
+    try:
+        assert app.url.startswith("http://127.0.0.1:") and app.port > 0
+        t0 = time.monotonic()
+        time.sleep(1.5)
+        st = app.state()
+        assert st["t"] == pytest.approx(time.monotonic() - t0, abs=0.5)   # real time
+        assert st["fps"] > 10 and st["shown_t"] > 0.5
+        assert np.allclose(st["feet"], app.session.arrays()["feet_world"][-1], atol=0.05)
+        app.session.request("frequency_hz", 0.9)
+        time.sleep(0.2)
+        assert app.state()["controls"]["frequency_hz"] == 0.9
+        app._save(None)
+        assert app.saved.parent == tmp_path
+        assert resolve(from_dict(read_config_file(app.saved))).frequency_hz == 0.9
+    finally:
+        app.stop()
+
+
+def test_replay_app_shows_the_row_of_a_time(tmp_path):
+    pytest.importorskip("viser")
+    from cpgait.viewer.app import ReplayApp
+    out = tmp_path / "run"
+    assert main(["walk", "--duration", "2", "--out", str(out), "--quiet"]) == 0
+    r = load_folder(out)
+    app = ReplayApp(r, host="127.0.0.1", port=0)
+    try:
+        app.show(1.5)
+        k = r.index_at(1.5)
+        assert app.state()["row"] == k and np.allclose(app.state()["body"], r.arrays["body_pose"][k, :3])
+    finally:
+        app.stop()
