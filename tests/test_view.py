@@ -224,6 +224,22 @@ def test_replay_of_a_run_folder(tmp_path):
     assert np.allclose(v.links[:, -1], r.arrays["feet_world"][k], atol=1e-5)
 
 
+@pytest.mark.parametrize("backend", ["ssc32", pytest.param("mujoco", marks=pytest.mark.physics)])
+def test_replay_of_ssc32_and_mujoco_run_folders(tmp_path, backend):
+    out = tmp_path / "run"
+    extra = ["--dry-run", str(tmp_path / "ssc.bin")] if backend == "ssc32" else []
+    assert main(["walk", "--backend", backend, *extra, "--duration", "1.5", "--out", str(out), "--quiet"]) == 0
+    r = load_folder(out)
+    assert r.config.backend == backend
+    assert ("pulses" in r.arrays) == (backend == "ssc32") and ("force" in r.arrays) == (backend == "mujoco")
+    k = r.index_at(1.0)
+    v = step_view(r.robot, r.arrays, k, 10)
+    assert np.allclose(v.body_xyz, r.arrays["body_pose"][k, :3])
+    if backend == "mujoco":   # the measured COP on the ground; the FK feet within the foot's servo error
+        assert v.cop is not None and plot_window(r.arrays, k, 20)["measured"]
+        assert np.abs(v.links[:, -1] - r.arrays["feet_world"][k]).max() < 0.01
+
+
 def test_replay_of_a_store_trial_walks_it_again(tmp_path):
     from cpgait.experiments.store import Store
     cfg = resolve(WalkConfig(duration_s=1.0, beta=0.8))
