@@ -198,6 +198,7 @@ NAMES = [
     (["reproduce", "fig99", "--out", "{out}"], [r"'fig99': unknown reproduction; known: .*table2"]),
     (["results", "{tmp}/nowhere"], [r"holds no results store"]),
     (["gaits", "--bogus"], [r"unrecognized argument: --bogus; see cpgait gaits --help"]),
+    (["view", "--bogus"], [r"unrecognized argument: --bogus; see cpgait view --help"]),
     (["calibrate", "--robot", "spider", "--dry-run", "{tmp}/d.txt", "--check"], [r"spider"]),
 ]
 
@@ -273,6 +274,7 @@ COMBINATIONS = [
     (["reproduce", "fig5", "--out", "{out}", "--repeats", "2"], [r"--repeats is only for reproduce table2"]),
     (["results", str(ROOT), "--baseline", "pcrg=none"], [r"--baseline needs --group-by"]),
     (["calibrate", "--robot", "quadruped", "--dry-run", "{tmp}/d.txt"], [r"--out FILE.toml is required"]),
+    (["view", "--port", "0", "--switch-to", "trot", "--switch-at", "1"], [r"--switch-to trot: a live view switches gaits"]),
 ]
 
 CASES = [pytest.param(argv, pats, id=f"{kind}:{' '.join(map(str, argv))[:80]}")

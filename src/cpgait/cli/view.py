@@ -72,8 +72,8 @@ def run(args) -> int:
         replay = load(args.replay, args.trial)
         app = ReplayApp(replay, args.host, args.port, terrain=_terrain(replay.config))
     else:
-        from ..viewer.session import LiveSession
-        cfg = config_from_args(args)
+        from ..viewer.session import LiveSession, live_config
+        cfg = live_config(config_from_args(args))   # every refusal before the slow part
         print("cpgait view: building the walk (the first run after an install compiles the step loop: a minute or "
               "two)", file=sys.stderr, flush=True)
         session = LiveSession(cfg)
