@@ -310,6 +310,9 @@ def test_live_app_steps_in_real_time_draws_and_saves_its_config(tmp_path):
         app.session.request("frequency_hz", 0.9)
         time.sleep(0.2)
         assert app.state()["controls"]["frequency_hz"] == 0.9
+        app.session.request("gait", "trot")   # the trot takes its own beta: the beta slider follows
+        time.sleep(0.3)
+        assert app.session.cfg.gait == "trot" and app.panel.beta.value == pytest.approx(app.session.cfg.beta)
         app._save(None)
         assert app.saved.parent == tmp_path
         assert resolve(from_dict(read_config_file(app.saved))).frequency_hz == 0.9
@@ -330,3 +333,22 @@ def test_replay_app_shows_the_row_of_a_time(tmp_path):
         assert app.state()["row"] == k and np.allclose(app.state()["body"], r.arrays["body_pose"][k, :3])
     finally:
         app.stop()
+
+
+def test_scene_ground_of_each_terrain():
+    viser = pytest.importorskip("viser")
+    from cpgait.robots import get_robot
+    from cpgait.terrain import make_terrain
+    from cpgait.viewer.scene import SceneView
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        uneven = make_terrain("uneven", roughness_mm=10.0, terrain_seed=3)
+        g = SceneView(server, get_robot("hexapod"), uneven).ground
+        assert np.allclose(np.asarray(g.vertices)[:, 2], uneven.heights().ravel(), atol=1e-8)   # float32 on the page
+        slope = make_terrain("slope", slope_rad=0.05)
+        w = np.asarray(SceneView(server, get_robot("quadruped"), slope).ground.wxyz)
+        # the grid's +x axis turned up by the slope: rotating (1, 0, 0) by the quaternion gives z = sin(slope)
+        x_up = 2.0 * (w[1] * w[3] - w[0] * w[2])
+        assert x_up == pytest.approx(np.sin(0.05))
+    finally:
+        server.stop()

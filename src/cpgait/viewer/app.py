@@ -190,10 +190,11 @@ class LiveApp(ViewerApp):
         while not self._stop.is_set():
             now = time.monotonic()
             s.tick(now)
-            if s.status != refused:
+            if s.status != refused or "gait" in s.last_applied:   # refused, or a gait that chose its own beta
                 refused = s.status
-                if s.status and s.stopped is None:
+                if s.stopped is None:
                     self.panel.sync()
+                s.last_applied = []
             if now - last_draw >= 1.0 / FPS - 1e-3:
                 last_draw = max(now - 0.5 / FPS, last_draw + 1.0 / FPS)   # on schedule, not drifting late
                 self._draw_now()

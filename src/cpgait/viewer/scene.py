@@ -97,13 +97,13 @@ class SceneView:
             i = np.arange(n - 1)[:, None] * n + np.arange(n - 1)[None, :]
             i = i.ravel()
             faces = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
-            sc.add_mesh_simple("/world/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
+            self.ground = sc.add_mesh_simple("/world/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
             return
         wxyz = (1.0, 0.0, 0.0, 0.0)
         if kind == "slope":   # rising along +x: a rotation about -y by the slope
             a = 0.5 * terrain.slope_rad
             wxyz = (math.cos(a), 0.0, -math.sin(a), 0.0)
-        sc.add_grid("/world/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
+        self.ground = sc.add_grid("/world/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
                     section_size=1.0, wxyz=wxyz)
 
     def draw(self, v: StepView) -> None:

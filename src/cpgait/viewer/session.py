@@ -144,6 +144,7 @@ class LiveSession:
         self._pending: dict = {}
         self._steps_requested = 0
         self._reset_requested = False
+        self.last_applied: list[str] = []   # the controls the last apply_pending applied
         self.walk: Walk | None = None
         self._start()
 
@@ -216,7 +217,8 @@ class LiveSession:
             reset, self._reset_requested = self._reset_requested, False
         if reset:
             self._start()
-        done = []
+        done: list[str] = []
+        self.last_applied = done
         for name, value in pending.items():
             try:
                 self._apply(name, value)
