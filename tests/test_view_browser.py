@@ -79,9 +79,10 @@ def _shot(page, name: str) -> np.ndarray:
 
 def _robot_pixels(img: np.ndarray) -> int:
     """Pixels of the robot's body colour (scene.BODY_RGB, shaded) in the middle of the scene (the
-    cameras look at the robot: it is drawn about the centre of the canvas)."""
+    cameras look just past the robot: it is drawn a little left of the canvas's centre), left of
+    the panel (its blue buttons)."""
     h, w = img.shape[:2]
-    mid = img[h // 2 - 150:h // 2 + 150, w // 2 - 220:w // 2 + 120]
+    mid = img[h // 2 - 150:h // 2 + 150, w // 2 - 260:w // 2 + 60]
     r, g, b = mid[..., 0], mid[..., 1], mid[..., 2]
     return int(np.count_nonzero((b > 100) & (b > r + 60) & (b > g + 30) & (r < 130)))
 
@@ -106,8 +107,12 @@ def _scene_is_drawn(page, app, name: str) -> None:
     seen = _robot_pixels(img)
     assert seen > 300, f"only {seen} pixels of the robot's colour in the middle of the scene"
     _robot_visible(app, False)
-    page.wait_for_timeout(400)
-    hidden = _robot_pixels(_shot(page, name + "-hidden"))
+    t0 = time.monotonic()   # software WebGL under load draws a frame a second or slower: wait for one
+    while True:
+        page.wait_for_timeout(300)
+        hidden = _robot_pixels(_shot(page, name + "-hidden"))
+        if hidden < 0.1 * seen or time.monotonic() - t0 > 20.0:
+            break
     _robot_visible(app, True)
     assert hidden < 0.2 * seen, f"{hidden} of the {seen} robot pixels stay when the robot is hidden"
 
@@ -135,7 +140,7 @@ def test_live_page_draws_the_robot_and_a_slider_steers_the_walk(browser):
         s = app.session
         assert s.walk.built.cfg.frequency_hz == pytest.approx(0.7)   # what the step loop runs
         t_change = s.t
-        _wait(lambda: s.t > t_change + 2.0 / 0.7 + 0.2, timeout=20.0)   # two cycles at the new frequency
+        _wait(lambda: s.t > t_change + 1.0 / 0.7 + 0.3, timeout=20.0)   # a whole cycle at the new frequency
         a = {k: v.copy() for k, v in s.arrays().items() if k in ("t", "body_pose")}
         sel = a["t"] >= a["t"][-1] - 1.0 / 0.7
         speed = (a["body_pose"][sel][-1, 0] - a["body_pose"][sel][0, 0]) / (a["t"][sel][-1] - a["t"][sel][0])
