@@ -65,12 +65,25 @@ def _open(browser, app):
 def _scene_pixels(page) -> np.ndarray:
     import imageio.v3 as iio
     clip = {"x": 0, "y": 0, "width": VIEWPORT["width"] // 2, "height": VIEWPORT["height"]}
-    return iio.imread(io.BytesIO(page.screenshot(clip=clip)))[..., :3].astype(int)
+    return iio.imread(io.BytesIO(_capture(page, clip)))[..., :3].astype(int)
+
+
+def _capture(page, clip=None) -> bytes:
+    """A PNG of the page from the DevTools protocol's Page.captureScreenshot (about 3x faster than
+    Playwright's screenshot on software WebGL, which waits for more frames)."""
+    import base64
+    cdp = getattr(page, "_cpgait_cdp", None)
+    if cdp is None:
+        cdp = page._cpgait_cdp = page.context.new_cdp_session(page)
+    args = {"format": "png"}
+    if clip is not None:
+        args["clip"] = {**clip, "scale": 1}
+    return base64.b64decode(cdp.send("Page.captureScreenshot", args)["data"])
 
 
 def _shot(page, name: str) -> np.ndarray:
     import imageio.v3 as iio
-    png = page.screenshot()
+    png = _capture(page)
     if SHOTS_DIR:
         with open(os.path.join(SHOTS_DIR, f"view-{name}.png"), "wb") as f:
             f.write(png)
