@@ -352,3 +352,12 @@ def test_scene_ground_of_each_terrain():
         assert x_up == pytest.approx(np.sin(0.05))
     finally:
         server.stop()
+
+
+def test_the_core_and_the_viewer_state_never_import_viser():
+    import subprocess
+    import sys
+    code = ("import sys, cpgait.cli, cpgait.pipeline.walk, cpgait.viewer.session, cpgait.viewer.replay, "
+            "cpgait.viewer.frame; cpgait.cli.build_parser(); print('viser' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
