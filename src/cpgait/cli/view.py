@@ -5,7 +5,8 @@
     cpgait view --replay runs/quad                         # a cpgait walk --out folder on a timeline
     cpgait view --replay results/small --trial TRIAL_ID    # a trial of a sweep / optimisation store
 
-The walk flags are those of ``cpgait walk`` (:func:`cpgait.cli.walk.add_config_arguments`). The
+The walk flags are those of ``cpgait walk`` (:func:`cpgait.cli.walk.add_config_arguments`) without
+the SSC-32 and output sections. The
 server listens on 127.0.0.1 unless ``--host`` says otherwise; a port in use is an error. Needs the
 ``[viewer]`` extra (viser). The page: docs/view.md.
 """
@@ -24,7 +25,8 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def add_arguments(p) -> None:
-    add_config_arguments(p, skip_sections=("hardware",))   # a live view drives no servos: --port is the page's
+    # a live view drives no servos (--port is the page's) and writes no video
+    add_config_arguments(p, skip_sections=("hardware", "output"))
     g = p.add_argument_group("viewer")
     g.add_argument("--replay", default=None, metavar="DIR",
                    help="play a finished run: a cpgait walk --out folder (trace.csv, metrics.json), or a results "
