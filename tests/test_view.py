@@ -21,7 +21,7 @@ from cpgait.viewer.session import LiveSession, Pacer
 
 
 def _session(**kw) -> LiveSession:
-    return LiveSession(WalkConfig(robot=kw.pop("robot", "quadruped"), **kw), window_s=kw.pop("window_s", 20.0))
+    return LiveSession(WalkConfig(robot=kw.pop("robot", "quadruped"), **kw), window_s=20.0)
 
 
 def _speed(s: LiveSession, steps: int) -> float:
