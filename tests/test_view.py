@@ -76,7 +76,8 @@ def test_beta_change_reaches_every_leg_at_its_touch_down_and_gait_change_keeps_t
     t = s.t
     s.request("gait", "trot")   # the trot's range excludes 0.85 on 4 legs: its default beta
     s.advance(1)
-    assert s.cfg.gait == "trot" and s.cfg.beta == s.walk.built.schedule.changes[-1].beta
+    b = s.walk.built
+    assert s.cfg.gait == "trot" and s.cfg.beta == b.schedule.beta_at(s.t, b.beta0) != 0.85
     assert s.t == pytest.approx(t + s.cfg.dt)
 
 

@@ -241,11 +241,11 @@ class LiveSession:
             beta = gait_betas(cfg.gait, cfg.beta, w.built.robot.n_legs, gait, v if name == "beta" else None)[1]
             new = cfg.replace(gait=gait, beta=beta)
             b = w.built
-            saved = (b.schedule, b.params, b.cfg)
+            saved = (b.schedule, b.beta0, b.params, b.cfg)
             try:
                 w.change_gait(gait if name == "gait" else None, beta, cfg.transition_s)
             except CpgaitError:
-                b.schedule, b.params, b.cfg = saved
+                b.schedule, b.beta0, b.params, b.cfg = saved
                 raise
         elif name == "df_mm":
             new = cfg.replace(df_mm=v)
