@@ -8,8 +8,8 @@ The policy: ``action = tanh(W x)``, ``x = (1, v_cmd / 0.04 m/s - 1, cos 2 pi phi
 ``(7, 4)``: the CPG's frequency, stroke, step height, beta, DF and turn rate as functions of the
 command and of the gait cycle. A candidate's loss is the mean, over the commands
 :data:`COMMANDS`, of the squared relative speed error over the episode's last
-:data:`MEASURE_S` seconds (an episode of :data:`EPISODE_STEPS` policy steps, 10 Hz), plus
-the negative mean stability margin [m] (so that it stays stable).
+:data:`MEASURE_S` seconds (an episode of :data:`EPISODE_STEPS` policy steps, 10 Hz), less
+:data:`MARGIN_WEIGHT` times the mean stability margin [m] (so that it stays stable).
 
 Writes ``OUT/learning_curve.png`` (best and mean loss per generation), ``OUT/policy.npy`` (W) and
 ``OUT/result.json`` (per command: the speed the zero policy and the trained policy walk).
@@ -30,6 +30,8 @@ COMMANDS = (0.02, 0.04, 0.06)
 EPISODE_STEPS = 100
 #: The last seconds of an episode over which its speed is measured [s].
 MEASURE_S = 5.0
+#: Weight of the mean stability margin [1/m] in the loss (10 % speed error = 0.01 = 50 mm of margin).
+MARGIN_WEIGHT = 0.2
 
 
 def features(obs: np.ndarray, command: float) -> np.ndarray:
@@ -58,7 +60,7 @@ def loss(env, flat: np.ndarray, seed: int) -> tuple[float, float]:
     total = err = 0.0
     for c in COMMANDS:
         v, ssm = episode(env, w, c, seed)
-        total += ((v - c) / c) ** 2 - ssm
+        total += ((v - c) / c) ** 2 - MARGIN_WEIGHT * ssm
         err += 100.0 * abs(v - c) / c
     return total / len(COMMANDS), err / len(COMMANDS)
 
@@ -81,15 +83,15 @@ def main() -> None:
     best_curve, mean_curve, error_curve = [], [], []
     for g in range(args.generations):
         xs = es.ask()
-        out = [loss(env, np.asarray(x), seed=g) for x in xs]
-        fs = [f for f, _ in out]
+        evals = [loss(env, np.asarray(x), seed=g) for x in xs]
+        fs = [f for f, _ in evals]
         es.tell(xs, fs)
         best = int(np.argmin(fs))
         best_curve.append(fs[best])
         mean_curve.append(float(np.mean(fs)))
-        error_curve.append(out[best][1])
+        error_curve.append(evals[best][1])
         print(f"generation {g + 1:3d}/{args.generations}: best loss {fs[best]:.4f} (speed error "
-              f"{out[best][1]:.1f} %), mean {np.mean(fs):.4f}", flush=True)
+              f"{evals[best][1]:.1f} %), mean {np.mean(fs):.4f}", flush=True)
     w = np.asarray(es.result.xbest).reshape(7, 4)
     np.save(out / "policy.npy", w)
     result = {"commands_mps": list(COMMANDS), "generations": args.generations, "popsize": args.popsize,
@@ -111,8 +113,8 @@ def main() -> None:
     ax.plot(gens, best_curve, label="best of generation")
     ax.plot(gens, mean_curve, label="mean of generation", alpha=0.7)
     ax.set_xlabel("generation")
-    ax.set_ylabel("loss: rel. speed error^2 - SSM [m]")
-    ax.set_ylim(min(best_curve) - 0.05, max(0.3, min(max(mean_curve), 1.0)))
+    ax.set_ylabel("loss: rel. speed error^2 - 0.2 SSM [m]")
+    ax.set_ylim(min(best_curve) - 0.02, min(max(mean_curve), 0.5))
     ax.legend()
     ax2.plot(gens, error_curve, color="C2")
     ax2.axhline(float(np.mean(np.abs(result["zero_error_pct"]))), color="grey", ls="--", label="zero policy")

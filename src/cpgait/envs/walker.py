@@ -270,13 +270,12 @@ class CpgaitEnv(gymnasium.Env):
         v = self.parameters(action)
         changed = v != self._applied
         b = w.built
+        lift, touch = self._near_events(b)
         if self._pending:   # the legs near an event whose table is not there yet
-            s = b.state
-            near = s.phase[0] + 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt >= s.beta[0]
-            pending = tables_pending(b)
-            if np.any(pending & near):
-                prepare_tables(b, near)
-            self._pending = bool(pending.any())
+            up, down = tables_pending(b)
+            if np.any(up & lift) or np.any(down & touch):
+                prepare_tables(b, up & lift, down & touch)
+            self._pending = bool(up.any() or down.any())
         if not changed.any():
             return
         if changed[0]:
@@ -285,21 +284,25 @@ class CpgaitEnv(gymnasium.Env):
         # the walk in the policy steps where a leg can reach that event (the phase advance of the
         # step, with a margin), tabulated for those legs only, so a policy that changes them every
         # step tabulates only the paths the legs take
-        s = b.state
-        adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
-        phase, beta = s.phase[0], s.beta[0]
-        lift, touch = (phase < beta) & (phase + adv >= beta), phase + adv >= 1.0
-        near = lift | touch
         if (changed[1] or changed[2] or changed[6]) and lift.any():
-            w.set_foot_path(v[1], v[2], v[6], prepare=near)
+            w.set_foot_path(v[1], v[2], v[6], prepare=(lift, touch), check=False)   # the box checked at make
             self._applied[[1, 2, 6]] = v[[1, 2, 6]]
         if changed[3] and touch.any():
-            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz, prepare=near)
+            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz, prepare=(lift, touch),
+                          check=False)
             self._applied[3] = v[3]
         if changed[4] or changed[5]:
             w.set_df(v[4:6])
         self._applied[[0, 4, 5]] = v[[0, 4, 5]]
         self._pending = True
+
+    def _near_events(self, b) -> tuple[np.ndarray, np.ndarray]:
+        """``(lifting, landing)`` ``(N,)`` bool: the legs whose lift-off or touch-down can fall in
+        this policy step (its phase advance, with a margin)."""
+        s = b.state
+        adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
+        phase, beta = s.phase[0], s.beta[0]
+        return (phase < beta) & (phase + adv >= beta), phase + adv >= 1.0
 
     # ---- Gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):

@@ -268,7 +268,7 @@ def set_frequency(b: Built, frequency_hz: float) -> None:
 
 
 def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | None = None,
-                transition_s: float = 0.0, prepare=None) -> None:
+                transition_s: float = 0.0, prepare=None, check: bool = True) -> None:
     """Switch to ``gait`` (and/or ``beta``) at ``t_s`` [s], its offsets blended over ``transition_s``
     [s]; each leg takes the new beta at its next touch-down (the one rule of the schedule)."""
     from ..gaits import get_gait
@@ -287,35 +287,40 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
     change = GaitChange(float(t_s), tuple(float(o) for o in offsets), float(transition_s), new_beta, gait)
     b.schedule, b.beta0 = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,)).since(t_s, b.beta0)
     sp = b.spatial
-    if hasattr(sp, "set_path"):   # a path not yet checked at this beta: at the set-point, as build()
+    if check and hasattr(sp, "set_path"):   # a path not yet checked at this beta: at the set-point, as build()
         from ..spatial.parametric import path_beta
         if path_beta(sp.path, new_beta) not in {path_beta(sp.path, v) for v, p in zip(sp._betas, sp._paths)
                                                 if p == sp.path_id}:
             sp.check_reachable(new_beta, np.array(b.cfg.df_mm) * 1e-3)
     b.params = b.params._replace(temporal=temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0))
-    prepare_tables(b, prepare)
+    prepare_tables(b, *(prepare or (None, None)))
     if b.cfg.pcrg == "sway":   # the sway of the new gait, from the change on
         b.cfg = b.cfg.replace(gait=gait or b.cfg.gait, beta=new_beta)
         _replan_sway(b)
 
 
-def prepare_tables(b: Built, legs=None) -> None:
-    """Tabulate the foot paths the legs ``legs`` (``(N,)`` bool; None: every leg) take at their next
-    touch-down (their path at each beta in force or scheduled) and lift-off (the current path at
-    their beta and those), drop the tables no leg can reach, and rebuild the step loop's spatial
-    stage. A leg whose table is not there yet keeps its beta or path until the event after (the
-    step loop's rule): with ``legs=None`` none waits."""
+def prepare_tables(b: Built, lifting=None, landing=None) -> None:
+    """Tabulate the foot paths legs take at their next events: each leg in ``lifting`` (``(N,)``
+    bool) the current path at its beta (its lift-off), each leg in ``landing`` its path at each beta
+    in force or scheduled (its touch-down); both None: every leg both, and the current path at those
+    betas. Drop the tables no leg can reach, and rebuild the step loop's spatial stage. A leg whose
+    table is not there yet keeps its beta or path until the event after (the step loop's rule): with
+    both None none waits. Reachability is the caller's (:func:`set_foot_path`, :func:`change_gait`)."""
     sp, s = b.spatial, b.state
     t = float(s.t[0])
     coming = {b.schedule.beta_at(t, b.beta0), *(c.beta for c in b.schedule.changes if c.beta is not None and c.t_s > t)}
-    mask = np.ones(b.robot.n_legs, dtype=bool) if legs is None else np.asarray(legs, dtype=bool)
+    full = lifting is None and landing is None
+    every = np.ones(b.robot.n_legs, dtype=bool)
+    lifting = every if lifting is None else np.asarray(lifting, dtype=bool)
+    landing = every if landing is None else np.asarray(landing, dtype=bool)
     if hasattr(sp, "keep_tables"):
         tabs = [int(k) for k in s.tab.ravel()]
-        keys = {(beta, sp.path_id) for beta in coming} if legs is None else set()
-        for i in np.flatnonzero(mask):
+        keys = {(beta, sp.path_id) for beta in coming} if full else set()
+        for i in range(b.robot.n_legs):
             p, own = sp._paths[tabs[i]], float(s.beta[0, i])
-            keys |= {(beta, p) for beta in coming if beta != own}
-            if p != sp.path_id or legs is None:
+            if landing[i]:
+                keys |= {(beta, p) for beta in coming if beta != own}
+            if lifting[i] and (p != sp.path_id or full):
                 keys.add((own, sp.path_id))
         keep = tabs + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
         remap = sp.keep_tables(keep)
@@ -328,30 +333,32 @@ def prepare_tables(b: Built, legs=None) -> None:
     b.params = b.params._replace(spatial=spatial_params(b.robot, b.cfg.spatial, sp))
 
 
-def tables_pending(b: Built) -> np.ndarray:
-    """``(N,)`` bool: the legs whose next touch-down or lift-off needs a table
-    :func:`prepare_tables` has not made (a beta or a path they have not taken yet)."""
+def tables_pending(b: Built) -> tuple[np.ndarray, np.ndarray]:
+    """``(lifting, landing)``, each ``(N,)`` bool: the legs whose next lift-off (a path) or
+    touch-down (a beta) needs a table :func:`prepare_tables` has not made."""
     sp, s = b.spatial, b.state
+    n = b.robot.n_legs
+    lifting, landing = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     if not hasattr(sp, "keep_tables"):
-        return np.zeros(b.robot.n_legs, dtype=bool)
+        return lifting, landing
     target = b.schedule.beta_at(float(s.t[0]), b.beta0)
     have = set(zip(sp._betas, sp._paths))
-    out = np.zeros(b.robot.n_legs, dtype=bool)
     for i, k in enumerate(s.tab.ravel()):
-        p = sp._paths[int(k)]
-        out[i] = (p != sp.path_id and (float(s.beta[0, i]), sp.path_id) not in have) or \
-            (float(s.beta[0, i]) != target and (target, p) not in have)
-    return out
+        p, own = sp._paths[int(k)], float(s.beta[0, i])
+        lifting[i] = p != sp.path_id and (own, sp.path_id) not in have
+        landing[i] = own != target and (target, p) not in have
+    return lifting, landing
 
 
 def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: float | None = None,
-                  turn_rate: float | None = None, prepare=None) -> None:
+                  turn_rate: float | None = None, prepare=None, check: bool = True) -> None:
     """A new foot path (the parametric stage's stroke [mm], step height [mm] and turn rate [-1, 1];
     None: unchanged), checked reachable at the DF set-point for the betas in force. Each leg
     finishes its current step on the old path and takes the new one at its next lift-off (in the
-    air, so a stance foot never jumps). ``prepare``: the legs to tabulate now
-    (:func:`prepare_tables`; None: all); the others' tables are made by a later
-    :func:`prepare_tables` call, unchecked."""
+    air, so a stance foot never jumps). ``prepare``: ``(lifting, landing)``, the legs to tabulate
+    now (:func:`prepare_tables`; None: all), the path checked at the lifting legs' betas; the
+    others' tables are made by a later :func:`prepare_tables` call, unchecked. ``check=False``: no
+    check (the caller checked the path's range, as the Gymnasium environment its action box)."""
     sp = b.spatial
     if not hasattr(sp, "set_path"):
         raise CpgaitError(f"the foot path of the {b.cfg.spatial!r} spatial stage is its training: "
@@ -363,13 +370,14 @@ def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: floa
     trial = ParametricSpatial(b.robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3),
                               cfg.turn_rate, knee=sp.knee)
     from ..spatial.parametric import path_beta
-    legs = np.ones(b.robot.n_legs, dtype=bool) if prepare is None else np.asarray(prepare, dtype=bool)
+    legs = np.ones(b.robot.n_legs, dtype=bool) if prepare is None or prepare[0] is None \
+        else np.asarray(prepare[0], dtype=bool)
     betas = {float(v) for v in b.state.beta[0, legs]} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
-    for beta in sorted({path_beta(trial.path, v) for v in betas}):
+    for beta in sorted({path_beta(trial.path, v) for v in betas}) if check else ():
         trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
     sp.set_path(trial.path, trial.turn_rate)
     b.cfg = cfg
-    prepare_tables(b, prepare)
+    prepare_tables(b, *(prepare or (None, None)))
     _replan_sway(b)
 
 

@@ -140,20 +140,20 @@ class Walk:
         set_df(self.built, np.asarray(df_mm, dtype=float) * 1e-3)
 
     def set_foot_path(self, stroke_mm: float | None = None, step_height_mm: float | None = None,
-                      turn_rate: float | None = None, prepare=None) -> None:
+                      turn_rate: float | None = None, prepare=None, check: bool = True) -> None:
         """A new stroke [mm], step height [mm] and/or turn rate [-1, 1]; each leg takes it at its next
         lift-off (:func:`cpgait.pipeline.build.set_foot_path`)."""
-        set_foot_path(self.built, stroke_mm, step_height_mm, turn_rate, prepare)
+        set_foot_path(self.built, stroke_mm, step_height_mm, turn_rate, prepare, check)
 
     def set_joint_offsets(self, q_offset_rad) -> None:
         """Add ``q_offset_rad`` ``(N, 3)`` [rad] to the joint references from the next step on."""
         set_joint_offsets(self.built, q_offset_rad)
 
     def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0,
-                    prepare=None) -> None:
+                    prepare=None, check: bool = True) -> None:
         """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg
         takes the new beta at its next touch-down; ``prepare``: :func:`cpgait.pipeline.build.prepare_tables`)."""
-        change_gait(self.built, float(self.built.state.t[0]), gait, beta, transition_s, prepare)
+        change_gait(self.built, float(self.built.state.t[0]), gait, beta, transition_s, prepare, check)
 
     def step_once(self, k: int, t_s: float):
         """Step ``k`` alone (the real-time loop's step function): its joint references ``(N, 3)`` [rad]."""
