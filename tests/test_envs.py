@@ -243,6 +243,12 @@ def test_make_vec_async_with_two_workers():
         envs.close()
 
 
+def test_an_episode_longer_than_the_default_trace_runs_on():
+    env = gymnasium.make(KIN, max_episode_steps=600, decimation=1)
+    steps = _episode(env, _act(), 600)
+    assert [s[3] for s in steps].index(True) == 599 and env.unwrapped._walk.k == 601
+
+
 def test_stepping_past_the_horizon_is_refused_not_a_crash():
     env = gymnasium.make(KIN, horizon=3, max_episode_steps=10).unwrapped
     env.reset(seed=0)

@@ -20,8 +20,8 @@ from ..stability.geometry import NO_SUPPORT_SSM_M
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
 POLICY_HZ = 10.0
-#: Policy steps of an episode when neither ``horizon`` nor the registration gives one.
-DEFAULT_HORIZON = 1000
+#: Policy steps the walk's trace is first sized for when ``horizon`` is not given (it grows past them).
+DEFAULT_HORIZON = 250
 #: The CPG parameters a ``"cpg"`` action sets, in order (the class docstring's table), with their units.
 PARAMETERS = (("frequency", "Hz"), ("stroke", "mm"), ("step_height", "mm"), ("beta", "1"), ("df_x", "mm"),
               ("df_y", "mm"), ("turn_rate", "1"))
@@ -112,8 +112,9 @@ class CpgaitEnv(gymnasium.Env):
       in MuJoCo, of the centre of mass on the kinematic walker).
 
     ``terminated`` when the MuJoCo robot falls or the simulation diverges (``info["stop"]``);
-    ``truncated`` after ``horizon`` policy steps (default the registration's
-    ``max_episode_steps``, else :data:`DEFAULT_HORIZON`): the walk's trace is sized for it.
+    ``truncated`` after ``max_episode_steps`` (Gymnasium's ``TimeLimit``, the registered ids: 200)
+    or the env's own ``horizon`` policy steps (None: none); the walk's trace starts sized for
+    ``horizon`` (or :data:`DEFAULT_HORIZON`) policy steps and grows as an episode outlasts it.
 
     Keywords: ``robot``, ``backend``, ``terrain``, ``payload`` and any other
     :class:`~cpgait.pipeline.config.WalkConfig` field, directly or in a ``walk`` dict (flat or
@@ -311,11 +312,13 @@ class CpgaitEnv(gymnasium.Env):
         unknown = set(options) - {"command_speed_mps"}
         if unknown:
             raise _bad("options", sorted(unknown), "the reset takes 'command_speed_mps' only")
-        horizon = self.horizon or (self.spec.max_episode_steps if self.spec is not None else None) or DEFAULT_HORIZON
-        self._horizon = int(horizon)
+        # made through gymnasium.make, the TimeLimit wrapper truncates; the trace starts sized for
+        # the horizon (or DEFAULT_HORIZON policy steps) and grows when an episode outlasts it
+        self._horizon = self.horizon
+        sized = self.horizon or DEFAULT_HORIZON
         cfg = self._cfg0
         cfg = resolve(cfg.replace(seed=int(self.np_random.integers(2**31)),
-                                  duration_s=(self._horizon * self.decimation + 1) / cfg.control_hz))
+                                  duration_s=(sized * self.decimation + 1) / cfg.control_hz))
         if self._backend is None:
             self._backend = make_backend(cfg, build(cfg).robot)
         elif cfg.backend == "mujoco":   # the reset's pose jitter on the same model
@@ -345,10 +348,12 @@ class CpgaitEnv(gymnasium.Env):
     def step(self, action):
         if self._walk is None:
             raise RuntimeError("call reset() before step()")
-        if self._steps >= self._horizon:   # the trace holds the horizon's control steps, no more
+        if self._horizon is not None and self._steps >= self._horizon:
             raise RuntimeError(f"the episode ended at its horizon of {self._horizon} policy steps (truncated); "
-                               f"call reset() (horizon=N for longer episodes)")
+                               f"call reset()")
         w = self._walk
+        if w.k + self.decimation > w.n_steps:
+            w.grow(2 * w.n_steps)
         self._apply(action)
         k0 = w.k
         e0 = self._energy()
@@ -376,7 +381,7 @@ class CpgaitEnv(gymnasium.Env):
                  "reward_energy": -self.weights["energy"] * energy,
                  "reward_margin": self.weights["margin"] * ssm}
         info.update(terms, speed_mps=v, energy_j=energy, ssm_m=ssm, command_speed_mps=self._command)
-        truncated = not terminated and self._steps >= self._horizon
+        truncated = not terminated and self._horizon is not None and self._steps >= self._horizon
         return self._obs(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], terminated, \
             truncated, info
 

@@ -78,6 +78,21 @@ def allocate(n_steps: int, n_legs: int, spec: TraceSpec) -> TraceBuffers:
     return TraceBuffers(**arrays)
 
 
+def grown(buffers: TraceBuffers, n_steps: int, n_rows: int) -> TraceBuffers:
+    """``buffers`` with room for ``n_steps`` rows, the first ``n_rows`` copied (absent arrays stay
+    absent)."""
+    out = {}
+    for name in TraceBuffers._fields:
+        a = getattr(buffers, name)
+        if a.shape[0] == 0:
+            out[name] = a
+            continue
+        b = np.zeros((n_steps,) + a.shape[1:], dtype=a.dtype)
+        b[:n_rows] = a[:n_rows]
+        out[name] = b
+    return TraceBuffers(**out)
+
+
 def trace_bytes(n_steps: int, n_legs: int) -> int:
     """Memory [bytes] of the buffers :func:`allocate` gives ``n_steps`` rows of an ``n_legs`` robot
     when every optional array is recorded (an upper bound of any run's)."""

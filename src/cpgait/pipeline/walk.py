@@ -130,6 +130,12 @@ class Walk:
             elif frame_t >= 0.0:
                 be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0, b.state.cphase[0] < 0.5)
 
+    def grow(self, n_steps: int) -> None:
+        """Make room for ``n_steps`` steps in all (the trace keeps the steps that ran)."""
+        if n_steps > self.n_steps:
+            self.tr = trace.grown(self.tr, n_steps, self.k)
+            self.n_steps = int(n_steps)
+
     def set_frequency(self, frequency_hz: float) -> None:
         """Change the stepping frequency from the next step on (the phases stay continuous)."""
         set_frequency(self.built, frequency_hz)
