@@ -51,6 +51,8 @@ def write(tmp_path, text, name="space.toml"):
     (("op = \">=\"", "op = \">\""), "op = '>': must be one of >=, <=, =="),
     (("[space]\nfrequency_hz = [0.3, 1.2]\nstroke_mm = [20.0, 90.0]\nshape = [\"bezier\", \"rectangle\"]\n", "[space]\n"),
      "[space] is missing or empty"),
+    (("frequency_hz = [0.3, 1.2]\nstroke_mm = [20.0, 90.0]\nshape = [\"bezier\", \"rectangle\"]\n",
+      "frequency_hz = [0.3, 1.2]\n"), "[space] searches 1 field (frequency_hz); CMA-ES needs at least 2"),
     (("duration_s = 4.0", "duration_s = -4.0"), "[base] duration_s"),
     (("[space]\n", "[space]\nduration_s = [1.0, 1e9]\n"), "[space] duration_s = 1e+09 s"),
     (("[space]\n", "[space]\nduration_s = [2.0, 10000.0]\ncontrol_hz = [50.0, 1000.0]\n"),

@@ -187,6 +187,9 @@ def load_space(spec, source: str | None = None) -> Space:
     dims = []
     for key, bounds in flatten(dict(space), _where(source, "space", "").strip()).items():
         dims.extend(_dims(source, base, key, bounds))
+    if len(dims) < 2:   # cma's CMA-ES is for 2 or more dimensions (one breaks inside its tell)
+        raise CpgaitError(f"{source}: [space] searches 1 field ({dims[0].name}); CMA-ES needs at least 2: add a field, "
+                          f"or sweep this one on a grid with `cpgait sweep`")
     objective, sense, aggregate = _objective(source, spec.get("objective"))
     constraints = tuple(_constraint(source, i, c) for i, c in enumerate(_as_list(source, spec.get("constraint", []))))
     definition = {t: spec[t] for t in TABLES if t in spec}

@@ -38,8 +38,7 @@ def path_table(robot: RobotSpec, path: FootPath, turn_rate: float, beta: float) 
     ``path`` at companded phases ``k / TABLE_SAMPLES``, read-only; the same arguments return the
     same array (a policy that returns to a path reuses its table)."""
     c = np.arange(TABLE_SAMPLES) / TABLE_SAMPLES
-    cph = np.broadcast_to(c[:, None], (TABLE_SAMPLES, robot.n_legs))
-    table = foot_targets_body(path, cph, robot.neutral_feet_body(), None, turn_rate, beta)
+    table = foot_targets_body(path, c[:, None], robot.neutral_feet_body(), None, turn_rate, beta)   # one phase, all legs
     table.flags.writeable = False
     return table
 
@@ -108,8 +107,7 @@ class ParametricSpatial:
         path, turn = (self.path, self.turn_rate) if path_id is None or path_id == self.path_id \
             else self._path_of[int(path_id)]
         c = np.arange(samples) / samples
-        cph = np.broadcast_to(c[:, None], (samples, self.robot.n_legs))
-        return foot_targets_body(path, cph, self._neutral, None, turn, beta)
+        return foot_targets_body(path, c[:, None], self._neutral, None, turn, beta)
 
     @property
     def table_paths(self) -> np.ndarray:

@@ -275,8 +275,8 @@ def foot_targets_body(path: FootPath, cphase, neutral_body, df_xy=None, turn_rat
     ----------
     path : FootPath
         The same path for every leg.
-    cphase : array_like, shape (..., n_legs)
-        Companded phase of each leg (Eq. 4.1).
+    cphase : array_like, shape (..., n_legs) or (..., 1)
+        Companded phase of each leg (Eq. 4.1), or one for every leg (the path is computed once).
     neutral_body : array_like, shape (n_legs, 3) [m]
         Neutral foot positions in the body frame; ``z`` is the ground height in the body frame
         (minus the stance height).
@@ -304,7 +304,7 @@ def foot_targets_body(path: FootPath, cphase, neutral_body, df_xy=None, turn_rat
     if c.ndim < 1:
         raise CpgaitError(f"cphase has shape {c.shape}; expected (..., n_legs)")
     neutral = np.asarray(neutral_body, dtype=float)
-    if neutral.ndim != 2 or neutral.shape != (c.shape[-1], 3):
+    if neutral.ndim != 2 or neutral.shape[1] != 3 or c.shape[-1] not in (1, neutral.shape[0]):
         raise CpgaitError(f"neutral_body has shape {neutral.shape}; expected (n_legs, 3) = ({c.shape[-1]}, 3)")
     check_finite("neutral_body", neutral)
     beta = check_range("beta", beta, 0.0, 1.0, lo_open=True, hi_open=True)
