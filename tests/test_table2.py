@@ -16,7 +16,7 @@ def _table(path):
 @pytest.fixture(scope="module")
 def table2(tmp_path_factory):
     out = tmp_path_factory.mktemp("t2") / "table2"
-    assert main(["reproduce", "table2", "--quick", "--duration", "10", "--workers", "2", "--out", str(out)]) == 0
+    assert main(["reproduce", "table2", "--quick", "--duration", "6", "--workers", "2", "--out", str(out)]) == 0
     return out, _table(out / "table2.csv")
 
 
