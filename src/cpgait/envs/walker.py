@@ -193,14 +193,12 @@ class CpgaitEnv(gymnasium.Env):
                  c[2] * (1 + height_span), min(hi_b, c[3] + beta_span), c[4] + df_span_mm, c[5] + df_span_mm,
                  min(1.0, c[6] + turn_span)]])
             self._check_corners(cfg)
+            t = self.action_table
+            self._up, self._dn = t[2] - t[1], t[1] - t[0]
             self.action_space = spaces.Box(-1.0, 1.0, (len(PARAMETERS),), np.float32)
         else:
             self.residual_scale_rad = float(residual_scale_rad)
             self.action_space = spaces.Box(-1.0, 1.0, (3 * n,), np.float32)
-        self._up = self._dn = None
-        if action_mode == "cpg":
-            t = self.action_table
-            self._up, self._dn = t[2] - t[1], t[1] - t[0]
         self._obs_rows = self._obs_index()
         #: The name of each observation entry (the class docstring's table).
         self.obs_names = [self._obs_names(n)[i] for i in self._obs_rows]
@@ -270,6 +268,8 @@ class CpgaitEnv(gymnasium.Env):
             return
         v = self.parameters(action)
         changed = v != self._applied
+        if not (self._pending or changed.any()):
+            return
         b = w.built
         lift, touch = self._near_events(b)
         if self._pending:   # the legs near an event whose table is not there yet

@@ -20,7 +20,7 @@ from ..errors import CpgaitError
 from ..robots import get_robot
 from ..robots.spec import RobotSpec
 from ..spatial.compliance import compliance_params
-from ..spatial.parametric import ParametricSpatial
+from ..spatial.parametric import ParametricSpatial, path_beta
 from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
 from .perturb import phase_offsets
@@ -288,7 +288,6 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
     b.schedule, b.beta0 = GaitSchedule(b.schedule.initial, b.schedule.changes + (change,)).since(t_s, b.beta0)
     sp = b.spatial
     if check and hasattr(sp, "set_path"):   # a path not yet checked at this beta: at the set-point, as build()
-        from ..spatial.parametric import path_beta
         if path_beta(sp.path, new_beta) not in {path_beta(sp.path, v) for v, p in zip(sp._betas, sp._paths)
                                                 if p == sp.path_id}:
             sp.check_reachable(new_beta, np.array(b.cfg.df_mm) * 1e-3)
@@ -299,29 +298,41 @@ def change_gait(b: Built, t_s: float, gait: str | None = None, beta: float | Non
         _replan_sway(b)
 
 
-def prepare_tables(b: Built, lifting=None, landing=None) -> None:
-    """Tabulate the foot paths legs take at their next events: each leg in ``lifting`` (``(N,)``
-    bool) the current path at its beta (its lift-off), each leg in ``landing`` its path at each beta
-    in force or scheduled (its touch-down); both None: every leg both, and the current path at those
-    betas. Drop the tables no leg can reach, and rebuild the step loop's spatial stage. A leg whose
-    table is not there yet keeps its beta or path until the event after (the step loop's rule): with
-    both None none waits. Reachability is the caller's (:func:`set_foot_path`, :func:`change_gait`)."""
+def _coming_betas(b: Built) -> set:
+    """The betas a leg can take at its next touch-down: the one in force and the ones scheduled."""
+    t = float(b.state.t[0])
+    return {b.schedule.beta_at(t, b.beta0), *(c.beta for c in b.schedule.changes if c.beta is not None and c.t_s > t)}
+
+
+def _leg_tables(b: Built, i: int, coming: set, full: bool = False) -> tuple[set, set]:
+    """The tables ``(beta, path)`` leg ``i`` can need: at its lift-off (the current path at its
+    beta, when it is on another path or ``full``) and at its touch-down (its path at each of the
+    ``coming`` betas it has not)."""
     sp, s = b.spatial, b.state
-    t = float(s.t[0])
-    coming = {b.schedule.beta_at(t, b.beta0), *(c.beta for c in b.schedule.changes if c.beta is not None and c.t_s > t)}
+    p, own = sp._paths[int(s.tab[0, i])], float(s.beta[0, i])
+    lift = {(own, sp.path_id)} if p != sp.path_id or full else set()
+    return lift, {(beta, p) for beta in coming if beta != own}
+
+
+def prepare_tables(b: Built, lifting=None, landing=None) -> None:
+    """Tabulate the foot paths legs take at their next events (:func:`_leg_tables`): each leg in
+    ``lifting`` (``(N,)`` bool) at its lift-off, each leg in ``landing`` at its touch-down; both
+    None: every leg both, and the current path at the coming betas. Drop the tables no leg can
+    reach, and rebuild the step loop's spatial stage. A leg whose table is not there yet keeps its
+    beta or path until the event after (the step loop's rule): with both None none waits.
+    Reachability is the caller's (:func:`set_foot_path`, :func:`change_gait`)."""
+    sp, s = b.spatial, b.state
+    coming = _coming_betas(b)
     full = lifting is None and landing is None
     every = np.ones(b.robot.n_legs, dtype=bool)
     lifting = every if lifting is None else np.asarray(lifting, dtype=bool)
     landing = every if landing is None else np.asarray(landing, dtype=bool)
     if hasattr(sp, "keep_tables"):
-        tabs = [int(k) for k in s.tab.ravel()]
         keys = {(beta, sp.path_id) for beta in coming} if full else set()
         for i in range(b.robot.n_legs):
-            p, own = sp._paths[tabs[i]], float(s.beta[0, i])
-            if landing[i]:
-                keys |= {(beta, p) for beta in coming if beta != own}
-            if lifting[i] and (p != sp.path_id or full):
-                keys.add((own, sp.path_id))
+            lift, land = _leg_tables(b, i, coming, full)
+            keys |= (lift if lifting[i] else set()) | (land if landing[i] else set())
+        tabs = [int(k) for k in s.tab.ravel()]
         keep = tabs + [k for k, key in enumerate(zip(sp._betas, sp._paths)) if key in keys]
         remap = sp.keep_tables(keep)
         s.tab[:] = remap[s.tab]
@@ -336,17 +347,15 @@ def prepare_tables(b: Built, lifting=None, landing=None) -> None:
 def tables_pending(b: Built) -> tuple[np.ndarray, np.ndarray]:
     """``(lifting, landing)``, each ``(N,)`` bool: the legs whose next lift-off (a path) or
     touch-down (a beta) needs a table :func:`prepare_tables` has not made."""
-    sp, s = b.spatial, b.state
+    sp = b.spatial
     n = b.robot.n_legs
     lifting, landing = np.zeros(n, dtype=bool), np.zeros(n, dtype=bool)
     if not hasattr(sp, "keep_tables"):
         return lifting, landing
-    target = b.schedule.beta_at(float(s.t[0]), b.beta0)
-    have = set(zip(sp._betas, sp._paths))
-    for i, k in enumerate(s.tab.ravel()):
-        p, own = sp._paths[int(k)], float(s.beta[0, i])
-        lifting[i] = p != sp.path_id and (own, sp.path_id) not in have
-        landing[i] = own != target and (target, p) not in have
+    coming, have = _coming_betas(b), set(zip(sp._betas, sp._paths))
+    for i in range(n):
+        lift, land = _leg_tables(b, i, coming)
+        lifting[i], landing[i] = bool(lift - have), bool(land - have)
     return lifting, landing
 
 
@@ -367,15 +376,15 @@ def set_foot_path(b: Built, stroke_mm: float | None = None, step_height_mm: floa
                                                    ("turn_rate", turn_rate)) if v is not None})
     if (cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate) == (b.cfg.stroke_mm, b.cfg.step_height_mm, b.cfg.turn_rate):
         return
-    trial = ParametricSpatial(b.robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3),
-                              cfg.turn_rate, knee=sp.knee)
-    from ..spatial.parametric import path_beta
-    legs = np.ones(b.robot.n_legs, dtype=bool) if prepare is None or prepare[0] is None \
-        else np.asarray(prepare[0], dtype=bool)
-    betas = {float(v) for v in b.state.beta[0, legs]} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
-    for beta in sorted({path_beta(trial.path, v) for v in betas}) if check else ():
-        trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
-    sp.set_path(trial.path, trial.turn_rate)
+    path = FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3)
+    if check:
+        trial = ParametricSpatial(b.robot, path, cfg.turn_rate, knee=sp.knee)
+        legs = np.ones(b.robot.n_legs, dtype=bool) if prepare is None or prepare[0] is None \
+            else np.asarray(prepare[0], dtype=bool)
+        betas = {float(v) for v in b.state.beta[0, legs]} | {b.schedule.beta_at(float(b.state.t[0]), b.beta0)}
+        for beta in sorted({path_beta(path, v) for v in betas}):
+            trial.check_reachable(beta, np.array(cfg.df_mm) * 1e-3)
+    sp.set_path(path, cfg.turn_rate)
     b.cfg = cfg
     prepare_tables(b, *(prepare or (None, None)))
     _replan_sway(b)

@@ -104,10 +104,16 @@ class ParametricSpatial:
     def planned_path(self, beta: float, samples: int = TABLE_SAMPLES, path_id: int | None = None) -> np.ndarray:
         """Foot targets ``(samples, N, 3)`` [m, body frame, DF = 0] over one cycle of companded phase,
         on path ``path_id`` (default the current one)."""
-        path, turn = (self.path, self.turn_rate) if path_id is None or path_id == self.path_id \
-            else self._path_of[int(path_id)]
+        path, turn = self._path_and_turn(path_id)
         c = np.arange(samples) / samples
         return foot_targets_body(path, c[:, None], self._neutral, None, turn, beta)
+
+    def _path_and_turn(self, path_id: int | None) -> tuple[FootPath, float]:
+        """The foot path and turn rate of path ``path_id`` (None: the current one); KeyError for a
+        dropped one."""
+        if path_id is None or path_id == self.path_id:
+            return self.path, self.turn_rate
+        return self._path_of[int(path_id)]
 
     @property
     def table_paths(self) -> np.ndarray:
@@ -121,9 +127,7 @@ class ParametricSpatial:
         for k, (b, p) in enumerate(zip(self._betas, self._paths)):
             if b == beta and p == pid:
                 return k
-        if pid != self.path_id and pid not in self._path_of:
-            raise KeyError(f"path {pid} was dropped")
-        path, turn = (self.path, self.turn_rate) if pid == self.path_id else self._path_of[pid]
+        path, turn = self._path_and_turn(pid)
         self._table_list.append(path_table(self.robot, path, float(turn), path_beta(path, beta)))
         self._stacked = None
         self._betas.append(float(beta))
