@@ -293,6 +293,18 @@ def test_a_trial_that_kills_its_worker_is_an_error_and_the_rest_run():
     assert all(got[k]["status"] == "ok" for k in ("0", "2", "3"))
 
 
+def test_a_stopped_pool_leaves_nothing_for_the_exit_handler():
+    """A consumer that stops mid-sweep (a full disk, Ctrl-C) ends the pool, and its manager thread
+    leaves concurrent.futures' exit list: Python 3.11 would write to its closed wake-up pipe at exit."""
+    import concurrent.futures.process as cfp
+    items = [(str(i), from_dict({**QUICK, "beta": b}).to_flat_dict()) for i, b in enumerate([0.75, 0.8, 0.85, 0.9])]
+    before = set(cfp._threads_wakeups)
+    run = LocalExecutor(2).run(items)
+    next(run)
+    run.close()   # GeneratorExit inside run(): the pool is terminated
+    assert set(cfp._threads_wakeups) <= before
+
+
 def test_ray_backend_matches_local(tmp_path):
     pytest.importorskip("ray")
     trials = expand_grid(QUICK, {"beta": [0.75, 0.85], "shape": ["bezier", "triangle"]})

@@ -228,13 +228,15 @@ class LocalExecutor:
             _terminate(pool)
             raise
         finally:
+            thread = _manager_thread(pool)
             pool.shutdown(wait=True, cancel_futures=True)
-            _forget(pool)
+            _forget(thread)
 
 
 def _terminate(pool: ProcessPoolExecutor) -> None:
     """Kill a pool's workers now (running trials are abandoned, not recorded) and shut it down."""
     procs = list((getattr(pool, "_processes", None) or {}).values())
+    thread = _manager_thread(pool)
     pool.shutdown(wait=False, cancel_futures=True)
     for p in procs:
         try:
@@ -243,18 +245,22 @@ def _terminate(pool: ProcessPoolExecutor) -> None:
             pass
     for p in procs:
         p.join(timeout=5)
-    _forget(pool)
+    _forget(thread)
 
 
-def _forget(pool: ProcessPoolExecutor) -> None:
-    """Drop a shut-down pool from concurrent.futures' exit list once its manager thread has ended:
-    Python 3.11's exit handler would otherwise write to the thread's closed wake-up pipe ("Exception
-    ignored ... Bad file descriptor" after a stopped sweep; Python 3.12 checks for it itself)."""
+def _manager_thread(pool: ProcessPoolExecutor):
+    """The pool's manager thread, or None; read it before ``shutdown``, which forgets it."""
+    return getattr(pool, "_executor_manager_thread", None)
+
+
+def _forget(thread) -> None:
+    """Drop a shut-down pool's manager ``thread`` from concurrent.futures' exit list once it has ended:
+    Python 3.11's exit handler would otherwise write to the thread's closed wake-up pipe (a traceback
+    ending in "Bad file descriptor" after a stopped sweep; Python 3.12 checks for it itself)."""
     import concurrent.futures.process as cfp
-    thread = getattr(pool, "_executor_manager_thread", None)
     if thread is None:
         return
-    thread.join(timeout=5)
+    thread.join(timeout=30)
     if not thread.is_alive():
         getattr(cfp, "_threads_wakeups", {}).pop(thread, None)
 
