@@ -13,9 +13,10 @@ from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import GRAVITY, build, prepare_tables, tables_pending
 from ..pipeline.config import MIN_STEPS_PER_CYCLE, from_dict, resolve
+from ..pipeline.fastcall import FixedCall
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
-from ..stability import _geometry_kernel
+from . import _kernel
 from ..stability.geometry import NO_SUPPORT_SSM_M
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
@@ -203,6 +204,9 @@ class CpgaitEnv(gymnasium.Env):
         #: The name of each observation entry (the class docstring's table).
         self.obs_names = [self._obs_names(n)[i] for i in self._obs_rows]
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
+        # the parameters in force, and the last action and its parameters
+        self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
+        self._map_call = FixedCall(_kernel.cpg_parameters, fixed=(0, 1, 2, 3, 4))
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -246,30 +250,44 @@ class CpgaitEnv(gymnasium.Env):
         return np.concatenate([full[:3 * n], full[8 * n + 4:]])
 
     # ---- actions ---------------------------------------------------------------------------
+    def _refuse(self, action) -> ValueError:
+        return ValueError(f"action {np.array2string(np.asarray(action), threshold=12)}: expected "
+                          f"{self.action_space.shape[0]} finite numbers in [-1, 1]")
+
     def _checked(self, action) -> np.ndarray:
         a = np.asarray(action, dtype=float)
         if a.shape != self.action_space.shape or not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > 1.0 + 1e-6:
-            raise ValueError(f"action {np.array2string(np.asarray(action), threshold=12)}: expected "
-                             f"{self.action_space.shape[0]} finite numbers in [-1, 1]")
+            raise self._refuse(action)
         return a
+
+    def _map(self, action) -> int:
+        """The ``"cpg"`` action's parameters into ``self._v``; returns how many differ from those
+        applied. Raises on an action outside the space."""
+        try:
+            if np.shape(action) != self.action_space.shape:
+                raise ValueError
+            self._a[:] = action
+        except (ValueError, TypeError):
+            raise self._refuse(action) from None
+        changed = self._map_call(self._a, self.action_table, STEPS, self._applied, self._v)
+        if changed == _kernel.BAD_ACTION:
+            raise self._refuse(action)
+        return changed
 
     def parameters(self, action) -> np.ndarray:
         """The CPG parameters ``(7,)`` of a ``"cpg"`` ``action`` (the class docstring's order and units)."""
-        a = self._checked(action)
-        v = self.action_table[1] + a * np.where(a >= 0.0, self._up, self._dn)
-        q = STEPS > 0
-        v[q] = np.round(v[q] / STEPS[q]) * STEPS[q]
-        return v
+        self._map(action)
+        return self._v.copy()
 
     def _apply(self, action) -> None:
         w = self._walk
         if self.action_mode == "residual":
             w.set_joint_offsets(self.residual_scale_rad * self._checked(action).reshape(self.n_legs, 3))
             return
-        v = self.parameters(action)
-        changed = v != self._applied
-        if not (self._pending or changed.any()):
+        if not (self._map(action) or self._pending):
             return
+        v = self._v
+        changed = v != self._applied
         b = w.built
         lift, touch = self._near_events(b)
         if self._pending:   # the legs near an event whose table is not there yet
@@ -327,7 +345,7 @@ class CpgaitEnv(gymnasium.Env):
         self._walk = Walk(build(cfg), self._backend)
         self._walk.start()
         self._walk.run_to(1)   # the start row
-        self._applied = self._c0.copy()
+        self._applied[:] = self._c0
         self._pending = False
         if "command_speed_mps" in options:
             self._command = float(options["command_speed_mps"])
@@ -340,10 +358,14 @@ class CpgaitEnv(gymnasium.Env):
         self._steps = 0
         self._weight_n = self._walk.built.robot.total_mass_kg * GRAVITY
         self._margin = np.empty(self.decimation + 1)
+        self._full, self._now = np.empty(8 * self.n_legs + 12), np.empty(5)
+        self._out = np.empty(len(self._obs_rows), dtype=np.float32)
+        self._observe_call = FixedCall(_kernel.observe, fixed=(3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 15, 16, 17, 18))
         if self._renderer is not None:   # a new episode's gait strip
             self._renderer.close()
             self._renderer = None
-        return self._obs(), {"command_speed_mps": self._command, "seed": cfg.seed}
+        self._observe(1, 1)
+        return self._out.copy(), {"command_speed_mps": self._command, "seed": cfg.seed}
 
     def step(self, action):
         if self._walk is None:
@@ -365,48 +387,32 @@ class CpgaitEnv(gymnasium.Env):
             terminated = True
             info["stop"] = exc.as_dict()
         self._steps += 1
-        k1 = w.k
-        tr, dt = w.tr, w.built.cfg.dt
-        pose0, pose1 = tr.body_pose[k0 - 1], tr.body_pose[k1 - 1]
-        yaw = pose0[5]
-        v = ((pose1[0] - pose0[0]) * math.cos(yaw) + (pose1[1] - pose0[1]) * math.sin(yaw)) / max(k1 - k0, 1) / dt
         energy = self._energy() - e0
-        r0, r1 = (k0, k1) if k1 > k0 else (k0 - 1, k0)
-        point = tr.cop[r0:r1] if tr.force.shape[0] else tr.com_world[r0:r1, :2]
-        out = self._margin[:r1 - r0]
-        _geometry_kernel.ssm_rows(np.ascontiguousarray(point), np.ascontiguousarray(tr.feet_world[r0:r1, :, :2]),
-                                  tr.contact[r0:r1], NO_SUPPORT_SSM_M, out)
-        ssm = float(out.mean())
+        v, ssm = self._observe(k0, w.k)
         terms = {"reward_track": self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2),
                  "reward_energy": -self.weights["energy"] * energy,
                  "reward_margin": self.weights["margin"] * ssm}
         info.update(terms, speed_mps=v, energy_j=energy, ssm_m=ssm, command_speed_mps=self._command)
         truncated = not terminated and self._horizon is not None and self._steps >= self._horizon
-        return self._obs(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], terminated, \
-            truncated, info
+        return self._out.copy(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], \
+            terminated, truncated, info
 
     def _energy(self) -> float:
         return float(getattr(self._backend, "energy_j", 0.0))
 
-    def _obs(self) -> np.ndarray:
+    def _observe(self, k0: int, k1: int) -> tuple[float, float]:
+        """The observation after the steps ``k0 <= k < k1`` into ``self._out``; returns the
+        step's forward speed [m/s] and mean SSM [m] (:func:`cpgait.envs._kernel.observe`)."""
         w = self._walk
-        b, tr, n = w.built, w.tr, self.n_legs
-        k = max(w.k - 1, 0)
-        s, cfg = b.state, b.cfg
-        full = np.empty(8 * n + 12)
-        c = 2.0 * np.pi * tr.cphase[k]
-        full[:n], full[n:2 * n] = np.cos(c), np.sin(c)
-        full[2 * n:3 * n], full[3 * n:4 * n] = tr.stance[k], tr.contact[k]
-        full[4 * n:5 * n] = tr.force[k] if tr.force.shape[0] else 0.0
-        pose = tr.body_pose[k]
-        full[5 * n:5 * n + 2] = pose[3:5]
-        full[5 * n + 2:5 * n + 4] = (pose[3:5] - tr.body_pose[k - 1, 3:5]) / cfg.dt if k > 0 else 0.0
-        full[5 * n + 4:8 * n + 4] = b.sense.q.ravel()
-        full[8 * n + 4:] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, s.beta[0, 0], 1e3 * s.df[0, 0],
-                            1e3 * s.df[0, 1], cfg.turn_rate, self._command)
-        if self.obs_mode == "full":
-            return full.astype(np.float32)
-        return full[self._obs_rows].astype(np.float32)
+        b, tr = w.built, w.tr
+        cfg, s, now = b.cfg, b.state, self._now
+        now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
+                                                  self._command)
+        speed, ssm = self._observe_call(k0, k1, cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
+                                     b.sense.q, s.beta[0, 0], s.df, now, tr.cop if w.spec.physics else tr.com_world,
+                                     tr.feet_world, NO_SUPPORT_SSM_M, self._margin, self._full, self._obs_rows,
+                                     self._out)
+        return float(speed), float(ssm)
 
     def render(self):
         if self.render_mode != "rgb_array" or self._backend is None:

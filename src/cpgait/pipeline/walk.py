@@ -24,6 +24,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
+from .fastcall import FixedCall
 from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
@@ -91,6 +92,8 @@ class Walk:
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run
+        #: the step loop for this walk's stages and trace (k0, k1, P, S, se, scr, tr, pause_t, progress)
+        self._run_chunk = FixedCall(step.run_chunk, fixed=(2, 3, 4, 5, 6, 8))
 
     def start(self) -> None:
         """Put the plant in the start pose of the initial state (MuJoCo: reset and settle)."""
@@ -106,6 +109,8 @@ class Walk:
         """Run steps up to (not including) ``k_end``; a video frame renders at its time. Raises
         :class:`BackendStop` when the physics robot falls or diverges."""
         b, be = self.built, self.backend
+        if k_end > self.n_steps:   # the compiled loop writes the trace's rows unchecked
+            raise ValueError(f"run_to({k_end}): the trace holds {self.n_steps} steps; grow() it first")
         while self.k < k_end:
             if self.k > 0 and be is not None and getattr(be, "pending_stop", None) is not None:
                 be.apply(b.state.q_ref.reshape(b.robot.n_legs, 3))   # raises the stop found while settling
@@ -116,7 +121,7 @@ class Walk:
                 k1 = min(k1, max(self.k + 1, math.ceil(frame_t / b.cfg.dt - 1e-9) + 1))
             k0 = self.k
             try:
-                step.run_chunk(k0, k1, b.params, b.state, b.sense, b.scratch, self.tr, pause, self.progress)
+                self._run_chunk(k0, k1, b.params, b.state, b.sense, b.scratch, self.tr, float(pause), self.progress)
             finally:   # also when Ctrl-C arrived during the call: the steps it ran are kept
                 self.k = int(self.progress[0])
                 status = int(self.progress[1])
