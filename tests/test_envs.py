@@ -257,3 +257,50 @@ def test_stepping_past_the_horizon_is_refused_not_a_crash():
     assert results[-1][3] and not any(r[3] for r in results[:-1])   # truncated at its own horizon
     with pytest.raises(RuntimeError, match="horizon of 3"):
         env.step(zero)
+
+
+def test_make_vec_steps_robots_on_threads_exactly_as_single_envs():
+    """The registered vector entry point: each robot walks as a CpgaitEnv of seed s + i would,
+    with the same actions, whatever the threads' order; its episodes end and autoreset."""
+    from cpgait.envs.vector import CpgaitVectorEnv
+    rng = np.random.default_rng(3)
+    actions = rng.uniform(-1, 1, (12, 3, 7)).astype(np.float32)
+    vec = gymnasium.make_vec(KIN, num_envs=3, max_episode_steps=10, decimation=3)
+    assert isinstance(vec, CpgaitVectorEnv) and vec.threads == min(3, os.cpu_count())
+    got = [vec.reset(seed=7)[0]] + [vec.step(a) for a in actions]
+    vec.close()
+    for i in range(3):
+        env = gymnasium.make(KIN, max_episode_steps=10, decimation=3)
+        obs, _ = env.reset(seed=7 + i)
+        np.testing.assert_array_equal(got[0][i], obs)
+        for j in range(10):
+            obs, reward, term, trunc, info = env.step(actions[j, i])
+            o, r, te, tr, inf = got[j + 1]
+            np.testing.assert_array_equal(o[i], obs)
+            assert r[i] == reward and te[i] == term and tr[i] == trunc and inf["speed_mps"][i] == info["speed_mps"]
+        assert trunc   # the 10th step truncates ...
+        o, r, te, tr, _ = got[11]   # ... the 11th resets, ignoring its action: reward 0, a reset observation
+        assert r[i] == 0.0 and not te[i] and not tr[i] and o[i][-1] == obs[-1]
+        assert not np.array_equal(got[12][0][i], got[11][0][i])   # and the 12th walks on
+        env.close()
+
+
+@pytest.mark.parametrize("kw, match", [({"num_envs": 0}, "num_envs=0"), ({"num_envs": 10**6}, "num_envs=1000000"),
+                                       ({"num_envs": 2, "threads": 0}, "threads=0"),
+                                       ({"num_envs": 2, "render_mode": "rgb_array"}, "render_mode")])
+def test_vector_bad_keywords_are_refused(kw, match):
+    from cpgait.envs.vector import CpgaitVectorEnv
+    with pytest.raises(ValueError, match=match):
+        CpgaitVectorEnv(robot="quadruped", backend="kinematic", **kw)
+
+
+def test_vector_bad_actions_are_refused_in_one_line():
+    vec = gymnasium.make_vec(KIN, num_envs=2)
+    vec.reset(seed=0)
+    with pytest.raises(ValueError, match=r"expected shape \(2, 7\)"):
+        vec.step(np.zeros((3, 7), dtype=np.float32))
+    bad = np.zeros((2, 7), dtype=np.float32)
+    bad[1, 2] = np.nan
+    with pytest.raises(ValueError, match="expected 7 finite numbers"):
+        vec.step(bad)
+    vec.close()

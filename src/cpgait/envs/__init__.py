@@ -12,7 +12,9 @@ id                                  backend    robot
 ``cpgait/HexapodKinematic-v0``      kinematic  hexapod
 ==================================  =========  ======
 
-each with ``max_episode_steps`` :data:`MAX_EPISODE_STEPS` (policy steps). Only this package
+each with ``max_episode_steps`` :data:`MAX_EPISODE_STEPS` (policy steps), and
+:class:`~cpgait.envs.vector.CpgaitVectorEnv` as its ``vector_entry_point``: ``gymnasium.make_vec(id,
+num_envs=n)`` steps ``n`` robots in one process, their step loops on a thread pool. Only this package
 imports gymnasium (the ``rl`` extra: ``pip install cpgait[rl]``).
 """
 
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import gymnasium
 
+from .vector import CpgaitVectorEnv
 from .walker import CpgaitEnv
 
 #: Policy steps per episode of the registered ids (20 s of walking at the default 10 Hz policy).
@@ -36,6 +39,6 @@ ENV_IDS = {
 for _id, _kw in ENV_IDS.items():
     if _id not in gymnasium.registry:
         gymnasium.register(_id, entry_point="cpgait.envs.walker:CpgaitEnv", max_episode_steps=MAX_EPISODE_STEPS,
-                           kwargs=dict(_kw))
+                           kwargs=dict(_kw), vector_entry_point="cpgait.envs.vector:CpgaitVectorEnv")
 
-__all__ = ["CpgaitEnv", "ENV_IDS", "MAX_EPISODE_STEPS"]
+__all__ = ["CpgaitEnv", "CpgaitVectorEnv", "ENV_IDS", "MAX_EPISODE_STEPS"]

@@ -368,6 +368,14 @@ class CpgaitEnv(gymnasium.Env):
         return self._out.copy(), {"command_speed_mps": self._command, "seed": cfg.seed}
 
     def step(self, action):
+        self._begin(action)
+        self._advance()
+        return self._finish()
+
+    # a policy step in three parts, so that a vector of environments (:mod:`cpgait.envs.vector`)
+    # can run every robot's step loop at once between the first and the last
+    def _begin(self, action) -> None:
+        """Check and apply ``action`` before the policy step's control steps."""
         if self._walk is None:
             raise RuntimeError("call reset() before step()")
         if self._horizon is not None and self._steps >= self._horizon:
@@ -377,21 +385,25 @@ class CpgaitEnv(gymnasium.Env):
         if w.k + self.decimation > w.n_steps:
             w.grow(2 * w.n_steps)
         self._apply(action)
-        k0 = w.k
-        e0 = self._energy()
-        info: dict = {}
-        terminated = False
+        self._k0, self._e0, self._stop = w.k, self._energy(), None
+
+    def _advance(self) -> None:
+        """The policy step's control steps (the compiled step loop; it releases the GIL)."""
         try:
-            w.run_to(k0 + self.decimation)
+            self._walk.run_to(self._k0 + self.decimation)
         except BackendStop as exc:
-            terminated = True
-            info["stop"] = exc.as_dict()
+            self._stop = exc.as_dict()
+
+    def _finish(self):
+        """``(obs, reward, terminated, truncated, info)`` of the policy step that ran."""
         self._steps += 1
-        energy = self._energy() - e0
-        v, ssm = self._observe(k0, w.k)
+        energy = self._energy() - self._e0
+        v, ssm = self._observe(self._k0, self._walk.k)
+        terminated = self._stop is not None
         terms = {"reward_track": self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2),
                  "reward_energy": -self.weights["energy"] * energy,
                  "reward_margin": self.weights["margin"] * ssm}
+        info = {"stop": self._stop} if terminated else {}
         info.update(terms, speed_mps=v, energy_j=energy, ssm_m=ssm, command_speed_mps=self._command)
         truncated = not terminated and self._horizon is not None and self._steps >= self._horizon
         return self._out.copy(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], \

@@ -513,10 +513,11 @@ def _cop(se, physics):
     return se.com[0], se.com[1]
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     """Run steps ``k0 <= k < k1`` (module docstring); ``pause_t`` [s]: a physics time inside a step
-    at which to pause (a video frame), or a negative number."""
+    at which to pause (a video frame), or a negative number. Releases the GIL: robots of their own
+    step in parallel threads (:mod:`cpgait.envs.vector`)."""
     progress[0], progress[1] = k0, OK
     physics = tr.force.shape[0] > 0
     tp, lp = P.temporal, P.loop
