@@ -362,3 +362,94 @@ def test_the_core_and_the_viewer_state_never_import_viser():
             "cpgait.viewer.frame; cpgait.cli.build_parser(); print('viser' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# ---- the robot drawn with the MuJoCo model's geometry ------------------------------------------------------
+
+def _drawn_geom_poses(drawing):
+    """World positions ``(G, 3)`` and rotations ``(G, 3, 3)`` of a ModelDrawing's meshes, composed
+    from what the page was sent: each body frame's pose, then each mesh's pose in its frame."""
+    def rot(w):
+        w0, x, y, z = np.asarray(w, dtype=float) / np.linalg.norm(w)
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w0 * z), 2 * (x * z + w0 * y)],
+                         [2 * (x * y + w0 * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w0 * x)],
+                         [2 * (x * z - w0 * y), 2 * (y * z + w0 * x), 1 - 2 * (x * x + y * y)]])
+    pos, mat = [], []
+    for geom, mesh in zip(drawing.geometry.geoms, drawing.meshes):
+        frame = drawing.frames[geom.body]
+        r = rot(frame.wxyz)
+        pos.append(np.asarray(frame.position) + r @ np.asarray(mesh.position))
+        mat.append(r @ rot(mesh.wxyz))
+    return np.array(pos), np.array(mat)
+
+
+@pytest.mark.physics
+def test_model_drawing_is_mujocos_geometry_at_a_walk_step():
+    """The drawn geoms at a MuJoCo walk's measured pose are where MuJoCo puts them, and the feet are
+    where cpgait's FK puts them."""
+    viser = pytest.importorskip("viser")
+    import mujoco
+
+    from cpgait.backends.mujoco.backend import quat_to_rpy
+    from cpgait.viewer.scene import AIR_RGB, CONTACT_RGB, SceneView
+    s = _session(robot="hexapod", gait="tripod", backend="mujoco", frequency_hz=0.8)
+    s.advance(45)   # mid-walk: legs in transfer, the body rolled and pitched a little
+    be = s.walk.backend
+    m, d = be.model, be.data
+    mujoco.mj_kinematics(m, d)   # geom_xpos of the state after the last physics step
+    body = be._body
+    a = {k: np.array(v) for k, v in s.arrays().items()}
+    k = len(a["t"]) - 1
+    a["q"][k] = be.sense.q                                     # the measured joint angles (cpgait's)
+    a["body_pose"][k] = [*d.xpos[body], *quat_to_rpy(d.xquat[body])]
+    assert not np.allclose(a["contact"][k], True) and np.abs(a["body_pose"][k][3:5]).max() > 1e-4
+    v = step_view(s.robot, a, k, 10)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = SceneView(server, s.robot, drawing="model")
+        scene.draw(v)
+        dr = scene.robot_drawing
+        pos, mat = _drawn_geom_poses(dr)
+        ids = [m.geom(g.name).id for g in dr.geometry.geoms]
+        assert np.allclose(pos, d.geom_xpos[ids], atol=1e-9)
+        assert np.allclose(mat, d.geom_xmat[ids].reshape(-1, 3, 3), atol=1e-9)
+        assert {g.name for g in dr.geometry.geoms} >= {"body_visual", "LF_tibia_visual", "RH_foot"}
+        feet = np.array([pos[j] for j, g in enumerate(dr.geometry.geoms) if g.foot >= 0])
+        assert len(feet) == 6
+        assert np.abs(feet - v.links[:, -1]).max() < 1e-6 < be.foot_radius_m   # cpgait's FK of the same angles
+        assert np.abs(feet - be.sense.feet).max() < be.foot_radius_m           # the measured foot sites
+        # the feet coloured by contact: green down, orange in the air
+        assert [tuple(dr.feet[i].color) for i in range(6)] == [AIR_RGB if not c else CONTACT_RGB for c in v.contact]
+    finally:
+        server.stop()
+        s.close()
+
+
+def test_model_drawing_moves_body_frames_only_and_links_stay_an_option():
+    viser = pytest.importorskip("viser")
+    pytest.importorskip("mujoco")
+    from cpgait.viewer.scene import LinkDrawing, ModelDrawing, SceneView
+    s = _session(robot="quadruped")
+    s.advance(30)
+    a = s.arrays()
+    v = step_view(s.robot, a, len(a["t"]) - 1, 10)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        model = SceneView(server, s.robot)   # the default with mujoco installed
+        assert isinstance(model.robot_drawing, ModelDrawing)
+        dr = model.robot_drawing
+        local = [(np.array(h.position), np.array(h.wxyz)) for h in dr.meshes]
+        model.draw(v)
+        # the meshes keep their poses in their bodies (sent once); the body frames moved
+        assert all(np.array_equal(p, h.position) and np.array_equal(w, h.wxyz) for (p, w), h in zip(local, dr.meshes))
+        feet = np.array([np.asarray(dr.frames[g.body].position) for g in dr.geometry.geoms if g.foot >= 0])
+        tibia_len = s.robot.leg.tibia_m   # a tibia frame sits one tibia length from its foot
+        assert np.allclose(np.linalg.norm(feet - v.links[:, -1], axis=1), tibia_len, atol=1e-9)
+        links = SceneView(server, s.robot, drawing="links")
+        assert isinstance(links.robot_drawing, LinkDrawing)
+        links.draw(v)
+        assert np.allclose(links.robot_drawing.feet.points, v.links[:, -1], atol=1e-3)   # float16 on the page
+        with pytest.raises(Exception, match="--draw boxes"):
+            SceneView(server, s.robot, drawing="boxes")
+    finally:
+        server.stop()

@@ -110,8 +110,7 @@ def _wait(cond, timeout: float = 5.0) -> float:
 
 
 def _robot_visible(app, on: bool) -> None:
-    for h in (app.scene.body, app.scene.legs, app.scene.feet):
-        h.visible = on
+    app.scene.robot_drawing.visible = on
 
 
 def _scene_is_drawn(page, app, name: str) -> None:

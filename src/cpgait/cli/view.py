@@ -25,6 +25,7 @@ LOOPBACK = ("127.0.0.1", "localhost", "::1")
 
 
 def add_arguments(p) -> None:
+    from ..viewer.scene import DRAWINGS
     # a live view drives no servos (--port is the page's) and writes no video
     add_config_arguments(p, skip_sections=("hardware", "output"))
     g = p.add_argument_group("viewer")
@@ -36,6 +37,9 @@ def add_arguments(p) -> None:
     g.add_argument("--host", default="127.0.0.1",
                    help="address to listen on; default 127.0.0.1 (this machine only); 0.0.0.0 opens it to the network")
     g.add_argument("--rtf", type=float, default=1.0, metavar="X", help="real-time factor at the start; default 1")
+    g.add_argument("--draw", choices=DRAWINGS, default=None,
+                   help="the robot: model = the MuJoCo model's geometry (the default when mujoco is installed), "
+                        "links = the kinematic model's links")
     g.add_argument("--save-dir", default=".", metavar="DIR",
                    help="where the page's 'save config' button writes its TOML file; default the current folder")
 
@@ -72,7 +76,7 @@ def run(args) -> int:
                               "do not apply")
         from ..viewer.replay import load
         replay = load(args.replay, args.trial)
-        app = ReplayApp(replay, args.host, args.port, terrain=_terrain(replay.config))
+        app = ReplayApp(replay, args.host, args.port, terrain=_terrain(replay.config), drawing=args.draw)
     else:
         from ..viewer.session import LiveSession, live_config
         cfg = live_config(config_from_args(args))   # every refusal before the slow part
@@ -80,7 +84,8 @@ def run(args) -> int:
               "two)", file=sys.stderr, flush=True)
         session = LiveSession(cfg)
         session.request("rtf", rtf)
-        app = LiveApp(session, args.host, args.port, save_dir=args.save_dir, terrain=_terrain(session.cfg))
+        app = LiveApp(session, args.host, args.port, save_dir=args.save_dir, terrain=_terrain(session.cfg),
+                      drawing=args.draw)
     where = ("this machine only" if args.host in LOOPBACK else
              "every network this machine is on: anyone who reaches it can steer the walk")
     print(f"cpgait view: {app.url} (listening on {args.host}: {where}); Ctrl-C stops", flush=True)

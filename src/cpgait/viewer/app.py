@@ -67,13 +67,22 @@ def _server(host: str, port: int):
 
 
 class ViewerApp:
-    """The server and the scene; subclasses add the source (live or replay) and its loop."""
+    """The server and the scene (the robot drawn as ``drawing``, :data:`~cpgait.viewer.scene.DRAWINGS`,
+    None = the default; ``payload`` a payload TOML string of the run's, drawn by the model);
+    subclasses add the source (live or replay) and its loop."""
 
-    def __init__(self, robot, terrain, host: str = "127.0.0.1", port: int = 8080):
+    def __init__(self, robot, terrain, host: str = "127.0.0.1", port: int = 8080, drawing: str | None = None,
+                 payload: str | None = None):
+        from ..terrain import parse_payload
         self.server = _server(host, port)
         self.host = host
         self.server.gui.configure_theme(control_width="large")
-        self.scene = SceneView(self.server, robot, terrain)
+        try:
+            self.scene = SceneView(self.server, robot, terrain, drawing,
+                                   None if payload is None else parse_payload(payload))
+        except BaseException:
+            self.server.stop()
+            raise
         self.robot = robot
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
@@ -147,8 +156,9 @@ class LiveApp(ViewerApp):
     """A live walk of a :class:`~cpgait.viewer.session.LiveSession` (module docstring);
     ``save_dir``: where the "save config" button writes its TOML file."""
 
-    def __init__(self, session, host: str = "127.0.0.1", port: int = 8080, save_dir=".", terrain=None):
-        super().__init__(session.robot, terrain, host, port)
+    def __init__(self, session, host: str = "127.0.0.1", port: int = 8080, save_dir=".", terrain=None,
+                 drawing: str | None = None):
+        super().__init__(session.robot, terrain, host, port, drawing, session.cfg.payload)
         self.session = session
         self.save_dir = Path(save_dir)
         self.saved: Path | None = None
@@ -213,8 +223,8 @@ class LiveApp(ViewerApp):
 class ReplayApp(ViewerApp):
     """A finished run (:class:`~cpgait.viewer.replay.Replay`) on a timeline."""
 
-    def __init__(self, replay, host: str = "127.0.0.1", port: int = 8080, terrain=None):
-        super().__init__(replay.robot, terrain, host, port)
+    def __init__(self, replay, host: str = "127.0.0.1", port: int = 8080, terrain=None, drawing: str | None = None):
+        super().__init__(replay.robot, terrain, host, port, drawing, replay.config.payload)
         self.replay = replay
         self.panel = ReplayPanel(self.server, replay)
         self.panel.time.on_update(lambda _e: self.show(self.panel.time.value))

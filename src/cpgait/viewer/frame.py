@@ -7,7 +7,8 @@ those of :data:`cpgait.pipeline.trace.TRACE_SCHEMA`, time first, by name (``q`` 
 ``stance`` ``(T, N)`` bool, ``com_world`` ``(T, 3)`` [m], optionally ``cop`` / ``pcrg`` ``(T, 2)``
 [m, world], ``force`` / ``ref_force`` ``(T, N)`` [N], ``ssm_m`` / ``ssm_best_m`` ``(T,)`` [m]).
 
-The robot is drawn as the kinematic model's links: per leg the coxa joint (the mount), the femur
+A step carries the body pose and the joint angles (what the MuJoCo model's geometry is posed from,
+:mod:`.scene`) and the kinematic model's links: per leg the coxa joint (the mount), the femur
 joint, the tibia joint and the foot, from the joint angles by the leg's forward kinematics
 (:mod:`cpgait.kinematics`, the one FK), placed in the world by the body pose.
 """
@@ -72,14 +73,15 @@ def to_world(points_body, body_pose) -> np.ndarray:
 class StepView:
     """The scene of one step. Lengths [m, world frame].
 
-    ``t`` [s]; ``links`` ``(N, 4, 3)`` (coxa joint, femur joint, tibia joint, foot per leg);
-    ``body_xyz`` ``(3,)`` and ``body_wxyz`` ``(4,)`` the body's pose; ``contact`` / ``stance``
+    ``t`` [s]; ``q`` ``(N, 3)`` the joint angles [rad]; ``links`` ``(N, 4, 3)`` (coxa joint, femur
+    joint, tibia joint, foot per leg); ``body_xyz`` ``(3,)`` and ``body_wxyz`` ``(4,)`` the body's pose; ``contact`` / ``stance``
     ``(N,)`` measured / planned support; ``support`` ``(M, 3)`` the support polygon of the feet in
     contact at ``ground_z``; ``com`` ``(3,)``; ``cop`` / ``pcrg`` ``(3,)`` on the ground or None;
     ``trails`` ``(N, T, 3)`` the feet's paths over the last :data:`TRAIL_S`.
     """
 
     t: float
+    q: np.ndarray
     links: np.ndarray
     body_xyz: np.ndarray
     body_wxyz: np.ndarray
@@ -109,7 +111,8 @@ def step_view(robot: RobotSpec, a: dict, k: int, trail_rows: int) -> StepView:
             return None
         return np.array([a[name][k][0], a[name][k][1], ground])
 
-    return StepView(float(a["t"][k]), to_world(link_points_body(robot, a["q"][k]), pose),
+    q = np.array(a["q"][k], dtype=float).reshape(robot.n_legs, 3)
+    return StepView(float(a["t"][k]), q, to_world(link_points_body(robot, q), pose),
                     np.array(pose[:3], dtype=float), quat_wxyz_rpy(pose[3:]), contact,
                     np.asarray(a["stance"][k], dtype=bool), ground, support, com_point(a, k),
                     on_ground("cop"), on_ground("pcrg"),

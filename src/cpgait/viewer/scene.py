@@ -8,9 +8,12 @@ node                what
 ``/world``          the parent of the rest, shifted to keep the robot in view (:meth:`follow`)
 ``/world/ground``   flat: a grid on z = 0; slope: the grid tilted rising along +x; uneven:
                     the height field as a mesh (the MuJoCo model's ground)
-``.../robot/body``  the body box (the robot's length, width and thickness) at the body pose
-``.../robot/legs``  each leg's coxa, femur and tibia as line segments (the kinematic model)
-``.../robot/feet``  the feet: green in contact, orange in the air
+``.../robot/...``   the robot, one of two drawings (:data:`DRAWINGS`, :class:`RobotDrawing`):
+                    ``model`` (:class:`ModelDrawing`): the MuJoCo model's visual geoms and feet,
+                    one node per body posed by MuJoCo's kinematics; ``links``
+                    (:class:`LinkDrawing`): the body box, each leg's coxa, femur and tibia as
+                    segments (the kinematic model's FK), the feet as points. Feet green in
+                    contact, orange in the air
 ``.../overlay/...`` ``support`` the support polygon of the feet in contact (filled, with its
                     outline), ``com`` the centre of mass (red ball) and its ground point,
                     ``cop`` the measured centre of pressure (magenta, physics runs),
@@ -21,10 +24,13 @@ node                what
 
 from __future__ import annotations
 
+import importlib.util
 import math
+from typing import Protocol
 
 import numpy as np
 
+from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from .frame import StepView
 
@@ -37,6 +43,8 @@ COM_RGB = (220, 30, 30)
 COP_RGB = (210, 40, 210)
 PCRG_RGB = (20, 160, 20)
 TRAIL_RGB = (120, 120, 140)
+#: The robot's drawings: the MuJoCo model's geometry, the kinematic model's links.
+DRAWINGS = ("model", "links")
 #: Ground grid side [m] and cell [m].
 GROUND_SIZE_M = 6.0
 GROUND_CELL_M = 0.1
@@ -51,12 +59,115 @@ def _closed_loop(points: np.ndarray) -> np.ndarray:
     return np.stack([points, np.roll(points, -1, axis=0)], axis=1)
 
 
+def default_drawing() -> str:
+    """``model`` when MuJoCo is installed (the model's geometry needs it), else ``links``."""
+    return "model" if importlib.util.find_spec("mujoco") is not None else "links"
+
+
+def _feet_rgb(contact) -> np.ndarray:
+    """The feet's colours ``(N, 3)`` uint8 of ``contact`` ``(N,)``: in contact, in the air."""
+    return np.where(np.asarray(contact)[:, None], np.array(CONTACT_RGB), np.array(AIR_RGB)).astype(np.uint8)
+
+
+class RobotDrawing(Protocol):
+    """A drawing of the robot: :meth:`draw` moves it to a step; ``visible`` shows or hides it."""
+
+    visible: bool
+
+    def draw(self, v: StepView) -> None: ...
+
+
+class LinkDrawing:
+    """The kinematic model's links (module docstring) under ``/world/robot``."""
+
+    def __init__(self, sc, robot: RobotSpec):
+        self.robot = robot
+        n = robot.n_legs
+        self.body = sc.add_box("/world/robot/body", color=BODY_RGB,
+                               dimensions=(robot.body_length_m, robot.body_width_m, robot.body_thickness_m))
+        seg = np.zeros((3 * n, 2, 3))
+        self.legs = sc.add_line_segments("/world/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
+                                         thickness=0.012)
+        self.feet = sc.add_point_cloud("/world/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
+                                       point_shape="circle")
+        self._visible = True
+
+    @property
+    def visible(self) -> bool:
+        return self._visible
+
+    @visible.setter
+    def visible(self, on: bool) -> None:
+        self._visible = bool(on)
+        for h in (self.body, self.legs, self.feet):
+            h.visible = self._visible
+
+    def draw(self, v: StepView) -> None:
+        n = self.robot.n_legs
+        self.body.position, self.body.wxyz = v.body_xyz, v.body_wxyz
+        self.legs.points = np.stack([v.links[:, :-1], v.links[:, 1:]], axis=2).reshape(3 * n, 2, 3)
+        self.feet.points = v.links[:, -1]
+        self.feet.colors = _feet_rgb(v.contact)
+
+
+class ModelDrawing:
+    """The MuJoCo model's visual geometry (:class:`cpgait.backends.mujoco.geometry.ModelGeometry`)
+    under ``/world/robot``: a frame per body carrying its geoms' meshes (sent once); a step moves
+    the frames to the bodies' poses and recolours the feet whose contact changed. ``payload``: the
+    run's :class:`~cpgait.terrain.PayloadSpec`, drawn on the body."""
+
+    def __init__(self, sc, robot: RobotSpec, payload=None):
+        from ..backends.mujoco.geometry import ModelGeometry
+        self.geometry = g = ModelGeometry(robot, payload)
+        m = g.model
+        names = [m.body(int(b)).name or f"body{int(b)}" for b in g.bodies]
+        self.frames = [sc.add_frame(f"/world/robot/{name}", show_axes=False) for name in names]
+        self.meshes = []
+        self.feet = [None] * robot.n_legs
+        for j, geom in enumerate(g.geoms):
+            rgb = tuple(int(round(255 * c)) for c in geom.rgba[:3])
+            mesh = sc.add_mesh_simple(f"/world/robot/{names[geom.body]}/{geom.name or f'geom{j}'}", geom.vertices,
+                                      geom.faces, color=CONTACT_RGB if geom.foot >= 0 else rgb,
+                                      opacity=None if geom.rgba[3] >= 1.0 else float(geom.rgba[3]),
+                                      position=geom.pos, wxyz=geom.wxyz, cast_shadow=False)
+            self.meshes.append(mesh)
+            if geom.foot >= 0:
+                self.feet[geom.foot] = mesh
+        self._contact = np.ones(robot.n_legs, dtype=bool)
+        self._visible = True
+
+    @property
+    def visible(self) -> bool:
+        return self._visible
+
+    @visible.setter
+    def visible(self, on: bool) -> None:
+        self._visible = bool(on)
+        for h in self.frames:
+            h.visible = self._visible
+
+    def draw(self, v: StepView) -> None:
+        pos, wxyz = self.geometry.pose(v.body_xyz, v.body_wxyz, v.q)
+        for frame, p, w in zip(self.frames, pos, wxyz):
+            frame.position, frame.wxyz = p, w
+        rgb = _feet_rgb(v.contact)
+        for i in np.flatnonzero(v.contact != self._contact):
+            if self.feet[i] is not None:
+                self.feet[i].color = tuple(int(c) for c in rgb[i])
+        self._contact = v.contact.copy()
+
+
 class SceneView:
     """The scene of one robot on ``terrain`` (a :class:`~cpgait.terrain.TerrainSpec` or None for
-    the flat ground) in ``server`` (a ``viser.ViserServer``); :meth:`draw` moves it to a step."""
+    the flat ground) in ``server`` (a ``viser.ViserServer``), the robot drawn as ``drawing`` (one
+    of :data:`DRAWINGS`, None = :func:`default_drawing`; ``payload`` for the model's);
+    :meth:`draw` moves it to a step."""
 
-    def __init__(self, server, robot: RobotSpec, terrain=None):
-        self.server, self.robot = server, robot
+    def __init__(self, server, robot: RobotSpec, terrain=None, drawing: str | None = None, payload=None):
+        drawing = default_drawing() if drawing is None else drawing
+        if drawing not in DRAWINGS:
+            raise CpgaitError(f"--draw {drawing}: unknown; choose {' or '.join(DRAWINGS)}")
+        self.server, self.robot, self.drawing = server, robot, drawing
         sc = server.scene
         sc.set_up_direction("+z")
         # offline-safe lighting: no environment map (viser fetches its HDR images from a CDN), the default
@@ -68,14 +179,8 @@ class SceneView:
         # everything hangs under /world, which follow() shifts so that the robot stays in view
         self.world = sc.add_frame("/world", show_axes=False)
         self._ground(terrain)
-        n = robot.n_legs
-        self.body = sc.add_box("/world/robot/body", color=BODY_RGB,
-                               dimensions=(robot.body_length_m, robot.body_width_m, robot.body_thickness_m))
-        seg = np.zeros((3 * n, 2, 3))
-        self.legs = sc.add_line_segments("/world/robot/legs", seg, _rgb(3 * n, LEG_RGB)[:, None, :].repeat(2, 1),
-                                         thickness=0.012)
-        self.feet = sc.add_point_cloud("/world/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
-                                       point_shape="circle")
+        self.robot_drawing: RobotDrawing = (ModelDrawing(sc, robot, payload) if drawing == "model"
+                                            else LinkDrawing(sc, robot))
         self.support_fill = sc.add_mesh_simple("/world/overlay/support_fill", np.zeros((3, 3)), np.array([[0, 1, 2]]),
                                                color=SUPPORT_RGB, opacity=0.35, side="double", cast_shadow=False)
         self.support_line = sc.add_line_segments("/world/overlay/support", np.zeros((3, 2, 3)), SUPPORT_RGB, thickness=0.006)
@@ -108,11 +213,7 @@ class SceneView:
 
     def draw(self, v: StepView) -> None:
         """Move the scene to the step ``v``."""
-        n = self.robot.n_legs
-        self.body.position, self.body.wxyz = v.body_xyz, v.body_wxyz
-        self.legs.points = np.stack([v.links[:, :-1], v.links[:, 1:]], axis=2).reshape(3 * n, 2, 3)
-        self.feet.points = v.links[:, -1]
-        self.feet.colors = np.where(v.contact[:, None], np.array(CONTACT_RGB), np.array(AIR_RGB)).astype(np.uint8)
+        self.robot_drawing.draw(v)
         m = len(v.support)
         if m >= 3:
             self.support_fill.vertices = v.support

@@ -62,11 +62,11 @@ import numpy as np
 
 from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
-from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, build_mjcf, foot_radius_of
-from ...legs import JOINTS
+from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
+from .geometry import joint_addresses, robot_model
 from ..events import BackendStop
 from ...stability.geometry import CONTACT_THRESHOLD_N
 from ..kinematic import Sensing, kinematic_consts, kinematic_state
@@ -129,18 +129,9 @@ class MujocoBackend:
         self.force_period_mean = bool(force_period_mean)
         self.fall_height_fraction = check_range("fall_height_fraction", fall_height_fraction, 0.0, 1.0)
         self.fall_tilt_rad = check_range("fall_tilt_rad", fall_tilt_rad, 0.0, math.pi, lo_open=True)
-        if robot.model is None:
-            self.xml = build_mjcf(robot, terrain=self.terrain, payload=payload, options=self.options)
-            try:
-                self.model = mujoco.MjModel.from_xml_string(self.xml)
-            except ValueError as exc:  # a bug of the generator, not of the user's input
-                raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
-            self._map = (np.ones(3 * robot.n_legs), np.zeros(3 * robot.n_legs), "home", "body")
-        else:
-            self.xml = None
-            self._scene = self._imported_scene(robot, payload)
-            self.model = self._scene.model
-            self._map = (self._scene.sign, self._scene.offset, self._scene.home, self._scene.base)
+        rm = robot_model(robot, self.terrain, payload, self.options)
+        self.model, self.xml = rm.model, rm.xml
+        self._map = (rm.sign, rm.offset, rm.home, rm.base)
         self.foot_radius_m = foot_radius_of(robot, self.options)
         self.data = mujoco.MjData(self.model)
         slope = self.terrain.slope_rad if self.terrain.kind == "slope" else 0.0
@@ -156,16 +147,6 @@ class MujocoBackend:
         self._video = None
         self._video_path = video
         self._video_size = video_size
-
-    def _imported_scene(self, robot: RobotSpec, payload):
-        """The scene of a robot imported from a model file (:mod:`.scene`): flat ground only."""
-        from .scene import imported_scene
-        if self.terrain.kind != "flat" or payload is not None:
-            what = f"--terrain {self.terrain.kind}" if self.terrain.kind != "flat" else "--payload"
-            raise CpgaitError(f"{what} is not allowed with robot {robot.name!r} (imported from "
-                              f"{robot.model.file}); its scene has flat ground and no payload")
-        start = robot.stance_height_m + foot_radius_of(robot) + self.options.start_clearance_m
-        return imported_scene(robot, self.options.timestep_s, start, robot.neutral_q())
 
     @classmethod
     def from_config(cls, cfg, robot: RobotSpec) -> "MujocoBackend":
@@ -186,7 +167,8 @@ class MujocoBackend:
         names = robot.leg_names
         obj = mujoco.mjtObj
         sign, offset, home, base = self._map
-        self._body = mujoco.mj_name2id(m, obj.mjOBJ_BODY, base)
+        ja = joint_addresses(m, robot, base)
+        self._body, self._free, self._qadr, self._cadr = ja.body, ja.free, ja.qpos, ja.servo
         self._foot_sites = np.array([mujoco.mj_name2id(m, obj.mjOBJ_SITE, f"{k}_foot") for k in names])
 
         def adr(name):
@@ -195,12 +177,8 @@ class MujocoBackend:
         self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, home)
         self.mass_kg = float(m.body_subtreemass[self._body])
         self._nu = 3 * n
-        free = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == self._body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
-        self._free = int(m.jnt_qposadr[free])
-        servo = [mujoco.mj_name2id(m, obj.mjOBJ_ACTUATOR, f"{k}_{j}") for k in names for j in JOINTS]
+        servo = [int(a) for a in self._cadr]
         joint = [int(m.actuator_trnid[a, 0]) for a in servo]
-        self._qadr = np.array([m.jnt_qposadr[j] for j in joint])
-        self._cadr = np.array(servo)
         self._sign, self._offset = sign, offset
         idx = K.empty_index(n)
         idx[K.I_BODY] = self._body
