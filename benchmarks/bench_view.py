@@ -10,9 +10,14 @@ another thread, and the script prints
   (median and largest);
 * with ``--browser`` (headless Chromium, as the browser tests): the frames per second the page
   rendered (``requestAnimationFrame`` over two seconds);
-* the headroom: the real-time factor achieved when asked for ``--headroom-rtf``.
+* the headroom: the real-time factor achieved when asked for ``--headroom-rtf``;
 
-    python benchmarks/bench_view.py [--seconds 8] [--browser] [--only kinematic]
+each with the robot drawn as the MuJoCo model's geometry (``--draw model``) and as the kinematic
+model's links (``--draw links``). First, per robot and drawing, the server-side cost of one scene
+frame: the step view of a row of a walk's trace and its draw (the poses posted to viser), median
+over ``--frames`` rows 1/30 s apart, and the scene messages a frame sends (counted).
+
+    python benchmarks/bench_view.py [--seconds 8] [--frames 300] [--browser] [--only kinematic] [--draw model]
 """
 
 from __future__ import annotations
@@ -23,8 +28,13 @@ import statistics
 import threading
 import time
 
+import numpy as np
+
 from cpgait.pipeline.config import WalkConfig
-from cpgait.viewer.app import LiveApp
+from cpgait.pipeline.walk import run_walk
+from cpgait.viewer.app import FPS, LiveApp
+from cpgait.viewer.frame import TRAIL_S, step_view
+from cpgait.viewer.scene import DRAWINGS, SceneView
 from cpgait.viewer.session import LiveSession
 
 CASES = (("kinematic", "quadruped", "wave"), ("kinematic", "hexapod", "tripod"),
@@ -50,8 +60,36 @@ def _latencies(app: LiveApp, seconds: float) -> list[float]:
     return out
 
 
-def run_case(backend: str, robot: str, gait: str, seconds: float, headroom_rtf: float, page_factory=None) -> dict:
-    app = LiveApp(LiveSession(WalkConfig(robot=robot, gait=gait, backend=backend)), port=0).start()
+def frame_cost(robot: str, gait: str, drawing: str, n_frames: int) -> dict:
+    """The server-side cost of a scene frame [ms] (median, 90th percentile) and the scene messages
+    it sends, over ``n_frames`` rows of a kinematic walk 1/30 s apart."""
+    import viser
+    r = run_walk(WalkConfig(robot=robot, gait=gait, duration_s=n_frames / FPS))
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = SceneView(server, r.robot, drawing=drawing)
+        sent = [0]
+        queue = server.scene._queue_scene_message   # every scene message goes through it: count them
+
+        def counted(message):
+            sent[0] += 1
+            queue(message)
+        server.scene._queue_scene_message = counted
+        trail = int(TRAIL_S * r.config.control_hz)
+        ms = []
+        for k in np.linspace(0, len(r.arrays["t"]) - 1, n_frames).astype(int):   # frames 1/FPS s apart
+            t0 = time.perf_counter()
+            scene.draw(step_view(r.robot, r.arrays, k, trail))
+            ms.append(1e3 * (time.perf_counter() - t0))
+        ms.sort()
+        return {"ms": statistics.median(ms), "p90": ms[int(0.9 * len(ms))], "messages": sent[0] / n_frames}
+    finally:
+        server.stop()
+
+
+def run_case(backend: str, robot: str, gait: str, seconds: float, headroom_rtf: float, page_factory=None,
+             drawing: str = "model") -> dict:
+    app = LiveApp(LiveSession(WalkConfig(robot=robot, gait=gait, backend=backend)), port=0, drawing=drawing).start()
     page = None
     try:
         if page_factory is not None:
@@ -77,8 +115,12 @@ def main() -> None:
     ap.add_argument("--seconds", type=float, default=8.0, help="seconds of real-time walking per case")
     ap.add_argument("--headroom-rtf", type=float, default=20.0, help="real-time factor asked for the headroom")
     ap.add_argument("--browser", action="store_true", help="connect headless Chromium (/usr/bin/chromium)")
-    ap.add_argument("--only", default=None, help="kinematic or mujoco")
+    ap.add_argument("--only", default=None, choices=("frames", "kinematic", "mujoco"),
+                    help="the frame cost only, or the live walks of one backend only")
+    ap.add_argument("--draw", default=None, choices=DRAWINGS, help="one drawing only")
+    ap.add_argument("--frames", type=int, default=300, help="frames of the frame-cost measurement")
     args = ap.parse_args()
+    drawings = DRAWINGS if args.draw is None else (args.draw,)
     print(f"cpus {os.cpu_count()}, load average {os.getloadavg()[0]:.2f}")
     pw = browser = None
     factory = None
@@ -94,12 +136,18 @@ def main() -> None:
             page.wait_for_function("() => document.querySelectorAll('[role=slider]').length > 0", timeout=60_000)
             return page
     try:
-        for backend, robot, gait in CASES:
-            if args.only and backend != args.only:
+        for robot, gait in (("quadruped", "wave"), ("hexapod", "tripod")):
+            for drawing in drawings if args.only in (None, "frames") else ():
+                c = frame_cost(robot, gait, drawing, args.frames)
+                print(f"frame cost {robot:9s} --draw {drawing:6s}: {c['ms']:.2f} ms median, {c['p90']:.2f} ms 90th "
+                      f"percentile ({1e3 / c['ms']:.0f} frames/s of one core), {c['messages']:.1f} scene messages a "
+                      "frame", flush=True)
+        for (backend, robot, gait), drawing in ((c, d) for c in CASES for d in drawings):
+            if args.only not in (None, backend):
                 continue
-            r = run_case(backend, robot, gait, args.seconds, args.headroom_rtf, factory)
+            r = run_case(backend, robot, gait, args.seconds, args.headroom_rtf, factory, drawing)
             extra = f", browser {r['browser_fps']:.1f} fps" if "browser_fps" in r else ""
-            print(f"{backend:9s} {robot:9s}: real time x{r['rtf']:.2f}, scene {r['fps']:.1f} fps{extra}, control "
+            print(f"{backend:9s} {robot:9s} --draw {drawing:6s}: real time x{r['rtf']:.2f}, scene {r['fps']:.1f} fps{extra}, control "
                   f"latency median {r['lat_med_ms']:.1f} ms, max {r['lat_max_ms']:.1f} ms; asked x{args.headroom_rtf:g}: "
                   f"x{r['headroom_rtf']:.1f}", flush=True)
     finally:

@@ -367,20 +367,19 @@ def test_the_core_and_the_viewer_state_never_import_viser():
 # ---- the robot drawn with the MuJoCo model's geometry ------------------------------------------------------
 
 def _drawn_geom_poses(drawing):
-    """World positions ``(G, 3)`` and rotations ``(G, 3, 3)`` of a ModelDrawing's meshes, composed
-    from what the page was sent: each body frame's pose, then each mesh's pose in its frame."""
+    """World positions ``(G, 3)`` and rotations ``(G, 3, 3)`` of a ModelDrawing's geoms, as the page
+    was sent them: each batch's instance poses."""
     def rot(w):
         w0, x, y, z = np.asarray(w, dtype=float) / np.linalg.norm(w)
         return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w0 * z), 2 * (x * z + w0 * y)],
                          [2 * (x * y + w0 * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w0 * x)],
                          [2 * (x * z - w0 * y), 2 * (y * z + w0 * x), 1 - 2 * (x * x + y * y)]])
-    pos, mat = [], []
-    for geom, mesh in zip(drawing.geometry.geoms, drawing.meshes):
-        frame = drawing.frames[geom.body]
-        r = rot(frame.wxyz)
-        pos.append(np.asarray(frame.position) + r @ np.asarray(mesh.position))
-        mat.append(r @ rot(mesh.wxyz))
-    return np.array(pos), np.array(mat)
+    n = len(drawing.geometry.geoms)
+    pos, mat = np.zeros((n, 3)), np.zeros((n, 3, 3))
+    for batch, idx in zip(drawing.batches, drawing.members):
+        pos[idx] = np.asarray(batch.batched_positions, dtype=float)
+        mat[idx] = [rot(w) for w in np.asarray(batch.batched_wxyzs)]
+    return pos, mat
 
 
 @pytest.mark.physics
@@ -411,21 +410,23 @@ def test_model_drawing_is_mujocos_geometry_at_a_walk_step():
         dr = scene.robot_drawing
         pos, mat = _drawn_geom_poses(dr)
         ids = [m.geom(g.name).id for g in dr.geometry.geoms]
-        assert np.allclose(pos, d.geom_xpos[ids], atol=1e-9)
-        assert np.allclose(mat, d.geom_xmat[ids].reshape(-1, 3, 3), atol=1e-9)
+        assert np.allclose(pos, d.geom_xpos[ids], atol=1e-6)   # float32 on the page
+        assert np.allclose(mat, d.geom_xmat[ids].reshape(-1, 3, 3), atol=1e-6)
         assert {g.name for g in dr.geometry.geoms} >= {"body_visual", "LF_tibia_visual", "RH_foot"}
         feet = np.array([pos[j] for j, g in enumerate(dr.geometry.geoms) if g.foot >= 0])
         assert len(feet) == 6
         assert np.abs(feet - v.links[:, -1]).max() < 1e-6 < be.foot_radius_m   # cpgait's FK of the same angles
         assert np.abs(feet - be.sense.feet).max() < be.foot_radius_m           # the measured foot sites
         # the feet coloured by contact: green down, orange in the air
-        assert [tuple(dr.feet[i].color) for i in range(6)] == [AIR_RGB if not c else CONTACT_RGB for c in v.contact]
+        colours = {g.foot: tuple(int(c) for c in batch.batched_colors[i]) for batch, idx in zip(dr.batches, dr.members)
+                   for i, g in enumerate(dr.geometry.geoms[j] for j in idx) if g.foot >= 0}
+        assert [colours[i] for i in range(6)] == [CONTACT_RGB if c else AIR_RGB for c in v.contact]
     finally:
         server.stop()
         s.close()
 
 
-def test_model_drawing_moves_body_frames_only_and_links_stay_an_option():
+def test_model_drawing_batches_each_shape_and_links_stay_an_option():
     viser = pytest.importorskip("viser")
     pytest.importorskip("mujoco")
     from cpgait.viewer.scene import LinkDrawing, ModelDrawing, SceneView
@@ -438,13 +439,14 @@ def test_model_drawing_moves_body_frames_only_and_links_stay_an_option():
         model = SceneView(server, s.robot)   # the default with mujoco installed
         assert isinstance(model.robot_drawing, ModelDrawing)
         dr = model.robot_drawing
-        local = [(np.array(h.position), np.array(h.wxyz)) for h in dr.meshes]
+        # body box, coxa, femur, tibia, foot: 5 shapes, each leg's link an instance of its shape
+        assert len(dr.batches) == 5 and sorted(len(i) for i in dr.members) == [1, 4, 4, 4, 4]
         model.draw(v)
-        # the meshes keep their poses in their bodies (sent once); the body frames moved
-        assert all(np.array_equal(p, h.position) and np.array_equal(w, h.wxyz) for (p, w), h in zip(local, dr.meshes))
-        feet = np.array([np.asarray(dr.frames[g.body].position) for g in dr.geometry.geoms if g.foot >= 0])
-        tibia_len = s.robot.leg.tibia_m   # a tibia frame sits one tibia length from its foot
-        assert np.allclose(np.linalg.norm(feet - v.links[:, -1], axis=1), tibia_len, atol=1e-9)
+        pos, _ = _drawn_geom_poses(dr)
+        feet = np.array([pos[j] for j, g in enumerate(dr.geometry.geoms) if g.foot >= 0])
+        assert np.allclose(feet, v.links[:, -1], atol=1e-6)   # cpgait's FK feet (float32 on the page)
+        body = [j for j, g in enumerate(dr.geometry.geoms) if g.name == "body_visual"]
+        assert np.allclose(pos[body], v.body_xyz, atol=1e-6)
         links = SceneView(server, s.robot, drawing="links")
         assert isinstance(links.robot_drawing, LinkDrawing)
         links.draw(v)

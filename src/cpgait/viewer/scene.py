@@ -10,7 +10,7 @@ node                what
                     the height field as a mesh (the MuJoCo model's ground)
 ``.../robot/...``   the robot, one of two drawings (:data:`DRAWINGS`, :class:`RobotDrawing`):
                     ``model`` (:class:`ModelDrawing`): the MuJoCo model's visual geoms and feet,
-                    one node per body posed by MuJoCo's kinematics; ``links``
+                    posed by MuJoCo's kinematics, one batch of instances per shape; ``links``
                     (:class:`LinkDrawing`): the body box, each leg's coxa, femur and tibia as
                     segments (the kinematic model's FK), the feet as points. Feet green in
                     contact, orange in the air
@@ -112,27 +112,25 @@ class LinkDrawing:
 
 class ModelDrawing:
     """The MuJoCo model's visual geometry (:class:`cpgait.backends.mujoco.geometry.ModelGeometry`)
-    under ``/world/robot``: a frame per body carrying its geoms' meshes (sent once); a step moves
-    the frames to the bodies' poses and recolours the feet whose contact changed. ``payload``: the
-    run's :class:`~cpgait.terrain.PayloadSpec`, drawn on the body."""
+    under ``/world/robot``: one batch of mesh instances per shape (the mesh sent once; the legs'
+    links of one kind are one batch), a step posts each batch's instance poses and recolours the
+    feet whose contact changed. ``payload``: the run's :class:`~cpgait.terrain.PayloadSpec`."""
 
     def __init__(self, sc, robot: RobotSpec, payload=None):
         from ..backends.mujoco.geometry import ModelGeometry
         self.geometry = g = ModelGeometry(robot, payload)
-        m = g.model
-        names = [m.body(int(b)).name or f"body{int(b)}" for b in g.bodies]
-        self.frames = [sc.add_frame(f"/world/robot/{name}", show_axes=False) for name in names]
-        self.meshes = []
-        self.feet = [None] * robot.n_legs
-        for j, geom in enumerate(g.geoms):
-            rgb = tuple(int(round(255 * c)) for c in geom.rgba[:3])
-            mesh = sc.add_mesh_simple(f"/world/robot/{names[geom.body]}/{geom.name or f'geom{j}'}", geom.vertices,
-                                      geom.faces, color=CONTACT_RGB if geom.foot >= 0 else rgb,
-                                      opacity=None if geom.rgba[3] >= 1.0 else float(geom.rgba[3]),
-                                      position=geom.pos, wxyz=geom.wxyz, cast_shadow=False)
-            self.meshes.append(mesh)
-            if geom.foot >= 0:
-                self.feet[geom.foot] = mesh
+        pos, wxyz = g.pose(np.zeros(3), (1.0, 0.0, 0.0, 0.0), robot.neutral_q())
+        #: per batch: the indices of its geoms in ``geometry.geoms``
+        self.members = [np.array([j for j, x in enumerate(g.geoms) if x.shape == k]) for k in range(len(g.shapes))]
+        self._rgb = np.array([[int(round(255 * c)) for c in x.rgba[:3]] for x in g.geoms], dtype=np.uint8)
+        self._rgb[[j for j, x in enumerate(g.geoms) if x.foot >= 0]] = CONTACT_RGB
+        self.batches = []
+        for k, ((verts, faces), idx) in enumerate(zip(g.shapes, self.members)):
+            alpha = np.array([g.geoms[j].rgba[3] for j in idx])
+            self.batches.append(sc.add_batched_meshes_simple(
+                f"/world/robot/shape{k}", verts, faces, wxyz[idx], pos[idx], batched_colors=self._rgb[idx],
+                batched_opacities=None if (alpha >= 1.0).all() else alpha, lod="off", cast_shadow=False))
+        self._feet = np.array([x.foot for x in g.geoms])
         self._contact = np.ones(robot.n_legs, dtype=bool)
         self._visible = True
 
@@ -143,18 +141,20 @@ class ModelDrawing:
     @visible.setter
     def visible(self, on: bool) -> None:
         self._visible = bool(on)
-        for h in self.frames:
+        for h in self.batches:
             h.visible = self._visible
 
     def draw(self, v: StepView) -> None:
         pos, wxyz = self.geometry.pose(v.body_xyz, v.body_wxyz, v.q)
-        for frame, p, w in zip(self.frames, pos, wxyz):
-            frame.position, frame.wxyz = p, w
-        rgb = _feet_rgb(v.contact)
-        for i in np.flatnonzero(v.contact != self._contact):
-            if self.feet[i] is not None:
-                self.feet[i].color = tuple(int(c) for c in rgb[i])
-        self._contact = v.contact.copy()
+        changed = v.contact != self._contact
+        if changed.any():
+            feet = self._feet >= 0
+            self._rgb[feet] = _feet_rgb(v.contact[self._feet[feet]])
+            self._contact = v.contact.copy()
+        for batch, idx in zip(self.batches, self.members):
+            batch.batched_positions, batch.batched_wxyzs = pos[idx], wxyz[idx]
+            if changed.any() and (self._feet[idx] >= 0).any():
+                batch.batched_colors = self._rgb[idx]
 
 
 class SceneView:

@@ -7,12 +7,14 @@ Drawn geoms (:attr:`ModelGeometry.geoms`): every geom of a body of the robot (th
 subtree, so neither the floor nor the terrain) in a visible group (0-2, what MuJoCo's own viewer
 shows) with a visible colour, and each leg's foot geom (``<leg>_foot``, or an imported robot's
 foot geom), a collision sphere in cpgait's models. Each is a triangle mesh ``(V, 3)`` / ``(F, 3)``
-in its body's frame (:func:`geom_mesh`: box, sphere, capsule, cylinder, ellipsoid tessellated;
-a mesh geom's own vertices), so that a frame moves only its bodies.
+in its own frame (:func:`geom_mesh`: box, sphere, capsule, cylinder, ellipsoid tessellated; a mesh
+geom's own vertices); geoms of the same shape share one (the legs' links), so that a page draws
+each shape as one batch of instances.
 
 Pose (:meth:`ModelGeometry.pose`): the free joint's ``qpos`` is the body position and quaternion,
 each leg joint ``q_model = sign (q - offset)`` at its servo's joint (the mapping the backend
-drives with), then ``mj_kinematics``.
+drives with), then ``mj_kinematics``; a geom's world pose is MuJoCo's ``geom_xpos`` and its
+body's ``xquat`` times its ``geom_quat``.
 """
 
 from __future__ import annotations
@@ -139,27 +141,31 @@ def geom_mesh(kind: int, size, n: int = ROUND_SEGMENTS) -> tuple[np.ndarray, np.
 
 @dataclass(frozen=True)
 class DrawnGeom:
-    """One drawn geom: ``name`` (may be ''), ``body`` (its index in :attr:`ModelGeometry.bodies`),
-    ``pos`` ``(3,)`` [m] and ``wxyz`` ``(4,)`` in that body's frame, ``vertices`` ``(V, 3)`` [m,
-    geom frame], ``faces`` ``(F, 3)``, ``rgba`` ``(4,)`` in [0, 1], ``foot`` (the leg index of a foot
+    """One drawn geom: ``name`` (may be ''), ``id`` (MuJoCo's), ``shape`` (the index of its mesh in
+    :attr:`ModelGeometry.shapes`), ``rgba`` ``(4,)`` in [0, 1], ``foot`` (the leg index of a foot
     geom, else -1)."""
 
     name: str
-    body: int
-    pos: np.ndarray
-    wxyz: np.ndarray
-    vertices: np.ndarray
-    faces: np.ndarray
+    id: int
+    shape: int
     rgba: np.ndarray
     foot: int
+
+
+def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Hamilton products ``(G, 4)`` of quaternions (w, x, y, z) ``a`` and ``b`` ``(G, 4)``."""
+    aw, ax, ay, az = a.T
+    bw, bx, by, bz = b.T
+    return np.stack([aw * bw - ax * bx - ay * by - az * bz, aw * bx + ax * bw + ay * bz - az * by,
+                     aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw], axis=1)
 
 
 class ModelGeometry:
     """The visual geoms of ``robot``'s MuJoCo model (module docstring), posed by :meth:`pose`.
 
     ``model`` / ``data``: the compiled model (:func:`robot_model`, flat ground, with ``payload``)
-    and its own data; ``bodies`` ``(B,)`` the ids of the bodies that carry drawn geoms; ``geoms``
-    the :class:`DrawnGeom` list; ``geom_ids`` ``(G,)`` their MuJoCo ids."""
+    and its own data; ``geoms`` the :class:`DrawnGeom` list; ``shapes`` the distinct meshes,
+    ``(vertices (V, 3) [m, geom frame], faces (F, 3))``."""
 
     def __init__(self, robot: RobotSpec, payload=None):
         self.robot = robot
@@ -169,29 +175,31 @@ class ModelGeometry:
         self.adr = joint_addresses(self.model, robot, rm.base)
         m = self.model
         subtree = {self.adr.body}
-        for b in range(m.nbody):   # parents precede children in a compiled model
-            if int(m.body_parentid[b]) in subtree and b != 0:
+        for b in range(1, m.nbody):   # parents precede children in a compiled model
+            if int(m.body_parentid[b]) in subtree:
                 subtree.add(b)
         foot_names = {f"{k}_foot": i for i, k in enumerate(robot.leg_names)}
         if robot.model is not None:
             foot_names.update({leg.foot: i for i, leg in enumerate(robot.model.legs)})
-        ids, feet = [], []
+        self.geoms: list[DrawnGeom] = []
+        self.shapes: list[tuple[np.ndarray, np.ndarray]] = []
+        seen: dict = {}
         for g in range(m.ngeom):
-            if int(m.geom_bodyid[g]) not in subtree:
+            kind = int(m.geom_type[g])
+            if int(m.geom_bodyid[g]) not in subtree or kind in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD):
                 continue
             foot = foot_names.get(m.geom(g).name, -1)
             if foot < 0 and (int(m.geom_group[g]) not in VISIBLE_GROUPS or m.geom_rgba[g, 3] <= 0.0):
                 continue
-            if int(m.geom_type[g]) in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD):
-                continue
-            ids.append(g)
-            feet.append(foot)
-        self.geom_ids = np.array(ids, dtype=int)
-        self.bodies = np.array(sorted({int(m.geom_bodyid[g]) for g in ids}), dtype=int)
-        slot = {int(b): i for i, b in enumerate(self.bodies)}
-        self.geoms = [DrawnGeom(m.geom(g).name, slot[int(m.geom_bodyid[g])], m.geom_pos[g].copy(),
-                                m.geom_quat[g].copy(), *self._mesh(g), m.geom_rgba[g].copy(), foot)
-                      for g, foot in zip(ids, feet)]
+            key = (kind, int(m.geom_dataid[g])) if kind == mujoco.mjtGeom.mjGEOM_MESH else \
+                (kind, *np.round(m.geom_size[g], 9))
+            if key not in seen:
+                seen[key] = len(self.shapes)
+                self.shapes.append(self._mesh(g))
+            self.geoms.append(DrawnGeom(m.geom(g).name, g, seen[key], m.geom_rgba[g].copy(), foot))
+        self.geom_ids = np.array([g.id for g in self.geoms], dtype=int)
+        self._quat = m.geom_quat[self.geom_ids].copy()
+        self._body = m.geom_bodyid[self.geom_ids].copy()
 
     def _mesh(self, g: int) -> tuple[np.ndarray, np.ndarray]:
         m = self.model
@@ -204,11 +212,11 @@ class ModelGeometry:
     def pose(self, body_xyz, body_wxyz, q) -> tuple[np.ndarray, np.ndarray]:
         """Pose the model at the base body's position ``body_xyz`` ``(3,)`` [m, world] and
         orientation ``body_wxyz`` ``(4,)`` with joint angles ``q`` ``(N, 3)`` [rad, cpgait's];
-        returns the world positions ``(B, 3)`` [m] and quaternions ``(B, 4)`` of :attr:`bodies`
-        (``data`` then holds every geom's ``geom_xpos`` / ``geom_xmat``)."""
+        returns the world positions ``(G, 3)`` [m] and quaternions ``(G, 4)`` of :attr:`geoms`
+        (``data`` then holds MuJoCo's ``geom_xpos`` / ``geom_xmat``)."""
         d, a = self.data, self.adr
         d.qpos[a.free:a.free + 3] = body_xyz
         d.qpos[a.free + 3:a.free + 7] = body_wxyz
         d.qpos[a.qpos] = self.sign * (np.ravel(q) - self.offset)
         mujoco.mj_kinematics(self.model, d)
-        return d.xpos[self.bodies].copy(), d.xquat[self.bodies].copy()
+        return d.geom_xpos[self.geom_ids].copy(), _quat_mul(d.xquat[self._body], self._quat)
