@@ -114,7 +114,7 @@ class ModelDrawing:
     """The MuJoCo model's visual geometry (:class:`cpgait.backends.mujoco.geometry.ModelGeometry`)
     under ``/world/robot``: one batch of mesh instances per shape (the mesh sent once; the legs'
     links of one kind are one batch), a step posts each batch's instance poses and recolours the
-    feet whose contact changed. ``payload``: the run's :class:`~cpgait.terrain.PayloadSpec`."""
+    feet (opaque, their colour the contact) when a contact changed. ``payload``: the run's :class:`~cpgait.terrain.PayloadSpec`."""
 
     def __init__(self, sc, robot: RobotSpec, payload=None):
         from ..backends.mujoco.geometry import ModelGeometry
@@ -126,7 +126,7 @@ class ModelDrawing:
         self._rgb[[j for j, x in enumerate(g.geoms) if x.foot >= 0]] = CONTACT_RGB
         self.batches = []
         for k, ((verts, faces), idx) in enumerate(zip(g.shapes, self.members)):
-            alpha = np.array([g.geoms[j].rgba[3] for j in idx])
+            alpha = np.array([1.0 if g.geoms[j].foot >= 0 else g.geoms[j].rgba[3] for j in idx])   # feet opaque
             self.batches.append(sc.add_batched_meshes_simple(
                 f"/world/robot/shape{k}", verts, faces, wxyz[idx], pos[idx], batched_colors=self._rgb[idx],
                 batched_opacities=None if (alpha >= 1.0).all() else alpha, lod="off", cast_shadow=False))
