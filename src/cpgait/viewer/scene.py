@@ -77,7 +77,22 @@ class RobotDrawing(Protocol):
     def draw(self, v: StepView) -> None: ...
 
 
-class LinkDrawing:
+class _Shown:
+    """``visible``: shows or hides every node of :attr:`handles` (the drawing's viser handles)."""
+
+    handles: tuple = ()
+
+    @property
+    def visible(self) -> bool:
+        return all(h.visible for h in self.handles)
+
+    @visible.setter
+    def visible(self, on: bool) -> None:
+        for h in self.handles:
+            h.visible = bool(on)
+
+
+class LinkDrawing(_Shown):
     """The kinematic model's links (module docstring) under ``/world/robot``."""
 
     def __init__(self, sc, robot: RobotSpec):
@@ -90,17 +105,7 @@ class LinkDrawing:
                                          thickness=0.012)
         self.feet = sc.add_point_cloud("/world/robot/feet", np.zeros((n, 3)), _rgb(n, CONTACT_RGB), point_size=0.016,
                                        point_shape="circle")
-        self._visible = True
-
-    @property
-    def visible(self) -> bool:
-        return self._visible
-
-    @visible.setter
-    def visible(self, on: bool) -> None:
-        self._visible = bool(on)
-        for h in (self.body, self.legs, self.feet):
-            h.visible = self._visible
+        self.handles = (self.body, self.legs, self.feet)
 
     def draw(self, v: StepView) -> None:
         n = self.robot.n_legs
@@ -110,11 +115,12 @@ class LinkDrawing:
         self.feet.colors = _feet_rgb(v.contact)
 
 
-class ModelDrawing:
+class ModelDrawing(_Shown):
     """The MuJoCo model's visual geometry (:class:`cpgait.backends.mujoco.geometry.ModelGeometry`)
     under ``/world/robot``: one batch of mesh instances per shape (the mesh sent once; the legs'
     links of one kind are one batch), a step posts each batch's instance poses and recolours the
-    feet (opaque, their colour the contact) when a contact changed. ``payload``: the run's :class:`~cpgait.terrain.PayloadSpec`."""
+    feet (opaque, their colour the contact) when a contact changed. ``payload``: the run's
+    :class:`~cpgait.terrain.PayloadSpec`."""
 
     def __init__(self, sc, robot: RobotSpec, payload=None):
         from ..backends.mujoco.geometry import ModelGeometry
@@ -132,17 +138,7 @@ class ModelDrawing:
                 batched_opacities=None if (alpha >= 1.0).all() else alpha, lod="off", cast_shadow=False))
         self._feet = np.array([x.foot for x in g.geoms])
         self._contact = np.ones(robot.n_legs, dtype=bool)
-        self._visible = True
-
-    @property
-    def visible(self) -> bool:
-        return self._visible
-
-    @visible.setter
-    def visible(self, on: bool) -> None:
-        self._visible = bool(on)
-        for h in self.batches:
-            h.visible = self._visible
+        self.handles = tuple(self.batches)
 
     def draw(self, v: StepView) -> None:
         pos, wxyz = self.geometry.pose(v.body_xyz, v.body_wxyz, v.q)
