@@ -455,3 +455,26 @@ def test_model_drawing_batches_each_shape_and_links_stay_an_option():
             SceneView(server, s.robot, drawing="boxes")
     finally:
         server.stop()
+
+
+def test_model_geometry_of_an_imported_robot_has_its_feet_at_the_fk_feet(tmp_path):
+    pytest.importorskip("mujoco")
+    from pathlib import Path
+
+    from cpgait.backends.mujoco.geometry import ModelGeometry
+    from cpgait.robots import get_robot
+    from cpgait.viewer.frame import quat_wxyz_rpy
+    out = tmp_path / "dog.toml"
+    assert main(["robots", "--import", str(Path(__file__).parent / "models" / "dog12.xml"), "--out", str(out)]) == 0
+    robot = get_robot(str(out))
+    g = ModelGeometry(robot)
+    feet = {x.foot: j for j, x in enumerate(g.geoms) if x.foot >= 0}
+    assert sorted(feet) == [0, 1, 2, 3] and len(g.geoms) > 4   # the model's own links drawn beside its toes
+    rng = np.random.default_rng(5)
+    lo, hi = np.array(robot.leg.lower_rad), np.array(robot.leg.upper_rad)
+    q = robot.neutral_q() + rng.uniform(-0.15, 0.15, (4, 3))
+    q = np.clip(q, lo, hi)
+    pose = np.array([0.3, -0.1, 0.32, 0.1, -0.08, 0.7])
+    pos, _ = g.pose(pose[:3], quat_wxyz_rpy(pose[3:]), q)
+    fk = to_world(link_points_body(robot, q)[:, -1], pose)
+    assert np.abs(pos[[feet[i] for i in range(4)]] - fk).max() < 1e-6

@@ -8,7 +8,8 @@ One concept per module:
   through the walk's own calls between chunks, keeps a rolling window of its trace. No viser.
 * :mod:`.replay`  a finished run folder (trace.csv, metrics.json) or a results-store trial as a
   timeline. No viser.
-* :mod:`.scene`   the three.js scene (viser): robot, ground, overlays.
+* :mod:`.scene`   the three.js scene (viser): robot (the MuJoCo model's geometry, posed by
+  :mod:`cpgait.backends.mujoco.geometry`, or the kinematic model's links), ground, overlays.
 * :mod:`.panel`   the GUI controls and the live plots (viser).
 * :mod:`.app`     the server: the loop that steps the session and draws, the replay player.
 

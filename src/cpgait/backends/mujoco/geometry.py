@@ -5,8 +5,8 @@ draws).
 
 Drawn geoms (:attr:`ModelGeometry.geoms`): every geom of a body of the robot (the base body's
 subtree, so neither the floor nor the terrain) in a visible group (0-2, what MuJoCo's own viewer
-shows) with a visible colour, and each leg's foot geom (``<leg>_foot``, or an imported robot's
-foot geom), a collision sphere in cpgait's models. Each is a triangle mesh ``(V, 3)`` / ``(F, 3)``
+shows) with a visible colour, and each leg's foot geom (the geom at the foot site ``<leg>_foot``
+of its body: a collision sphere in cpgait's own models, of any group). Each is a triangle mesh ``(V, 3)`` / ``(F, 3)``
 in its own frame (:func:`geom_mesh`: box, sphere, capsule, cylinder, ellipsoid tessellated; a mesh
 geom's own vertices); geoms of the same shape share one (the legs' links), so that a page draws
 each shape as one batch of instances.
@@ -178,9 +178,7 @@ class ModelGeometry:
         for b in range(1, m.nbody):   # parents precede children in a compiled model
             if int(m.body_parentid[b]) in subtree:
                 subtree.add(b)
-        foot_names = {f"{k}_foot": i for i, k in enumerate(robot.leg_names)}
-        if robot.model is not None:
-            foot_names.update({leg.foot: i for i, leg in enumerate(robot.model.legs)})
+        feet = self._foot_geoms()
         self.geoms: list[DrawnGeom] = []
         self.shapes: list[tuple[np.ndarray, np.ndarray]] = []
         seen: dict = {}
@@ -188,7 +186,7 @@ class ModelGeometry:
             kind = int(m.geom_type[g])
             if int(m.geom_bodyid[g]) not in subtree or kind in (mujoco.mjtGeom.mjGEOM_PLANE, mujoco.mjtGeom.mjGEOM_HFIELD):
                 continue
-            foot = foot_names.get(m.geom(g).name, -1)
+            foot = feet.get(g, -1)
             if foot < 0 and (int(m.geom_group[g]) not in VISIBLE_GROUPS or m.geom_rgba[g, 3] <= 0.0):
                 continue
             key = (kind, int(m.geom_dataid[g])) if kind == mujoco.mjtGeom.mjGEOM_MESH else \
@@ -200,6 +198,21 @@ class ModelGeometry:
         self.geom_ids = np.array([g.id for g in self.geoms], dtype=int)
         self._quat = m.geom_quat[self.geom_ids].copy()
         self._body = m.geom_bodyid[self.geom_ids].copy()
+
+    def _foot_geoms(self) -> dict:
+        """Geom id -> leg index of each leg's foot geom: on the body of the site ``<leg>_foot`` (the
+        foot point), the geom nearest it, if the site lies within the geom's bounding sphere."""
+        m, out = self.model, {}
+        for i, leg in enumerate(self.robot.leg_names):
+            site = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SITE, f"{leg}_foot")
+            on = np.flatnonzero(m.geom_bodyid == m.site_bodyid[site])
+            if site < 0 or not len(on):
+                continue
+            dist = np.linalg.norm(m.geom_pos[on] - m.site_pos[site], axis=1)
+            k = int(np.argmin(dist))
+            if dist[k] <= m.geom_rbound[on[k]]:
+                out[int(on[k])] = i
+        return out
 
     def _mesh(self, g: int) -> tuple[np.ndarray, np.ndarray]:
         m = self.model
