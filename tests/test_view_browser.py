@@ -91,7 +91,8 @@ def _shot(page, name: str) -> np.ndarray:
 
 
 def _robot_pixels(img: np.ndarray) -> int:
-    """Pixels of the robot's body colour (scene.BODY_RGB, shaded) in the middle of the scene (the
+    """Pixels of the robot body's blue (the MuJoCo model's ``body_visual``, or scene.BODY_RGB with
+    --draw links; shaded) in the middle of the scene (the
     cameras look just past the robot: it is drawn a little left of the canvas's centre), left of
     the panel (its blue buttons)."""
     h, w = img.shape[:2]
