@@ -92,9 +92,8 @@ def _shot(page, name: str) -> np.ndarray:
 
 def _robot_pixels(img: np.ndarray) -> int:
     """Pixels of the robot body's blue (the MuJoCo model's ``body_visual``, or scene.BODY_RGB with
-    --draw links; shaded) in the middle of the scene (the
-    cameras look just past the robot: it is drawn a little left of the canvas's centre), left of
-    the panel (its blue buttons)."""
+    --draw links; shaded) in the middle of the scene (the cameras look just past the robot: it is
+    drawn a little left of the canvas's centre), left of the panel (its blue buttons)."""
     h, w = img.shape[:2]
     mid = img[h // 2 - 150:h // 2 + 150, w // 2 - 260:w // 2 + 60]
     r, g, b = mid[..., 0], mid[..., 1], mid[..., 2]
