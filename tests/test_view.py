@@ -281,6 +281,7 @@ def test_view_flag_errors_are_one_line(capsys, tmp_path):
     _one_line_error(capsys, ["view", "--replay", str(tmp_path / "none")], "--replay")
     _one_line_error(capsys, ["view", "--backend", "ssc32", "--port", "0"], "--backend")
     _one_line_error(capsys, ["view", "--host", "no.such.host.invalid"], "--host")
+    _one_line_error(capsys, ["view", "--draw", "boxes"], "--draw", "model", "links")
 
 
 def test_view_busy_port_is_one_line(capsys):
