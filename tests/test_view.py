@@ -1,5 +1,6 @@
 """``cpgait view`` without a browser: the live session (controls through the walk's own calls, the
 rolling window, the TOML it writes), the step view (links by FK against the trace's feet), the
+robot drawn with its MuJoCo model's geometry (against MuJoCo's own geom poses and cpgait's FK), the
 replay source (trace.csv read back, a results-store trial walked again) and the CLI's errors.
 The page itself: tests/test_view_browser.py (marker ``browser``)."""
 
