@@ -1,5 +1,6 @@
 """``cpgait view`` without a browser: the live session (controls through the walk's own calls, the
 rolling window, the TOML it writes), the step view (links by FK against the trace's feet), the
+robot drawn with its MuJoCo model's geometry (against MuJoCo's own geom poses and cpgait's FK), the
 replay source (trace.csv read back, a results-store trial walked again) and the CLI's errors.
 The page itself: tests/test_view_browser.py (marker ``browser``)."""
 
@@ -281,6 +282,7 @@ def test_view_flag_errors_are_one_line(capsys, tmp_path):
     _one_line_error(capsys, ["view", "--replay", str(tmp_path / "none")], "--replay")
     _one_line_error(capsys, ["view", "--backend", "ssc32", "--port", "0"], "--backend")
     _one_line_error(capsys, ["view", "--host", "no.such.host.invalid"], "--host")
+    _one_line_error(capsys, ["view", "--draw", "boxes"], "--draw", "model", "links")
 
 
 def test_view_busy_port_is_one_line(capsys):
@@ -362,3 +364,119 @@ def test_the_core_and_the_viewer_state_never_import_viser():
             "cpgait.viewer.frame; cpgait.cli.build_parser(); print('viser' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "False"
+
+
+# ---- the robot drawn with the MuJoCo model's geometry ------------------------------------------------------
+
+def _drawn_geom_poses(drawing):
+    """World positions ``(G, 3)`` and rotations ``(G, 3, 3)`` of a ModelDrawing's geoms, as the page
+    was sent them: each batch's instance poses."""
+    def rot(w):
+        w0, x, y, z = np.asarray(w, dtype=float) / np.linalg.norm(w)
+        return np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - w0 * z), 2 * (x * z + w0 * y)],
+                         [2 * (x * y + w0 * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w0 * x)],
+                         [2 * (x * z - w0 * y), 2 * (y * z + w0 * x), 1 - 2 * (x * x + y * y)]])
+    n = len(drawing.geometry.geoms)
+    pos, mat = np.zeros((n, 3)), np.zeros((n, 3, 3))
+    for batch, idx in zip(drawing.batches, drawing.members):
+        pos[idx] = np.asarray(batch.batched_positions, dtype=float)
+        mat[idx] = [rot(w) for w in np.asarray(batch.batched_wxyzs)]
+    return pos, mat
+
+
+@pytest.mark.physics
+def test_model_drawing_is_mujocos_geometry_at_a_walk_step():
+    """The drawn geoms at a MuJoCo walk's measured pose are where MuJoCo puts them, and the feet are
+    where cpgait's FK puts them."""
+    viser = pytest.importorskip("viser")
+    import mujoco
+
+    from cpgait.backends.mujoco.backend import quat_to_rpy
+    from cpgait.viewer.scene import AIR_RGB, CONTACT_RGB, SceneView
+    s = _session(robot="hexapod", gait="tripod", backend="mujoco", frequency_hz=0.8)
+    s.advance(45)   # mid-walk: legs in transfer, the body rolled and pitched a little
+    be = s.walk.backend
+    m, d = be.model, be.data
+    mujoco.mj_kinematics(m, d)   # geom_xpos of the state after the last physics step
+    body = be._body
+    a = {k: np.array(v) for k, v in s.arrays().items()}
+    k = len(a["t"]) - 1
+    a["q"][k] = be.sense.q                                     # the measured joint angles (cpgait's)
+    a["body_pose"][k] = [*d.xpos[body], *quat_to_rpy(d.xquat[body])]
+    assert not np.allclose(a["contact"][k], True) and np.abs(a["body_pose"][k][3:5]).max() > 1e-4
+    v = step_view(s.robot, a, k, 10)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = SceneView(server, s.robot, drawing="model")
+        scene.draw(v)
+        dr = scene.robot_drawing
+        pos, mat = _drawn_geom_poses(dr)
+        ids = [m.geom(g.name).id for g in dr.geometry.geoms]
+        assert np.allclose(pos, d.geom_xpos[ids], atol=1e-6)   # float32 on the page
+        assert np.allclose(mat, d.geom_xmat[ids].reshape(-1, 3, 3), atol=1e-6)
+        assert {g.name for g in dr.geometry.geoms} >= {"body_visual", "LF_tibia_visual", "RH_foot"}
+        feet = np.array([pos[j] for j, g in enumerate(dr.geometry.geoms) if g.foot >= 0])
+        assert len(feet) == 6
+        assert np.abs(feet - v.links[:, -1]).max() < 1e-6 < be.foot_radius_m   # cpgait's FK of the same angles
+        assert np.abs(feet - be.sense.feet).max() < be.foot_radius_m           # the measured foot sites
+        # the feet coloured by contact: green down, orange in the air
+        colours = {g.foot: tuple(int(c) for c in batch.batched_colors[i]) for batch, idx in zip(dr.batches, dr.members)
+                   for i, g in enumerate(dr.geometry.geoms[j] for j in idx) if g.foot >= 0}
+        assert [colours[i] for i in range(6)] == [CONTACT_RGB if c else AIR_RGB for c in v.contact]
+    finally:
+        server.stop()
+        s.close()
+
+
+def test_model_drawing_batches_each_shape_and_links_stay_an_option():
+    viser = pytest.importorskip("viser")
+    pytest.importorskip("mujoco")
+    from cpgait.viewer.scene import LinkDrawing, ModelDrawing, SceneView
+    s = _session(robot="quadruped")
+    s.advance(30)
+    a = s.arrays()
+    v = step_view(s.robot, a, len(a["t"]) - 1, 10)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        model = SceneView(server, s.robot)   # the default with mujoco installed
+        assert isinstance(model.robot_drawing, ModelDrawing)
+        dr = model.robot_drawing
+        # body box, coxa, femur, tibia, foot: 5 shapes, each leg's link an instance of its shape
+        assert len(dr.batches) == 5 and sorted(len(i) for i in dr.members) == [1, 4, 4, 4, 4]
+        model.draw(v)
+        pos, _ = _drawn_geom_poses(dr)
+        feet = np.array([pos[j] for j, g in enumerate(dr.geometry.geoms) if g.foot >= 0])
+        assert np.allclose(feet, v.links[:, -1], atol=1e-6)   # cpgait's FK feet (float32 on the page)
+        body = [j for j, g in enumerate(dr.geometry.geoms) if g.name == "body_visual"]
+        assert np.allclose(pos[body], v.body_xyz, atol=1e-6)
+        links = SceneView(server, s.robot, drawing="links")
+        assert isinstance(links.robot_drawing, LinkDrawing)
+        links.draw(v)
+        assert np.allclose(links.robot_drawing.feet.points, v.links[:, -1], atol=1e-3)   # float16 on the page
+        with pytest.raises(Exception, match="--draw boxes"):
+            SceneView(server, s.robot, drawing="boxes")
+    finally:
+        server.stop()
+
+
+def test_model_geometry_of_an_imported_robot_has_its_feet_at_the_fk_feet(tmp_path):
+    pytest.importorskip("mujoco")
+    from pathlib import Path
+
+    from cpgait.backends.mujoco.geometry import ModelGeometry
+    from cpgait.robots import get_robot
+    from cpgait.viewer.frame import quat_wxyz_rpy
+    out = tmp_path / "dog.toml"
+    assert main(["robots", "--import", str(Path(__file__).parent / "models" / "dog12.xml"), "--out", str(out)]) == 0
+    robot = get_robot(str(out))
+    g = ModelGeometry(robot)
+    feet = {x.foot: j for j, x in enumerate(g.geoms) if x.foot >= 0}
+    assert sorted(feet) == [0, 1, 2, 3] and len(g.geoms) > 4   # the model's own links drawn beside its toes
+    rng = np.random.default_rng(5)
+    lo, hi = np.array(robot.leg.lower_rad), np.array(robot.leg.upper_rad)
+    q = robot.neutral_q() + rng.uniform(-0.15, 0.15, (4, 3))
+    q = np.clip(q, lo, hi)
+    pose = np.array([0.3, -0.1, 0.32, 0.1, -0.08, 0.7])
+    pos, _ = g.pose(pose[:3], quat_wxyz_rpy(pose[3:]), q)
+    fk = to_world(link_points_body(robot, q)[:, -1], pose)
+    assert np.abs(pos[[feet[i] for i in range(4)]] - fk).max() < 1e-6
