@@ -6,8 +6,10 @@ For each registered robot and backend: policy steps per second of ``env.step`` w
 action (the whole episode in one reset) and with uniform random actions, the control steps per
 second the zero action makes, and the same control steps through ``Walk.run_to`` alone in chunks
 of ``--decimation`` (the env's fast path), best of ``--repeats``; the env's overhead is the ratio
-less one. Then ``gymnasium.make_vec(..., num_envs=2, vectorization_mode="async")`` of the
-kinematic quadruped: environment steps per second summed over its two workers.
+less one. Then the kinematic quadruped vectorised: ``gymnasium.make_vec(..., num_envs=n)``
+(cpgait's thread-pool vector, :mod:`cpgait.envs.vector`) for ``n`` = 2 and 8 with one thread and
+with the default (the cores), and ``vectorization_mode="async"`` with 2 worker processes: robot
+policy steps per second summed over the robots, with the zero action.
 """
 
 from __future__ import annotations
@@ -55,18 +57,17 @@ def walk_rate(robot: str, backend: str, steps: int, decimation: int) -> float:
     return rate
 
 
-def vec_rate(env_id: str, steps: int, decimation: int) -> float:
+def vec_rate(env_id: str, steps: int, decimation: int, num_envs: int = 2, **how) -> float:
     import gymnasium
     import cpgait.envs  # noqa: F401
-    envs = gymnasium.make_vec(env_id, num_envs=2, vectorization_mode="async", decimation=decimation,
-                              max_episode_steps=steps)
+    envs = gymnasium.make_vec(env_id, num_envs=num_envs, decimation=decimation, max_episode_steps=steps, **how)
     envs.reset(seed=0)
-    zero = np.zeros((2,) + envs.single_action_space.shape, dtype=np.float32)
+    zero = np.zeros((num_envs,) + envs.single_action_space.shape, dtype=np.float32)
     envs.step(zero)
     t0 = time.perf_counter()
     for _ in range(steps - 2):
         envs.step(zero)
-    rate = 2 * (steps - 2) / (time.perf_counter() - t0)
+    rate = num_envs * (steps - 2) / (time.perf_counter() - t0)
     envs.close()
     return rate
 
@@ -87,8 +88,14 @@ def main() -> None:
             print(f"{env_id:30s} zero action {zero:6.0f} policy steps/s = {zero * d:6.0f} control steps/s; "
                   f"Walk.run_to alone {bare:6.0f}; overhead {bare / (zero * d) - 1:+.0%}; "
                   f"random actions {rand:6.0f} policy steps/s", flush=True)
-    vec = max(vec_rate("cpgait/QuadrupedKinematic-v0", n, d) for _ in range(r))
-    print(f"make_vec(cpgait/QuadrupedKinematic-v0, num_envs=2, async): {vec:6.0f} env steps/s (both workers)")
+    kin = "cpgait/QuadrupedKinematic-v0"
+    for m in (2, 8):
+        one = max(vec_rate(kin, n, d, m, threads=1) for _ in range(r))
+        pool = max(vec_rate(kin, n, d, m) for _ in range(r))
+        print(f"make_vec({kin}, num_envs={m}): {one:6.0f} robot policy steps/s on 1 thread, {pool:6.0f} on the "
+              f"default threads", flush=True)
+    vec = max(vec_rate(kin, n, d, 2, vectorization_mode="async") for _ in range(r))
+    print(f"make_vec({kin}, num_envs=2, vectorization_mode='async'): {vec:6.0f} robot policy steps/s (both workers)")
 
 
 if __name__ == "__main__":

@@ -288,3 +288,36 @@ def test_imported_robot_drives_the_ssc32_with_its_starting_calibration(tmp_path,
     m = json.loads((out / "metrics.json").read_text())
     assert m["backend"] == "ssc32" and m["robot"] == "dog"
     assert "\t#0P1500#1P" in (tmp_path / "m.txt").read_text()          # LF.coxa on channel 0 at its neutral
+
+
+def test_imported_robot_in_the_env_a_sweep_and_an_optimisation(tmp_path):
+    """Everywhere a built-in robot goes (issue 16): the Gymnasium environment, a sweep and
+    ``cpgait optimize`` take the imported robot's TOML, and walk it (kinematic: its own geometry)."""
+    gymnasium = pytest.importorskip("gymnasium")
+    import cpgait.envs  # noqa: F401
+    from cpgait.experiments.store import Store
+    _import(tmp_path, MODELS / "dog12.xml", name="dog")
+    toml = str(tmp_path / "dog.toml")
+    env = gymnasium.make("cpgait/QuadrupedKinematic-v0", robot=toml, stroke_mm=100.0)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (8 * 4 + 12,)
+    speeds = [env.step(np.zeros(7, dtype=np.float32))[4]["speed_mps"] for _ in range(40)]
+    expected = 0.1 * env.unwrapped._cfg0.frequency_hz / float(env.unwrapped._cfg0.beta)
+    assert np.mean(speeds[10:]) == pytest.approx(expected, rel=0.1)
+    env.close()
+    grid = tmp_path / "grid.toml"
+    grid.write_text(f'[base]\nrobot = "{toml}"\nduration_s = 2.0\nbackend = "kinematic"\n'
+                    '[grid]\nstroke_mm = [60.0, 100.0]\n')
+    assert main(["sweep", str(grid), "--out", str(tmp_path / "sweep"), "--workers", "1", "--quiet"]) == 0
+    with Store.read(tmp_path / "sweep") as s:
+        rows = {r["config"]["stroke_mm"]: r["metrics"] for r in s.rows()}
+    assert all(m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.1) for m in rows.values())
+    assert rows[100.0]["speed_mps"] > 1.5 * rows[60.0]["speed_mps"]
+    space = tmp_path / "space.toml"
+    space.write_text(f'[base]\nrobot = "{toml}"\nbackend = "kinematic"\nduration_s = 2.0\n'
+                     '[space]\nfrequency_hz = [0.3, 0.8]\nstroke_mm = [40.0, 100.0]\n'
+                     '[objective]\nmaximize = "speed_mps"\n')
+    out = tmp_path / "opt"
+    assert main(["optimize", str(space), "--out", str(out), "--budget", "8", "--workers", "1", "--quiet"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["evaluations"] == 8 and summary["best"]["objective"] >= summary["start"]["objective"] > 0
