@@ -232,7 +232,7 @@ def test_overload_ends_in_a_fall_not_a_hang():
     from cpgait.pipeline.config import WalkConfig
     be = _backend(payload=PayloadSpec(3.0, 0.1, 0.08))
     with pytest.raises(BackendStop) as info:
-        w = _stepped(WalkConfig(), be)
+        w = _stepped(WalkConfig(duration_s=40.0), be)
         w.run_to(2001)
     assert info.value.reason == "fell" and 0.0 <= info.value.t_s < 20.0
     assert set(info.value.as_dict()) == {"reason", "t_s", "detail"}
