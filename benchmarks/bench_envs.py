@@ -5,8 +5,10 @@
 For each registered robot and backend: policy steps per second of ``env.step`` with the zero
 action (the whole episode in one reset) and with uniform random actions, the control steps per
 second the zero action makes, and the same control steps through ``Walk.run_to`` alone in chunks
-of ``--decimation`` (the env's fast path), best of ``--repeats``; the env's overhead is the ratio
-less one. Then the kinematic quadruped vectorised: ``gymnasium.make_vec(..., num_envs=n)``
+of ``--decimation`` (the env's fast path), best of ``--repeats``, and their ratio less one; and the
+env's own overhead measured inside the same calls (less sensitive to a busy machine): the time of
+``env.step`` (Gymnasium's wrappers included) outside the walk's ``run_to`` over the time inside it,
+least of ``--repeats``. Then the kinematic quadruped vectorised: ``gymnasium.make_vec(..., num_envs=n)``
 (cpgait's thread-pool vector, :mod:`cpgait.envs.vector`) for ``n`` = 2 and 8 with one thread and
 with the default (the cores), and ``vectorization_mode="async"`` with 2 worker processes: robot
 policy steps per second summed over the robots, with the zero action.
@@ -20,7 +22,9 @@ import time
 import numpy as np
 
 
-def env_rate(env_id: str, steps: int, decimation: int, random: bool) -> float:
+def env_rate(env_id: str, steps: int, decimation: int, random: bool) -> tuple[float, float]:
+    """``(policy steps/s, own overhead)``: the overhead is the time of ``env.step`` outside the
+    walk's ``run_to`` (timed inside the same calls) over the time inside it."""
     import gymnasium
     import cpgait.envs  # noqa: F401  (registers the ids)
     env = gymnasium.make(env_id, decimation=decimation, max_episode_steps=steps)
@@ -28,14 +32,28 @@ def env_rate(env_id: str, steps: int, decimation: int, random: bool) -> float:
     env.action_space.seed(0)
     actions = [env.action_space.sample() if random else np.zeros(env.action_space.shape, dtype=np.float32)
                for _ in range(steps)]
+    inside = [0.0]
+
+    def timed(run_to):
+        def run(k_end):
+            t = time.perf_counter()
+            try:
+                run_to(k_end)
+            finally:
+                inside[0] += time.perf_counter() - t
+        return run
+    walk = env.unwrapped._walk
+    walk.run_to = timed(walk.run_to)
     t0 = time.perf_counter()
     for a in actions:
         _, _, terminated, _, _ = env.step(a)
         if terminated:
             env.reset()
-    rate = steps / (time.perf_counter() - t0)
+            walk = env.unwrapped._walk
+            walk.run_to = timed(walk.run_to)
+    total = time.perf_counter() - t0
     env.close()
-    return rate
+    return steps / total, (total - inside[0]) / inside[0]
 
 
 def walk_rate(robot: str, backend: str, steps: int, decimation: int) -> float:
@@ -82,12 +100,13 @@ def main() -> None:
     for robot in ("quadruped", "hexapod"):
         for backend in ("kinematic", "mujoco"):
             env_id = f"cpgait/{robot.capitalize()}{'Kinematic' if backend == 'kinematic' else ''}-v0"
-            zero = max(env_rate(env_id, n, d, False) for _ in range(r))
-            rand = max(env_rate(env_id, n, d, True) for _ in range(r))
+            runs = [env_rate(env_id, n, d, False) for _ in range(r)]
+            zero, own = max(x[0] for x in runs), min(x[1] for x in runs)
+            rand, _ = max(env_rate(env_id, n, d, True) for _ in range(r))
             bare = max(walk_rate(robot, backend, n, d) for _ in range(r))
             print(f"{env_id:30s} zero action {zero:6.0f} policy steps/s = {zero * d:6.0f} control steps/s; "
-                  f"Walk.run_to alone {bare:6.0f}; overhead {bare / (zero * d) - 1:+.0%}; "
-                  f"random actions {rand:6.0f} policy steps/s", flush=True)
+                  f"Walk.run_to alone {bare:6.0f} (ratio {bare / (zero * d) - 1:+.0%}); own overhead in the "
+                  f"same calls {own:+.1%}; random actions {rand:6.0f} policy steps/s", flush=True)
     kin = "cpgait/QuadrupedKinematic-v0"
     for m in (2, 8):
         one = max(vec_rate(kin, n, d, m, threads=1) for _ in range(r))

@@ -13,7 +13,6 @@ from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import GRAVITY, build, prepare_tables, tables_pending
 from ..pipeline.config import MIN_STEPS_PER_CYCLE, from_dict, resolve
-from ..pipeline.fastcall import FixedCall
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
 from . import _kernel
@@ -206,7 +205,6 @@ class CpgaitEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
         # the parameters in force, and the last action and its parameters
         self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
-        self._map_call = FixedCall(_kernel.cpg_parameters, fixed=(0, 1, 2, 3, 4))
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -269,7 +267,7 @@ class CpgaitEnv(gymnasium.Env):
             self._a[:] = action
         except (ValueError, TypeError):
             raise self._refuse(action) from None
-        changed = self._map_call(self._a, self.action_table, STEPS, self._applied, self._v)
+        changed = _kernel.cpg_parameters(self._a, self.action_table, STEPS, self._applied, self._v)
         if changed == _kernel.BAD_ACTION:
             raise self._refuse(action)
         return changed
@@ -360,7 +358,6 @@ class CpgaitEnv(gymnasium.Env):
         self._margin = np.empty(self.decimation + 1)
         self._full, self._now = np.empty(8 * self.n_legs + 12), np.empty(5)
         self._out = np.empty(len(self._obs_rows), dtype=np.float32)
-        self._observe_call = FixedCall(_kernel.observe, fixed=(3, 4, 5, 6, 7, 8, 10, 11, 12, 13, 15, 16, 17, 18))
         if self._renderer is not None:   # a new episode's gait strip
             self._renderer.close()
             self._renderer = None
@@ -400,14 +397,14 @@ class CpgaitEnv(gymnasium.Env):
         energy = self._energy() - self._e0
         v, ssm = self._observe(self._k0, self._walk.k)
         terminated = self._stop is not None
-        terms = {"reward_track": self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2),
-                 "reward_energy": -self.weights["energy"] * energy,
-                 "reward_margin": self.weights["margin"] * ssm}
-        info = {"stop": self._stop} if terminated else {}
-        info.update(terms, speed_mps=v, energy_j=energy, ssm_m=ssm, command_speed_mps=self._command)
+        track = self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2)
+        info = {"reward_track": track, "reward_energy": -self.weights["energy"] * energy,
+                "reward_margin": self.weights["margin"] * ssm, "speed_mps": v, "energy_j": energy, "ssm_m": ssm,
+                "command_speed_mps": self._command}
+        if terminated:
+            info["stop"] = self._stop
         truncated = not terminated and self._horizon is not None and self._steps >= self._horizon
-        return self._out.copy(), terms["reward_track"] + terms["reward_energy"] + terms["reward_margin"], \
-            terminated, truncated, info
+        return self._out.copy(), track + info["reward_energy"] + info["reward_margin"], terminated, truncated, info
 
     def _energy(self) -> float:
         return float(getattr(self._backend, "energy_j", 0.0))
@@ -420,11 +417,11 @@ class CpgaitEnv(gymnasium.Env):
         cfg, s, now = b.cfg, b.state, self._now
         now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
                                                   self._command)
-        speed, ssm = self._observe_call(k0, k1, cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
+        speed, ssm = _kernel.observe(k0, k1, cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
                                      b.sense.q, s.beta[0, 0], s.df, now, tr.cop if w.spec.physics else tr.com_world,
                                      tr.feet_world, NO_SUPPORT_SSM_M, self._margin, self._full, self._obs_rows,
                                      self._out)
-        return float(speed), float(ssm)
+        return speed, ssm
 
     def render(self):
         if self.render_mode != "rgb_array" or self._backend is None:

@@ -6,7 +6,8 @@ work of a few kinematic control steps (docs/benchmarks.md). A walk's stages keep
 its whole life: the namedtuples are immutable, and a stage that changes is a new namedtuple. So the
 compiled version is looked up once for a set of argument objects (:class:`FixedCall`), and called
 through its entry point (the wrapper that unboxes the arguments) until one of those objects is
-replaced. With ``NUMBA_DISABLE_JIT=1`` the kernel is plain Python and is called as it is.
+replaced. With ``NUMBA_DISABLE_JIT=1`` the kernel is plain Python and is called as it is. A kernel
+of plain arrays and numbers gains nothing: the dispatcher types those in C.
 """
 
 from __future__ import annotations
