@@ -179,7 +179,7 @@ def test_one_step_body_frame_ik_kernel_equals_q_from_foot_body(custom_robot, nam
     n_bad = 0
     for _ in range(200):
         feet = spec.neutral_feet_body() + rng.normal(scale=0.05, size=(n, 3))
-        K.q_from_feet_body_into(frames, c, feet, q, bad, miss)
+        K.q_from_feet_body_into(frames, c, feet, q, bad, miss, K.DLS_MAX_ITER)
         q_ref, bad_ref = K.q_from_foot_body(spec, feet, clamp=True)
         np.testing.assert_array_equal(q, q_ref)
         np.testing.assert_array_equal(bad, bad_ref)

@@ -81,8 +81,24 @@ _MISS_TOL_M = 1e-9
 _TWO_PI = 2.0 * np.pi
 _AXIS_TOL_M = 1e-12   # a boundary candidate this far behind the coxa axis still counts (round-off)
 
-TOPOLOGIES = ("yaw-pitch-pitch", "roll-pitch-pitch")
+TOPOLOGIES = ("yaw-pitch-pitch", "roll-pitch-pitch", "generic")
 """Leg topologies; the index is the code the compiled kernels dispatch on (``LegFrames.topology``)."""
+
+GENERIC = 2
+"""The code of the ``generic`` topology: any 3-hinge chain, FK by rotations, IK by damped least squares."""
+
+DLS_MAX_ITER = 8
+"""Iteration cap of the damped least-squares IK in the step loop (warm-started from the last step's angles)."""
+
+DLS_COLD_ITER = 100
+"""Iteration cap of the damped least-squares IK started from a leg's seed angles (the numpy API)."""
+
+DLS_TOL_M = 1e-10
+"""The damped least-squares IK stops once the foot is this close to its target [m]."""
+
+DLS_DAMPING = 1e-3
+"""Initial damping of the damped least-squares IK, relative to the mean diagonal of J^T J; divided
+by 5 after every step that lowers the error, multiplied by 10 after one that does not."""
 
 
 class WorkspaceError(CpgaitError):
@@ -137,13 +153,22 @@ class IKConsts(NamedTuple):
 class LegFrames(NamedTuple):
     """The legs of a robot for the compiled kernels (build: :func:`leg_frames`): ``lengths (3,)``
     L1, L2, L3 [m], ``mount (N, 3)`` [m] hip origins in the body frame, ``yaw_c``, ``yaw_s (N,)``
-    cosine and sine of the mount yaws, ``topology`` the leg's code in :data:`TOPOLOGIES`."""
+    cosine and sine of the mount yaws, ``topology`` the leg's code in :data:`TOPOLOGIES`.
+
+    Generic legs (:data:`GENERIC`) add their chains at ``q = 0``, in each leg's hip frame: ``axes
+    (N, 3, 3)`` unit joint axes (rows: coxa, femur, tibia), ``links (N, 3, 3)`` [m] the offsets
+    hip origin -> femur joint, femur -> tibia joint, tibia joint -> foot, and ``seed (N, 3)`` [rad]
+    the angles the IK starts from without a previous solution (the neutral stance at import). For
+    the closed-form topologies they are empty ``(0, 3, 3)``, ``(0, 3)``."""
 
     lengths: np.ndarray
     mount: np.ndarray
     yaw_c: np.ndarray
     yaw_s: np.ndarray
     topology: int
+    axes: np.ndarray
+    links: np.ndarray
+    seed: np.ndarray
 
 
 def _lengths(leg):
@@ -204,7 +229,8 @@ def ik_consts(leg, knee: str | None = None) -> IKConsts:
 
 @lru_cache(maxsize=64)
 def _ik_consts(leg, knee: str) -> IKConsts:
-    lo, hi = _branch_limits(leg, knee)
+    # a generic leg has no knee branch: the damped least squares keeps to the whole joint ranges
+    lo, hi = _limits(leg) if leg.topology == "generic" else _branch_limits(leg, knee)
     _, l2, l3 = _lengths(leg)
     arcs = _arcs(leg, lo, hi)
     centre = np.array([c for c, *_ in arcs])
@@ -236,7 +262,24 @@ def _ik_consts(leg, knee: str) -> IKConsts:
 
 def _leg_frames(spec) -> LegFrames:
     xyz, yaw = _frames(spec)
-    return LegFrames(*_arrays(np.array(_lengths(spec.leg)), xyz, np.cos(yaw), np.sin(yaw)), topology_code(spec.leg))
+    code = topology_code(spec.leg)
+    if code == GENERIC:
+        chains = generic_chains(spec)
+        axes, links, seed = (np.array([ch[k] for ch in chains], dtype=float) for k in range(3))
+    else:
+        axes, links, seed = np.zeros((0, 3, 3)), np.zeros((0, 3, 3)), np.zeros((0, 3))
+    return LegFrames(*_arrays(np.array(_lengths(spec.leg)), xyz, np.cos(yaw), np.sin(yaw)), code,
+                     *_arrays(axes, links, seed))
+
+
+def generic_chains(spec) -> list:
+    """Per leg ``(axes (3, 3), links (3, 3) [m], seed (3,) [rad])`` of a generic-topology robot,
+    from its :class:`~cpgait.robots.spec.ModelLeg` entries (:class:`LegFrames`)."""
+    legs = getattr(getattr(spec, "model", None), "legs", None)
+    if not legs or any(getattr(ml, "axes", None) is None for ml in legs):
+        raise CpgaitError(f"robot {spec.name!r}: leg.topology = 'generic' needs every [[model.leg]] to give its "
+                          f"chain (axes, links_m, seed_deg); none given")
+    return [(np.reshape(ml.axes, (3, 3)), np.reshape(ml.links_m, (3, 3)), np.asarray(ml.seed_rad)) for ml in legs]
 
 
 def topology_code(leg) -> int:
@@ -399,6 +442,149 @@ def ik_hip_into(px, py, pz, c, q_out):
     return bad, miss
 
 
+# --------------------------------------------------------------------------------------------
+# compiled kernels: the generic chain (FK by rotations about the axes, IK by damped least squares)
+# --------------------------------------------------------------------------------------------
+
+@njit(**_INLINE)
+def _rot(a, c, s, v):
+    """``v`` (3-tuple) turned about the unit axis ``a`` (3-tuple) by the angle of cosine ``c``, sine ``s``."""
+    d = (a[0] * v[0] + a[1] * v[1] + a[2] * v[2]) * (1.0 - c)
+    return (v[0] * c + (a[1] * v[2] - a[2] * v[1]) * s + a[0] * d,
+            v[1] * c + (a[2] * v[0] - a[0] * v[2]) * s + a[1] * d,
+            v[2] * c + (a[0] * v[1] - a[1] * v[0]) * s + a[2] * d)
+
+
+@njit(**_INLINE)
+def _row(m, k):
+    return (m[k, 0], m[k, 1], m[k, 2])
+
+
+@njit(**_INLINE)
+def _chain(axes, links, q1, q2, q3):
+    """The generic chain at ``q`` [rad] (product of exponentials; ``axes``, ``links (3, 3)`` at q = 0,
+    :class:`LegFrames`): ``(foot, femur joint, tibia joint, femur axis, tibia axis)``, each a
+    3-tuple in the hip frame [m] (the coxa joint is the origin, its axis ``axes[0]``)."""
+    a1, a2, a3 = _row(axes, 0), _row(axes, 1), _row(axes, 2)
+    c1, s1 = math.cos(q1), math.sin(q1)
+    c2, s2 = math.cos(q2), math.sin(q2)
+    c3, s3 = math.cos(q3), math.sin(q3)
+    l1, l2 = _row(links, 1), _row(links, 2)
+    w = _rot(a3, c3, s3, l2)                                       # tibia joint -> foot
+    k2 = _rot(a2, c2, s2, l1)                                      # femur joint -> tibia joint
+    v2 = _rot(a2, c2, s2, (l1[0] + w[0], l1[1] + w[1], l1[2] + w[2]))
+    b3 = _rot(a2, c2, s2, a3)
+    j2 = _rot(a1, c1, s1, _row(links, 0))
+    f = _rot(a1, c1, s1, v2)
+    k = _rot(a1, c1, s1, k2)
+    foot = (j2[0] + f[0], j2[1] + f[1], j2[2] + f[2])
+    j3 = (j2[0] + k[0], j2[1] + k[1], j2[2] + k[2])
+    return foot, j2, j3, _rot(a1, c1, s1, a2), _rot(a1, c1, s1, b3)
+
+
+@njit(**_INLINE)
+def _cross(a, b):
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
+@njit(**_INLINE)
+def _dot(a, b):
+    return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+
+
+@njit(**_INLINE)
+def _clip(v, lo, hi):
+    return min(max(v, lo), hi)
+
+
+@njit(cache=True)
+def dls_ik(axes, links, px, py, pz, lo, hi, q01, q02, q03, max_iter):
+    """Damped least-squares IK (Levenberg-Marquardt) of a generic chain (``axes``, ``links (3, 3)``,
+    :class:`LegFrames`): joint angles [rad] putting the foot at ``(px, py, pz)`` [m, hip frame] from
+    the start ``q0`` [rad], inside ``lo``, ``hi (3,)`` [rad].
+
+    Each iteration solves ``(J^T J + lambda I) dq = J^T e`` for the error ``e`` [m] (a joint at a
+    limit that the step would push out of it is frozen for that step), clamps ``q + dq`` to the
+    limits and keeps it only if the error falls; ``lambda`` starts at :data:`DLS_DAMPING` x the mean
+    diagonal of ``J^T J``, /5 after a kept step, x10 after a refused one. It stops at
+    :data:`DLS_TOL_M` or after ``max_iter`` iterations. Returns ``(q1, q2, q3, bad, miss_m)`` as
+    :func:`ik_hip_into`: ``bad`` when the foot ends farther than 1e-9 m from the target, ``miss_m``
+    that distance (the angles those of the nearest point it converged to).
+    """
+    a1 = _row(axes, 0)
+    q1, q2, q3 = _clip(q01, lo[0], hi[0]), _clip(q02, lo[1], hi[1]), _clip(q03, lo[2], hi[2])
+    foot, j2, j3, e2, e3 = _chain(axes, links, q1, q2, q3)
+    ex, ey, ez = px - foot[0], py - foot[1], pz - foot[2]
+    err2 = ex * ex + ey * ey + ez * ez
+    mu = DLS_DAMPING
+    tol2 = DLS_TOL_M * DLS_TOL_M
+    for _ in range(max_iter):
+        if err2 <= tol2:
+            break
+        e = (ex, ey, ez)
+        ja = _cross(a1, foot)                                       # d foot / d q, one column a joint
+        jb = _cross(e2, (foot[0] - j2[0], foot[1] - j2[1], foot[2] - j2[2]))
+        jc = _cross(e3, (foot[0] - j3[0], foot[1] - j3[1], foot[2] - j3[2]))
+        ga, gb, gc = _dot(ja, e), _dot(jb, e), _dot(jc, e)
+        if (q1 <= lo[0] and ga < 0.0) or (q1 >= hi[0] and ga > 0.0):   # frozen at its limit
+            ja, ga = (0.0, 0.0, 0.0), 0.0
+        if (q2 <= lo[1] and gb < 0.0) or (q2 >= hi[1] and gb > 0.0):
+            jb, gb = (0.0, 0.0, 0.0), 0.0
+        if (q3 <= lo[2] and gc < 0.0) or (q3 >= hi[2] and gc > 0.0):
+            jc, gc = (0.0, 0.0, 0.0), 0.0
+        haa, hbb, hcc = _dot(ja, ja), _dot(jb, jb), _dot(jc, jc)
+        hab, hac, hbc = _dot(ja, jb), _dot(ja, jc), _dot(jb, jc)
+        scale = (haa + hbb + hcc) / 3.0 + 1e-300
+        lam = mu * scale
+        a, b, c = haa + lam, hbb + lam, hcc + lam
+        m11 = b * c - hbc * hbc                                     # (J^T J + lam I)^-1 by cofactors
+        m12 = hac * hbc - hab * c
+        m13 = hab * hbc - hac * b
+        m22 = a * c - hac * hac
+        m23 = hab * hac - a * hbc
+        m33 = a * b - hab * hab
+        det = a * m11 + hab * m12 + hac * m13
+        d1 = (m11 * ga + m12 * gb + m13 * gc) / det
+        d2 = (m12 * ga + m22 * gb + m23 * gc) / det
+        d3 = (m13 * ga + m23 * gb + m33 * gc) / det
+        n1, n2, n3 = _clip(q1 + d1, lo[0], hi[0]), _clip(q2 + d2, lo[1], hi[1]), _clip(q3 + d3, lo[2], hi[2])
+        nf, nj2, nj3, ne2, ne3 = _chain(axes, links, n1, n2, n3)
+        nx, ny, nz = px - nf[0], py - nf[1], pz - nf[2]
+        n_err2 = nx * nx + ny * ny + nz * nz
+        if n_err2 < err2:
+            q1, q2, q3, foot, j2, j3, e2, e3 = n1, n2, n3, nf, nj2, nj3, ne2, ne3
+            ex, ey, ez, err2 = nx, ny, nz, n_err2
+            mu = max(mu * 0.2, 1e-12)
+        else:
+            mu = mu * 10.0
+            if mu > 1e12:   # no step lowers the error: converged to round-off or stuck at the limits
+                break
+    miss = math.sqrt(err2)
+    if miss <= _MISS_TOL_M:
+        return q1, q2, q3, False, 0.0
+    return q1, q2, q3, True, miss
+
+
+@njit(**_INLINE)
+def ik_leg_into(frames, i, px, py, pz, c, q, max_iter):
+    """IK of leg ``i`` of ``frames`` for the hip-frame target ``(px, py, pz)`` [m] into ``q (3,)``
+    [rad], dispatched on ``frames.topology``: the closed form of :func:`ik_hip_into`, or for a generic
+    leg :func:`dls_ik` started from ``q``'s angles (the leg's previous ones; its seed where they are
+    not finite) with at most ``max_iter`` iterations. Returns ``(bad, miss_m)`` as :func:`ik_hip_into`."""
+    if frames.topology == GENERIC:
+        q01, q02, q03 = q[0], q[1], q[2]
+        if not (math.isfinite(q01) and math.isfinite(q02) and math.isfinite(q03)):
+            q01, q02, q03 = frames.seed[i, 0], frames.seed[i, 1], frames.seed[i, 2]
+        q1, q2, q3, bad, miss = dls_ik(frames.axes[i], frames.links[i], px, py, pz, c.lo, c.hi, q01, q02, q03,
+                                       max_iter)
+    else:
+        q1, q2, q3, bad, miss = _ik_hip(px, py, pz, c)
+    q[0] = q1
+    q[1] = q2
+    q[2] = q3
+    return bad, miss
+
+
 @njit(**_INLINE)
 def hip_from_mount(topology, c, s, dx, dy, dz):
     """Hip-frame coordinates of the body-frame offset (dx, dy, dz) [m] from a mount of yaw cosine
@@ -447,9 +633,17 @@ def body_from_hip_into(frames, i, x, y, z, out):
 
 
 @njit(**_INLINE)
-def _foot_body(frames, i, q1, q2, q3):
+def _foot_hip(frames, i, q1, q2, q3):
+    """Foot (x, y, z) [m, hip frame] of leg ``i`` at ``q`` [rad], dispatched on ``frames.topology``."""
+    if frames.topology == GENERIC:
+        return _chain(frames.axes[i], frames.links[i], q1, q2, q3)[0]
     l = frames.lengths
-    x, y, z = _fk(l[0], l[1], l[2], q1, q2, q3)
+    return _fk(l[0], l[1], l[2], q1, q2, q3)
+
+
+@njit(**_INLINE)
+def _foot_body(frames, i, q1, q2, q3):
+    x, y, z = _foot_hip(frames, i, q1, q2, q3)
     return _body_from_hip(frames, i, x, y, z)
 
 
@@ -463,12 +657,13 @@ def foot_body_into(frames, i, q, out):
 
 
 @njit(cache=True)
-def q_from_feet_body_into(frames, c, feet, q_out, bad_out, miss_out):
+def q_from_feet_body_into(frames, c, feet, q_out, bad_out, miss_out, max_iter):
     """IK of one step, every leg: ``feet (N, 3)`` [m, body frame] -> ``q_out (N, 3)`` [rad] (nearest
-    reachable where unreachable), ``bad_out (N,)``, ``miss_out (N,)`` [m]; ``c`` the :class:`IKConsts`."""
+    reachable where unreachable), ``bad_out (N,)``, ``miss_out (N,)`` [m]; ``c`` the :class:`IKConsts`.
+    Generic legs start from ``q_out``'s angles (:func:`ik_leg_into`, at most ``max_iter`` iterations)."""
     for i in range(feet.shape[0]):
         hx, hy, hz = _hip_from_body(frames, i, feet[i, 0], feet[i, 1], feet[i, 2])
-        q_out[i, 0], q_out[i, 1], q_out[i, 2], bad_out[i], miss_out[i] = _ik_hip(hx, hy, hz, c)
+        bad_out[i], miss_out[i] = ik_leg_into(frames, i, hx, hy, hz, c, q_out[i], max_iter)
 
 
 # --------------------------------------------------------------------------------------------
@@ -485,6 +680,14 @@ def _fk_many(l1, l2, l3, q, out):
 def _ik_many(p, c, q_out, bad_out, miss_out):
     for k in range(p.shape[0]):
         q_out[k, 0], q_out[k, 1], q_out[k, 2], bad_out[k], miss_out[k] = _ik_hip(p[k, 0], p[k, 1], p[k, 2], c)
+
+
+@njit(cache=True)
+def _ik_legs_many(frames, c, p, q_out, bad_out, miss_out, max_iter):
+    for k in range(p.shape[0]):
+        for i in range(p.shape[1]):
+            bad_out[k, i], miss_out[k, i] = ik_leg_into(frames, i, p[k, i, 0], p[k, i, 1], p[k, i, 2], c, q_out[k, i],
+                                                        max_iter)
 
 
 @njit(cache=True)
@@ -522,6 +725,7 @@ def fk_hip(leg, q) -> np.ndarray:
 
     ``leg`` is a :class:`~cpgait.robots.spec.LegSpec` (only its lengths are used; limits are not checked).
     """
+    _closed_form(leg, "fk_hip")
     q = np.asarray(q, dtype=float)
     check_shape("q", q, (3,))
     flat = _rows(q, 3)
@@ -532,6 +736,7 @@ def fk_hip(leg, q) -> np.ndarray:
 
 def jacobian_hip(leg, q) -> np.ndarray:
     """Jacobian ``d foot_hip / d q`` [m/rad], shape ``(..., 3, 3)`` (row = x, y, z; column = joint)."""
+    _closed_form(leg, "jacobian_hip")
     q = np.asarray(q, dtype=float)
     check_shape("q", q, (3,))
     l1, l2, l3 = _lengths(leg)
@@ -550,6 +755,12 @@ def jacobian_hip(leg, q) -> np.ndarray:
     ], axis=-2)
 
 
+def _closed_form(leg, what: str) -> None:
+    if leg.topology == "generic":
+        raise CpgaitError(f"{what}: leg.topology = 'generic' has one chain per leg; the body-frame functions "
+                          f"(foot_body_from_q, q_from_foot_body) are required")
+
+
 def _solve(leg, p_hip, knee):
     """IK of hip-frame targets ``p_hip (..., 3)`` [m] with the nearest reachable solution for
     unreachable ones (:func:`ik_hip_into`, one target at a time).
@@ -560,6 +771,7 @@ def _solve(leg, p_hip, knee):
     check_shape("p_hip", p_in, (3,))
     if not np.isfinite(p_in).all():
         raise CpgaitError("foot target is not finite (NaN or inf)")
+    _closed_form(leg, "ik_hip")
     shape = p_in.shape[:-1]
     c = ik_consts(leg, _knee_of(leg, knee))
     p = _rows(p_in, 3)
@@ -570,8 +782,28 @@ def _solve(leg, p_hip, knee):
     return q.reshape(shape + (3,)), bad.reshape(shape), miss.reshape(shape)
 
 
+def _solve_legs(spec, p_hip, knee):
+    """:func:`_solve` of per-leg hip-frame targets ``p_hip (..., n_legs, 3)`` [m]; a generic leg by
+    :func:`dls_ik` from its seed angles (:data:`DLS_COLD_ITER` iterations)."""
+    if spec.leg.topology != "generic":
+        return _solve(spec.leg, p_hip, knee)
+    p_in = np.asarray(p_hip, dtype=float)
+    if not np.isfinite(p_in).all():
+        raise CpgaitError("foot target is not finite (NaN or inf)")
+    frames = leg_frames(spec)
+    p = np.ascontiguousarray(p_in).reshape(-1, spec.n_legs, 3)
+    q = np.array(np.broadcast_to(frames.seed, p.shape))
+    bad = np.empty(p.shape[:2], dtype=np.bool_)
+    miss = np.empty(p.shape[:2])
+    _ik_legs_many(frames, ik_consts(spec.leg, knee), p, q, bad, miss, DLS_COLD_ITER)
+    shape = p_in.shape[:-1]
+    return q.reshape(p_in.shape), bad.reshape(shape), miss.reshape(shape)
+
+
 def _reason(leg, p, knee) -> str:
     """Why the hip-frame target ``p (3,)`` is unreachable, in words."""
+    if leg.topology == "generic":
+        return "the nearest point the damped least-squares IK reaches within the joint limits"
     knee = _knee_of(leg, knee)
     c = ik_consts(leg, knee)
     lo, hi = c.lo, c.hi
@@ -706,7 +938,7 @@ def q_from_foot_body(spec, p_body, *, clamp: bool = False, knee: str | None = No
     """
     p = np.asarray(p_body, dtype=float)
     p_hip = hip_from_body(spec, p)
-    q, bad, miss = _solve(spec.leg, p_hip, knee)
+    q, bad, miss = _solve_legs(spec, p_hip, knee)
     if clamp:
         return q, bad
     if bad.any():
@@ -717,7 +949,8 @@ def q_from_foot_body(spec, p_body, *, clamp: bool = False, knee: str | None = No
 
 def workspace_miss_body(spec, p_body, *, knee: str | None = None) -> np.ndarray:
     """Distance [m] ``(..., n_legs)`` from each body-frame foot target to its leg's workspace; 0 inside."""
-    return workspace_miss_hip(spec.leg, hip_from_body(spec, p_body), knee=knee)
+    _, bad, miss = _solve_legs(spec, hip_from_body(spec, p_body), knee)
+    return np.where(bad, miss, 0.0)
 
 
 def check_reachable(spec, p_body, *, what: str = "foot path", knee: str | None = None) -> None:
@@ -729,7 +962,7 @@ def check_reachable(spec, p_body, *, what: str = "foot path", knee: str | None =
     """
     p = np.asarray(p_body, dtype=float)
     p_hip = hip_from_body(spec, p)
-    _, bad, miss = _solve(spec.leg, p_hip, knee)
+    _, bad, miss = _solve_legs(spec, p_hip, knee)
     if bad.any():
         names = spec.leg_names
         _raise_first(spec.leg, lambda w: names[w[-1]], p, p_hip, bad, miss, knee, "body", what)

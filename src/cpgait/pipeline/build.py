@@ -187,8 +187,10 @@ def build(cfg: WalkConfig) -> Built:
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
                        np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
-    return Built(cfg, robot, schedule, float(beta0), source, sp, params, state,
-                 step.empty_scratch(n, len(horizons)), empty_sense(n))
+    scratch = step.empty_scratch(n, len(horizons))
+    for q in (state.q[0], scratch.p_q, scratch.q_dz, cp.q_low):   # where a generic leg's IK first starts
+        q[...] = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
+    return Built(cfg, robot, schedule, float(beta0), source, sp, params, state, scratch, empty_sense(n))
 
 
 #: Samples of the sway reference's table over one cycle (:func:`sway_table`).

@@ -38,7 +38,7 @@ from numba import njit
 
 from .._control_kernel import _compand_serial, _phase_serial
 from ..backends.plants import PAUSED, plant_period, plant_sense
-from ..kinematics import _hip_from_body, foot_body_into, ik_hip_into
+from ..kinematics import DLS_MAX_ITER, GENERIC, _hip_from_body, foot_body_into, ik_leg_into
 from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
 from ..spatial._neural_kernel import ffnn_offsets_into
 from ..spatial._parametric_kernel import _serial as _table_path
@@ -270,9 +270,10 @@ def _signal(tp, osc, out):
 @njit(cache=True)
 def _clamp_leg(sp, i, feet, q):
     """The exact IK of leg ``i``'s target ``feet`` (3,) [m, body] into ``q`` (3,); a target outside
-    the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved."""
+    the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved.
+    A generic leg: the damped least squares warm-started from ``q`` (its angles of the last step)."""
     hx, hy, hz = _hip_from_body(sp.frames, i, feet[0], feet[1], feet[2])
-    moved, _miss = ik_hip_into(hx, hy, hz, sp.ik, q)
+    moved, _miss = ik_leg_into(sp.frames, i, hx, hy, hz, sp.ik, q, DLS_MAX_ITER)
     if moved:
         foot_body_into(sp.frames, i, q, feet)
     return moved
@@ -401,6 +402,11 @@ def _references(sp, cp, admittance_on, S, scr):
                     scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
             feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
                     sp.limit_tol, scr.q_dz, scr.ok_dz)
+            if sp.topology == GENERIC:   # no closed form: the damped least squares (from the last step's)
+                for i in range(n):
+                    hx, hy, hz = _hip_from_body(sp.frames, i, scr.feet_dz[i, 0], scr.feet_dz[i, 1], scr.feet_dz[i, 2])
+                    miss_dz, _m = ik_leg_into(sp.frames, i, hx, hy, hz, sp.ik, scr.q_dz[i], DLS_MAX_ITER)
+                    scr.ok_dz[i] = not miss_dz
             for i in range(n):
                 if scr.ok_dz[i]:
                     for j in range(3):

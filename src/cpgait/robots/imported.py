@@ -46,6 +46,7 @@ from pathlib import Path
 
 import numpy as np
 
+from .. import kinematics
 from ..errors import CpgaitError
 from ..legs import JOINTS, leg_names
 
@@ -53,7 +54,6 @@ AXIS_TOL = 1e-6          # |cos| tolerance for parallel / normal axes
 OFFSET_TOL_M = 1e-5      # an offset out of the leg plane smaller than this is none
 SAME_TOL_M = 1e-5        # legs whose lengths differ by less are the same leg
 HOME_TOL_M = 2e-3        # home-keyframe feet within this of one stance height / reach
-TOPOLOGIES = ("yaw-pitch-pitch", "roll-pitch-pitch")
 _HOW = "name the legs with --legs LF=j1,j2,j3:foot,RF=...,"
 
 
@@ -77,7 +77,8 @@ class Chain:
 class LegFit:
     """A chain in cpgait's convention: ``topology``, ``mount (3,)`` [m], ``yaw`` [rad], ``lengths
     (3,)`` [m], ``lo``, ``hi (3,)`` [rad] in cpgait angles, ``sign``, ``offset (3,)`` (``q_cpgait =
-    sign q_model + offset``), ``home_q (3,)`` [rad] cpgait angles of the home keyframe (or None)."""
+    sign q_model + offset``), ``home_q (3,)`` [rad] cpgait angles of the home keyframe (or None);
+    a generic leg's ``axes``, ``links (3, 3)`` [m] in its hip frame (:class:`~cpgait.kinematics.LegFrames`)."""
 
     topology: str
     mount: np.ndarray
@@ -88,6 +89,8 @@ class LegFit:
     sign: np.ndarray
     offset: np.ndarray
     home_q: np.ndarray | None
+    axes: np.ndarray | None = None
+    links: np.ndarray | None = None
 
 
 def _fail(path, msg: str):
@@ -320,8 +323,52 @@ def _wrap(a):
     return (a + math.pi) % (2 * math.pi) - math.pi
 
 
-def fit_leg(path, leg: str, chain: Chain, home: dict | None) -> LegFit:
-    """Express ``chain`` in cpgait's leg convention (module docstring); raises on other topologies."""
+def fit_leg(path, leg: str, chain: Chain, home: dict | None, *, generic: bool = False) -> LegFit:
+    """Express ``chain`` in cpgait's leg convention (module docstring): a closed-form topology where
+    it is one (and ``generic`` is false), else ``generic``."""
+    fit = None if generic else _closed_fit(chain, home)
+    return fit if fit is not None else _generic_fit(chain, home)
+
+
+def _generic_fit(chain: Chain, home: dict | None) -> LegFit:
+    """``chain`` as a generic leg: hip origin on the first axis nearest the second joint, hip x
+    along the horizontal direction to the foot at the home keyframe (else the model's 0), z up; the
+    axes and links in that frame, each axis turned so that a positive angle turns about hip +z
+    (coxa) or -y (femur, tibia) where the axis has a component along it; ``offset`` 0."""
+    axes = np.array([_unit(a) for a in chain.axes])
+    p1, p2, p3 = chain.anchors
+    mount = p1 + ((p2 - p1) @ axes[0]) * axes[0]
+    links = np.array([p2 - mount, p3 - p2, chain.foot_m - p3])
+    h = None if home is None else np.array([home.get(j, 0.0) for j in chain.joints])
+    foot = chain.foot_m if h is None else mount + np.array(kinematics._chain(axes, links, *h)[0])
+    reach = float(np.sum(np.linalg.norm(links, axis=1)))
+    for d in (foot - mount, p2 - mount, np.array([0.0, np.sign(p1[1]), 0.0])):
+        if math.hypot(d[0], d[1]) > 1e-3 * reach:
+            break
+    yaw = math.atan2(d[1], d[0])
+    c, s = math.cos(yaw), math.sin(yaw)
+    to_hip = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
+    axes_hip, links_hip = axes @ to_hip.T, links @ to_hip.T
+    refs = (((0, 0, 1), (1, 0, 0), (0, -1, 0)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)))
+    sign = np.ones(3)
+    for k in range(3):
+        for ref in refs[k]:
+            dot = float(axes_hip[k] @ np.array(ref, dtype=float))
+            if abs(dot) > AXIS_TOL:
+                sign[k] = math.copysign(1.0, dot)
+                break
+    axes_hip = axes_hip * sign[:, None]
+    rng = np.where(np.isnan(chain.ranges), np.array([-math.pi, math.pi]), chain.ranges)
+    ends = sign[:, None] * rng
+    lo = np.clip(ends.min(axis=1), -math.pi, math.pi)
+    hi = np.clip(ends.max(axis=1), -math.pi, math.pi)
+    home_q = None if h is None else np.array([_wrap(v) for v in sign * h])
+    return LegFit("generic", mount, yaw, np.linalg.norm(links, axis=1), lo, hi, sign, np.zeros(3), home_q,
+                  axes_hip, links_hip)
+
+
+def _closed_fit(chain: Chain, home: dict | None) -> LegFit | None:
+    """``chain`` in one of the closed-form topologies (module docstring), or None if it is none of them."""
     a1, a2, a3 = (_unit(a) for a in chain.axes)
     p1, p2, p3 = chain.anchors
     f = chain.foot_m
@@ -331,26 +378,21 @@ def fit_leg(path, leg: str, chain: Chain, home: dict | None) -> LegFit:
     elif abs(abs(a1 @ ex) - 1) < AXIS_TOL:
         topology, c = "roll-pitch-pitch", ex
     else:
-        _fail(path, f"leg {leg}: joint {chain.joints[0]!r} turns about ({', '.join(f'{v:.3g}' for v in a1)}) in the "
-                    f"base frame, neither vertical (yaw) nor along x (roll); supported legs: "
-                    f"{', '.join(TOPOLOGIES)}")
+        return None
     mount = p1 + ((p2 - p1) @ c) * c
     arm = p2 - mount
     l1 = float(np.linalg.norm(arm))
-    if l1 < OFFSET_TOL_M:
-        _fail(path, f"leg {leg}: joint {chain.joints[1]!r} lies on the axis of {chain.joints[0]!r}; cpgait's "
-                    f"legs need the second joint out from the first (coxa length > 0)")
+    if l1 < OFFSET_TOL_M:      # the second joint on the first axis: no closed form
+        return None
     u = arm / l1
     normal = np.cross(c, u)
     for k, a in ((1, a2), (2, a3)):
-        if abs(abs(a @ normal) - 1) > AXIS_TOL:
-            _fail(path, f"leg {leg}: joint {chain.joints[k]!r} does not turn about the normal of its leg's plane "
-                        f"(its axis {', '.join(f'{v:.3g}' for v in a)}); supported legs: {', '.join(TOPOLOGIES)}")
-    for what, p in ((chain.joints[2], p3), (f"foot {chain.foot}", f)):
+        if abs(abs(a @ normal) - 1) > AXIS_TOL:   # not turning about the normal of the leg's plane
+            return None
+    for p in (p3, f):
         off = float((p - mount) @ normal)
-        if abs(off) > OFFSET_TOL_M:
-            _fail(path, f"leg {leg}: {what} is {1e3 * off:.1f} mm out of the plane its leg swings in "
-                        f"(a lateral offset); cpgait's {topology} legs have none")
+        if abs(off) > OFFSET_TOL_M:               # a lateral offset out of the leg's plane
+            return None
     sign = np.array([np.sign(a1 @ c), np.sign(-(a2 @ normal)), np.sign(-(a3 @ normal))])
     femur, tibia = p3 - p2, f - p3
     th2 = math.atan2(femur @ c, femur @ u)
@@ -382,14 +424,14 @@ def _rotate(v, axis, angle):
 
 def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
     """The one leg of the robot (cpgait has one :class:`LegSpec` for all legs): the lengths, which
-    must agree, the intersection of the joint ranges, the knee branch (``knee``, else the home
+    must agree (generic legs: the mean, each keeps its own chain), the intersection of the joint ranges, the knee branch (``knee``, else the home
     keyframe's, else yaw legs 'up' and roll legs 'down': knees back)."""
     first_name, first = next(iter(fits.items()))
     for name, fit in fits.items():
         if fit.topology != first.topology:
             _fail(path, f"legs {first_name} ({first.topology}) and {name} ({fit.topology}) differ; cpgait's "
                         f"legs are all of one kind")
-        if np.max(np.abs(fit.lengths - first.lengths)) > SAME_TOL_M:
+        if first.topology != "generic" and np.max(np.abs(fit.lengths - first.lengths)) > SAME_TOL_M:
             _fail(path, f"legs {first_name} and {name} differ: links "
                         f"{', '.join(f'{1e3 * v:.1f}' for v in first.lengths)} mm vs "
                         f"{', '.join(f'{1e3 * v:.1f}' for v in fit.lengths)} mm; cpgait's legs are all alike")
@@ -404,20 +446,18 @@ def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
             knee = "up" if np.median(homes) < 0 else "down"
         else:
             knee = "up" if first.topology == "yaw-pitch-pitch" else "down"
-    return {"topology": first.topology, "lengths": first.lengths, "lo": lo, "hi": hi, "knee": knee}
+    lengths = np.mean([f.lengths for f in fits.values()], axis=0) if first.topology == "generic" else first.lengths
+    return {"topology": first.topology, "lengths": lengths, "lo": lo, "hi": hi, "knee": knee}
 
 
 def home_stance(path, fits: dict[str, LegFit], leg: dict) -> tuple[float, float]:
     """``(stance_height_m, foot_reach_m)`` of the home keyframe (module docstring); raises when the
     home feet do not share one height and one reach."""
-    from .. import kinematics
-
     heights, reaches = [], []
     for i, (name, fit) in enumerate(fits.items()):
-        l1, l2, l3 = leg["lengths"]
-        x, y, z = kinematics._fk(l1, l2, l3, *fit.home_q)
+        x, y, z = _foot_hip(fit, leg, fit.home_q)
         side = 1.0 if i % 2 == 0 else -1.0
-        if leg["topology"] == "yaw-pitch-pitch":       # hip frame: x out, z up
+        if leg["topology"] != "roll-pitch-pitch":       # hip frame: x out, z up
             heights.append(-z - fit.mount[2])
             reaches.append(x)
             ahead = y
@@ -436,12 +476,34 @@ def home_stance(path, fits: dict[str, LegFit], leg: dict) -> tuple[float, float]
     return float(np.mean(heights)), float(np.mean(reaches))
 
 
-def default_stance(leg: dict) -> tuple[float, float]:
+def _foot_hip(fit: LegFit, leg: dict, q) -> tuple[float, float, float]:
+    """The foot [m, hip frame] of leg ``fit`` at cpgait angles ``q (3,)`` [rad]."""
+    if fit.topology == "generic":
+        return kinematics._chain(fit.axes, fit.links, *q)[0]
+    return kinematics._fk(*leg["lengths"], *q)
+
+
+def default_stance(leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:
     """``(stance_height_m, foot_reach_m)`` without a home keyframe (module docstring)."""
     l1, l2, l3 = leg["lengths"]
-    if leg["topology"] == "yaw-pitch-pitch":
+    if leg["topology"] == "generic":   # the model's 0 where it stands (feet well below the hips)
+        feet = np.array([_foot_hip(f, leg, np.zeros(3)) for f in fits.values()])
+        height = float(np.mean([-p[2] - f.mount[2] for p, f in zip(feet, fits.values())]))
+        if height > 0.25 * (l1 + l2 + l3):
+            return height, float(np.mean(feet[:, 0]))
+    if leg["topology"] != "roll-pitch-pitch":
         return 0.8 * l3, l1 + l2
     return 0.8 * (l1 + l2 + l3), 0.0
+
+
+def _seed(fit: LegFit, leg: dict, height: float, reach: float) -> np.ndarray:
+    """A generic leg's neutral-stance angles [rad]: the damped least squares (within the robot's
+    limits ``leg``) from the home keyframe's angles (else the model's 0) to the foot ``reach`` out,
+    ``height`` below the body origin."""
+    start = np.zeros(3) if fit.home_q is None else fit.home_q
+    q1, q2, q3, _bad, _miss = kinematics.dls_ik(fit.axes, fit.links, reach, 0.0, -height - fit.mount[2], leg["lo"],
+                                                leg["hi"], *start, kinematics.DLS_COLD_ITER)
+    return np.array([q1, q2, q3])
 
 
 def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir, knee: str | None = None,
@@ -455,13 +517,16 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
         _fail(tree.path, f"--legs names {', '.join(named)}; a {n}-legged robot's legs are {', '.join(order)}")
     named = {k: named[k] for k in order}
     use_home = tree.home is not None and stance_height_m is None and foot_reach_m is None
-    fits = {k: fit_leg(tree.path, k, c, tree.home if use_home else None) for k, c in named.items()}
+    home = tree.home if use_home else None
+    fits = {k: fit_leg(tree.path, k, c, home) for k, c in named.items()}
+    if any(f.topology == "generic" for f in fits.values()):   # one kind of leg: all generic
+        fits = {k: fit_leg(tree.path, k, c, home, generic=True) for k, c in named.items()}
     leg = common_leg(tree.path, fits, knee)
     if use_home:
         height, reach = home_stance(tree.path, fits, leg)
         source = "the home keyframe"
     else:
-        dh, dr = default_stance(leg)
+        dh, dr = default_stance(leg, fits)
         height = dh if stance_height_m is None else stance_height_m
         reach = dr if foot_reach_m is None else foot_reach_m
         source = "solved for the stance height and foot reach"
@@ -492,8 +557,17 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
         "model": {"file": file, "base": tree.body_name[base], "foot_radius_m": radius,
                   "leg": [{"leg": k, "joints": list(c.joints), "foot": c.foot,
                            "sign": [int(v) for v in fits[k].sign],
-                           "offset_deg": [math.degrees(v) for v in fits[k].offset]} for k, c in named.items()]},
+                           "offset_deg": [math.degrees(v) for v in fits[k].offset],
+                           **_chain_data(fits[k], leg, height, reach)} for k, c in named.items()]},
     })
+
+
+def _chain_data(fit: LegFit, leg: dict, height: float, reach: float) -> dict:
+    """A generic leg's chain keys of its ``[[model.leg]]`` table (none for a closed-form leg)."""
+    if fit.topology != "generic":
+        return {}
+    return {"axes": [float(v) for v in fit.axes.ravel()], "links_m": [float(v) for v in fit.links.ravel()],
+            "seed_deg": [math.degrees(v) for v in _seed(fit, leg, height, reach)]}
 
 
 def _body_box(tree, base, mounts, height):

@@ -72,11 +72,17 @@ def com_body_into(q, model, out):
     msum = model.leg_mass
     sx = sy = sz = 0.0
     for i in range(q.shape[0]):
-        r0, r1, r2, z0, z1, z2 = _link_rho_z(l1, l2, l3, q[i, 1], q[i, 2])
-        c1, s1 = math.cos(q[i, 0]), math.sin(q[i, 0])
-        hx = (r0 * c1 * m0 + r1 * c1 * m1 + r2 * c1 * m2) / msum
-        hy = (r0 * s1 * m0 + r1 * s1 * m1 + r2 * s1 * m2) / msum
-        hz = (z0 * m0 + z1 * m1 + z2 * m2) / msum
+        if fr.topology == kinematics.GENERIC:   # each link's centre midway between its joints (foot)
+            f, j2, j3, _a2, _a3 = kinematics._chain(fr.axes[i], fr.links[i], q[i, 0], q[i, 1], q[i, 2])
+            hx = (0.5 * j2[0] * m0 + 0.5 * (j2[0] + j3[0]) * m1 + 0.5 * (j3[0] + f[0]) * m2) / msum
+            hy = (0.5 * j2[1] * m0 + 0.5 * (j2[1] + j3[1]) * m1 + 0.5 * (j3[1] + f[1]) * m2) / msum
+            hz = (0.5 * j2[2] * m0 + 0.5 * (j2[2] + j3[2]) * m1 + 0.5 * (j3[2] + f[2]) * m2) / msum
+        else:
+            r0, r1, r2, z0, z1, z2 = _link_rho_z(l1, l2, l3, q[i, 1], q[i, 2])
+            c1, s1 = math.cos(q[i, 0]), math.sin(q[i, 0])
+            hx = (r0 * c1 * m0 + r1 * c1 * m1 + r2 * c1 * m2) / msum
+            hy = (r0 * s1 * m0 + r1 * s1 * m1 + r2 * s1 * m2) / msum
+            hz = (z0 * m0 + z1 * m1 + z2 * m2) / msum
         bx, by, bz = kinematics._body_from_hip(fr, i, hx, hy, hz)
         if i == 0:
             sx, sy, sz = bx, by, bz
@@ -104,6 +110,7 @@ def link_centres_hip(robot: RobotSpec, q: np.ndarray) -> np.ndarray:
 
     ``q``: ``(..., N, 3)`` [rad]; the last-but-one axis of the result is the link, the last the coordinate.
     """
+    kinematics._closed_form(robot.leg, "link_centres_hip")
     q = np.asarray(q, dtype=float)
     flat = np.ascontiguousarray(q).reshape(-1, 3)
     out = np.empty((flat.shape[0], 3, 3))

@@ -51,6 +51,9 @@ class LegSpec:
     ``"roll-pitch-pitch"`` (a mammal's leg: the coxa axis along the body x, abduction; hip frame z
     forward, x down, so ``q = 0`` is the leg straight down and ``knee = "down"`` bends the knee
     back). Same joint angles, FK and IK in the hip frame (:mod:`cpgait.kinematics`).
+    ``"generic"``: any other 3-hinge chain of an imported model, one chain per leg in its
+    :class:`ModelLeg` (FK by rotations, IK by damped least squares); the lengths are then the
+    norms of the chain's links (``coxa_m`` may be 0: the first two axes meet) and ``knee`` unused.
     """
 
     coxa_m: float = 0.033
@@ -63,7 +66,10 @@ class LegSpec:
 
     def __post_init__(self):
         for f in ("coxa_m", "femur_m", "tibia_m"):
-            object.__setattr__(self, f, check_positive(f"leg.{f}", getattr(self, f)))
+            if f == "coxa_m" and self.topology == "generic":
+                object.__setattr__(self, f, check_range(f"leg.{f}", getattr(self, f), 0.0))
+            else:
+                object.__setattr__(self, f, check_positive(f"leg.{f}", getattr(self, f)))
         lo = _triple("leg.lower_rad", self.lower_rad)
         hi = _triple("leg.upper_rad", self.upper_rad)
         for j, name in enumerate(JOINTS):
@@ -107,12 +113,20 @@ class ServoSpec:
 class ModelLeg:
     """One leg of a robot imported from a model file: its model ``joints`` (coxa, femur, tibia
     names), ``foot`` (site, body or geom name), and per joint ``sign``, ``offset_rad`` with
-    ``q_cpgait = sign * q_model + offset_rad`` [rad]."""
+    ``q_cpgait = sign * q_model + offset_rad`` [rad].
+
+    A leg of the ``generic`` topology adds its chain in its hip frame at ``q_cpgait = 0``: ``axes``
+    (9 numbers: the unit coxa, femur and tibia axes), ``links_m`` (9 numbers [m]: hip origin ->
+    femur joint, femur -> tibia joint, tibia joint -> foot) and ``seed_rad`` (3,) [rad], the angles
+    its IK starts from without previous ones (the neutral stance at import); None otherwise."""
 
     joints: tuple
     foot: str
     sign: tuple
     offset_rad: tuple
+    axes: tuple | None = None
+    links_m: tuple | None = None
+    seed_rad: tuple | None = None
 
     def __post_init__(self):
         if len(self.joints) != 3 or not all(isinstance(j, str) and j for j in self.joints):
@@ -123,6 +137,19 @@ class ModelLeg:
             raise CpgaitError(f"model leg sign = {self.sign!r}; 3 values of 1 or -1 are required")
         object.__setattr__(self, "sign", sign)
         object.__setattr__(self, "offset_rad", _triple("model leg offset_rad", self.offset_rad))
+        chain = (self.axes, self.links_m, self.seed_rad)
+        if any(v is not None for v in chain):
+            if any(v is None for v in chain):
+                raise CpgaitError("model leg axes, links_m, seed_rad: all three or none are required")
+            for name, n in (("axes", 9), ("links_m", 9), ("seed_rad", 3)):
+                vals = np.asarray(getattr(self, name), dtype=float).ravel()
+                if vals.shape != (n,):
+                    raise CpgaitError(f"model leg {name} has {vals.size} values; {n} are required")
+                check_finite(f"model leg {name}", vals)
+                object.__setattr__(self, name, tuple(float(v) for v in vals))
+            norms = np.linalg.norm(np.reshape(self.axes, (3, 3)), axis=1)
+            if np.any(np.abs(norms - 1.0) > 1e-6):
+                raise CpgaitError(f"model leg axes have lengths {show_value(norms)}; unit vectors are required")
 
 
 @dataclass(frozen=True)
@@ -214,7 +241,11 @@ class RobotSpec:
         n = check_leg_count(self.n_legs)
         object.__setattr__(self, "n_legs", n)
         roll = self.leg.topology == "roll-pitch-pitch" if isinstance(self.leg, LegSpec) else False
-        if roll:   # feet under (0) or beside the hips
+        generic = self.leg.topology == "generic" if isinstance(self.leg, LegSpec) else False
+        if generic and (self.model is None or any(getattr(ml, "axes", None) is None for ml in self.model.legs)):
+            raise CpgaitError("leg.topology = 'generic' needs a [model] whose every leg gives its chain "
+                              "(axes, links_m, seed_deg); an imported model is required")
+        if roll or generic:   # feet under (0) or beside the hips
             object.__setattr__(self, "foot_reach_m", check_range("foot_reach_m", self.foot_reach_m, 0.0))
         for f in ("body_length_m", "body_width_m", "body_thickness_m", "stance_height_m",
                   *(() if roll else ("foot_reach_m",)), "body_mass_kg", "coxa_mass_kg", "femur_mass_kg", "tibia_mass_kg"):
@@ -320,7 +351,10 @@ class RobotSpec:
         return kinematics.body_from_hip(self, self.neutral_feet_hip())
 
     def neutral_q(self) -> np.ndarray:
-        """Joint angles ``(n_legs, 3)`` [rad] of the neutral stance (knee branch of ``leg``)."""
+        """Joint angles ``(n_legs, 3)`` [rad] of the neutral stance (knee branch of ``leg``; a generic
+        leg's damped least squares from its seed angles)."""
+        if self.leg.topology == "generic":
+            return kinematics.q_from_foot_body(self, self.neutral_feet_body())
         return kinematics.ik_hip(self.leg, self.neutral_feet_hip(), leg_name="(neutral)")
 
     def replace(self, **changes) -> "RobotSpec":

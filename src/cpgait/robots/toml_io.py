@@ -46,8 +46,8 @@ and ``[body] length_m, width_m`` is optional and defaults to the Lynxmotion kit 
     yaw_deg = 45.0
 
 A robot imported from a model file (``cpgait robots --import``, :mod:`cpgait.robots.imported`)
-also has ``topology`` in ``[leg]`` ("yaw-pitch-pitch", the default, or "roll-pitch-pitch") and a
-``[model]`` table naming the file (relative to the TOML file's folder) and each leg's joints::
+also has ``topology`` in ``[leg]`` ("yaw-pitch-pitch", the default, "roll-pitch-pitch" or "generic") and
+a ``[model]`` table naming the file (relative to the TOML file's folder) and each leg's joints::
 
     [model]
     file = "dog.xml"
@@ -61,6 +61,12 @@ also has ``topology`` in ``[leg]`` ("yaw-pitch-pitch", the default, or "roll-pit
     foot = "lf_foot"                 # a site, body or geom name
     sign = [1, 1, 1]                 # q_cpgait = sign * q_model + offset
     offset_deg = [0.0, 0.0, 0.0]
+
+A ``generic`` leg's table adds its chain in its hip frame at q = 0 (:class:`~cpgait.robots.spec.ModelLeg`)::
+
+    axes = [0.34, 0.0, 0.94, 0.0, -1.0, 0.0, 0.0, -1.0, 0.0]   # coxa, femur, tibia unit axes
+    links_m = [0.03, 0.0, 0.0, 0.06, 0.0, 0.0, 0.1, 0.0, 0.0]  # hip -> femur -> tibia joint -> foot
+    seed_deg = [0.0, 10.0, -80.0]    # where its IK starts without previous angles
 """
 
 from __future__ import annotations
@@ -79,7 +85,7 @@ from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spac
 
 _TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
 _MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg"}
-_MODEL_LEG_KEYS = {"leg", "joints", "foot", "sign", "offset_deg"}
+_MODEL_LEG_KEYS = {"leg", "joints", "foot", "sign", "offset_deg", "axes", "links_m", "seed_deg"}
 _BODY_KEYS = {"length_m", "width_m", "thickness_m", "mass_kg"}
 _STANCE_KEYS = {"height_m", "foot_reach_m"}
 _LEG_KEYS = {"topology", "coxa_m", "femur_m", "tibia_m", "lower_deg", "upper_deg", "knee", "coxa_mass_kg",
@@ -163,7 +169,9 @@ class _Reader:
 def _read_leg(top: _Reader) -> tuple[LegSpec, tuple[float, float, float]]:
     r = top.table_of("leg", _LEG_KEYS)
     d = LYNXMOTION_LEG
-    lengths = {k: r.number(k, getattr(d, k), positive=True) for k in ("coxa_m", "femur_m", "tibia_m")}
+    generic = r.data.get("topology") == "generic"   # a generic chain's first two axes may meet: coxa_m 0
+    lengths = {k: r.number(k, getattr(d, k), positive=not (generic and k == "coxa_m"))
+               for k in ("coxa_m", "femur_m", "tibia_m")}
     what = "(coxa, femur, tibia) in degrees "
     lo = r.numbers("lower_deg", 3, tuple(math.degrees(v) for v in d.lower_rad), what)
     hi = r.numbers("upper_deg", 3, tuple(math.degrees(v) for v in d.upper_rad), what)
@@ -238,8 +246,13 @@ def _read_model(top: _Reader, n: int, base_dir: Path | None) -> ModelRef | None:
         if any(v not in (-1.0, 1.0) for v in sign):
             lr.fail(f"[model.leg] sign = {list(sign)!r}; 1 or -1 per joint is required")
         offset = lr.numbers("offset_deg", 3, (0.0, 0.0, 0.0), "in degrees ")
-        legs.append(ModelLeg(tuple(joints), lr.string("foot"), tuple(int(v) for v in sign),
-                             tuple(math.radians(v) for v in offset)))
+        chain = {}
+        if any(lr.has(k) for k in ("axes", "links_m", "seed_deg")):   # a generic leg's chain
+            chain = {"axes": lr.numbers("axes", 9, None, "(coxa, femur, tibia unit axes) "),
+                     "links_m": lr.numbers("links_m", 9, None, "(three link offsets, metres) "),
+                     "seed_rad": tuple(math.radians(v) for v in lr.numbers("seed_deg", 3, None, "in degrees "))}
+        legs.append(_wrap(lr, lambda: ModelLeg(tuple(joints), lr.string("foot"), tuple(int(v) for v in sign),
+                                               tuple(math.radians(v) for v in offset), **chain)))
     return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs),
                                        r.number("leg_compliance_mm_n", 0.0)))
 
@@ -325,8 +338,16 @@ def _model_dict(spec: RobotSpec) -> dict:
     return {"file": m.file, "base": m.base, "foot_radius_m": _num(m.foot_radius_m),
             "leg_compliance_mm_n": _num(m.leg_compliance_mm_n),
             "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot, "sign": list(ml.sign),
-                     "offset_deg": [_num(math.degrees(v)) for v in ml.offset_rad]}
+                     "offset_deg": [_num(math.degrees(v)) for v in ml.offset_rad], **_chain_dict(ml)}
                     for name, ml in zip(spec.leg_names, m.legs)]}
+
+
+def _chain_dict(ml) -> dict:
+    """A generic leg's chain keys of its ``[[model.leg]]`` table (none for the closed-form legs)."""
+    if ml.axes is None:
+        return {}
+    return {"axes": [_num(v) for v in ml.axes], "links_m": [_num(v) for v in ml.links_m],
+            "seed_deg": [_num(math.degrees(v)) for v in ml.seed_rad]}
 
 
 def robot_to_toml(spec: RobotSpec) -> str:

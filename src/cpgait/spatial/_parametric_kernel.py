@@ -4,6 +4,7 @@ Its analytic IK is the in-workspace branch of :func:`cpgait.kinematics.ik_hip_in
 one atan2 of the angle difference for speed (tested equal to 1e-12); legs whose analytic solution
 is outside the workspace are flagged, and the step loop gives them the exact nearest reachable
 point of :func:`cpgait.kinematics.ik_hip_into` (rare: only when a target leaves the workspace).
+Generic legs are always flagged: the step loop solves them by :func:`cpgait.kinematics.ik_leg_into`.
 """
 
 from __future__ import annotations
@@ -20,7 +21,10 @@ def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, topology, l1, l2, l3, lo, hi, kn
             q_out):
     """Analytic IK of leg ``i`` for the body-frame foot target (px, py, pz) [m]: writes ``q_out``
     (3,) [rad]; returns whether the target is inside the workspace (within the tolerances).
-    ``topology``: the legs' code in :data:`cpgait.kinematics.TOPOLOGIES` (the hip frame's orientation)."""
+    ``topology``: the legs' code in :data:`cpgait.kinematics.TOPOLOGIES` (the hip frame's orientation);
+    a generic leg (code 2) has no closed form: flagged outside, ``q_out`` (its warm start) untouched."""
+    if topology == 2:
+        return False
     dx = px - mount[i, 0]
     dy = py - mount[i, 1]
     if topology == 1:   # roll-pitch-pitch: hip x = -z, y = y, z = x (cpgait.kinematics.hip_from_mount)
