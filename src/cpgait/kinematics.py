@@ -97,8 +97,8 @@ DLS_TOL_M = 1e-10
 """The damped least-squares IK stops once the foot is this close to its target [m]."""
 
 DLS_DAMPING = 1e-3
-"""Initial damping of the damped least-squares IK, relative to the mean diagonal of J^T J; divided
-by 5 after every step that lowers the error, multiplied by 10 after one that does not."""
+"""Initial damping of the damped least-squares IK, relative to the diagonal of J^T J (Marquardt);
+divided by 5 after every step that lowers the error, multiplied by 10 after one that does not."""
 
 
 class WorkspaceError(CpgaitError):
@@ -503,10 +503,11 @@ def dls_ik(axes, links, px, py, pz, lo, hi, q01, q02, q03, max_iter):
     :class:`LegFrames`): joint angles [rad] putting the foot at ``(px, py, pz)`` [m, hip frame] from
     the start ``q0`` [rad], inside ``lo``, ``hi (3,)`` [rad].
 
-    Each iteration solves ``(J^T J + lambda I) dq = J^T e`` for the error ``e`` [m] (a joint at a
+    Each iteration solves ``(J^T J + lambda D) dq = J^T e`` for the error ``e`` [m] (a joint at a
     limit that the step would push out of it is frozen for that step), clamps ``q + dq`` to the
-    limits and keeps it only if the error falls; ``lambda`` starts at :data:`DLS_DAMPING` x the mean
-    diagonal of ``J^T J``, /5 after a kept step, x10 after a refused one. It stops at
+    limits and keeps it only if the error falls. The damping is Marquardt's, ``lambda diag(J^T J)``
+    (each joint damped on its own scale), ``lambda`` from :data:`DLS_DAMPING`, /5 after a kept step,
+    x10 after a refused one. It stops at
     :data:`DLS_TOL_M` or after ``max_iter`` iterations. Returns ``(q1, q2, q3, bad, miss_m)`` as
     :func:`ik_hip_into`: ``bad`` when the foot ends farther than 1e-9 m from the target, ``miss_m``
     that distance (the angles those of the nearest point it converged to).
@@ -534,9 +535,8 @@ def dls_ik(axes, links, px, py, pz, lo, hi, q01, q02, q03, max_iter):
             jc, gc = (0.0, 0.0, 0.0), 0.0
         haa, hbb, hcc = _dot(ja, ja), _dot(jb, jb), _dot(jc, jc)
         hab, hac, hbc = _dot(ja, jb), _dot(ja, jc), _dot(jb, jc)
-        scale = (haa + hbb + hcc) / 3.0 + 1e-300
-        lam = mu * scale
-        a, b, c = haa + lam, hbb + lam, hcc + lam
+        floor = 1e-9 * (haa + hbb + hcc) + 1e-300   # Marquardt's scaling, kept off 0 for a weak joint
+        a, b, c = haa + mu * (haa + floor), hbb + mu * (hbb + floor), hcc + mu * (hcc + floor)
         m11 = b * c - hbc * hbc                                     # (J^T J + lam I)^-1 by cofactors
         m12 = hac * hbc - hab * c
         m13 = hab * hbc - hac * b
