@@ -184,7 +184,7 @@ def test_imported_generic_robot_walks_kinematic_with_its_feet_where_planned(tilt
 def test_imported_generic_robot_walks_in_mujoco(tilt6, tmp_path):
     _, path = tilt6
     out = tmp_path / "mj"
-    assert main(["walk", "--robot", str(path), "--backend", "mujoco", "--duration", "3", "--out", str(out),
+    assert main(["walk", "--robot", str(path), "--backend", "mujoco", "--duration", "4", "--out", str(out),
                  "--quiet"]) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert not m["fell"] and m["stop"] is None and m["ik_clamped_steps"] == 0

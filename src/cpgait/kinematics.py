@@ -33,6 +33,16 @@ MuJoCo's foot sites to 1e-6):
     coxa angles swing the foot towards +y (out for a left leg); ``knee = "down"`` (``q3 > 0``) bends
     the knee back.
 
+  - ``generic`` (code 2): any other 3-hinge chain of an imported model (a tilted coxa axis, a
+    yaw-roll-pitch leg, a lateral hip offset). The hip frame is the yaw-pitch-pitch one (z up, x
+    along the mount yaw); each leg's chain is its own, in ``LegFrames.axes`` / ``links`` (the joint
+    axes and the offsets joint -> joint -> foot at ``q = 0``): FK by rotations about the axes
+    (product of exponentials, :func:`_chain`), IK by damped least squares (:func:`dls_ik`, joint
+    limits clamped every iteration), warm-started from the leg's previous angles in the step loop
+    (:data:`DLS_MAX_ITER` iterations) and from its seed (the neutral stance) in the numpy API
+    (:data:`DLS_COLD_ITER`). Its workspace clamp is the nearest point the solver converges to (a
+    local nearest point: the chain's workspace has no closed form); the closed forms dispatch first.
+
 * **Knee branch**: ``knee="up"`` (the chapter's reptile-like sprawled posture, Fig. 3) puts the knee
   above the line femur-joint -> foot, i.e. ``q3 < 0``; ``knee="down"`` is the mirror, ``q3 > 0``.
   The coxa angle is always ``atan2(y, x)`` (the foot in front of the coxa axis, femur not flipped over).
@@ -56,7 +66,10 @@ plain Python). They are the one implementation: the numpy API below loops them.
   :func:`foot_body_into` ``(frames, i, q (3,), out (3,))``: the frames of leg ``i``, ``frames`` the
   :class:`LegFrames` of ``leg_frames(robot)``.
 * :func:`q_from_feet_body_into` ``(frames, c, feet_body (N, 3), q_out (N, 3), bad_out (N,),
-  miss_out (N,))``: body-frame IK of every leg of one step.
+  miss_out (N,), max_iter)``: body-frame IK of every leg of one step.
+* :func:`ik_leg_into` ``(frames, i, px, py, pz, c, q (3,), max_iter) -> (bad, miss_m)``: the IK of
+  leg ``i`` dispatched on its topology (the generic leg starting from ``q``'s angles);
+  :func:`dls_ik` the generic leg's damped least squares.
 """
 
 from __future__ import annotations

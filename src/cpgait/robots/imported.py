@@ -25,13 +25,20 @@ frame: x forward, y left, z up.
   y left. ``knee = "down"`` (q3 > 0) bends the knee back, ``"up"`` forward.
 
 In both the femur joint lies on the leg's own x axis (``coxa_m`` out from the first axis, in the
-plane the other two joints swing in) and the knee and foot in that plane: a chain with an offset out
-of that plane (a lateral hip offset) is refused with the offset in mm. Each model joint relates to
-cpgait's angle by ``q_cpgait = sign * q_model + offset``.
+plane the other two joints swing in) and the knee and foot in that plane. Each model joint relates
+to cpgait's angle by ``q_cpgait = sign * q_model + offset``.
+
+* ``generic``: any other 3-hinge chain (a tilted coxa axis, other axes, an offset out of the leg's
+  plane); when one leg is generic, all are. Hip frame: origin on the first axis nearest the second
+  joint, z up, x along the horizontal direction to the foot at the home keyframe (else at the
+  model's 0). The chain (axes, links) is written per leg in that frame, ``offset`` 0 and ``sign``
+  turning each axis towards hip +z (coxa) or -y (femur, tibia) where it has a component along it;
+  ``seed_deg`` is the neutral stance solved by the damped least squares.
 
 **Neutral stance**: the ``home`` keyframe's, when the model has one, else ``stance_height_m`` and
 ``foot_reach_m`` (defaults: yaw legs 0.8 L3 and L1 + L2, the feet beside the hips; roll legs
-0.8 (L1 + L2 + L3) and 0, the feet under the hips).
+0.8 (L1 + L2 + L3) and 0, the feet under the hips; generic legs the feet of the model's 0 where
+they are more than a quarter of the leg's length below the hips, else as yaw legs).
 
 **Masses**: each link the mass of its body (the tibia with the bodies welded below it), averaged
 over the legs; the body the rest. cpgait's centre-of-mass model puts each at the middle of its link.

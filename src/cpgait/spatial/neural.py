@@ -89,6 +89,9 @@ class FFNNSpatial:
 
     def __post_init__(self):
         net = self.net
+        if self.robot.leg.topology == "generic":   # the network's joint space is one leg's closed-form chain
+            raise CpgaitError(f"spatial = 'ffnn' is not allowed with robot {self.robot.name!r} (generic legs, one "
+                              f"chain per leg); spatial = 'parametric' is required")
         if net.robot is not None and net.robot != self.robot.name:
             raise CpgaitError(f"the network was trained for robot {net.robot!r}; this robot is {self.robot.name!r}")
         leg = net.leg if net.leg is not None else self.robot.leg_names[0]
