@@ -210,3 +210,12 @@ def test_without_a_keyframe_the_generic_stance_is_solved_by_the_dls(tmp_path):
 def _seeds(toml_path):
     import tomllib
     return [t["seed_deg"] for t in tomllib.loads(Path(toml_path).read_text())["model"]["leg"]]
+
+
+def test_cpgaits_model_builders_refuse_a_generic_robot_in_one_line(tilt6, capsys):
+    _, path = tilt6
+    out = path.parent / "tilt6_rebuilt.urdf"
+    assert main(["model", "--robot", str(path), "--format", "urdf", "--out", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "has generic legs; its model is its own file" in err, err
+    assert not out.exists()

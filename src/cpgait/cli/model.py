@@ -53,6 +53,9 @@ def run(args) -> int:
     if args.terrain_seed is not None:
         check_seed("terrain_seed", args.terrain_seed)
     robot = get_robot(args.robot)
+    if robot.leg.topology == "generic":   # cpgait's model builders draw the closed-form legs only
+        raise CpgaitError(f"--robot {args.robot}: robot {robot.name!r} has generic legs; its model is its own file "
+                          f"({robot.model.file}), which cpgait does not rewrite")
     if args.format == "urdf":
         with out as work:
             work.write_text(build_urdf(robot))
