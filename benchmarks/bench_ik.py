@@ -44,6 +44,16 @@ def _walk_ik(frames, c, feet, q, bad, max_iter):
 
 
 @njit(cache=True)
+def _walk_exact(frames, c, feet, q, bad):
+    """The closed form's exact IK called directly (``ik_hip_into``, no topology dispatch)."""
+    for k in range(feet.shape[0]):
+        for i in range(feet.shape[1]):
+            hx, hy, hz = K._hip_from_body(frames, i, feet[k, i, 0], feet[k, i, 1], feet[k, i, 2])
+            b, _m = K.ik_hip_into(hx, hy, hz, c, q[i])
+            bad[k, i] = b
+
+
+@njit(cache=True)
 def _walk_fast(feet, mount, yc, ys, topology, lengths, lo, hi, knee_up, reach_tol, limit_tol, q, ok):
     for k in range(feet.shape[0]):
         feet_ik(feet[k], mount, yc, ys, topology, lengths, lo, hi, knee_up, reach_tol, limit_tol, q, ok)
@@ -61,17 +71,18 @@ def _planned_feet(robot_ref):
 def _walk_figures(name, spec, feet, q_plan):
     frames, c = K.leg_frames(spec), K.ik_consts(spec.leg)
     steps, n = feet.shape[:2]
-    q = spec.neutral_q().copy()
+    q0 = spec.neutral_q()
+    q = q0.copy()
     bad = np.zeros((steps, n), dtype=np.bool_)
     _walk_ik(frames, c, feet[:2], q, bad[:2], K.DLS_MAX_ITER)   # compile
 
     def run():
-        q[:] = spec.neutral_q()
+        q[:] = q0
         _walk_ik(frames, c, feet, q, bad, K.DLS_MAX_ITER)
 
     t = _best_ns(run, steps * n)
     q_all = np.empty(feet.shape)
-    q[:] = spec.neutral_q()
+    q[:] = q0
     for k in range(steps):                      # the same solve, keeping every step's angles
         _walk_ik(frames, c, feet[k:k + 1], q, bad[k:k + 1], K.DLS_MAX_ITER)
         q_all[k] = q
@@ -81,7 +92,7 @@ def _walk_figures(name, spec, feet, q_plan):
           f"(foot error mean {1e9 * err.mean():.2f} nm, max {1e9 * err.max():.2f} nm, {int(bad.sum())} misses)")
     if spec.leg.topology == "generic":
         for cap in (1, 2, 3, 4, 6):
-            q[:] = spec.neutral_q()
+            q[:] = q0
             _walk_ik(frames, c, feet, q, bad, cap)
             print(f"    with at most {cap} iteration(s): {100 * bad.mean():6.2f} % of the solves short of 1e-9 m")
     else:
@@ -90,6 +101,9 @@ def _walk_figures(name, spec, feet, q_plan):
         args = (np.ascontiguousarray(xyz), np.cos(yaw), np.sin(yaw), K.topology_code(spec.leg),
                 np.array([spec.leg.coxa_m, spec.leg.femur_m, spec.leg.tibia_m]), lo, hi, spec.leg.knee == "up",
                 K.REACH_TOL_M, K.LIMIT_TOL_RAD)
+        _walk_exact(frames, c, feet[:2], q, bad[:2])
+        t = _best_ns(lambda: _walk_exact(frames, c, feet, q, bad), steps * n)
+        print(f"  ik_hip_into, no dispatch           {t:8.1f} ns per leg per step")
         qf, ok = np.empty((n, 3)), np.empty(n, dtype=np.bool_)
         _walk_fast(feet[:2], *args, qf, ok)
         t = _best_ns(lambda: _walk_fast(feet, *args, qf, ok), steps * n)

@@ -578,20 +578,25 @@ def dls_ik(axes, links, px, py, pz, lo, hi, q01, q02, q03, max_iter):
     return q1, q2, q3, True, miss
 
 
+@njit(cache=True)
+def _dls_leg(frames, i, px, py, pz, lo, hi, q01, q02, q03, max_iter):
+    """:func:`dls_ik` of generic leg ``i`` from ``q0`` [rad], or from its seed where ``q0`` is not finite
+    (not inlined: the closed forms' callers stay small)."""
+    if not (math.isfinite(q01) and math.isfinite(q02) and math.isfinite(q03)):
+        q01, q02, q03 = frames.seed[i, 0], frames.seed[i, 1], frames.seed[i, 2]
+    return dls_ik(frames.axes[i], frames.links[i], px, py, pz, lo, hi, q01, q02, q03, max_iter)
+
+
 @njit(**_INLINE)
 def ik_leg_into(frames, i, px, py, pz, c, q, max_iter):
     """IK of leg ``i`` of ``frames`` for the hip-frame target ``(px, py, pz)`` [m] into ``q (3,)``
     [rad], dispatched on ``frames.topology``: the closed form of :func:`ik_hip_into`, or for a generic
     leg :func:`dls_ik` started from ``q``'s angles (the leg's previous ones; its seed where they are
     not finite) with at most ``max_iter`` iterations. Returns ``(bad, miss_m)`` as :func:`ik_hip_into`."""
-    if frames.topology == GENERIC:
-        q01, q02, q03 = q[0], q[1], q[2]
-        if not (math.isfinite(q01) and math.isfinite(q02) and math.isfinite(q03)):
-            q01, q02, q03 = frames.seed[i, 0], frames.seed[i, 1], frames.seed[i, 2]
-        q1, q2, q3, bad, miss = dls_ik(frames.axes[i], frames.links[i], px, py, pz, c.lo, c.hi, q01, q02, q03,
-                                       max_iter)
-    else:
+    if frames.topology != GENERIC:      # the closed forms first
         q1, q2, q3, bad, miss = _ik_hip(px, py, pz, c)
+    else:
+        q1, q2, q3, bad, miss = _dls_leg(frames, i, px, py, pz, c.lo, c.hi, q[0], q[1], q[2], max_iter)
     q[0] = q1
     q[1] = q2
     q[2] = q3
