@@ -594,9 +594,8 @@ def ik_leg_into(frames, i, px, py, pz, c, q, max_iter):
     leg :func:`dls_ik` started from ``q``'s angles (the leg's previous ones; its seed where they are
     not finite) with at most ``max_iter`` iterations. Returns ``(bad, miss_m)`` as :func:`ik_hip_into`."""
     if frames.topology != GENERIC:      # the closed forms first
-        q1, q2, q3, bad, miss = _ik_hip(px, py, pz, c)
-    else:
-        q1, q2, q3, bad, miss = _dls_leg(frames, i, px, py, pz, c.lo, c.hi, q[0], q[1], q[2], max_iter)
+        return ik_hip_into(px, py, pz, c, q)
+    q1, q2, q3, bad, miss = _dls_leg(frames, i, px, py, pz, c.lo, c.hi, q[0], q[1], q[2], max_iter)
     q[0] = q1
     q[1] = q2
     q[2] = q3
