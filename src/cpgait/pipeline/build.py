@@ -188,8 +188,9 @@ def build(cfg: WalkConfig) -> Built:
                        np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
     scratch = step.empty_scratch(n, len(horizons))
+    q_start = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
     for q in (state.q[0], scratch.p_q, scratch.q_dz, cp.q_low):   # where a generic leg's IK first starts
-        q[...] = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
+        q[...] = q_start
     return Built(cfg, robot, schedule, float(beta0), source, sp, params, state, scratch, empty_sense(n))
 
 
