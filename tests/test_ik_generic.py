@@ -219,3 +219,28 @@ def test_cpgaits_model_builders_refuse_a_generic_robot_in_one_line(tilt6, capsys
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and "has generic legs; its model is its own file" in err, err
     assert not out.exists()
+
+
+def test_a_lateral_hip_offset_imports_as_generic_with_mujocos_kinematics(tmp_path):
+    """dog12 with each thigh 30 mm sideways (outwards) from its abduction axis (a Go1-style offset):
+    refused before the generic topology, now generic, its FK MuJoCo's and its stance the home pose."""
+    text = (MODELS / "dog12.xml").read_text()
+    for k, s in (("lf", 1), ("rf", -1), ("lh", 1), ("rh", -1)):
+        text = text.replace(f'<body name="{k}_thigh" pos="0 0 -0.04">', f'<body name="{k}_thigh" pos="0 {0.03 * s} -0.04">')
+    model = tmp_path / "dogoff.xml"
+    model.write_text(text)
+    out = tmp_path / "dogoff.toml"
+    assert main(["robots", "--import", str(model), "--out", str(out)]) == 0
+    spec = load_robot_toml(out)
+    assert spec.leg.topology == "generic" and spec.n_legs == 4
+    assert all(leg.sign == (1, 1, 1) for leg in spec.model.legs)     # mirrored legs, one sign convention
+    q = _random_q(spec, np.random.default_rng(3), 30)
+    np.testing.assert_allclose(K.foot_body_from_q(spec, q), _mujoco_feet_body(spec, q), rtol=0, atol=1e-7)
+    m = mujoco.MjModel.from_xml_path(str(model))
+    d = mujoco.MjData(m)
+    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
+    mujoco.mj_kinematics(m, d)
+    base = m.body("torso").id
+    home = np.array([d.xmat[base].reshape(3, 3).T @ (d.site_xpos[m.site(f"{k}_foot").id] - d.xpos[base])
+                     for k in ("lf", "rf", "lh", "rh")])
+    np.testing.assert_allclose(K.foot_body_from_q(spec, spec.neutral_q()), home, atol=1e-6)

@@ -341,7 +341,9 @@ def _generic_fit(chain: Chain, home: dict | None) -> LegFit:
     """``chain`` as a generic leg: hip origin on the first axis nearest the second joint, hip x
     along the horizontal direction to the foot at the home keyframe (else the model's 0), z up; the
     axes and links in that frame, each axis turned so that a positive angle turns about hip +z
-    (coxa) or -y (femur, tibia) where the axis has a component along it; ``offset`` 0."""
+    (coxa) or -y (femur, tibia) where the axis has a component along it, else about the first of
+    the base's x, y (coxa) or y, x, z (femur, tibia) it has one along (mirrored legs alike);
+    ``offset`` 0."""
     axes = np.array([_unit(a) for a in chain.axes])
     p1, p2, p3 = chain.anchors
     mount = p1 + ((p2 - p1) @ axes[0]) * axes[0]
@@ -355,16 +357,17 @@ def _generic_fit(chain: Chain, home: dict | None) -> LegFit:
     yaw = math.atan2(d[1], d[0])
     c, s = math.cos(yaw), math.sin(yaw)
     to_hip = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])
-    axes_hip, links_hip = axes @ to_hip.T, links @ to_hip.T
-    refs = (((0, 0, 1), (1, 0, 0), (0, -1, 0)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)), ((0, -1, 0), (1, 0, 0), (0, 0, 1)))
+    ex, ey, ez = np.eye(3)
+    pitch = np.array([s, -c, 0.0])                   # the hip's -y in the base frame
+    refs = ((ez, ex, ey), (pitch, ey, ex, ez), (pitch, ey, ex, ez))   # then base-frame axes: mirrored legs alike
     sign = np.ones(3)
     for k in range(3):
         for ref in refs[k]:
-            dot = float(axes_hip[k] @ np.array(ref, dtype=float))
+            dot = float(axes[k] @ ref)
             if abs(dot) > AXIS_TOL:
                 sign[k] = math.copysign(1.0, dot)
                 break
-    axes_hip = axes_hip * sign[:, None]
+    axes_hip, links_hip = (axes * sign[:, None]) @ to_hip.T, links @ to_hip.T
     rng = np.where(np.isnan(chain.ranges), np.array([-math.pi, math.pi]), chain.ranges)
     ends = sign[:, None] * rng
     lo = np.clip(ends.min(axis=1), -math.pi, math.pi)
