@@ -24,6 +24,7 @@ from cpgait.robots import get_robot, load_robot_toml
 
 import cpgait.backends.mujoco  # noqa: F401  (picks the offscreen GL before mujoco loads)
 mujoco = pytest.importorskip("mujoco")
+from mujoco_feet import home_feet_body  # noqa: E402
 
 MODELS = Path(__file__).resolve().parent / "models"
 
@@ -236,11 +237,5 @@ def test_a_lateral_hip_offset_imports_as_generic_with_mujocos_kinematics(tmp_pat
     assert all(leg.sign == (1, 1, 1) for leg in spec.model.legs)     # mirrored legs, one sign convention
     q = _random_q(spec, np.random.default_rng(3), 30)
     np.testing.assert_allclose(K.foot_body_from_q(spec, q), _mujoco_feet_body(spec, q), rtol=0, atol=1e-7)
-    m = mujoco.MjModel.from_xml_path(str(model))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
-    mujoco.mj_kinematics(m, d)
-    base = m.body("torso").id
-    home = np.array([d.xmat[base].reshape(3, 3).T @ (d.site_xpos[m.site(f"{k}_foot").id] - d.xpos[base])
-                     for k in ("lf", "rf", "lh", "rh")])
+    home = home_feet_body(model, "torso", [f"{k}_foot" for k in ("lf", "rf", "lh", "rh")])
     np.testing.assert_allclose(K.foot_body_from_q(spec, spec.neutral_q()), home, atol=1e-6)

@@ -26,6 +26,7 @@ from cpgait.robots.urdf import build_urdf
 import cpgait.backends.mujoco  # noqa: E402,F401  (picks the offscreen GL before mujoco loads)
 mujoco = pytest.importorskip("mujoco")
 from cpgait.backends.mujoco.model_file import compile_spec, load_spec  # noqa: E402
+from mujoco_feet import home_feet_body  # noqa: E402
 
 MODELS = Path(__file__).resolve().parent / "models"
 
@@ -88,13 +89,7 @@ def test_dog12_legs_ordered_converted_and_standing_as_its_home_keyframe(tmp_path
     assert spec.stance_height_m == pytest.approx(0.30, abs=1e-6) and spec.foot_reach_m == pytest.approx(0.0, abs=1e-6)
     assert spec.model.foot_radius_m == pytest.approx(0.02)
     # the neutral stance is the home keyframe: feet under the hips, 0.30 m below the base
-    m = mujoco.MjModel.from_xml_path(str(MODELS / "dog12.xml"))
-    d = mujoco.MjData(m)
-    mujoco.mj_resetDataKeyframe(m, d, m.key("home").id)
-    mujoco.mj_kinematics(m, d)
-    base = m.body("torso").id
-    feet = np.array([d.xmat[base].reshape(3, 3).T @ (d.site_xpos[m.site(f"{k}_foot").id] - d.xpos[base])
-                     for k in ("lf", "rf", "lh", "rh")])
+    feet = home_feet_body(MODELS / "dog12.xml", "torso", [f"{k}_foot" for k in ("lf", "rf", "lh", "rh")])
     np.testing.assert_allclose(spec.neutral_feet_body(), feet, atol=1e-6)
 
 
