@@ -2,7 +2,7 @@
 # Install what the test suite needs: the package with its [test] extra (pytest, viser, playwright, ...)
 # and, for the browser tests (marker browser), Debian's chromium. Playwright drives that browser
 # (its own browser download is not used). Without chromium the browser tests are skipped, saying why.
-#   sh tests/setup.sh && python -m pytest -q -n 2
+#   sh tests/setup.sh && python -m pytest -q
 set -e
 cd "$(dirname "$0")/.."
 python -m pip install -e '.[test]'
