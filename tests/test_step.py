@@ -103,10 +103,9 @@ def test_an_unknown_stage_code_is_an_error_not_a_silent_default():
     with pytest.raises(Exception, match="unknown PCRG code"):
         pcrg_point(max(PCRG_CODES.values()) + 1, np.zeros((3, 3)), np.ones(3))
     b = build(resolve(WalkConfig(duration_s=0.2)))
-    bad = b.params._replace(temporal=b.params.temporal._replace(kind=99))
-    from cpgait.pipeline import step
+    b.params = b.params._replace(temporal=b.params.temporal._replace(kind=99))
     with pytest.raises(Exception, match="unknown temporal source"):
-        step.start_references(bad, b.state, b.scratch)
+        Walk(b).start()
 
 
 def test_pcrg_kernel_matches_shapely_and_the_weighted_mean_on_random_and_degenerate_feet():

@@ -55,6 +55,8 @@ from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
 #: Status of a chunk that ran to its end (the plant's stop codes are > 0; PAUSED: a video frame).
 OK = 0
+#: The step before the start row: the start pose's references only (:func:`run_chunk`).
+START_STEP = -1
 
 
 class Temporal(NamedTuple):
@@ -522,7 +524,9 @@ def _cop(se, physics):
 @njit(cache=True, nogil=True)
 def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     """Run steps ``k0 <= k < k1`` (module docstring); ``pause_t`` [s]: a physics time inside a step
-    at which to pause (a video frame), or a negative number. Releases the GIL: robots of their own
+    at which to pause (a video frame), or a negative number. Step :data:`START_STEP` (``k0 = -1,
+    k1 = 0``) only puts the start pose's joint references (the initial state's outputs) into
+    ``S.q_ref``, for the plant to start in. Releases the GIL: robots of their own
     step in parallel threads (:mod:`cpgait.envs.vector`)."""
     progress[0], progress[1] = k0, OK
     physics = tr.force.shape[0] > 0
@@ -531,8 +535,11 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     adm_on = lp.kind > 0 and P.admittance.active
     for k in range(k0, k1):
         if S.resume[0] == 0:
-            _controller(tp, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
+            _controller(tp, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
             _references(P.spatial, P.compliance, adm_on, S, scr)
+        if k == START_STEP:   # the start pose: the initial state's joint references, nothing else
+            progress[0] = 0
+            continue
         if k == 0:
             status = plant_sense(P.plant, S.q_ref, se)
         else:
@@ -547,14 +554,6 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
         _record(S, se, tr, k, cop_x, cop_y)
         _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
         progress[0] = k + 1
-
-
-@njit(cache=True)
-def start_references(P, S, scr):
-    """The start pose's joint references (3N,) [rad] into ``S.q_ref`` (the initial state's outputs)."""
-    k = S.resume.shape[0] - 1   # 0, typed as the step loop's step index
-    _controller(P.temporal, P.spatial, P.loop.kind, P.horizons, P.preview_hz, S, scr, min(k, 1))
-    _references(P.spatial, P.compliance, P.loop.kind > 0 and P.admittance.active, S, scr)
 
 
 def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:

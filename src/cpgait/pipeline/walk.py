@@ -98,7 +98,7 @@ class Walk:
     def start(self) -> None:
         """Put the plant in the start pose of the initial state (MuJoCo: reset and settle)."""
         b = self.built
-        step.start_references(b.params, b.state, b.scratch)
+        self._run_chunk(step.START_STEP, 0, b.params, b.state, b.sense, b.scratch, self.tr, -1.0, self.progress)
         q0 = b.state.q_ref.reshape(b.robot.n_legs, 3).copy()
         if b.params.plant.kind == PLANT_KINEMATIC:
             kinematic_start(q0, b.params.plant.kin_state, b.params.plant.kin_consts)
