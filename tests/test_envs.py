@@ -205,6 +205,7 @@ def test_bad_action_is_refused(bad):
     ({"stroke_span": 1.5}, "stroke_span=1.5"),
     ({"df_span_mm": 150.0}, "leaves the workspace"),
     ({"frequency_hz": -1.0}, "frequency"),
+    ({"horizon": 10**6}, r"horizon=1000000: must be an integer in \[1, 199999\]"),
 ])
 def test_bad_keyword_is_refused_in_one_line(kw, match):
     with pytest.raises(ValueError, match=match) as exc:
@@ -265,8 +266,8 @@ def test_make_vec_steps_robots_on_threads_exactly_as_single_envs():
     from cpgait.envs.vector import CpgaitVectorEnv
     rng = np.random.default_rng(3)
     actions = rng.uniform(-1, 1, (12, 3, 7)).astype(np.float32)
-    vec = gymnasium.make_vec(KIN, num_envs=3, max_episode_steps=10, decimation=3)
-    assert isinstance(vec, CpgaitVectorEnv) and vec.threads == min(3, os.cpu_count())
+    vec = gymnasium.make_vec(KIN, num_envs=3, max_episode_steps=10, decimation=3, threads=2)
+    assert isinstance(vec, CpgaitVectorEnv) and vec.threads == 2 and len(vec._groups) == 2
     got = [vec.reset(seed=7)[0]] + [vec.step(a) for a in actions]
     vec.close()
     for i in range(3):
@@ -287,6 +288,7 @@ def test_make_vec_steps_robots_on_threads_exactly_as_single_envs():
 
 @pytest.mark.parametrize("kw, match", [({"num_envs": 0}, "num_envs=0"), ({"num_envs": 10**6}, "num_envs=1000000"),
                                        ({"num_envs": 2, "threads": 0}, "threads=0"),
+                                       ({"num_envs": 2, "max_episode_steps": 10**6}, "max_episode_steps=1000000"),
                                        ({"num_envs": 2, "render_mode": "rgb_array"}, "render_mode")])
 def test_vector_bad_keywords_are_refused(kw, match):
     from cpgait.envs.vector import CpgaitVectorEnv

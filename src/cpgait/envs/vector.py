@@ -5,7 +5,8 @@ call, their step loops at once on a thread pool.
 ``vector_entry_point``; ``vectorization_mode="sync"`` or ``"async"`` still give Gymnasium's own).
 A :meth:`CpgaitVectorEnv.step` applies each robot's action, runs every robot's control steps on
 ``threads`` threads (the compiled step loop releases the GIL, so the robots' loops run in parallel
-on the machine's cores, without the worker processes and the pickling of ``"async"``), then gathers
+on the machine's cores, without the worker processes and the pickling of ``"async"``; by default
+one thread per :data:`ROBOTS_PER_THREAD` robots, up to the cores), then gathers
 the observations into one ``(num_envs, obs_dim)`` array and the rewards, ``terminated`` and
 ``truncated`` into ``(num_envs,)`` arrays; ``info`` holds each key of the robots' infos as an array
 with its ``_key`` mask (Gymnasium's vector convention).
@@ -28,12 +29,16 @@ from .walker import CpgaitEnv, _bad
 
 #: The most robots one vector may hold (each has its own walk, trace and, in MuJoCo, simulator).
 MAX_NUM_ENVS = 4096
+#: Robots each thread steps at least, by default: handing the GIL between threads costs about a
+#: kinematic robot's policy step, so fewer robots a thread run faster on one (docs/benchmarks.md).
+ROBOTS_PER_THREAD = 4
 
 
 class CpgaitVectorEnv(VectorEnv):
     """``num_envs`` robots of the same keywords (:class:`~cpgait.envs.walker.CpgaitEnv`'s) stepped
     together (module docstring); ``max_episode_steps`` truncates each episode (None: never);
-    ``threads``: the pool's size (default: the cores, at most ``num_envs``)."""
+    ``threads``: the pool's size (default: the cores, but at least :data:`ROBOTS_PER_THREAD`
+    robots a thread)."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
@@ -48,13 +53,18 @@ class CpgaitVectorEnv(VectorEnv):
         if kwargs.get("render_mode") is not None:
             raise _bad("render_mode", kwargs["render_mode"], "a vector of robots does not render")
         self.num_envs = int(num_envs)
-        self.envs = [CpgaitEnv(horizon=max_episode_steps, **kwargs) for _ in range(self.num_envs)]
+        try:
+            self.envs = [CpgaitEnv(horizon=max_episode_steps, **kwargs) for _ in range(self.num_envs)]
+        except ValueError as exc:   # the vector's own name for the episode length
+            msg = str(exc)
+            raise ValueError("max_episode_steps" + msg[len("horizon"):] if msg.startswith("horizon=") else msg) from None
         first = self.envs[0]
         self.single_action_space, self.single_observation_space = first.action_space, first.observation_space
         self.action_space = batch_space(self.single_action_space, self.num_envs)
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.obs_names = first.obs_names
-        self.threads = int(threads) if threads is not None else min(self.num_envs, os.cpu_count() or 1)
+        self.threads = int(threads) if threads is not None else \
+            max(1, min(os.cpu_count() or 1, self.num_envs // ROBOTS_PER_THREAD))
         share = -(-self.num_envs // self.threads)   # each thread's robots, in order
         self._groups = [self.envs[i:i + share] for i in range(0, self.num_envs, share)]
         self._pool = ThreadPoolExecutor(len(self._groups), thread_name_prefix="cpgait-env") \

@@ -12,7 +12,7 @@ from ..backends.events import BackendStop
 from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import GRAVITY, build, prepare_tables, tables_pending
-from ..pipeline.config import MIN_STEPS_PER_CYCLE, from_dict, resolve
+from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
 from . import _kernel
@@ -113,8 +113,9 @@ class CpgaitEnv(gymnasium.Env):
 
     ``terminated`` when the MuJoCo robot falls or the simulation diverges (``info["stop"]``);
     ``truncated`` after ``max_episode_steps`` (Gymnasium's ``TimeLimit``, the registered ids: 200)
-    or the env's own ``horizon`` policy steps (None: none); the walk's trace starts sized for
-    ``horizon`` (or :data:`DEFAULT_HORIZON`) policy steps and grows as an episode outlasts it.
+    or the env's own ``horizon`` policy steps (None: :attr:`max_horizon`, what a walk's trace holds,
+    ``MAX_STEPS`` control steps; a larger ``horizon`` is refused); the walk's trace starts sized for
+    :data:`DEFAULT_HORIZON` policy steps (or fewer) and grows as an episode outlasts it.
 
     Keywords: ``robot``, ``backend``, ``terrain``, ``payload`` and any other
     :class:`~cpgait.pipeline.config.WalkConfig` field, directly or in a ``walk`` dict (flat or
@@ -158,8 +159,11 @@ class CpgaitEnv(gymnasium.Env):
             raise _bad("decimation", decimation, "must be an integer >= 1")
         self.decimation = int(decimation) if decimation is not None else max(1, round(cfg.control_hz / POLICY_HZ))
         self.metadata["render_fps"] = cfg.control_hz / self.decimation   # one frame a policy step
-        if horizon is not None and (not isinstance(horizon, (int, np.integer)) or horizon < 1):
-            raise _bad("horizon", horizon, "must be an integer >= 1")
+        #: Policy steps an episode's walk can hold (its trace: at most MAX_STEPS control steps).
+        self.max_horizon = (MAX_STEPS - 1) // self.decimation
+        if horizon is not None and (not isinstance(horizon, (int, np.integer)) or not 1 <= horizon <= self.max_horizon):
+            raise _bad("horizon", horizon, f"must be an integer in [1, {self.max_horizon}] (at decimation "
+                       f"{self.decimation}: at most {MAX_STEPS} control steps an episode)")
         self.horizon = horizon
         spans = dict(frequency_span=frequency_span, stroke_span=stroke_span, height_span=height_span)
         for name, v in spans.items():
@@ -331,7 +335,7 @@ class CpgaitEnv(gymnasium.Env):
         # made through gymnasium.make, the TimeLimit wrapper truncates; the trace starts sized for
         # the horizon (or DEFAULT_HORIZON policy steps) and grows when an episode outlasts it
         self._horizon = self.horizon
-        sized = self.horizon or DEFAULT_HORIZON
+        sized = min(self.horizon or DEFAULT_HORIZON, DEFAULT_HORIZON)
         cfg = self._cfg0
         cfg = resolve(cfg.replace(seed=int(self.np_random.integers(2**31)),
                                   duration_s=(sized * self.decimation + 1) / cfg.control_hz))
@@ -375,12 +379,12 @@ class CpgaitEnv(gymnasium.Env):
         """Check and apply ``action`` before the policy step's control steps."""
         if self._walk is None:
             raise RuntimeError("call reset() before step()")
-        if self._horizon is not None and self._steps >= self._horizon:
-            raise RuntimeError(f"the episode ended at its horizon of {self._horizon} policy steps (truncated); "
-                               f"call reset()")
+        if self._steps >= (self._horizon or self.max_horizon):
+            raise RuntimeError(f"the episode ended at its horizon of {self._horizon or self.max_horizon} policy "
+                               f"steps (truncated); call reset()")
         w = self._walk
         if w.k + self.decimation > w.n_steps:
-            w.grow(2 * w.n_steps)
+            w.grow(min(2 * w.n_steps, MAX_STEPS))
         self._apply(action)
         self._k0, self._e0, self._stop = w.k, self._energy(), None
 
@@ -403,7 +407,7 @@ class CpgaitEnv(gymnasium.Env):
                 "command_speed_mps": self._command}
         if terminated:
             info["stop"] = self._stop
-        truncated = not terminated and self._horizon is not None and self._steps >= self._horizon
+        truncated = not terminated and (self._steps >= (self._horizon or self.max_horizon))
         return self._out.copy(), track + info["reward_energy"] + info["reward_margin"], terminated, truncated, info
 
     def _energy(self) -> float:
