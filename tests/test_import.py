@@ -316,3 +316,27 @@ def test_imported_robot_in_the_env_a_sweep_and_an_optimisation(tmp_path):
     assert main(["optimize", str(space), "--out", str(out), "--budget", "8", "--workers", "1", "--quiet"]) == 0
     summary = json.loads((out / "summary.json").read_text())
     assert summary["evaluations"] == 8 and summary["best"]["objective"] >= summary["start"]["objective"] > 0
+
+
+@pytest.mark.physics
+@pytest.mark.parametrize("ground", [["--terrain", "uneven", "--roughness-mm", "10"],
+                                    ["--terrain", "slope", "--slope-rad", "0.05"],
+                                    ["--payload", "1.5@20,0"]])
+def test_imported_robot_walks_on_terrain_and_with_a_payload(ground, tmp_path):
+    """An imported robot's scene takes the built-ins' ground (cpgait's height field or slope, the
+    model's own floor removed) and payload box: the 12 kg dog crawls on each without falling,
+    its feet clear in swing, at its planned speed."""
+    _import(tmp_path, MODELS / "dog12.xml", name="dog")
+    out = tmp_path / "walk"
+    assert main(["walk", "--robot", str(tmp_path / "dog.toml"), "--backend", "mujoco", "--gait", "crawl",
+                 "--stroke-mm", "100", "--duration", "5", *ground, "--out", str(out), "--quiet"]) == 0
+    m = json.loads((out / "metrics.json").read_text())
+    assert not m["fell"] and m["stop"] is None
+    assert m["mass_kg"] == pytest.approx(13.5 if "--payload" in ground else 12.0)
+    assert m["swing_contact_fraction"] <= 0.05
+    assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.2)
+    if "slope" in ground:   # climbing: the body rises with the ground it walks up
+        trace = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+        dz = trace["body_z"][-1] - trace["body_z"][0]
+        dx = trace["body_x"][-1] - trace["body_x"][0]
+        assert dz == pytest.approx(math.tan(0.05) * dx, abs=0.01)

@@ -159,14 +159,17 @@ def _sub(parent, tag, **attrs):
     return ET.SubElement(parent, tag, {k.rstrip("_"): str(v) for k, v in attrs.items()})
 
 
+def ground_under_feet_m(robot: RobotSpec, terrain: TerrainSpec | None) -> float:
+    """The highest ground [m] under the neutral stance's feet on ``terrain`` (0 on flat ground)."""
+    if terrain is None or terrain.kind == "flat":
+        return 0.0
+    return float(np.max(terrain.height_at(robot.neutral_feet_body()[:, :2])))
+
+
 def start_height_m(robot: RobotSpec, terrain: TerrainSpec | None, options: PhysicsOptions) -> float:
     """Height [m] of the body origin in the ``home`` keyframe: neutral stance on the ground under the
     feet, plus the foot radius and the start clearance."""
-    ground = 0.0
-    if terrain is not None and terrain.kind != "flat":
-        feet = robot.neutral_feet_body()
-        ground = float(np.max(terrain.height_at(feet[:, :2])))
-    return robot.stance_height_m + options.foot_radius_m + options.start_clearance_m + ground
+    return robot.stance_height_m + options.foot_radius_m + options.start_clearance_m + ground_under_feet_m(robot, terrain)
 
 
 def _defaults(root, robot: RobotSpec, options: PhysicsOptions):
@@ -224,6 +227,39 @@ def _leg(parent, robot: RobotSpec, i: int, options: PhysicsOptions):
          size=_f(1.5 * options.foot_radius_m), rgba="0.2 0.8 0.2 0.2")
 
 
+def check_payload(robot: RobotSpec, payload: PayloadSpec | None) -> None:
+    """Refuse a ``payload`` whose centre is off the body's top (its length and width)."""
+    if payload is not None:
+        if abs(payload.x_m) > robot.body_length_m / 2 or abs(payload.y_m) > robot.body_width_m / 2:
+            raise CpgaitError(f"payload at ({1e3 * payload.x_m:g}, {1e3 * payload.y_m:g}) mm is off the body; "
+                              f"|x| <= {1e3 * robot.body_length_m / 2:g} mm and "
+                              f"|y| <= {1e3 * robot.body_width_m / 2:g} mm are allowed")
+
+
+def _payload(body, payload: PayloadSpec, thickness_m: float, **geom):
+    """The payload box on top of ``body`` (a body ``thickness_m`` thick about its origin)."""
+    s = PAYLOAD_SIZE_M / 2
+    pb = _sub(body, "body", name="payload", pos=_f(payload.x_m, payload.y_m, thickness_m / 2 + s))
+    _sub(pb, "inertial", pos="0 0 0", mass=_f(payload.mass_kg),
+         diaginertia=_f(*_box_inertia(payload.mass_kg, 2 * s, 2 * s, 2 * s)))
+    _sub(pb, "geom", name="payload", type="box", size=_f(s, s, s), rgba="0.55 0.55 0.6 1", contype="0",
+         conaffinity="0", group="2", density="0", **geom)
+
+
+def scene_parts_mjcf(robot: RobotSpec, terrain: TerrainSpec | None, payload: PayloadSpec | None) -> str:
+    """An MJCF holding what a scene adds around a robot, as bodies to attach (an imported robot's
+    scene, :mod:`cpgait.backends.mujoco.scene`): ``ground``, a static body with the ground of
+    ``terrain`` (the same as :func:`build_mjcf`'s), and ``payload`` when one is given."""
+    check_payload(robot, payload)
+    root = ET.Element("mujoco", model="cpgait_scene_parts")
+    asset = _sub(root, "asset")
+    world = _sub(root, "worldbody")
+    _ground(_sub(world, "body", name="ground"), asset, terrain)
+    if payload is not None:
+        _payload(world, payload, robot.body_thickness_m)
+    return ET.tostring(root, encoding="unicode")
+
+
 def _ground(world, asset, terrain: TerrainSpec | None):
     _sub(asset, "texture", name="grid", type="2d", builtin="checker", rgb1="0.82 0.84 0.86", rgb2="0.7 0.72 0.74",
          width="512", height="512", mark="edge", markrgb="0.5 0.5 0.5")
@@ -257,11 +293,7 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
     options = PhysicsOptions() if options is None else options
     if not isinstance(robot, RobotSpec):
         raise CpgaitError(f"robot = {robot!r} is not a RobotSpec")
-    if payload is not None:
-        if abs(payload.x_m) > robot.body_length_m / 2 or abs(payload.y_m) > robot.body_width_m / 2:
-            raise CpgaitError(f"payload at ({1e3 * payload.x_m:g}, {1e3 * payload.y_m:g}) mm is off the body; "
-                              f"|x| <= {1e3 * robot.body_length_m / 2:g} mm and "
-                              f"|y| <= {1e3 * robot.body_width_m / 2:g} mm are allowed")
+    check_payload(robot, payload)
     root = ET.Element("mujoco", model=robot.name)
     _sub(root, "compiler", angle="radian", autolimits="true")
     opt = _sub(root, "option", timestep=_f(options.timestep_s), integrator="implicitfast", cone="elliptic",
@@ -293,11 +325,7 @@ def build_mjcf(robot: RobotSpec, *, terrain: TerrainSpec | None = None, payload:
     for i, name in enumerate(robot.leg_names):
         _sub(body, "site", name=f"{name}_shoulder", pos=_f(*robot.mount_xyz_m[i]))
     if payload is not None:
-        s = PAYLOAD_SIZE_M / 2
-        pb = _sub(body, "body", name="payload", pos=_f(payload.x_m, payload.y_m, lz / 2 + s))
-        _sub(pb, "inertial", pos="0 0 0", mass=_f(payload.mass_kg),
-             diaginertia=_f(*_box_inertia(payload.mass_kg, 2 * s, 2 * s, 2 * s)))
-        _sub(pb, "geom", name="payload", class_="visual", type="box", size=_f(s, s, s), rgba="0.55 0.55 0.6 1")
+        _payload(body, payload, lz, class_="visual")
     for i in range(robot.n_legs):
         _leg(body, robot, i, options)
     act = _sub(root, "actuator")

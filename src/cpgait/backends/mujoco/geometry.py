@@ -28,7 +28,7 @@ import numpy as np
 
 from ...errors import CpgaitError
 from ...legs import JOINTS
-from ...robots.mjcf import PhysicsOptions, build_mjcf, foot_radius_of
+from ...robots.mjcf import PhysicsOptions, build_mjcf, foot_radius_of, ground_under_feet_m
 from ...robots.spec import RobotSpec
 
 #: Geom groups drawn (MuJoCo's viewer shows 0-2 by default; cpgait's collision geoms are group 3).
@@ -53,7 +53,7 @@ class RobotModel(NamedTuple):
 def robot_model(robot: RobotSpec, terrain=None, payload=None, options: PhysicsOptions | None = None) -> RobotModel:
     """The :class:`RobotModel` of ``robot`` on ``terrain`` (a :class:`~cpgait.terrain.TerrainSpec`,
     None = flat) with ``payload``: a built-in robot's generated MJCF (:func:`build_mjcf`), an
-    imported one's scene around its model file (:func:`.scene.imported_scene`, flat ground only)."""
+    imported one's scene around its model file (:func:`.scene.imported_scene`)."""
     options = PhysicsOptions() if options is None else options
     n = 3 * robot.n_legs
     if robot.model is None:
@@ -64,12 +64,8 @@ def robot_model(robot: RobotSpec, terrain=None, payload=None, options: PhysicsOp
             raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
         return RobotModel(model, xml, np.ones(n), np.zeros(n), "home", "body")
     from .scene import imported_scene
-    if (terrain is not None and terrain.kind != "flat") or payload is not None:
-        what = f"--terrain {terrain.kind}" if payload is None else "--payload"
-        raise CpgaitError(f"{what} is not allowed with robot {robot.name!r} (imported from "
-                          f"{robot.model.file}); its scene has flat ground and no payload")
-    start = robot.stance_height_m + foot_radius_of(robot) + options.start_clearance_m
-    sc = imported_scene(robot, options.timestep_s, start, robot.neutral_q())
+    start = robot.stance_height_m + foot_radius_of(robot) + options.start_clearance_m + ground_under_feet_m(robot, terrain)
+    sc = imported_scene(robot, options.timestep_s, start, robot.neutral_q(), terrain, payload)
     return RobotModel(sc.model, None, sc.sign, sc.offset, sc.home, sc.base)
 
 

@@ -35,6 +35,7 @@ import mujoco
 import numpy as np
 
 from ...legs import JOINTS
+from ...robots.mjcf import scene_parts_mjcf
 from .model_file import compile_spec, load_spec
 
 SPEED_MAX_RAD_S = 10.0
@@ -83,10 +84,14 @@ def _foot_frame(m: mujoco.MjModel, foot: str):
     return m.body(foot).name, np.zeros(3)
 
 
-def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: np.ndarray) -> Scene:
+def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: np.ndarray, terrain=None,
+                   payload=None) -> Scene:
     """The :class:`Scene` of ``robot`` (a :class:`~cpgait.robots.spec.RobotSpec` with a ``model``),
-    physics step ``timestep_s`` [s], base ``start_height_m`` [m] above the floor in ``cpgait_home``,
-    legs at ``q_neutral (N, 3)`` [rad, cpgait angles]."""
+    physics step ``timestep_s`` [s], base ``start_height_m`` [m] above z = 0 in ``cpgait_home``,
+    legs at ``q_neutral (N, 3)`` [rad, cpgait angles], on ``terrain`` (a
+    :class:`~cpgait.terrain.TerrainSpec`; None or flat: the model's own floor plane if it has one)
+    with ``payload`` (a :class:`~cpgait.terrain.PayloadSpec` on the base, or None): the ground and
+    the payload are :func:`cpgait.robots.mjcf.scene_parts_mjcf`'s, as on a built-in robot."""
     ref = robot.model
     path = ref.file
     user = compile_spec(load_spec(path), path)
@@ -111,9 +116,16 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
         if g.contype or g.conaffinity:
             ground = g.parent.name == world.name
             g.contype, g.conaffinity = (0, 1) if ground else (1, 0)
-    if not any(g.type == mujoco.mjtGeom.mjGEOM_PLANE for g in world.geoms):
-        world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[0, 0, 0.05], friction=[1, 0.005, 1e-4],
-                       rgba=[0.75, 0.77, 0.8, 1], contype=0, conaffinity=1)
+    planes = [g for g in world.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
+    rough = terrain is not None and terrain.kind != "flat"
+    if rough:   # the model's own floor would cut through a slope or under a height field
+        for g in planes:
+            spec.delete(g)
+    parts = mujoco.MjSpec.from_string(scene_parts_mjcf(robot, terrain, payload))
+    if rough or not planes:
+        world.add_frame().attach_body(parts.body("ground"), "cpgait_", "")
+    if payload is not None:
+        base.add_frame().attach_body(parts.body("payload"), "cpgait_", "")
     world.add_light(name="cpgait_sun", pos=[0, 0, 3], dir=[0, 0, -1], type=mujoco.mjtLightType.mjLIGHT_DIRECTIONAL,
                     diffuse=[0.5, 0.5, 0.5])
     base.add_camera(name="track", mode=mujoco.mjtCamLight.mjCAMLIGHT_TRACKCOM, pos=[0.6, -1.4, 1.0],
