@@ -65,8 +65,8 @@ class CpgaitVectorEnv(VectorEnv):
         self.obs_names = first.obs_names
         self.threads = int(threads) if threads is not None else \
             max(1, min(os.cpu_count() or 1, self.num_envs // ROBOTS_PER_THREAD))
-        share = -(-self.num_envs // self.threads)   # each thread's robots, in order
-        self._groups = [self.envs[i:i + share] for i in range(0, self.num_envs, share)]
+        share = -(-self.num_envs // self.threads)   # each thread's robots (indices), in order
+        self._groups = [range(i, min(i + share, self.num_envs)) for i in range(0, self.num_envs, share)]
         self._pool = ThreadPoolExecutor(len(self._groups), thread_name_prefix="cpgait-env") \
             if len(self._groups) > 1 else None
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float32)
@@ -94,16 +94,14 @@ class CpgaitVectorEnv(VectorEnv):
         if actions.shape != self.action_space.shape:
             raise _bad("actions", f"array of shape {actions.shape}", f"expected shape {self.action_space.shape}")
         resets = self._autoreset.copy()
-        stepping = []
         for i, env in enumerate(self.envs):
             if not resets[i]:
                 env._begin(actions[i])
-                stepping.append(env)
+        groups = [[self.envs[i] for i in g if not resets[i]] for g in self._groups]
         if self._pool is None:
-            _advance(stepping)
+            _advance(groups[0])
         else:
-            now = set(map(id, stepping))
-            list(self._pool.map(_advance, [[e for e in g if id(e) in now] for g in self._groups]))
+            list(self._pool.map(_advance, groups))
         infos: dict = {}
         for i, env in enumerate(self.envs):
             if resets[i]:

@@ -11,7 +11,7 @@ from gymnasium import spaces
 from ..backends.events import BackendStop
 from ..errors import CpgaitError
 from ..gaits import get_gait
-from ..pipeline.build import GRAVITY, build, prepare_tables, tables_pending
+from ..pipeline.build import build, prepare_tables, tables_pending
 from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
@@ -165,6 +165,7 @@ class CpgaitEnv(gymnasium.Env):
             raise _bad("horizon", horizon, f"must be an integer in [1, {self.max_horizon}] (at decimation "
                        f"{self.decimation}: at most {MAX_STEPS} control steps an episode)")
         self.horizon = horizon
+        self._limit = horizon or self.max_horizon   # the policy steps an episode ends at
         spans = dict(frequency_span=frequency_span, stroke_span=stroke_span, height_span=height_span)
         for name, v in spans.items():
             if not 0.0 <= float(v) < 1.0:
@@ -197,8 +198,6 @@ class CpgaitEnv(gymnasium.Env):
                  c[2] * (1 + height_span), min(hi_b, c[3] + beta_span), c[4] + df_span_mm, c[5] + df_span_mm,
                  min(1.0, c[6] + turn_span)]])
             self._check_corners(cfg)
-            t = self.action_table
-            self._up, self._dn = t[2] - t[1], t[1] - t[0]
             self.action_space = spaces.Box(-1.0, 1.0, (len(PARAMETERS),), np.float32)
         else:
             self.residual_scale_rad = float(residual_scale_rad)
@@ -209,6 +208,9 @@ class CpgaitEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
         # the parameters in force, and the last action and its parameters
         self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
+        # the observation kernel's work arrays (_observe)
+        self._margin, self._now = np.empty(self.decimation + 1), np.empty(5)
+        self._full, self._out = np.empty(8 * n + 12), np.empty(len(self._obs_rows), dtype=np.float32)
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -334,7 +336,6 @@ class CpgaitEnv(gymnasium.Env):
             raise _bad("options", sorted(unknown), "the reset takes 'command_speed_mps' only")
         # made through gymnasium.make, the TimeLimit wrapper truncates; the trace starts sized for
         # the horizon (or DEFAULT_HORIZON policy steps) and grows when an episode outlasts it
-        self._horizon = self.horizon
         sized = min(self.horizon or DEFAULT_HORIZON, DEFAULT_HORIZON)
         cfg = self._cfg0
         cfg = resolve(cfg.replace(seed=int(self.np_random.integers(2**31)),
@@ -358,10 +359,6 @@ class CpgaitEnv(gymnasium.Env):
         else:
             self._command = cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta)
         self._steps = 0
-        self._weight_n = self._walk.built.robot.total_mass_kg * GRAVITY
-        self._margin = np.empty(self.decimation + 1)
-        self._full, self._now = np.empty(8 * self.n_legs + 12), np.empty(5)
-        self._out = np.empty(len(self._obs_rows), dtype=np.float32)
         if self._renderer is not None:   # a new episode's gait strip
             self._renderer.close()
             self._renderer = None
@@ -379,9 +376,9 @@ class CpgaitEnv(gymnasium.Env):
         """Check and apply ``action`` before the policy step's control steps."""
         if self._walk is None:
             raise RuntimeError("call reset() before step()")
-        if self._steps >= (self._horizon or self.max_horizon):
-            raise RuntimeError(f"the episode ended at its horizon of {self._horizon or self.max_horizon} policy "
-                               f"steps (truncated); call reset()")
+        if self._steps >= self._limit:
+            raise RuntimeError(f"the episode ended at its horizon of {self._limit} policy steps (truncated); "
+                               f"call reset()")
         w = self._walk
         if w.k + self.decimation > w.n_steps:
             w.grow(min(2 * w.n_steps, MAX_STEPS))
@@ -407,7 +404,7 @@ class CpgaitEnv(gymnasium.Env):
                 "command_speed_mps": self._command}
         if terminated:
             info["stop"] = self._stop
-        truncated = not terminated and (self._steps >= (self._horizon or self.max_horizon))
+        truncated = not terminated and self._steps >= self._limit
         return self._out.copy(), track + info["reward_energy"] + info["reward_margin"], terminated, truncated, info
 
     def _energy(self) -> float:

@@ -159,17 +159,13 @@ def _sub(parent, tag, **attrs):
     return ET.SubElement(parent, tag, {k.rstrip("_"): str(v) for k, v in attrs.items()})
 
 
-def ground_under_feet_m(robot: RobotSpec, terrain: TerrainSpec | None) -> float:
-    """The highest ground [m] under the neutral stance's feet on ``terrain`` (0 on flat ground)."""
-    if terrain is None or terrain.kind == "flat":
-        return 0.0
-    return float(np.max(terrain.height_at(robot.neutral_feet_body()[:, :2])))
-
-
 def start_height_m(robot: RobotSpec, terrain: TerrainSpec | None, options: PhysicsOptions) -> float:
-    """Height [m] of the body origin in the ``home`` keyframe: neutral stance on the ground under the
-    feet, plus the foot radius and the start clearance."""
-    return robot.stance_height_m + options.foot_radius_m + options.start_clearance_m + ground_under_feet_m(robot, terrain)
+    """Height [m] of the body origin in the start pose: neutral stance on the highest ground under
+    the feet, plus the foot radius (:func:`foot_radius_of`) and the start clearance."""
+    ground = 0.0
+    if terrain is not None and terrain.kind != "flat":
+        ground = float(np.max(terrain.height_at(robot.neutral_feet_body()[:, :2])))
+    return robot.stance_height_m + foot_radius_of(robot, options) + options.start_clearance_m + ground
 
 
 def _defaults(root, robot: RobotSpec, options: PhysicsOptions):

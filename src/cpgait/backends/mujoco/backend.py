@@ -62,7 +62,7 @@ import numpy as np
 
 from ...pipeline.perturb import pose_offset
 from ...errors import CpgaitError, check_range
-from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of
+from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of, start_height_m
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
@@ -328,7 +328,7 @@ class MujocoBackend:
         mujoco.mj_step(m, d, nstep=int(round(settle_s / m.opt.timestep)))
         self._kidx[K.I_WARN0] = 0
         status = K.control_period(self._mp, 0, 2, self._q_ref, s)
-        planned = robot.stance_height_m + self.foot_radius_m
+        planned = start_height_m(robot, self.terrain, self.options) - self.options.start_clearance_m   # on its ground
         why = None
         try:
             self._raise_for(status, "the stand check")

@@ -28,7 +28,7 @@ import numpy as np
 
 from ...errors import CpgaitError
 from ...legs import JOINTS
-from ...robots.mjcf import PhysicsOptions, build_mjcf, foot_radius_of, ground_under_feet_m
+from ...robots.mjcf import PhysicsOptions, build_mjcf, start_height_m
 from ...robots.spec import RobotSpec
 
 #: Geom groups drawn (MuJoCo's viewer shows 0-2 by default; cpgait's collision geoms are group 3).
@@ -64,8 +64,8 @@ def robot_model(robot: RobotSpec, terrain=None, payload=None, options: PhysicsOp
             raise CpgaitError(f"MuJoCo rejected the generated model of {robot.name!r}: {exc}") from None
         return RobotModel(model, xml, np.ones(n), np.zeros(n), "home", "body")
     from .scene import imported_scene
-    start = robot.stance_height_m + foot_radius_of(robot) + options.start_clearance_m + ground_under_feet_m(robot, terrain)
-    sc = imported_scene(robot, options.timestep_s, start, robot.neutral_q(), terrain, payload)
+    sc = imported_scene(robot, options.timestep_s, start_height_m(robot, terrain, options), robot.neutral_q(), terrain,
+                        payload)
     return RobotModel(sc.model, None, sc.sign, sc.offset, sc.home, sc.base)
 
 

@@ -7,8 +7,10 @@ Added (names as in :mod:`cpgait.robots.mjcf`, so the backend reads both alike):
 * contact settings as in cpgait's own models: the robot's collision geoms collide with the ground
   only (``contype 1, conaffinity 0``; the world's ``contype 0, conaffinity 1``), so links that
   overlap at the joints do not push each other apart;
-* a floor (plane ``floor``, friction 1) where the world has no plane; a light and the tracking camera
-  ``track``; the physics timestep of the run and the ``implicitfast`` integrator;
+* the ground of the run's terrain, cpgait's own (:func:`cpgait.robots.mjcf.scene_parts_mjcf`,
+  attached with the prefix ``cpgait_``) where the world has no plane or the terrain is uneven or
+  sloped (the model's own planes are then removed), and the payload box on the base; a light and
+  the tracking camera ``track``; the physics timestep of the run and the ``implicitfast`` integrator;
 * per leg joint a **position servo** ``<leg>_<joint>`` (the model's own actuators on the leg joints
   are removed: torque motors cannot follow joint references). Stated gains, the built-in servo's
   rules with the model's torque: ``forcerange = ± tau_max``, ``kp = tau_max / 3 deg`` (full torque at
@@ -20,7 +22,7 @@ Added (names as in :mod:`cpgait.robots.mjcf`, so the backend reads both alike):
   at least 15 mm, around it: the touch sensor ``<leg>_touch``, the summed normal force) and
   ``<leg>_shoulder`` at the mount (accelerometer ``<leg>_shoulder_acc``); on the base the site
   ``belly`` (the body box grown by 2 mm; touch sensor ``body_touch``);
-* the keyframe ``cpgait_home``: the base ``start_height`` above the floor, level, the legs in the
+* the keyframe ``cpgait_home``: the base ``start_height`` above z = 0, level, the legs in the
   neutral stance.
 
 Joint angles map as the robot TOML says: ``q_model = sign (q_cpgait - offset)``.
