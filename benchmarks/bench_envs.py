@@ -3,15 +3,17 @@
     python benchmarks/bench_envs.py [--steps 400] [--decimation 5] [--repeats 3]
 
 For each registered robot and backend: policy steps per second of ``env.step`` with the zero
-action (the whole episode in one reset) and with uniform random actions, the control steps per
-second the zero action makes, and the same control steps through ``Walk.run_to`` alone in chunks
-of ``--decimation`` (the env's fast path), best of ``--repeats``, and their ratio less one; and the
-env's own overhead measured inside the same calls (less sensitive to a busy machine): the time of
-``env.step`` (Gymnasium's wrappers included) outside the walk's ``run_to`` over the time inside it,
-least of ``--repeats``. Then the kinematic quadruped vectorised: ``gymnasium.make_vec(..., num_envs=n)``
-(cpgait's thread-pool vector, :mod:`cpgait.envs.vector`) for ``n`` = 2 and 8 with one thread and
-with the default (the cores), and ``vectorization_mode="async"`` with 2 worker processes: robot
-policy steps per second summed over the robots, with the zero action.
+action (the whole episode in one reset) and with uniform random actions (best of ``--repeats``),
+and the env's own overhead over the walk's fast path for the same control steps: a second walk of
+the same configuration stepped by ``Walk.run_to`` in chunks of ``--decimation`` in the same loop,
+one chunk after each ``env.step`` (so a machine that slows down slows both alike), the env's time
+over the walk's less one, each of ``--repeats`` runs. On the kinematic walker the env runs the
+batched controller (:mod:`cpgait.envs.batch`), which also observes; in MuJoCo the walk's own
+``run_to``. Then the kinematic quadruped vectorised: one walk alone, and ``gymnasium.make_vec(...,
+num_envs=n)`` (cpgait's vector, :mod:`cpgait.envs.vector`: each thread's robots in one call of
+the batched controller) for ``n`` = 2, 8 and 32 with one thread and with the default threads,
+and ``vectorization_mode="async"`` with 2 worker processes: robot policy steps per second summed
+over the robots, with the zero action.
 """
 
 from __future__ import annotations
@@ -23,40 +25,47 @@ import numpy as np
 
 
 def env_rate(env_id: str, steps: int, decimation: int, random: bool) -> tuple[float, float]:
-    """``(policy steps/s, own overhead)``: the overhead is the time of ``env.step`` outside the
-    walk's ``run_to`` (timed inside the same calls) over the time inside it."""
+    """``(policy steps/s, own overhead)``. The overhead is measured against the same walk alone:
+    a second walk of the env's configuration (its own simulator in MuJoCo) stepped by
+    ``Walk.run_to`` in chunks of ``decimation`` in the same loop, a chunk after each ``env.step``,
+    so that a machine that slows down slows both alike: the env's time over the walk's, less one
+    (zero action only; NaN with random actions, which change the walk)."""
     import gymnasium
     import cpgait.envs  # noqa: F401  (registers the ids)
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.walk import Walk, make_backend
     env = gymnasium.make(env_id, decimation=decimation, max_episode_steps=steps)
     env.reset(seed=0)
     env.action_space.seed(0)
     actions = [env.action_space.sample() if random else np.zeros(env.action_space.shape, dtype=np.float32)
                for _ in range(steps)]
-    inside = [0.0]
-
-    def timed(run_to):
-        def run(k_end):
-            t = time.perf_counter()
-            try:
-                run_to(k_end)
-            finally:
-                inside[0] += time.perf_counter() - t
-        return run
-    walk = env.unwrapped._walk
-    walk.run_to = timed(walk.run_to)
-    t0 = time.perf_counter()
-    for a in actions:
+    bare = None
+    if not random:
+        cfg = env.unwrapped._walk.built.cfg
+        cfg = cfg.replace(duration_s=(steps * decimation + 1) * cfg.dt)
+        b = build(cfg)
+        bare = Walk(b, make_backend(cfg, b.robot) if cfg.backend == "mujoco" else None)
+        bare.start()
+        bare.run_to(1)
+    t_env = t_walk = 0.0
+    for i, a in enumerate(actions):
+        t0 = time.perf_counter()
         _, _, terminated, _, _ = env.step(a)
+        t1 = time.perf_counter()
+        t_env += t1 - t0
+        if bare is not None:
+            bare.run_to(1 + (i + 1) * decimation)
+            t_walk += time.perf_counter() - t1
         if terminated:
-            env.reset()
-            walk = env.unwrapped._walk
-            walk.run_to = timed(walk.run_to)
-    total = time.perf_counter() - t0
+            raise SystemExit(f"{env_id}: the robot fell at policy step {i}; the figures would not compare")
     env.close()
-    return steps / total, (total - inside[0]) / inside[0]
+    if bare is not None and bare.backend is not None:
+        bare.backend.close()
+    return steps / t_env, (t_env / t_walk - 1.0) if bare is not None else float("nan")
 
 
 def walk_rate(robot: str, backend: str, steps: int, decimation: int) -> float:
+    """Control steps per second of one walk stepped by ``Walk.run_to`` in chunks of ``decimation``."""
     from cpgait.pipeline.build import build
     from cpgait.pipeline.config import WalkConfig, resolve
     from cpgait.pipeline.walk import Walk, make_backend
@@ -101,14 +110,15 @@ def main() -> None:
         for backend in ("kinematic", "mujoco"):
             env_id = f"cpgait/{robot.capitalize()}{'Kinematic' if backend == 'kinematic' else ''}-v0"
             runs = [env_rate(env_id, n, d, False) for _ in range(r)]
-            zero, own = max(x[0] for x in runs), min(x[1] for x in runs)
+            zero, own = max(x[0] for x in runs), sorted(x[1] for x in runs)
             rand, _ = max(env_rate(env_id, n, d, True) for _ in range(r))
-            bare = max(walk_rate(robot, backend, n, d) for _ in range(r))
             print(f"{env_id:30s} zero action {zero:6.0f} policy steps/s = {zero * d:6.0f} control steps/s; "
-                  f"Walk.run_to alone {bare:6.0f} (ratio {bare / (zero * d) - 1:+.0%}); own overhead in the "
-                  f"same calls {own:+.1%}; random actions {rand:6.0f} policy steps/s", flush=True)
+                  f"own overhead over the same walk's Walk.run_to, interleaved: {' '.join(f'{x:+.1%}' for x in own)}; "
+                  f"random actions {rand:6.0f} policy steps/s", flush=True)
     kin = "cpgait/QuadrupedKinematic-v0"
-    for m in (2, 8):
+    alone = max(walk_rate("quadruped", "kinematic", n, d) for _ in range(r)) / d
+    print(f"one kinematic quadruped's walk alone (Walk.run_to in chunks of {d}): {alone:6.0f} policy steps/s")
+    for m in (2, 8, 32):
         one = max(vec_rate(kin, n, d, m, threads=1) for _ in range(r))
         pool = max(vec_rate(kin, n, d, m) for _ in range(r))
         print(f"make_vec({kin}, num_envs={m}): {one:6.0f} robot policy steps/s on 1 thread, {pool:6.0f} on the "

@@ -286,6 +286,30 @@ def test_make_vec_steps_robots_on_threads_exactly_as_single_envs():
         env.close()
 
 
+def test_the_batched_controller_steps_as_the_walks_own_run_to():
+    """The kinematic env's policy step (one call of the batched controller, observation included)
+    gives what the walk's run_to and the observation kernel called from Python give, action for
+    action (a new action changes the stages: new Params, so the robot is put in again), over an
+    episode that outgrows its first trace, and a second episode."""
+    rng = np.random.default_rng(5)
+    held = rng.uniform(-1, 1, (29, 7)).astype(np.float32)
+    held[::3] = 0.0
+    actions = np.repeat(held, 10, axis=0)   # 290 policy steps, a new action every 10
+    envs = [gymnasium.make("cpgait/HexapodKinematic-v0", decimation=1).unwrapped for _ in range(2)]
+    envs[1].batched = False   # the walk's own path
+    assert envs[0].batched and envs[0]._batch is not None
+    for episode, n in enumerate((290, 30)):
+        first = [env.reset(seed=11 + episode)[0] for env in envs]
+        np.testing.assert_array_equal(*first)
+        for a in actions[:n]:
+            (o0, r0, te0, tr0, i0), (o1, r1, te1, tr1, i1) = (env.step(a) for env in envs)
+            np.testing.assert_array_equal(o0, o1)
+            assert (r0, te0, tr0) == (r1, te1, tr1) and i0 == i1
+        assert envs[0]._walk.k == envs[1]._walk.k == 1 + n
+        if episode == 0:
+            assert envs[0]._walk.n_steps > 251   # the trace grew: the batch took the new one
+
+
 @pytest.mark.parametrize("kw, match", [({"num_envs": 0}, "num_envs=0"), ({"num_envs": 10**6}, "num_envs=1000000"),
                                        ({"num_envs": 2, "threads": 0}, "threads=0"),
                                        ({"num_envs": 2, "max_episode_steps": 10**6}, "max_episode_steps=1000000"),

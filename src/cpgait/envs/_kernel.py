@@ -1,16 +1,28 @@
 """The environment's per-step arithmetic, compiled: the action's mapping onto the CPG's parameters,
-and the observation and the reward's measurements after a policy step (the layouts of
-:class:`cpgait.envs.walker.CpgaitEnv`'s docstring). Plain numpy arrays in and out, no Python
-objects, so a policy step costs the step loop and little else."""
+the observation and the reward's measurements after a policy step (the layouts of
+:class:`cpgait.envs.walker.CpgaitEnv`'s docstring), and the batched policy step: the control steps
+and the observations of many kinematic robots in one call (:func:`policy_steps`), so a policy step
+costs the step loop and little else.
+
+The batch is a numba typed ``List`` of one tuple per robot, ``(P, S, se, scr, tr, progress,
+work)``: the step loop's arguments (:func:`cpgait.pipeline.step.run_chunk`) and the robot's
+:class:`ObsWork`. It lives on the compiled side between calls, so a call passes one object
+instead of unboxing every robot's named tuples of arrays (about 30 us a robot); a robot whose
+stages change (a new ``Params``, a grown trace, a new episode) is put in again (:func:`put_robot`).
+"""
 
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 import numpy as np
 from numba import njit
+from numba.typed import List
 
+from ..pipeline.step import OK, run_chunk
 from ..stability._geometry_kernel import ssm_rows
+from ..stability.geometry import NO_SUPPORT_SSM_M
 
 BAD_ACTION = -1
 """What :func:`cpg_parameters` returns for an entry that is NaN, infinite or outside [-1, 1]."""
@@ -81,3 +93,52 @@ def observe(k0, k1, dt, cphase, stance, contact, force, body_pose, q, beta0, df_
     m = margin[:r1 - r0]
     ssm_rows(points[r0:r1], feet_world[r0:r1], contact[r0:r1], no_support, m)
     return speed, m.mean()
+
+
+class ObsWork(NamedTuple):
+    """One robot's observation arrays (:func:`observe`'s), kept for its life."""
+
+    now: np.ndarray       # (5,) frequency [Hz], stroke [mm], step height [mm], turn rate, command [m/s]
+    margin: np.ndarray    # (decimation + 1,) scratch
+    full: np.ndarray      # (8 N + 12,) the full observation
+    rows: np.ndarray      # (obs_dim,) int64 the entries of the observation mode
+    out: np.ndarray       # (obs_dim,) float32 the observation
+    result: np.ndarray    # (2,) the policy step's speed [m/s] and mean SSM [m]
+
+
+@njit(cache=True)
+def new_batch(robot):
+    """A typed ``List`` holding ``robot`` (the module docstring's tuple) as its entry 0."""
+    robots = List()
+    robots.append(robot)
+    return robots
+
+
+@njit(cache=True)
+def put_robot(robots, i, robot):
+    """Entry ``i`` of ``robots`` becomes ``robot`` (``i == len(robots)``: appended)."""
+    if i == len(robots):
+        robots.append(robot)
+    else:
+        robots[i] = robot
+
+
+@njit(cache=True, nogil=True)
+def policy_steps(robots, steps, active):
+    """One policy step of every robot ``i`` with ``active[i]`` (bool): control steps ``k0 <= k <
+    k0 + steps`` from its ``progress[0]`` (the step loop, :func:`cpgait.pipeline.step.run_chunk`, no
+    video pause), then, when they all ran (``progress[1] == OK``), its observation into ``work.out``
+    and its speed [m/s] and mean SSM [m] into ``work.result`` (:func:`observe`). Releases the GIL."""
+    for i in range(len(robots)):
+        if not active[i]:
+            continue
+        P, S, se, scr, tr, progress, work = robots[i]
+        k0 = progress[0]
+        run_chunk(k0, k0 + steps, P, S, se, scr, tr, -1.0, progress)
+        if progress[1] != OK:
+            continue
+        points = tr.cop if tr.force.shape[0] > 0 else tr.com_world
+        work.result[0], work.result[1] = observe(
+            k0, progress[0], P.temporal.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose, se.q,
+            S.beta[0, 0], S.df, work.now, points, tr.feet_world, NO_SUPPORT_SSM_M, work.margin, work.full,
+            work.rows, work.out)

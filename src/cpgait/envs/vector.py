@@ -4,12 +4,17 @@ call, their step loops at once on a thread pool.
 ``gymnasium.make_vec("cpgait/QuadrupedKinematic-v0", num_envs=16)`` makes one (the registered ids'
 ``vector_entry_point``; ``vectorization_mode="sync"`` or ``"async"`` still give Gymnasium's own).
 A :meth:`CpgaitVectorEnv.step` applies each robot's action, runs every robot's control steps on
-``threads`` threads (the compiled step loop releases the GIL, so the robots' loops run in parallel
-on the machine's cores, without the worker processes and the pickling of ``"async"``; by default
-one thread per :data:`ROBOTS_PER_THREAD` robots, up to the cores), then gathers
+``threads`` threads, then gathers
 the observations into one ``(num_envs, obs_dim)`` array and the rewards, ``terminated`` and
 ``truncated`` into ``(num_envs,)`` arrays; ``info`` holds each key of the robots' infos as an array
 with its ``_key`` mask (Gymnasium's vector convention).
+
+The robots are split into ``threads`` groups of consecutive indices, each stepped on a thread of
+its own: the compiled step loop releases the GIL, so the groups run in parallel on the machine's
+cores, without the worker processes and the pickling of ``"async"`` (by default one thread per
+:data:`ROBOTS_PER_THREAD` robots, up to the cores). On the kinematic walker a group is one call of
+the batched controller (:class:`~cpgait.envs.batch.RobotBatch`: its robots' control steps and
+observations in one compiled call); in MuJoCo each robot's walk runs its own chunk.
 
 A robot whose episode ended (fell, or ``max_episode_steps`` policy steps) resets at the next step,
 whose action it ignores: reward 0, its ``reset`` observation (Gymnasium's ``NEXT_STEP`` autoreset).
@@ -25,6 +30,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .batch import RobotBatch
 from .walker import CpgaitEnv, _bad
 
 #: The most robots one vector may hold (each has its own walk, trace and, in MuJoCo, simulator).
@@ -67,6 +73,8 @@ class CpgaitVectorEnv(VectorEnv):
             max(1, min(os.cpu_count() or 1, self.num_envs // ROBOTS_PER_THREAD))
         share = -(-self.num_envs // self.threads)   # each thread's robots (indices), in order
         self._groups = [range(i, min(i + share, self.num_envs)) for i in range(0, self.num_envs, share)]
+        #: each group's batched controller (the kinematic walker), else None
+        self._batches = [RobotBatch([self.envs[i] for i in g]) if first.batched else None for g in self._groups]
         self._pool = ThreadPoolExecutor(len(self._groups), thread_name_prefix="cpgait-env") \
             if len(self._groups) > 1 else None
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float32)
@@ -97,11 +105,12 @@ class CpgaitVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             if not resets[i]:
                 env._begin(actions[i])
-        groups = [[self.envs[i] for i in g if not resets[i]] for g in self._groups]
+        steps = [(batch, ~resets[g.start:g.stop]) if batch is not None else [self.envs[i] for i in g if not resets[i]]
+                 for g, batch in zip(self._groups, self._batches)]
         if self._pool is None:
-            _advance(groups[0])
+            _advance(steps[0])
         else:
-            list(self._pool.map(_advance, groups))
+            list(self._pool.map(_advance, steps))
         infos: dict = {}
         for i, env in enumerate(self.envs):
             if resets[i]:
@@ -121,6 +130,11 @@ class CpgaitVectorEnv(VectorEnv):
             env.close()
 
 
-def _advance(envs) -> None:
-    for env in envs:
+def _advance(group) -> None:
+    """A group's control steps: ``(RobotBatch, active)`` in one call, or a list of environments."""
+    if isinstance(group, tuple):
+        batch, active = group
+        batch.run(active)
+        return
+    for env in group:
         env._advance()

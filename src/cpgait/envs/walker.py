@@ -16,6 +16,7 @@ from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.walk import Walk, make_backend
 from ..robots import get_robot
 from . import _kernel
+from .batch import RobotBatch
 from ..stability.geometry import NO_SUPPORT_SSM_M
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
@@ -208,9 +209,15 @@ class CpgaitEnv(gymnasium.Env):
         self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
         # the parameters in force, and the last action and its parameters
         self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
-        # the observation kernel's work arrays (_observe)
-        self._margin, self._now = np.empty(self.decimation + 1), np.empty(5)
-        self._full, self._out = np.empty(8 * n + 12), np.empty(len(self._obs_rows), dtype=np.float32)
+        # the observation kernel's work arrays (_observe, and the batched policy step's)
+        self._work = _kernel.ObsWork(np.empty(5), np.empty(self.decimation + 1), np.empty(8 * n + 12),
+                                     self._obs_rows.astype(np.int64), np.empty(len(self._obs_rows), dtype=np.float32),
+                                     np.zeros(2))
+        self._out = self._work.out
+        #: On the kinematic walker a policy step is one call of the batched controller
+        #: (:mod:`cpgait.envs.batch`), its observation included; in MuJoCo the walk's ``run_to``.
+        self.batched = cfg.backend == "kinematic"
+        self._batch = RobotBatch([self]) if self.batched else None
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -384,9 +391,13 @@ class CpgaitEnv(gymnasium.Env):
             w.grow(min(2 * w.n_steps, MAX_STEPS))
         self._apply(action)
         self._k0, self._e0, self._stop = w.k, self._energy(), None
+        self._set_now()
 
     def _advance(self) -> None:
         """The policy step's control steps (the compiled step loop; it releases the GIL)."""
+        if self.batched:
+            self._batch.run()
+            return
         try:
             self._walk.run_to(self._k0 + self.decimation)
         except BackendStop as exc:
@@ -396,7 +407,10 @@ class CpgaitEnv(gymnasium.Env):
         """``(obs, reward, terminated, truncated, info)`` of the policy step that ran."""
         self._steps += 1
         energy = self._energy() - self._e0
-        v, ssm = self._observe(self._k0, self._walk.k)
+        if self.batched:   # observed in the same call
+            v, ssm = float(self._work.result[0]), float(self._work.result[1])
+        else:
+            v, ssm = self._observe(self._k0, self._walk.k)
         terminated = self._stop is not None
         track = self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2)
         info = {"reward_track": track, "reward_energy": -self.weights["energy"] * energy,
@@ -410,18 +424,22 @@ class CpgaitEnv(gymnasium.Env):
     def _energy(self) -> float:
         return float(getattr(self._backend, "energy_j", 0.0))
 
+    def _set_now(self) -> None:
+        """The CPG parameters in force that the observation reports from the walk's configuration."""
+        cfg, now = self._walk.built.cfg, self._work.now
+        now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
+                                                  self._command)
+
     def _observe(self, k0: int, k1: int) -> tuple[float, float]:
         """The observation after the steps ``k0 <= k < k1`` into ``self._out``; returns the
         step's forward speed [m/s] and mean SSM [m] (:func:`cpgait.envs._kernel.observe`)."""
         w = self._walk
-        b, tr = w.built, w.tr
-        cfg, s, now = b.cfg, b.state, self._now
-        now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
-                                                  self._command)
-        speed, ssm = _kernel.observe(k0, k1, cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
-                                     b.sense.q, s.beta[0, 0], s.df, now, tr.cop if w.spec.physics else tr.com_world,
-                                     tr.feet_world, NO_SUPPORT_SSM_M, self._margin, self._full, self._obs_rows,
-                                     self._out)
+        b, tr, o = w.built, w.tr, self._work
+        s = b.state
+        self._set_now()
+        speed, ssm = _kernel.observe(k0, k1, b.cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
+                                     b.sense.q, s.beta[0, 0], s.df, o.now, tr.cop if w.spec.physics else tr.com_world,
+                                     tr.feet_world, NO_SUPPORT_SSM_M, o.margin, o.full, o.rows, o.out)
         return speed, ssm
 
     def render(self):
