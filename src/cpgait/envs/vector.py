@@ -90,12 +90,12 @@ class CpgaitVectorEnv(VectorEnv):
             seeds = list(seed)
             if len(seeds) != self.num_envs:
                 raise _bad("seed", seed, f"must be None, an integer or a list of {self.num_envs} seeds")
-        infos: dict = {}
+        infos = []
         for i, (env, s) in enumerate(zip(self.envs, seeds)):
             self._obs[i], info = env.reset(seed=s, options=options)
-            infos = self._add_info(infos, info, i)
+            infos.append(info)
         self._autoreset[:] = False
-        return self._obs.copy(), infos
+        return self._obs.copy(), self._gathered(infos)
 
     def step(self, actions):
         actions = np.asarray(actions)
@@ -111,16 +111,34 @@ class CpgaitVectorEnv(VectorEnv):
             _advance(steps[0])
         else:
             list(self._pool.map(_advance, steps))
-        infos: dict = {}
+        infos = []
         for i, env in enumerate(self.envs):
             if resets[i]:
                 self._obs[i], info = env.reset()
                 self._rewards[i], self._terminated[i], self._truncated[i] = 0.0, False, False
             else:
                 self._obs[i], self._rewards[i], self._terminated[i], self._truncated[i], info = env._finish()
-            infos = self._add_info(infos, info, i)
+            infos.append(info)
         self._autoreset = self._terminated | self._truncated
-        return self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(), infos
+        return (self._obs.copy(), self._rewards.copy(), self._terminated.copy(), self._truncated.copy(),
+                self._gathered(infos))
+
+    def _gathered(self, infos: list[dict]) -> dict:
+        """The robots' infos in Gymnasium's vector form: each key an array over the robots with its
+        ``_key`` mask. When every robot has the same keys of plain numbers (most steps), each key
+        is one array; otherwise robot by robot (``VectorEnv._add_info``, nested dicts too)."""
+        keys = infos[0].keys()
+        if all(info.keys() == keys for info in infos) and \
+                all(type(v) in (int, float, bool) for info in infos for v in info.values()):
+            out = {}
+            for key in keys:
+                out[key] = np.array([info[key] for info in infos])
+                out["_" + key] = np.ones(self.num_envs, dtype=np.bool_)
+            return out
+        out = {}
+        for i, info in enumerate(infos):
+            out = self._add_info(out, info, i)
+        return out
 
     def close_extras(self, **kwargs):
         if self._pool is not None:
