@@ -144,6 +144,7 @@ class CpgaitVectorEnv(VectorEnv):
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
+        self._batches = [None] * len(self._groups)
         for env in self.envs:
             env.close()
 

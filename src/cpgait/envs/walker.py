@@ -462,3 +462,5 @@ class CpgaitEnv(gymnasium.Env):
             self._backend.close()
             self._backend = None
         self._walk = None
+        if self.batched:   # the compiled side's references to the walk's arrays go with it
+            self._batch = RobotBatch([self])
