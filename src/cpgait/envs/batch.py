@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from . import _kernel
+from ..pipeline.fastcall import entry_point
 from ..pipeline.step import OK
 
 
@@ -45,12 +46,17 @@ class RobotBatch:
             if len(known) == len(args) and all(a is b for a, b in zip(args, known)):
                 continue
             if self._robots is None:   # the list is made with every robot in order
-                self._robots = _kernel.new_batch(args)
+                self._robots = entry_point(_kernel.new_batch, (args,))(args)
                 for j in range(1, len(self.envs)):
-                    _kernel.put_robot(self._robots, j, args)   # a place held until robot j runs
+                    self._put_one(j, args)   # a place held until robot j runs
             else:
-                _kernel.put_robot(self._robots, i, args)
+                self._put_one(i, args)
             self._known[i] = args
+
+    def _put_one(self, i: int, args: tuple) -> None:
+        # through the compiled entry point (pipeline.fastcall): numba's dispatcher would type the
+        # robot's named tuples of arrays again at every put
+        entry_point(_kernel.put_robot, (self._robots, i, args))(self._robots, i, args)
 
     def run(self, active: np.ndarray | None = None) -> None:
         """One policy step (``decimation`` control steps and the observation) of every robot with
