@@ -132,3 +132,35 @@ def test_pcrg_kernel_matches_shapely_and_the_weighted_mean_on_random_and_degener
         for kind in ("bfp", "ac", "cc"):
             got = pcrg_point(KIND_CODES[kind], np.ascontiguousarray(feet), f)
             np.testing.assert_allclose(got, want[kind], rtol=0, atol=1e-12, err_msg=(kind, feet, f))
+
+
+def test_the_entry_point_shortcut_keys_exactly_what_numba_types():
+    """cpgait.pipeline.fastcall: two argument values share a fingerprint exactly when numba's typeof
+    gives them the same type, so an entry point kept under a fingerprint takes the arguments it was
+    compiled for (arrays of each dtype, layout and writeability; tuples, namedtuples; scalars)."""
+    from collections import namedtuple
+
+    from numba.core.typing.typeof import Purpose, typeof
+
+    from cpgait.pipeline.fastcall import _fingerprint
+
+    def ty(v):
+        return typeof(v, Purpose.argument)
+
+    a = np.zeros((4, 3))
+    ro = a.copy()
+    ro.flags.writeable = False
+    ro2 = ro.copy()
+    ro2.flags.writeable = False
+    Pair, Other = namedtuple("Pair", "x y"), namedtuple("Other", "x y")
+    values = [a, a.copy(), ro, np.asfortranarray(a), a[:, 1], a[::2], a.T, np.zeros(3), np.zeros(3, dtype=np.int64),
+              np.zeros((1, 1)), np.zeros(0), np.zeros((2, 3), dtype=np.float32), np.zeros(2, dtype=bool),
+              1.5, 2.0, 3, -7, 2 ** 40, 2 ** 63, True, False, np.float64(1.0), np.int64(3),
+              (a, 1.0), (a.copy(), 2.0), (ro, 1.0), (a, 1), (1.0, 2.0), Pair(a, 1.0), Other(a, 1.0), Pair(a, (ro, 3)),
+              Pair(a.copy(), (ro.copy(), 4)), Pair(a, (a, 3))]
+    for v in values:
+        for w in values:
+            same_key = _fingerprint(v, ty) == _fingerprint(w, ty)
+            assert same_key <= (ty(v) == ty(w)), (v, w)   # one key never stands for two types
+    assert _fingerprint(a, ty) == _fingerprint(a.copy(), ty) and _fingerprint(3, ty) == _fingerprint(-7, ty)
+    assert _fingerprint(Pair(a, (ro, 3)), ty) == _fingerprint(Pair(a.copy(), (ro2, 4)), ty)

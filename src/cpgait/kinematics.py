@@ -809,7 +809,8 @@ def _solve_legs(spec, p_hip, knee):
         raise CpgaitError("foot target is not finite (NaN or inf)")
     frames = leg_frames(spec)
     p = np.ascontiguousarray(p_in).reshape(-1, spec.n_legs, 3)
-    q = np.array(np.broadcast_to(frames.seed, p.shape))
+    q = np.empty(p.shape)   # C order, as the kernel is compiled for (np.array of a broadcast is not)
+    q[...] = frames.seed
     bad = np.empty(p.shape[:2], dtype=np.bool_)
     miss = np.empty(p.shape[:2])
     _ik_legs_many(frames, ik_consts(spec.leg, knee), p, q, bad, miss, DLS_COLD_ITER)

@@ -12,16 +12,56 @@ of plain arrays and numbers gains nothing: the dispatcher types those in C.
 
 from __future__ import annotations
 
+import numpy as np
+
+#: kernel -> {argument fingerprint: entry point} (:func:`entry_point`).
+_ENTRIES: dict = {}
+
+
+def _fingerprint(x, typeof):
+    """A hashable key of ``x`` that two values share exactly when numba types them alike: an
+    ndarray's dtype, dimensions, layout flags and writeability (what numba's ``typeof`` reads), a
+    tuple's class and its members' keys, a Python float, bool or int of under 32 bits (float64,
+    boolean, intp) its class, and anything else its numba type itself (``typeof``)."""
+    if type(x) is np.ndarray:
+        f = x.flags
+        return (x.dtype, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable)
+    if isinstance(x, tuple):
+        return (type(x), tuple([_fingerprint(v, typeof) for v in x]))
+    tx = type(x)
+    if tx is float or tx is bool or (tx is int and x.bit_length() < 32):   # float64, boolean, intp
+        return tx
+    t = typeof(x)
+    if t is None:
+        raise TypeError(f"numba cannot type {type(x).__name__}")
+    return t
+
 
 def entry_point(kernel, args: tuple):
     """The compiled version of ``kernel`` (a numba dispatcher) for the types of ``args``, as a
     callable taking the same arguments (compiled, or loaded from the cache, on first use); the
-    kernel itself when numba's JIT is disabled."""
+    kernel itself when numba's JIT is disabled.
+
+    numba's ``typeof`` of a namedtuple of some hundred arrays costs milliseconds (it builds and
+    interns a type per array), paid whenever a walk's stage is rebuilt (an environment's action
+    changing the gait); the arguments' :func:`_fingerprint` is a fraction of that, so the entry
+    point found for a set of types is kept under their fingerprint and typeof runs once per set."""
     if not hasattr(kernel, "overloads"):   # NUMBA_DISABLE_JIT: a plain function
         return kernel
+    from numba.core.typing.typeof import Purpose, typeof
+    try:
+        key = tuple([_fingerprint(a, lambda v: typeof(v, Purpose.argument)) for a in args])
+    except (TypeError, ValueError):   # something numba types its own way: no shortcut
+        key = None
+    known = _ENTRIES.setdefault(kernel, {})
+    if key is not None and key in known:
+        return known[key]
     sig = tuple(kernel.typeof_pyval(a) for a in args)
     found = kernel.overloads.get(sig)
-    return found.entry_point if found is not None else kernel.compile(sig)
+    call = found.entry_point if found is not None else kernel.compile(sig)
+    if key is not None:
+        known[key] = call
+    return call
 
 
 class FixedCall:
