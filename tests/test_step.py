@@ -155,6 +155,8 @@ def test_the_entry_point_shortcut_keys_exactly_what_numba_types():
     Pair, Other = namedtuple("Pair", "x y"), namedtuple("Other", "x y")
     values = [a, a.copy(), ro, np.asfortranarray(a), a[:, 1], a[::2], a.T, np.zeros(3), np.zeros(3, dtype=np.int64),
               np.zeros((1, 1)), np.zeros(0), np.zeros((2, 3), dtype=np.float32), np.zeros(2, dtype=bool),
+              np.zeros(2, dtype=np.dtype([("a", "f8"), ("b", "f8")])),
+              np.zeros(2, dtype=np.dtype([("a", "f8"), ("b", "f8")], align=True)),
               1.5, 2.0, 3, -7, 2 ** 40, 2 ** 63, True, False, np.float64(1.0), np.int64(3),
               (a, 1.0), (a.copy(), 2.0), (ro, 1.0), (a, 1), (1.0, 2.0), Pair(a, 1.0), Other(a, 1.0), Pair(a, (ro, 3)),
               Pair(a.copy(), (ro.copy(), 4)), Pair(a, (a, 3))]

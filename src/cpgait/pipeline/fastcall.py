@@ -25,7 +25,7 @@ def _fingerprint(x, typeof):
     boolean, intp) its class, and anything else its numba type itself (``typeof``)."""
     if type(x) is np.ndarray:
         f = x.flags
-        return (x.dtype, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable)
+        return (x.dtype, x.dtype.isalignedstruct, x.ndim, f.c_contiguous, f.f_contiguous, f.writeable)
     if isinstance(x, tuple):
         return (type(x), tuple([_fingerprint(v, typeof) for v in x]))
     tx = type(x)
