@@ -10,10 +10,11 @@ one chunk after each ``env.step`` (so a machine that slows down slows both alike
 over the walk's less one, each of ``--repeats`` runs. On the kinematic walker the env runs the
 batched controller (:mod:`cpgait.envs.batch`), which also observes; in MuJoCo the walk's own
 ``run_to``. Then the kinematic quadruped vectorised: one walk alone, and ``gymnasium.make_vec(...,
-num_envs=n)`` (cpgait's vector, :mod:`cpgait.envs.vector`: each thread's robots in one call of
-the batched controller) for ``n`` = 2, 8 and 32 with one thread and with the default threads,
-and ``vectorization_mode="async"`` with 2 worker processes: robot policy steps per second summed
-over the robots, with the zero action.
+num_envs=n)`` (cpgait's vector, :mod:`cpgait.envs.vector`: each thread's robots in one call of the
+batched controller) for ``n`` = 2, 8 and 32 on one thread and on two, against ``n`` single
+environments stepped in the same loop (a vector step, then a step of each); and
+``vectorization_mode="async"`` with 2 worker processes: robot policy steps per second summed over
+the robots, with the zero action.
 """
 
 from __future__ import annotations
@@ -85,6 +86,7 @@ def walk_rate(robot: str, backend: str, steps: int, decimation: int) -> float:
 
 
 def vec_rate(env_id: str, steps: int, decimation: int, num_envs: int = 2, **how) -> float:
+    """Robot policy steps per second of ``gymnasium.make_vec`` with the zero action."""
     import gymnasium
     import cpgait.envs  # noqa: F401
     envs = gymnasium.make_vec(env_id, num_envs=num_envs, decimation=decimation, max_episode_steps=steps, **how)
@@ -97,6 +99,35 @@ def vec_rate(env_id: str, steps: int, decimation: int, num_envs: int = 2, **how)
     rate = num_envs * (steps - 2) / (time.perf_counter() - t0)
     envs.close()
     return rate
+
+
+def vec_against_singles(env_id: str, steps: int, decimation: int, num_envs: int, threads: int) -> tuple[float, float]:
+    """``(vector, singles)``: robot policy steps per second of cpgait's vector of ``num_envs``
+    robots on ``threads`` threads, and of as many single environments, stepped in the same loop
+    (a vector step, then each single env's step), zero action."""
+    import gymnasium
+    import cpgait.envs  # noqa: F401
+    vec = gymnasium.make_vec(env_id, num_envs=num_envs, decimation=decimation, max_episode_steps=steps,
+                             threads=threads)
+    singles = [gymnasium.make(env_id, decimation=decimation, max_episode_steps=steps) for _ in range(num_envs)]
+    vec.reset(seed=0)
+    for i, env in enumerate(singles):
+        env.reset(seed=i)
+    zeros = np.zeros((num_envs,) + vec.single_action_space.shape, dtype=np.float32)
+    t_vec = t_one = 0.0
+    for _ in range(steps - 1):
+        t0 = time.perf_counter()
+        vec.step(zeros)
+        t1 = time.perf_counter()
+        for env, z in zip(singles, zeros):
+            env.step(z)
+        t_one += time.perf_counter() - t1
+        t_vec += t1 - t0
+    vec.close()
+    for env in singles:
+        env.close()
+    n = num_envs * (steps - 1)
+    return n / t_vec, n / t_one
 
 
 def main() -> None:
@@ -119,11 +150,13 @@ def main() -> None:
     kin = "cpgait/QuadrupedKinematic-v0"
     alone = max(walk_rate("quadruped", "kinematic", n, d) for _ in range(r)) / d
     print(f"one kinematic quadruped's walk alone (Walk.run_to in chunks of {d}): {alone:6.0f} policy steps/s")
+    vec_against_singles(kin, 10, d, 2, 1)   # untimed: loads the vector's kernels
     for m in (2, 8, 32):
-        one = max(vec_rate(kin, n, d, m, threads=1) for _ in range(r))
-        pool = max(vec_rate(kin, n, d, m) for _ in range(r))
-        print(f"make_vec({kin}, num_envs={m}): {one:6.0f} robot policy steps/s on 1 thread, {pool:6.0f} on the "
-              f"default threads", flush=True)
+        for threads in (1, 2):
+            runs = [vec_against_singles(kin, n, d, m, threads) for _ in range(r)]
+            print(f"make_vec({kin}, num_envs={m}, threads={threads}): "
+                  + ", ".join(f"{v:5.0f} robot policy steps/s against {o:5.0f} of {m} single envs ({v / o - 1:+.0%})"
+                              for v, o in runs), flush=True)
     vec = max(vec_rate(kin, n, d, 2, vectorization_mode="async") for _ in range(r))
     print(f"make_vec({kin}, num_envs=2, vectorization_mode='async'): {vec:6.0f} robot policy steps/s (both workers)")
 

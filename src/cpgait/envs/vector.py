@@ -125,16 +125,20 @@ class CpgaitVectorEnv(VectorEnv):
 
     def _gathered(self, infos: list[dict]) -> dict:
         """The robots' infos in Gymnasium's vector form: each key an array over the robots with its
-        ``_key`` mask. When every robot has the same keys of plain numbers (most steps), each key
-        is one array; otherwise robot by robot (``VectorEnv._add_info``, nested dicts too)."""
-        keys = infos[0].keys()
-        if all(info.keys() == keys for info in infos) and \
-                all(type(v) in (int, float, bool) for info in infos for v in info.values()):
-            out = {}
-            for key in keys:
-                out[key] = np.array([info[key] for info in infos])
-                out["_" + key] = np.ones(self.num_envs, dtype=np.bool_)
-            return out
+        ``_key`` mask. When every robot has the same keys of floats (every step that no robot ends
+        by falling), one array holds them all, a column a key; otherwise robot by robot
+        (``VectorEnv._add_info``, nested dicts too)."""
+        keys = tuple(infos[0])
+        if all(tuple(info) == keys for info in infos):
+            rows = [list(info.values()) for info in infos]
+            if all(type(v) is float for row in rows for v in row):
+                values = np.array(rows)
+                mask = np.ones(self.num_envs, dtype=np.bool_)
+                out = {}
+                for j, key in enumerate(keys):
+                    out[key] = values[:, j]
+                    out["_" + key] = mask.copy()
+                return out
         out = {}
         for i, info in enumerate(infos):
             out = self._add_info(out, info, i)
