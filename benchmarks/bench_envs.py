@@ -140,7 +140,9 @@ def main() -> None:
     for robot in ("quadruped", "hexapod"):
         for backend in ("kinematic", "mujoco"):
             env_id = f"cpgait/{robot.capitalize()}{'Kinematic' if backend == 'kinematic' else ''}-v0"
-            env_rate(env_id, 20, d, False)   # what the first env of a process loads (compiled kernels), untimed
+            # untimed: what the first env of a process loads from numba's cache, the batch's put of a
+            # robot too (first used when the trace grows, past DEFAULT_HORIZON policy steps)
+            env_rate(env_id, 300, d, False)
             runs = [env_rate(env_id, n, d, False) for _ in range(r)]
             zero, own = max(x[0] for x in runs), sorted(x[1] for x in runs)
             rand, _ = max(env_rate(env_id, n, d, True) for _ in range(r))
