@@ -36,7 +36,8 @@ from .walker import CpgaitEnv, _bad
 #: The most robots one vector may hold (each has its own walk, trace and, in MuJoCo, simulator).
 MAX_NUM_ENVS = 4096
 #: Robots each thread steps at least, by default: handing the GIL between threads costs about a
-#: kinematic robot's policy step, so fewer robots a thread run faster on one (docs/benchmarks.md).
+#: kinematic robot's policy step, so two kinematic robots run faster on one thread than on two, and
+#: eight faster on two (docs/benchmarks.md).
 ROBOTS_PER_THREAD = 4
 
 
