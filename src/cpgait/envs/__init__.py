@@ -14,7 +14,8 @@ id                                  backend    robot
 
 each with ``max_episode_steps`` :data:`MAX_EPISODE_STEPS` (policy steps), and
 :class:`~cpgait.envs.vector.CpgaitVectorEnv` as its ``vector_entry_point``: ``gymnasium.make_vec(id,
-num_envs=n)`` steps ``n`` robots in one process, their step loops on a thread pool. Only this package
+num_envs=n)`` steps ``n`` robots in one process, on a thread pool (on the kinematic walker each
+thread's robots in one call of the batched controller, :mod:`cpgait.envs.batch`). Only this package
 imports gymnasium (the ``rl`` extra: ``pip install cpgait[rl]``).
 """
 
