@@ -166,3 +166,18 @@ def test_the_entry_point_shortcut_keys_exactly_what_numba_types():
             assert same_key <= (ty(v) == ty(w)), (v, w)   # one key never stands for two types
     assert _fingerprint(a, ty) == _fingerprint(a.copy(), ty) and _fingerprint(3, ty) == _fingerprint(-7, ty)
     assert _fingerprint(Pair(a, (ro, 3)), ty) == _fingerprint(Pair(a.copy(), (ro2, 4)), ty)
+
+
+def test_a_compile_notice_is_printed_only_when_the_call_outlasts_its_delay(capsys):
+    """cpgait.pipeline.notice: the one line a first run prints while numba compiles, and only then."""
+    import time
+
+    from cpgait.pipeline.notice import compile_notice
+    slow = compile_notice("slow call", delay_s=0.05)
+    time.sleep(0.4)
+    slow.cancel()
+    fast = compile_notice("fast call", delay_s=0.5)
+    fast.cancel()
+    time.sleep(0.7)
+    err = capsys.readouterr().err
+    assert err.count("cpgait: slow call\n") == 1 and "fast call" not in err

@@ -17,12 +17,21 @@ import numpy as np
 
 from . import _kernel
 from ..pipeline.fastcall import entry_point
+from ..pipeline.notice import compile_notice
 from ..pipeline.step import OK
+
+
+#: What the first batched call of a process says when it waits for numba.
+BATCH_NOTICE = ("loading the environments' compiled batched controller (the first kinematic environment after an "
+                "install compiles it: about a minute and a half)")
 
 
 class RobotBatch:
     """The environments ``envs`` (each reset, on the kinematic walker, with the same decimation)
     stepped by one compiled call."""
+
+    #: Whether a batched call of this process has run (its kernels loaded).
+    _loaded = False
 
     def __init__(self, envs):
         self.envs = list(envs)
@@ -47,8 +56,8 @@ class RobotBatch:
                 continue
             if self._robots is None:   # the list is made with every robot in order
                 self._robots = entry_point(_kernel.new_batch, (args,))(args)
-                for j in range(1, len(self.envs)):
-                    self._put_one(j, args)   # a place held until robot j runs
+                for j in range(len(self.envs)):   # a place held until robot j runs (and the put
+                    self._put_one(j, args)        # compiled now, under the first call's notice)
             else:
                 self._put_one(i, args)
             self._known[i] = args
@@ -62,8 +71,14 @@ class RobotBatch:
         """One policy step (``decimation`` control steps and the observation) of every robot with
         ``active[i]`` (default: all), each after its ``_begin``; their walks' ``k`` follow."""
         active = self._all if active is None else active
-        self._put(active)
-        _kernel.policy_steps(self._robots, self.decimation, active)
+        notice = None if RobotBatch._loaded else compile_notice(BATCH_NOTICE)
+        try:
+            self._put(active)
+            _kernel.policy_steps(self._robots, self.decimation, active)
+        finally:
+            if notice is not None:
+                notice.cancel()
+        RobotBatch._loaded = True
         for i, env in enumerate(self.envs):
             if active[i]:
                 w = env._walk

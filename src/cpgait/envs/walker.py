@@ -13,7 +13,8 @@ from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import build, prepare_tables, tables_pending
 from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
-from ..pipeline.walk import Walk, make_backend
+from ..pipeline.notice import compile_notice
+from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
 from . import _kernel
 from .batch import RobotBatch
@@ -127,6 +128,9 @@ class CpgaitEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": int(POLICY_HZ)}
+    #: Whether a walk of this process has run (its compiled step loop loaded): the first reset
+    #: says so when it waits for numba (a minute or two after an install).
+    _loaded = False
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
                  action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,
@@ -353,8 +357,14 @@ class CpgaitEnv(gymnasium.Env):
             from ..pipeline.perturb import pose_offset
             self._backend.start_offset = pose_offset(cfg.seed, cfg.pose_jitter_mm, cfg.yaw_jitter_deg)
         self._walk = Walk(build(cfg), self._backend)
-        self._walk.start()
-        self._walk.run_to(1)   # the start row
+        notice = None if CpgaitEnv._loaded else compile_notice(STEP_LOOP_NOTICE)
+        try:
+            self._walk.start()
+            self._walk.run_to(1)   # the start row
+        finally:
+            if notice is not None:
+                notice.cancel()
+        CpgaitEnv._loaded = True
         self._applied[:] = self._c0
         self._pending = False
         if "command_speed_mps" in options:

@@ -25,12 +25,17 @@ from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
 from .fastcall import FixedCall
+from .notice import compile_notice
 from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
 #: Control steps per call of the step loop (the progress bar and Ctrl-C act between calls).
 CHUNK_STEPS = 50
+
+
+#: What a walk that waits for the step loop's compiled code says (:mod:`cpgait.pipeline.notice`).
+STEP_LOOP_NOTICE = "loading the compiled step loop (the first run after an install compiles it: a minute or two)"
 
 
 @dataclass
@@ -197,13 +202,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
                    leave=False)
     notice = None
     if progress:   # the first run of an install compiles the step loop: say so while it does
-        import sys
-        import threading
-        notice = threading.Timer(2.0, lambda: print("cpgait: loading the compiled step loop (the first run after "
-                                                     "an install compiles it: a minute or two)", file=sys.stderr,
-                                                     flush=True))
-        notice.daemon = True
-        notice.start()
+        notice = compile_notice(STEP_LOOP_NOTICE)
     try:
         walk.start()
         if getattr(backend, "realtime", False):
