@@ -23,7 +23,7 @@ from ..pipeline.step import OK
 
 #: What the first batched call of a process says when it waits for numba.
 BATCH_NOTICE = ("loading the environments' compiled batched controller (the first kinematic environment after an "
-                "install compiles it: about a minute and a half)")
+                "install compiles it: about two minutes)")
 
 
 class RobotBatch:
