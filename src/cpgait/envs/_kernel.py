@@ -135,10 +135,17 @@ def policy_steps(robots, steps, active):
         P, S, se, scr, tr, progress, work = robots[i]
         k0 = progress[0]
         run_chunk(k0, k0 + steps, P, S, se, scr, tr, -1.0, progress)
-        if progress[1] != OK:
-            continue
-        points = tr.cop if tr.force.shape[0] > 0 else tr.com_world
-        work.result[0], work.result[1] = observe(
-            k0, progress[0], P.temporal.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose, se.q,
-            S.beta[0, 0], S.df, work.now, points, tr.feet_world, NO_SUPPORT_SSM_M, work.margin, work.full,
-            work.rows, work.out)
+        if progress[1] == OK:
+            observe_robot(k0, progress[0], P.temporal.dt, S, se, tr, work)
+
+
+@njit(cache=True)
+def observe_robot(k0, k1, dt, S, se, tr, work):
+    """:func:`observe` of one walk after its steps ``k0 <= k < k1`` (``dt`` [s]): from its state
+    ``S``, sensing ``se`` and trace ``tr`` into ``work`` (:class:`ObsWork`: the observation in
+    ``out``, the speed [m/s] and mean SSM [m] in ``result``); the margin of the measured COP with
+    physics (the trace has forces), of the centre of mass without."""
+    points = tr.cop if tr.force.shape[0] > 0 else tr.com_world
+    work.result[0], work.result[1] = observe(
+        k0, k1, dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose, se.q, S.beta[0, 0], S.df, work.now,
+        points, tr.feet_world, NO_SUPPORT_SSM_M, work.margin, work.full, work.rows, work.out)

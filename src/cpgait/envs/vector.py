@@ -74,8 +74,9 @@ class CpgaitVectorEnv(VectorEnv):
             max(1, min(os.cpu_count() or 1, self.num_envs // ROBOTS_PER_THREAD))
         share = -(-self.num_envs // self.threads)   # each thread's robots (indices), in order
         self._groups = [range(i, min(i + share, self.num_envs)) for i in range(0, self.num_envs, share)]
-        #: each group's batched controller (the kinematic walker), else None
-        self._batches = [RobotBatch([self.envs[i] for i in g]) if first.batched else None for g in self._groups]
+        #: what steps each group: the batched controller (the kinematic walker), or walk by walk
+        self._steppers = [(RobotBatch if first.batched else _WalkByWalk)([self.envs[i] for i in g])
+                          for g in self._groups]
         self._pool = ThreadPoolExecutor(len(self._groups), thread_name_prefix="cpgait-env") \
             if len(self._groups) > 1 else None
         self._obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, dtype=np.float32)
@@ -106,8 +107,7 @@ class CpgaitVectorEnv(VectorEnv):
         for i, env in enumerate(self.envs):
             if not resets[i]:
                 env._begin(actions[i])
-        steps = [(batch, ~resets[g.start:g.stop]) if batch is not None else [self.envs[i] for i in g if not resets[i]]
-                 for g, batch in zip(self._groups, self._batches)]
+        steps = [(stepper, ~resets[g.start:g.stop]) for g, stepper in zip(self._groups, self._steppers)]
         if self._pool is None:
             _advance(steps[0])
         else:
@@ -149,16 +149,24 @@ class CpgaitVectorEnv(VectorEnv):
         if self._pool is not None:
             self._pool.shutdown(wait=True)
             self._pool = None
-        self._batches = [None] * len(self._groups)
+        self._steppers = []   # the batches' references to the walks' arrays go with them
         for env in self.envs:
             env.close()
 
 
-def _advance(group) -> None:
-    """A group's control steps: ``(RobotBatch, active)`` in one call, or a list of environments."""
-    if isinstance(group, tuple):
-        batch, active = group
-        batch.run(active)
-        return
-    for env in group:
-        env._advance()
+class _WalkByWalk:
+    """A group of MuJoCo robots: each walk runs its own chunk (``Walk.run_to``, through the env)."""
+
+    def __init__(self, envs):
+        self.envs = envs
+
+    def run(self, active: np.ndarray) -> None:
+        for env, on in zip(self.envs, active):
+            if on:
+                env._advance()
+
+
+def _advance(work) -> None:
+    """One group's control steps: ``(stepper, active)``, its robots that step (bool)."""
+    stepper, active = work
+    stepper.run(active)

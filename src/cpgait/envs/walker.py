@@ -13,12 +13,12 @@ from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import build, prepare_tables, tables_pending
 from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
+from ..pipeline.fastcall import FixedCall
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
 from . import _kernel
 from .batch import RobotBatch
-from ..stability.geometry import NO_SUPPORT_SSM_M
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
 POLICY_HZ = 10.0
@@ -222,6 +222,7 @@ class CpgaitEnv(gymnasium.Env):
         #: (:mod:`cpgait.envs.batch`), its observation included; in MuJoCo the walk's ``run_to``.
         self.batched = cfg.backend == "kinematic"
         self._batch = RobotBatch([self]) if self.batched else None
+        self._observe_robot = FixedCall(_kernel.observe_robot, fixed=(3, 4, 5, 6))
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -379,6 +380,7 @@ class CpgaitEnv(gymnasium.Env):
         if self._renderer is not None:   # a new episode's gait strip
             self._renderer.close()
             self._renderer = None
+        self._set_now()
         self._observe(1, 1)
         return self._out.copy(), {"command_speed_mps": self._command, "seed": cfg.seed}
 
@@ -417,10 +419,9 @@ class CpgaitEnv(gymnasium.Env):
         """``(obs, reward, terminated, truncated, info)`` of the policy step that ran."""
         self._steps += 1
         energy = self._energy() - self._e0
-        if self.batched:   # observed in the same call
-            v, ssm = float(self._work.result[0]), float(self._work.result[1])
-        else:
-            v, ssm = self._observe(self._k0, self._walk.k)
+        if not self.batched:   # the batched controller observed in its own call
+            self._observe(self._k0, self._walk.k)
+        v, ssm = float(self._work.result[0]), float(self._work.result[1])
         terminated = self._stop is not None
         track = self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2)
         info = {"reward_track": track, "reward_energy": -self.weights["energy"] * energy,
@@ -440,17 +441,13 @@ class CpgaitEnv(gymnasium.Env):
         now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
                                                   self._command)
 
-    def _observe(self, k0: int, k1: int) -> tuple[float, float]:
-        """The observation after the steps ``k0 <= k < k1`` into ``self._out``; returns the
-        step's forward speed [m/s] and mean SSM [m] (:func:`cpgait.envs._kernel.observe`)."""
+    def _observe(self, k0: int, k1: int) -> None:
+        """The observation after the steps ``k0 <= k < k1`` into ``self._out`` (the parameters in
+        force set by :meth:`_set_now`), the step's forward speed [m/s] and mean SSM [m] into
+        ``self._work.result`` (:func:`cpgait.envs._kernel.observe_robot`, as the batched
+        controller does)."""
         w = self._walk
-        b, tr, o = w.built, w.tr, self._work
-        s = b.state
-        self._set_now()
-        speed, ssm = _kernel.observe(k0, k1, b.cfg.dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose,
-                                     b.sense.q, s.beta[0, 0], s.df, o.now, tr.cop if w.spec.physics else tr.com_world,
-                                     tr.feet_world, NO_SUPPORT_SSM_M, o.margin, o.full, o.rows, o.out)
-        return speed, ssm
+        self._observe_robot(k0, k1, w.built.cfg.dt, w.built.state, w.built.sense, w.tr, self._work)
 
     def render(self):
         if self.render_mode != "rgb_array" or self._backend is None:
