@@ -21,6 +21,16 @@ current code runs ``cpgait.cli.main([*args, "--out", DIR, "--quiet"])`` and:
 
 MuJoCo cases are marked ``physics`` except the one with ``fast = true`` in the manifest, so the
 default suite runs the compiled MuJoCo path once.
+
+**Another physics engine.** ``tests/golden/versions.json`` holds the MuJoCo version each case was
+recorded with. Where the installed MuJoCo is that version, a MuJoCo case compares as above, to
+1e-9. Where it is another one, a new engine release may move contacts by a hair (MuJoCo 4.2's
+height-field collision flips a few contacts on the uneven ground), so the case compares at the
+physical tolerances of :data:`ENGINE_TRACE_TOLERANCES` and :data:`ENGINE_METRIC_TOLERANCES`
+instead, and the test says so (docs/testing.md explains each tolerance and the measurements behind
+it). What the engine does not touch stays exact: the planned columns (the oscillators, the
+companding and the reference forces do not read the plant), the row count (a fall at another step
+is another walk), the configuration, booleans and strings (``fell``, ``stop_reason``).
 """
 
 from __future__ import annotations
@@ -31,6 +41,7 @@ import io
 import json
 import math
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pytest
@@ -64,6 +75,48 @@ MAX_REPORTED = 12
 
 CASES, _ = record.load_manifest()
 
+#: ``case -> {"mujoco": version}``: the engine each MuJoCo case was recorded with (record.py writes it).
+RECORDED_VERSIONS: dict = record.load_versions()
+
+
+class Tolerance(NamedTuple):
+    """A bound on the difference new - golden of one kind of trace column, on another engine version.
+
+    ``max_abs``: on every row; ``rms``: the root mean square over the rows; ``mean``: the mean (a
+    systematic shift); ``fraction``: of the rows that may differ (flags). ``scale``: ``"weight"``
+    for bounds in units of the robot's weight (forces), else 1. None: not bounded that way."""
+
+    max_abs: float | None = None
+    rms: float | None = None
+    mean: float | None = None
+    fraction: float | None = None
+    scale: str | None = None
+
+
+#: Column kind -> its tolerance on another MuJoCo version (docs/testing.md gives the reasons).
+ENGINE_TRACE_TOLERANCES: dict[str, Tolerance] = {
+    "planned": Tolerance(max_abs=ABS_TOL),            # the engine cannot change the plan
+    "angle": Tolerance(max_abs=1.6e-3),               # rad: one SSC-32 pulse step (1 us of 500-2500 us over 180 deg)
+    "position": Tolerance(max_abs=1.5e-3),            # m: under the 2 mm start clearance, a tenth of the foot radius x 1.5
+    "height": Tolerance(max_abs=1.5e-3, mean=2.5e-5),  # body z: as a position, and its mean over the run (the legs'
+                                                       # sag under load) within 2 % of the built-ins' static sag
+    "force": Tolerance(max_abs=0.10, rms=0.02, scale="weight"),  # foot forces: per row a tenth of the weight, 2 % rms
+    "acceleration": Tolerance(rms=1.5),               # m/s^2: impacts differ per row; 0.15 g rms over the run
+    "flag": Tolerance(fraction=0.05),                 # contact / clamp: 1 row in 20 (a force within the engine's
+                                                      # difference of the 0.5 N threshold flips)
+    "support": Tolerance(rms=2.0e-3),                 # m: COP and margins, on the rows with the same contact set
+}
+
+#: Metric kind -> ``(rel, abs)``: on another MuJoCo version a number may differ by ``rel * |golden| +
+#: abs``; ``None``: not compared (an extreme of a contact-dependent margin moves with one flipped contact).
+ENGINE_METRIC_TOLERANCES: dict[str, tuple[float, float] | None] = {
+    "fraction": (0.0, 0.05),       # shares of the steps: as the flags
+    "margin_extreme": None,        # ssm_min_mm, ssm_com_min_mm: one row's support polygon
+    "mm": (0.0, 5.0),              # means in mm (margins, heights): 5 mm
+    "acceleration": (0.10, 0.0),   # acc_rms_*: 10 %
+    "default": (0.02, 1e-6),       # energy, speed, distance, cost of transport, ...: 2 %
+}
+
 
 def _close(a: float, b: float) -> bool:
     """``a`` (new) equals ``b`` (golden) within the tolerance; NaN equals NaN."""
@@ -83,7 +136,71 @@ def read_trace(data: bytes) -> tuple[list[str], np.ndarray]:
     return names, values
 
 
-def compare_trace(golden: bytes, new: bytes) -> list[str]:
+#: Leading name of a trace column -> its kind in :data:`ENGINE_TRACE_TOLERANCES`.
+COLUMN_KINDS = {
+    "t": "planned", "phase": "planned", "cphase": "planned", "stance": "planned", "ref_force": "planned",
+    "q": "angle", "body_roll": "angle", "body_pitch": "angle", "body_yaw": "angle",
+    "body_z": "height",
+    "foot": "position", "cog": "position", "df": "position", "pcrg": "position", "body_x": "position",
+    "body_y": "position", "foot_dz": "position",
+    "force": "force", "acc": "acceleration", "contact": "flag", "clamped": "flag",
+    "cop": "support", "ssm": "support",
+}
+
+
+def column_kind(name: str) -> str:
+    """The kind of trace column ``name`` (:data:`COLUMN_KINDS`, longest leading name first)."""
+    for lead in sorted(COLUMN_KINDS, key=len, reverse=True):
+        if name == lead or name.startswith(lead + "_"):
+            return COLUMN_KINDS[lead]
+    raise KeyError(f"trace column {name!r} has no kind in COLUMN_KINDS: say how another engine may move it")
+
+
+def _exact_problems(col: str, a: np.ndarray, b: np.ndarray, t_col) -> list[str]:
+    both_nan = np.isnan(a) & np.isnan(b)
+    ok = both_nan | (a == b) | (np.abs(a - b) <= ABS_TOL + REL_TOL * np.abs(b))
+    if ok.all():
+        return []
+    bad = np.flatnonzero(~ok)
+    i = int(bad[0])
+    with np.errstate(invalid="ignore"):
+        worst = np.nanmax(np.abs(a - b)[bad]) if np.isfinite(np.abs(a - b)[bad]).any() else float("nan")
+    at = f" (t = {t_col[i]:.6g} s)" if t_col is not None else ""
+    return [f"trace.csv column {col!r}: first difference at row {i}{at}: golden {float(b[i])!r}, "
+            f"new {float(a[i])!r}; {bad.size} of {a.size} rows differ, max |diff| {worst:.3g}"]
+
+
+def _engine_problems(col: str, a: np.ndarray, b: np.ndarray, rows: np.ndarray, weight_n: float) -> list[str]:
+    """Where column ``col`` (new ``a``, golden ``b``) leaves its kind's :class:`Tolerance` (on ``rows``)."""
+    kind = column_kind(col)
+    tol = ENGINE_TRACE_TOLERANCES[kind]
+    if tol.max_abs == ABS_TOL and kind == "planned":
+        return _exact_problems(col, a, b, None)
+    a, b = a[rows], b[rows]
+    if (np.isnan(a) != np.isnan(b)).any():
+        return [f"trace.csv column {col!r}: NaN in one trace where the other has a number"]
+    keep = ~np.isnan(a)
+    d = (a - b)[keep]
+    if d.size == 0:
+        return []
+    scale, unit = (weight_n, " x weight") if tol.scale == "weight" else (1.0, "")
+    d = d / scale
+    found = []
+    checks = [("max |diff|", tol.max_abs, float(np.abs(d).max())),
+              ("rms diff", tol.rms, float(np.sqrt(np.mean(d * d)))),
+              ("mean diff", tol.mean, float(abs(d.mean()))),
+              ("rows differing", tol.fraction, float(np.mean(np.abs(d) > 0.5)))]
+    for what, limit, value in checks:
+        if limit is not None and value > limit:
+            found.append(f"trace.csv column {col!r} ({kind}): {what} {value:.3g}{unit} > {limit:.3g}{unit} "
+                         f"allowed on another engine version")
+    return found
+
+
+def compare_trace(golden: bytes, new: bytes, engine: bool = False, weight_n: float = 1.0) -> list[str]:
+    """Every difference of trace ``new`` from ``golden`` (CSV bytes): to 1e-9, or with ``engine``
+    (recorded with another MuJoCo version) at :data:`ENGINE_TRACE_TOLERANCES`, forces in units
+    of the robot's weight ``weight_n`` [N]."""
     g_names, g = read_trace(golden)
     n_names, n = read_trace(new)
     problems = []
@@ -95,27 +212,49 @@ def compare_trace(golden: bytes, new: bytes) -> list[str]:
         return problems
     index = {c: i for i, c in enumerate(n_names)}
     t_col = g[:, g_names.index("t")] if "t" in g_names else None
+    all_rows = np.ones(g.shape[0], dtype=bool)
+    same_contacts = all_rows.copy()   # rows where every foot's measured contact agrees
+    for j, col in enumerate(g_names):
+        if col.startswith("contact_") and col in index:
+            same_contacts &= (g[:, j] > 0.5) == (n[:, index[col]] > 0.5)
     for j, col in enumerate(g_names):
         if col not in index:
             continue
         a, b = n[:, index[col]], g[:, j]
-        both_nan = np.isnan(a) & np.isnan(b)
-        ok = both_nan | (a == b) | (np.abs(a - b) <= ABS_TOL + REL_TOL * np.abs(b))
-        if not ok.all():
-            bad = np.flatnonzero(~ok)
-            i = int(bad[0])
-            with np.errstate(invalid="ignore"):
-                worst = np.nanmax(np.abs(a - b)[bad]) if np.isfinite(np.abs(a - b)[bad]).any() else float("nan")
-            at = f" (t = {t_col[i]:.6g} s)" if t_col is not None else ""
-            problems.append(f"trace.csv column {col!r}: first difference at row {i}{at}: golden {float(b[i])!r}, "
-                            f"new {float(a[i])!r}; {bad.size} of {a.size} rows differ, max |diff| {worst:.3g}")
+        if engine:
+            rows = same_contacts if column_kind(col) == "support" else all_rows
+            problems += _engine_problems(col, a, b, rows, weight_n)
+        else:
+            problems += _exact_problems(col, a, b, t_col)
     return problems
 
 
 # ---- metrics.json ---------------------------------------------------------------------------------------
 
-def _compare_value(path: str, g, n, problems: list[str]) -> None:
-    """Compare golden ``g`` with new ``n`` at ``path`` (dicts by key, lists by element)."""
+def metric_kind(path: str) -> str:
+    """The kind of metric ``path`` in :data:`ENGINE_METRIC_TOLERANCES` (by its last name's unit)."""
+    name = path.rsplit(".", 1)[-1].split("[", 1)[0]
+    if name in ("ssm_min_mm", "ssm_com_min_mm"):
+        return "margin_extreme"
+    if name.startswith("acc_rms"):
+        return "acceleration"
+    for suffix, kind in (("_fraction", "fraction"), ("_mm", "mm"), ("_rad", "angle")):
+        if name.endswith(suffix):
+            return kind
+    return "default"
+
+
+def _engine_close(path: str, a: float, b: float) -> bool:
+    kind = metric_kind(path)
+    tol = (0.0, ENGINE_TRACE_TOLERANCES["angle"].max_abs) if kind == "angle" else ENGINE_METRIC_TOLERANCES[kind]
+    if tol is None or _close(a, b):
+        return True
+    return not (math.isnan(a) or math.isnan(b)) and abs(a - b) <= tol[0] * abs(b) + tol[1]
+
+
+def _compare_value(path: str, g, n, problems: list[str], engine: bool = False) -> None:
+    """Compare golden ``g`` with new ``n`` at ``path`` (dicts by key, lists by element); numbers to
+    1e-9, or with ``engine`` (another MuJoCo version) at :data:`ENGINE_METRIC_TOLERANCES`."""
     if g is None:
         return
     if isinstance(g, dict):
@@ -129,19 +268,22 @@ def _compare_value(path: str, g, n, problems: list[str]) -> None:
                 if v is not None and v != {} and v != []:
                     problems.append(f"metrics.json {path}.{k}: missing from the new metrics (golden {v!r})")
                 continue
-            _compare_value(f"{path}.{k}", v, n[k], problems)
+            _compare_value(f"{path}.{k}", v, n[k], problems, engine)
     elif isinstance(g, list):
         if not isinstance(n, list) or len(n) != len(g):
             problems.append(f"metrics.json {path}: golden {g!r}, new {n!r}")
             return
         for i, (gv, nv) in enumerate(zip(g, n)):
-            _compare_value(f"{path}[{i}]", gv, nv, problems)
+            _compare_value(f"{path}[{i}]", gv, nv, problems, engine)
     elif isinstance(g, bool):
         if not isinstance(n, bool) or n != g:
             problems.append(f"metrics.json {path}: golden {g!r}, new {n!r}")
     elif isinstance(g, (int, float)):
-        if isinstance(n, bool) or not isinstance(n, (int, float)) or not _close(float(n), float(g)):
+        if isinstance(n, bool) or not isinstance(n, (int, float)):
             problems.append(f"metrics.json {path}: golden {g!r}, new {n!r}")
+        elif not (_engine_close(path, float(n), float(g)) if engine else _close(float(n), float(g))):
+            problems.append(f"metrics.json {path}: golden {g!r}, new {n!r}"
+                            + (f" (beyond the {metric_kind(path)} tolerance of another engine version)" if engine else ""))
     elif isinstance(g, str):
         if n != g:
             problems.append(f"metrics.json {path}: golden {g!r}, new {n!r}")
@@ -188,11 +330,11 @@ def compare_config(golden: dict, new: dict) -> list[str]:
     return problems
 
 
-def compare_metrics(golden: dict, new: dict) -> list[str]:
+def compare_metrics(golden: dict, new: dict, engine: bool = False) -> list[str]:
     problems: list[str] = []
     g = {k: v for k, v in golden.items() if k != "config"}
     n = {k: v for k, v in new.items() if k != "config"}
-    _compare_value("", g, n, problems)
+    _compare_value("", g, n, problems, engine)
     problems = [p.replace("metrics.json .", "metrics.json ", 1) for p in problems]
     if "config" in golden:
         if not isinstance(new.get("config"), dict):
@@ -220,22 +362,39 @@ def compare_bytes(name: str, golden: bytes, new: bytes) -> list[str]:
 
 # ---- one case -------------------------------------------------------------------------------------------
 
-def compare_case(case: dict, out: Path) -> list[str]:
+def engine_versions(case: dict) -> tuple[str, str] | None:
+    """``(recorded, installed)`` MuJoCo versions of a MuJoCo ``case`` when they differ, else None."""
+    if not case["mujoco"]:
+        return None
+    import mujoco
+    recorded = RECORDED_VERSIONS.get(case["name"], {}).get("mujoco")
+    if recorded is None:
+        raise KeyError(f"tests/golden/versions.json has no MuJoCo version for case {case['name']!r}: record it")
+    return None if recorded == mujoco.__version__ else (recorded, mujoco.__version__)
+
+
+def compare_case(case: dict, out: Path, engine: bool | None = None) -> list[str]:
     """Every difference of the run of ``case`` in ``out`` (its working directory: ``out.parent``)
-    from the golden, as readable lines (empty: it reproduces the golden)."""
+    from the golden, as readable lines (empty: it reproduces the golden). ``engine``: compare at
+    the tolerances of another engine version (None: where the installed MuJoCo is not the
+    recorded one, :func:`engine_versions`)."""
     gdir = GOLDEN / case["name"]
+    if engine is None:
+        engine = engine_versions(case) is not None
+    golden_metrics = json.loads((gdir / "metrics.json").read_text())
+    weight_n = float(golden_metrics.get("mass_kg") or 1.0) * 9.81
     problems = []
     new_trace = out / "trace.csv"
     if not new_trace.exists():
         problems.append("trace.csv: not written")
     else:
-        problems += compare_trace(gzip.decompress((gdir / "trace.csv.gz").read_bytes()), new_trace.read_bytes())
+        problems += compare_trace(gzip.decompress((gdir / "trace.csv.gz").read_bytes()), new_trace.read_bytes(),
+                                  engine, weight_n)
     new_metrics = out / "metrics.json"
     if not new_metrics.exists():
         problems.append("metrics.json: not written")
     else:
-        problems += compare_metrics(json.loads((gdir / "metrics.json").read_text()),
-                                    json.loads(new_metrics.read_text()))
+        problems += compare_metrics(golden_metrics, json.loads(new_metrics.read_text()), engine)
     for name in case["bytes"]:
         f = out.parent / name
         if not f.exists():
@@ -254,12 +413,18 @@ def _param(case: dict):
 def test_golden(case, tmp_path):
     if case["mujoco"]:
         pytest.importorskip("mujoco")
+    versions = engine_versions(case)
+    if versions is not None:   # said in the output of `pytest -rA` / -v, and in a failure's message
+        print(f"golden {case['name']}: recorded with MuJoCo {versions[0]}, running {versions[1]}: "
+              f"compared at the tolerances of another engine version (docs/testing.md)")
     out = run_case(case, tmp_path / "run")
     problems = compare_case(case, out)
     if problems:
         shown = problems[:MAX_REPORTED]
         more = f"\n  ... and {len(problems) - MAX_REPORTED} more" if len(problems) > MAX_REPORTED else ""
-        pytest.fail(f"case {case['name']!r} (cpgait {' '.join(case['args'])}) differs from its golden "
+        how = (f"recorded with MuJoCo {versions[0]}, run with {versions[1]}: at another engine version's tolerances"
+               if versions else "to 1e-9")
+        pytest.fail(f"case {case['name']!r} (cpgait {' '.join(case['args'])}) differs from its golden ({how}) "
                     f"in {len(problems)} places:\n  " + "\n  ".join(shown) + more, pytrace=False)
 
 
@@ -276,3 +441,63 @@ def test_manifest():
         for f in c["fixtures"]:
             assert (record.FIXTURES / f).is_file(), (c["name"], f)
         assert "--out" not in c["args"] and "--quiet" not in c["args"], c["name"]
+
+
+def test_versions_file_names_every_mujoco_case():
+    assert {c["name"] for c in CASES if c["mujoco"]} == set(RECORDED_VERSIONS)
+    assert all(set(v) == {"mujoco"} for v in RECORDED_VERSIONS.values())
+
+
+def test_every_golden_column_has_a_kind_on_another_engine():
+    for c in [c for c in CASES if c["mujoco"]]:
+        names, _ = read_trace(gzip.decompress((GOLDEN / c["name"] / "trace.csv.gz").read_bytes())[:20000].rsplit(b"\n", 1)[0])
+        for name in names:
+            assert column_kind(name) in ENGINE_TRACE_TOLERANCES, (c["name"], name)
+
+
+@pytest.fixture
+def stiffer_servos(monkeypatch):
+    """The generated models' servo gain kp 5 % higher (cpgait.robots.mjcf.servo_gains)."""
+    import cpgait.robots.mjcf as mjcf
+    original = mjcf.servo_gains
+
+    def servo_gains(robot, options):
+        gains = dict(original(robot, options))
+        gains["kp"] *= 1.05
+        return gains
+
+    monkeypatch.setattr(mjcf, "servo_gains", servo_gains)
+
+
+def _fast_case():
+    return next(c for c in CASES if c["mujoco"] and c["fast"])
+
+
+def test_the_engine_tolerances_pass_the_recorded_walk(tmp_path):
+    """The fast MuJoCo case run as it is passes the looser comparison too (a check that the
+    tolerances of another engine version are not tighter than the exact one, in any column)."""
+    pytest.importorskip("mujoco")
+    case = _fast_case()
+    assert compare_case(case, run_case(case, tmp_path / "run"), engine=True) == []
+
+
+def test_a_5_percent_servo_gain_fails_the_golden_on_another_engine(tmp_path, stiffer_servos):
+    """A real change of the physics (the servos 5 % stiffer: the stance legs sag 5 % less) still
+    fails the comparison at another engine version's tolerances: the body's mean height moves."""
+    pytest.importorskip("mujoco")
+    case = _fast_case()
+    problems = compare_case(case, run_case(case, tmp_path / "run"), engine=True)
+    assert any("'body_z' (height): mean diff" in p for p in problems), problems
+
+
+def test_a_1_mm_longer_stroke_fails_the_golden_on_another_engine(tmp_path):
+    """A real change of the controller (a stroke 1 mm longer: the feet's targets move by half a
+    millimetre at the ends of the support) still fails the comparison at another engine
+    version's tolerances: the joint references move by more than an SSC-32 pulse step."""
+    pytest.importorskip("mujoco")
+    case = _fast_case()
+    longer = dict(case, args=[*case["args"], "--stroke-mm", "61"])
+    out = run_case(longer, tmp_path / "run")
+    trace = compare_trace(gzip.decompress((GOLDEN / case["name"] / "trace.csv.gz").read_bytes()),
+                          (out / "trace.csv").read_bytes(), engine=True)
+    assert any("(angle): max |diff|" in p and "'q_" in p for p in trace), trace

@@ -30,7 +30,9 @@ with two changes that do not touch the results:
   become no-ops (matplotlib takes ~2.5 s of a 3 s kinematic case; nothing compares the figures).
 
 Each case's folder ``tests/golden/<name>/`` gets ``trace.csv.gz`` (gzip, no timestamp, so a
-re-recording of the same code gives the same bytes), ``metrics.json`` and its ``bytes`` files.
+re-recording of the same code gives the same bytes), ``metrics.json`` and its ``bytes`` files;
+``tests/golden/versions.json`` gets the MuJoCo version a MuJoCo case was recorded with (the test
+compares exactly on that version, at physical tolerances on another: ``tests/test_golden.py``).
 """
 
 from __future__ import annotations
@@ -38,6 +40,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import gzip
+import json
 import os
 import shutil
 import sys
@@ -48,6 +51,7 @@ from pathlib import Path
 GOLDEN = Path(__file__).resolve().parent
 MANIFEST = GOLDEN / "cases.toml"
 FIXTURES = GOLDEN / "fixtures"
+VERSIONS = GOLDEN / "versions.json"
 TRACE_PRECISION = 17
 
 
@@ -65,6 +69,20 @@ def load_manifest(path: Path = MANIFEST) -> tuple[list[dict], list[dict]]:
     if len(set(names)) != len(names):
         raise ValueError("case names must be unique")
     return cases, data.get("fixture", [])
+
+
+def load_versions(path: Path = VERSIONS) -> dict:
+    """``case -> {"mujoco": version}`` of the MuJoCo cases (empty before the first recording)."""
+    return json.loads(path.read_text()) if path.exists() else {}
+
+
+def _store_version(case: dict) -> None:
+    if not case["mujoco"]:
+        return
+    import mujoco
+    versions = load_versions()
+    versions[case["name"]] = {"mujoco": mujoco.__version__}
+    VERSIONS.write_text(json.dumps(dict(sorted(versions.items())), indent=1) + "\n")
 
 
 @contextlib.contextmanager
@@ -150,6 +168,7 @@ def store(case: dict, workdir: Path, dest: Path) -> None:
     shutil.copy2(workdir / "out" / "metrics.json", dest / "metrics.json")
     for name in case["bytes"]:
         shutil.copy2(workdir / name, dest / name)
+    _store_version(case)
 
 
 def make_fixtures(fixtures: list[dict]) -> None:

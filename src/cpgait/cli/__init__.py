@@ -130,6 +130,7 @@ def main(argv: list[str] | None = None) -> int:
     """
     installed = interrupts.install()   # first: a SIGTERM during the imports below is an interrupt too
     command = "cpgait"
+    formatwarning = warnings.formatwarning
     try:
         warnings.formatwarning = _one_line_warning
         parser = build_parser()
@@ -148,6 +149,7 @@ def main(argv: list[str] | None = None) -> int:
         print(_with_notes(exc, f"{command}: interrupted{' (SIGTERM)' if term else ''}"), file=sys.stderr)
         return 130
     finally:
+        warnings.formatwarning = formatwarning
         if installed:
             interrupts.uninstall()
 

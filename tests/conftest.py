@@ -1,0 +1,163 @@
+"""Process state that no test may leave changed for the next one.
+
+Every test runs inside :func:`process_state_guard` (autouse): it takes a snapshot of the state
+that a test, or the code under test, can change for the whole process, and after the test puts
+back whatever changed. A test that changed something and did not restore it itself fails, naming
+what leaked, so that the suite's result never depends on the order of its tests (issue 23; the
+suite is also run in reverse and in seeded random orders with ``pytest-random-order``:
+``python -m pytest --random-order-bucket=global --random-order-seed=N``).
+
+The state:
+
+* the Python-level handlers of SIGINT, SIGTERM, SIGPIPE and SIGCHLD (a test sending itself a
+  SIGINT needs the default ``KeyboardInterrupt``);
+* ``os.environ`` (``MUJOCO_GL``, ``NUMBA_*``, ...) and the working directory;
+* numba's thread count and ``warnings.formatwarning`` (``cpgait.cli.main`` sets it);
+* the state of :mod:`cpgait.cli.interrupts`;
+* threads and child processes: a non-daemon thread or a child process a test started and left
+  running is reported (it cannot be put back; a daemon thread that ends within a second is fine).
+"""
+
+from __future__ import annotations
+
+import multiprocessing
+import os
+import signal
+import sys
+import threading
+import time
+import warnings
+
+import pytest
+
+_SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGPIPE, signal.SIGCHLD)
+
+#: Environment variables not restored: pytest sets the first per test; MuJoCo's EGL / OSMesa module
+#: sets the second for the process when the first offscreen renderer loads it (PyOpenGL has read it
+#: by then: it cannot be taken back).
+_PROCESS_ENV = frozenset({"PYTEST_CURRENT_TEST", "PYOPENGL_PLATFORM"})
+
+
+def pytest_sessionstart(session):
+    """Settle what cpgait's modules set once, at their import, for the whole process, before the
+    first test (``cpgait.backends.mujoco`` picks ``MUJOCO_GL`` before MuJoCo is loaded), so the
+    first test that imports them does not change the process for the tests after it."""
+    try:
+        import cpgait.backends.mujoco  # noqa: F401
+    except ImportError:   # no MuJoCo: its tests are skipped
+        pass
+
+
+def _numba_threads() -> int | None:
+    numba = sys.modules.get("numba")
+    if numba is None:
+        return None
+    try:
+        return numba.get_num_threads()
+    except Exception:   # no threading layer loaded yet
+        return None
+
+
+def _interrupt_state():
+    mod = sys.modules.get("cpgait.cli.interrupts")
+    return None if mod is None else (bool(mod._state.previous), mod._state.depth)
+
+
+def _environ() -> dict:
+    return {k: v for k, v in os.environ.items() if k not in _PROCESS_ENV}
+
+
+def _snapshot() -> dict:
+    return {
+        "signals": {s: signal.getsignal(s) for s in _SIGNALS},
+        "environ": _environ(),
+        "cwd": os.getcwd(),
+        "numba_threads": _numba_threads(),
+        "formatwarning": warnings.formatwarning,
+        "interrupts": _interrupt_state(),
+        "threads": set(threading.enumerate()),
+        "children": {p.pid for p in multiprocessing.active_children()},
+    }
+
+
+def _restore(before: dict) -> list[str]:
+    """Put back what changed since ``before``; what was put back, one phrase each."""
+    leaked: list[str] = []
+    for s, h in before["signals"].items():
+        if signal.getsignal(s) != h:
+            leaked.append(f"the {signal.Signals(s).name} handler ({signal.getsignal(s)!r}, was {h!r})")
+            signal.signal(s, h)
+    env = _environ()
+    if env != before["environ"]:
+        changed = sorted(k for k in set(env) | set(before["environ"]) if env.get(k) != before["environ"].get(k))
+        leaked.append(f"environment variables {', '.join(changed)}")
+        for k in changed:
+            if k in before["environ"]:
+                os.environ[k] = before["environ"][k]
+            else:
+                del os.environ[k]
+    if os.getcwd() != before["cwd"]:
+        leaked.append(f"the working directory ({os.getcwd()})")
+        os.chdir(before["cwd"])
+    n = before["numba_threads"]
+    if n is not None and _numba_threads() != n:
+        leaked.append(f"numba's thread count ({_numba_threads()}, was {n})")
+        sys.modules["numba"].set_num_threads(n)
+    if warnings.formatwarning is not before["formatwarning"]:
+        leaked.append("warnings.formatwarning")
+        warnings.formatwarning = before["formatwarning"]
+    if before["interrupts"] is not None and _interrupt_state() != before["interrupts"]:
+        state = sys.modules["cpgait.cli.interrupts"]._state
+        if state.previous:
+            leaked.append("cpgait.cli.interrupts installed")
+        state.__init__()
+    deadline = time.monotonic() + 1.0
+    while True:
+        new = [t for t in threading.enumerate() if t not in before["threads"] and t.is_alive()]
+        if not new or time.monotonic() > deadline:
+            break
+        time.sleep(0.02)
+    left = [t for t in new if not t.daemon]
+    if left:
+        leaked.append(f"running non-daemon threads {', '.join(t.name for t in left)}")
+    children = [p for p in multiprocessing.active_children() if p.pid not in before["children"]]
+    if children:
+        leaked.append(f"running child processes {', '.join(str(p.pid) for p in children)}")
+    return leaked
+
+
+@pytest.fixture(autouse=True)
+def process_state_guard(request):
+    """Restore the process state of the module docstring after each test; fail a test that leaked it."""
+    before = _snapshot()
+    yield
+    leaked = _restore(before)
+    if leaked:
+        pytest.fail(f"{request.node.nodeid} left changed: {'; '.join(leaked)} (restored for the next test; "
+                    f"restore it in the test, with a fixture such as monkeypatch)", pytrace=False)
+
+
+def pytest_report_header(config):
+    """The versions the results depend on, and whether the physics goldens compare exactly."""
+    import importlib.metadata as md
+    import json
+    from pathlib import Path
+
+    versions = []
+    for name in ("numpy", "numba", "mujoco", "gymnasium", "ray"):
+        try:
+            versions.append(f"{name} {md.version(name)}")
+        except md.PackageNotFoundError:
+            versions.append(f"{name} absent")
+    lines = ["cpgait versions: " + ", ".join(versions)]
+    recorded = json.loads((Path(__file__).parent / "golden" / "versions.json").read_text())
+    engines = sorted({v["mujoco"] for v in recorded.values()})
+    try:
+        installed = md.version("mujoco")
+    except md.PackageNotFoundError:
+        installed = None
+    if installed is not None:
+        how = ("exactly" if engines == [installed] else
+               "at the tolerances of another engine version (tests/test_golden.py, docs/testing.md)")
+        lines.append(f"physics goldens recorded with MuJoCo {', '.join(engines)}, compared {how}")
+    return lines
