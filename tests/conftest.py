@@ -9,8 +9,8 @@ suite is also run in reverse and in seeded random orders with ``pytest-random-or
 
 The state:
 
-* the Python-level handlers of SIGINT, SIGTERM, SIGPIPE and SIGCHLD (a test sending itself a
-  SIGINT needs the default ``KeyboardInterrupt``);
+* the Python-level handlers of SIGINT, SIGTERM, SIGPIPE and SIGCHLD, and the main thread's
+  blocked signals (a test sending itself a SIGINT needs the default ``KeyboardInterrupt``);
 * ``os.environ`` (``MUJOCO_GL``, ``NUMBA_*``, ...) and the working directory;
 * numba's thread count and ``warnings.formatwarning`` (``cpgait.cli.main`` sets it);
 * the state of :mod:`cpgait.cli.interrupts`;
@@ -38,14 +38,21 @@ _SIGNALS = (signal.SIGINT, signal.SIGTERM, signal.SIGPIPE, signal.SIGCHLD)
 _PROCESS_ENV = frozenset({"PYTEST_CURRENT_TEST", "PYOPENGL_PLATFORM"})
 
 
+#: Modules that set environment variables for their process when they are imported:
+#: ``cpgait.backends.mujoco`` picks ``MUJOCO_GL`` before MuJoCo is loaded, ``ray`` sets ``RAY_CLIENT_MODE``.
+_SET_AT_IMPORT = ("cpgait.backends.mujoco", "ray")
+
+
 def pytest_sessionstart(session):
-    """Settle what cpgait's modules set once, at their import, for the whole process, before the
-    first test (``cpgait.backends.mujoco`` picks ``MUJOCO_GL`` before MuJoCo is loaded), so the
-    first test that imports them does not change the process for the tests after it."""
-    try:
-        import cpgait.backends.mujoco  # noqa: F401
-    except ImportError:   # no MuJoCo: its tests are skipped
-        pass
+    """Import :data:`_SET_AT_IMPORT` before the first test, so that the first test that imports
+    one of them does not change the process for the tests after it."""
+    import importlib
+
+    for name in _SET_AT_IMPORT:
+        try:
+            importlib.import_module(name)
+        except ImportError:   # an optional package that is not installed: its tests are skipped
+            pass
 
 
 def _numba_threads() -> int | None:
@@ -70,6 +77,7 @@ def _environ() -> dict:
 def _snapshot() -> dict:
     return {
         "signals": {s: signal.getsignal(s) for s in _SIGNALS},
+        "blocked": signal.pthread_sigmask(signal.SIG_BLOCK, []),
         "environ": _environ(),
         "cwd": os.getcwd(),
         "numba_threads": _numba_threads(),
@@ -87,6 +95,10 @@ def _restore(before: dict) -> list[str]:
         if signal.getsignal(s) != h:
             leaked.append(f"the {signal.Signals(s).name} handler ({signal.getsignal(s)!r}, was {h!r})")
             signal.signal(s, h)
+    blocked = signal.pthread_sigmask(signal.SIG_BLOCK, [])
+    if blocked != before["blocked"]:
+        leaked.append(f"the blocked signals ({sorted(s.name for s in blocked)})")
+        signal.pthread_sigmask(signal.SIG_SETMASK, before["blocked"])
     env = _environ()
     if env != before["environ"]:
         changed = sorted(k for k in set(env) | set(before["environ"]) if env.get(k) != before["environ"].get(k))

@@ -168,16 +168,24 @@ def test_the_entry_point_shortcut_keys_exactly_what_numba_types():
     assert _fingerprint(Pair(a, (ro, 3)), ty) == _fingerprint(Pair(a.copy(), (ro2, 4)), ty)
 
 
-def test_a_compile_notice_is_printed_only_when_the_call_outlasts_its_delay(capsys):
-    """cpgait.pipeline.notice: the one line a first run prints while numba compiles, and only then."""
-    import time
+def test_a_compile_notice_is_printed_once_and_only_while_numba_compiles(capsys):
+    """cpgait.pipeline.notice: the one line a first run prints while numba compiles, and only then
+    (numba's compile event: a kernel already compiled, or loaded from the cache, prints nothing)."""
+    from numba import njit
 
-    from cpgait.pipeline.notice import compile_notice
-    slow = compile_notice("slow call", delay_s=0.05)
-    time.sleep(0.4)
-    slow.cancel()
-    fast = compile_notice("fast call", delay_s=0.5)
-    fast.cancel()
-    time.sleep(0.7)
+    from cpgait.pipeline import notice
+
+    @njit
+    def twice(x):
+        return 2.0 * x
+
+    with notice.compile_notice("compiling the test kernel"):
+        assert twice(1.5) == 3.0          # compiles: the notice
+    with notice.compile_notice("compiling it again"):
+        assert twice(2.5) == 5.0          # compiled already: no notice
+    with notice.compile_notice("compiling the test kernel"):
+        assert twice(3) == 6.0            # a new signature compiles, but this message was printed already
     err = capsys.readouterr().err
-    assert err.count("cpgait: slow call\n") == 1 and "fast call" not in err
+    assert err.count("cpgait: compiling the test kernel\n") == 1 and "again" not in err
+    assert err.startswith("cpgait: compiling the test kernel") or "\ncpgait: compiling the test kernel" in err
+    notice._PRINTED.discard("compiling the test kernel")

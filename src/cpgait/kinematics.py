@@ -322,12 +322,16 @@ def _frames(spec):
 # compiled kernels: one leg
 # --------------------------------------------------------------------------------------------
 
-# The per-leg functions are inlined into their callers (``inline="always"``): a call that passes the
-# constants' arrays would otherwise cost more than the arithmetic (reference counts of every array).
+# The per-leg functions that take the legs' constants (``frames``, ``c``: named tuples of arrays) are
+# inlined into their callers (``inline="always"``): a call would cost the reference counts of every
+# array, more than the arithmetic. The arithmetic on scalars is a plain compiled call, which LLVM
+# inlines itself: numba's inlining types and lowers every copy again, and inlining those too cost a
+# third more of the step loop's cold compile for no run-time gain (docs/benchmarks.md#cold-start).
 _INLINE = dict(cache=True, inline="always")
+_LEG = dict(cache=True)
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _fk(l1, l2, l3, q1, q2, q3):
     """Foot (x, y, z) [m, hip frame] of joint angles q1, q2, q3 [rad] (module docstring)."""
     rho = l1 + l2 * math.cos(q2) + l3 * math.cos(q2 + q3)
@@ -335,7 +339,7 @@ def _fk(l1, l2, l3, q1, q2, q3):
     return rho * math.cos(q1), rho * math.sin(q1), z
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def fk_hip_into(l1, l2, l3, q, out):
     """FK of one leg: writes the foot ``out (3,)`` [m, hip frame] for ``q (3,)`` [rad]; lengths [m]."""
     x, y, z = _fk(l1, l2, l3, q[0], q[1], q[2])
@@ -344,7 +348,7 @@ def fk_hip_into(l1, l2, l3, q, out):
     out[2] = z
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _planar_ik(d, z, l2, l3, knee_up):
     """Femur and tibia angles [rad] putting the foot at ``d`` [m] out from the femur joint and ``z``
     [m] up, and ``r2`` [m^2], the squared femur-joint -> foot distance (the tibia angle of the
@@ -360,7 +364,7 @@ def _planar_ik(d, z, l2, l3, knee_up):
     return q2, q3, r2
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _wrap(a):
     return (a + math.pi) % _TWO_PI - math.pi
 
@@ -468,12 +472,12 @@ def _rot(a, c, s, v):
             v[2] * c + (a[0] * v[1] - a[1] * v[0]) * s + a[2] * d)
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _row(m, k):
     return (m[k, 0], m[k, 1], m[k, 2])
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _chain(axes, links, q1, q2, q3):
     """The generic chain at ``q`` [rad] (product of exponentials; ``axes``, ``links (3, 3)`` at q = 0,
     :class:`LegFrames`): ``(foot, femur joint, tibia joint, femur axis, tibia axis)``, each a
@@ -495,17 +499,17 @@ def _chain(axes, links, q1, q2, q3):
     return foot, j2, j3, _rot(a1, c1, s1, a2), _rot(a1, c1, s1, b3)
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _cross(a, b):
     return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _dot(a, b):
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-@njit(**_INLINE)
+@njit(**_LEG)
 def _clip(v, lo, hi):
     return min(max(v, lo), hi)
 

@@ -31,7 +31,6 @@ class RobotBatch:
     stepped by one compiled call."""
 
     #: Whether a batched call of this process has run (its kernels loaded).
-    _loaded = False
 
     def __init__(self, envs):
         self.envs = list(envs)
@@ -71,14 +70,9 @@ class RobotBatch:
         """One policy step (``decimation`` control steps and the observation) of every robot with
         ``active[i]`` (default: all), each after its ``_begin``; their walks' ``k`` follow."""
         active = self._all if active is None else active
-        notice = None if RobotBatch._loaded else compile_notice(BATCH_NOTICE)
-        try:
+        with compile_notice(BATCH_NOTICE):
             self._put(active)
             _kernel.policy_steps(self._robots, self.decimation, active)
-        finally:
-            if notice is not None:
-                notice.cancel()
-        RobotBatch._loaded = True
         for i, env in enumerate(self.envs):
             if active[i]:
                 w = env._walk

@@ -130,7 +130,6 @@ class CpgaitEnv(gymnasium.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": int(POLICY_HZ)}
     #: Whether a walk of this process has run (its compiled step loop loaded): the first reset
     #: says so when it waits for numba (a minute or two after an install).
-    _loaded = False
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
                  action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,
@@ -358,14 +357,9 @@ class CpgaitEnv(gymnasium.Env):
             from ..pipeline.perturb import pose_offset
             self._backend.start_offset = pose_offset(cfg.seed, cfg.pose_jitter_mm, cfg.yaw_jitter_deg)
         self._walk = Walk(build(cfg), self._backend)
-        notice = None if CpgaitEnv._loaded else compile_notice(STEP_LOOP_NOTICE)
-        try:
+        with compile_notice(STEP_LOOP_NOTICE):
             self._walk.start()
             self._walk.run_to(1)   # the start row
-        finally:
-            if notice is not None:
-                notice.cancel()
-        CpgaitEnv._loaded = True
         self._applied[:] = self._c0
         self._pending = False
         if "command_speed_mps" in options:

@@ -23,6 +23,7 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
+import threading
 import sys
 import time
 import traceback
@@ -286,6 +287,9 @@ class RayExecutor:
         if ray.is_initialized() or self._started:
             return
         kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
+        # ray.init installs a SIGTERM handler and sets environment variables in this process that
+        # ray.shutdown leaves behind: close() puts them back, so the caller's process is as it was
+        self._process_state = ({s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}, dict(os.environ))
         try:
             if self.address:
                 ray.init(address=self.address, **kw)
@@ -301,6 +305,13 @@ class RayExecutor:
             import ray
             ray.shutdown()
             self._started = False
+            handlers, environ = self._process_state
+            if threading.current_thread() is threading.main_thread():
+                for s, h in handlers.items():
+                    signal.signal(s, h)
+            for k in set(os.environ) - set(environ):
+                del os.environ[k]
+            os.environ.update(environ)
 
     def run(self, items):
         """Yield ``(trial_id, result)`` as the trials finish (connects first if :meth:`start` was not called)."""

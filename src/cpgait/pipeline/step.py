@@ -53,6 +53,12 @@ from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
 from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
 from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
+#: Options of the stage kernels below, which only the compiled step loop calls (never Python):
+#: numba builds no CPython or C wrapper for them, which for a kernel taking named tuples of tens of
+#: arrays is a large part of its cold compile (docs/benchmarks.md#cold-start). :func:`run_chunk`
+#: keeps its wrappers.
+_STAGE = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
+
 #: Status of a chunk that ran to its end (the plant's stop codes are > 0; PAUSED: a video frame).
 OK = 0
 #: The step before the start row: the start pose's references only (:func:`run_chunk`).
@@ -178,7 +184,7 @@ class Scratch(NamedTuple):
 
 # ---- temporal ----------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _copy2(src, dst):
     """``dst[:] = src`` for 2-D float arrays of one shape (an explicit loop: numba's broadcasting
     slice assignment costs seconds of compile time)."""
@@ -187,7 +193,7 @@ def _copy2(src, dst):
             dst[i, j] = src[i, j]
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _blended_coupling(tp, j, s, wc, ws):
     """The ACPO coupling terms (N, N) into ``wc``, ``ws`` of the offsets a fraction ``s`` of the way
     from set ``j`` to set ``j + 1`` along the shorter arc (a soft transition)."""
@@ -201,7 +207,7 @@ def _blended_coupling(tp, j, s, wc, ws):
             ws[i, m] = tp.weights[i, m] * np.sin(th)
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _readout(tp, osc, phase):
     """Raw phase (1, N) of the source state ``osc`` (1, N, 2)."""
     n = osc.shape[1]
@@ -216,7 +222,7 @@ def _readout(tp, osc, phase):
         raise ValueError("unknown temporal source code")
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _advance_source(tp, osc, t, scr):
     """The source state one control period after ``t`` into ``scr.new_osc``."""
     n = osc.shape[1]
@@ -241,7 +247,7 @@ def _advance_source(tp, osc, t, scr):
         raise ValueError("unknown temporal source code")
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _table_of(sp, beta, path):
     """The table of ``beta`` on foot path ``path`` (-1: none yet)."""
     for j in range(sp.table_beta.shape[0]):
@@ -252,7 +258,7 @@ def _table_of(sp, beta, path):
 
 # ---- spatial -----------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _signal(tp, osc, out):
     """The source's output vector per leg (N, 2) that a neural spatial stage reads (its magnitude):
     the ACPO node (at radius r0 when normalised), the UV circle, for the ramp and the CTRNN unused."""
@@ -269,7 +275,7 @@ def _signal(tp, osc, out):
             out[i, 0], out[i, 1] = 1.0, 0.0
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _clamp_leg(sp, i, feet, q):
     """The exact IK of leg ``i``'s target ``feet`` (3,) [m, body] into ``q`` (3,); a target outside
     the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved.
@@ -281,7 +287,7 @@ def _clamp_leg(sp, i, feet, q):
     return moved
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
     """Foot targets (M, N, 3) [m, body] with DF (M, 2), their joints (M, N, 3) and clamp flags (M, N)
     for companded phases (M, N) on tables ``tab`` (M, N) (parametric) or the source's ``signal``
@@ -309,7 +315,7 @@ def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
 
 # ---- the steps ---------------------------------------------------------------------------
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
     """Temporal source, schedule, companding and spatial stage: the step's outputs into ``S``
     (``advance`` 0: the outputs of the current state, the start row)."""
@@ -359,7 +365,7 @@ def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         S.tab[0, i] = scr.new_tab[0, i]
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _compliance(cp, sp, S):
     """The servo-compliance feedforward (:mod:`cpgait.spatial.compliance`): every planned-support
     foot of this step ``compliance * planned load`` below its path, into ``cp.feet_low`` (N, 3)
@@ -379,7 +385,7 @@ def _compliance(cp, sp, S):
     return True
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _references(sp, cp, admittance_on, S, scr):
     """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
     the servo-compliance feedforward (:func:`_compliance`) where it acts, with the leg admittance's
@@ -417,20 +423,20 @@ def _references(sp, cp, admittance_on, S, scr):
         S.q_ref[j] += S.q_offset[j]
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _to_body(px, py, pose):
     c, s = np.cos(pose[5]), np.sin(pose[5])
     dx, dy = px - pose[0], py - pose[1]
     return c * dx + s * dy, -s * dx + c * dy
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _to_world(bx, by, pose):
     c, s = np.cos(pose[5]), np.sin(pose[5])
     return c * bx - s * by + pose[0], s * bx + c * by + pose[1]
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _record(S, se, tr, k, cop_x, cop_y):
     """Row ``k`` of every recorded array (cpgait.pipeline.trace.TRACE_SCHEMA)."""
     n = S.dz.shape[0]
@@ -459,7 +465,7 @@ def _record(S, se, tr, k, cop_x, cop_y):
         tr.cop[k, 0], tr.cop[k, 1] = cop_x, cop_y
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
     """The stability loop after step ``k``: DF (and the admittance's offsets) for the next step;
     ``n_h`` preview samples (0: the current reference), ``ap`` the admittance."""
@@ -500,7 +506,7 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
             tr.foot_dz[k, i] = scr.dz_new[i]
 
 
-@njit(cache=True)
+@njit(**_STAGE)
 def _cop(se, physics):
     """Eq. 5.1 over the loaded feet [m, world]: the force-weighted mean of the feet that carry load
     (``se.contact``: force above the plant's ``contact_n`` =

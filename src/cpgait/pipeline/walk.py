@@ -13,6 +13,8 @@ that arrives before the first step is re-raised: there is nothing to return).
 
 from __future__ import annotations
 
+from contextlib import nullcontext
+
 import math
 from dataclasses import dataclass
 
@@ -200,18 +202,14 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
         from tqdm import tqdm
         bar = tqdm(total=walk.n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
                    leave=False)
-    notice = None
-    if progress:   # the first run of an install compiles the step loop: say so while it does
-        notice = compile_notice(STEP_LOOP_NOTICE)
     try:
-        walk.start()
+        with compile_notice(STEP_LOOP_NOTICE) if progress else nullcontext():
+            walk.start()   # compiles the step loop on the first run of an install: said while it does
         if getattr(backend, "realtime", False):
             from ..backends.ssc32.realtime import RealtimeAborted, run_realtime
 
             def sent(k: int, t_s: float, q) -> None:
                 walk.tr.pulses[k] = backend.last_pulses_us
-                if notice is not None:
-                    notice.cancel()
             try:
                 clock = {k: getattr(backend, k) for k in ("clock", "sleep") if hasattr(backend, k)}
                 stats = run_realtime(walk.step_once, cfg.dt, walk.n_steps, backend, on_step=sent, **clock)
@@ -224,8 +222,6 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
             while walk.k < walk.n_steps:
                 k0 = walk.k
                 walk.run_to(min(walk.n_steps, walk.k + CHUNK_STEPS))
-                if notice is not None:
-                    notice.cancel()
                 if bar is not None:
                     bar.update(walk.k - max(k0, 1))
     except KeyboardInterrupt:
@@ -234,8 +230,6 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
         stop_reason = exc.reason
         extra["stop"] = exc.as_dict()
     finally:
-        if notice is not None:
-            notice.cancel()
         if bar is not None:
             bar.close()
         if backend is not None:
