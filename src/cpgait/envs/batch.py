@@ -22,8 +22,8 @@ from ..pipeline.step import OK
 
 
 #: What the first batched call of a process says when it waits for numba.
-BATCH_NOTICE = ("loading the environments' compiled batched controller (the first kinematic environment after an "
-                "install compiles it: about two minutes)")
+BATCH_NOTICE = ("compiling the environments' batched controller (once after an install: about a minute; later "
+                "runs load it in a second)")
 
 
 class RobotBatch:

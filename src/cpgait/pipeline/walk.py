@@ -37,7 +37,7 @@ CHUNK_STEPS = 50
 
 
 #: What a walk that waits for the step loop's compiled code says (:mod:`cpgait.pipeline.notice`).
-STEP_LOOP_NOTICE = "loading the compiled step loop (the first run after an install compiles it: a minute or two)"
+STEP_LOOP_NOTICE = "compiling the step loop (once after an install: about a minute; later runs load it in a second)"
 
 
 @dataclass
