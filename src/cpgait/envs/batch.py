@@ -30,8 +30,6 @@ class RobotBatch:
     """The environments ``envs`` (each reset, on the kinematic walker, with the same decimation)
     stepped by one compiled call."""
 
-    #: Whether a batched call of this process has run (its kernels loaded).
-
     def __init__(self, envs):
         self.envs = list(envs)
         self.decimation = self.envs[0].decimation

@@ -128,8 +128,6 @@ class CpgaitEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": int(POLICY_HZ)}
-    #: Whether a walk of this process has run (its compiled step loop loaded): the first reset
-    #: says so when it waits for numba to compile (about a minute after an install).
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
                  action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,
