@@ -55,6 +55,22 @@ def pytest_sessionstart(session):
             pass
 
 
+def _kernel_handlers() -> dict:
+    """The handlers of SIGINT and SIGTERM as the kernel has them (``sigaction``; Linux with glibc,
+    where ``sa_handler`` is the struct's first field): a native library can replace Python's own
+    behind ``signal.getsignal``'s back. Empty elsewhere."""
+    if not sys.platform.startswith("linux"):
+        return {}
+    import ctypes
+    libc = ctypes.CDLL(None, use_errno=True)
+    out = {}
+    for s in (signal.SIGINT, signal.SIGTERM):
+        buf = ctypes.create_string_buffer(512)
+        if libc.sigaction(int(s), None, buf) == 0:
+            out[s] = int.from_bytes(buf.raw[:ctypes.sizeof(ctypes.c_void_p)], sys.byteorder)
+    return out
+
+
 def _numba_threads() -> int | None:
     numba = sys.modules.get("numba")
     if numba is None:
@@ -78,6 +94,7 @@ def _snapshot() -> dict:
     return {
         "signals": {s: signal.getsignal(s) for s in _SIGNALS},
         "blocked": signal.pthread_sigmask(signal.SIG_BLOCK, []),
+        "kernel_handlers": _kernel_handlers(),
         "environ": _environ(),
         "cwd": os.getcwd(),
         "numba_threads": _numba_threads(),
@@ -95,6 +112,14 @@ def _restore(before: dict) -> list[str]:
         if signal.getsignal(s) != h:
             leaked.append(f"the {signal.Signals(s).name} handler ({signal.getsignal(s)!r}, was {h!r})")
             signal.signal(s, h)
+    kernel = _kernel_handlers()
+    if kernel != before["kernel_handlers"]:
+        names = [signal.Signals(s).name for s in kernel if kernel[s] != before["kernel_handlers"].get(s)]
+        leaked.append(f"the kernel's handler of {', '.join(names)} (replaced by native code; Python's "
+                      f"signal.getsignal still shows its own)")
+        for s in names:   # re-installing Python's handler puts Python's C handler back in the kernel
+            num = signal.Signals[s]
+            signal.signal(num, signal.getsignal(num))
     blocked = signal.pthread_sigmask(signal.SIG_BLOCK, [])
     if blocked != before["blocked"]:
         leaked.append(f"the blocked signals ({sorted(s.name for s in blocked)})")

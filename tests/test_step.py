@@ -9,6 +9,7 @@ import signal
 import subprocess
 import sys
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -83,14 +84,29 @@ def test_ctrl_c_during_a_chunk_keeps_what_ran():
     cfg = resolve(WalkConfig(backend="mujoco", duration_s=600.0, robot="hexapod", pcrg="ac"))
     run_walk(cfg.replace(duration_s=0.2))   # compile outside the timed part
     backend = make_backend(cfg, build(cfg).robot)
-    timer = threading.Timer(1.0, lambda: os.kill(os.getpid(), signal.SIGINT))
-    timer.start()
+    sent: list[float] = []
+    done = threading.Event()
+
+    def interrupt():   # Ctrl-C from another thread once the walk steps: the main thread is inside a chunk
+        while not done.is_set() and backend._k < 100:
+            time.sleep(0.005)
+        if not done.is_set():
+            sent.append(time.perf_counter())
+            os.kill(os.getpid(), signal.SIGINT)
+
+    sender = threading.Thread(target=interrupt, daemon=True)
+    t0 = time.perf_counter()
+    sender.start()
     try:
         res = run_walk(cfg, backend=backend)
     finally:
-        timer.cancel()
+        done.set()
+        sender.join()
+    t1 = time.perf_counter()
     m, a = res.metrics, res.arrays
-    assert m["stop_reason"] == "interrupted"
+    assert m["stop_reason"] == "interrupted", (
+        f"{m['stop_reason']} after {t1 - t0:.2f} s and {len(a['t'])} rows; SIGINT sent at "
+        f"{[round(t - t0, 2) for t in sent]} s; handler {signal.getsignal(signal.SIGINT)!r}")
     n = len(a["t"])
     assert 10 < n < cfg.duration_s * cfg.control_hz
     assert backend._k == n - 1          # every physics period that ran has its row
