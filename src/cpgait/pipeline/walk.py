@@ -198,13 +198,13 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
     extra: dict = {}
     stop_reason = "completed"
     bar = None
-    if progress:
-        from tqdm import tqdm
-        bar = tqdm(total=walk.n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
-                   leave=False)
     try:
         with compile_notice(STEP_LOOP_NOTICE) if progress else nullcontext():
             walk.start()   # compiles the step loop on the first run of an install: said while it does
+        if progress:   # after the compile, so that its rate and time left are the walk's own
+            from tqdm import tqdm
+            bar = tqdm(total=walk.n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
+                       leave=False)
         if getattr(backend, "realtime", False):
             from ..backends.ssc32.realtime import RealtimeAborted, run_realtime
 
