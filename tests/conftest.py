@@ -198,3 +198,16 @@ def pytest_report_header(config):
                "at the tolerances of another engine version (tests/test_golden.py, docs/testing.md)")
         lines.append(f"physics goldens recorded with MuJoCo {', '.join(engines)}, compared {how}")
     return lines
+
+
+@pytest.fixture
+def sigint_raises():
+    """SIGINT raises ``KeyboardInterrupt`` during the test, as in an interactive shell, and the
+    handler the process had is back afterwards. The suite may run with SIGINT ignored: a job a
+    shell starts in the background (a CI runner's, ``cmd &``) inherits ``SIG_IGN``, and Python
+    then keeps it, so a test that sends itself a SIGINT must install the handler it relies on."""
+    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)

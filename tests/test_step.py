@@ -80,7 +80,7 @@ def test_plain_python_runs_the_same_source():
 
 
 @pytest.mark.physics
-def test_ctrl_c_during_a_chunk_keeps_what_ran():
+def test_ctrl_c_during_a_chunk_keeps_what_ran(sigint_raises):
     cfg = resolve(WalkConfig(backend="mujoco", duration_s=600.0, robot="hexapod", pcrg="ac"))
     run_walk(cfg.replace(duration_s=0.2))   # compile outside the timed part
     backend = make_backend(cfg, build(cfg).robot)
