@@ -105,6 +105,26 @@ def test_four_foot_statics_matches_a_linear_programme():
         assert int(got.sum()) == expected
 
 
+def test_five_and_six_foot_statics_match_a_linear_programme():
+    """Five or more feet: the least-norm shortcut (every foot loaded) and the programme agree with
+    the independent LP, on supports that load every foot and on ones that cannot."""
+    rng = np.random.default_rng(5)
+    hexagon = 0.12 * np.array([[np.cos(a), np.sin(a)] for a in np.linspace(0, 2 * np.pi, 7)[:-1]])
+    all_loaded = 0
+    for trial in range(60):
+        n = 5 + trial % 2
+        p = hexagon[:n] + rng.normal(scale=0.015, size=(n, 2))
+        c = rng.normal(scale=[0.02, 0.06][trial % 4 // 2], size=2)
+        thr = [0.5, 2.0, 3.5][trial % 3]
+        expected = _lp_min_unloaded(c, p, 16.0, thr)
+        if expected is None:
+            continue
+        got = M.statics_min_unloaded(c, p, 16.0, thr)
+        assert int(got.sum()) == expected, (trial, c, thr)
+        all_loaded += expected == 0
+    assert 10 < all_loaded < 55   # supports that load every foot, and ones that cannot
+
+
 def test_statics_unloaded_fraction_of_a_crawl_with_the_com_on_a_diagonal():
     # three feet, COM on the RF-LH diagonal: the third foot (LF) carries nothing
     stance = np.array([[True, True, True, False]] * 4)

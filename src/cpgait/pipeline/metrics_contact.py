@@ -206,11 +206,17 @@ def statics_min_unloaded(com_xy, feet_xy, weight_n: float, threshold: float = CO
         under, ok = _min_unloaded_four(c[None], p[None], float(weight_n), float(threshold))
         if ok[0]:
             return under[0]
-    from scipy.optimize import linprog   # five or more feet (or a COM outside the support) only
-
     a = np.vstack([np.ones(n), p[:, 0], p[:, 1]])
     b = weight_n * np.array([1.0, c[0], c[1]])
     margin = 1e-6 * weight_n   # "more than threshold" as ">= threshold + margin"
+    try:   # the least-norm balancing loads: all above the threshold proves every foot can carry it,
+        f = a.T @ np.linalg.solve(a @ a.T, b)   # the linear programme's first answer, without solving it
+        if np.all(f >= threshold + margin):
+            return np.zeros(n, dtype=bool)
+    except np.linalg.LinAlgError:   # the feet on a line: the programme decides
+        pass
+    from scipy.optimize import linprog   # five or more feet (or a COM outside the support) only
+
     for k in range(n, -1, -1):
         for sub in combinations(range(n), k):
             lo = np.zeros(n)
