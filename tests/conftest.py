@@ -9,13 +9,14 @@ suite is also run in reverse and in seeded random orders with ``pytest-random-or
 
 The state:
 
-* the Python-level handlers of SIGINT, SIGTERM, SIGPIPE and SIGCHLD, and the main thread's
-  blocked signals (a test sending itself a SIGINT needs the default ``KeyboardInterrupt``);
+* the Python-level handlers of SIGINT, SIGTERM, SIGPIPE and SIGCHLD, the kernel's handlers of
+  SIGINT and SIGTERM (native code can replace them behind Python's back) and the main thread's
+  blocked signals;
 * ``os.environ`` (``MUJOCO_GL``, ``NUMBA_*``, ...) and the working directory;
 * numba's thread count and ``warnings.formatwarning`` (``cpgait.cli.main`` sets it);
 * the state of :mod:`cpgait.cli.interrupts`;
-* threads and child processes: a non-daemon thread or a child process a test started and left
-  running is reported (it cannot be put back; a daemon thread that ends within a second is fine).
+* threads and child processes: a non-daemon thread (still running a second after the test) or a
+  child process a test started and left running is reported (it cannot be put back).
 """
 
 from __future__ import annotations
@@ -148,13 +149,12 @@ def _restore(before: dict) -> list[str]:
         if state.previous:
             leaked.append("cpgait.cli.interrupts installed")
         state.__init__()
-    deadline = time.monotonic() + 1.0
+    deadline = time.monotonic() + 1.0   # a non-daemon thread of the test's may still be ending
     while True:
-        new = [t for t in threading.enumerate() if t not in before["threads"] and t.is_alive()]
-        if not new or time.monotonic() > deadline:
+        left = [t for t in threading.enumerate() if t not in before["threads"] and t.is_alive() and not t.daemon]
+        if not left or time.monotonic() > deadline:
             break
         time.sleep(0.02)
-    left = [t for t in new if not t.daemon]
     if left:
         leaked.append(f"running non-daemon threads {', '.join(t.name for t in left)}")
     children = [p for p in multiprocessing.active_children() if p.pid not in before["children"]]

@@ -93,11 +93,15 @@ class Tolerance(NamedTuple):
     scale: str | None = None
 
 
-#: Column kind -> its tolerance on another MuJoCo version (docs/testing.md gives the reasons).
-ENGINE_TRACE_TOLERANCES: dict[str, Tolerance] = {
-    "planned": Tolerance(max_abs=ABS_TOL),            # the engine cannot change the plan
-    "angle": Tolerance(max_abs=1.6e-3),               # rad: one SSC-32 pulse step (1 us of 500-2500 us over 180 deg)
-    "position": Tolerance(max_abs=1.5e-3),            # m: under the 2 mm start clearance, a tenth of the foot radius x 1.5
+#: [rad] One SSC-32 pulse step (1 us of 500-2500 us over 180 deg): the smallest change a servo is commanded.
+ANGLE_TOL_RAD = 1.6e-3
+
+#: Column kind -> its tolerance on another MuJoCo version (docs/testing.md gives the reasons); None:
+#: compared exactly, as on the recorded version.
+ENGINE_TRACE_TOLERANCES: dict[str, Tolerance | None] = {
+    "planned": None,                                  # the engine cannot change the plan
+    "angle": Tolerance(max_abs=ANGLE_TOL_RAD),
+    "position": Tolerance(max_abs=1.5e-3),            # m: under the 2 mm gap the robot starts above the ground
     "height": Tolerance(max_abs=1.5e-3, mean=2.5e-5),  # body z: as a position, and its mean over the run (the legs'
                                                        # sag under load) within 2 % of the built-ins' static sag
     "force": Tolerance(max_abs=0.10, rms=0.02, scale="weight"),  # foot forces: per row a tenth of the weight, 2 % rms
@@ -113,6 +117,7 @@ ENGINE_METRIC_TOLERANCES: dict[str, tuple[float, float] | None] = {
     "fraction": (0.0, 0.05),       # shares of the steps: as the flags
     "margin_extreme": None,        # ssm_min_mm, ssm_com_min_mm: one row's support polygon
     "mm": (0.0, 5.0),              # means in mm (margins, heights): 5 mm
+    "angle": (0.0, ANGLE_TOL_RAD), # *_rad: as the angles of the trace
     "acceleration": (0.10, 0.0),   # acc_rms_*: 10 %
     "default": (0.02, 1e-6),       # energy, speed, distance, cost of transport, ...: 2 %
 }
@@ -171,11 +176,10 @@ def _exact_problems(col: str, a: np.ndarray, b: np.ndarray, t_col) -> list[str]:
 
 
 def _engine_problems(col: str, a: np.ndarray, b: np.ndarray, rows: np.ndarray, weight_n: float) -> list[str]:
-    """Where column ``col`` (new ``a``, golden ``b``) leaves its kind's :class:`Tolerance` (on ``rows``)."""
+    """Where column ``col`` (new ``a``, golden ``b``) leaves its kind's :class:`Tolerance` (on ``rows``;
+    a kind that has one)."""
     kind = column_kind(col)
     tol = ENGINE_TRACE_TOLERANCES[kind]
-    if tol.max_abs == ABS_TOL and kind == "planned":
-        return _exact_problems(col, a, b, None)
     a, b = a[rows], b[rows]
     if (np.isnan(a) != np.isnan(b)).any():
         return [f"trace.csv column {col!r}: NaN in one trace where the other has a number"]
@@ -221,9 +225,9 @@ def compare_trace(golden: bytes, new: bytes, engine: bool = False, weight_n: flo
         if col not in index:
             continue
         a, b = n[:, index[col]], g[:, j]
-        if engine:
-            rows = same_contacts if column_kind(col) == "support" else all_rows
-            problems += _engine_problems(col, a, b, rows, weight_n)
+        kind = column_kind(col) if engine else None
+        if kind is not None and ENGINE_TRACE_TOLERANCES[kind] is not None:
+            problems += _engine_problems(col, a, b, same_contacts if kind == "support" else all_rows, weight_n)
         else:
             problems += _exact_problems(col, a, b, t_col)
     return problems
@@ -245,8 +249,7 @@ def metric_kind(path: str) -> str:
 
 
 def _engine_close(path: str, a: float, b: float) -> bool:
-    kind = metric_kind(path)
-    tol = (0.0, ENGINE_TRACE_TOLERANCES["angle"].max_abs) if kind == "angle" else ENGINE_METRIC_TOLERANCES[kind]
+    tol = ENGINE_METRIC_TOLERANCES[metric_kind(path)]
     if tol is None or _close(a, b):
         return True
     return not (math.isnan(a) or math.isnan(b)) and abs(a - b) <= tol[0] * abs(b) + tol[1]
@@ -450,8 +453,8 @@ def test_versions_file_names_every_mujoco_case():
 
 def test_every_golden_column_has_a_kind_on_another_engine():
     for c in [c for c in CASES if c["mujoco"]]:
-        names, _ = read_trace(gzip.decompress((GOLDEN / c["name"] / "trace.csv.gz").read_bytes())[:20000].rsplit(b"\n", 1)[0])
-        for name in names:
+        header = gzip.decompress((GOLDEN / c["name"] / "trace.csv.gz").read_bytes()).split(b"\n", 1)[0]
+        for name in header.decode().strip().split(","):
             assert column_kind(name) in ENGINE_TRACE_TOLERANCES, (c["name"], name)
 
 

@@ -326,7 +326,7 @@ def _frames(spec):
 # inlined into their callers (``inline="always"``): a call would cost the reference counts of every
 # array, more than the arithmetic. The arithmetic on scalars is a plain compiled call, which LLVM
 # inlines itself: numba's inlining types and lowers every copy again, and inlining those too cost a
-# third more of the step loop's cold compile for no run-time gain (docs/benchmarks.md#cold-start).
+# third more of the step loop's cold compile for no run-time gain (docs/benchmarks.md#cold-start-issue-23).
 _INLINE = dict(cache=True, inline="always")
 _LEG = dict(cache=True)
 

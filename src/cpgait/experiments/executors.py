@@ -23,8 +23,8 @@ from __future__ import annotations
 import multiprocessing as mp
 import os
 import signal
-import threading
 import sys
+import threading
 import time
 import traceback
 from collections import deque
@@ -288,8 +288,9 @@ class RayExecutor:
             return
         kw = {"include_dashboard": False, "log_to_driver": False, "configure_logging": False}
         # ray.init installs a SIGTERM handler and sets environment variables in this process that
-        # ray.shutdown leaves behind: close() puts them back, so the caller's process is as it was
-        self._process_state = ({s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}, dict(os.environ))
+        # ray.shutdown leaves behind: close() puts back the handlers and the variables ray.init changed
+        handlers = {s: signal.getsignal(s) for s in (signal.SIGINT, signal.SIGTERM)}
+        environ = dict(os.environ)
         try:
             if self.address:
                 ray.init(address=self.address, **kw)
@@ -297,6 +298,8 @@ class RayExecutor:
                 ray.init(num_cpus=self.workers or default_workers(), **kw)
         except Exception as exc:   # no cluster at the address, ...
             raise CpgaitError(f"cannot start Ray{' at ' + self.address if self.address else ''}: {exc}") from None
+        changed = {k for k in set(os.environ) | set(environ) if os.environ.get(k) != environ.get(k)}
+        self._before_ray = (handlers, {k: environ.get(k) for k in changed})
         self._started = True
 
     def close(self) -> None:
@@ -305,13 +308,15 @@ class RayExecutor:
             import ray
             ray.shutdown()
             self._started = False
-            handlers, environ = self._process_state
+            handlers, environ = self._before_ray
             if threading.current_thread() is threading.main_thread():
                 for s, h in handlers.items():
                     signal.signal(s, h)
-            for k in set(os.environ) - set(environ):
-                del os.environ[k]
-            os.environ.update(environ)
+            for k, v in environ.items():
+                if v is None:
+                    os.environ.pop(k, None)
+                else:
+                    os.environ[k] = v
 
     def run(self, items):
         """Yield ``(trial_id, result)`` as the trials finish (connects first if :meth:`start` was not called)."""

@@ -12,42 +12,38 @@ from __future__ import annotations
 import sys
 from contextlib import contextmanager
 
+from numba.core import event
+from tqdm import tqdm
+
 #: The messages printed in this process (each at most once).
 _PRINTED: set[str] = set()
 
 
-def _say(message: str) -> None:
-    if message in _PRINTED:
-        return
-    _PRINTED.add(message)
-    try:   # a progress bar may hold the line: start a fresh one
-        from tqdm import tqdm
-        tqdm.write(f"cpgait: {message}", file=sys.stderr)
-    except ImportError:   # pragma: no cover - tqdm is a dependency
-        print(f"cpgait: {message}", file=sys.stderr, flush=True)
+class _Notice(event.Listener):
+    """Prints its message (once per process, on a fresh line: a progress bar may hold the line)
+    when numba starts a compile."""
+
+    def __init__(self, message: str):
+        super().__init__()
+        self.message = message
+
+    def on_start(self, ev):
+        if self.message not in _PRINTED:
+            _PRINTED.add(self.message)
+            tqdm.write(f"cpgait: {self.message}", file=sys.stderr)
+
+    def on_end(self, ev):
+        pass
 
 
 @contextmanager
 def compile_notice(message: str):
     """Within the block, print ``message`` (prefixed ``cpgait: ``, to stderr) when numba starts to
     compile a kernel; nothing when everything comes from numba's cache (or the JIT is disabled)."""
-    try:
-        from numba.core import event
-    except ImportError:   # pragma: no cover - numba is a dependency
-        yield
-        return
     if message in _PRINTED:
         yield
         return
-
-    class _Listener(event.Listener):
-        def on_start(self, ev):
-            _say(message)
-
-        def on_end(self, ev):
-            pass
-
-    listener = _Listener()
+    listener = _Notice(message)
     event.register("numba:compile", listener)
     try:
         yield

@@ -55,7 +55,7 @@ from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
 #: Options of the stage kernels below, which only the compiled step loop calls (never Python):
 #: numba builds no CPython or C wrapper for them, which for a kernel taking named tuples of tens of
-#: arrays is a large part of its cold compile (docs/benchmarks.md#cold-start). :func:`run_chunk`
+#: arrays is a large part of its cold compile (docs/benchmarks.md#cold-start-issue-23). :func:`run_chunk`
 #: keeps its wrappers.
 _STAGE = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 

@@ -13,9 +13,8 @@ that arrives before the first step is re-raised: there is nothing to return).
 
 from __future__ import annotations
 
-from contextlib import nullcontext
-
 import math
+from contextlib import nullcontext
 from dataclasses import dataclass
 
 import numpy as np
