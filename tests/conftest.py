@@ -41,7 +41,7 @@ _PROCESS_ENV = frozenset({"PYTEST_CURRENT_TEST", "PYOPENGL_PLATFORM"})
 
 #: Modules that set environment variables for their process when they are imported:
 #: ``cpgait.backends.mujoco`` picks ``MUJOCO_GL`` before MuJoCo is loaded, ``ray`` sets ``RAY_CLIENT_MODE``.
-_SET_AT_IMPORT = ("cpgait.backends.mujoco", "ray")
+_SET_AT_IMPORT = ("cpgait.backends.mujoco", "gymnasium", "ray")   # gymnasium: PYGAME_HIDE_SUPPORT_PROMPT
 
 
 def pytest_sessionstart(session):

@@ -159,7 +159,7 @@ _TWO_JOINT_LEGS = """<mujoco><worldbody><body name="b"><freejoint/><geom type="b
     ("text", r"MuJoCo cannot read it as MJCF or URDF"),
     ("nolegs", r"no legs found: no chain of 3 hinge joints below base body 'b'"),
     ("twojoints", r"\(a1, a2\): 2 hinge joints, a leg needs 3; .*--legs LF=j1,j2,j3:foot"),
-    ("mesh", r"MuJoCo cannot (read|compile) it: .*nowhere\.stl"),
+    ("mesh", r"collision mesh 'nowhere\.stl' \(a geom of body 'a'\) is absent"),
     ("zeromass", r"MuJoCo cannot compile it: mass and inertia of moving bodies must be larger than mjMINVAL"),
     ("missing", r"model file '.*absent\.xml' does not exist"),
 ])
@@ -232,7 +232,7 @@ def test_imported_robot_toml_round_trip(tmp_path):
 
 @pytest.mark.physics
 @pytest.mark.parametrize("gait, flags, duration", [
-    ("crawl", [], "6"),
+    ("crawl", ["--frequency", "0.5"], "6"),
     ("trot", ["--frequency", "1", "--beta", "0.8"], "4"),
 ])
 def test_dog12_walks_in_mujoco_as_planned(gait, flags, duration, tmp_path):
@@ -301,7 +301,7 @@ def test_imported_robot_in_the_env_a_sweep_and_an_optimisation(tmp_path):
     assert np.mean(speeds[10:]) == pytest.approx(expected, rel=0.1)
     env.close()
     grid = tmp_path / "grid.toml"
-    grid.write_text(f'[base]\nrobot = "{toml}"\nduration_s = 2.0\nbackend = "kinematic"\n'
+    grid.write_text(f'[base]\nrobot = "{toml}"\nduration_s = 2.0\nfrequency_hz = 0.5\nbackend = "kinematic"\n'
                     '[grid]\nstroke_mm = [60.0, 100.0]\n')
     assert main(["sweep", str(grid), "--out", str(tmp_path / "sweep"), "--workers", "1", "--quiet"]) == 0
     with Store.read(tmp_path / "sweep") as s:
@@ -329,7 +329,8 @@ def test_imported_robot_walks_on_terrain_and_with_a_payload(ground, tmp_path):
     _import(tmp_path, MODELS / "dog12.xml", name="dog")
     out = tmp_path / "walk"
     assert main(["walk", "--robot", str(tmp_path / "dog.toml"), "--backend", "mujoco", "--gait", "crawl",
-                 "--stroke-mm", "100", "--duration", "5", *ground, "--out", str(out), "--quiet"]) == 0
+                 "--stroke-mm", "100", "--frequency", "0.5", "--duration", "5", *ground, "--out", str(out),
+                 "--quiet"]) == 0
     m = json.loads((out / "metrics.json").read_text())
     assert not m["fell"] and m["stop"] is None
     assert m["mass_kg"] == pytest.approx(13.5 if "--payload" in ground else 12.0)

@@ -561,6 +561,8 @@ def dls_ik(axes, links, px, py, pz, lo, hi, q01, q02, q03, max_iter):
         m23 = hab * hac - a * hbc
         m33 = a * b - hab * hab
         det = a * m11 + hab * m12 + hac * m13
+        if det == 0.0:   # every joint frozen at a limit it is pushed against: stuck
+            break
         d1 = (m11 * ga + m12 * gb + m13 * gc) / det
         d2 = (m12 * ga + m22 * gb + m23 * gc) / det
         d3 = (m13 * ga + m23 * gb + m33 * gc) / det

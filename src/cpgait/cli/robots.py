@@ -90,7 +90,7 @@ _IMPORT_ONLY = ("out", "base", "legs", "knee", "stance_height_mm", "foot_reach_m
 
 
 def _import(args) -> int:
-    from ..backends.mujoco.backend import measure_compliance_mm_n
+    from ..backends.mujoco.backend import measure_compliance
     from ..backends.mujoco.model_file import read_tree
     from ..errors import check_positive, check_range
     from ..robots import imported
@@ -104,6 +104,8 @@ def _import(args) -> int:
     reach = None if args.foot_reach_mm is None else 1e-3 * check_range("--foot-reach-mm", args.foot_reach_mm, 0.0)
     legs = imported.parse_legs(args.legs) if args.legs is not None else None
     tree = read_tree(args.import_file)
+    for note in tree.notes:
+        print(f"note: {note}")
     base = imported.find_base(tree, args.base)
     if legs is None:
         named = imported.order_chains(tree.path, imported.detect_chains(tree, base))
@@ -113,7 +115,8 @@ def _import(args) -> int:
     data = imported.robot_data(tree, base, named, name=args.name or out.path.stem, toml_dir=folder,
                                knee=args.knee, stance_height_m=height, foot_reach_m=reach)
     spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)   # feet out of reach, limits
-    data["model"]["leg_compliance_mm_n"] = round(measure_compliance_mm_n(spec), 4)   # refuses what cannot stand
+    law = measure_compliance(spec)   # refuses what cannot stand
+    data["model"].update({k: float(f"{v:.4g}") for k, v in law.items()})
     spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
     with out as work:
         work.write_text(robot_data_to_toml(data))

@@ -318,9 +318,9 @@ def check_metrics(space: Space) -> None:
 
     from ..pipeline.config import resolve
     from ..pipeline.walk import run_walk
-    cfg = from_dict({**space.base, **space.cases[0]})
-    short = max(2.0 / cfg.control_hz, min(cfg.duration_s, 1.0 / cfg.frequency_hz + 2.0 / cfg.control_hz))
     try:
+        cfg = resolve(from_dict({**space.base, **space.cases[0]}))
+        short = max(2.0 / cfg.control_hz, min(cfg.duration_s, 1.0 / cfg.frequency_hz + 2.0 / cfg.control_hz))
         probe = resolve(dataclasses.replace(cfg, duration_s=short, video=None))
         known = set(run_walk(probe).metrics)
     except CpgaitError:   # the base itself cannot walk: the evaluations will say why; skip the names check

@@ -172,7 +172,9 @@ def build(cfg: WalkConfig) -> Built:
     # ground: its kinematic walks count a foot within 1 mm of the ground as in contact
     tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
     plant = Plant(PLANT_KINEMATIC, mujoco_placeholder(n), kinematic_state(n), kinematic_consts(robot, tol))
-    cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n)
+    law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
+                                          "exponent": robot.model.leg_compliance_exponent}
+    cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant, cp)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],

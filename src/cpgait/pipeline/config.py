@@ -309,8 +309,10 @@ class WalkConfig:
     beta: float | None = _field("gait", None, "support factor: the fraction of the cycle each foot is down",
                                 lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
                                 default_help="the gait's (wave 0.75)")
-    frequency_hz: float = _field("gait", 0.5, "stepping frequency", unit="Hz", lo=0.0, hi=20.0, lo_open=True,
-                                 flag="--frequency", metavar="HZ")
+    frequency_hz: float | None = _field("gait", None, "stepping frequency", unit="Hz", lo=0.0, hi=20.0,
+                                        lo_open=True, flag="--frequency", metavar="HZ", optional=True,
+                                        default_help="the robot's: 0.5 on the built-ins, scaled by leg length "
+                                                     "(Froude) on others")
     temporal: str = _field("gait", "acpo", "temporal source", "str", choices=SOURCE_KINDS)
     topology: str = _field("gait", "all", "ACPO coupling: all-to-all (Eq. 1.5) or ladder (Fig. 12)", "str",
                            choices=("all", "ladder"))
@@ -338,10 +340,13 @@ class WalkConfig:
                                 "--mode-shapes); outside the trained range is refused", optional=True,
                                 default_help="none (a network without a mode input)")
     shape: str = _field("spatial", "bezier", "foot path shape", "str", choices=SHAPES)
-    stroke_mm: float = _field("spatial", 60.0, "stroke: the foot's travel in support", unit="mm", lo=0.0,
-                              hi=1000.0, lo_open=True)
-    step_height_mm: float = _field("spatial", 30.0, "step height in transfer", unit="mm", lo=0.0, hi=1000.0,
-                                   lo_open=True)
+    stroke_mm: float | None = _field("spatial", None, "stroke: the foot's travel in support", unit="mm", lo=0.0,
+                                     hi=1000.0, lo_open=True, optional=True,
+                                     default_help="the robot's: 60 on the built-ins, scaled by leg length on others")
+    step_height_mm: float | None = _field("spatial", None, "step height in transfer", unit="mm", lo=0.0, hi=1000.0,
+                                          lo_open=True, optional=True,
+                                          default_help="the robot's: 30 on the built-ins, scaled by leg length on "
+                                                       "others")
     df_mm: tuple[float, float] = _field("spatial", (0.0, 0.0), "displacement factor: every foot target moved "
                                         "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
                                         metavar="X,Y")
@@ -510,7 +515,7 @@ def _need(cond: bool, message: str) -> None:
 
 def _check_rules(c: WalkConfig) -> None:
     L = label
-    check_run_size(c.duration_s, c.control_hz, c.frequency_hz)
+    check_run_size(c.duration_s, c.control_hz, c.frequency_hz)   # frequency None: resolve() checks the robot's
     # gait switch
     _need((c.switch_to is None) == (c.switch_at_s is None),
           f"{L('switch_to')} and {L('switch_at_s')} must be given together")
@@ -546,10 +551,11 @@ def _check_rules(c: WalkConfig) -> None:
         raise CpgaitError(f"{L('port')} and {L('dry_run')} exclude each other: the ssc32 backend writes to one")
 
 
-def check_run_size(duration_s: float, control_hz: float, frequency_hz: float, names=None) -> int:
+def check_run_size(duration_s: float, control_hz: float, frequency_hz: float | None, names=None) -> int:
     """The limits of one run, the same for every command that steps a walk or a CPG: at least 2 and
     at most :data:`MAX_STEPS` control steps, and at least :data:`MIN_STEPS_PER_CYCLE` control steps
-    per stepping cycle (fewer cannot resolve the oscillators' motion: the integration diverges).
+    per stepping cycle (fewer cannot resolve the oscillators' motion: the integration diverges; not
+    checked for ``frequency_hz`` None).
     ``names``: the inputs' names (duration, control rate, frequency), default the field names. Returns
     the number of steps."""
     d, r, f = names or ("duration_s", "control_hz", "frequency_hz")
@@ -558,6 +564,8 @@ def check_run_size(duration_s: float, control_hz: float, frequency_hz: float, na
     _need(steps >= 2, f"{at}: fewer than 2 control steps; make {label(d)} longer")
     _need(steps <= MAX_STEPS, f"{at}: {steps:.3g} control steps; at most {MAX_STEPS} are allowed in one run "
                               f"(the trace is held in memory): lower {label(d)} or {label(r)}")
+    if frequency_hz is None:
+        return int(round(steps))
     per_cycle = control_hz / frequency_hz
     _need(per_cycle >= MIN_STEPS_PER_CYCLE,
           f"{shown(f, frequency_hz)} Hz at {shown(r, control_hz)} Hz: {per_cycle:.3g} control steps per cycle; at least "
@@ -592,7 +600,8 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     """The configuration the run will use: every value it chooses filled in, every check that needs
     the robot done. Idempotent; the one place defaults that depend on other fields are chosen.
 
-    Fills: ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
+    Fills: ``stroke_mm``, ``step_height_mm`` and ``frequency_hz`` (the robot's,
+    :func:`cpgait.robots.similarity.gait_defaults`), ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
     allows it, else its default), both checked against their gait's range on this robot; on uneven
     terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
     ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
@@ -601,14 +610,20 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     for the backends that do not simulate. ``labels``: as for :func:`from_dict`.
     """
     from ..robots import get_robot
+    from ..robots.similarity import gait_defaults
     from ..temporal.schedule import gait_betas
 
     with labelled(labels):
         robot = get_robot(cfg.robot)
+        if cfg.frequency_hz is None:
+            check_run_size(cfg.duration_s, cfg.control_hz, gait_defaults(robot)["frequency_hz"])
         check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
         ch: dict = {"beta": beta, "switch_beta": switch_beta}
+        for k, v in gait_defaults(robot).items():   # the robot's own (cpgait.robots.similarity)
+            if getattr(cfg, k) is None:
+                ch[k] = v
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm

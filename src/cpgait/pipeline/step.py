@@ -375,7 +375,7 @@ def _compliance(cp, sp, S):
     if cp.compliance_m_n <= 0.0:
         return False
     n = S.dz.shape[0]
-    lower_feet_into(S.feet[0], S.ref[0], cp.weight_n, cp.compliance_m_n, cp.loads, cp.feet_low)
+    lower_feet_into(S.feet[0], S.ref[0], cp.weight_n, cp.compliance_m_n, cp.load_n, cp.exponent, cp.loads, cp.feet_low)
     feet_ik(cp.feet_low, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
             sp.limit_tol, cp.q_low, cp.ok_low)
     for i in range(n):

@@ -68,7 +68,9 @@ _HOW = "name the legs with --legs LF=j1,j2,j3:foot,RF=...,"
 class Chain:
     """One leg found in the tree: ``joints`` (3 names, base to foot), ``foot`` (site, body or geom
     name), base-frame ``anchors (3, 3)`` [m], ``axes (3, 3)``, ``foot_m (3,)`` [m], ``ranges (3, 2)``
-    [rad] (NaN: unlimited), ``masses (3,)`` [kg] of the three links, ``foot_radius_m``."""
+    [rad] (NaN: unlimited), ``masses (3,)`` [kg] of the three links, ``foot_radius_m``;
+    ``foot_local (3,)`` [m] the foot in the frame of body ``foot`` where the foot is an unnamed geom
+    (else None: ``foot`` names a site or geom, or a body whose origin is the foot)."""
 
     joints: tuple
     foot: str
@@ -78,6 +80,7 @@ class Chain:
     ranges: np.ndarray
     masses: np.ndarray
     foot_radius_m: float
+    foot_local: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -107,12 +110,21 @@ def _fail(path, msg: str):
 # ---- the tree --------------------------------------------------------------------------------
 
 def find_base(tree, base: str | None) -> int:
-    """Index of the base body: ``base`` by name, else the body with the free joint, else the
-    world's only child."""
+    """Index of the base body: the body that carries the free joint (or that MuJoCo welds to the
+    world, a URDF's root) of the robot. ``base`` by name, else the body with the free joint, else the
+    world's only child. A named body welded below that top body (a URDF's ``trunk`` under an empty
+    ``base`` link) names its top body: the free joint can only be there."""
     if base is not None:
         if base not in tree.body_name or base == tree.body_name[0]:
             _fail(tree.path, f"--base {base!r}: no such body; bodies: {', '.join(tree.body_name[1:])}")
-        return tree.body_name.index(base)
+        b = tree.body_name.index(base)
+        while tree.body_parent[b] != 0:
+            own = [tree.joint_name[j] for j in _joints_of(tree, [b])]
+            if own:
+                _fail(tree.path, f"--base {base!r}: body {tree.body_name[b]!r} on its way to the world has joints "
+                                 f"({', '.join(own)}); the base is welded to the robot's top body")
+            b = int(tree.body_parent[b])
+        return b
     free = sorted({int(tree.joint_body[j]) for j, k in enumerate(tree.joint_kind) if k == "free"})
     if len(free) == 1:
         return free[0]
@@ -122,6 +134,20 @@ def find_base(tree, base: str | None) -> int:
     found = [tree.body_name[b] for b in (free or tops)]
     _fail(tree.path, f"cannot tell the base body: {len(found)} candidates ({', '.join(found)}); "
                      f"name it with --base BODY")
+
+
+def leg_root(tree, base: int) -> list[int]:
+    """The bodies welded to ``base`` down to the one the legs branch from: ``[base, ..., root]``.
+    Follows, from the base, the only child whose subtree has joints while that child has no joint
+    of its own (a URDF's empty ``base`` link fixed to ``trunk``, a ``base_link`` with a welded
+    ``chassis``)."""
+    chain = [base]
+    while True:
+        b = chain[-1]
+        jointed = [c for c in _children(tree, b) if _joints_of(tree, _subtree(tree, c))]
+        if len(jointed) != 1 or _joints_of(tree, [jointed[0]]):
+            return chain
+        chain.append(jointed[0])
 
 
 def _children(tree, b):
@@ -173,7 +199,11 @@ def _to_base(tree, base):
 
 
 def _foot_of(tree, last, anchor, name=None):
-    """(foot name, world position, sphere radius) of the chain ending at body ``last``."""
+    """``(foot name, world position, sphere radius, position in the named body's frame or None)`` of
+    the chain ending at body ``last``: the site named ``name``, else the site of the last body (or of
+    the bodies welded below it) farthest from the last hinge's ``anchor``, else the collision geom
+    there farthest from it (a foot geom needs no name: an unnamed one is recorded as its body and
+    its centre in that body's frame)."""
     bodies = _subtree(tree, last)
     if name is not None:
         for names, where, pos in ((tree.site_name, tree.site_body, tree.site_pos),
@@ -184,19 +214,23 @@ def _foot_of(tree, last, anchor, name=None):
                 if where[k] not in bodies:
                     _fail(tree.path, f"foot {name!r} is not on the leg's last body "
                                      f"{tree.body_name[last]!r} or the bodies fixed below it")
-                return name, pos[k], _radius_at(tree, bodies, pos[k])
+                return name, pos[k], _radius_at(tree, bodies, pos[k]), None
         _fail(tree.path, f"foot {name!r}: no site, body or geom of that name")
     sites = [s for s in range(len(tree.site_name)) if tree.site_body[s] in bodies]
     if sites:
         s = max(sites, key=lambda k: np.linalg.norm(tree.site_pos[k] - anchor))
-        return tree.site_name[s], tree.site_pos[s], _radius_at(tree, bodies, tree.site_pos[s])
+        return tree.site_name[s], tree.site_pos[s], _radius_at(tree, bodies, tree.site_pos[s]), None
     geoms = [g for g in range(len(tree.geom_name)) if tree.geom_body[g] in bodies]
+    colliding = [g for g in geoms if tree.geom_collides[g]]
     if not geoms:
         _fail(tree.path, f"the chain ending at body {tree.body_name[last]!r} has no site or geom for a foot; "
                          f"{_HOW} the foot a site")
-    g = max(geoms, key=lambda k: np.linalg.norm(tree.geom_pos[k] - anchor))
-    gname = tree.geom_name[g] or tree.body_name[tree.geom_body[g]]
-    return gname, tree.geom_pos[g], float(tree.geom_sphere_radius[g])
+    g = max(colliding or geoms, key=lambda k: np.linalg.norm(tree.geom_pos[k] - anchor))
+    radius = float(tree.geom_sphere_radius[g])
+    if tree.geom_name[g]:
+        return tree.geom_name[g], tree.geom_pos[g], radius, None
+    body = int(tree.geom_body[g])
+    return tree.body_name[body], tree.geom_pos[g], radius, np.asarray(tree.geom_local[g], dtype=float)
 
 
 def _radius_at(tree, bodies, pos):
@@ -212,7 +246,7 @@ def _chain(tree, base, joints, last, foot=None) -> Chain:
         if tree.joint_kind[j] != "hinge":
             _fail(tree.path, f"joint {tree.joint_name[j]!r} is a {tree.joint_kind[j]} joint; legs must be "
                              f"chains of hinges")
-    name, foot_w, radius = _foot_of(tree, last, tree.joint_anchor[joints[-1]], foot)
+    name, foot_w, radius, local = _foot_of(tree, last, tree.joint_anchor[joints[-1]], foot)
     masses = []
     for k, j in enumerate(joints):
         b = int(tree.joint_body[j])
@@ -221,13 +255,13 @@ def _chain(tree, base, joints, last, foot=None) -> Chain:
     return Chain(tuple(tree.joint_name[j] for j in joints), name,
                  np.array([point(tree.joint_anchor[j]) for j in joints]),
                  np.array([axis(tree.joint_axis[j]) for j in joints]), point(foot_w),
-                 np.array([tree.joint_range[j] for j in joints]), np.array(masses), radius)
+                 np.array([tree.joint_range[j] for j in joints]), np.array(masses), radius, local)
 
 
 def detect_chains(tree, base: int) -> list[Chain]:
     """The legs below body ``base`` (module docstring), unordered; raises listing what was found."""
     found, bad = [], []
-    for top in _children(tree, base):
+    for top in _children(tree, leg_root(tree, base)[-1]):
         joints, last = _follow(tree, top)
         if not joints:
             continue
@@ -434,8 +468,10 @@ def _rotate(v, axis, angle):
 
 def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
     """The one leg of the robot (cpgait has one :class:`LegSpec` for all legs): the lengths, which
-    must agree (generic legs: the mean, each keeps its own chain), the intersection of the joint ranges, the knee branch (``knee``, else the home
-    keyframe's, else yaw legs 'up' and roll legs 'down': knees back)."""
+    must agree (generic legs: the mean, each keeps its own chain), the intersection of the joint
+    ranges, the knee branch: ``knee``, else the only one the tibia's limits allow (``up``: tibia
+    angles < 0), else the home keyframe's, else yaw legs 'up' and roll legs 'down' (knees back). A
+    ``knee`` the limits do not allow is refused."""
     first_name, first = next(iter(fits.items()))
     for name, fit in fits.items():
         if fit.topology != first.topology:
@@ -450,12 +486,19 @@ def common_leg(path, fits: dict[str, LegFit], knee: str | None) -> dict:
     for j, joint in enumerate(JOINTS):
         if not lo[j] < hi[j]:
             _fail(path, f"the legs' {joint} ranges have no angle in common")
+    homes = [f.home_q[2] for f in fits.values() if f.home_q is not None]
     if knee is None:
-        homes = [f.home_q[2] for f in fits.values() if f.home_q is not None]
-        if homes:
+        if hi[2] <= 0.0 or lo[2] >= 0.0:   # the tibia's limits allow one branch only
+            knee = "up" if hi[2] <= 0.0 else "down"
+        elif homes:
             knee = "up" if np.median(homes) < 0 else "down"
         else:
             knee = "up" if first.topology == "yaw-pitch-pitch" else "down"
+    elif first.topology != "generic" and (hi[2] <= 0.0 if knee == "down" else lo[2] >= 0.0):
+        allowed = "up" if hi[2] <= 0.0 else "down"
+        _fail(path, f"--knee {knee}: the tibia limits [{math.degrees(lo[2]):.1f}, {math.degrees(hi[2]):.1f}] deg "
+                    f"(cpgait's angles) allow only knee {allowed} (tibia angles {'< 0' if allowed == 'up' else '> 0'}); "
+                    f"pass --knee {allowed} or leave --knee out")
     lengths = np.mean([f.lengths for f in fits.values()], axis=0) if first.topology == "generic" else first.lengths
     return {"topology": first.topology, "lengths": lengths, "lo": lo, "hi": hi, "knee": knee}
 
@@ -494,7 +537,8 @@ def _foot_hip(fit: LegFit, leg: dict, q) -> tuple[float, float, float]:
 
 
 def default_stance(leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:
-    """``(stance_height_m, foot_reach_m)`` without a home keyframe (module docstring)."""
+    """The preferred ``(stance_height_m, foot_reach_m)`` without a home keyframe (module docstring),
+    which :func:`solve_stance` keeps where it suits the joint limits."""
     l1, l2, l3 = leg["lengths"]
     if leg["topology"] == "generic":   # the model's 0 where it stands (feet well below the hips)
         feet = np.array([_foot_hip(f, leg, np.zeros(3)) for f in fits.values()])
@@ -504,6 +548,97 @@ def default_stance(leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:
     if leg["topology"] != "roll-pitch-pitch":
         return 0.8 * l3, l1 + l2
     return 0.8 * (l1 + l2 + l3), 0.0
+
+
+#: The least distance [rad] of every joint from its limits that a solved stance keeps, at the
+#: neutral stance and at the ends of the robot's default stroke and step height.
+STANCE_MARGIN_RAD = math.radians(10.0)
+
+
+def _stance_targets(leg: dict, fits: dict[str, LegFit], height: float, reach: float) -> np.ndarray:
+    """Hip-frame foot targets ``(N, 4, 3)`` [m] of the stance ``height``, ``reach``: the neutral
+    foot, the ends of the robot's default stroke (along the body's x) and the foot raised by its
+    default step height (:func:`cpgait.robots.similarity.leg_gait_defaults`)."""
+    from .similarity import leg_gait_defaults
+    g = leg_gait_defaults(leg["lengths"][1], leg["lengths"][2])
+    half, lift = 0.5e-3 * g["stroke_mm"], 1e-3 * g["step_height_mm"]
+    out = np.empty((len(fits), 4, 3))
+    for i, fit in enumerate(fits.values()):
+        side = 1.0 if i % 2 == 0 else -1.0
+        if leg["topology"] == "roll-pitch-pitch":      # hip frame: x down, y left, z forward
+            p = np.array([height + fit.mount[2], side * reach, 0.0])
+            moves = (np.zeros(3), np.array([0.0, 0.0, half]), np.array([0.0, 0.0, -half]), np.array([-lift, 0.0, 0.0]))
+        else:                                          # hip frame: x out, z up, turned by the yaw
+            p = np.array([reach, 0.0, -height - fit.mount[2]])
+            c, s_ = math.cos(fit.yaw), math.sin(fit.yaw)
+            fwd = np.array([c, -s_, 0.0])              # the body's x in the hip frame
+            moves = (np.zeros(3), half * fwd, -half * fwd, np.array([0.0, 0.0, lift]))
+        out[i] = [p + d for d in moves]
+    return out
+
+
+def _stance_margin(leg: dict, fits: dict[str, LegFit], height: float, reach: float) -> float:
+    """The least joint margin [rad] over the legs and :func:`_stance_targets` (negative: a target out
+    of reach, by its miss [m] scaled to radians by the leg length)."""
+    from .spec import LegSpec
+    targets = _stance_targets(leg, fits, height, reach)
+    lo, hi = leg["lo"], leg["hi"]
+    scale = float(np.sum(leg["lengths"]))
+    worst = math.inf
+    if leg["topology"] != "generic":
+        spec = LegSpec(*[float(v) for v in leg["lengths"]], tuple(lo), tuple(hi), leg["knee"], leg["topology"])
+        q, bad = kinematics.ik_hip(spec, targets, clamp=True)
+        if bad.any():
+            miss = kinematics.workspace_miss_hip(spec, targets)
+            return -float(miss.max()) / scale
+        return float(np.min(np.minimum(q - lo, hi - q)))
+    for i, fit in enumerate(fits.values()):
+        start = np.zeros(3) if fit.home_q is None else fit.home_q
+        for p in targets[i]:
+            q1, q2, q3, bad, miss = kinematics.dls_ik(fit.axes, fit.links, *p, lo, hi, *start,
+                                                       kinematics.DLS_COLD_ITER)
+            if bad:
+                return -miss / scale
+            q = np.array([q1, q2, q3])
+            worst = min(worst, float(np.min(np.minimum(q - lo, hi - q))))
+    return worst
+
+
+def solve_stance(path, leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:
+    """``(stance_height_m, foot_reach_m)`` without a home keyframe: :func:`default_stance` where every
+    joint keeps :data:`STANCE_MARGIN_RAD` from its limits at the neutral stance and at the ends of
+    the default stroke and step height (:func:`_stance_margin`). Else, on a grid of heights (5 to
+    95 % of femur + tibia) and reaches: of the reaches with a stance that keeps the margin, the one
+    nearest the default's, and at it the middle of the heights that keep it (a posture in the middle
+    of what the limits allow, not at their edge); where none keeps it, the stance of the largest
+    margin. Refuses, naming the flags, when no stance on the grid reaches the feet."""
+    h0, r0 = default_stance(leg, fits)
+    if _stance_margin(leg, fits, h0, r0) >= STANCE_MARGIN_RAD:
+        return h0, r0
+    l1, l2, l3 = (float(v) for v in leg["lengths"])
+    span = l2 + l3
+    heights = span * np.linspace(0.05, 0.95, 37)
+    if leg["topology"] == "roll-pitch-pitch":
+        reaches = np.linspace(0.0, 2.0 * l1 + 0.2 * span, 11)
+    else:
+        reaches = l1 + span * np.linspace(0.05, 0.95, 19)
+    reaches = np.unique(np.append(reaches, r0))   # the default's reach among them
+    margin = np.array([[_stance_margin(leg, fits, float(h), float(r)) for r in reaches] for h in heights])
+    ok = margin >= STANCE_MARGIN_RAD
+    if ok.any():
+        cols = np.flatnonzero(ok.any(axis=0))
+        j = int(cols[np.argmin(np.abs(reaches[cols] - r0))])
+        rows = np.flatnonzero(ok[:, j])
+        mid = 0.5 * (heights[rows[0]] + heights[rows[-1]])
+        i = int(rows[np.argmin(np.abs(heights[rows] - mid))])
+        return float(heights[i]), float(reaches[j])
+    i, j = np.unravel_index(int(np.argmax(margin)), margin.shape)
+    if margin[i, j] <= 0.0:
+        _fail(path, f"no neutral stance reaches the ground inside the joint limits (tried stance heights "
+                    f"{1e3 * heights[0]:.0f}-{1e3 * heights[-1]:.0f} mm, foot reaches {1e3 * reaches[0]:.0f}-"
+                    f"{1e3 * reaches[-1]:.0f} mm); pass --stance-height-mm and --foot-reach-mm (a foot reachable "
+                    f"at the neutral stance, e.g. --stance-height-mm {1e3 * 0.6 * span:.0f}), or --knee")
+    return float(heights[i]), float(reaches[j])
 
 
 def _seed(fit: LegFit, leg: dict, height: float, reach: float) -> np.ndarray:
@@ -536,14 +671,15 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
         height, reach = home_stance(tree.path, fits, leg)
         source = "the home keyframe"
     else:
-        dh, dr = default_stance(leg, fits)
+        given = stance_height_m is not None and foot_reach_m is not None
+        dh, dr = (stance_height_m, foot_reach_m) if given else solve_stance(tree.path, leg, fits)
         height = dh if stance_height_m is None else stance_height_m
         reach = dr if foot_reach_m is None else foot_reach_m
         source = "solved for the stance height and foot reach"
     masses = np.mean([c.masses for c in named.values()], axis=0)
     leg_bodies = sum(float(c.masses.sum()) for c in named.values())
     total = float(sum(tree.body_mass[b] for b in _subtree(tree, base)))
-    length, width, thickness = _body_box(tree, base, np.array([f.mount for f in fits.values()]), height)
+    length, width, thickness = _body_box(tree, leg_root(tree, base), np.array([f.mount for f in fits.values()]), height)
     model_path = Path(tree.path).resolve()
     try:
         file = str(model_path.relative_to(Path(toml_dir).resolve()))
@@ -566,6 +702,7 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
                   for k, f in fits.items()],
         "model": {"file": file, "base": tree.body_name[base], "foot_radius_m": radius,
                   "leg": [{"leg": k, "joints": list(c.joints), "foot": c.foot,
+                           **({} if c.foot_local is None else {"foot_xyz_m": [float(v) for v in c.foot_local]}),
                            "sign": [int(v) for v in fits[k].sign],
                            "offset_deg": [math.degrees(v) for v in fits[k].offset],
                            **_chain_data(fits[k], leg, height, reach)} for k, c in named.items()]},
@@ -580,10 +717,11 @@ def _chain_data(fit: LegFit, leg: dict, height: float, reach: float) -> dict:
             "seed_deg": [math.degrees(v) for v in _seed(fit, leg, height, reach)]}
 
 
-def _body_box(tree, base, mounts, height):
-    """``(length, width, thickness)`` [m] of the body: the base's largest box geom, else the mounts'
-    extent (and a thickness of 0.4 x the stance height); only plots and the stance check use them."""
-    boxes = [g for g in range(len(tree.geom_name)) if tree.geom_body[g] == base and tree.geom_box_half[g].all()]
+def _body_box(tree, bodies, mounts, height):
+    """``(length, width, thickness)`` [m] of the body: the largest box geom of the base ``bodies``
+    (the base and the bodies welded to it), else the mounts' extent (and a thickness of 0.4 x the
+    stance height); only plots and the stance check use them."""
+    boxes = [g for g in range(len(tree.geom_name)) if tree.geom_body[g] in bodies and tree.geom_box_half[g].all()]
     if boxes:
         g = max(boxes, key=lambda k: float(np.prod(tree.geom_box_half[k])))
         return tuple(float(2 * v) for v in tree.geom_box_half[g])

@@ -112,7 +112,8 @@ class ServoSpec:
 @dataclass(frozen=True)
 class ModelLeg:
     """One leg of a robot imported from a model file: its model ``joints`` (coxa, femur, tibia
-    names), ``foot`` (site, body or geom name), and per joint ``sign``, ``offset_rad`` with
+    names), ``foot`` (site, body or geom name; with ``foot_xyz_m`` (3,) [m] a body, the foot that
+    point of its frame: an unnamed foot geom's centre), and per joint ``sign``, ``offset_rad`` with
     ``q_cpgait = sign * q_model + offset_rad`` [rad].
 
     A leg of the ``generic`` topology adds its chain in its hip frame at ``q_cpgait = 0``: ``axes``
@@ -127,8 +128,15 @@ class ModelLeg:
     axes: tuple | None = None
     links_m: tuple | None = None
     seed_rad: tuple | None = None
+    foot_xyz_m: tuple | None = None
 
     def __post_init__(self):
+        if self.foot_xyz_m is not None:
+            xyz = np.asarray(self.foot_xyz_m, dtype=float).ravel()
+            if xyz.shape != (3,):
+                raise CpgaitError(f"model leg foot_xyz_m = {self.foot_xyz_m!r}; 3 numbers [m] are required")
+            check_finite("model leg foot_xyz_m", xyz)
+            object.__setattr__(self, "foot_xyz_m", tuple(float(v) for v in xyz))
         if len(self.joints) != 3 or not all(isinstance(j, str) and j for j in self.joints):
             raise CpgaitError(f"model leg joints = {self.joints!r}; 3 joint names are required")
         object.__setattr__(self, "joints", tuple(self.joints))
@@ -157,18 +165,27 @@ class ModelRef:
     """The model file a robot was imported from (:mod:`cpgait.robots.imported`): ``file`` (path),
     ``base`` body, ``foot_radius_m`` [m], ``legs`` (one :class:`ModelLeg` per leg, in leg order),
     ``leg_compliance_mm_n`` [mm/N] the vertical leg compliance measured on the robot standing in
-    MuJoCo at import (:func:`cpgait.backends.mujoco.scene.measure_compliance`; the default of the
-    walk's servo-compliance feedforward on MuJoCo and SSC-32)."""
+    MuJoCo at import (:func:`cpgait.backends.mujoco.backend.measure_compliance`; the default of the
+    walk's servo-compliance feedforward on MuJoCo and SSC-32): the secant at ``leg_compliance_load_n``
+    [N] (the standing foot load), with the deflection growing as the load to the power
+    ``leg_compliance_exponent`` (1: a linear leg; below 1 a leg that stiffens, a soft contact)."""
 
     file: str
     base: str
     foot_radius_m: float
     legs: tuple
     leg_compliance_mm_n: float = 0.0
+    leg_compliance_load_n: float = 1.0
+    leg_compliance_exponent: float = 1.0
 
     def __post_init__(self):
         object.__setattr__(self, "leg_compliance_mm_n",
                            check_range("model.leg_compliance_mm_n", self.leg_compliance_mm_n, 0.0, 10.0))
+        object.__setattr__(self, "leg_compliance_load_n",
+                           check_range("model.leg_compliance_load_n", self.leg_compliance_load_n, 1e-6, 1e6,
+                                       lo_open=True))
+        object.__setattr__(self, "leg_compliance_exponent",
+                           check_range("model.leg_compliance_exponent", self.leg_compliance_exponent, 0.05, 1.0))
         object.__setattr__(self, "legs", tuple(self.legs))
         object.__setattr__(self, "foot_radius_m", check_range("model.foot_radius_m", self.foot_radius_m, 0.0, 1.0))
 

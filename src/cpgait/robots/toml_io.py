@@ -59,6 +59,7 @@ a ``[model]`` table naming the file (relative to the TOML file's folder) and eac
     leg = "LF"
     joints = ["lf_abduct", "lf_hip", "lf_knee"]
     foot = "lf_foot"                 # a site, body or geom name
+    # foot_xyz_m = [0, 0, -0.2]      # optional: the foot point in body `foot`'s frame [m]
     sign = [1, 1, 1]                 # q_cpgait = sign * q_model + offset
     offset_deg = [0.0, 0.0, 0.0]
 
@@ -84,8 +85,9 @@ from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LI
 from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spaced_mounts
 
 _TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
-_MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg"}
-_MODEL_LEG_KEYS = {"leg", "joints", "foot", "sign", "offset_deg", "axes", "links_m", "seed_deg"}
+_MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg_compliance_load_n",
+               "leg_compliance_exponent", "leg"}
+_MODEL_LEG_KEYS = {"leg", "joints", "foot", "foot_xyz_m", "sign", "offset_deg", "axes", "links_m", "seed_deg"}
 _BODY_KEYS = {"length_m", "width_m", "thickness_m", "mass_kg"}
 _STANCE_KEYS = {"height_m", "foot_reach_m"}
 _LEG_KEYS = {"topology", "coxa_m", "femur_m", "tibia_m", "lower_deg", "upper_deg", "knee", "coxa_mass_kg",
@@ -251,10 +253,13 @@ def _read_model(top: _Reader, n: int, base_dir: Path | None) -> ModelRef | None:
             chain = {"axes": lr.numbers("axes", 9, None, "(coxa, femur, tibia unit axes) "),
                      "links_m": lr.numbers("links_m", 9, None, "(three link offsets, metres) "),
                      "seed_rad": tuple(math.radians(v) for v in lr.numbers("seed_deg", 3, None, "in degrees "))}
+        if lr.has("foot_xyz_m"):   # the foot a point of body `foot` (an unnamed foot geom)
+            chain["foot_xyz_m"] = lr.numbers("foot_xyz_m", 3, None, "(the foot in its body's frame, metres) ")
         legs.append(_wrap(lr, lambda: ModelLeg(tuple(joints), lr.string("foot"), tuple(int(v) for v in sign),
                                                tuple(math.radians(v) for v in offset), **chain)))
     return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs),
-                                       r.number("leg_compliance_mm_n", 0.0)))
+                                       r.number("leg_compliance_mm_n", 0.0), r.number("leg_compliance_load_n", 1.0),
+                                       r.number("leg_compliance_exponent", 1.0)))
 
 
 def _wrap(top: _Reader, build):
@@ -336,8 +341,11 @@ def robot_to_dict(spec: RobotSpec) -> dict:
 def _model_dict(spec: RobotSpec) -> dict:
     m = spec.model
     return {"file": m.file, "base": m.base, "foot_radius_m": _num(m.foot_radius_m),
-            "leg_compliance_mm_n": _num(m.leg_compliance_mm_n),
-            "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot, "sign": list(ml.sign),
+            "leg_compliance_mm_n": _num(m.leg_compliance_mm_n), "leg_compliance_load_n": _num(m.leg_compliance_load_n),
+            "leg_compliance_exponent": _num(m.leg_compliance_exponent),
+            "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot,
+                     **({} if ml.foot_xyz_m is None else {"foot_xyz_m": [_num(v) for v in ml.foot_xyz_m]}),
+                     "sign": list(ml.sign),
                      "offset_deg": [_num(math.degrees(v)) for v in ml.offset_rad], **_chain_dict(ml)}
                     for name, ml in zip(spec.leg_names, m.legs)]}
 

@@ -56,7 +56,9 @@ MUJOCO_LEG_COMPLIANCE_MM_N = 0.385
 class ComplianceParams(NamedTuple):
     """The servo-compliance feedforward stage of the step loop."""
 
-    compliance_m_n: float     # [m/N] vertical leg compliance, 0 = off
+    compliance_m_n: float     # [m/N] vertical leg compliance at the load load_n, 0 = off
+    load_n: float             # [N] the load at which it is the secant (1 for a linear leg)
+    exponent: float           # deflection = compliance * load_n * (load / load_n) ** exponent (1: linear)
     weight_n: float           # [N] robot weight the planned loads balance
     loads: np.ndarray         # (N,) [N] work array: this step's planned loads
     feet_low: np.ndarray      # (N, 3) [m, body] work array: the lowered feet
@@ -64,11 +66,14 @@ class ComplianceParams(NamedTuple):
     ok_low: np.ndarray        # (N,) bool work array: reachable by the analytic IK
 
 
-def compliance_params(compliance_mm_n: float, weight_n: float, n_legs: int) -> ComplianceParams:
-    """The stage's parameters for a compliance [mm/N] (resolved, >= 0) and a robot weight [N]."""
+def compliance_params(compliance_mm_n: float, weight_n: float, n_legs: int, load_n: float = 1.0,
+                      exponent: float = 1.0) -> ComplianceParams:
+    """The stage's parameters for a compliance [mm/N] (resolved, >= 0) and a robot weight [N]; a
+    leg that stiffens under load (a soft contact) by its secant compliance at ``load_n`` [N] and
+    ``exponent`` (module docstring; 1: linear)."""
     n = int(n_legs)
-    return ComplianceParams(float(compliance_mm_n) * 1e-3, float(weight_n), np.zeros(n), np.zeros((n, 3)),
-                            np.zeros((n, 3)), np.zeros(n, dtype=np.bool_))
+    return ComplianceParams(float(compliance_mm_n) * 1e-3, float(load_n), float(exponent), float(weight_n), np.zeros(n),
+                            np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(n, dtype=np.bool_))
 
 
 @njit(cache=True)
@@ -123,14 +128,15 @@ def planned_loads_into(feet, ref, weight_n, com_x, com_y, out):
 
 
 @njit(cache=True)
-def lower_feet_into(feet, ref, weight_n, compliance_m_n, loads, feet_out):
+def lower_feet_into(feet, ref, weight_n, compliance_m_n, load_n, exponent, loads, feet_out):
     """``feet_out`` (N, 3) = ``feet`` (N, 3) [m, body frame] with every planned-support foot
-    ``compliance_m_n * load`` lower; ``loads`` (N,) receives the planned loads [N]."""
+    ``compliance_m_n * load_n * (load / load_n) ** exponent`` lower (``load_n`` 1 N and ``exponent``
+    1: ``compliance_m_n * load``); ``loads`` (N,) receives the planned loads [N]."""
     planned_loads_into(feet, ref, weight_n, 0.0, 0.0, loads)
     for i in range(feet.shape[0]):
         feet_out[i, 0] = feet[i, 0]
         feet_out[i, 1] = feet[i, 1]
-        feet_out[i, 2] = feet[i, 2] - compliance_m_n * loads[i]
+        feet_out[i, 2] = feet[i, 2] - compliance_m_n * load_n * (loads[i] / load_n) ** exponent
 
 
 def planned_loads(feet_body, ref_force, weight_n: float, com_xy=(0.0, 0.0)) -> np.ndarray:

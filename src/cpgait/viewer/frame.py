@@ -51,15 +51,21 @@ def quat_wxyz_rpy(rpy) -> np.ndarray:
 
 def link_points_body(robot: RobotSpec, q) -> np.ndarray:
     """The joints and the foot of every leg ``(N, 4, 3)`` [m, body frame] for joint angles ``q``
-    ``(N, 3)`` [rad]: coxa joint, femur joint, tibia joint, foot (the leg's FK with its links cut
-    after the coxa, the femur and the tibia)."""
-    leg = robot.leg
-    q = np.ascontiguousarray(q, dtype=float).reshape(robot.n_legs, 3)
-    hip = np.zeros((robot.n_legs, 4, 3))
-    for j, lengths in enumerate(((leg.coxa_m, 0.0, 0.0), (leg.coxa_m, leg.femur_m, 0.0),
-                                 (leg.coxa_m, leg.femur_m, leg.tibia_m)), start=1):
-        kinematics._fk_many(*lengths, q, hip[:, j])
-    return np.stack([kinematics.body_from_hip(robot, hip[:, j]) for j in range(4)], axis=1)
+    ``(N, 3)`` [rad]: coxa joint (the mount), femur joint, tibia joint, foot.
+
+    Point ``k`` is the foot of the leg with only its first ``k`` links kept, by the robot's own FK
+    (the kernel of :func:`cpgait.kinematics.foot_body_from_q`, dispatched on the leg topology) of
+    its :class:`~cpgait.kinematics.LegFrames` with the closed forms' lengths L1, L2, L3 and a
+    generic chain's ``links`` (hip -> femur joint -> tibia joint -> foot) set to 0 from link ``k``
+    on: one mechanism for every topology; point 3, nothing cut, is the FK foot."""
+    q = np.ascontiguousarray(q, dtype=float).reshape(1, robot.n_legs, 3)
+    frames = kinematics.leg_frames(robot)
+    out = np.empty((4, robot.n_legs, 3))
+    for k in range(4):
+        keep = (np.arange(3) < k).astype(float)
+        cut = frames._replace(lengths=frames.lengths * keep, links=frames.links * keep[:, None])
+        kinematics._foot_body_many(cut, q, out[k:k + 1])
+    return out.transpose(1, 0, 2).copy()
 
 
 def to_world(points_body, body_pose) -> np.ndarray:

@@ -463,16 +463,28 @@ class MujocoBackend:
         return False
 
 
+#: The load added to measure the slope of the leg's deflection: this fraction of the robot's weight.
 COMPLIANCE_LOAD_FRACTION = 0.1
 
 
-def measure_compliance_mm_n(robot: RobotSpec) -> float:
-    """The vertical leg compliance [mm/N] of ``robot`` standing in MuJoCo in its neutral stance: how
-    much lower the body stands per newton of foot load when ``COMPLIANCE_LOAD_FRACTION`` (10 %) of
-    the robot's mass is added to the body (the measurement of :mod:`cpgait.spatial.compliance`).
-    Refuses a robot that cannot stand (:meth:`MujocoBackend.stand`)."""
+def measure_compliance(robot: RobotSpec) -> dict:
+    """The vertical leg compliance of ``robot`` standing in MuJoCo in its neutral stance, as the
+    deflection law ``d(F) = c F0 (F / F0) ** p`` of the servo-compliance feedforward
+    (:mod:`cpgait.spatial.compliance`): ``F0`` [N] the standing foot load (weight / legs), ``c``
+    [mm/N] the secant, how much lower than planned (the stance height on the feet's radius) the body
+    stands per newton of ``F0``, and ``p`` the slope over the secant, from the body's drop with
+    ``COMPLIANCE_LOAD_FRACTION`` more weight (``d'(F0) = c p``). A soft, stiffening contact (MuJoCo
+    Menagerie's ``solimp`` feet) gives ``p`` well below 1, servo springs alone about 1. Returns
+    ``{"leg_compliance_mm_n", "leg_compliance_load_n", "leg_compliance_exponent"}``; ``c`` 0 for a
+    robot that stands at or above its plan, ``p`` in [0.05, 1]. Refuses a robot that cannot stand
+    (:meth:`MujocoBackend.stand`)."""
     with MujocoBackend(robot, 10 * DEFAULT_TIMESTEP_S) as be:
-        extra = COMPLIANCE_LOAD_FRACTION * be.mass_kg
         h0 = be.stand()
+        extra = COMPLIANCE_LOAD_FRACTION * be.mass_kg
         h1 = be.stand(extra)
-    return max(0.0, 1e3 * (h0 - h1) / (extra * GRAVITY / robot.n_legs))
+        planned = start_height_m(robot, be.terrain, be.options) - be.options.start_clearance_m
+        load = be.mass_kg * GRAVITY / robot.n_legs
+    secant = max(0.0, 1e3 * (planned - h0) / load)
+    slope = max(0.0, 1e3 * (h0 - h1) / (extra * GRAVITY / robot.n_legs))
+    exponent = 1.0 if secant <= 0.0 else min(1.0, max(0.05, slope / secant))
+    return {"leg_compliance_mm_n": secant, "leg_compliance_load_n": load, "leg_compliance_exponent": exponent}

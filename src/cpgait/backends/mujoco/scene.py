@@ -6,7 +6,9 @@ Added (names as in :mod:`cpgait.robots.mjcf`, so the backend reads both alike):
 * a free joint on the base body where it has none (a URDF's root is welded to the world);
 * contact settings as in cpgait's own models: the robot's collision geoms collide with the ground
   only (``contype 1, conaffinity 0``; the world's ``contype 0, conaffinity 1``), so links that
-  overlap at the joints do not push each other apart;
+  overlap at the joints do not push each other apart; where the robot has no visual geoms (every
+  geom collides, or none is in a drawn group 0-2), its collision geoms go to group 2, so that they
+  are drawn (:func:`_show_collision_if_no_visual`);
 * the ground of the run's terrain, cpgait's own (:func:`cpgait.robots.mjcf.scene_parts_mjcf`,
   attached with the prefix ``cpgait_``) where the world has no plane or the terrain is uneven or
   sloped (the model's own planes are then removed), and the payload box on the base; a light and
@@ -43,6 +45,10 @@ from .model_file import compile_spec, load_spec
 SPEED_MAX_RAD_S = 10.0
 SATURATION_RAD = math.radians(3.0)
 GRAVITY = 9.81
+#: The geom groups MuJoCo's renderer and viewer draw by default (``mjvOption.geomgroup``), and the
+#: one a model's collision geoms are moved to when it has no visual geoms (cpgait's visual group).
+DRAWN_GROUPS = (0, 1, 2)
+VISIBLE_GROUP = 2
 
 
 class Scene(NamedTuple):
@@ -76,14 +82,31 @@ def _torque_limits(m: mujoco.MjModel, joints: list[str], fallback: float) -> np.
     return out
 
 
-def _foot_frame(m: mujoco.MjModel, foot: str):
-    """``(body name, position (3,) in that body)`` of a foot named as a site, body or geom."""
+def _foot_frame(m: mujoco.MjModel, foot: str, xyz=None):
+    """``(body name, position (3,) in that body)`` of a foot named as a site, body or geom (a body
+    with ``xyz``: that point of its frame)."""
+    if xyz is not None:
+        return m.body(foot).name, np.asarray(xyz, dtype=float)
     for obj, pos, body in ((mujoco.mjtObj.mjOBJ_SITE, m.site_pos, m.site_bodyid),
                            (mujoco.mjtObj.mjOBJ_GEOM, m.geom_pos, m.geom_bodyid)):
         k = mujoco.mj_name2id(m, obj, foot)
         if k >= 0:
             return m.body(int(body[k])).name, pos[k].copy()
     return m.body(foot).name, np.zeros(3)
+
+
+def _show_collision_if_no_visual(geoms) -> None:
+    """Put the robot's collision geoms in :data:`VISIBLE_GROUP` when none of its ``geoms`` (MjSpec
+    geoms of the base's subtree) is a visual one: not colliding (``contype`` and ``conaffinity``
+    0), in a group MuJoCo draws by default (:data:`DRAWN_GROUPS`) and not transparent. A model of
+    collision geoms only (a URDF without visuals, an MJCF whose geoms are in a hidden group)
+    is then drawn as its collision geometry, in the video and in ``cpgait view``, not as its feet
+    only. Drawing only: the groups do not enter the physics."""
+    if any(not (g.contype or g.conaffinity) and g.group in DRAWN_GROUPS and g.rgba[3] > 0 for g in geoms):
+        return
+    for g in geoms:
+        if g.contype or g.conaffinity:
+            g.group = VISIBLE_GROUP
 
 
 def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: np.ndarray, terrain=None,
@@ -118,6 +141,7 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
         if g.contype or g.conaffinity:
             ground = g.parent.name == world.name
             g.contype, g.conaffinity = (0, 1) if ground else (1, 0)
+    _show_collision_if_no_visual(base.find_all(mujoco.mjtObj.mjOBJ_GEOM))
     planes = [g for g in world.geoms if g.type == mujoco.mjtGeom.mjGEOM_PLANE]
     rough = terrain is not None and terrain.kind != "flat"
     if rough:   # the model's own floor would cut through a slope or under a height field
@@ -139,7 +163,7 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
             a.set_to_position(kp=float(kp[3 * i + k]), kv=float(kv[3 * i + k]))
             a.forcelimited = True
             a.forcerange = [-float(tau[3 * i + k]), float(tau[3 * i + k])]
-        body, pos = _foot_frame(user, leg.foot)
+        body, pos = _foot_frame(user, leg.foot, leg.foot_xyz_m)
         foot_body = spec.body(body)
         foot_body.add_site(name=f"{name}_foot", pos=pos, size=[0.004, 0, 0])
         foot_body.add_site(name=f"{name}_touch", pos=pos, type=mujoco.mjtGeom.mjGEOM_SPHERE,
