@@ -32,7 +32,7 @@ MODELS = Path(__file__).resolve().parent / "models"
 @pytest.fixture(scope="module")
 def tilt6(tmp_path_factory):
     out = tmp_path_factory.mktemp("tilt6") / "tilt6.toml"
-    assert main(["robots", "--import", str(MODELS / "tilt6.xml"), "--out", str(out)]) == 0
+    assert main(["robots", "--import", str(MODELS / "tilt6.xml"), "--out", str(out), "--no-check-walk"]) == 0
     return load_robot_toml(out), out
 
 
@@ -121,7 +121,7 @@ def _closed_form_chain(spec, i):
 def test_dls_on_closed_form_chains_agrees_with_the_closed_form(name, tmp_path):
     if name == "dog12":
         out = tmp_path / "dog.toml"
-        assert main(["robots", "--import", str(MODELS / "dog12.xml"), "--out", str(out)]) == 0
+        assert main(["robots", "--import", str(MODELS / "dog12.xml"), "--out", str(out), "--no-check-walk"]) == 0
         spec = load_robot_toml(out)
     else:
         spec = get_robot(name)
@@ -199,7 +199,7 @@ def test_without_a_keyframe_the_generic_stance_is_solved_by_the_dls(tmp_path):
     text = (MODELS / "tilt6.xml").read_text()
     model.write_text(text[:text.index("<keyframe>")] + "</mujoco>\n")
     out = tmp_path / "r.toml"
-    assert main(["robots", "--import", str(model), "--out", str(out), "--stance-height-mm", "100",
+    assert main(["robots", "--import", str(model), "--out", str(out), "--no-check-walk", "--stance-height-mm", "100",
                  "--foot-reach-mm", "120"]) == 0
     spec = load_robot_toml(out)
     assert (spec.stance_height_m, spec.foot_reach_m) == pytest.approx((0.1, 0.12))
@@ -213,13 +213,30 @@ def _seeds(toml_path):
     return [t["seed_deg"] for t in tomllib.loads(Path(toml_path).read_text())["model"]["leg"]]
 
 
-def test_cpgaits_model_builders_refuse_a_generic_robot_in_one_line(tilt6, capsys):
-    _, path = tilt6
-    out = path.parent / "tilt6_rebuilt.urdf"
-    assert main(["model", "--robot", str(path), "--format", "urdf", "--out", str(out)]) == 2
+def test_an_imported_robots_urdf_is_its_models_tree_and_imports_back_alike(tilt6, capsys):
+    """``cpgait model --format urdf`` of an imported (generic) robot writes its model's own tree
+    (cpgait.backends.mujoco.urdf_export); imported again, the legs, chains, masses and stance FK are
+    the same. Its MJCF is its own file: refused in one line, nothing written."""
+    spec, path = tilt6
+    urdf = path.parent / "tilt6_export.urdf"
+    assert main(["model", "--robot", str(path), "--format", "urdf", "--out", str(urdf)]) == 0
+    again = path.parent / "again.toml"
+    height, reach = f"{1e3 * spec.stance_height_m:.6f}", f"{1e3 * spec.foot_reach_m:.6f}"
+    assert main(["robots", "--import", str(urdf), "--out", str(again), "--no-check-walk", "--stance-height-mm", height,
+                 "--foot-reach-mm", reach]) == 0
+    back = load_robot_toml(again)
+    assert back.leg.topology == "generic" and back.leg_names == spec.leg_names
+    assert [leg.joints for leg in back.model.legs] == [leg.joints for leg in spec.model.legs]
+    assert back.total_mass_kg == pytest.approx(spec.total_mass_kg, rel=1e-9)
+    np.testing.assert_allclose(back.mount_xyz_m, spec.mount_xyz_m, atol=1e-9)
+    q = spec.neutral_q()
+    np.testing.assert_allclose(K.foot_body_from_q(back, q), K.foot_body_from_q(spec, q), atol=1e-6)
+    mjcf = path.parent / "tilt6.xml"
+    capsys.readouterr()
+    assert main(["model", "--robot", str(path), "--out", str(mjcf)]) == 2
     err = capsys.readouterr().err
-    assert err.count("\n") == 1 and "has generic legs; its model is its own file" in err, err
-    assert not out.exists()
+    assert err.count("\n") == 1 and "which is its model" in err and "--format urdf writes its URDF" in err, err
+    assert not mjcf.exists()
 
 
 def test_a_lateral_hip_offset_imports_as_generic_with_mujocos_kinematics(tmp_path):
@@ -231,7 +248,7 @@ def test_a_lateral_hip_offset_imports_as_generic_with_mujocos_kinematics(tmp_pat
     model = tmp_path / "dogoff.xml"
     model.write_text(text)
     out = tmp_path / "dogoff.toml"
-    assert main(["robots", "--import", str(model), "--out", str(out)]) == 0
+    assert main(["robots", "--import", str(model), "--out", str(out), "--no-check-walk"]) == 0
     spec = load_robot_toml(out)
     assert spec.leg.topology == "generic" and spec.n_legs == 4
     assert all(leg.sign == (1, 1, 1) for leg in spec.model.legs)     # mirrored legs, one sign convention

@@ -33,7 +33,7 @@ MODELS = Path(__file__).resolve().parent / "models"
 
 def _import(tmp_path, model, *flags, name="robot"):
     out = tmp_path / f"{name}.toml"
-    assert main(["robots", "--import", str(model), "--out", str(out), *flags]) == 0
+    assert main(["robots", "--import", str(model), "--out", str(out), "--no-check-walk", *flags]) == 0
     return load_robot_toml(out)
 
 
@@ -179,7 +179,7 @@ def test_bad_model_files_are_refused_in_one_line_and_nothing_written(case, patte
     }
     model = tmp_path / "absent.xml" if files[case] is None else _write(tmp_path, *files[case])
     out = tmp_path / "out" / "r.toml"
-    assert main(["robots", "--import", str(model), "--out", str(out)]) == 2
+    assert main(["robots", "--import", str(model), "--out", str(out), "--no-check-walk"]) == 2
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and err.startswith("cpgait robots: error: "), err
     import re
@@ -197,7 +197,7 @@ def test_explicit_legs_flag_and_its_errors(tmp_path, capsys):
                          ("LF=lf_abduct,lf_hip,lf_knee:nothing", "foot 'nothing': no site, body or geom"),
                          ("LF=lf_abduct,lf_hip,lf_knee:lf_foot,RF=rf_abduct,rf_hip,rf_knee:rf_foot", "2 legs (LF, RF); an even number >= 4")):
         out = tmp_path / "bad.toml"
-        assert main(["robots", "--import", str(model), "--out", str(out), "--legs", bad]) == 2
+        assert main(["robots", "--import", str(model), "--out", str(out), "--no-check-walk", "--legs", bad]) == 2
         err = capsys.readouterr().err
         assert pattern in err or __import__("re").search(pattern, err), (bad, err)
         assert not out.exists()
@@ -210,7 +210,7 @@ def test_more_than_three_joints_per_leg_refused(tmp_path, capsys):
         '<site name="lf_foot"', '<body name="lf_ankle" pos="0 0 -0.2"><joint name="lf_ankle" axis="0 1 0"/>'
         '<geom size="0.01" mass="0.01"/></body><site name="lf_foot"')
     model = _write(tmp_path, "dog5.xml", text)
-    assert main(["robots", "--import", str(model), "--out", str(tmp_path / "r.toml")]) == 2
+    assert main(["robots", "--import", str(model), "--out", str(tmp_path / "r.toml"), "--no-check-walk"]) == 2
     err = capsys.readouterr().err
     assert "lf_hip (lf_abduct, lf_hip, lf_knee, lf_ankle): 4 hinge joints, more than three joints per leg are refused" in err
     assert not (tmp_path / "r.toml").exists()
@@ -258,7 +258,7 @@ def test_a_robot_that_cannot_stand_is_refused_at_import(tmp_path, capsys):
     weak = _write(tmp_path, "weak.xml", (MODELS / "dog12.xml").read_text().replace('ctrlrange="-30 30"',
                                                                                     'ctrlrange="-0.3 0.3"'))
     out = tmp_path / "weak.toml"
-    assert main(["robots", "--import", str(weak), "--out", str(out)]) == 2
+    assert main(["robots", "--import", str(weak), "--out", str(out), "--no-check-walk"]) == 2
     err = capsys.readouterr().err
     assert "robot 'weak' cannot stand in MuJoCo:" in err and "2 s after it was set down" in err, err
     assert not out.exists()

@@ -467,7 +467,7 @@ def test_model_geometry_of_an_imported_robot_has_its_feet_at_the_fk_feet(tmp_pat
     from cpgait.robots import get_robot
     from cpgait.viewer.frame import quat_wxyz_rpy
     out = tmp_path / "dog.toml"
-    assert main(["robots", "--import", str(Path(__file__).parent / "models" / "dog12.xml"), "--out", str(out)]) == 0
+    assert main(["robots", "--import", str(Path(__file__).parent / "models" / "dog12.xml"), "--out", str(out), "--no-check-walk"]) == 0
     robot = get_robot(str(out))
     g = ModelGeometry(robot)
     feet = {x.foot: j for j, x in enumerate(g.geoms) if x.foot >= 0}

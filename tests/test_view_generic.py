@@ -28,7 +28,7 @@ TOPOLOGY = {"bug6": "yaw-pitch-pitch", "dog12": "roll-pitch-pitch", "tilt6": "ge
 
 
 def _import(path: Path, out: Path):
-    assert main(["robots", "--import", str(path), "--out", str(out)]) == 0
+    assert main(["robots", "--import", str(path), "--out", str(out), "--no-check-walk"]) == 0
     return load_robot_toml(out)
 
 

@@ -4,6 +4,7 @@
     python -m mujoco.viewer --mjcf quadruped.xml
     cpgait model --robot hexapod --terrain uneven --roughness-mm 15 --payload 0.3@40,20 --out hex.xml
     cpgait model --robot quadruped --format urdf --out quadruped.urdf
+    cpgait model --robot my_a1.toml --format urdf --out a1.urdf   # an imported robot: its model's own tree
 """
 
 from __future__ import annotations
@@ -53,12 +54,18 @@ def run(args) -> int:
     if args.terrain_seed is not None:
         check_seed("terrain_seed", args.terrain_seed)
     robot = get_robot(args.robot)
-    if robot.leg.topology == "generic":   # cpgait's model builders draw the closed-form legs only
-        raise CpgaitError(f"--robot {args.robot}: robot {robot.name!r} has generic legs; its model is its own file "
-                          f"({robot.model.file}), which cpgait does not rewrite")
+    if robot.model is not None and args.format == "mjcf":   # an imported robot's MJCF is its own file
+        raise CpgaitError(f"--robot {args.robot}: robot {robot.name!r} was imported from {robot.model.file}, which "
+                          f"is its model (cpgait's scene adds the servos, sensors and ground in memory); "
+                          f"--format urdf writes its URDF")
     if args.format == "urdf":
+        if robot.model is not None:   # the model's own tree, masses and geometry
+            from ..backends.mujoco.urdf_export import model_urdf
+            text = model_urdf(robot)
+        else:
+            text = build_urdf(robot)
         with out as work:
-            work.write_text(build_urdf(robot))
+            work.write_text(text)
         print(f"{robot.name}: {robot.n_legs} legs, {3 * robot.n_legs} revolute joints, URDF -> {out.path}")
         return 0
     terrain = make_terrain(args.terrain, roughness_mm=args.roughness_mm, terrain_seed=args.terrain_seed,

@@ -4,6 +4,11 @@
     cpgait robots --show hexapod       # geometry, masses, neutral stance (mm, deg)
     cpgait robots --toml quadruped > my_robot.toml   # a file to edit, then --robot my_robot.toml
     cpgait robots --import dog.xml --out dog.toml    # a robot from a MuJoCo MJCF or a URDF file
+    cpgait robots --check dog.toml                   # its import report again, with a check walk
+
+An import prints its report (the legs, masses, actuators and servos, the stance, the gait defaults
+and a 5 s check walk in MuJoCo: :mod:`cpgait.experiments.import_report`) and writes it beside the
+robot file (``dog.report.md``); ``--no-check-walk`` leaves the walk out.
 """
 
 from __future__ import annotations
@@ -26,7 +31,11 @@ def add_arguments(parser) -> None:
     group.add_argument("--toml", metavar="ROBOT", help="print ROBOT as a TOML file (to edit and load with --robot)")
     group.add_argument("--import", dest="import_file", metavar="FILE",
                        help="find the legs of a MuJoCo MJCF (.xml) or URDF (.urdf) model and write a robot TOML "
-                            "(--out) that names the file, each leg's joints and foot and the neutral stance")
+                            "(--out) that names the file, each leg's joints and foot and the neutral stance, and "
+                            "its import report beside it")
+    group.add_argument("--check", metavar="ROBOT.toml",
+                       help="the import report of an imported robot again (a 5 s check walk in MuJoCo), printed and "
+                            "written beside the file")
     imp = parser.add_argument_group("import (with --import)")
     imp.add_argument("--out", metavar="ROBOT.toml", help="where to write the robot file")
     imp.add_argument("--base", metavar="BODY", help="the base body the legs hang from; default: the body with "
@@ -44,6 +53,8 @@ def add_arguments(parser) -> None:
                           "(roll legs) [mm]; default: the home keyframe's, else coxa + femur (yaw), 0 (roll)")
     imp.add_argument("--name", help="the robot's name; default: the output file's name")
     imp.add_argument("--force", action="store_true", help="overwrite an existing --out file")
+    imp.add_argument("--no-check-walk", action="store_true",
+                     help="leave the 5 s check walk out of the import report")
 
 
 def _summary(spec) -> str:
@@ -89,6 +100,17 @@ def _show(spec) -> str:
 _IMPORT_ONLY = ("out", "base", "legs", "knee", "stance_height_mm", "foot_reach_mm", "name")
 
 
+def _report(spec, robot_file, notes=(), walk: bool = True) -> None:
+    """Print the import report of ``spec`` and write it beside ``robot_file`` (atomically)."""
+    from ..experiments.import_report import import_report, report_path
+    from .common import output_file
+    text, _data = import_report(spec, robot_file, notes, walk=walk)
+    with output_file(str(report_path(robot_file)), True, ".md") as work:
+        work.write_text(text + "\n")
+    print(text)
+    print(f"report -> {report_path(robot_file)}")
+
+
 def _import(args) -> int:
     from ..backends.mujoco.backend import measure_compliance
     from ..backends.mujoco.model_file import read_tree
@@ -123,6 +145,7 @@ def _import(args) -> int:
     print(f"{spec.name}: {spec.n_legs} {spec.leg.topology} legs ({', '.join(spec.leg_names)}), "
           f"{spec.total_mass_kg:.2f} kg, stance {1e3 * spec.stance_height_m:.0f} mm high, stands in MuJoCo "
           f"(leg compliance {spec.model.leg_compliance_mm_n:.3g} mm/N) -> {out.path}")
+    _report(get_robot(str(out.path)), out.path, tree.notes, walk=not args.no_check_walk)
     return 0
 
 
@@ -133,6 +156,13 @@ def run(args) -> int:
             raise CpgaitError(f"--{given[0].replace('_', '-')} is only allowed with --import FILE")
     else:
         return _import(args)
+    if args.check:
+        spec = get_robot(args.check)
+        if spec.model is None:
+            raise CpgaitError(f"--check {args.check}: robot {spec.name!r} was not imported from a model file; "
+                              f"--check takes a robot file written by --import")
+        _report(spec, args.check, walk=not args.no_check_walk)
+        return 0
     if args.show:
         print(_show(get_robot(args.show)))
         return 0

@@ -31,6 +31,15 @@ Definitions (each a share in [0, 1]; NaN when its denominator is empty):
   defect.
 
 Pass the rows to count with ``rows=`` (a (T,) bool mask, e.g. after the first gait cycle).
+
+**The plan over the sensor's window.** A physics trace's force is the mean over the control period
+that ends at its row (MuJoCo's touch sensor averaged over the period, the RC-filtered FlexiForce of
+:func:`cpgait.backends.mujoco.kernel.control_period`), while ``stance`` is the plan at the row's
+end. So :func:`physics_contact_metrics` counts a foot-time as planned support or transfer only when
+the plan held over the whole window (``stance`` the same at the row and the one before,
+:func:`held_plan`): the one row of each lift-off and touch-down, whose window averages the support's
+load with the transfer's none, is neither (at 50 Hz, 20 ms of each transfer; a foot still loaded in
+the next window counts).
 """
 
 from __future__ import annotations
@@ -69,16 +78,35 @@ def loaded(force, threshold: float = CONTACT_THRESHOLD_N) -> np.ndarray:
     return np.asarray(force, dtype=float) > threshold
 
 
-def swing_contact_fraction(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None) -> float:
-    """Share of planned-transfer foot-time with a loaded foot (module docstring)."""
-    st, f = _check(stance, force, rows)
-    return _share(f > threshold, ~st)
+def held_plan(stance) -> np.ndarray:
+    """(T, N) bool: the plan of each foot the same at a row and at the row before (the first row:
+    True), the foot-times whose sensor window lies in one planned phase (module docstring)."""
+    st = np.asarray(stance, dtype=bool)
+    out = np.ones(st.shape, dtype=bool)
+    out[1:] = st[1:] == st[:-1]
+    return out
 
 
-def stance_unloaded_fraction(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None) -> float:
-    """Share of planned-support foot-time with an unloaded foot (module docstring)."""
+def _counted(st, held, rows):
+    """``held`` (T, N) bool cut to ``rows`` as :func:`_check` cuts ``stance``; all True for None."""
+    if held is None:
+        return np.ones(st.shape, dtype=bool)
+    h = np.asarray(held, dtype=bool)
+    return h if rows is None else h[np.asarray(rows, dtype=bool)]
+
+
+def swing_contact_fraction(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None, held=None) -> float:
+    """Share of planned-transfer foot-time with a loaded foot (module docstring); ``held`` (T, N)
+    bool: only those foot-times count (:func:`held_plan`)."""
     st, f = _check(stance, force, rows)
-    return _share(f <= threshold, st)
+    return _share(f > threshold, ~st & _counted(st, held, rows))
+
+
+def stance_unloaded_fraction(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None, held=None) -> float:
+    """Share of planned-support foot-time with an unloaded foot (module docstring); ``held`` as
+    :func:`swing_contact_fraction`."""
+    st, f = _check(stance, force, rows)
+    return _share(f <= threshold, st & _counted(st, held, rows))
 
 
 def support_deficit_fraction(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None) -> float:
@@ -265,21 +293,24 @@ def statics_unloaded(stance, com_xy, feet_xy, weight_n: float, threshold: float 
 
 
 def statics_unloaded_fraction(stance, com_xy, feet_xy, weight_n: float, threshold: float = CONTACT_THRESHOLD_N,
-                              rows=None) -> float:
-    """Share of planned-support foot-time that statics leaves unloaded (module docstring)."""
+                              rows=None, held=None) -> float:
+    """Share of planned-support foot-time that statics leaves unloaded (module docstring); ``held``
+    as :func:`swing_contact_fraction`."""
     st = np.asarray(stance, dtype=bool)
     un = statics_unloaded(st, com_xy, feet_xy, weight_n, threshold)
+    h = np.ones(st.shape, dtype=bool) if held is None else np.asarray(held, dtype=bool)
     if rows is not None:
         r = np.asarray(rows, dtype=bool)
-        st, un = st[r], un[r]
-    return _share(un, st)
+        st, un, h = st[r], un[r], h[r]
+    return _share(un, st & h)
 
 
-def contact_metrics(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None) -> dict:
-    """The ``metrics.json`` entries of this module that need only the trace's stance and force."""
+def contact_metrics(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None, held=None) -> dict:
+    """The ``metrics.json`` entries of this module that need only the trace's stance and force
+    (``held``: the foot-times the swing and stance shares count, :func:`held_plan`)."""
     return {
-        "swing_contact_fraction": swing_contact_fraction(stance, force, threshold, rows),
-        "stance_unloaded_fraction": stance_unloaded_fraction(stance, force, threshold, rows),
+        "swing_contact_fraction": swing_contact_fraction(stance, force, threshold, rows, held),
+        "stance_unloaded_fraction": stance_unloaded_fraction(stance, force, threshold, rows, held),
         "support_deficit_fraction": support_deficit_fraction(stance, force, threshold, rows),
         "contact_threshold_n": float(threshold),
     }
@@ -300,14 +331,16 @@ def physics_contact_metrics(a: dict, robot, rows, planned_height_m: float,
     """The contact entries of a physics ``metrics.json`` over ``rows`` (T,) bool (after the first
     gait cycle), from a run's arrays ``a`` (``stance``, ``force``, ``q``, ``feet_body``,
     ``body_pose``): the swing / stance / support shares at the one threshold
-    (:func:`contact_metrics`), the share of planned-support time the statics of the plan (planned
+    (:func:`contact_metrics`) over the foot-times whose sensor window the plan held
+    (:func:`held_plan`), the share of planned-support time the statics of the plan (planned
     feet, planned COM from the planned joints) leaves unloaded (``statics_unloaded_fraction``),
     and the body's height error (``body_height_error_mm``, ``planned_body_height_m``)."""
     stance = np.asarray(a["stance"], dtype=bool)
-    out = contact_metrics(stance, a["force"], threshold, rows)
+    held = held_plan(stance)
+    out = contact_metrics(stance, a["force"], threshold, rows, held)
     com = com_body(robot, a["q"])[..., :2]
     out["statics_unloaded_fraction"] = statics_unloaded_fraction(
-        stance, com, a["feet_body"][..., :2], robot.total_mass_kg * 9.81, threshold, rows)
+        stance, com, a["feet_body"][..., :2], robot.total_mass_kg * 9.81, threshold, rows, held)
     out["planned_body_height_m"] = float(planned_height_m)
     out["body_height_error_mm"] = body_height_error_mm(a["body_pose"][:, 2], planned_height_m, rows)
     return out

@@ -202,8 +202,9 @@ def _foot_of(tree, last, anchor, name=None):
     """``(foot name, world position, sphere radius, position in the named body's frame or None)`` of
     the chain ending at body ``last``: the site named ``name``, else the site of the last body (or of
     the bodies welded below it) farthest from the last hinge's ``anchor``, else the collision geom
-    there farthest from it (a foot geom needs no name: an unnamed one is recorded as its body and
-    its centre in that body's frame)."""
+    there that reaches farthest from it (its centre's distance plus, for a sphere, its radius: the
+    foot sphere, not a link capsule's end); a foot geom needs no name: an unnamed one is recorded as
+    its body and its centre in that body's frame."""
     bodies = _subtree(tree, last)
     if name is not None:
         for names, where, pos in ((tree.site_name, tree.site_body, tree.site_pos),
@@ -225,7 +226,7 @@ def _foot_of(tree, last, anchor, name=None):
     if not geoms:
         _fail(tree.path, f"the chain ending at body {tree.body_name[last]!r} has no site or geom for a foot; "
                          f"{_HOW} the foot a site")
-    g = max(colliding or geoms, key=lambda k: np.linalg.norm(tree.geom_pos[k] - anchor))
+    g = max(colliding or geoms, key=lambda k: np.linalg.norm(tree.geom_pos[k] - anchor) + tree.geom_sphere_radius[k])
     radius = float(tree.geom_sphere_radius[g])
     if tree.geom_name[g]:
         return tree.geom_name[g], tree.geom_pos[g], radius, None
@@ -604,8 +605,8 @@ def _stance_margin(leg: dict, fits: dict[str, LegFit], height: float, reach: flo
     return worst
 
 
-def solve_stance(path, leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:
-    """``(stance_height_m, foot_reach_m)`` without a home keyframe: :func:`default_stance` where every
+def solve_stance(path, leg: dict, fits: dict[str, LegFit]) -> tuple[float, float, str]:
+    """``(stance_height_m, foot_reach_m, how)`` without a home keyframe: :func:`default_stance` where every
     joint keeps :data:`STANCE_MARGIN_RAD` from its limits at the neutral stance and at the ends of
     the default stroke and step height (:func:`_stance_margin`). Else, on a grid of heights (5 to
     95 % of femur + tibia) and reaches: of the reaches with a stance that keeps the margin, the one
@@ -614,7 +615,7 @@ def solve_stance(path, leg: dict, fits: dict[str, LegFit]) -> tuple[float, float
     margin. Refuses, naming the flags, when no stance on the grid reaches the feet."""
     h0, r0 = default_stance(leg, fits)
     if _stance_margin(leg, fits, h0, r0) >= STANCE_MARGIN_RAD:
-        return h0, r0
+        return h0, r0, "the default posture"
     l1, l2, l3 = (float(v) for v in leg["lengths"])
     span = l2 + l3
     heights = span * np.linspace(0.05, 0.95, 37)
@@ -631,14 +632,14 @@ def solve_stance(path, leg: dict, fits: dict[str, LegFit]) -> tuple[float, float
         rows = np.flatnonzero(ok[:, j])
         mid = 0.5 * (heights[rows[0]] + heights[rows[-1]])
         i = int(rows[np.argmin(np.abs(heights[rows] - mid))])
-        return float(heights[i]), float(reaches[j])
+        return float(heights[i]), float(reaches[j]), "solved inside the joint limits"
     i, j = np.unravel_index(int(np.argmax(margin)), margin.shape)
     if margin[i, j] <= 0.0:
         _fail(path, f"no neutral stance reaches the ground inside the joint limits (tried stance heights "
                     f"{1e3 * heights[0]:.0f}-{1e3 * heights[-1]:.0f} mm, foot reaches {1e3 * reaches[0]:.0f}-"
                     f"{1e3 * reaches[-1]:.0f} mm); pass --stance-height-mm and --foot-reach-mm (a foot reachable "
                     f"at the neutral stance, e.g. --stance-height-mm {1e3 * 0.6 * span:.0f}), or --knee")
-    return float(heights[i]), float(reaches[j])
+    return float(heights[i]), float(reaches[j]), "solved inside the joint limits (the largest margin)"
 
 
 def _seed(fit: LegFit, leg: dict, height: float, reach: float) -> np.ndarray:
@@ -672,10 +673,11 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
         source = "the home keyframe"
     else:
         given = stance_height_m is not None and foot_reach_m is not None
-        dh, dr = (stance_height_m, foot_reach_m) if given else solve_stance(tree.path, leg, fits)
+        dh, dr, source = ((stance_height_m, foot_reach_m, "given") if given else solve_stance(tree.path, leg, fits))
         height = dh if stance_height_m is None else stance_height_m
         reach = dr if foot_reach_m is None else foot_reach_m
-        source = "solved for the stance height and foot reach"
+        if not given and (stance_height_m is not None or foot_reach_m is not None):
+            source += ", one value given"
     masses = np.mean([c.masses for c in named.values()], axis=0)
     leg_bodies = sum(float(c.masses.sum()) for c in named.values())
     total = float(sum(tree.body_mass[b] for b in _subtree(tree, base)))
@@ -689,7 +691,7 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
     return _rounded({
         "name": name,
         "description": f"{n}-legged robot imported from {model_path.name} ({leg['topology']} legs, "
-                       f"neutral stance from {source})",
+                       f"neutral stance: {source})",
         "n_legs": n,
         "body": {"length_m": length, "width_m": width, "thickness_m": thickness, "mass_kg": total - leg_bodies},
         "stance": {"height_m": height, "foot_reach_m": reach},
