@@ -29,7 +29,7 @@ from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 CORPUS = Path(__file__).resolve().parents[1] / "tests" / "models" / "corpus"
-MODELS = {   # name -> model file under CORPUS
+MODELS = {   # name -> model file under CORPUS (the project's own test robots last: the hexapods that import)
     "menagerie_a1": "menagerie_a1/a1.xml",
     "menagerie_go2": "menagerie_go2/go2.xml",
     "menagerie_anymal_b": "menagerie_anymal_b/anymal_b.xml",
@@ -38,6 +38,9 @@ MODELS = {   # name -> model file under CORPUS
     "unitree_aliengo_urdf": "unitree_aliengo_urdf/aliengo.urdf",
     "unitree_laikago_urdf": "unitree_laikago_urdf/laikago.urdf",
     "phantomx_urdf": "phantomx_urdf/phantomx.urdf",
+    "own dog12": "../dog12.xml",
+    "own bug6": "../bug6.urdf",
+    "own tilt6": "../tilt6.xml",
 }
 GAITS = {4: (("wave", 0.8, True), ("trot", 0.5, False)), 6: (("tripod", 0.5, True), ("wave", 0.8, True))}
 SWING_MAX, STANCE_EXTRA, HEIGHT_MM, SPEED_REL = 0.02, 0.05, 5.0, 0.10
@@ -53,8 +56,9 @@ def _quiet_main(argv):
 
 def import_model(name: str, folder: Path) -> tuple[str | None, str]:
     """``(robot TOML path or None, the importer's last line)``."""
-    toml = folder / f"{name}.toml"
-    rc, out, err = _quiet_main(["robots", "--import", str(CORPUS / MODELS[name]), "--out", str(toml), "--force"])
+    toml = folder / f"{name.replace(' ', '_')}.toml"
+    rc, out, err = _quiet_main(["robots", "--import", str(CORPUS / MODELS[name]), "--out", str(toml), "--force",
+                                "--no-check-walk"])
     text = (out + err).strip().splitlines()
     return (str(toml) if rc == 0 else None), (text[-1] if text else f"exit {rc}")
 
@@ -66,7 +70,13 @@ def walk(args) -> dict:
                               "--duration", str(duration), "--out", str(out), "--force", "--quiet"])
     if rc != 0:
         return {"error": (so + se).strip().splitlines()[-1]}
-    return json.loads((out / "metrics.json").read_text())
+    import numpy as np
+    m = json.loads((out / "metrics.json").read_text())
+    tr = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+    after = tr["t"] >= min(1.0 / m["frequency_hz"], tr["t"][-1] / 2)
+    m["roll_max_deg"] = float(np.degrees(np.max(np.abs(tr["body_roll"][after]))))
+    m["pitch_max_deg"] = float(np.degrees(np.max(np.abs(tr["body_pitch"][after]))))
+    return m
 
 
 def verdict(m: dict, checked: bool) -> str:
@@ -109,7 +119,8 @@ def main() -> None:
         for name in names:
             toml, line = import_model(name, Path(tmp))
             if toml is None:
-                rows.append(f"| {name} | - | - | - | - | - | - | - | - | - | refused at import: {line.split('error: ')[-1]} |")
+                why = line.split("error: ")[-1].replace(str(CORPUS.parents[2]) + "/", "")
+                rows.append(f"| {name} | - | - | - | - | - | - | - | - | - | refused at import: {why} |")
                 continue
             from cpgait.robots import get_robot
             from cpgait.robots.similarity import gait_defaults
@@ -135,7 +146,7 @@ def main() -> None:
     table = ["| model | robot (imported, its defaults) | gait, beta | fell | speed / planned | swing contact % | "
              "stance unloaded % (statics) | body height error mm | roll / pitch max deg | IK clamped steps | verdict |",
              "|---|---|---|---|---|---|---|---|---|---|---|", *rows]
-    text = head + f" ({time.time() - t0:.0f} s)\n\n" + "\n".join(table) + "\n"
+    text = head + f"; the table took {time.time() - t0:.0f} s\n\n" + "\n".join(table) + "\n"
     print("\n".join(table))
     if args.out:
         Path(args.out).write_text(text, encoding="utf-8")

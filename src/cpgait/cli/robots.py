@@ -111,6 +111,22 @@ def _report(spec, robot_file, notes=(), walk: bool = True) -> None:
     print(f"report -> {report_path(robot_file)}")
 
 
+def _stance_advice(solved, standing) -> str:
+    """What to pass instead of a stance that failed: the first of the ``solved`` stance (``(height,
+    reach)`` [m], :func:`cpgait.robots.imported.solve_stance`: the middle of the joint limits, no
+    keyframe) and it 10, 20 and 30 % lower that ``standing`` accepts (stands in MuJoCo), as the
+    flags; else which flags to change."""
+    h0, r = solved
+    for h in (h0, 0.9 * h0, 0.8 * h0, 0.7 * h0):
+        try:
+            standing(stance_height_m=h, foot_reach_m=r)
+        except CpgaitError:
+            continue
+        return f"this stance stands: --stance-height-mm {1e3 * h:.0f} --foot-reach-mm {1e3 * r:.0f}"
+    return ("no stance tried stands (the solved one and lower; check the model's actuators and masses): pass "
+            "--stance-height-mm and --foot-reach-mm")
+
+
 def _import(args) -> int:
     from ..backends.mujoco.backend import measure_compliance
     from ..backends.mujoco.model_file import read_tree
@@ -134,11 +150,25 @@ def _import(args) -> int:
     else:
         named = imported.explicit_chains(tree, base, legs)
     folder = out.path.absolute().parent
-    data = imported.robot_data(tree, base, named, name=args.name or out.path.stem, toml_dir=folder,
-                               knee=args.knee, stance_height_m=height, foot_reach_m=reach)
-    spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)   # feet out of reach, limits
-    law = measure_compliance(spec)   # refuses what cannot stand
-    data["model"].update({k: float(f"{v:.4g}") for k, v in law.items()})
+    common = dict(name=args.name or out.path.stem, toml_dir=folder, knee=args.knee)
+
+    def standing(**stance) -> dict:
+        """The robot data of this stance, with the leg compliance measured standing in MuJoCo;
+        raises for feet out of reach, or a robot that cannot stand."""
+        data = imported.robot_data(tree, base, named, **common, **stance)
+        spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
+        law = measure_compliance(spec)
+        data["model"].update({k: float(f"{v:.4g}") for k, v in law.items()})
+        return data
+
+    try:
+        data = standing(stance_height_m=height, foot_reach_m=reach)
+    except CpgaitError as exc:
+        try:
+            stance = imported.robot_data(tree, base, named, **common, use_keyframe=False)["stance"]
+        except CpgaitError:   # no stance reaches the ground: the message says which flags
+            raise exc from None
+        raise CpgaitError(f"{exc}; {_stance_advice((stance['height_m'], stance['foot_reach_m']), standing)}") from None
     spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
     with out as work:
         work.write_text(robot_data_to_toml(data))

@@ -84,7 +84,7 @@ def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, 
     tree, sc = _servos(robot)
     lines = [f"# Import report: {robot.name}", "",
              f"model {m.file} (base body {m.base!r}), robot file {robot_file}", ""]
-    lines += [f"note: {n}" for n in notes] + ([""] if notes else [])
+    lines += (["## Notes of the import", ""] + [f"- {n}" for n in notes] + [""]) if notes else []
     lines += [f"## Legs: {robot.n_legs} {robot.leg.topology} legs", "",
               "| leg | joint | model joint | axis (base frame, model's 0) | limits [deg, model] | actuator | "
               "servo force limit [N m] | kp [N m/rad] | kv [N m s/rad] |", "|---|---|---|---|---|---|---|---|---|"]

@@ -653,8 +653,10 @@ def _seed(fit: LegFit, leg: dict, height: float, reach: float) -> np.ndarray:
 
 
 def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir, knee: str | None = None,
-               stance_height_m: float | None = None, foot_reach_m: float | None = None) -> dict:
-    """The robot TOML data (:mod:`cpgait.robots.toml_io`) of the legs ``named`` in ``tree``."""
+               stance_height_m: float | None = None, foot_reach_m: float | None = None,
+               use_keyframe: bool = True) -> dict:
+    """The robot TOML data (:mod:`cpgait.robots.toml_io`) of the legs ``named`` in ``tree`` (the
+    stance of the home keyframe only with ``use_keyframe`` and no stance given)."""
     n = len(named)
     if n < 4 or n % 2:
         _fail(tree.path, f"{n} legs ({', '.join(named)}); an even number >= 4 is required")
@@ -662,7 +664,7 @@ def robot_data(tree, base: int, named: dict[str, Chain], *, name: str, toml_dir,
     if sorted(named) != sorted(order):
         _fail(tree.path, f"--legs names {', '.join(named)}; a {n}-legged robot's legs are {', '.join(order)}")
     named = {k: named[k] for k in order}
-    use_home = tree.home is not None and stance_height_m is None and foot_reach_m is None
+    use_home = use_keyframe and tree.home is not None and stance_height_m is None and foot_reach_m is None
     home = tree.home if use_home else None
     fits = {k: fit_leg(tree.path, k, c, home) for k, c in named.items()}
     if any(f.topology == "generic" for f in fits.values()):   # one kind of leg: all generic

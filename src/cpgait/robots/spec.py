@@ -297,7 +297,7 @@ class RobotSpec:
         try:
             kinematics.check_reachable(self, self.neutral_feet_body(), what="neutral stance foot")
         except kinematics.WorkspaceError as exc:
-            raise CpgaitError(f"stance_height_m / foot_reach_m: {exc}") from None
+            raise CpgaitError(f"the neutral stance (stance height / foot reach): {exc}") from None
 
     @staticmethod
     def _mount_array(name, value, shape):
