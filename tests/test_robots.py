@@ -180,7 +180,7 @@ width_m = 0.19
     (GOOD + "[leg]\nlower_deg = [-90, -90]\n", r"\[leg\] lower_deg = .* a list of 3 numbers"),
     (GOOD + "[leg]\nknee = \"sideways\"\n", r"\[leg\] knee = 'sideways' is not allowed"),
     (GOOD.replace("width_m", "widht_m"), r"unknown key \[body\] widht_m; known:"),
-    (GOOD + "[stance]\nheight_m = 0.5\n", r"stance_height_m.*leg LF.*outside the workspace by"),
+    (GOOD + "[stance]\nheight_m = 0.5\n", r"the neutral stance \(stance height / foot reach\).*leg LF.*outside the workspace by"),
     (GOOD + "[[mount]]\nleg = \"LF\"\nxyz_m = [0.1, 0.1, 0]\nyaw_deg = 45\n", r"1 \[\[mount\]\] tables for n_legs = 4"),
     ("n_legs = 4\n[body\n", r"not valid TOML"),
 ])
