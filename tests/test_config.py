@@ -226,8 +226,8 @@ def test_walk_help_groups_by_section_with_units_and_defaults(capsys):
     text = " ".join(capsys.readouterr().out.split())
     for title in SECTIONS.values():
         assert title + ":" in text
-    assert ("--stroke-mm X stroke: the foot's travel in support; in (0, 1000] [mm]; default the robot's: 60 on the "
-            "built-ins, scaled by leg length on others") in text
+    assert ("--stroke-mm X stroke: the foot's travel in support; in (0, 1000] [mm]; default 60 on the built-ins, "
+            "scaled to the robot's leg length (Froude)") in text
     assert "--beta X support factor" in text and "default the gait's" in text
 
 

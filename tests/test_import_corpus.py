@@ -218,13 +218,21 @@ def test_gait_defaults_scale_by_froude_number_and_the_builtins_keep_theirs(tmp_p
         coxa_m=0.066, femur_m=0.140, tibia_m=0.226, lower_rad=get_robot("quadruped").leg.lower_rad,
         upper_rad=get_robot("quadruped").leg.upper_rad), stance_height_m=0.18, foot_reach_m=0.24)
     g = gait_defaults(big)                       # twice the leg: lengths x 2, times x sqrt 2
-    assert g == {"stroke_mm": 120.0, "step_height_mm": 60.0, "frequency_hz": pytest.approx(0.354)}
+    assert g == {"stroke_mm": 120.0, "step_height_mm": 60.0, "frequency_hz": pytest.approx(0.5 / math.sqrt(2.0), rel=1e-3)}
     speed_ratio = (g["stroke_mm"] * g["frequency_hz"]) / (60.0 * 0.5)
     assert speed_ratio == pytest.approx(math.sqrt(2.0), rel=2e-3)   # equal Froude number v^2 / (g L)
     cfg = resolve(WalkConfig())
     assert (cfg.stroke_mm, cfg.step_height_mm, cfg.frequency_hz) == (60.0, 30.0, 0.5)
     cfg = resolve(WalkConfig(stroke_mm=80.0))
     assert (cfg.stroke_mm, cfg.step_height_mm) == (80.0, 30.0)
+    toml = tmp_path / "big.toml"
+    from cpgait.robots import robot_to_toml
+    toml.write_text(robot_to_toml(big))
+    cfg = resolve(WalkConfig(robot=str(toml)))   # the stability loop's lengths, times and rates scale alike
+    assert (cfg.df_limit_mm, cfg.force_limit_mm) == (60.0, 30.0)
+    assert cfg.cop_filter_s == pytest.approx(0.2 * math.sqrt(2.0), rel=1e-3)
+    assert cfg.pi_ki == pytest.approx(0.05 / math.sqrt(2.0), rel=1e-3)
+    assert cfg.df_rate_mm_s == pytest.approx(80.0 * math.sqrt(2.0), rel=1e-3)
 
 
 def test_the_compliance_law_is_linear_for_the_builtins_and_a_power_law_for_a_soft_contact():

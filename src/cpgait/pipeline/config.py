@@ -32,6 +32,7 @@ from typing import Any, Callable
 from ..errors import CpgaitError, bad_value, check_size, label, labelled, shown
 from ..backends.ssc32.protocol import BAUD_RATES
 from ..robots.mjcf import DEFAULT_TIMESTEP_S, TIMESTEP_RANGE_S
+from ..robots.similarity import REFERENCE_FREQUENCY_HZ, REFERENCE_STEP_HEIGHT_MM, REFERENCE_STROKE_MM
 from ..spatial.trajectories import SHAPES
 from ..backends import BACKEND_KINDS
 from ..spatial import SPATIAL_CODES
@@ -100,6 +101,8 @@ class FieldSpec:
         part: index of this field in a flag shared by a pair of fields (``--pi-gains KP,KI``).
         const: the value of the flag given without one (``--video``).
         check: extra validation ``check(value, label) -> value`` (e.g. the payload's form).
+        similar: the built-ins' value of a field whose default follows the robot's size (default
+            ``None``: :func:`resolve` scales it by its unit, :mod:`cpgait.robots.similarity`).
     """
 
     name: str
@@ -120,6 +123,7 @@ class FieldSpec:
     part: int | None = None
     const: Any = None
     check: Callable | None = None
+    similar: float | None = None
 
     # ---- what is allowed ------------------------------------------------------------------
     def choice_list(self) -> tuple | None:
@@ -288,6 +292,13 @@ def _field(section: str, default, help: str, kind: str = "float", *, flag: str |
                                                          flag=flag, **kw)})
 
 
+def _similar(section: str, builtin: float, help: str, *, unit: str, **kw):
+    """A field whose default is the built-ins' ``builtin`` scaled to the robot's size by its ``unit``
+    (:mod:`cpgait.robots.similarity`, filled by :func:`resolve`)."""
+    return _field(section, None, help, unit=unit, optional=True, similar=builtin,
+                  default_help=f"{builtin:g} on the built-ins, scaled to the robot's leg length (Froude)", **kw)
+
+
 @dataclass(frozen=True)
 class WalkConfig:
     """Everything a walk needs, by section; each field's unit, range and help are in its
@@ -309,10 +320,8 @@ class WalkConfig:
     beta: float | None = _field("gait", None, "support factor: the fraction of the cycle each foot is down",
                                 lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
                                 default_help="the gait's (wave 0.75)")
-    frequency_hz: float | None = _field("gait", None, "stepping frequency", unit="Hz", lo=0.0, hi=20.0,
-                                        lo_open=True, flag="--frequency", metavar="HZ", optional=True,
-                                        default_help="the robot's: 0.5 on the built-ins, scaled by leg length "
-                                                     "(Froude) on others")
+    frequency_hz: float | None = _similar("gait", REFERENCE_FREQUENCY_HZ, "stepping frequency", unit="Hz", lo=0.0,
+                                          hi=20.0, lo_open=True, flag="--frequency", metavar="HZ")
     temporal: str = _field("gait", "acpo", "temporal source", "str", choices=SOURCE_KINDS)
     topology: str = _field("gait", "all", "ACPO coupling: all-to-all (Eq. 1.5) or ladder (Fig. 12)", "str",
                            choices=("all", "ladder"))
@@ -340,13 +349,10 @@ class WalkConfig:
                                 "--mode-shapes); outside the trained range is refused", optional=True,
                                 default_help="none (a network without a mode input)")
     shape: str = _field("spatial", "bezier", "foot path shape", "str", choices=SHAPES)
-    stroke_mm: float | None = _field("spatial", None, "stroke: the foot's travel in support", unit="mm", lo=0.0,
-                                     hi=1000.0, lo_open=True, optional=True,
-                                     default_help="the robot's: 60 on the built-ins, scaled by leg length on others")
-    step_height_mm: float | None = _field("spatial", None, "step height in transfer", unit="mm", lo=0.0, hi=1000.0,
-                                          lo_open=True, optional=True,
-                                          default_help="the robot's: 30 on the built-ins, scaled by leg length on "
-                                                       "others")
+    stroke_mm: float | None = _similar("spatial", REFERENCE_STROKE_MM, "stroke: the foot's travel in support",
+                                       unit="mm", lo=0.0, hi=1000.0, lo_open=True)
+    step_height_mm: float | None = _similar("spatial", REFERENCE_STEP_HEIGHT_MM, "step height in transfer", unit="mm",
+                                            lo=0.0, hi=1000.0, lo_open=True)
     df_mm: tuple[float, float] = _field("spatial", (0.0, 0.0), "displacement factor: every foot target moved "
                                         "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
                                         metavar="X,Y")
@@ -356,24 +362,25 @@ class WalkConfig:
                        "none = no loop", "str", choices=PCRG_KINDS)
     pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
                           flag="--pi-gains", metavar="KP,KI", part=0)
-    pi_ki: float = _field("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s", lo=0.0,
-                          flag="--pi-gains", metavar="KP,KI", part=1)
-    df_limit_mm: float = _field("stability", 30.0, "PI output limit around --df-mm on each axis", unit="mm",
-                                lo=0.0, hi=1000.0, lo_open=True)
-    cop_filter_s: float = _field("stability", 0.2, "low-pass time constant of the measured COP, 0 = none",
-                                 unit="s", lo=0.0, hi=100.0)
+    pi_ki: float | None = _similar("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s",
+                                   lo=0.0, flag="--pi-gains", metavar="KP,KI", part=1)
+    df_limit_mm: float | None = _similar("stability", 30.0, "PI output limit around --df-mm on each axis", unit="mm",
+                                         lo=0.0, hi=1000.0, lo_open=True)
+    cop_filter_s: float | None = _similar("stability", 0.2, "low-pass time constant of the measured COP, 0 = none",
+                                          unit="s", lo=0.0, hi=100.0)
     feedforward: float = _field("stability", 0.5, "gain of the planned-COM feedforward onto the reference, "
                                 "0 = none (bfp, ac, cc; sway applies its planned DF in full)", lo=0.0, hi=2.0)
-    df_rate_mm_s: float = _field("stability", 80.0, "DF slew-rate limit, 0 = none", unit="mm/s", lo=0.0)
-    ref_window_s: float = _field("stability", 0.5, "track the planned reference averaged over this window, "
-                                 "0 = the current one (cpgait.stability.loop)", unit="s", lo=0.0, hi=10.0)
-    ref_lead_s: float = _field("stability", 0.15, "how far ahead the window is centred", unit="s", lo=0.0, hi=10.0)
-    force_ki_mm_ns: float = _field("stability", 0.5, "leg admittance gain on the internal foot-force error "
-                                   "(physics, with a loop), 0 = off", unit="mm/(N s)", lo=0.0)
-    force_limit_mm: float = _field("stability", 15.0, "bound of each foot's admittance offset", unit="mm",
-                                   lo=0.0, hi=50.0)
-    force_decay_s: float = _field("stability", 0.05, "time constant of the offset's return to 0 in transfer",
-                                  unit="s", lo=0.0, hi=100.0, lo_open=True)
+    df_rate_mm_s: float | None = _similar("stability", 80.0, "DF slew-rate limit, 0 = none", unit="mm/s", lo=0.0)
+    ref_window_s: float | None = _similar("stability", 0.5, "track the planned reference averaged over this window, "
+                                          "0 = the current one (cpgait.stability.loop)", unit="s", lo=0.0, hi=10.0)
+    ref_lead_s: float | None = _similar("stability", 0.15, "how far ahead the window is centred", unit="s", lo=0.0,
+                                        hi=10.0)
+    force_ki_mm_ns: float | None = _similar("stability", 0.5, "leg admittance gain on the internal foot-force error "
+                                            "(physics, with a loop), 0 = off", unit="mm/(N s)", lo=0.0)
+    force_limit_mm: float | None = _similar("stability", 15.0, "bound of each foot's admittance offset", unit="mm",
+                                            lo=0.0, hi=50.0)
+    force_decay_s: float | None = _similar("stability", 0.05, "time constant of the offset's return to 0 in "
+                                           "transfer", unit="s", lo=0.0, hi=100.0, lo_open=True)
     force_min_feet: int = _field("stability", 5, "fewest planned-support feet at which the admittance acts",
                                  "int", lo=4, hi=1000)
     leg_compliance_mm_n: float | None = _field(
@@ -600,8 +607,9 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     """The configuration the run will use: every value it chooses filled in, every check that needs
     the robot done. Idempotent; the one place defaults that depend on other fields are chosen.
 
-    Fills: ``stroke_mm``, ``step_height_mm`` and ``frequency_hz`` (the robot's,
-    :func:`cpgait.robots.similarity.gait_defaults`), ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
+    Fills: every field with a ``similar`` value (stroke, step height, frequency, the stability
+    loop's lengths, times and rates: the built-ins' values scaled to the robot's size,
+    :mod:`cpgait.robots.similarity`), ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
     allows it, else its default), both checked against their gait's range on this robot; on uneven
     terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
     ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
@@ -610,20 +618,21 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     for the backends that do not simulate. ``labels``: as for :func:`from_dict`.
     """
     from ..robots import get_robot
-    from ..robots.similarity import gait_defaults
+    from ..robots.similarity import scaled, size_factor
     from ..temporal.schedule import gait_betas
 
     with labelled(labels):
         robot = get_robot(cfg.robot)
         if cfg.frequency_hz is None:
-            check_run_size(cfg.duration_s, cfg.control_hz, gait_defaults(robot)["frequency_hz"])
+            check_run_size(cfg.duration_s, cfg.control_hz, scaled(REFERENCE_FREQUENCY_HZ, "Hz", size_factor(robot)))
         check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
         ch: dict = {"beta": beta, "switch_beta": switch_beta}
-        for k, v in gait_defaults(robot).items():   # the robot's own (cpgait.robots.similarity)
-            if getattr(cfg, k) is None:
-                ch[k] = v
+        s = size_factor(robot)
+        for spec in FIELDS:   # the robot's own: the built-ins' values scaled (cpgait.robots.similarity)
+            if spec.similar is not None and getattr(cfg, spec.name) is None:
+                ch[spec.name] = scaled(spec.similar, spec.unit, s)
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm
