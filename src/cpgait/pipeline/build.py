@@ -20,6 +20,7 @@ from ..errors import CpgaitError
 from ..robots import get_robot
 from ..robots.spec import RobotSpec
 from ..spatial.compliance import compliance_params
+from ..temporal.feedback import feedback_params
 from ..spatial.parametric import ParametricSpatial, path_beta
 from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
@@ -175,8 +176,9 @@ def build(cfg: WalkConfig) -> Built:
     law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
                                           "exponent": robot.model.leg_compliance_exponent}
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)
+    fb = feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, n)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
-                         float(cfg.frequency_hz), adm, plant, cp)
+                         float(cfg.frequency_hz), adm, plant, cp, fb)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],
                             shift=phase_offsets(cfg.seed, n, cfg.phase_jitter)[None, :])
     osc = np.zeros((1, n, 2))
@@ -188,7 +190,8 @@ def build(cfg: WalkConfig) -> Built:
     state = step.State(np.zeros(1), osc, np.zeros((1, n)), np.full((1, n), float(beta0)),
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
                        np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
-                       np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_))
+                       np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_),
+                       np.zeros(n), np.zeros(n))
     scratch = step.empty_scratch(n, len(horizons))
     q_start = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
     for q in (state.q[0], scratch.p_q, scratch.q_dz, cp.q_low):   # where a generic leg's IK first starts
@@ -205,7 +208,8 @@ SWAY_SLEW_SHARE = 0.5
 #: flat ground, without the run's start perturbation, gait switch or outputs.
 _NOMINAL = dict(pcrg="none", backend="kinematic", terrain="flat", roughness_mm=None, terrain_seed=None,
                 slope_rad=None, payload=None, video=None, port=None, calibration=None, baud=None, dry_run=None,
-                safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, phase_jitter=0.0,
+                safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, load_feedback=0.0,
+                phase_jitter=0.0,
                 pose_jitter_mm=0.0, yaw_jitter_deg=0.0, switch_to=None, switch_at_s=None, switch_beta=None)
 
 

@@ -49,6 +49,7 @@ SECTIONS: dict[str, str] = {
     "gait": "gait and CPG (temporal subsystem)",
     "spatial": "spatial subsystem (foot paths)",
     "stability": "stability loop (section 5.1)",
+    "feedback": "sensory feedback into the oscillators (--backend mujoco)",
     "terrain": "terrain and payload (--backend mujoco)",
     "run": "run",
     "hardware": "real robot (--backend ssc32)",
@@ -390,6 +391,11 @@ class WalkConfig:
         default_help="0 on the kinematic walker (ideal servos), the MuJoCo model's measured 0.385 otherwise")
     force_slope: float = _field("stability", 0.1, "width of the reference-force ramps after touch-down and "
                                 "before lift-off (companded phase)", lo=0.0, hi=0.25)
+    # ---- sensory feedback (cpgait.temporal.feedback) -----------------------------------------------
+    load_feedback: float = _field("feedback", 0.0, "local load feedback on each ACPO oscillator's phase (Tegotae, "
+                                  "Owaki and Ishiguro 2017): a loaded foot delays its lift-off and hastens its "
+                                  "touch-down, sigma per unit of its weight share; 0 = off", unit="rad/s", lo=0.0,
+                                  hi=100.0, metavar="SIGMA")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS)
@@ -533,6 +539,12 @@ def _check_rules(c: WalkConfig) -> None:
                                     f"({L('temporal')} acpo); {c.temporal!r} is free-running")
     _need(c.switch_beta is None or c.switch_to is not None,
           f"{L('switch_beta')} needs a gait switch ({L('switch_to')})")
+    # sensory feedback: each kind on the backends that sense what it needs
+    if c.load_feedback > 0.0:
+        _need(c.backend == "mujoco", f"{L('load_feedback')} {c.load_feedback:g} needs measured foot loads: "
+                                     f"{L('backend')} mujoco, not {c.backend!r}")
+        _need(c.temporal == "acpo", f"{L('load_feedback')} acts on the ACPO oscillators' phases: {L('temporal')} "
+                                    f"acpo, not {c.temporal!r}")
     _need(c.ctrnn_file is None or c.temporal == "ctrnn",
           f"{L('ctrnn_file')} applies to {L('temporal')} ctrnn, not {c.temporal!r}")
     # spatial stage

@@ -4,6 +4,8 @@
 any chunk from one step to the whole run. Per step, each stage is one call of its own kernel::
 
     temporal source      ACPO (Eq. 1.3-1.5) | UV (Eq. 3.1) | ramp | CTRNN (Eq. 1.1-1.2), phase read-out
+    load feedback        each ACPO node turned by its foot's measured load (Tegotae,
+                         cpgait.temporal.feedback), sigma 0: off
     gait schedule        offsets in force (soft transitions blended), beta change at touch-down
     companding           Eq. 4.1, reference forces (the BFP's weights)
     spatial stage        parametric foot path | FFNN; DF; IK with the exact workspace clamp
@@ -50,6 +52,7 @@ from ..stability.pcrg import PCRG_SWAY, pcrg_point, sway_point
 from ..temporal._acpo_kernel import step_into as acpo_step_into
 from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
 from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
+from ..temporal.feedback import load_feedback_into
 from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
 from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
@@ -128,6 +131,7 @@ class Params(NamedTuple):
     admittance: object        # cpgait.stability.admittance.AdmittanceParams
     plant: object             # cpgait.backends.plants.Plant
     compliance: object        # cpgait.spatial.compliance.ComplianceParams (compliance 0: off)
+    feedback: object          # cpgait.temporal.feedback.FeedbackParams (sigma 0: off)
 
 
 class State(NamedTuple):
@@ -150,6 +154,8 @@ class State(NamedTuple):
     feet: np.ndarray          # (1, N, 3) [m, body]
     q: np.ndarray             # (1, N, 3) [rad]
     bad: np.ndarray           # (1, N) bool clamped
+    load: np.ndarray          # (N,) [N] the feet's measured loads of the last step (physics; else 0)
+    fb_rate: np.ndarray       # (N,) [rad/s] the load feedback's phase rates of this step
 
 
 class Scratch(NamedTuple):
@@ -248,6 +254,16 @@ def _advance_source(tp, osc, t, scr):
 
 
 @njit(**_STAGE)
+def _load_feedback(fb, tp, S, scr):
+    """The load feedback (:mod:`cpgait.temporal.feedback`) on the new source state ``scr.new_osc``:
+    each ACPO node turned by its foot's last measured load ``S.load`` at its companded phase
+    ``S.cphase``; the rates into ``S.fb_rate``. Off (nothing done) for sigma 0 or another source."""
+    if fb.load_sigma <= 0.0 or tp.kind != SOURCE_ACPO:
+        return
+    load_feedback_into(scr.new_osc[0], S.cphase[0], S.load, fb.load_sigma, fb.load_ref_n, tp.dt, S.fb_rate)
+
+
+@njit(**_STAGE)
 def _table_of(sp, beta, path):
     """The table of ``beta`` on foot path ``path`` (-1: none yet)."""
     for j in range(sp.table_beta.shape[0]):
@@ -316,13 +332,14 @@ def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
 # ---- the steps ---------------------------------------------------------------------------
 
 @njit(**_STAGE)
-def _controller(tp, sp, loop_kind, horizons, preview_hz, S, scr, advance):
-    """Temporal source, schedule, companding and spatial stage: the step's outputs into ``S``
-    (``advance`` 0: the outputs of the current state, the start row)."""
+def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
+    """Temporal source (with its load feedback ``fb``), schedule, companding and spatial stage: the
+    step's outputs into ``S`` (``advance`` 0: the outputs of the current state, the start row)."""
     n = S.phase.shape[1]
     if advance > 0:
         t0 = S.t[0]
         _advance_source(tp, S.osc, t0, scr)
+        _load_feedback(fb, tp, S, scr)
         _readout(tp, scr.new_osc, scr.new_phase)
         target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
         beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
@@ -456,6 +473,9 @@ def _record(S, se, tr, k, cop_x, cop_y):
         if physics:
             tr.force[k, i] = se.forces[i]
             tr.acc_z[k, i] = se.acc[i]
+            S.load[i] = se.forces[i]   # for the next step's load feedback
+        if tr.load_fb.shape[0] > 0:
+            tr.load_fb[k, i] = S.fb_rate[i]
     for j in range(6):
         tr.body_pose[k, j] = se.pose[j]
     for j in range(3):
@@ -541,7 +561,7 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     adm_on = lp.kind > 0 and P.admittance.active
     for k in range(k0, k1):
         if S.resume[0] == 0:
-            _controller(tp, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
+            _controller(tp, P.feedback, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
             _references(P.spatial, P.compliance, adm_on, S, scr)
         if k == START_STEP:   # the start pose: the initial state's joint references, nothing else
             progress[0] = 0

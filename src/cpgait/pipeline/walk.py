@@ -94,7 +94,7 @@ class Walk:
         p = built.params
         loop = p.loop.kind > 0
         self.spec = trace.TraceSpec(physics=physics, loop=loop, admittance=loop and physics and p.admittance.active,
-                                    servos=getattr(backend, "realtime", False))
+                                    feedback=p.feedback.load_sigma > 0.0, servos=getattr(backend, "realtime", False))
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run

@@ -1,0 +1,71 @@
+"""Sensory feedback into the oscillators (issue 25): the local load feedback (Tegotae) on each ACPO
+node's phase, its rule, where it is refused, and that off it changes nothing (the goldens pin that)."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from cpgait.cli import main
+from cpgait.errors import CpgaitError
+from cpgait.pipeline.config import WalkConfig
+from cpgait.temporal.feedback import load_feedback_into, load_feedback_rates
+
+
+def test_the_rule_turns_each_node_by_its_load_at_its_phase():
+    """d theta / dt = sigma n cos(2 pi c): a loaded foot late in its support (c -> 0.5) slows its
+    oscillator, one early in it (c -> 0) hastens it, an unloaded one is left alone; the node's
+    radius is kept."""
+    rng = np.random.default_rng(3)
+    osc = rng.normal(size=(4, 2))
+    cphase = np.array([0.05, 0.45, 0.3, 0.7])
+    loads = np.array([20.0, 20.0, 0.0, 10.0])
+    before = osc.copy()
+    rates = np.zeros(4)
+    load_feedback_into(osc, cphase, loads, 2.0, 10.0, 0.02, rates)
+    expect = 2.0 * loads / 10.0 * np.cos(2 * np.pi * cphase)
+    np.testing.assert_allclose(rates, expect, rtol=1e-12)
+    np.testing.assert_allclose(rates, load_feedback_rates(cphase, loads, 2.0, 10.0), rtol=1e-12)
+    turned = np.arctan2(osc[:, 1], osc[:, 0]) - np.arctan2(before[:, 1], before[:, 0])
+    turned = (turned + np.pi) % (2 * np.pi) - np.pi
+    np.testing.assert_allclose(turned, 0.02 * expect, atol=1e-12)
+    np.testing.assert_allclose(np.linalg.norm(osc, axis=1), np.linalg.norm(before, axis=1), rtol=1e-12)
+    assert rates[0] > 0 > rates[1] and rates[2] == 0.0
+
+
+@pytest.mark.parametrize("fields, match", [
+    ({"load_feedback": 2.0}, r"--load-feedback 2 needs measured foot loads: --backend mujoco, not 'kinematic'"),
+    ({"load_feedback": 2.0, "backend": "mujoco", "temporal": "uv"},
+     r"--load-feedback acts on the ACPO oscillators' phases: --temporal acpo, not 'uv'"),
+])
+def test_the_load_feedback_is_refused_where_it_cannot_act(fields, match):
+    from cpgait.pipeline.config import labelled
+    with labelled({"load_feedback": "--load-feedback", "backend": "--backend", "temporal": "--temporal"}):
+        with pytest.raises(CpgaitError, match=match):
+            WalkConfig(**fields)
+
+
+@pytest.mark.physics
+def test_in_physics_the_loaded_feet_set_their_oscillators_pace(tmp_path):
+    """A 4 s trot in MuJoCo with the load feedback on: ``load_fb_<leg>`` is in the trace and equals
+    the rule of the trace's own companded phases and the previous row's measured forces; with it off
+    the column is absent and the walk differs."""
+    runs = {}
+    for sigma in (0.0, 3.0):
+        out = tmp_path / f"s{sigma:g}"
+        assert main(["walk", "--backend", "mujoco", "--gait", "trot", "--beta", "0.5", "--frequency", "3",
+                     "--duration", "4", "--load-feedback", str(sigma), "--out", str(out), "--quiet"]) == 0
+        runs[sigma] = (np.genfromtxt(out / "trace.csv", delimiter=",", names=True),
+                       json.loads((out / "metrics.json").read_text()))
+    off, on = runs[0.0][0], runs[3.0][0]
+    assert "load_fb_LF" not in off.dtype.names and "load_fb_LF" in on.dtype.names
+    weight = runs[3.0][1]["mass_kg"] * 9.81
+    for leg in ("LF", "RF", "LH", "RH"):
+        rate = on[f"load_fb_{leg}"][2:]   # the rate of row k: row k-1's force and companded phase
+        expect = 3.0 * on[f"force_{leg}"][1:-1] / (weight / 4) * np.cos(2 * math.pi * on[f"cphase_{leg}"][1:-1])
+        np.testing.assert_allclose(rate, expect, rtol=2e-4, atol=1e-4)   # trace.csv: 6 digits
+        assert np.any(rate < -1.0) and np.any(rate > 1.0)
+    assert not np.allclose(off["phase_LF"], on["phase_LF"])
