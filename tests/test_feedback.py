@@ -69,3 +69,45 @@ def test_in_physics_the_loaded_feet_set_their_oscillators_pace(tmp_path):
         np.testing.assert_allclose(rate, expect, rtol=2e-4, atol=1e-4)   # trace.csv: 6 digits
         assert np.any(rate < -1.0) and np.any(rate > 1.0)
     assert not np.allclose(off["phase_LF"], on["phase_LF"])
+
+
+def test_the_attitude_reflex_extends_the_support_legs_on_the_falling_side():
+    """dz = k (roll y - pitch x) on the planned-support feet: a roll to the right (roll > 0 lowers
+    the right side) lowers the right feet (extends those legs) and raises the left; a nose-down
+    pitch lowers the front feet; transfer feet are left on their paths."""
+    from cpgait.temporal.feedback import attitude_offsets_into
+    feet = np.array([[0.1, 0.08, -0.09], [0.1, -0.08, -0.09], [-0.1, 0.08, -0.09], [-0.1, -0.08, -0.09]])
+    stance = np.array([True, True, True, False])
+    dz = np.zeros(4)
+    attitude_offsets_into(feet, stance, 0.05, 0.0, 1.0, dz)
+    np.testing.assert_allclose(dz, [0.004, -0.004, 0.004, 0.0], atol=1e-15)
+    attitude_offsets_into(feet, stance, 0.0, 0.02, 0.5, dz)
+    np.testing.assert_allclose(dz, [-0.001, -0.001, 0.001, 0.0], atol=1e-15)
+
+
+def test_the_attitude_reflex_needs_an_imu():
+    from cpgait.pipeline.config import labelled
+    with labelled({"attitude_reflex": "--attitude-reflex", "backend": "--backend"}):
+        with pytest.raises(CpgaitError, match=r"--attitude-reflex 1 needs the body's measured roll and pitch \(an IMU\): "
+                                              r"--backend mujoco, not 'kinematic'"):
+            WalkConfig(attitude_reflex=1.0)
+
+
+@pytest.mark.physics
+def test_in_physics_the_reflex_offsets_follow_the_measured_attitude(tmp_path):
+    """A 3 s trot with the reflex on: ``att_dz_<leg>`` is the rule of the previous row's roll, pitch
+    and planned feet on the support feet (0 in transfer), and the walk differs from the one without."""
+    out = tmp_path / "att"
+    assert main(["walk", "--backend", "mujoco", "--gait", "trot", "--beta", "0.5", "--frequency", "3",
+                 "--duration", "3", "--attitude-reflex", "1", "--out", str(out), "--quiet"]) == 0
+    tr = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+    from cpgait.robots import get_robot
+    robot = get_robot("quadruped")
+    from cpgait.kinematics import foot_body_from_q
+    q = np.stack([np.stack([tr[f"q_{leg}_{j}"] for j in ("coxa", "femur", "tibia")], -1) for leg in robot.leg_names], 1)
+    feet = foot_body_from_q(robot, q)
+    for i, leg in enumerate(robot.leg_names):
+        st = tr[f"stance_{leg}"][1:-1].astype(bool)
+        expect = np.where(st, tr["body_roll"][1:-1] * feet[1:-1, i, 1] - tr["body_pitch"][1:-1] * feet[1:-1, i, 0], 0.0)
+        np.testing.assert_allclose(tr[f"att_dz_{leg}"][2:], expect, atol=2e-6)   # trace.csv: 6 digits
+    assert np.abs(tr["att_dz_LF"]).max() > 1e-4

@@ -176,7 +176,7 @@ def build(cfg: WalkConfig) -> Built:
     law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
                                           "exponent": robot.model.leg_compliance_exponent}
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)
-    fb = feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, n)
+    fb = feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, n, cfg.attitude_reflex)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant, cp, fb)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],
@@ -191,7 +191,7 @@ def build(cfg: WalkConfig) -> Built:
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
                        np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_),
-                       np.zeros(n), np.zeros(n))
+                       np.zeros(n), np.zeros(n), np.zeros(n))
     scratch = step.empty_scratch(n, len(horizons))
     q_start = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
     for q in (state.q[0], scratch.p_q, scratch.q_dz, cp.q_low):   # where a generic leg's IK first starts
@@ -209,6 +209,7 @@ SWAY_SLEW_SHARE = 0.5
 _NOMINAL = dict(pcrg="none", backend="kinematic", terrain="flat", roughness_mm=None, terrain_seed=None,
                 slope_rad=None, payload=None, video=None, port=None, calibration=None, baud=None, dry_run=None,
                 safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, load_feedback=0.0,
+                attitude_reflex=0.0,
                 phase_jitter=0.0,
                 pose_jitter_mm=0.0, yaw_jitter_deg=0.0, switch_to=None, switch_at_s=None, switch_beta=None)
 

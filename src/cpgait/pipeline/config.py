@@ -396,6 +396,10 @@ class WalkConfig:
                                   "Owaki and Ishiguro 2017): a loaded foot delays its lift-off and hastens its "
                                   "touch-down, sigma per unit of its weight share; 0 = off", unit="rad/s", lo=0.0,
                                   hi=100.0, metavar="SIGMA")
+    attitude_reflex: float = _field("feedback", 0.0, "vestibular reflex (Tekken, Fukuoka, Kimura and Cohen 2003): "
+                                    "the body's roll and pitch (IMU) extend the support legs on the falling side and "
+                                    "shorten them on the other, each foot gain x (roll y - pitch x); 1 levels the "
+                                    "body over its feet; 0 = off", lo=0.0, hi=2.0, metavar="GAIN")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS)
@@ -545,6 +549,9 @@ def _check_rules(c: WalkConfig) -> None:
                                      f"{L('backend')} mujoco, not {c.backend!r}")
         _need(c.temporal == "acpo", f"{L('load_feedback')} acts on the ACPO oscillators' phases: {L('temporal')} "
                                     f"acpo, not {c.temporal!r}")
+    _need(c.attitude_reflex <= 0.0 or c.backend == "mujoco",
+          f"{L('attitude_reflex')} {c.attitude_reflex:g} needs the body's measured roll and pitch (an IMU): "
+          f"{L('backend')} mujoco, not {c.backend!r}")
     _need(c.ctrnn_file is None or c.temporal == "ctrnn",
           f"{L('ctrnn_file')} applies to {L('temporal')} ctrnn, not {c.temporal!r}")
     # spatial stage

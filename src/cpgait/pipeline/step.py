@@ -11,7 +11,8 @@ any chunk from one step to the whole run. Per step, each stage is one call of it
     spatial stage        parametric foot path | FFNN; DF; IK with the exact workspace clamp
     compliance           support feet commanded below the path by their planned load's deflection
                          (servo-compliance feedforward, spatial.compliance)
-    leg admittance       foot height offsets on the planned targets (stability.admittance)
+    leg admittance       foot height offsets on the planned targets (stability.admittance), with the
+                         attitude reflex's (cpgait.temporal.feedback) added
     plant                kinematic walker | MuJoCo control period (physics, sensing, fall checks)
     COP                  Eq. 5.1 from the measured forces of the loaded feet (``se.contact``: the
                          support polygon's feet, one threshold); the COM where none is loaded
@@ -52,7 +53,7 @@ from ..stability.pcrg import PCRG_SWAY, pcrg_point, sway_point
 from ..temporal._acpo_kernel import step_into as acpo_step_into
 from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
 from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
-from ..temporal.feedback import load_feedback_into
+from ..temporal.feedback import attitude_offsets_into, load_feedback_into
 from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
 from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
@@ -156,6 +157,7 @@ class State(NamedTuple):
     bad: np.ndarray           # (1, N) bool clamped
     load: np.ndarray          # (N,) [N] the feet's measured loads of the last step (physics; else 0)
     fb_rate: np.ndarray       # (N,) [rad/s] the load feedback's phase rates of this step
+    att_dz: np.ndarray        # (N,) [m] the attitude reflex's foot height offsets for the next step
 
 
 class Scratch(NamedTuple):
@@ -403,28 +405,29 @@ def _compliance(cp, sp, S):
 
 
 @njit(**_STAGE)
-def _references(sp, cp, admittance_on, S, scr):
+def _references(sp, cp, offsets_on, S, scr):
     """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
-    the servo-compliance feedforward (:func:`_compliance`) where it acts, with the leg admittance's
-    height offsets on top where that acts (a foot it would push out of reach keeps its target).
+    the servo-compliance feedforward (:func:`_compliance`) where it acts, with the foot height
+    offsets on top where they act (``offsets_on``: the leg admittance's ``S.dz`` plus the attitude
+    reflex's ``S.att_dz``; a foot they would push out of reach keeps its target).
     ``S.q_offset`` is added last. ``S.feet`` and ``S.q`` stay the plan (the trace's ``feet_body``, ``q``)."""
     n = S.dz.shape[0]
     lowered = _compliance(cp, sp, S)
     for i in range(n):
         for j in range(3):
             S.q_ref[3 * i + j] = cp.q_low[i, j] if lowered else S.q[0, i, j]
-    if admittance_on:
+    if offsets_on:
         any_dz = False
         for i in range(n):
-            any_dz = any_dz or S.dz[i] != 0.0
+            any_dz = any_dz or S.dz[i] + S.att_dz[i] != 0.0
         if any_dz:
             for i in range(n):
                 if lowered:
                     scr.feet_dz[i, 0], scr.feet_dz[i, 1] = cp.feet_low[i, 0], cp.feet_low[i, 1]
-                    scr.feet_dz[i, 2] = cp.feet_low[i, 2] + S.dz[i]
+                    scr.feet_dz[i, 2] = cp.feet_low[i, 2] + (S.dz[i] + S.att_dz[i])
                 else:
                     scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
-                    scr.feet_dz[i, 2] = S.feet[0, i, 2] + S.dz[i]
+                    scr.feet_dz[i, 2] = S.feet[0, i, 2] + (S.dz[i] + S.att_dz[i])
             feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
                     sp.limit_tol, scr.q_dz, scr.ok_dz)
             if sp.topology == GENERIC:   # no closed form: the damped least squares (from the last step's)
@@ -476,6 +479,8 @@ def _record(S, se, tr, k, cop_x, cop_y):
             S.load[i] = se.forces[i]   # for the next step's load feedback
         if tr.load_fb.shape[0] > 0:
             tr.load_fb[k, i] = S.fb_rate[i]
+        if tr.att_dz.shape[0] > 0:
+            tr.att_dz[k, i] = S.att_dz[i]
     for j in range(6):
         tr.body_pose[k, j] = se.pose[j]
     for j in range(3):
@@ -527,6 +532,18 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
 
 
 @njit(**_STAGE)
+def _attitude(fb, S, se, scr):
+    """The attitude reflex (:mod:`cpgait.temporal.feedback`) after a step: the next step's foot
+    height offsets ``S.att_dz`` of the planned-support feet from the body's measured roll and pitch
+    (``se.pose``) and this step's planned feet. Off (nothing done) for gain 0."""
+    if fb.attitude_gain <= 0.0:
+        return
+    for i in range(S.dz.shape[0]):
+        scr.stance[i] = S.cphase[0, i] < 0.5
+    attitude_offsets_into(S.feet[0], scr.stance, se.pose[3], se.pose[4], fb.attitude_gain, S.att_dz)
+
+
+@njit(**_STAGE)
 def _cop(se, physics):
     """Eq. 5.1 over the loaded feet [m, world]: the force-weighted mean of the feet that carry load
     (``se.contact``: force above the plant's ``contact_n`` =
@@ -558,11 +575,11 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     physics = tr.force.shape[0] > 0
     tp, lp = P.temporal, P.loop
     n_h = P.horizons.shape[0]
-    adm_on = lp.kind > 0 and P.admittance.active
+    offsets_on = (lp.kind > 0 and P.admittance.active) or P.feedback.attitude_gain > 0.0
     for k in range(k0, k1):
         if S.resume[0] == 0:
             _controller(tp, P.feedback, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
-            _references(P.spatial, P.compliance, adm_on, S, scr)
+            _references(P.spatial, P.compliance, offsets_on, S, scr)
         if k == START_STEP:   # the start pose: the initial state's joint references, nothing else
             progress[0] = 0
             continue
@@ -579,6 +596,7 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
         cop_x, cop_y = _cop(se, physics)
         _record(S, se, tr, k, cop_x, cop_y)
         _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
+        _attitude(P.feedback, S, se, scr)
         progress[0] = k + 1
 
 

@@ -18,9 +18,9 @@ from dataclasses import dataclass
 import numpy as np
 
 #: ``(name, shape, dtype, csv prefix, csv suffixes, unit, when, description)``; ``shape`` uses ``N`` for
-#: the leg count; ``when``: always | physics (measured forces) | loop (a PCRG) | admittance | feedback
-#: (the load feedback on) | servos (SSC-32 pulses) | derived (computed from the others after the run) |
-#: internal (not in trace.csv).
+#: the leg count; ``when``: always | physics (measured forces) | loop (a PCRG) | admittance |
+#: load_feedback | attitude (those feedback kinds on) | servos (SSC-32 pulses) | derived (computed
+#: from the others after the run) | internal (not in trace.csv).
 TRACE_SCHEMA = (
     ("t", (), float, "t", (), "s", "always", "time since the start"),
     ("phase", ("N",), float, "phase", (), "1", "always", "raw phase in [0, 1)"),
@@ -39,7 +39,8 @@ TRACE_SCHEMA = (
     ("ssm_com_m", (), float, "ssm_com_m", (), "m", "derived", "margin of the true centre of mass (physics)"),
     ("pulses", ("N", 3), float, "pulse", ("coxa", "femur", "tibia"), "us", "servos", "servo pulses sent"),
     ("foot_dz", ("N",), float, "foot_dz", (), "m", "admittance", "leg admittance's foot height offsets"),
-    ("load_fb", ("N",), float, "load_fb", (), "rad/s", "feedback", "load feedback's phase rate (Tegotae)"),
+    ("load_fb", ("N",), float, "load_fb", (), "rad/s", "load_feedback", "load feedback's phase rate (Tegotae)"),
+    ("att_dz", ("N",), float, "att_dz", (), "m", "attitude", "attitude reflex's foot height offsets"),
     ("df", (2,), float, "df", ("x", "y"), "m", "always", "displacement factor, body frame"),
     ("pcrg", (2,), float, "pcrg", ("x", "y"), "m", "loop", "PCRG reference, world frame"),
     ("body_pose", (6,), float, "body", ("x", "y", "z", "roll", "pitch", "yaw"), "m, rad", "always",
@@ -62,7 +63,8 @@ class TraceSpec:
     physics: bool = False
     loop: bool = False
     admittance: bool = False
-    feedback: bool = False
+    load_feedback: bool = False
+    attitude: bool = False
     servos: bool = False
 
     def has(self, when: str) -> bool:

@@ -94,7 +94,8 @@ class Walk:
         p = built.params
         loop = p.loop.kind > 0
         self.spec = trace.TraceSpec(physics=physics, loop=loop, admittance=loop and physics and p.admittance.active,
-                                    feedback=p.feedback.load_sigma > 0.0, servos=getattr(backend, "realtime", False))
+                                    load_feedback=p.feedback.load_sigma > 0.0, attitude=p.feedback.attitude_gain > 0.0,
+                                    servos=getattr(backend, "realtime", False))
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run

@@ -1,5 +1,9 @@
-"""Sensory feedback into the oscillators: the local load feedback (Tegotae) on each ACPO node's
-phase, the step loop's ``_load_feedback`` stage (:mod:`cpgait.pipeline.step`).
+"""Sensory feedback into the oscillators and the legs, the step loop's feedback stages
+(:mod:`cpgait.pipeline.step`): the local load feedback (Tegotae) on each ACPO node's phase
+(``_load_feedback``) and the vestibular (attitude) reflex on the support legs' lengths
+(``_attitude``).
+
+**Load feedback.**
 
 Owaki and Ishiguro (Sci. Rep. 7, 277, 2017) close each leg's oscillator through the load its foot
 carries, ``dphi_i/dt = omega - sigma N_i cos phi_i``, with the leg in stance for ``phi`` in
@@ -17,6 +21,19 @@ on every robot. The stage turns each node's new state by ``dt sigma n_i cos(2 pi
 network's RK4 step; the coupling (Eq. 1.5) pulls the phases back towards the gait's offsets, so the
 feedback and the coupling share the work as in Owaki and Ishiguro's (their phase differences come
 from the feedback alone). ``sigma`` 0 is off: the stage does nothing and the walk is the chapter's.
+
+**Attitude reflex.** Tekken (Fukuoka, Kimura and Cohen, IJRR 22, 2003) extends the legs on the side
+the body falls to and shortens those on the other, from the body's roll and pitch (its vestibular
+sense). Here each planned-support foot ``i`` at ``(x_i, y_i)`` [m, body frame] is commanded
+
+    dz_i = k (roll y_i - pitch x_i)    [m, body frame, + up]
+
+from the body's measured roll and pitch [rad] (x forward, y left, z up: a positive roll lowers the
+right side, whose feet the rule lowers, extending those legs; a positive pitch lowers the front).
+``k`` 1 moves each foot by the height its point of the body has dropped, which levels the body over
+its feet; 0 is off. The offsets act as the leg admittance's do (on top of the path and the
+servo-compliance lowering, :func:`cpgait.pipeline.step._references`); a foot they would push out
+of reach keeps its target. Transfer feet keep their paths.
 """
 
 from __future__ import annotations
@@ -33,11 +50,23 @@ class FeedbackParams(NamedTuple):
 
     load_sigma: float         # [rad/s] the load feedback's gain, 0 = off
     load_ref_n: float         # [N] the load that counts 1: the robot's weight / legs
+    attitude_gain: float      # [1] the attitude reflex's gain, 0 = off
 
 
-def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int) -> FeedbackParams:
-    """The parameters for a gain [rad/s] (``load_feedback`` of the configuration) and a robot."""
-    return FeedbackParams(float(load_feedback_rad_s), float(weight_n) / int(n_legs))
+def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int,
+                    attitude_reflex: float = 0.0) -> FeedbackParams:
+    """The parameters for the configuration's ``load_feedback`` [rad/s] and ``attitude_reflex`` [1]
+    on a robot of this weight [N] and leg count."""
+    return FeedbackParams(float(load_feedback_rad_s), float(weight_n) / int(n_legs), float(attitude_reflex))
+
+
+@njit(cache=True)
+def attitude_offsets_into(feet, stance, roll, pitch, gain, dz_out):
+    """The attitude reflex's foot height offsets ``dz_out`` (N,) [m] (module docstring) of the feet
+    ``feet`` (N, >= 2) [m, body frame], planned support ``stance`` (N,) bool, the body's ``roll``
+    and ``pitch`` [rad]; transfer feet 0."""
+    for i in range(feet.shape[0]):
+        dz_out[i] = gain * (roll * feet[i, 1] - pitch * feet[i, 0]) if stance[i] else 0.0
 
 
 @njit(cache=True)
