@@ -54,6 +54,10 @@ class GaitSpec:
         default_beta: the beta used when none is given.
         legs: the leg counts it is defined for; ``None`` means any even number >= 4.
         offsets_fn: ``(beta, n_legs) -> (n_legs,)`` phase lags behind LF, in cycles.
+        default_frequency_hz: the stepping frequency [Hz] on the built-in robots when none is given
+            (another robot's is scaled to its size, :mod:`cpgait.robots.similarity`): 0.5 for the
+            statically stable gaits, :data:`DYNAMIC_FREQUENCY_HZ` for those with two feet or fewer
+            down, which balance only by stepping fast (docs/gaits.md).
     """
 
     name: str
@@ -62,6 +66,7 @@ class GaitSpec:
     default_beta: float
     legs: tuple[int, ...] | None
     offsets_fn: Callable[[float, int], np.ndarray] = field(repr=False)
+    default_frequency_hz: float = 0.5
 
     def check(self, beta: float, n_legs: int, name: str = "beta") -> float:
         """Validate ``beta`` and ``n_legs`` for this gait; returns beta as float. ``name``: how the
@@ -114,6 +119,13 @@ def gait_table(name: str, beta: float | None, n_legs: int) -> dict[str, float]:
     return dict(zip(leg_names(n_legs), gait_offsets(name, beta, n_legs).tolist()))
 
 
+#: The built-ins' default stepping frequency [Hz] of the dynamic gaits (trot, pace, bound, gallops):
+#: the built-in quadruped's trot at beta 0.5 keeps 0.8 % swing contact, roll and pitch within 3 deg
+#: and 1.03 x the planned speed at 3 Hz (30 s, flat and 10 mm uneven ground), against 18-30 %
+#: swing contact at 0.5-2 Hz (docs/gaits.md). The pace, bound and gallops take it too, untried at
+#: it as the others are measured (a static 0.5 Hz leaves them no chance).
+DYNAMIC_FREQUENCY_HZ = 3.0
+
 # --- the registry ---------------------------------------------------------------------------
 # Quadruped offsets are in the order LF RF LH RH, hexapod ones in LF RF LM RM LH RH.
 register_gait(GaitSpec(
@@ -126,19 +138,19 @@ register_gait(GaitSpec(
     (0.75, 0.98), 0.85, (4,), wave_offsets))
 register_gait(GaitSpec(
     "trot", "quadruped trot: diagonal pairs (LF+RH, RF+LH) in phase, the pairs half a cycle apart",
-    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.5, 0.0)))
+    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.5, 0.0), DYNAMIC_FREQUENCY_HZ))
 register_gait(GaitSpec(
     "pace", "quadruped pace: lateral pairs (LF+LH, RF+RH) in phase, the pairs half a cycle apart",
-    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.0, 0.5)))
+    (0.4, 0.8), 0.5, (4,), _fixed(0.0, 0.5, 0.0, 0.5), DYNAMIC_FREQUENCY_HZ))
 register_gait(GaitSpec(
     "bound", "quadruped bound: the front pair and the hind pair each in phase, half a cycle apart",
-    (0.3, 0.7), 0.5, (4,), _fixed(0.0, 0.0, 0.5, 0.5)))
+    (0.3, 0.7), 0.5, (4,), _fixed(0.0, 0.0, 0.5, 0.5), DYNAMIC_FREQUENCY_HZ))
 register_gait(GaitSpec(
     "transverse_gallop", "quadruped transverse gallop: LF, RF, then LH, RH (leads on the same "
-    "side; offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.5, 0.6)))
+    "side; offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.5, 0.6), DYNAMIC_FREQUENCY_HZ))
 register_gait(GaitSpec(
     "rotary_gallop", "quadruped rotary gallop: LF, RF, then RH, LH (footfalls go round the body; "
-    "offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.6, 0.5)))
+    "offsets after Hildebrand)", (0.2, 0.6), 0.4, (4,), _fixed(0.0, 0.1, 0.6, 0.5), DYNAMIC_FREQUENCY_HZ))
 register_gait(GaitSpec(
     "tripod", "hexapod tripod: LF+RM+LH and RF+LM+RH alternate, three feet always down",
     (0.5, 0.7), 0.5, (6,), _fixed(0.0, 0.5, 0.5, 0.0, 0.0, 0.5)))

@@ -32,7 +32,7 @@ from typing import Any, Callable
 from ..errors import CpgaitError, bad_value, check_size, label, labelled, shown
 from ..backends.ssc32.protocol import BAUD_RATES
 from ..robots.mjcf import DEFAULT_TIMESTEP_S, TIMESTEP_RANGE_S
-from ..robots.similarity import REFERENCE_FREQUENCY_HZ, REFERENCE_STEP_HEIGHT_MM, REFERENCE_STROKE_MM
+from ..robots.similarity import REFERENCE_STEP_HEIGHT_MM, REFERENCE_STROKE_MM
 from ..spatial.trajectories import SHAPES
 from ..backends import BACKEND_KINDS
 from ..spatial import SPATIAL_CODES
@@ -103,7 +103,8 @@ class FieldSpec:
         const: the value of the flag given without one (``--video``).
         check: extra validation ``check(value, label) -> value`` (e.g. the payload's form).
         similar: the built-ins' value of a field whose default follows the robot's size (default
-            ``None``: :func:`resolve` scales it by its unit, :mod:`cpgait.robots.similarity`).
+            ``None``: :func:`resolve` scales it by its unit, :mod:`cpgait.robots.similarity`), or
+            a function of the configuration giving it (the frequency: the gait's).
     """
 
     name: str
@@ -124,7 +125,7 @@ class FieldSpec:
     part: int | None = None
     const: Any = None
     check: Callable | None = None
-    similar: float | None = None
+    similar: float | Callable | None = None
 
     # ---- what is allowed ------------------------------------------------------------------
     def choice_list(self) -> tuple | None:
@@ -293,11 +294,19 @@ def _field(section: str, default, help: str, kind: str = "float", *, flag: str |
                                                          flag=flag, **kw)})
 
 
-def _similar(section: str, builtin: float, help: str, *, unit: str, **kw):
-    """A field whose default is the built-ins' ``builtin`` scaled to the robot's size by its ``unit``
-    (:mod:`cpgait.robots.similarity`, filled by :func:`resolve`)."""
+def _similar(section: str, builtin, help: str, *, unit: str, builtin_help: str | None = None, **kw):
+    """A field whose default is the built-ins' ``builtin`` (a number, or a function of the
+    configuration) scaled to the robot's size by its ``unit`` (:mod:`cpgait.robots.similarity`,
+    filled by :func:`resolve`)."""
+    said = builtin_help or f"{builtin:g}"
     return _field(section, None, help, unit=unit, optional=True, similar=builtin,
-                  default_help=f"{builtin:g} on the built-ins, scaled to the robot's leg length (Froude)", **kw)
+                  default_help=f"{said} on the built-ins, scaled to the robot's leg length (Froude)", **kw)
+
+
+def _gait_frequency(cfg) -> float:
+    """The built-ins' stepping frequency [Hz] of ``cfg``'s gait (its registry entry)."""
+    from ..gaits import get_gait
+    return get_gait(cfg.gait).default_frequency_hz
 
 
 @dataclass(frozen=True)
@@ -321,8 +330,9 @@ class WalkConfig:
     beta: float | None = _field("gait", None, "support factor: the fraction of the cycle each foot is down",
                                 lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
                                 default_help="the gait's (wave 0.75)")
-    frequency_hz: float | None = _similar("gait", REFERENCE_FREQUENCY_HZ, "stepping frequency", unit="Hz", lo=0.0,
-                                          hi=20.0, lo_open=True, flag="--frequency", metavar="HZ")
+    frequency_hz: float | None = _similar("gait", _gait_frequency, "stepping frequency", unit="Hz", lo=0.0,
+                                          hi=20.0, lo_open=True, flag="--frequency", metavar="HZ",
+                                          builtin_help="the gait's (0.5; trot, pace, bound, gallops 3)")
     temporal: str = _field("gait", "acpo", "temporal source", "str", choices=SOURCE_KINDS)
     topology: str = _field("gait", "all", "ACPO coupling: all-to-all (Eq. 1.5) or ladder (Fig. 12)", "str",
                            choices=("all", "ladder"))
@@ -643,7 +653,7 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     with labelled(labels):
         robot = get_robot(cfg.robot)
         if cfg.frequency_hz is None:
-            check_run_size(cfg.duration_s, cfg.control_hz, scaled(REFERENCE_FREQUENCY_HZ, "Hz", size_factor(robot)))
+            check_run_size(cfg.duration_s, cfg.control_hz, scaled(_gait_frequency(cfg), "Hz", size_factor(robot)))
         check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
@@ -651,7 +661,8 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         s = size_factor(robot)
         for spec in FIELDS:   # the robot's own: the built-ins' values scaled (cpgait.robots.similarity)
             if spec.similar is not None and getattr(cfg, spec.name) is None:
-                ch[spec.name] = scaled(spec.similar, spec.unit, s)
+                builtin = spec.similar(cfg) if callable(spec.similar) else spec.similar
+                ch[spec.name] = scaled(builtin, spec.unit, s)
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm
