@@ -111,3 +111,32 @@ def test_in_physics_the_reflex_offsets_follow_the_measured_attitude(tmp_path):
         expect = np.where(st, tr["body_roll"][1:-1] * feet[1:-1, i, 1] - tr["body_pitch"][1:-1] * feet[1:-1, i, 0], 0.0)
         np.testing.assert_allclose(tr[f"att_dz_{leg}"][2:], expect, atol=2e-6)   # trace.csv: 6 digits
     assert np.abs(tr["att_dz_LF"]).max() > 1e-4
+
+
+def test_an_atlas_cell_is_executed_only_when_no_repeat_fell_and_the_trot_targets_hold():
+    from cpgait.experiments.gait_atlas import verdict
+    good = {"fell": 0, "swing_contact_fraction": 0.01, "roll_abs_max_deg": 3.0, "pitch_abs_max_deg": 2.0,
+            "speed_ratio": 1.1}
+    assert verdict(good) == "executed"
+    assert verdict({**good, "fell": 1}) == "fell"
+    assert verdict({**good, "swing_contact_fraction": 0.06}) == "walked"
+    assert verdict({**good, "pitch_abs_max_deg": 5.5}) == "walked"
+    assert verdict({**good, "speed_ratio": 0.8}) == "walked"
+
+
+@pytest.mark.physics
+def test_reproduce_gaits_writes_the_atlas(tmp_path, capsys):
+    """``cpgait reproduce gaits`` on one robot: every gait its legs allow x the four feedback
+    settings, in atlas.csv / atlas.md / atlas.png; the crawl executed without feedback and with the
+    attitude reflex (the load feedback slows its stepping below the nominal plan's speed)."""
+    out = tmp_path / "atlas"
+    assert main(["reproduce", "gaits", "--quick", "--robots", "quadruped", "--duration", "8", "--workers", "1",
+                 "--out", str(out)]) == 0
+    for f in ("atlas.csv", "atlas.md", "atlas.png", "summary.md", "summary.json"):
+        assert (out / f).exists(), f
+    rows = np.genfromtxt(out / "atlas.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
+    assert len(rows) == 7 * 4   # the quadruped's 7 gaits x off, load, attitude, all
+    crawl = {fb: v for g, fb, v in zip(rows["gait"], rows["feedback"], rows["verdict"]) if g == "crawl"}
+    assert crawl["off"] == crawl["attitude"] == "executed" and set(crawl) == {"off", "load", "attitude", "all"}
+    assert main(["reproduce", "table2", "--robots", "quadruped", "--out", str(tmp_path / "t2")]) == 2
+    assert "--robots is only for reproduce gaits" in capsys.readouterr().err

@@ -258,3 +258,44 @@ def plot_convergence(path: Path, generations, best, population_mean, title: str 
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
     _save(fig, path)
+
+
+#: Cell colours of the gait atlas (:func:`plot_gait_atlas`).
+ATLAS_COLOURS = {"executed": "#2e7d32", "walked": "#f9a825", "fell": "#c62828"}
+
+
+def plot_gait_atlas(path: Path, table: dict, robots: list[str], feedback: list[str]) -> None:
+    """``atlas.png``: one panel per robot (three to a row), its gaits (rows) by feedback setting (columns), each cell
+    coloured executed / walked / fell and labelled with its speed over planned and swing contact.
+    ``table``: (robot, gait, feedback) -> the cell's dict (``verdict``, ``speed_ratio``,
+    ``swing_contact_fraction``)."""
+    import matplotlib.patches as mpatches
+
+
+    cols = min(3, len(robots))
+    rows = -(-len(robots) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(4.4 * cols, 3.6 * rows + 0.8), squeeze=False)
+    for ax in axes.flat[len(robots):]:
+        ax.axis("off")
+    for ax, robot in zip(axes.flat, robots):
+        gaits = sorted({g for (r, g, _f) in table if r == robot})
+        for i, gait in enumerate(gaits):
+            for j, fb in enumerate(feedback):
+                cell = table.get((robot, gait, fb))
+                if cell is None:
+                    continue
+                ax.add_patch(mpatches.Rectangle((j, i), 0.95, 0.9, color=ATLAS_COLOURS[cell["verdict"]]))
+                ax.text(j + 0.47, i + 0.45, f"{cell['speed_ratio']:.2f}\n{100 * cell['swing_contact_fraction']:.0f}%",
+                        ha="center", va="center", fontsize=7, color="white")
+        ax.set_xlim(0, len(feedback))
+        ax.set_ylim(len(gaits), 0)
+        ax.set_xticks([j + 0.47 for j in range(len(feedback))], feedback)
+        ax.set_yticks([i + 0.45 for i in range(len(gaits))], gaits, fontsize=8)
+        ax.set_title(Path(robot).stem, fontsize=10)
+        ax.set_xlabel("feedback")
+    handles = [mpatches.Patch(color=c, label=k) for k, c in ATLAS_COLOURS.items()]
+    fig.legend(handles=handles, loc="lower center", ncol=3, fontsize=8)
+    fig.suptitle("gait atlas: speed / planned and swing contact per cell (MuJoCo)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.06, 1, 0.95))
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

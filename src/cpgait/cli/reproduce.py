@@ -31,6 +31,7 @@ REGISTRY: dict[str, str] = {
     "fig9": "cpgait.experiments.fig9",
     "fig10": "cpgait.experiments.fig10",
     "table2": "cpgait.experiments.table2",
+    "gaits": "cpgait.experiments.gait_atlas",
 }
 
 
@@ -46,14 +47,17 @@ def add_arguments(parser) -> None:
     parser.add_argument("--out", required=True, metavar="DIR", help="output folder")
     parser.add_argument("--force", action="store_true", help="overwrite a non-empty --out folder")
     parser.add_argument("--quick", action="store_true", help="reduced size (fewer epochs / iterations / seconds)")
-    g = parser.add_argument_group("table2 (a sweep of MuJoCo trials)")
+    g = parser.add_argument_group("table2 and gaits (sweeps of MuJoCo trials)")
     g.add_argument("--repeats", type=int, default=None, help="trials per cell, default 5 (2 with --quick)")
     g.add_argument("--duration", type=float, default=None, metavar="S", help="seconds per trial, default 30 (8 quick)")
     g.add_argument("--workers", type=int, default=None, help="parallel trials, default: the number of cores")
     g.add_argument("--backend", default="local", choices=("local", "ray"), help="local process pool or Ray")
     g.add_argument("--address", default=None, help="Ray cluster address (default: a local Ray instance)")
     g.add_argument("--resume", action="store_true",
-                   help="table2: continue an interrupted run in the same --out folder (finished trials are kept)")
+                   help="continue an interrupted table2 or gaits run in the same --out folder (finished trials "
+                        "are kept)")
+    g.add_argument("--robots", default=None, metavar="A,B.toml",
+                   help="gaits: the robots (names or robot files), default quadruped,hexapod")
 
 
 def run(args) -> int:
@@ -62,6 +66,10 @@ def run(args) -> int:
     module = experiment(args.name)
     sweep_flags = {k: getattr(args, k) for k in ("repeats", "duration", "workers", "address")
                    if getattr(args, k) is not None}
+    if args.robots is not None:
+        if args.name != "gaits":
+            raise CpgaitError("--robots is only for reproduce gaits")
+        sweep_flags["robots"] = [r.strip() for r in args.robots.split(",") if r.strip()]
     if args.backend != "local":
         sweep_flags["backend"] = args.backend
     for flag in ("repeats", "workers"):
@@ -69,22 +77,22 @@ def run(args) -> int:
             check_int(flag, sweep_flags[flag], lo=1)
     if "duration" in sweep_flags:
         check_positive("duration", sweep_flags["duration"], unit="s")
-    if args.name != "table2" and (sweep_flags or args.resume):
-        raise CpgaitError(f"--{next(iter(sweep_flags), 'resume')} is only for reproduce table2")
-    if args.name == "table2":   # every trial validated (sizes included) before the folder is made
+    sweep = getattr(module, "SWEEP", False)
+    if not sweep and (sweep_flags or args.resume):
+        raise CpgaitError(f"--{next(iter(sweep_flags), 'resume')} is only for reproduce table2 and gaits")
+    if sweep:   # every trial validated (sizes included) before the folder is made
         from ..experiments.sweep import trials_from_configs
-        from ..experiments.table2 import load_spec, table2_trials
-        trials_from_configs(table2_trials(load_spec(), sweep_flags.get("repeats", 1), sweep_flags.get("duration"))[0])
+        trials_from_configs(module.trial_configs(args.quick, **sweep_flags))
     if args.resume:
         from pathlib import Path
         if not (Path(args.out) / "results.sqlite").exists():
-            raise CpgaitError(f"--resume: {args.out!r} holds no results.sqlite of an earlier table2 run")
+            raise CpgaitError(f"--resume: {args.out!r} holds no results.sqlite of an earlier {args.name} run")
     # a reproduction's sweep store keeps its finished trials on an interrupt or a fault (--resume goes on)
     out = output_folder(args.out, args.force, in_place=args.resume, worth_keeping=holds_finished_trials,
                         replace_partial=True)
     if hasattr(module, "check_available"):
         module.check_available()          # e.g. a backend that is not installed: fail before writing
-    if args.name == "table2":
+    if sweep:
         from ..experiments.executors import make_executor
         make_executor(args.backend, args.workers, args.address)   # Ray installed, --address with ray only
     start = time.perf_counter()

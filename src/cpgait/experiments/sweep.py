@@ -278,6 +278,16 @@ def resolve_trials(configs: list[dict], first_index: int = 0) -> tuple[list[Tria
     return trials, ids
 
 
+def sweep_rows(name: str, configs: list, out_dir, **kw) -> list[dict]:
+    """:func:`run_sweep` of a reproduction's trial ``configs`` (its definition ``{name: configs}``),
+    then every finished trial's row (:meth:`~.store.Store.rows`); ``kw``: run_sweep's options."""
+    store = run_sweep(configs, out_dir, definition={name: configs}, **kw)
+    try:
+        return store.rows()
+    finally:
+        store.close()
+
+
 def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local", address: str | None = None,
               progress: bool = True, definition: dict | None = None):
     """Run every trial not yet in the store at ``out_dir``; return the :class:`~.store.Store`.

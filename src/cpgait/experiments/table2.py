@@ -43,6 +43,8 @@ from ..io import write_csv
 from .tables import as_number, paired_change, percent_change
 
 NAME = "table2"
+#: A sweep of walks (``cpgait reproduce``'s sweep flags apply).
+SWEEP = True
 DATA_FILE = "table2.toml"
 QUICK_DURATION_S = 8.0
 #: Repeats per cell: at its full size, and with ``--quick``.
@@ -75,6 +77,12 @@ def table2_trials(spec: dict, repeats: int, duration_s: float | None, conditions
                 configs.append(cfg)
                 labels.append((cond["name"], ctrl, rep))
     return configs, labels
+
+
+def trial_configs(quick: bool = False, *, repeats: int | None = None, duration: float | None = None, **_) -> list:
+    """The walk configurations the run would sweep (for ``cpgait reproduce`` to check first)."""
+    return table2_trials(load_spec(), 1 if repeats is None else repeats,
+                         QUICK_DURATION_S if duration is None and quick else duration)[0]
 
 
 def check_available() -> None:
@@ -127,7 +135,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     """Run the table (see the module docstring); returns the summary record."""
     from ..plots import plot_table2
     from .common import md_table, write_summary
-    from .sweep import run_sweep
+    from .sweep import sweep_rows
 
     spec = load_spec()
     repeats = (QUICK_REPEATS if quick else REPEATS) if repeats is None else int(repeats)
@@ -138,12 +146,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     if duration is not None:
         check_positive("--duration", duration)
     configs, labels = table2_trials(spec, repeats, duration, conditions)
-    store = run_sweep(configs, out_dir, workers=workers, backend=backend, address=address, progress=progress,
-                      definition={"table2": configs})
-    try:
-        rows = store.rows()
-    finally:
-        store.close()
+    rows = sweep_rows("table2", configs, out_dir, workers=workers, backend=backend, address=address, progress=progress)
     cells = collect(rows, labels)
 
     names = [c["name"] for c in spec["condition"] if conditions is None or c["name"] in conditions]

@@ -61,6 +61,8 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
     if "force" in a:   # physics: swing / stance contact against the plan and its statics, body height
         planned_z = robot.stance_height_m + foot_radius_of(robot)
         com_based.update(physics_contact_metrics(a, robot, settled, planned_z))
+        attitude = np.degrees(np.abs(a["body_pose"][settled][:, 3:5]))   # the body's roll and pitch extremes
+        com_based.update({"roll_abs_max_deg": float(attitude[:, 0].max()), "pitch_abs_max_deg": float(attitude[:, 1].max())})
     return {
         "robot": robot.name,
         "gait": cfg.gait,
