@@ -5,7 +5,7 @@ For each robot: (1) the bare MuJoCo stepping speed of the same model (the defaul
 default control rate (50 Hz, 10 physics steps per control step: controller, servo commands, sensing,
 trace; the one step loop of :mod:`cpgait.pipeline.step`), without a stability loop, with BFP (the
 default; reference preview and leg admittance included), with the sway reference, and with each kind
-of sensory feedback (``load``, ``attitude``, ``fb_all``: :mod:`cpgait.temporal.feedback`), as real-time
+of sensory feedback (``load``, ``attitude``, ``placement``, ``fb_all``: :mod:`cpgait.temporal.feedback`), as real-time
 factors (simulated s / wall s), best of ``--repeats`` interleaved timings, and their ratio (target:
 >= 0.7 with a stability loop). The loop RTF
 excludes building the model and the controller (the bare figure excludes building the model) and
@@ -126,7 +126,8 @@ VARIANTS = {
     "ffnn": {"spatial": "ffnn"},
     "load": {"load_feedback": 2.0},           # the sensory feedback kinds (issue 25), each on the BFP walk
     "attitude": {"attitude_reflex": 0.5},
-    "fb_all": {"load_feedback": 2.0, "attitude_reflex": 0.5},
+    "placement": {"placement_gain_s": 0.2},
+    "fb_all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.2},
 }
 
 

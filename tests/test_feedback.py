@@ -135,8 +135,44 @@ def test_reproduce_gaits_writes_the_atlas(tmp_path, capsys):
     for f in ("atlas.csv", "atlas.md", "atlas.png", "summary.md", "summary.json"):
         assert (out / f).exists(), f
     rows = np.genfromtxt(out / "atlas.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
-    assert len(rows) == 7 * 4   # the quadruped's 7 gaits x off, load, attitude, all
+    assert len(rows) == 7 * 5   # the quadruped's 7 gaits x off, load, attitude, placement, all
     crawl = {fb: v for g, fb, v in zip(rows["gait"], rows["feedback"], rows["verdict"]) if g == "crawl"}
-    assert crawl["off"] == crawl["attitude"] == "executed" and set(crawl) == {"off", "load", "attitude", "all"}
+    assert crawl["off"] == crawl["attitude"] == "executed"
+    assert set(crawl) == {"off", "load", "attitude", "placement", "all"}
     assert main(["reproduce", "table2", "--robots", "quadruped", "--out", str(tmp_path / "t2")]) == 2
     assert "--robots is only for reproduce gaits" in capsys.readouterr().err
+
+
+def test_the_foot_placement_moves_transfer_feet_by_the_drift_and_keeps_them_where_they_landed():
+    from cpgait.temporal.feedback import latch_touchdowns, placement_offsets_into
+    latched, dy = np.array([0.0, 0.01, 0.0, 0.0]), np.zeros(4)
+    cphase = np.array([0.2, 0.2, 0.75, 1.0 - 1e-9])   # two in support, one mid-transfer, one landing
+    placement_offsets_into(cphase, 0.1, 0.2, latched, dy)   # target 0.2 s x 0.1 m/s = 20 mm
+    np.testing.assert_allclose(dy, [0.0, 0.01, 0.01, 0.02], atol=1e-9)
+    latch_touchdowns(cphase, np.array([0.25, 0.25, 0.8, 0.01]), dy, latched)   # leg 4 touched down
+    np.testing.assert_allclose(latched, [0.0, 0.01, 0.0, 0.02], atol=1e-9)
+
+
+def test_the_foot_placement_needs_a_measured_body_velocity():
+    from cpgait.pipeline.config import labelled
+    with labelled({"placement_gain_s": "--foot-placement", "backend": "--backend"}):
+        with pytest.raises(CpgaitError, match=r"--foot-placement 0.1 needs the body's measured velocity: --backend "
+                                              r"mujoco, not 'kinematic'"):
+            WalkConfig(placement_gain_s=0.1)
+
+
+@pytest.mark.physics
+def test_in_physics_a_placed_foot_stays_where_it_landed(tmp_path):
+    """A 4 s trot with the foot placement on: ``place_dy_<leg>`` is constant through each support
+    phase (the offset the foot landed with) and moves only in transfer."""
+    out = tmp_path / "place"
+    assert main(["walk", "--backend", "mujoco", "--gait", "trot", "--duration", "4", "--foot-placement", "0.2",
+                 "--out", str(out), "--quiet"]) == 0
+    tr = np.genfromtxt(out / "trace.csv", delimiter=",", names=True)
+    moved = False
+    for leg in ("LF", "RF", "LH", "RH"):
+        dy, st = tr[f"place_dy_{leg}"], tr[f"stance_{leg}"].astype(bool)
+        steps = np.abs(np.diff(dy))[st[1:] & st[:-1]]   # between two rows of one support phase
+        assert steps.max() < 1e-6, leg
+        moved = moved or np.abs(dy).max() > 1e-4
+    assert moved

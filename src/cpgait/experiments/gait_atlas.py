@@ -4,7 +4,8 @@ the sensory feedback off, each kind on, and all on (issue 25).
 Each cell is a gait (at its default beta; the frequency, stroke and step height the robot's own
 defaults, :mod:`cpgait.robots.similarity`, the dynamic gaits at
 :data:`cpgait.gaits.DYNAMIC_FREQUENCY_HZ` on the built-ins) x a robot (the built-in quadruped and
-hexapod, and any robot files given with ``--robots``) x a feedback setting (:data:`FEEDBACK`),
+hexapod, and any robot files given with ``--robots``) x a feedback setting (:data:`FEEDBACK`: off,
+each kind on, all on),
 walked :data:`DURATION_S` s on flat ground, :data:`REPEATS` seeded repeats (repeat ``r`` runs with
 ``seed = r`` and the start perturbations of Table 2, so repeats differ). Every walk is a trial of a
 sweep (:func:`cpgait.experiments.sweep.run_sweep`: a process pool or Ray, resumable).
@@ -35,7 +36,8 @@ DURATION_S, QUICK_DURATION_S = 20.0, 4.0
 REPEATS, QUICK_REPEATS = 3, 1
 #: The feedback settings of the columns: name -> walk fields.
 FEEDBACK = {"off": {}, "load": {"load_feedback": 2.0}, "attitude": {"attitude_reflex": 0.5},
-            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5}}
+            "placement": {"placement_gain_s": 0.2},
+            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.2}}
 #: Start perturbations of every repeat (as Table 2's: the start phases, position and heading).
 PERTURBATION = {"phase_jitter": 0.02, "pose_jitter_mm": 2.0, "yaw_jitter_deg": 1.0}
 #: Issue 25's trot targets, the colour of an executed cell.
@@ -143,4 +145,4 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
 def _key(cfg: dict) -> tuple:
     """What identifies a trial among the atlas's (robot, gait, seed and the feedback fields)."""
     return (str(cfg.get("robot")), cfg.get("gait"), cfg.get("seed"), float(cfg.get("load_feedback") or 0.0),
-            float(cfg.get("attitude_reflex") or 0.0))
+            float(cfg.get("attitude_reflex") or 0.0), float(cfg.get("placement_gain_s") or 0.0))

@@ -149,6 +149,12 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
                         np.zeros(scratch_size(ffnn)))
 
 
+def _feedback(cfg: WalkConfig, robot):
+    """The sensory feedback stages' parameters of ``cfg`` (cpgait.temporal.feedback)."""
+    return feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, robot.n_legs, cfg.attitude_reflex,
+                           cfg.placement_gain_s, cfg.frequency_hz)
+
+
 def build(cfg: WalkConfig) -> Built:
     """Everything a run of the resolved ``cfg`` steps, its plant the kinematic walker (a backend
     replaces it with :meth:`Built.with_plant`)."""
@@ -176,7 +182,7 @@ def build(cfg: WalkConfig) -> Built:
     law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
                                           "exponent": robot.model.leg_compliance_exponent}
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)
-    fb = feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, n, cfg.attitude_reflex)
+    fb = _feedback(cfg, robot)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant, cp, fb)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],
@@ -191,7 +197,7 @@ def build(cfg: WalkConfig) -> Built:
                        np.full((1, n), tab0, dtype=np.int64), df0[None, :].copy(), initial_integral(lp, df0),
                        np.zeros(3), np.zeros(n), np.zeros(3 * n), np.zeros(3 * n), np.zeros(1, dtype=np.int64), np.zeros((1, n)),
                        np.zeros((1, n)), np.zeros((1, n, 3)), np.zeros((1, n, 3)), np.zeros((1, n), dtype=np.bool_),
-                       np.zeros(n), np.zeros(n), np.zeros(n))
+                       np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(n), np.zeros(5))
     scratch = step.empty_scratch(n, len(horizons))
     q_start = robot.neutral_q() if robot.leg.topology == "generic" else 0.0
     for q in (state.q[0], scratch.p_q, scratch.q_dz, cp.q_low):   # where a generic leg's IK first starts
@@ -209,7 +215,7 @@ SWAY_SLEW_SHARE = 0.5
 _NOMINAL = dict(pcrg="none", backend="kinematic", terrain="flat", roughness_mm=None, terrain_seed=None,
                 slope_rad=None, payload=None, video=None, port=None, calibration=None, baud=None, dry_run=None,
                 safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, load_feedback=0.0,
-                attitude_reflex=0.0,
+                attitude_reflex=0.0, placement_gain_s=0.0,
                 phase_jitter=0.0,
                 pose_jitter_mm=0.0, yaw_jitter_deg=0.0, switch_to=None, switch_at_s=None, switch_beta=None)
 
@@ -273,7 +279,8 @@ def set_frequency(b: Built, frequency_hz: float) -> None:
         temporal = temporal_params(b.cfg, b.robot, b.source, b.schedule, b.beta0)
     else:   # the other sources turn at omega
         temporal = b.params.temporal._replace(omega=2.0 * np.pi * hz)
-    b.params = b.params._replace(temporal=temporal, preview_hz=hz)
+    b.params = b.params._replace(temporal=temporal, preview_hz=hz,
+                                 feedback=_feedback(b.cfg, b.robot))
     _replan_sway(b)
 
 

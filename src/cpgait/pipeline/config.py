@@ -410,6 +410,10 @@ class WalkConfig:
                                     "the body's roll and pitch (IMU) extend the support legs on the falling side and "
                                     "shorten them on the other, each foot gain x (roll y - pitch x); 1 levels the "
                                     "body over its feet; 0 = off", lo=0.0, hi=2.0, metavar="GAIN")
+    placement_gain_s: float = _field("feedback", 0.0, "foot placement from body velocity (Raibert): each transfer "
+                                     "foot's touch-down point moves sideways by this gain x the body's measured "
+                                     "lateral velocity (and stays there in support); 0 = off", unit="s", lo=0.0,
+                                     hi=1.0, flag="--foot-placement", metavar="S")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS)
@@ -559,6 +563,9 @@ def _check_rules(c: WalkConfig) -> None:
                                      f"{L('backend')} mujoco, not {c.backend!r}")
         _need(c.temporal == "acpo", f"{L('load_feedback')} acts on the ACPO oscillators' phases: {L('temporal')} "
                                     f"acpo, not {c.temporal!r}")
+    _need(c.placement_gain_s <= 0.0 or c.backend == "mujoco",
+          f"{L('placement_gain_s')} {c.placement_gain_s:g} needs the body's measured velocity: {L('backend')} "
+          f"mujoco, not {c.backend!r}")
     _need(c.attitude_reflex <= 0.0 or c.backend == "mujoco",
           f"{L('attitude_reflex')} {c.attitude_reflex:g} needs the body's measured roll and pitch (an IMU): "
           f"{L('backend')} mujoco, not {c.backend!r}")

@@ -12,7 +12,7 @@ any chunk from one step to the whole run. Per step, each stage is one call of it
     compliance           support feet commanded below the path by their planned load's deflection
                          (servo-compliance feedforward, spatial.compliance)
     leg admittance       foot height offsets on the planned targets (stability.admittance), with the
-                         attitude reflex's (cpgait.temporal.feedback) added
+                         attitude reflex's and the foot placement's (cpgait.temporal.feedback) added
     plant                kinematic walker | MuJoCo control period (physics, sensing, fall checks)
     COP                  Eq. 5.1 from the measured forces of the loaded feet (``se.contact``: the
                          support polygon's feet, one threshold); the COM where none is loaded
@@ -53,7 +53,7 @@ from ..stability.pcrg import PCRG_SWAY, pcrg_point, sway_point
 from ..temporal._acpo_kernel import step_into as acpo_step_into
 from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
 from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
-from ..temporal.feedback import attitude_offsets_into, load_feedback_into
+from ..temporal.feedback import attitude_offsets_into, latch_touchdowns, load_feedback_into, placement_offsets_into
 from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
 from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
 
@@ -158,6 +158,11 @@ class State(NamedTuple):
     load: np.ndarray          # (N,) [N] the feet's measured loads of the last step (physics; else 0)
     fb_rate: np.ndarray       # (N,) [rad/s] the load feedback's phase rates of this step
     att_dz: np.ndarray        # (N,) [m] the attitude reflex's foot height offsets for the next step
+    place_dy: np.ndarray      # (N,) [m] the foot placement's lateral offsets for the next step
+    place_latch: np.ndarray   # (N,) [m] the offsets the feet touched down with
+    place_c: np.ndarray       # (N,) the companded phases the offsets were computed at
+    vel: np.ndarray           # (5,) the body's measured velocity x, y [m/s, world] (low-passed), its last
+                              # position x, y [m] and a started flag
 
 
 class Scratch(NamedTuple):
@@ -419,14 +424,14 @@ def _references(sp, cp, offsets_on, S, scr):
     if offsets_on:
         any_dz = False
         for i in range(n):
-            any_dz = any_dz or S.dz[i] + S.att_dz[i] != 0.0
+            any_dz = any_dz or S.dz[i] + S.att_dz[i] != 0.0 or S.place_dy[i] != 0.0
         if any_dz:
             for i in range(n):
                 if lowered:
-                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = cp.feet_low[i, 0], cp.feet_low[i, 1]
+                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = cp.feet_low[i, 0], cp.feet_low[i, 1] + S.place_dy[i]
                     scr.feet_dz[i, 2] = cp.feet_low[i, 2] + (S.dz[i] + S.att_dz[i])
                 else:
-                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1]
+                    scr.feet_dz[i, 0], scr.feet_dz[i, 1] = S.feet[0, i, 0], S.feet[0, i, 1] + S.place_dy[i]
                     scr.feet_dz[i, 2] = S.feet[0, i, 2] + (S.dz[i] + S.att_dz[i])
             feet_ik(scr.feet_dz, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up, sp.reach_tol,
                     sp.limit_tol, scr.q_dz, scr.ok_dz)
@@ -481,6 +486,8 @@ def _record(S, se, tr, k, cop_x, cop_y):
             tr.load_fb[k, i] = S.fb_rate[i]
         if tr.att_dz.shape[0] > 0:
             tr.att_dz[k, i] = S.att_dz[i]
+        if tr.place_dy.shape[0] > 0:
+            tr.place_dy[k, i] = S.place_dy[i]
     for j in range(6):
         tr.body_pose[k, j] = se.pose[j]
     for j in range(3):
@@ -544,6 +551,26 @@ def _attitude(fb, S, se, scr):
 
 
 @njit(**_STAGE)
+def _placement(fb, dt, S, se):
+    """The foot placement (:mod:`cpgait.temporal.feedback`) after a step: the body's velocity
+    (``S.vel``: low-passed from ``se.pose``'s change over the period), the touch-downs latched, the
+    next step's lateral offsets ``S.place_dy``. Off (nothing done) for gain 0."""
+    if fb.placement_gain_s <= 0.0:
+        return
+    pose, v = se.pose, S.vel
+    if v[4] > 0.0:   # a previous position: the velocity over this period, low-passed
+        a = dt / (fb.velocity_filter_s + dt)
+        v[0] += a * ((pose[0] - v[2]) / dt - v[0])
+        v[1] += a * ((pose[1] - v[3]) / dt - v[1])
+    v[2], v[3], v[4] = pose[0], pose[1], 1.0
+    lateral = -math.sin(pose[5]) * v[0] + math.cos(pose[5]) * v[1]   # the body frame's y
+    latch_touchdowns(S.place_c, S.cphase[0], S.place_dy, S.place_latch)
+    placement_offsets_into(S.cphase[0], lateral, fb.placement_gain_s, S.place_latch, S.place_dy)
+    for i in range(S.place_c.shape[0]):
+        S.place_c[i] = S.cphase[0, i]
+
+
+@njit(**_STAGE)
 def _cop(se, physics):
     """Eq. 5.1 over the loaded feet [m, world]: the force-weighted mean of the feet that carry load
     (``se.contact``: force above the plant's ``contact_n`` =
@@ -575,7 +602,8 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
     physics = tr.force.shape[0] > 0
     tp, lp = P.temporal, P.loop
     n_h = P.horizons.shape[0]
-    offsets_on = (lp.kind > 0 and P.admittance.active) or P.feedback.attitude_gain > 0.0
+    fb = P.feedback
+    offsets_on = (lp.kind > 0 and P.admittance.active) or fb.attitude_gain > 0.0 or fb.placement_gain_s > 0.0
     for k in range(k0, k1):
         if S.resume[0] == 0:
             _controller(tp, P.feedback, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
@@ -597,6 +625,7 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
         _record(S, se, tr, k, cop_x, cop_y)
         _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
         _attitude(P.feedback, S, se, scr)
+        _placement(P.feedback, tp.dt, S, se)
         progress[0] = k + 1
 
 

@@ -19,7 +19,7 @@ import numpy as np
 
 #: ``(name, shape, dtype, csv prefix, csv suffixes, unit, when, description)``; ``shape`` uses ``N`` for
 #: the leg count; ``when``: always | physics (measured forces) | loop (a PCRG) | admittance |
-#: load_feedback | attitude (those feedback kinds on) | servos (SSC-32 pulses) | derived (computed
+#: load_feedback | attitude | placement (those feedback kinds on) | servos (SSC-32 pulses) | derived (computed
 #: from the others after the run) | internal (not in trace.csv).
 TRACE_SCHEMA = (
     ("t", (), float, "t", (), "s", "always", "time since the start"),
@@ -41,6 +41,7 @@ TRACE_SCHEMA = (
     ("foot_dz", ("N",), float, "foot_dz", (), "m", "admittance", "leg admittance's foot height offsets"),
     ("load_fb", ("N",), float, "load_fb", (), "rad/s", "load_feedback", "load feedback's phase rate (Tegotae)"),
     ("att_dz", ("N",), float, "att_dz", (), "m", "attitude", "attitude reflex's foot height offsets"),
+    ("place_dy", ("N",), float, "place_dy", (), "m", "placement", "foot placement's lateral offsets"),
     ("df", (2,), float, "df", ("x", "y"), "m", "always", "displacement factor, body frame"),
     ("pcrg", (2,), float, "pcrg", ("x", "y"), "m", "loop", "PCRG reference, world frame"),
     ("body_pose", (6,), float, "body", ("x", "y", "z", "roll", "pitch", "yaw"), "m, rad", "always",
@@ -65,6 +66,7 @@ class TraceSpec:
     admittance: bool = False
     load_feedback: bool = False
     attitude: bool = False
+    placement: bool = False
     servos: bool = False
 
     def has(self, when: str) -> bool:

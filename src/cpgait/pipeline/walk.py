@@ -95,6 +95,7 @@ class Walk:
         loop = p.loop.kind > 0
         self.spec = trace.TraceSpec(physics=physics, loop=loop, admittance=loop and physics and p.admittance.active,
                                     load_feedback=p.feedback.load_sigma > 0.0, attitude=p.feedback.attitude_gain > 0.0,
+                                    placement=p.feedback.placement_gain_s > 0.0,
                                     servos=getattr(backend, "realtime", False))
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)

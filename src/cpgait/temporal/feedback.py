@@ -1,7 +1,7 @@
 """Sensory feedback into the oscillators and the legs, the step loop's feedback stages
 (:mod:`cpgait.pipeline.step`): the local load feedback (Tegotae) on each ACPO node's phase
-(``_load_feedback``) and the vestibular (attitude) reflex on the support legs' lengths
-(``_attitude``).
+(``_load_feedback``), the vestibular (attitude) reflex on the support legs' lengths and the foot
+placement from the body's velocity (``_attitude``, both foot offsets of the next step).
 
 **Load feedback.**
 
@@ -34,6 +34,19 @@ right side, whose feet the rule lowers, extending those legs; a positive pitch l
 its feet; 0 is off. The offsets act as the leg admittance's do (on top of the path and the
 servo-compliance lowering, :func:`cpgait.pipeline.step._references`); a foot they would push out
 of reach keeps its target. Transfer feet keep their paths.
+
+**Foot placement.** Raibert's hopping and trotting machines (Legged Robots That Balance, 1986)
+balance by where they put the next foot: a body drifting sideways at ``v`` puts it ``k v`` further
+that way, and the support then pushes the drift back. Here the body's lateral velocity ``v`` [m/s,
+body frame] is the measured body position's change over each control period, low-passed with the
+time constant of a quarter stepping cycle, and each foot's lateral offset is
+
+    dy_i = L_i + s_i (k v - L_i)   in transfer (s_i in [0, 1] its progress),   dy_i = L_i in support,
+
+with ``L_i`` the offset it touched down with (so a placed foot stays where it was placed until it
+lifts again) and ``k`` [s] the gain; 0 is off. Placing the feet forward by the excess over the
+plan's speed as well made the A1's trot fall sooner (docs/gaits.md), so the rule is the lateral one
+the issue asks for.
 """
 
 from __future__ import annotations
@@ -51,13 +64,40 @@ class FeedbackParams(NamedTuple):
     load_sigma: float         # [rad/s] the load feedback's gain, 0 = off
     load_ref_n: float         # [N] the load that counts 1: the robot's weight / legs
     attitude_gain: float      # [1] the attitude reflex's gain, 0 = off
+    placement_gain_s: float   # [s] the foot placement's gain, 0 = off
+    velocity_filter_s: float  # [s] its velocity's low-pass time constant: a quarter stepping cycle
 
 
-def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int,
-                    attitude_reflex: float = 0.0) -> FeedbackParams:
-    """The parameters for the configuration's ``load_feedback`` [rad/s] and ``attitude_reflex`` [1]
-    on a robot of this weight [N] and leg count."""
-    return FeedbackParams(float(load_feedback_rad_s), float(weight_n) / int(n_legs), float(attitude_reflex))
+def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int, attitude_reflex: float = 0.0,
+                    placement_gain_s: float = 0.0, frequency_hz: float = 0.5) -> FeedbackParams:
+    """The parameters for the configuration's ``load_feedback`` [rad/s], ``attitude_reflex`` [1] and
+    ``placement_gain_s`` [s] on a robot of this weight [N] and leg count stepping at ``frequency_hz``."""
+    return FeedbackParams(float(load_feedback_rad_s), float(weight_n) / int(n_legs), float(attitude_reflex),
+                          float(placement_gain_s), 0.25 / float(frequency_hz))
+
+
+@njit(cache=True)
+def placement_offsets_into(cphase, v_lateral, gain_s, latched, dy_out):
+    """The foot placement's lateral offsets ``dy_out`` (N,) [m] (module docstring) of the companded
+    phases ``cphase`` (N,) for the body's lateral velocity ``v_lateral`` [m/s]; ``latched`` (N,) [m]
+    the offsets the feet touched down with (:func:`latch_touchdowns`)."""
+    target = gain_s * v_lateral
+    for i in range(cphase.shape[0]):
+        c = cphase[i]
+        if c < 0.5:   # support: where it was placed (latched at its touch-down, below)
+            dy_out[i] = latched[i]
+        else:         # transfer: from where it was to the target, by its progress
+            s = (c - 0.5) / 0.5
+            dy_out[i] = latched[i] + s * (target - latched[i])
+
+
+@njit(cache=True)
+def latch_touchdowns(cphase_before, cphase_now, dy, latched):
+    """Keep each foot's offset ``dy`` (N,) [m] in ``latched`` (N,) when it touches down (in transfer
+    at ``cphase_before``, in support at ``cphase_now``)."""
+    for i in range(dy.shape[0]):
+        if cphase_before[i] >= 0.5 and cphase_now[i] < 0.5:
+            latched[i] = dy[i]
 
 
 @njit(cache=True)
