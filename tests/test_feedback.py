@@ -36,14 +36,22 @@ def test_the_rule_turns_each_node_by_its_load_at_its_phase():
     assert rates[0] > 0 > rates[1] and rates[2] == 0.0
 
 
+FLAGS = {"load_feedback": "--load-feedback", "attitude_reflex": "--attitude-reflex",
+         "placement_gain_s": "--foot-placement", "backend": "--backend", "temporal": "--temporal"}
+
+
 @pytest.mark.parametrize("fields, match", [
     ({"load_feedback": 2.0}, r"--load-feedback 2 needs measured foot loads: --backend mujoco, not 'kinematic'"),
     ({"load_feedback": 2.0, "backend": "mujoco", "temporal": "uv"},
      r"--load-feedback acts on the ACPO oscillators' phases: --temporal acpo, not 'uv'"),
+    ({"attitude_reflex": 1.0}, r"--attitude-reflex 1 needs the body's measured roll and pitch \(an IMU\): "
+                               r"--backend mujoco, not 'kinematic'"),
+    ({"placement_gain_s": 0.1}, r"--foot-placement 0.1 needs the body's measured velocity: --backend mujoco, "
+                                r"not 'kinematic'"),
 ])
-def test_the_load_feedback_is_refused_where_it_cannot_act(fields, match):
+def test_each_feedback_kind_is_refused_where_it_cannot_sense_what_it_needs(fields, match):
     from cpgait.pipeline.config import labelled
-    with labelled({"load_feedback": "--load-feedback", "backend": "--backend", "temporal": "--temporal"}):
+    with labelled(FLAGS):
         with pytest.raises(CpgaitError, match=match):
             WalkConfig(**fields)
 
@@ -83,14 +91,6 @@ def test_the_attitude_reflex_extends_the_support_legs_on_the_falling_side():
     np.testing.assert_allclose(dz, [0.004, -0.004, 0.004, 0.0], atol=1e-15)
     attitude_offsets_into(feet, stance, 0.0, 0.02, 0.5, dz)
     np.testing.assert_allclose(dz, [-0.001, -0.001, 0.001, 0.0], atol=1e-15)
-
-
-def test_the_attitude_reflex_needs_an_imu():
-    from cpgait.pipeline.config import labelled
-    with labelled({"attitude_reflex": "--attitude-reflex", "backend": "--backend"}):
-        with pytest.raises(CpgaitError, match=r"--attitude-reflex 1 needs the body's measured roll and pitch \(an IMU\): "
-                                              r"--backend mujoco, not 'kinematic'"):
-            WalkConfig(attitude_reflex=1.0)
 
 
 @pytest.mark.physics
@@ -151,14 +151,6 @@ def test_the_foot_placement_moves_transfer_feet_by_the_drift_and_keeps_them_wher
     np.testing.assert_allclose(dy, [0.0, 0.01, 0.01, 0.02], atol=1e-9)
     latch_touchdowns(cphase, np.array([0.25, 0.25, 0.8, 0.01]), dy, latched)   # leg 4 touched down
     np.testing.assert_allclose(latched, [0.0, 0.01, 0.0, 0.02], atol=1e-9)
-
-
-def test_the_foot_placement_needs_a_measured_body_velocity():
-    from cpgait.pipeline.config import labelled
-    with labelled({"placement_gain_s": "--foot-placement", "backend": "--backend"}):
-        with pytest.raises(CpgaitError, match=r"--foot-placement 0.1 needs the body's measured velocity: --backend "
-                                              r"mujoco, not 'kinematic'"):
-            WalkConfig(placement_gain_s=0.1)
 
 
 @pytest.mark.physics
