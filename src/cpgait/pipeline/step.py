@@ -414,7 +414,8 @@ def _references(sp, cp, offsets_on, S, scr):
     """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
     the servo-compliance feedforward (:func:`_compliance`) where it acts, with the foot height
     offsets on top where they act (``offsets_on``: the leg admittance's ``S.dz`` plus the attitude
-    reflex's ``S.att_dz``; a foot they would push out of reach keeps its target).
+    reflex's ``S.att_dz`` in height, the foot placement's ``S.place_dy`` sideways; a foot they would
+    push out of reach keeps its target).
     ``S.q_offset`` is added last. ``S.feet`` and ``S.q`` stay the plan (the trace's ``feet_body``, ``q``)."""
     n = S.dz.shape[0]
     lowered = _compliance(cp, sp, S)
