@@ -41,17 +41,21 @@ def _import(model, out, *flags) -> int:
 
 # ---- the corpus ------------------------------------------------------------------------------------
 
-@pytest.mark.parametrize("name", sorted(IMPORTS))
-def test_every_corpus_model_imports_with_no_options_into_a_robot_the_walk_takes(name, tmp_path, capsys):
+#: The project's own test models, for the properties every import must have.
+OWN = {"own_dog12": "../dog12.xml", "own_bug6": "../bug6.urdf", "own_tilt6": "../tilt6.xml"}
+
+
+@pytest.mark.parametrize("name", sorted(IMPORTS) + sorted(OWN))
+def test_every_model_imports_with_no_options_into_a_robot_the_walk_takes(name, tmp_path, capsys):
     """Imported with no options, the robot file is one the walk accepts on every backend it can run
     (the property: an import never writes a robot file that ``cpgait walk`` refuses), its feet are
     the feet (the lowest points of the legs at the neutral stance) and the stance is in the limits."""
     from cpgait.pipeline.build import build
     from cpgait.pipeline.config import WalkConfig, resolve
     out = tmp_path / f"{name}.toml"
-    assert _import(CORPUS / IMPORTS[name], out) == 0
+    assert _import(CORPUS / {**IMPORTS, **OWN}[name], out) == 0
     robot = load_robot_toml(out)
-    assert robot.n_legs == 4 and robot.total_mass_kg > 5.0
+    assert robot.n_legs in (4, 6) and robot.total_mass_kg > 1.0
     for backend in ("kinematic", "mujoco"):
         built = build(resolve(WalkConfig(robot=str(out), backend=backend, duration_s=1.0)))
         assert built.robot.name == name
@@ -59,8 +63,8 @@ def test_every_corpus_model_imports_with_no_options_into_a_robot_the_walk_takes(
     assert kinematics.joint_margin_rad(robot.leg, q).min() > 0.0
     feet = robot.neutral_feet_body()
     assert np.allclose(feet[:, 2], -robot.stance_height_m)
-    text = out.read_text()
-    assert "foot_xyz_m" in text or name == "menagerie_go2"   # go2 names its foot geoms; the others do not
+    if name in IMPORTS:   # go2 names its foot geoms; the other published models do not
+        assert ("foot_xyz_m" in out.read_text()) == (name != "menagerie_go2")
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))
