@@ -93,7 +93,11 @@ def plot_feet(path: Path, feet_body, feet_world, contact, t, names, n_polygons: 
     ax2.set_ylabel("y [mm] (world)")
     ax2.set_title("feet on the ground plane, support polygons")
     ax2.set_aspect("equal", adjustable="datalim")
-    ax2.legend(fontsize=7, loc="best")
+    if ax2.get_legend_handles_labels()[0]:
+        ax2.legend(fontsize=7, loc="best")
+    else:   # a trot or a pace: two feet down, a line of support
+        ax2.text(0.02, 0.02, "no support polygon of 3 or more feet at the sampled instants", transform=ax2.transAxes,
+                 fontsize=8)
     _save(fig, path, title)
 
 
