@@ -131,7 +131,7 @@ def test_sigkill_mid_generation_loses_nothing_and_runs_nothing_twice(tmp_path):
                     n = len(s)
             except Exception:
                 n = 0
-            if 8 <= n <= 12:
+            if n >= 8:   # the second generation has started: kill now (waiting for a window could miss it)
                 break
         time.sleep(0.1)
     if proc.poll() is not None:
