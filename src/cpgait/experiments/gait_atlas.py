@@ -99,14 +99,11 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     robots = list(robots) if robots else ["quadruped", "hexapod"]
     configs, labels = atlas_trials(robots, repeats, duration)
     rows = sweep_rows(NAME, configs, out_dir, workers=workers, backend=backend, address=address, progress=progress)
-    by_config = {}
-    for row in rows:
-        by_config.setdefault(_key(row["config"]), row)
     cells: dict = {}
-    for cfg, (robot, gait, fb, _r) in zip(configs, labels):
-        row = by_config.get(_key(cfg))
-        if row is None or row["status"] not in ("ok", "fell"):   # a fall is a result
+    for row in rows:   # the store's index is the trial's place in ``configs`` (as Table 2 reads it)
+        if row["status"] == "error":   # a fall is a result
             continue
+        robot, gait, fb, _r = labels[row["index"]]
         cells.setdefault((robot, gait, fb), []).append(row["metrics"])
     table, csv_rows = {}, {k: [] for k in ("robot", "gait", "feedback", "n", "fell", "speed_ratio",
                                             "swing_contact_fraction", "roll_abs_max_deg", "pitch_abs_max_deg",
@@ -141,8 +138,3 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
                          record={"cells": len(table), "executed": [list(e) for e in executed]},
                          files=["atlas.csv", "atlas.md", "atlas.png", "results.sqlite"], quick=quick)
 
-
-def _key(cfg: dict) -> tuple:
-    """What identifies a trial among the atlas's (robot, gait, seed and the feedback fields)."""
-    return (str(cfg.get("robot")), cfg.get("gait"), cfg.get("seed"), float(cfg.get("load_feedback") or 0.0),
-            float(cfg.get("attitude_reflex") or 0.0), float(cfg.get("placement_gain_s") or 0.0))

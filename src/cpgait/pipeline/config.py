@@ -659,8 +659,6 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
 
     with labelled(labels):
         robot = get_robot(cfg.robot)
-        if cfg.frequency_hz is None:
-            check_run_size(cfg.duration_s, cfg.control_hz, scaled(_gait_frequency(cfg), "Hz", size_factor(robot)))
         check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
                                        names=(label("beta"), label("switch_beta")))
@@ -670,6 +668,8 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
             if spec.similar is not None and getattr(cfg, spec.name) is None:
                 builtin = spec.similar(cfg) if callable(spec.similar) else spec.similar
                 ch[spec.name] = scaled(builtin, spec.unit, s)
+        if cfg.frequency_hz is None:   # the robot's frequency, checked as a given one is at construction
+            check_run_size(cfg.duration_s, cfg.control_hz, ch["frequency_hz"])
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm

@@ -298,11 +298,10 @@ def statics_unloaded_fraction(stance, com_xy, feet_xy, weight_n: float, threshol
     as :func:`swing_contact_fraction`."""
     st = np.asarray(stance, dtype=bool)
     un = statics_unloaded(st, com_xy, feet_xy, weight_n, threshold)
-    h = np.ones(st.shape, dtype=bool) if held is None else np.asarray(held, dtype=bool)
     if rows is not None:
         r = np.asarray(rows, dtype=bool)
-        st, un, h = st[r], un[r], h[r]
-    return _share(un, st & h)
+        st, un = st[r], un[r]
+    return _share(un, st & _counted(st, held, rows))
 
 
 def contact_metrics(stance, force, threshold: float = CONTACT_THRESHOLD_N, rows=None, held=None) -> dict:

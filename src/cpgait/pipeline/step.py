@@ -482,7 +482,6 @@ def _record(S, se, tr, k, cop_x, cop_y):
         if physics:
             tr.force[k, i] = se.forces[i]
             tr.acc_z[k, i] = se.acc[i]
-            S.load[i] = se.forces[i]   # for the next step's load feedback
         if tr.load_fb.shape[0] > 0:
             tr.load_fb[k, i] = S.fb_rate[i]
         if tr.att_dz.shape[0] > 0:
@@ -624,6 +623,9 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
             return
         cop_x, cop_y = _cop(se, physics)
         _record(S, se, tr, k, cop_x, cop_y)
+        if physics:   # the measured loads, for the next step's load feedback
+            for i in range(S.load.shape[0]):
+                S.load[i] = se.forces[i]
         _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
         _attitude(P.feedback, S, se, scr)
         _placement(P.feedback, tp.dt, S, se)

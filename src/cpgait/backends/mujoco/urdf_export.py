@@ -38,7 +38,7 @@ import numpy as np
 from ...errors import CpgaitError
 from ...robots.mjcf import _f, _sub
 from .model_file import compile_spec, load_spec
-from .scene import SPEED_MAX_RAD_S, _torque_limits
+from .scene import SPEED_MAX_RAD_S, _foot_frame, _torque_limits
 
 _G = mujoco.mjtGeom
 
@@ -175,17 +175,9 @@ def _below(m: mujoco.MjModel, b: int, top: int) -> bool:
 
 
 def _foot_point(m: mujoco.MjModel, leg) -> tuple[int, np.ndarray, int | None]:
-    """``(body, point in its frame, the foot's geom or None)`` of a leg's foot (a site, geom or body
-    name; a body with ``foot_xyz_m``: the geom centred there, if any)."""
-    if leg.foot_xyz_m is not None:
-        b = m.body(leg.foot).id
-        p = np.asarray(leg.foot_xyz_m, dtype=float)
-        at = [g for g in range(m.ngeom) if m.geom_bodyid[g] == b and np.linalg.norm(m.geom_pos[g] - p) < 1e-9]
-        return b, p, (at[0] if at else None)
-    for obj in (mujoco.mjtObj.mjOBJ_SITE, mujoco.mjtObj.mjOBJ_GEOM):
-        k = mujoco.mj_name2id(m, obj, leg.foot)
-        if k >= 0:
-            if obj == mujoco.mjtObj.mjOBJ_SITE:
-                return int(m.site_bodyid[k]), m.site_pos[k].copy(), None
-            return int(m.geom_bodyid[k]), m.geom_pos[k].copy(), k
-    return m.body(leg.foot).id, np.zeros(3), None
+    """``(body, point in its frame, the geom centred there or None)`` of a leg's foot (the scene's
+    :func:`~cpgait.backends.mujoco.scene._foot_frame`)."""
+    name, p = _foot_frame(m, leg.foot, leg.foot_xyz_m)
+    b = m.body(name).id
+    at = [g for g in range(m.ngeom) if m.geom_bodyid[g] == b and np.linalg.norm(m.geom_pos[g] - p) < 1e-9]
+    return b, p, (at[0] if at else None)
