@@ -56,13 +56,14 @@ class Sense(NamedTuple):
     com: np.ndarray           # (3,) [m, world] centre of mass
     acc: np.ndarray           # (N,) [m/s^2] shoulder vertical accelerations (0 without)
     contact: np.ndarray       # (N,) bool, foot on the ground
+    effort: np.ndarray        # (N, 3) [N m] joint torques of the servos about cpgait's joint axes (0 without)
 
 
 def empty_sense(n_legs: int) -> Sense:
     """Zeroed sensing buffers for ``n_legs`` legs."""
     n = n_legs
     return Sense(np.zeros(n), np.zeros((n, 3)), np.zeros((n, 3)), np.zeros(6), np.zeros(3), np.zeros(n),
-                 np.zeros(n, dtype=np.bool_))
+                 np.zeros(n, dtype=np.bool_), np.zeros((n, 3)))
 
 
 @njit(cache=True)

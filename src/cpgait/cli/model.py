@@ -44,7 +44,7 @@ def _scene_flags(args) -> list[str]:
 def run(args) -> int:
     from ..robots import get_robot
     from ..robots.mjcf import PhysicsOptions, build_mjcf
-    from ..robots.urdf import build_urdf
+    from ..robots.urdf import robot_urdf
     from ..terrain import make_terrain, parse_payload
 
     out = output_file(args.out, args.force, _SUFFIX[args.format])
@@ -59,11 +59,7 @@ def run(args) -> int:
                           f"is its model (cpgait's scene adds the servos, sensors and ground in memory); "
                           f"--format urdf writes its URDF")
     if args.format == "urdf":
-        if robot.model is not None:   # the model's own tree, masses and geometry
-            from ..backends.mujoco.urdf_export import model_urdf
-            text = model_urdf(robot)
-        else:
-            text = build_urdf(robot)
+        text = robot_urdf(robot)   # an imported robot: the model's own tree, masses and geometry
         with out as work:
             work.write_text(text)
         print(f"{robot.name}: {robot.n_legs} legs, {3 * robot.n_legs} revolute joints, URDF -> {out.path}")

@@ -121,7 +121,7 @@ def write_walk_outputs(out, result) -> None:
     that order, each whole or not at all (:func:`~cpgait.cli.common.write_files`)."""
     from ..io import write_csv, write_json
     from ..plots import plot_feet, plot_gait_diagram, plot_ssm
-    from ..pipeline.trace import trace_columns
+    from ..pipeline.trace import TRACE_DIGITS, trace_columns
 
     a, names = result.arrays, result.robot.leg_names
     m = result.metrics
@@ -130,7 +130,7 @@ def write_walk_outputs(out, result) -> None:
                                                                      "SSM (true COM)": a["ssm_com_m"]}
     write_files(out, {
         "metrics.json": lambda p: write_json(p, m),
-        "trace.csv": lambda p: write_csv(p, trace_columns(a, names)),
+        "trace.csv": lambda p: write_csv(p, trace_columns(a, names), precision=TRACE_DIGITS),
         "gait.png": lambda p: plot_gait_diagram(p, a["t"], a["stance"], names, "gait diagram: " + title),
         "feet.png": lambda p: plot_feet(p, a["feet_body"], a["feet_world"], a["contact"], a["t"], names, title=title),
         "ssm.png": lambda p: plot_ssm(p, a["t"], series, "static stability margin: " + title, bound=a["ssm_best_m"],
@@ -155,6 +155,12 @@ def run(args) -> int:
     if cfg.video is not None:  # the backend renders while it runs: a bare name goes into the output folder
         video = Path(cfg.video)
         run_cfg = dataclasses.replace(run_cfg, video=str(out.work / video if video.parent == Path(".") else video))
+    if cfg.rosbag is not None:  # written when the walk ends: a bare name goes into the output folder too
+        from ..ros.bag import check_bag_path, require_rosbags
+        require_rosbags()
+        bag = Path(cfg.rosbag)
+        run_cfg = dataclasses.replace(run_cfg, rosbag=str(out.work / bag if bag.parent == Path(".") else
+                                                          check_bag_path(bag)))
     built = build(run_cfg)   # the checks against the robot's geometry (workspace) before anything is written
     with dry or nullcontext():
         # every backend check (calibration, port, timestep, control rate) before --out is created

@@ -72,6 +72,8 @@ DEFAULT_SETTLE_S = 0.5
 DEFAULT_BAUD = 115200
 #: ``--video`` without a file name: this file in the output folder.
 DEFAULT_VIDEO = "walk.mp4"
+#: ``--rosbag`` without a folder name: this folder in the output folder.
+DEFAULT_ROSBAG = "rosbag"
 #: The text that sets an optional field back to "the run chooses" on the command line (``--beta default``).
 DEFAULT_WORD = "default"
 
@@ -463,6 +465,10 @@ class WalkConfig:
     video: str | None = _field("output", None, "render a video (30 fps, camera following the robot; MuJoCo); "
                                "a bare file name goes into --out DIR", "str", optional=True, metavar="FILE.mp4",
                                const=DEFAULT_VIDEO, default_help=f"none; --video alone: DIR/{DEFAULT_VIDEO}")
+    rosbag: str | None = _field("output", None, "write the walk as a ROS 2 bag (MCAP storage, for ros2 bag play, "
+                                "RViz and Foxglove; pip install 'cpgait[ros]') into the new folder DIR; a bare name "
+                                "goes into --out DIR", "str", optional=True, metavar="DIR", const=DEFAULT_ROSBAG,
+                                default_help=f"none; --rosbag alone: DIR/{DEFAULT_ROSBAG}")
 
     def __post_init__(self):
         for spec in FIELDS:
@@ -586,6 +592,8 @@ def _check_rules(c: WalkConfig) -> None:
                      if getattr(c, k) not in (None, "flat", 0.0)), None)
         _need(what is None, f"{what} needs the physics backend ({L('backend')} mujoco), not {c.backend!r}")
     _need(c.video is None or c.video.endswith(".mp4"), f"{L('video')} = {c.video!r}: an .mp4 file name is required")
+    _need(c.rosbag is None or (c.rosbag.strip() != "" and not c.rosbag.endswith((".mcap", ".db3"))),
+          f"{L('rosbag')} = {c.rosbag!r}: a folder name is required (the bag's folder: metadata.yaml and its .mcap)")
     # real robot
     if c.backend != "ssc32":
         given = next((k for k in _HARDWARE if getattr(c, k) is not None), None)

@@ -482,6 +482,9 @@ def _record(S, se, tr, k, cop_x, cop_y):
         if physics:
             tr.force[k, i] = se.forces[i]
             tr.acc_z[k, i] = se.acc[i]
+            for j in range(3):
+                tr.q_meas[k, i, j] = se.q[i, j]
+                tr.effort[k, i, j] = se.effort[i, j]
         if tr.load_fb.shape[0] > 0:
             tr.load_fb[k, i] = S.fb_rate[i]
         if tr.att_dz.shape[0] > 0:

@@ -32,6 +32,8 @@ TRACE_SCHEMA = (
     ("ref_force", ("N",), float, "ref_force", (), "N", "always", "reference normal forces (BFP weights)"),
     ("clamped", ("N",), bool, "clamped", (), "0/1", "always", "IK target clamped to the workspace"),
     ("force", ("N",), float, "force", (), "N", "physics", "measured foot normal force"),
+    ("q_meas", ("N", 3), float, "qm", ("coxa", "femur", "tibia"), "rad", "physics", "measured joint angles"),
+    ("effort", ("N", 3), float, "effort", ("coxa", "femur", "tibia"), "N m", "physics", "servo joint torques"),
     ("acc_z", ("N",), float, "acc", ("z",), "m/s^2", "physics", "shoulder vertical acceleration"),
     ("com_world", (3,), float, "cog", ("x", "y"), "m", "always", "whole-robot centre of mass"),
     ("cop", (2,), float, "cop", ("x", "y"), "m", "physics", "measured centre of pressure (Eq. 5.1)"),
@@ -49,6 +51,10 @@ TRACE_SCHEMA = (
     ("feet_body", ("N", 3), float, "", (), "m", "internal", "foot targets, body frame"),
     ("ssm_best_m", (), float, "", (), "m", "derived", "the margin's bound on the measured support (metrics only)"),
 )
+
+#: Significant digits of the numbers in ``trace.csv``: every angle [rad] and position [m] of a walk
+#: to better than 1e-9 (what a ROS 2 bag of the same walk holds, :mod:`cpgait.ros.bag`, compares to).
+TRACE_DIGITS = 12
 
 #: The arrays the step loop writes (everything but the derived ones), in schema order.
 RECORDED = tuple(e[0] for e in TRACE_SCHEMA if e[6] != "derived")

@@ -14,6 +14,7 @@ that arrives before the first step is re-raised: there is nothing to return).
 from __future__ import annotations
 
 import math
+import warnings
 from contextlib import nullcontext
 from dataclasses import dataclass
 
@@ -192,6 +193,10 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
     """Run one walk of ``cfg`` (resolved here) and return its arrays and metrics; ``built``: the
     :func:`~cpgait.pipeline.build.build` of ``cfg`` when the caller checked it that way already."""
     cfg = resolve(cfg)
+    if cfg.rosbag is not None:   # before anything runs: the extra, and a folder that is not there yet
+        from ..ros.bag import check_bag_path, require_rosbags
+        require_rosbags()
+        check_bag_path(cfg.rosbag)
     built = build(cfg) if built is None else built
     robot = built.robot
     backend = make_backend(cfg, robot) if backend is None else backend
@@ -245,4 +250,20 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
     metrics = walk_metrics(arrays, cfg, robot)
     metrics.update(extra)
     metrics["stop_reason"] = stop_reason
-    return WalkResult(arrays, metrics, robot, cfg)
+    result = WalkResult(arrays, metrics, robot, cfg)
+    if cfg.rosbag is not None:
+        _write_rosbag(cfg.rosbag, result)
+    return result
+
+
+def _write_rosbag(path: str, result: WalkResult) -> None:
+    """The walk's ROS 2 bag (:mod:`cpgait.ros.bag`); a disk that cannot take it loses the bag alone,
+    said in the metrics (``rosbag_error``) and in one warning, and the walk's other outputs are kept."""
+    from ..ros.bag import write_walk_bag
+
+    try:
+        result.metrics["rosbag"] = str(write_walk_bag(path, result))
+    except OSError as exc:
+        result.metrics["rosbag"] = None
+        result.metrics["rosbag_error"] = f"cannot write the bag {path} ({exc.strerror or exc}); nothing of it was kept"
+        warnings.warn(result.metrics["rosbag_error"], stacklevel=2)

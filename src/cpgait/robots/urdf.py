@@ -118,3 +118,13 @@ def build_urdf(robot: RobotSpec, options: PhysicsOptions | None = None) -> str:
         _joint(root, f"{name}_foot", "fixed", parent, f"{name}_foot", xyz)
     ET.indent(root, space="  ")
     return '<?xml version="1.0"?>\n' + ET.tostring(root, encoding="unicode") + "\n"
+
+
+def robot_urdf(robot: RobotSpec) -> str:
+    """The URDF text of any robot: :func:`build_urdf` of a built-in one, the model's own tree
+    (:func:`cpgait.backends.mujoco.urdf_export.model_urdf`) of an imported one."""
+    if robot.model is not None:
+        from ..backends.mujoco.urdf_export import model_urdf
+
+        return model_urdf(robot)
+    return build_urdf(robot)

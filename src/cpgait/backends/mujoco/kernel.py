@@ -81,7 +81,8 @@ def control_period(mp, n_substeps, account, q_ref, se):
             ``mp.joint_offset``: 1 and 0 for cpgait's own models).
         se: the sensing buffers (:class:`cpgait.backends.plants.Sense`), written: forces [N], q [rad],
             feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
-            shoulder world-vertical accelerations [m/s^2] (gravity removed), contact (forces above
+            shoulder world-vertical accelerations [m/s^2] (gravity removed), the servos' joint torques
+            [N m] (``actuator_force``, in cpgait's joint sense), contact (forces above
             ``contact_n``, :data:`cpgait.stability.geometry.CONTACT_THRESHOLD_N`).
 
     **Force reading.** With ``params[P_FORCE_MEAN]`` = 1 (the default of the backend) the sensed
@@ -120,7 +121,11 @@ def control_period(mp, n_substeps, account, q_ref, se):
         se.contact[i] = f > mp.contact_n
         site = index[base + S_SITE]
         for k in range(3):
-            se.q[i, k] = mp.qpos[index[base + S_QPOS + k]] * sgn[3 * i + k] + off[3 * i + k]
+            # the angles of the state the positions below were computed from: mj_step computes
+            # positions before it integrates, and implicitfast moves a hinge by dt * its new velocity
+            qa = mp.qpos[index[base + S_QPOS + k]] - mp.timestep * mp.qvel[index[base + S_QVEL + k]]
+            se.q[i, k] = qa * sgn[3 * i + k] + off[3 * i + k]
+            se.effort[i, k] = mp.act_force[index[base + S_CTRL + k]] * sgn[3 * i + k]
             se.feet[i, k] = mp.site_xpos[site, k]
         a = index[base + S_ACC]
         az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
