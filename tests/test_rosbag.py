@@ -99,13 +99,16 @@ def _check_bag(out: Path, physics: bool, tmp_path: Path) -> None:
     assert sorted(_movable_joints(urdf)) == sorted(names)
     from cpgait.ros.frames import kinematic_tree
     mujoco.MjModel.from_xml_string(urdf if robot.model is None else kinematic_tree(urdf))
-    per_step = ["/clock", "/joint_states", "/tf", "/markers"]
+    per_step = ["/clock", "/joint_states", "/tf", "/markers", "/stability/ssm"]
     if physics:
-        per_step += ["/measured/joint_states"] + [f"/feet/{leg}/wrench" for leg in legs]
+        per_step += ["/measured/joint_states", "/stability/ssm_com"] + [f"/feet/{leg}/wrench" for leg in legs]
     for topic in per_step:
         assert len(topics[topic]) == n_steps, topic
     # stamps: the walk's time, at the control period
     dt_ns = round(1e9 / metrics["config"]["run"]["control_hz"])
+    for topic, column in (("/stability/ssm", "ssm_m"), ("/stability/ssm_com", "ssm_com_m")):
+        if topic in per_step:
+            np.testing.assert_allclose([m.data for _t, m in topics[topic]], trace[column], atol=1e-9)
     for topic in per_step:
         stamps = np.array([t for t, _m in topics[topic]])
         assert np.all(np.abs(np.diff(stamps) - dt_ns) <= 1), topic
@@ -159,6 +162,10 @@ def _check_bag(out: Path, physics: bool, tmp_path: Path) -> None:
             assert {m.header.frame_id for _t, m in msgs} == {f"{leg}_foot"}
             f = np.array([[m.wrench.force.x, m.wrench.force.y, m.wrench.force.z] for _t, m in msgs])
             np.testing.assert_allclose(np.linalg.norm(f, axis=1), trace[f"force_{leg}"], atol=1e-6)
+        forces = topics["/feet/forces"]
+        assert len(forces) == n_steps and forces[0][1].layout.dim[0].label == ",".join(legs)
+        np.testing.assert_allclose([m.data for _t, m in forces],
+                                   np.column_stack([trace[f"force_{leg}"] for leg in legs]), atol=1e-9)
     # the markers: the support polygon through the feet in contact, the COM (and the COP in physics)
     for k in range(0, n_steps, max(1, n_steps // 10)):
         markers = {m.ns: m for m in topics["/markers"][k][1].markers}
@@ -245,3 +252,63 @@ def test_a_bag_folder_that_exists_is_refused_before_the_walk(tmp_path, capsys):
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "exists already" in err[0]
     assert not (tmp_path / "w").exists()
+
+
+def test_export_ros2_trajectory_gives_the_run_as_a_joint_trajectory_and_its_controller(tmp_path, capsys):
+    from ruamel.yaml import YAML
+
+    run = tmp_path / "run"
+    assert main(["walk", "--robot", "hexapod", "--duration", "1", "--out", str(run), "--quiet"]) == 0
+    out = tmp_path / "exp" / "gait.yaml"
+    assert main(["export", "--format", "ros2-trajectory", str(run), "--out", str(out), "--lead-in-s", "1.5"]) == 0
+    trace = read_csv(run / "trace.csv")
+    legs = get_robot("hexapod").leg_names
+    names = [f"{leg}_{j}" for leg in legs for j in LEG_JOINTS]
+    q = np.column_stack([trace[f"q_{n}"] for n in names])
+    yaml = YAML(typ="safe")
+    msg = yaml.load(out.read_text())
+    assert msg["joint_names"] == names and len(msg["points"]) == len(trace["t"])
+    np.testing.assert_allclose([p["positions"] for p in msg["points"]], q, atol=1e-9)
+    t = np.array([p["time_from_start"]["sec"] + 1e-9 * p["time_from_start"]["nanosec"] for p in msg["points"]])
+    np.testing.assert_allclose(t, trace["t"] - trace["t"][0] + 1.5, atol=1e-9)
+    v = np.array([p["velocities"] for p in msg["points"]])
+    np.testing.assert_allclose(v[1:-1], (q[2:] - q[:-2]) / (trace["t"][2:] - trace["t"][:-2])[:, None], atol=1e-6)
+    params = yaml.load((tmp_path / "exp" / "gait.controllers.yaml").read_text())
+    jtc = params["joint_trajectory_controller"]["ros__parameters"]
+    assert jtc["joints"] == names and jtc["command_interfaces"] == ["position"]
+    assert params["controller_manager"]["ros__parameters"]["joint_trajectory_controller"]["type"] == \
+        "joint_trajectory_controller/JointTrajectoryController"
+    (_t, traj), = _read(tmp_path / "exp" / "gait_bag")["/joint_trajectory_controller/joint_trajectory"]
+    assert list(traj.joint_names) == names
+    np.testing.assert_allclose([p.positions for p in traj.points], q, atol=1e-12)
+    # again without --force: refused in one line, nothing changed
+    capsys.readouterr()
+    assert main(["export", "--format", "ros2-trajectory", str(run), "--out", str(out)]) == 2
+    assert "--force" in capsys.readouterr().err
+
+
+def test_a_sweep_asking_for_bags_gets_one_per_trial(tmp_path):
+    from cpgait.experiments.sweep import run_sweep
+
+    store = run_sweep([{"duration_s": 0.5, "beta": b, "rosbag": "rosbag"} for b in (0.75, 0.85)], tmp_path / "sw",
+                      workers=1, progress=False)
+    try:
+        rows = store.rows()
+    finally:
+        store.close()
+    assert len(rows) == 2
+    bags = sorted((tmp_path / "sw" / "rosbags").glob("*/rosbag"))
+    assert len(bags) == 2
+    for bag in bags:
+        assert len(_read(bag)["/joint_states"]) == 26
+
+
+def test_the_shipped_message_definitions_are_rosbags_own():
+    from cpgait.ros.messages import DEFINITIONS, TYPES, definitions_from_rosbags, typestore
+
+    full = get_typestore(Stores.ROS2_JAZZY)
+    ours = typestore()
+    assert definitions_from_rosbags() == json.loads(DEFINITIONS.read_text())
+    for name in TYPES:
+        assert ours.generate_msgdef(name, ros_version=2) == full.generate_msgdef(name, ros_version=2)
+        assert ours.hash_rihs01(name) == full.hash_rihs01(name)

@@ -35,6 +35,7 @@ COMMAND_MODULES = [
     "train",
     "calibrate",
     "model",
+    "export",
     "synthesize_ctrnn",
     "reproduce",
     "sweep",

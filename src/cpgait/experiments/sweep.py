@@ -288,6 +288,22 @@ def sweep_rows(name: str, configs: list, out_dir, **kw) -> list[dict]:
         store.close()
 
 
+def _with_bag_folder(trial: Trial, out_dir) -> dict:
+    """The configuration a trial runs with: a ``rosbag`` that is a bare name (``--rosbag`` alone in a
+    base configuration) becomes ``OUT/rosbags/<trial id>/<name>``, one bag per trial; an absolute path
+    is the trial's own (a second trial with it fails with "exists already")."""
+    bag = trial.config.get("rosbag")
+    if not bag or Path(bag).is_absolute():
+        return trial.config
+    folder = Path(out_dir) / "rosbags" / trial.id
+    folder.mkdir(parents=True, exist_ok=True)
+    target = folder / bag
+    if target.exists():   # a bag of a run of this trial that was interrupted before its result was stored
+        import shutil
+        shutil.rmtree(target)
+    return {**trial.config, "rosbag": str(target)}
+
+
 def run_sweep(trials, out_dir, workers: int | None = None, backend: str = "local", address: str | None = None,
               progress: bool = True, definition: dict | None = None):
     """Run every trial not yet in the store at ``out_dir``; return the :class:`~.store.Store`.
@@ -345,7 +361,7 @@ def _run_missing(store, trials: list[Trial], executor, progress: bool) -> None:
                    dynamic_ncols=True, file=sys.stderr)
     counts = store.status_counts()
     by_id = {t.id: t for t in trials}
-    results = executor.run([(t.id, t.config) for t in todo])
+    results = executor.run([(t.id, _with_bag_folder(t, Path(store.path).parent)) for t in todo])
     try:
         for tid, result in results:
             if result["status"] == "interrupted":   # cut short, not a result: it runs again on resume

@@ -15,10 +15,15 @@ each message's bag time; frames are the URDF's links and ``odom``):
   physics, planned on the kinematic walker);
 - ``/feet/<leg>/wrench`` (``geometry_msgs/msg/WrenchStamped``, frame ``<leg>_foot``; physics runs): the
   measured foot normal force (``force_<leg>``) as a world-vertical force, expressed in the foot link's
-  frame (its orientation by the URDF's kinematics at the measured angles and pose);
+  frame (its orientation by the URDF's kinematics at the measured angles and pose); and all of them as
+  ``/feet/forces`` (``std_msgs/msg/Float64MultiArray``, leg order, the dimension's label names the legs) [N],
+  what a plot takes;
 - ``/markers`` (``visualization_msgs/msg/MarkerArray``, frame ``odom``): the support polygon (a closed
   line through the feet in contact), the COP (physics), the centre of mass and the PCRG reference
   (a stability loop), as the video draws them;
+- ``/stability/ssm`` (``std_msgs/msg/Float64``) [m]: the static stability margin (``ssm_m``: of the
+  measured COP in physics, of the centre of mass elsewhere); ``/stability/ssm_com`` [m] (physics): the
+  true centre of mass's margin (``ssm_com_m``);
 - ``/clock`` (``rosgraph_msgs/msg/Clock``): the walk's time, for ``use_sim_time``.
 
 Message definitions are ROS 2 Jazzy's (the bag records them, as rosbag2 does); the metadata is
@@ -35,12 +40,11 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CpgaitError
+from .messages import typestore
 from .frames import ODOM_FRAME, UrdfKinematics, euler_to_matrix, euler_to_quaternion, urdf_joints
 
 #: The extra that provides the bag writer.
 EXTRA = "ros"
-#: The ROS 2 distribution whose message definitions the bag records.
-DISTRO = "ros2_jazzy"
 #: Marker colours (r, g, b, a), as the video draws them.
 _COLORS = {"support": (0.1, 0.6, 1.0, 1.0), "cop": (1.0, 0.2, 0.2, 1.0), "com": (0.1, 0.8, 0.2, 1.0),
            "pcrg": (1.0, 0.8, 0.0, 1.0)}
@@ -58,18 +62,6 @@ def check_bag_path(path, what: str = "--rosbag") -> Path:
     if p.exists():
         raise CpgaitError(f"{what} {p}: exists already; a bag is written into a new folder")
     return p
-
-
-def typestore():
-    """The ``rosbags`` type store of :data:`DISTRO`, its definitions looked up once per type (its
-    serializers look up every nested type's definition on every message otherwise)."""
-    import functools
-
-    from rosbags.typesys import Stores, get_typestore
-
-    ts = get_typestore(Stores(DISTRO))
-    ts.get_msgdef = functools.lru_cache(maxsize=None)(ts.get_msgdef)
-    return ts
 
 
 class BagWriter:
@@ -252,7 +244,8 @@ def write_walk_bag(path, result) -> Path:
         series = {}   # topic -> (msgtype, (T, size) bytes)
 
         def add(topic, msgtype, message, columns, stamp="header.stamp"):
-            series[topic] = (msgtype, serialize_series(ts, msgtype, message, {**_stamp_columns(stamp, t_ns), **columns}))
+            stamps = _stamp_columns(stamp, t_ns) if stamp else {}
+            series[topic] = (msgtype, serialize_series(ts, msgtype, message, {**stamps, **columns}))
 
         add("/clock", "rosgraph_msgs/msg/Clock", tpl["clock"], {}, stamp="clock")
         q_ref = joints.to_urdf(a["q"])
@@ -276,6 +269,16 @@ def write_walk_bag(path, result) -> Path:
             for i, (leg, frame) in enumerate(zip(robot.leg_names, joints.foot_links)):
                 add(f"/feet/{leg}/wrench", "geometry_msgs/msg/WrenchStamped", tpl[frame],
                     {f"wrench.force.{c}": ("<f8", force[:, i, j]) for j, c in enumerate("xyz")})
+            T = bag.T
+            dims = [T["std_msgs/msg/MultiArrayDimension"](label=",".join(robot.leg_names), size=n, stride=n)]
+            forces = T["std_msgs/msg/Float64MultiArray"](layout=T["std_msgs/msg/MultiArrayLayout"](dim=dims, data_offset=0),
+                                                         data=np.zeros(n))
+            add("/feet/forces", "std_msgs/msg/Float64MultiArray", forces,
+                {f"data.{i}": ("<f8", a["force"][:, i]) for i in range(n)}, stamp=None)
+        Float64 = bag.T["std_msgs/msg/Float64"]
+        for topic, key in (("/stability/ssm", "ssm_m"), ("/stability/ssm_com", "ssm_com_m")):
+            if key in a:
+                add(topic, "std_msgs/msg/Float64", Float64(data=0.0), {"data": ("<f8", a[key])}, stamp=None)
         feet, contact, com = a["feet_world"], a["contact"], a["com_world"]
         rings = _support_rings(feet, contact, com)
         markers = tpl["markers"]
