@@ -288,14 +288,11 @@ def test_export_ros2_trajectory_gives_the_run_as_a_joint_trajectory_and_its_cont
 
 
 def test_a_sweep_asking_for_bags_gets_one_per_trial(tmp_path):
-    from cpgait.experiments.sweep import run_sweep
+    from cpgait.experiments.sweep import sweep_rows
 
-    store = run_sweep([{"duration_s": 0.5, "beta": b, "rosbag": "rosbag"} for b in (0.75, 0.85)], tmp_path / "sw",
+    # as cpgait reproduce --rosbag asks for them: the key added to every trial
+    rows = sweep_rows("t", [{"duration_s": 0.5, "beta": b} for b in (0.75, 0.85)], tmp_path / "sw", rosbag=True,
                       workers=1, progress=False)
-    try:
-        rows = store.rows()
-    finally:
-        store.close()
     assert len(rows) == 2
     bags = sorted((tmp_path / "sw" / "rosbags").glob("*/rosbag"))
     assert len(bags) == 2

@@ -56,6 +56,8 @@ def add_arguments(parser) -> None:
     g.add_argument("--resume", action="store_true",
                    help="continue an interrupted table2 or gaits run in the same --out folder (finished trials "
                         "are kept)")
+    g.add_argument("--rosbag", action="store_true",
+                   help="each trial also writes its ROS 2 bag, DIR/rosbags/<trial id>/rosbag (pip install 'cpgait[ros]')")
     g.add_argument("--robots", default=None, metavar="A,B.toml",
                    help="gaits: the robots (names or robot files), default quadruped,hexapod")
 
@@ -72,6 +74,10 @@ def run(args) -> int:
         sweep_flags["robots"] = [r.strip() for r in args.robots.split(",") if r.strip()]
     if args.backend != "local":
         sweep_flags["backend"] = args.backend
+    if args.rosbag:
+        from ..ros.bag import require_rosbags
+        require_rosbags("--rosbag")
+        sweep_flags["rosbag"] = True
     for flag in ("repeats", "workers"):
         if flag in sweep_flags:
             check_int(flag, sweep_flags[flag], lo=1)

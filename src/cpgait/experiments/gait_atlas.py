@@ -86,7 +86,7 @@ def verdict(cell: dict) -> str:
 
 def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, duration: float | None = None,
         workers: int | None = None, backend: str = "local", address: str | None = None, progress: bool = True,
-        robots=None) -> dict:
+        robots=None, rosbag: bool = False) -> dict:
     """Run the atlas (module docstring); returns the summary record."""
     from ..plots import plot_gait_atlas
     from .common import md_table, write_summary
@@ -98,7 +98,8 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     duration = (QUICK_DURATION_S if quick else DURATION_S) if duration is None else check_positive("--duration", duration)
     robots = list(robots) if robots else ["quadruped", "hexapod"]
     configs, labels = atlas_trials(robots, repeats, duration)
-    rows = sweep_rows(NAME, configs, out_dir, workers=workers, backend=backend, address=address, progress=progress)
+    rows = sweep_rows(NAME, configs, out_dir, workers=workers, backend=backend, address=address, progress=progress,
+                      rosbag=rosbag)
     cells: dict = {}
     for row in rows:   # the store's index is the trial's place in ``configs`` (as Table 2 reads it)
         if row["status"] == "error":   # a fall is a result

@@ -278,9 +278,13 @@ def resolve_trials(configs: list[dict], first_index: int = 0) -> tuple[list[Tria
     return trials, ids
 
 
-def sweep_rows(name: str, configs: list, out_dir, **kw) -> list[dict]:
+def sweep_rows(name: str, configs: list, out_dir, rosbag: bool = False, **kw) -> list[dict]:
     """:func:`run_sweep` of a reproduction's trial ``configs`` (its definition ``{name: configs}``),
-    then every finished trial's row (:meth:`~.store.Store.rows`); ``kw``: run_sweep's options."""
+    then every finished trial's row (:meth:`~.store.Store.rows`); ``rosbag``: each trial writes its
+    ROS 2 bag (``OUT/rosbags/<trial id>/rosbag``); ``kw``: run_sweep's options."""
+    if rosbag:
+        from ..pipeline.config import DEFAULT_ROSBAG
+        configs = [{**c, "rosbag": DEFAULT_ROSBAG} for c in configs]
     store = run_sweep(configs, out_dir, definition={name: configs}, **kw)
     try:
         return store.rows()

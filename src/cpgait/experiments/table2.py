@@ -131,7 +131,7 @@ def _mean_std(values) -> tuple[float | None, float | None]:
 
 def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, duration: float | None = None,
         workers: int | None = None, backend: str = "local", address: str | None = None,
-        progress: bool = True, conditions=None) -> dict:
+        progress: bool = True, conditions=None, rosbag: bool = False) -> dict:
     """Run the table (see the module docstring); returns the summary record."""
     from ..plots import plot_table2
     from .common import md_table, write_summary
@@ -146,7 +146,8 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     if duration is not None:
         check_positive("--duration", duration)
     configs, labels = table2_trials(spec, repeats, duration, conditions)
-    rows = sweep_rows("table2", configs, out_dir, workers=workers, backend=backend, address=address, progress=progress)
+    rows = sweep_rows("table2", configs, out_dir, workers=workers, backend=backend, address=address, progress=progress,
+                      rosbag=rosbag)
     cells = collect(rows, labels)
 
     names = [c["name"] for c in spec["condition"] if conditions is None or c["name"] in conditions]
