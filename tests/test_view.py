@@ -397,7 +397,8 @@ def test_model_drawing_is_mujocos_geometry_at_a_walk_step():
     s.advance(45)   # mid-walk: legs in transfer, the body rolled and pitched a little
     be = s.walk.backend
     m, d = be.model, be.data
-    mujoco.mj_kinematics(m, d)   # geom_xpos of the state after the last physics step
+    # mjData's positions (geom_xpos, xpos) are of the state the sensing read: mj_step computes them
+    # before it integrates, and the measured angles are that state's (cpgait.backends.mujoco.kernel)
     body = be._body
     a = {k: np.array(v) for k, v in s.arrays().items()}
     k = len(a["t"]) - 1

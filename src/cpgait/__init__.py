@@ -3,9 +3,46 @@
 The package follows the chapter's split of walking into a temporal subsystem (when each leg
 moves: :mod:`cpgait.temporal`, :mod:`cpgait.gaits`, :mod:`cpgait.companding`) and a spatial
 subsystem (where each foot goes: :mod:`cpgait.spatial`, :mod:`cpgait.kinematics`).
+
+The library's front door (each name is imported on first use, so ``import cpgait`` stays light)::
+
+    import cpgait
+    result = cpgait.run_walk(cpgait.WalkConfig(robot="hexapod", gait="tripod", backend="mujoco", duration_s=10))
+    result.metrics["speed_mps"], result.arrays["feet_world"]     # docs/output.md
+    walk = cpgait.Walk(cpgait.build(cfg), cpgait.make_backend(cfg, cpgait.get_robot(cfg.robot)))  # step by step
+    cpgait.write_walk_bag("runs/bag", result)                   # a ROS 2 bag (the ros extra)
 """
 
 __version__ = "0.1.0"
+
+#: Public name -> the module that defines it.
+_EXPORTS = {
+    "WalkConfig": "cpgait.pipeline.config", "resolve": "cpgait.pipeline.config",
+    "run_walk": "cpgait.pipeline.walk", "Walk": "cpgait.pipeline.walk", "WalkResult": "cpgait.pipeline.walk",
+    "make_backend": "cpgait.pipeline.walk", "build": "cpgait.pipeline.build",
+    "get_robot": "cpgait.robots", "load_robot_toml": "cpgait.robots",
+    "get_gait": "cpgait.gaits", "gait_names": "cpgait.gaits",
+    "run_sweep": "cpgait.experiments.sweep", "expand_grid": "cpgait.experiments.sweep",
+    "write_walk_bag": "cpgait.ros.bag",
+    "CpgaitError": "cpgait.errors",
+}
+
+__all__ = sorted([*_EXPORTS, "optimize", "__version__"])
+
+
+def __getattr__(name: str):
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'cpgait' has no attribute {name!r}")
+    import importlib
+
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__():
+    return __all__
 
 
 def optimize(space, out_dir, **kwargs):

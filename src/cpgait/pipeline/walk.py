@@ -89,7 +89,7 @@ class Walk:
         self.built, self.backend = built, backend
         cfg, robot = built.cfg, built.robot
         self.n_steps = cfg.n_steps + 1
-        physics = hasattr(backend, "plant")   # a backend with a plant of its own (MuJoCo) senses forces
+        physics = backend is not None and backend.plant is not None   # a compiled plant of its own senses forces
         if physics:
             built.with_plant(backend.plant, backend.sense)
         p = built.params
@@ -97,7 +97,7 @@ class Walk:
         self.spec = trace.TraceSpec(physics=physics, loop=loop, admittance=loop and physics and p.admittance.active,
                                     load_feedback=p.feedback.load_sigma > 0.0, attitude=p.feedback.attitude_gain > 0.0,
                                     placement=p.feedback.placement_gain_s > 0.0,
-                                    servos=getattr(backend, "realtime", False))
+                                    servos=backend is not None and backend.realtime)
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run
@@ -121,10 +121,10 @@ class Walk:
         if k_end > self.n_steps:   # the compiled loop writes the trace's rows unchecked
             raise ValueError(f"run_to({k_end}): the trace holds {self.n_steps} steps; grow() it first")
         while self.k < k_end:
-            if self.k > 0 and be is not None and getattr(be, "pending_stop", None) is not None:
+            if self.k > 0 and be is not None and be.pending_stop is not None:
                 be.apply(b.state.q_ref.reshape(b.robot.n_legs, 3))   # raises the stop found while settling
             k1, pause = k_end, -1.0
-            frame_t = getattr(be, "next_frame_t", -1.0)
+            frame_t = -1.0 if be is None else be.next_frame_t
             if frame_t >= 0.0:   # end the chunk at the step whose period holds the next frame
                 pause = frame_t
                 k1 = min(k1, max(self.k + 1, math.ceil(frame_t / b.cfg.dt - 1e-9) + 1))
@@ -134,7 +134,7 @@ class Walk:
             finally:   # also when Ctrl-C arrived during the call: the steps it ran are kept
                 self.k = int(self.progress[0])
                 status = int(self.progress[1])
-                if be is not None and hasattr(be, "advanced"):
+                if be is not None:
                     be.advanced(max(0, self.k - max(k0, 1)) + (1 if status > 0 else 0))
             if status == PAUSED:
                 be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * b.params.plant.mujoco.timestep,
@@ -211,13 +211,13 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
             from tqdm import tqdm
             bar = tqdm(total=walk.n_steps - 1, unit="step", desc=f"walk {robot.name} ({cfg.backend})", delay=2.0,
                        leave=False)
-        if getattr(backend, "realtime", False):
+        if backend is not None and backend.realtime:
             from ..backends.ssc32.realtime import RealtimeAborted, run_realtime
 
             def sent(k: int, t_s: float, q) -> None:
                 walk.tr.pulses[k] = backend.last_pulses_us
             try:
-                clock = {k: getattr(backend, k) for k in ("clock", "sleep") if hasattr(backend, k)}
+                clock = {k: v for k, v in (("clock", backend.clock), ("sleep", backend.sleep)) if v is not None}
                 stats = run_realtime(walk.step_once, cfg.dt, walk.n_steps, backend, on_step=sent, **clock)
             except RealtimeAborted as exc:
                 stats = exc.stats
@@ -240,8 +240,7 @@ def run_walk(cfg: WalkConfig, backend=None, progress: bool = False, built: Built
             bar.close()
         if backend is not None:
             backend.close()
-            if hasattr(backend, "metrics"):
-                extra.update(backend.metrics())
+            extra.update(backend.metrics())
     if walk.k == 0:
         if stop_reason == "interrupted":   # nothing ran: the interrupt is the caller's
             raise KeyboardInterrupt

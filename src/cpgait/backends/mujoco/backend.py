@@ -71,6 +71,7 @@ from ..events import BackendStop
 from ...stability.geometry import CONTACT_THRESHOLD_N
 from ..kinematic import Sensing, kinematic_consts, kinematic_state
 from ..plants import PAUSED, PLANT_MUJOCO, Plant, empty_sense, plant_period
+from ..contract import Backend
 
 GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
@@ -102,7 +103,7 @@ STAND_CHECK_S = 2.0
 STAND_HEIGHT_TOL = 0.15
 
 
-class MujocoBackend:
+class MujocoBackend(Backend):
     """The robot in MuJoCo. ``dt`` is the control period [s]; see the module docstring.
 
     Attributes after a run: ``energy_j`` (servo positive work [J]), ``mass_kg`` (robot plus payload),
@@ -180,40 +181,35 @@ class MujocoBackend:
         servo = [int(a) for a in self._cadr]
         joint = [int(m.actuator_trnid[a, 0]) for a in servo]
         self._sign, self._offset = sign, offset
-        idx = K.empty_index(n)
-        idx[K.I_BODY] = self._body
-        idx[K.I_BELLY] = adr("body_touch")
-        for i, (k, site) in enumerate(zip(names, self._foot_sites)):
-            b = K.N_INDEX_HEAD + K.LEG_SLOTS * i
-            idx[b + K.S_TOUCH], idx[b + K.S_SITE], idx[b + K.S_ACC] = adr(f"{k}_touch"), site, adr(f"{k}_shoulder_acc")
-            idx[b + K.S_QPOS: b + K.S_QPOS + 3] = self._qadr[3 * i: 3 * i + 3]
-            idx[b + K.S_QVEL: b + K.S_QVEL + 3] = [m.jnt_dofadr[j] for j in joint[3 * i: 3 * i + 3]]
-            idx[b + K.S_CTRL: b + K.S_CTRL + 3] = servo[3 * i: 3 * i + 3]
-        par = np.zeros(K.N_PARAMS)
-        par[K.P_DT], par[K.P_GRAVITY] = self.dt, GRAVITY
-        par[K.P_TAN_SLOPE], par[K.P_COS_SLOPE] = self._tan_slope, self._cos_slope
-        par[K.P_FALL_HEIGHT], par[K.P_FALL_TILT], par[K.P_PITCH_REF] = (self._fall_height_m, self.fall_tilt_rad,
-                                                                        self._pitch_ref)
-        par[K.P_FORCE_MEAN] = 1.0 if self.force_period_mean else 0.0
-        hfield = np.zeros((1, 1))
-        kind = self.terrain.kind
-        idx[K.I_GROUND] = {"flat": K.GROUND_FLAT, "slope": K.GROUND_SLOPE}.get(kind, K.GROUND_HFIELD)
-        if idx[K.I_GROUND] == K.GROUND_HFIELD:
+        hfield, h_x0, h_cell, h_lim = np.zeros((1, 1)), 0.0, 0.0, 0.0
+        ground = {"flat": K.GROUND_FLAT, "slope": K.GROUND_SLOPE}.get(self.terrain.kind, K.GROUND_HFIELD)
+        if ground == K.GROUND_HFIELD:
             hfield = np.ascontiguousarray(self.terrain.heights())
             c = self.terrain.grid_coords()
-            par[K.P_H_X0], par[K.P_H_CELL], par[K.P_H_LIM] = c[0], self.terrain.cell_m, c[-1]
-        self._kidx = idx
+            h_x0, h_cell, h_lim = float(c[0]), float(self.terrain.cell_m), float(c[-1])
         mj_step = K.mj_step_function()
         if mj_step is None:
             raise CpgaitError(f"cannot find libmujoco next to the mujoco package ({os.path.dirname(mujoco.__file__)}); "
                               f"reinstall mujoco from PyPI (pip install --force-reinstall mujoco)")
         d = self.data   # numpy views of mjData's fixed buffers
-        self._mp = K.MujocoPlant(mj_step, self.model._address, self.data._address, self.n_substeps,
-                                 float(self.options.timestep_s), d.ctrl, d.qpos, d.qvel, d.actuator_force,
-                                 d.sensordata, d.site_xpos, d.xpos, d.xmat, d.subtree_com, d.warning.number, idx,
-                                 par, hfield, np.zeros(n), np.zeros(1), np.zeros(3), float(self.contact_threshold_n),
-                                 np.zeros(n + 1), np.ascontiguousarray(sign, dtype=float),
-                                 np.ascontiguousarray(offset, dtype=float))
+        per_joint = lambda values: np.array(values, dtype=np.int64).reshape(n, 3)   # noqa: E731
+        self._mp = K.MujocoPlant(
+            mj_step=mj_step, model_ptr=self.model._address, data_ptr=self.data._address, n_substeps=self.n_substeps,
+            timestep=float(self.options.timestep_s), dt=float(self.dt),
+            ctrl=d.ctrl, qpos=d.qpos, qvel=d.qvel, act_force=d.actuator_force, sensordata=d.sensordata,
+            site_xpos=d.site_xpos, xpos=d.xpos, xmat=d.xmat, subtree_com=d.subtree_com, warnings=d.warning.number,
+            body=int(self._body), belly_adr=adr("body_touch"),
+            touch_adr=np.array([adr(f"{k}_touch") for k in names], dtype=np.int64),
+            foot_site=np.asarray(self._foot_sites, dtype=np.int64),
+            acc_adr=np.array([adr(f"{k}_shoulder_acc") for k in names], dtype=np.int64),
+            qpos_adr=per_joint(self._qadr), qvel_adr=per_joint([m.jnt_dofadr[j] for j in joint]),
+            actuator=per_joint(servo), joint_sign=np.ascontiguousarray(sign, dtype=float),
+            joint_offset=np.ascontiguousarray(offset, dtype=float),
+            gravity=float(GRAVITY), contact_n=float(self.contact_threshold_n), force_mean=bool(self.force_period_mean),
+            ground=int(ground), tan_slope=float(self._tan_slope), cos_slope=float(self._cos_slope),
+            fall_height=float(self._fall_height_m), fall_tilt=float(self.fall_tilt_rad), pitch_ref=float(self._pitch_ref),
+            hfield=hfield, h_x0=h_x0, h_cell=h_cell, h_lim=h_lim, warn0=np.zeros(1, dtype=np.int64),
+            acc_sq=np.zeros(n), energy=np.zeros(1), diag=np.zeros(3), force_acc=np.zeros(n + 1))
         #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
         self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
         #: The sensing buffers the plant writes after every step.
@@ -290,10 +286,10 @@ class MujocoBackend:
         self._resume[0] = 0
         self._stop = None
         self._start_xy = d.xpos[self._body, :2].copy()
-        self._kidx[K.I_WARN0] = 0            # settling: any warning at all is a divergence
+        self._mp.warn0[0] = 0            # settling: any warning at all is a divergence
         status = K.control_period(self._mp, 0, 2, self._q_ref, self.sense)
         self._warn0 = np.array(d.warning.number)
-        self._kidx[K.I_WARN0] = int(self._warn0.sum())
+        self._mp.warn0[0] = int(self._warn0.sum())
         try:
             self._raise_for(status, "settling")
         except BackendStop as exc:   # reported by the first step, so the trace keeps the start row
@@ -326,7 +322,7 @@ class MujocoBackend:
         mujoco.mj_resetDataKeyframe(m, d, self._home)   # the neutral stance
         settle_s = max(self.settle_s, STAND_CHECK_S)
         mujoco.mj_step(m, d, nstep=int(round(settle_s / m.opt.timestep)))
-        self._kidx[K.I_WARN0] = 0
+        self._mp.warn0[0] = 0
         status = K.control_period(self._mp, 0, 2, self._q_ref, s)
         planned = start_height_m(robot, self.terrain, self.options) - self.options.start_clearance_m   # on its ground
         why = None

@@ -34,20 +34,6 @@ OK, DIVERGED, BELLY, LOW, TILTED = 0, 1, 2, 3, 4
 #: Ground kinds of the fall check.
 GROUND_FLAT, GROUND_SLOPE, GROUND_HFIELD = 0, 1, 2
 
-# Layout of the ``params`` float array.
-(P_DT, P_GRAVITY, P_TAN_SLOPE, P_COS_SLOPE, P_FALL_HEIGHT, P_FALL_TILT, P_PITCH_REF, P_H_X0, P_H_CELL, P_H_LIM,
- P_FORCE_MEAN) = range(11)
-N_PARAMS = 11
-# Layout of the ``index`` int array: body id, belly touch sensor address, ground kind, (two unused
-# slots), warning total at the start, then per leg (LEG_SLOTS) the touch sensor address, the foot
-# site id, the 3 accelerometer addresses, and per joint (coxa, femur, tibia) its qpos address, its
-# qvel address and its servo's actuator index.
-I_BODY, I_BELLY, I_GROUND, _I_UNUSED1, _I_UNUSED2, I_WARN0 = range(6)
-N_INDEX_HEAD = 6
-LEG_SLOTS = 14
-S_TOUCH, S_SITE, S_ACC, S_QPOS, S_QVEL, S_CTRL = 0, 1, 2, 5, 8, 11
-
-
 def mj_step_function():
     """``mj_step(const mjModel*, mjData*)`` of the loaded ``libmujoco`` as a ctypes function, or None."""
     import mujoco
@@ -85,49 +71,48 @@ def control_period(mp, n_substeps, account, q_ref, se):
             [N m] (``actuator_force``, in cpgait's joint sense), contact (forces above
             ``contact_n``, :data:`cpgait.stability.geometry.CONTACT_THRESHOLD_N`).
 
-    **Force reading.** With ``params[P_FORCE_MEAN]`` = 1 (the default of the backend) the sensed
+    **Force reading.** With ``mp.force_mean`` (the default of the backend) the sensed
     forces are the touch sensors' mean over the physics steps of the control period so far
     (``mp.force_acc`` (N + 1,): the summed forces and their count, kept across the calls of one
     period that a video frame splits, reset when the period ends, ``account`` = 1): a sampled force
     sensor behind an anti-aliasing filter. The servo references change in steps once a period and
-    the contact forces ring at that rate, so the sample at the period's end alone is biased. 0 gives
+    the contact forces ring at that rate, so the sample at the period's end alone is biased. False gives
     that sample (and so does a call that takes no physics step, the start row).
 
-    Returns ``OK``, ``DIVERGED`` (a MuJoCo warning counter grew past ``index[I_WARN0]``), ``BELLY``,
+    Returns ``OK``, ``DIVERGED`` (MuJoCo's warning counters add up to more than ``mp.warn0``), ``BELLY``,
     ``LOW`` or ``TILTED`` (the fall criteria of :mod:`cpgait.backends.mujoco.backend`).
     """
-    index, params, xmat, sensordata = mp.index, mp.params, mp.xmat, mp.sensordata
+    xmat, sensordata = mp.xmat, mp.sensordata
     n = mp.acc_sq.shape[0]
     sgn, off = mp.joint_sign, mp.joint_offset
     if n_substeps > 0:
         for i in range(n):
             for k in range(3):
                 j = 3 * i + k
-                mp.ctrl[index[N_INDEX_HEAD + LEG_SLOTS * i + S_CTRL + k]] = (q_ref[j] - off[j]) * sgn[j]
+                mp.ctrl[mp.actuator[i, k]] = (q_ref[j] - off[j]) * sgn[j]
         acc = mp.force_acc
         for _ in range(n_substeps):
             mp.mj_step(mp.model_ptr, mp.data_ptr)
             for i in range(n):
-                acc[i] += sensordata[index[N_INDEX_HEAD + LEG_SLOTS * i + S_TOUCH]]
+                acc[i] += sensordata[mp.touch_adr[i]]
             acc[n] += 1.0
-    mean = params[P_FORCE_MEAN] > 0.0 and mp.force_acc[n] > 0.0
-    body = index[I_BODY]
+    mean = mp.force_mean and mp.force_acc[n] > 0.0
+    body = mp.body
     r20, r21, r22 = xmat[body, 6], xmat[body, 7], xmat[body, 8]
-    g = params[P_GRAVITY]
+    g = mp.gravity
     for i in range(n):
-        base = N_INDEX_HEAD + LEG_SLOTS * i
-        f = mp.force_acc[i] / mp.force_acc[n] if mean else sensordata[index[base + S_TOUCH]]
+        f = mp.force_acc[i] / mp.force_acc[n] if mean else sensordata[mp.touch_adr[i]]
         se.forces[i] = f
         se.contact[i] = f > mp.contact_n
-        site = index[base + S_SITE]
+        site = mp.foot_site[i]
         for k in range(3):
             # the angles of the state the positions below were computed from: mj_step computes
             # positions before it integrates, and implicitfast moves a hinge by dt * its new velocity
-            qa = mp.qpos[index[base + S_QPOS + k]] - mp.timestep * mp.qvel[index[base + S_QVEL + k]]
+            qa = mp.qpos[mp.qpos_adr[i, k]] - mp.timestep * mp.qvel[mp.qvel_adr[i, k]]
             se.q[i, k] = qa * sgn[3 * i + k] + off[3 * i + k]
-            se.effort[i, k] = mp.act_force[index[base + S_CTRL + k]] * sgn[3 * i + k]
+            se.effort[i, k] = mp.act_force[mp.actuator[i, k]] * sgn[3 * i + k]
             se.feet[i, k] = mp.site_xpos[site, k]
-        a = index[base + S_ACC]
+        a = mp.acc_adr[i]
         az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
         se.acc[i] = az
         if account == 1:
@@ -151,76 +136,119 @@ def control_period(mp, n_substeps, account, q_ref, se):
     if account == 1:
         work = 0.0
         for i in range(n):
-            base = N_INDEX_HEAD + LEG_SLOTS * i
             for k in range(3):
-                pw = mp.act_force[index[base + S_CTRL + k]] * mp.qvel[index[base + S_QVEL + k]]
+                pw = mp.act_force[mp.actuator[i, k]] * mp.qvel[mp.qvel_adr[i, k]]
                 if pw > 0.0:
                     work += pw
-        mp.energy[0] += work * params[P_DT]
+        mp.energy[0] += work * mp.dt
     total = 0
     for w in range(mp.warnings.shape[0]):
         total += mp.warnings[w]
-    if total != index[I_WARN0]:
+    if total != mp.warn0[0]:
         return DIVERGED
-    if sensordata[index[I_BELLY]] > 0.0:
+    if sensordata[mp.belly_adr] > 0.0:
         return BELLY
-    kind = index[I_GROUND]
+    kind = mp.ground
     ground = 0.0
     if kind == GROUND_SLOPE:
-        ground = x * params[P_TAN_SLOPE]
+        ground = x * mp.tan_slope
     elif kind == GROUND_HFIELD:
-        lim, x0, cell = params[P_H_LIM], params[P_H_X0], params[P_H_CELL]
+        lim, x0, cell = mp.h_lim, mp.h_x0, mp.h_cell
         if abs(x) <= lim and abs(y) <= lim:   # grid point nearest to (x, y); outside the field z = 0
             ground = mp.hfield[int(round((y - x0) / cell)), int(round((x - x0) / cell))]
     mp.diag[0] = z - ground
     mp.diag[1] = roll
     mp.diag[2] = pitch
-    if (z - ground) * params[P_COS_SLOPE] < params[P_FALL_HEIGHT]:
+    if (z - ground) * mp.cos_slope < mp.fall_height:
         return LOW
-    tilt = params[P_FALL_TILT]
-    if abs(roll) > tilt or abs(pitch - params[P_PITCH_REF]) > tilt:
+    tilt = mp.fall_tilt
+    if abs(roll) > tilt or abs(pitch - mp.pitch_ref) > tilt:
         return TILTED
     return OK
 
 
 class MujocoPlant(NamedTuple):
-    """One MuJoCo model and its data as the compiled control period reads them."""
+    """One MuJoCo model and its data as the compiled control period reads them, by name.
 
-    mj_step: object          # the ctypes mj_step (:func:`mj_step_function`)
-    model_ptr: int           # MjModel._address
-    data_ptr: int            # MjData._address
-    n_substeps: int          # physics steps per control period
-    timestep: float          # [s]
-    ctrl: np.ndarray         # the mjData views
-    qpos: np.ndarray
-    qvel: np.ndarray
-    act_force: np.ndarray
-    sensordata: np.ndarray
-    site_xpos: np.ndarray
-    xpos: np.ndarray
-    xmat: np.ndarray
-    subtree_com: np.ndarray
-    warnings: np.ndarray     # warning.number
-    index: np.ndarray        # int64 addresses (module layout I_*, then LEG_SLOTS per leg)
-    params: np.ndarray       # float64 constants (module layout P_*)
-    hfield: np.ndarray       # (n, n) [m] height-field samples (rows y, columns x)
-    acc_sq: np.ndarray       # (N,) summed squared shoulder accelerations
-    energy: np.ndarray       # (1,) [J] servo positive work
-    diag: np.ndarray         # (3,) height above the ground [m], roll, pitch [rad] of the last check
-    contact_n: float         # [N] contact threshold (CONTACT_THRESHOLD_N)
-    force_acc: np.ndarray    # (N + 1,) touch forces summed over the period's physics steps, and their count
-    joint_sign: np.ndarray   # (3N,) q_model = sign (q - offset), leg order
-    joint_offset: np.ndarray  # (3N,) [rad]
+    Each annotation says what the placeholder of the field is (:func:`placeholder` derives it):
+    ``f8``, ``i8``, ``b1`` a scalar; ``f8[N,3]`` an array (``N`` the legs); ``i4[2:2]`` a strided
+    view (mjData's ``warning.number``); ``fn`` the ctypes ``mj_step``."""
+
+    # the engine
+    mj_step: "fn"             # the ctypes mj_step (:func:`mj_step_function`)
+    model_ptr: "i8"           # MjModel._address
+    data_ptr: "i8"            # MjData._address
+    n_substeps: "i8"          # physics steps per control period
+    timestep: "f8"            # [s] physics timestep
+    dt: "f8"                  # [s] control period (the servo work's sample interval)
+    # the mjData views (fixed buffers for the MjData's lifetime)
+    ctrl: "f8[1]"
+    qpos: "f8[1]"
+    qvel: "f8[1]"
+    act_force: "f8[1]"
+    sensordata: "f8[1]"
+    site_xpos: "f8[1,1]"
+    xpos: "f8[1,1]"
+    xmat: "f8[1,1]"
+    subtree_com: "f8[1,1]"
+    warnings: "i4[2:2]"       # warning.number
+    # where the signals are in the model, per leg in leg order (coxa, femur, tibia per joint)
+    body: "i8"                # the base body's id
+    belly_adr: "i8"           # sensordata address of the belly's touch sensor
+    touch_adr: "i8[N]"        # sensordata address of each foot's touch sensor
+    foot_site: "i8[N]"        # each foot site's id
+    acc_adr: "i8[N]"          # sensordata address of each shoulder accelerometer (3 values)
+    qpos_adr: "i8[N,3]"       # each joint's qpos address
+    qvel_adr: "i8[N,3]"       # each joint's qvel (dof) address
+    actuator: "i8[N,3]"       # each joint's servo (actuator index)
+    joint_sign: "f8[3N]"      # q_model = sign (q - offset), leg order
+    joint_offset: "f8[3N]"    # [rad]
+    # sensing
+    gravity: "f8"             # [m/s^2]
+    contact_n: "f8"           # [N] contact threshold (CONTACT_THRESHOLD_N)
+    force_mean: "b1"          # forces: the mean over the period's physics steps (else the last sample)
+    # the fall and divergence checks
+    ground: "i8"              # GROUND_FLAT, GROUND_SLOPE or GROUND_HFIELD
+    tan_slope: "f8"
+    cos_slope: "f8"
+    fall_height: "f8"         # [m] body height above the ground below which it fell
+    fall_tilt: "f8"           # [rad] roll / pitch (from pitch_ref) beyond which it fell
+    pitch_ref: "f8"           # [rad] the pitch of the standing robot
+    hfield: "f8[1,1]"         # (n, n) [m] height-field samples (rows y, columns x)
+    h_x0: "f8"                # [m] the height field's first grid coordinate
+    h_cell: "f8"              # [m] its grid spacing
+    h_lim: "f8"               # [m] its last grid coordinate
+    warn0: "i8[1]"            # MuJoCo's warning total that is not a divergence (set at the start)
+    # accumulated while it runs
+    acc_sq: "f8[N]"           # summed squared shoulder accelerations
+    energy: "f8[1]"           # [J] servo positive work
+    diag: "f8[3]"             # height above the ground [m], roll, pitch [rad] of the last check
+    force_acc: "f8[N+1]"      # touch forces summed over the period's physics steps, and their count
+
+
+_SCALARS = {"f8": 0.0, "i8": 0, "b1": False}
+
+
+def _zero(spec: str, n_legs: int):
+    """The placeholder value of a :class:`MujocoPlant` annotation for ``n_legs`` legs."""
+    if spec == "fn":
+        return _NEVER_STEP
+    if spec in _SCALARS:
+        return _SCALARS[spec]
+    dtype, _, dims = spec.partition("[")
+    if dims == "2:2]":   # a strided view
+        return np.zeros(4, dtype=np.dtype(dtype))[::2]
+    sizes = {"N": n_legs, "3N": 3 * n_legs, "N+1": n_legs + 1}
+    shape = tuple(sizes[d] if d in sizes else int(d) for d in dims.rstrip("]").split(","))
+    return np.zeros(shape, dtype=np.dtype(dtype))
 
 
 def placeholder(n_legs: int) -> MujocoPlant:
-    """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs)."""
-    z1, z2 = np.zeros(1), np.zeros((1, 1))
-    # mjData's warning.number is a strided view: the placeholder's is one too (one compiled type)
-    warnings = np.zeros(4, dtype=np.int32)[::2]
-    return MujocoPlant(_NEVER_STEP, 0, 0, 0, 0.0, z1, z1, z1, z1, z1, z2, z2, z2, z2, warnings,
-                       empty_index(n_legs), np.zeros(N_PARAMS), z2, np.zeros(n_legs), z1, np.zeros(3), 0.0,
-                       np.zeros(n_legs + 1), np.ones(3 * n_legs), np.zeros(3 * n_legs))
+    """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs),
+    every field the zero its annotation names."""
+    specs = {name: str(getattr(spec, "__forward_arg__", spec)).strip("'\"")   # a typing.ForwardRef or its text
+             for name, spec in MujocoPlant.__annotations__.items()}
+    return MujocoPlant(**{name: _zero(spec, n_legs) for name, spec in specs.items()})
 
 
 def _never(model, data):   # pragma: no cover - a placeholder is never stepped
@@ -228,8 +256,3 @@ def _never(model, data):   # pragma: no cover - a placeholder is never stepped
 
 
 _NEVER_STEP = ctypes.CFUNCTYPE(None, ctypes.c_void_p, ctypes.c_void_p)(_never)
-
-
-def empty_index(n_legs: int) -> np.ndarray:
-    """A zeroed ``index`` array for ``n_legs`` legs."""
-    return np.zeros(N_INDEX_HEAD + LEG_SLOTS * n_legs, dtype=np.int64)

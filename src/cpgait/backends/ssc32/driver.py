@@ -46,6 +46,7 @@ from ...legs import JOINTS, leg_names
 from .protocol import (BITS_PER_BYTE, CR, PULSE_OFF, TIME_MAX_MS, check_baud, command_bytes_per_second,
                              group_move, query_pulse, query_status, query_version)
 from .transport import DryRunTransport, SerialTransport, Transport
+from ..contract import Backend
 
 
 class SafetyClampWarning(UserWarning):
@@ -81,7 +82,7 @@ def ramp_pulses(start_us: np.ndarray, goal_us: np.ndarray, max_step_us: np.ndarr
     return [np.rint(start + (goal - start) * k / n).astype(int) for k in range(1, n + 1)]
 
 
-class Ssc32Backend:
+class Ssc32Backend(Backend):
     """Sends joint references to an SSC-32 through a :class:`~.ssc32_transport.Transport`.
 
     ``control_hz``: the rate :meth:`apply` is called at; each group move takes ``T`` = one period,
