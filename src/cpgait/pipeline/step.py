@@ -42,6 +42,7 @@ from numba import njit
 from .._control_kernel import _compand_serial, _phase_serial
 from ..backends.plants import PAUSED, plant_period, plant_sense
 from ..kinematics import DLS_MAX_ITER, GENERIC, _hip_from_body, foot_body_into, ik_leg_into
+from ..layout import allocate
 from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
 from ..spatial._neural_kernel import ffnn_offsets_into
 from ..spatial._parametric_kernel import _serial as _table_path
@@ -166,33 +167,34 @@ class State(NamedTuple):
 
 
 class Scratch(NamedTuple):
-    """Work arrays of one step (allocated once per run)."""
+    """Work arrays of one step (allocated once per run); each annotation is the field's type and
+    shape (:mod:`cpgait.layout`; ``N`` legs, ``M`` preview horizons)."""
 
-    new_osc: np.ndarray       # (1, N, 2)
-    k: np.ndarray             # (6, N, 2) RK4 stages
-    signal: np.ndarray        # (N, 2) the source's output vector
-    unit_signal: np.ndarray   # (N, 2) unit vectors (the preview plans with unit magnitude)
-    new_phase: np.ndarray     # (1, N)
-    new_beta: np.ndarray      # (1, N)
-    new_tab: np.ndarray       # (1, N) int64
-    wc: np.ndarray            # (N, N) coupling terms in force
-    ws: np.ndarray            # (N, N)
-    p_phase: np.ndarray       # (M, N) preview
-    p_beta: np.ndarray
-    p_tab: np.ndarray
-    p_cphase: np.ndarray
-    p_ref: np.ndarray
-    p_feet: np.ndarray        # (M, N, 3)
-    p_q: np.ndarray
-    p_bad: np.ndarray
-    p_df: np.ndarray          # (M, 2) zeros
-    feet_dz: np.ndarray       # (N, 3)
-    q_dz: np.ndarray
-    ok_dz: np.ndarray         # (N,) bool
-    stance: np.ndarray        # (N,) bool
-    dz_new: np.ndarray        # (N,)
-    vec2: np.ndarray          # (3, 2) COP, reference, COM in the body frame
-    df_new: np.ndarray        # (2,)
+    new_osc: "f8[1,N,2]"
+    k: "f8[6,N,2]"             # RK4 stages
+    signal: "f8[N,2]"          # the source's output vector
+    unit_signal: "f8[N,2]"     # unit vectors (the preview plans with unit magnitude)
+    new_phase: "f8[1,N]"
+    new_beta: "f8[1,N]"
+    new_tab: "i8[1,N]"
+    wc: "f8[N,N]"              # coupling terms in force
+    ws: "f8[N,N]"
+    p_phase: "f8[M,N]"         # preview (M horizons)
+    p_beta: "f8[M,N]"
+    p_tab: "i8[M,N]"
+    p_cphase: "f8[M,N]"
+    p_ref: "f8[M,N]"
+    p_feet: "f8[M,N,3]"
+    p_q: "f8[M,N,3]"
+    p_bad: "b1[M,N]"
+    p_df: "f8[M,2]"            # zeros
+    feet_dz: "f8[N,3]"
+    q_dz: "f8[N,3]"
+    ok_dz: "b1[N]"
+    stance: "b1[N]"
+    dz_new: "f8[N]"
+    vec2: "f8[3,2]"            # COP, reference, COM in the body frame
+    df_new: "f8[2]"
 
 
 # ---- temporal ----------------------------------------------------------------------------
@@ -637,12 +639,6 @@ def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
 
 def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:
     """Work arrays for an ``n_legs`` robot and ``n_horizons`` preview samples."""
-    n, m = n_legs, n_horizons
-    unit = np.zeros((n, 2))
+    unit = np.zeros((n_legs, 2))
     unit[:, 0] = 1.0
-    return Scratch(np.empty((1, n, 2)), np.empty((6, n, 2)), np.empty((n, 2)), unit, np.empty((1, n)), np.empty((1, n)),
-                   np.empty((1, n), dtype=np.int64), np.empty((n, n)), np.empty((n, n)), np.empty((m, n)),
-                   np.empty((m, n)), np.empty((m, n), dtype=np.int64), np.empty((m, n)), np.empty((m, n)),
-                   np.empty((m, n, 3)), np.empty((m, n, 3)), np.empty((m, n), dtype=np.bool_), np.zeros((m, 2)),
-                   np.empty((n, 3)), np.empty((n, 3)), np.empty(n, dtype=np.bool_), np.empty(n, dtype=np.bool_),
-                   np.empty(n), np.zeros((3, 2)), np.empty(2))
+    return allocate(Scratch, {"N": n_legs, "M": n_horizons}, unit_signal=unit)

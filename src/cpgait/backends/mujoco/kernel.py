@@ -28,6 +28,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ...layout import allocate
+
 #: Status codes of :func:`control_period` (``diag`` holds the values the message needs).
 OK, DIVERGED, BELLY, LOW, TILTED = 0, 1, 2, 3, 4
 
@@ -170,9 +172,8 @@ def control_period(mp, n_substeps, account, q_ref, se):
 class MujocoPlant(NamedTuple):
     """One MuJoCo model and its data as the compiled control period reads them, by name.
 
-    Each annotation says what the placeholder of the field is (:func:`placeholder` derives it):
-    ``f8``, ``i8``, ``b1`` a scalar; ``f8[N,3]`` an array (``N`` the legs); ``i4[2:2]`` a strided
-    view (mjData's ``warning.number``); ``fn`` the ctypes ``mj_step``."""
+    Each annotation is the field's type and shape (:mod:`cpgait.layout`; ``N`` the legs), from which
+    :func:`placeholder` derives the plant of the other backends' runs."""
 
     # the engine
     mj_step: "fn"             # the ctypes mj_step (:func:`mj_step_function`)
@@ -226,29 +227,10 @@ class MujocoPlant(NamedTuple):
     force_acc: "f8[N+1]"      # touch forces summed over the period's physics steps, and their count
 
 
-_SCALARS = {"f8": 0.0, "i8": 0, "b1": False}
-
-
-def _zero(spec: str, n_legs: int):
-    """The placeholder value of a :class:`MujocoPlant` annotation for ``n_legs`` legs."""
-    if spec == "fn":
-        return _NEVER_STEP
-    if spec in _SCALARS:
-        return _SCALARS[spec]
-    dtype, _, dims = spec.partition("[")
-    if dims == "2:2]":   # a strided view
-        return np.zeros(4, dtype=np.dtype(dtype))[::2]
-    sizes = {"N": n_legs, "3N": 3 * n_legs, "N+1": n_legs + 1}
-    shape = tuple(sizes[d] if d in sizes else int(d) for d in dims.rstrip("]").split(","))
-    return np.zeros(shape, dtype=np.dtype(dtype))
-
-
 def placeholder(n_legs: int) -> MujocoPlant:
     """A :class:`MujocoPlant` of the right types that is never stepped (for the other plants' runs),
-    every field the zero its annotation names."""
-    specs = {name: str(getattr(spec, "__forward_arg__", spec)).strip("'\"")   # a typing.ForwardRef or its text
-             for name, spec in MujocoPlant.__annotations__.items()}
-    return MujocoPlant(**{name: _zero(spec, n_legs) for name, spec in specs.items()})
+    every field the zero its annotation names (:func:`cpgait.layout.allocate`)."""
+    return allocate(MujocoPlant, {"N": n_legs}, mj_step=_NEVER_STEP)
 
 
 def _never(model, data):   # pragma: no cover - a placeholder is never stepped
