@@ -257,6 +257,8 @@ def plot_convergence(path: Path, generations, best, population_mean, title: str 
     ax.plot(generations, best, "-o", markersize=3, label="best so far")
     ax.plot(generations, population_mean, ".", alpha=0.6, label="generation mean (feasible)")
     ax.set_xlabel("generation")
+    from matplotlib.ticker import MaxNLocator
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))   # generations are whole numbers
     ax.set_ylabel("objective")
     ax.set_title(title or "convergence")
     ax.legend(fontsize=8)

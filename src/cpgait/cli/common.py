@@ -89,6 +89,7 @@ class Output:
         self.work = out if in_place else out.with_name(f".{out.name}.partial-{tag}{'' if folder else out.suffix}")
         self.kept: Path | None = None
         self._made: list[Path] = []
+        self._before = None
 
     def __enter__(self) -> Path:
         from .interrupts import deferred
@@ -101,6 +102,7 @@ class Output:
                 if self.folder and not (self.in_place and self.work.exists()):
                     self.work.mkdir()
                     self._made.append(self.work)
+                self._before = _snapshot(self.work)   # an in-place folder: what it held, to tell a change
             except OSError as exc:
                 self._remove_made()
                 raise CpgaitError(f"{self.flag} {str(self.path)!r} cannot be created: {exc.strerror}") from None
@@ -133,6 +135,8 @@ class Output:
                 return self._raise_with(exc, f"it cannot be moved to {str(self.path)!r} ({move_exc.strerror}); {where}")
         if exc is None:
             return False
+        if self.in_place and _snapshot(self.work) == self._before:
+            return self._raise_with(exc, f"nothing was written; {str(self.kept)!r} is as it was")
         where = f"what was written is in {str(self.kept)!r}"
         return self._raise_with(exc, where + (f" (the old {str(self.path)!r} is untouched)" if self.kept != self.path
                                               and old else ""))
@@ -184,6 +188,14 @@ class Output:
 def output_folder(path, force: bool, **kw) -> Output:
     """The checked output folder ``--out DIR`` of a command (:class:`Output`)."""
     return Output(path, force, **kw)
+
+
+def _snapshot(folder: Path):
+    """What a folder holds: (relative path, size, modification time) of every file, or None."""
+    if not folder.is_dir():
+        return None
+    return sorted((str(f.relative_to(folder)), f.stat().st_size, f.stat().st_mtime_ns)
+                  for f in folder.rglob("*") if f.is_file())
 
 
 def output_file(path, force: bool, suffix: str | None, flag: str = "--out", **kw) -> Output:
@@ -242,3 +254,37 @@ def add_executor_arguments(p, what: str) -> None:
                    help="local process pool (default) or Ray tasks (pip install 'cpgait[ray]')")
     p.add_argument("--address", default=None, metavar="ADDR",
                    help="Ray cluster address (e.g. auto or ray://host:10001); default: start a local Ray instance")
+
+
+def add_set_argument(p, what: str) -> None:
+    """``--set KEY=VALUE`` (repeatable): a walk field over the base of ``what`` (a sweep, a search)."""
+    p.add_argument("--set", action="append", default=[], metavar="KEY=VALUE", dest="set_values",
+                   help=f"a walk parameter over the [base] of the {what} (its field name, in the field's unit, as "
+                        f"in --config files: e.g. --set duration_s=10 --set robot=hexapod); repeatable")
+
+
+def parse_sets(items: list[str]) -> dict:
+    """The fields of ``--set KEY=VALUE`` items, each parsed and checked as its field (units, range)."""
+    from ..pipeline.config import FIELD_BY_NAME
+
+    out: dict = {}
+    for item in items:
+        key, sep, text = item.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise CpgaitError(f"--set {item!r}: KEY=VALUE is required, e.g. --set duration_s=10")
+        spec = FIELD_BY_NAME.get(key)
+        if spec is None:
+            import difflib
+            near = difflib.get_close_matches(key, list(FIELD_BY_NAME), n=3)
+            raise CpgaitError(f"--set {key}: not a walk parameter" + (f"; did you mean {', '.join(near)}?" if near else
+                                                                       "; cpgait walk --help lists them"))
+        if spec.kind == "bool":
+            low = text.strip().lower()
+            if low not in ("true", "false"):
+                raise CpgaitError(f"--set {key}={text}: true or false is required")
+            value = low == "true"
+        else:
+            value = spec.parse_text(text.strip(), f"--set {key}")
+        out[key] = spec.coerce(value, f"--set {key}")
+    return out

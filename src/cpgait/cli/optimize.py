@@ -14,7 +14,7 @@ from __future__ import annotations
 import sys
 
 from ..errors import CpgaitError, WriteError
-from .common import add_executor_arguments
+from .common import add_executor_arguments, add_set_argument
 
 NAME = "optimize"
 HELP = "find the best gait parameters by CMA-ES (local processes or Ray) into a resumable results store"
@@ -31,6 +31,7 @@ def add_arguments(p) -> None:
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the search (default 0)")
     p.add_argument("--resume", action="store_true",
                    help="continue the search in --out (the default when --out holds the same search)")
+    add_set_argument(p, "search file")
     p.add_argument("--force", action="store_true", help="discard whatever is in --out and start over")
     p.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
@@ -40,7 +41,7 @@ def run(args) -> int:
     from ..experiments.executors import make_executor
     from ..experiments.optimize import MAX_BUDGET, check_corners, check_metrics, load_space, optimize
     from ..experiments.store import STORE_FILE
-    from .common import holds_finished_trials, output_folder
+    from .common import holds_finished_trials, output_folder, parse_sets
 
     check_int("budget", args.budget, lo=1, hi=MAX_BUDGET)
     check_seed("seed", args.seed)
@@ -48,7 +49,14 @@ def run(args) -> int:
         check_int("popsize", args.popsize, lo=2, hi=10_000)
     if args.resume and args.force:
         raise CpgaitError("--resume and --force exclude each other")
-    space = load_space(args.space)
+    sets = parse_sets(args.set_values)
+    if sets:   # over the search file's [base], checked as it is
+        from ..io import read_toml
+        spec = read_toml(args.space, "search file")
+        spec["base"] = {**spec.get("base", {}), **sets}
+        space = load_space(spec, args.space)
+    else:
+        space = load_space(args.space)
     make_executor(args.backend, args.workers, args.address)   # Ray missing, a bad --workers: before anything
     from pathlib import Path
     if args.resume and not (Path(args.out) / STORE_FILE).exists():

@@ -4,10 +4,20 @@
     cpgait results results/small --group-by robot,beta            # mean ± std (n) per group
     cpgait results results/small --csv > small.csv                # one CSV row per trial, for scripts
     cpgait results results/t2 --group-by beta,pcrg --baseline pcrg=none   # and each group's change from none
+    cpgait results results/fast_crawl --sort speed_mps --desc --top 10    # the ten fastest trials
+    cpgait results results/fast_crawl --columns frequency_hz,beta,speed_mps,objective
+    cpgait results results/fast_crawl --best > best.toml                 # a --config file of the best trial
 
 The text table shows the configuration keys that vary between trials and the chosen metrics
-(default ``ssm_mean_mm, ssm_min_mm, speed_mps, fell``). ``--csv`` writes every configuration key and
-every metric (see :func:`cpgait.experiments.tables.flat_row` for the column names).
+(default ``ssm_mean_mm, ssm_min_mm, speed_mps, fell``), or the ``--columns`` given (configuration
+keys and metrics). The results of ``cpgait optimize`` add each trial's ``objective`` and whether it
+is ``feasible`` (its constraints met), sorted best first. ``--sort KEY`` orders the rows (ascending,
+``--desc`` for descending; trials without the value last), ``--top N`` keeps the first N, and
+``--best`` prints the best trial (the optimisation's best feasible one, or the first by ``--sort``)
+as a TOML configuration for ``cpgait walk --config``. Numbers are printed at 4 significant digits,
+and a value below what the column's largest shows at that precision (or below 1e-9) as 0. ``--csv`` writes every
+configuration key and every metric (see :func:`cpgait.experiments.tables.flat_row` for the column
+names).
 """
 
 from __future__ import annotations
@@ -32,6 +42,19 @@ def add_arguments(p) -> None:
     p.add_argument("--baseline", default=None, metavar="KEY=VALUE",
                    help="with --group-by: add the change [%%] of the first metric from the group with KEY=VALUE "
                         "and the same other keys (e.g. pcrg=none)")
+    p.add_argument("--columns", default=None, metavar="K1,K2",
+                   help="the columns of the per-trial table: configuration keys and metrics (and objective, "
+                        "feasible for an optimisation); default the keys that vary and --metrics")
+    p.add_argument("--sort", default=None, metavar="KEY",
+                   help="order the trials by KEY (a configuration key or a metric); default: an optimisation's "
+                        "objective, best first; else the trial order")
+    order = p.add_mutually_exclusive_group()
+    order.add_argument("--desc", action="store_true", help="with --sort: largest first")
+    order.add_argument("--asc", action="store_true", help="with --sort: smallest first (the default)")
+    p.add_argument("--top", type=int, default=None, metavar="N", help="only the first N trials (after --sort)")
+    p.add_argument("--best", action="store_true",
+                   help="print the best trial's configuration as TOML (for cpgait walk --config): an optimisation's "
+                        "best feasible trial, or the first by --sort")
     p.add_argument("--csv", action="store_true", help="one CSV row per trial (all configuration and metrics) on stdout")
 
 
@@ -47,7 +70,7 @@ def _split(flag: str, text: str | None) -> list[str]:
 def run(args) -> int:
     from ..experiments.store import Store
     from ..experiments.tables import (change_from_baseline, check_keys, flat_row, fmt, group_table, text_table,
-                                      varying_keys)
+                                      value_of, varying_keys)
 
     keys = _split("--group-by", args.group_by)
     metrics = _split("--metrics", args.metrics)
@@ -62,6 +85,23 @@ def run(args) -> int:
     with Store.read(args.dir) as store:
         rows = store.rows()
         total, counts, meta = store.n_trials(), store.status_counts(), store.meta()
+        definition = store.definition()
+    space = _optimisation_space(definition)
+    if space is not None:
+        _add_objective(rows, space)
+    if args.top is not None and args.top < 1:
+        raise CpgaitError(f"--top {args.top}: out of range; must be an integer >= 1")
+    if (args.desc or args.asc) and args.sort is None:
+        raise CpgaitError(f"--{'desc' if args.desc else 'asc'} orders by --sort KEY; give --sort too, e.g. --sort speed_mps")
+    if args.sort is not None:
+        check_keys(rows, [args.sort], "--sort key")
+        rows = _sorted(rows, args.sort, descending=args.desc)
+    elif space is not None:   # best first: feasible trials by the objective in its sense, then the rest
+        rows = _sorted(rows, "objective", descending=space.sense > 0, first=lambda r: not r["metrics"].get("feasible"))
+    if args.best:
+        return _print_best(rows, args, space)
+    if args.top is not None:
+        rows = rows[:args.top]
     if args.csv:
         flat = [flat_row(r) for r in rows]
         names = list(dict.fromkeys(k for f in flat for k in f))
@@ -77,7 +117,9 @@ def run(args) -> int:
     check_keys(rows, keys, "--group-by key")
     check_keys(rows, metrics, "--metrics name")
     status = ", ".join(f"{k} {v}" for k, v in sorted(counts.items())) or "none yet"
-    print(f"{args.dir}: {len(rows)} of {total} trials done ({status}); sweep {meta.get('sweep_id')}")
+    what = "optimisation" if space is not None else "sweep"
+    shown = f"; showing {len(rows)}" if args.top is not None else ""
+    print(f"{args.dir}: {sum(counts.values())} of {total} trials done ({status}); {what} {meta.get('sweep_id')}{shown}")
     if not rows:
         return 0
     if keys:
@@ -101,16 +143,95 @@ def run(args) -> int:
             body.append(cells)
         print(text_table(header, body))
         return 0
-    vary = varying_keys(rows)
+    if args.columns is not None:
+        columns = _split("--columns", args.columns)
+        check_keys(rows, columns, "--columns name")
+    else:
+        columns = varying_keys(rows) + (["objective", "feasible"] if space is not None else []) + metrics
     any_error = any(r["error"] for r in rows)
-    header = ["id", "status"] + vary + metrics + (["error"] if any_error else [])
+    header = ["id", "status"] + columns + (["error"] if any_error else [])
+    values = [[value_of(r, k) for k in columns] for r in rows]
+    scale = [max((abs(v) for v in col if _finite(v)), default=0.0) for col in zip(*values)] if values else []
     body = []
-    for r in rows:
-        cells = [r["id"], r["status"]] + [fmt(r["config"].get(k)) for k in vary]
-        cells += [fmt(r["metrics"].get(m)) for m in metrics]
+    for r, vals in zip(rows, values):
+        cells = [r["id"], r["status"]] + [fmt(_shown(v, top)) for v, top in zip(vals, scale)]
         if any_error:
             e = r["error"] or ""
             cells.append(e if len(e) <= 80 else e[:77] + "...")
         body.append(cells)
     print(text_table(header, body))
+    return 0
+
+
+#: Significant digits of the table's numbers (:func:`cpgait.experiments.tables.fmt`).
+DIGITS = 4
+
+
+def _finite(v) -> bool:
+    import math
+    return isinstance(v, float) and math.isfinite(v)
+
+
+#: Magnitudes below this print as 0 whatever the column: rounding noise of a quantity that is 0
+#: (a straight walk's heading drift of -8e-14 rad); every metric's unit makes 1e-9 of it nothing.
+NOISE = 1e-9
+
+
+def _shown(v, column_max: float):
+    """``v``, or 0.0 where it is below what the column's largest value shows at :data:`DIGITS`, or
+    below :data:`NOISE`."""
+    if _finite(v) and v != 0.0 and abs(v) < max(NOISE, 0.5 * column_max * 10.0 ** (1 - DIGITS)):
+        return 0.0
+    return v
+
+
+def _optimisation_space(definition: dict):
+    """The search space of an optimisation's store (its definition's ``optimize``), else None."""
+    if not isinstance(definition, dict) or "optimize" not in definition:
+        return None
+    from ..experiments.optimize import load_space
+    return load_space(definition["optimize"], "the optimisation's search file")
+
+
+def _add_objective(rows: list[dict], space) -> None:
+    """Each finished trial's ``objective`` and ``feasible`` (its constraints met), as metrics."""
+    from ..experiments.optimize import evaluate
+    for r in rows:
+        if r["status"] in ("ok", "fell") and r["metrics"]:
+            ev = evaluate(space, [r["metrics"]])
+            r["metrics"]["objective"], r["metrics"]["feasible"] = ev["objective"], bool(ev["feasible"])
+
+
+def _sorted(rows: list[dict], key: str, descending: bool, first=None) -> list[dict]:
+    """``rows`` by ``key`` (numbers by value, others by text), rows without a value last; ``first``:
+    a row -> bool that puts the rows it is False for first (stable)."""
+    from ..experiments.tables import as_number, value_of
+
+    def order(r):
+        v = value_of(r, key)
+        num = as_number(v)
+        if num is not None:
+            return (first(r) if first else False, False, 0, -num if descending else num, "")
+        return (first(r) if first else False, not isinstance(v, str), 1, 0.0, str(v))
+    return sorted(rows, key=order)
+
+
+def _print_best(rows: list[dict], args, space) -> int:
+    from ..experiments.tables import fmt, value_of
+    from ..io import sections_to_toml
+    from ..pipeline.config import from_dict
+
+    if space is None and args.sort is None:
+        raise CpgaitError("--best needs --sort KEY for a sweep (what 'best' means), e.g. --sort speed_mps --desc; "
+                          "an optimisation's best is its objective's")
+    done = [r for r in rows if r["status"] in ("ok", "fell")]
+    if space is not None:
+        done = [r for r in done if r["metrics"].get("feasible")]
+    if not done:
+        raise CpgaitError(f"{args.dir}: no {'feasible ' if space is not None else ''}finished trial to print")
+    best = done[0]
+    cfg = from_dict(dict(best["config"]))
+    by = "objective" if args.sort is None else args.sort
+    print(sections_to_toml(cfg.to_dict(), header=f"the best trial of {args.dir} by {by} "
+                                                  f"({fmt(value_of(best, by))}): trial {best['id']}\n"))
     return 0

@@ -19,7 +19,7 @@ import warnings
 from pathlib import Path
 
 from ..errors import CpgaitError, WriteError, check_int
-from .common import add_executor_arguments, holds_finished_trials, output_folder
+from .common import add_executor_arguments, add_set_argument, holds_finished_trials, output_folder, parse_sets
 
 NAME = "sweep"
 HELP = "run a grid of walks in parallel (local processes or Ray) into a resumable results store"
@@ -30,6 +30,7 @@ def add_arguments(p) -> None:
                    "optional [[case]] tables (each case x the grid)")
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (re-run the same command to resume)")
     add_executor_arguments(p, "trials")
+    add_set_argument(p, "sweep file")
     p.add_argument("--force", action="store_true", help="discard whatever is in --out and start over")
     p.add_argument("--dry-run", action="store_true", help="list the trials and exit without running anything")
     p.add_argument("--max-trials", type=int, default=None, metavar="N",
@@ -45,6 +46,7 @@ def run(args) -> int:
 
     max_trials = MAX_TRIALS if args.max_trials is None else check_int("max_trials", args.max_trials, lo=1)
     base, grid, cases = load_sweep_file(args.grid)
+    base = {**base, **parse_sets(args.set_values)}
     trials = expand_grid(base, grid, cases, source=args.grid, max_trials=max_trials)   # all validated first
     make_executor(args.backend, args.workers, args.address)
     if len(trials) > WARN_TRIALS and not args.dry_run:

@@ -455,7 +455,10 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
             state = {"es": es, "generation": 0, "pending": None, "history": []}
         es, history = state["es"], state["history"]
         bar = None
-        if progress:
+        if len(history) >= budget:
+            print(f"optimize: {out} holds {len(history)} evaluations already, --budget {budget}: nothing to run "
+                  f"(a larger --budget goes on from them)", file=sys.stderr)
+        elif progress:
             from tqdm import tqdm
             bar = tqdm(total=budget, initial=len(history), unit="eval", desc="optimize", dynamic_ncols=True,
                        file=sys.stderr)

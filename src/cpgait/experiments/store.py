@@ -205,10 +205,13 @@ class Store:
         """Raise (saying what differs) unless this store belongs to the sweep ``sweep_id``."""
         meta = self.meta()
         if meta.get("sweep_id") != sweep_id:
-            why = describe_difference(json.loads(meta.get("definition", "{}")), json.loads(_json(definition)))
+            stored = json.loads(meta.get("definition", "{}"))
+            why = describe_difference(stored, json.loads(_json(definition)))
+            what = "optimisation" if "optimize" in stored else "sweep"
             raise CpgaitError(
-                f"{str(label or self.path)!r} holds the results of a different sweep ({meta.get('n_trials')} trials, "
-                f"this one {n_trials}: {why}); refusing to mix them: use a new output folder")
+                f"{str(label or self.path)!r} holds the results of a different {what} ({meta.get('n_trials')} trials, "
+                f"this one {n_trials}: {why}); refusing to mix them: use a new output folder, or --force to replace "
+                f"them")
 
     # --- writing -------------------------------------------------------------------------------
     def write(self, trial_id: str, index: int, config: dict, result: dict) -> None:
