@@ -32,3 +32,24 @@ def test_an_unknown_name_is_an_attribute_error():
 def test_a_walk_through_the_front_door():
     r = cpgait.run_walk(cpgait.WalkConfig(robot="hexapod", gait="tripod", duration_s=1.0))
     assert r.metrics["robot"] == "hexapod" and r.arrays["q"].shape == (51, 6, 3)
+
+
+def test_the_numba_cache_is_cleared_when_a_source_changes(tmp_path):
+    from cpgait._numba_cache import refresh
+
+    pkg = tmp_path / "pkg"
+    (pkg / "__pycache__").mkdir(parents=True)
+    (pkg / "kernel.py").write_text("x = 1\n")
+    (pkg / "loop.py").write_text("y = 2\n")
+    cached = [pkg / "__pycache__" / "loop.run-10.py311.nbi", pkg / "__pycache__" / "loop.run-10.py311.1.nbc"]
+    for f in cached:
+        f.write_bytes(b"old")
+    assert refresh(pkg) and not any(f.exists() for f in cached)   # no record yet: start clean
+    for f in cached:
+        f.write_bytes(b"new")
+    assert not refresh(pkg) and all(f.exists() for f in cached)   # nothing changed: kept
+    import os
+    st = (pkg / "kernel.py").stat()
+    (pkg / "kernel.py").write_text("x = 3\n")                     # a callee edited (same size)
+    os.utime(pkg / "kernel.py", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
+    assert refresh(pkg) and not any(f.exists() for f in cached)   # the caller's cache goes too

@@ -15,6 +15,10 @@ The library's front door (each name is imported on first use, so ``import cpgait
 
 __version__ = "0.1.0"
 
+from . import _numba_cache as _cache   # noqa: E402  (before any compiled function loads its cache)
+
+_cache.refresh()
+
 #: Public name -> the module that defines it.
 _EXPORTS = {
     "WalkConfig": "cpgait.pipeline.config", "resolve": "cpgait.pipeline.config",
