@@ -330,3 +330,47 @@ def test_vector_bad_actions_are_refused_in_one_line():
     with pytest.raises(ValueError, match="expected 7 finite numbers"):
         vec.step(bad)
     vec.close()
+
+
+def test_dt_render_fps_and_finite_observation_bounds_as_gymnasium_s_mujoco_envs():
+    env = gymnasium.make(KIN)
+    try:
+        u = env.unwrapped
+        assert u.dt == pytest.approx(u.decimation / u._cfg0.control_hz) and env.metadata["render_fps"] == pytest.approx(1 / u.dt)
+        space = env.observation_space
+        names = u.obs_names
+        bounded = {n for n, lo, hi in zip(names, space.low, space.high) if np.isfinite(lo) and np.isfinite(hi)}
+        assert {"cos_phase_leg0", "sin_phase_leg0", "planned_leg0", "contact_leg0", "roll", "pitch",
+                "frequency", "stroke", "beta"} <= bounded
+        assert space.low[names.index("force_leg0")] == 0.0 and not np.isfinite(space.high[names.index("force_leg0")])
+        env.reset(seed=3)
+        for _ in range(60):
+            obs, _r, term, trunc, _i = env.step(env.action_space.sample())
+            assert space.contains(obs), [(n, v) for n, v, lo, hi in zip(names, obs, space.low, space.high)
+                                         if not lo <= v <= hi]
+            if term or trunc:
+                env.reset()
+    finally:
+        env.close()
+
+
+def test_a_mistyped_keyword_names_the_environment_s_own_keywords():
+    with pytest.raises(ValueError) as exc:
+        gymnasium.make(KIN, obs_mod="full")
+    text = str(exc.value)
+    assert "unknown keyword 'obs_mod'" in text and "did you mean obs_mode" in text
+    assert "the environment's keywords: robot, backend, walk, action_mode, obs_mode" in text and "stroke_mm" in text
+    assert "\n" not in text
+
+
+def test_human_render_mode_is_refused_in_one_line_without_a_display(monkeypatch):
+    import sys
+    if sys.platform in ("darwin", "win32"):
+        pytest.skip("a display is assumed on macOS and Windows")
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    with pytest.raises(ValueError, match=r"render_mode='human': opens MuJoCo's own viewer, which needs a display") as exc:
+        gymnasium.make("cpgait/Quadruped-v0", render_mode="human")
+    assert "\n" not in str(exc.value)
+    with pytest.raises(ValueError, match="with backend 'mujoco'"):
+        gymnasium.make(KIN, render_mode="human")

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import os
 
 import gymnasium
 import numpy as np
@@ -12,7 +13,7 @@ from ..backends.events import BackendStop
 from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import build, prepare_tables, tables_pending
-from ..pipeline.config import MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
+from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
 from ..pipeline.fastcall import FixedCall
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
@@ -35,6 +36,12 @@ OBS_MODES = ("full", "blind", "cpg")
 
 def _bad(name: str, value, allowed: str) -> ValueError:
     return ValueError(f"{name}={value!r}: {allowed}")
+
+
+def _has_display() -> bool:
+    """A window can open: Linux with an X or Wayland display, or macOS and Windows."""
+    import sys
+    return sys.platform in ("darwin", "win32") or bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
 class CpgaitEnv(gymnasium.Env):
@@ -74,8 +81,8 @@ class CpgaitEnv(gymnasium.Env):
     (coxa, femur, tibia), ``residual_scale_rad`` (0.2) rad times the entry is added to the CPG's
     joint references from the next step on; the CPG walks its configured parameters.
 
-    **Observation** (``obs_mode``), ``Box(-inf, inf, float32)`` after the policy step's last control
-    step; ``"full"`` (the default) has ``8 N + 12`` entries:
+    **Observation** (``obs_mode``), a ``Box`` of float32 (bounded where the physics or the action
+    bounds an entry, :meth:`_obs_bounds`) after the policy step's last control step; ``"full"`` (the default) has ``8 N + 12`` entries:
 
     ==============  ===================================  =============================
     index           name                                 unit
@@ -124,10 +131,15 @@ class CpgaitEnv(gymnasium.Env):
     sectioned, as a config file); ``phase_jitter`` defaults to 0.02 cycle here, drawn from the
     reset's seed (the walk's ``seed``: also the MuJoCo pose jitter). ``render_mode="rgb_array"``
     (MuJoCo): :meth:`render` returns the ``track`` camera's frame with the videos' overlays (support
-    polygon, COP, COM, the top view and the gait strip), ``(height + strip, width, 3)`` uint8.
+    polygon, COP, COM, the top view and the gait strip), ``(height + strip, width, 3)`` uint8;
+    ``render_mode="human"`` (MuJoCo, where a display exists; refused in one line elsewhere) opens
+    MuJoCo's own viewer on the walk's model and syncs it after every reset and step. ``dt`` is the
+    walking time of a step [s] and ``metadata["render_fps"]`` its rate; the observation space is
+    finite where the physics or the action bounds an entry (:meth:`_obs_bounds`).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": int(POLICY_HZ)}
+    #: "human" where a window can open (:func:`_has_display`), so that Gymnasium's checker tries only what works
+    metadata = {"render_modes": (["human"] if _has_display() else []) + ["rgb_array"], "render_fps": int(POLICY_HZ)}
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
                  action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,
@@ -138,6 +150,16 @@ class CpgaitEnv(gymnasium.Env):
                  beta_span: float = 0.1, df_span_mm: float = 20.0, turn_span: float = 0.5,
                  residual_scale_rad: float = 0.2, render_mode: str | None = None,
                  render_size: tuple[int, int] = (480, 640), **fields):
+        unknown = [k for k in fields if k not in FIELD_BY_NAME]
+        if unknown:   # a typo of an environment keyword or of a walk field: name both lists
+            import difflib
+            import inspect
+            own = [k for k in inspect.signature(CpgaitEnv.__init__).parameters if k not in ("self", "fields")]
+            near = difflib.get_close_matches(unknown[0], own + list(FIELD_BY_NAME), n=2)
+            raise ValueError(f"{type(self).__name__}: unknown keyword {unknown[0]!r}"
+                            + (f" (did you mean {' or '.join(near)}?)" if near else "")
+                            + f"; the environment's keywords: {', '.join(own)}; and any walk field "
+                              f"(cpgait walk --help): {', '.join(FIELD_BY_NAME)}")
         fields = {"phase_jitter": 0.02, **dict(walk or {}), **fields, "robot": robot, "backend": backend}
         try:
             self._cfg0 = cfg = resolve(from_dict(fields))
@@ -153,9 +175,14 @@ class CpgaitEnv(gymnasium.Env):
             raise _bad("action_mode", action_mode, "the 'cpg' action sets the parametric foot path; "
                        f"spatial={cfg.spatial!r} takes action_mode='residual'")
         # the kinematic walker has no scene to draw: it offers no render mode
-        self.metadata = {**self.metadata, "render_modes": ["rgb_array"] if cfg.backend == "mujoco" else []}
+        modes = (["human"] if _has_display() else []) + ["rgb_array"]
+        self.metadata = {**self.metadata, "render_modes": modes if cfg.backend == "mujoco" else []}
+        if render_mode == "human" and cfg.backend == "mujoco" and not _has_display():
+            raise _bad("render_mode", render_mode, "opens MuJoCo's own viewer, which needs a display (neither DISPLAY "
+                       "nor WAYLAND_DISPLAY is set here); render_mode='rgb_array' draws offscreen")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise _bad("render_mode", render_mode, "must be None, or 'rgb_array' with backend 'mujoco'")
+            raise _bad("render_mode", render_mode, "must be None, or 'human' or 'rgb_array' with backend 'mujoco'")
+        self._viewer = None
         self.render_mode, self.render_size = render_mode, tuple(int(v) for v in render_size)
         if decimation is not None and (not isinstance(decimation, (int, np.integer)) or decimation < 1):
             raise _bad("decimation", decimation, "must be an integer >= 1")
@@ -207,7 +234,9 @@ class CpgaitEnv(gymnasium.Env):
         self._obs_rows = self._obs_index()
         #: The name of each observation entry (the class docstring's table).
         self.obs_names = [self._obs_names(n)[i] for i in self._obs_rows]
-        self.observation_space = spaces.Box(-np.inf, np.inf, (len(self.obs_names),), np.float32)
+        lo, hi = self._obs_bounds(cfg)
+        self.observation_space = spaces.Box(lo[self._obs_rows].astype(np.float32), hi[self._obs_rows].astype(np.float32),
+                                            dtype=np.float32)
         # the parameters in force, and the last action and its parameters
         self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
         # the observation kernel's work arrays (_observe, and the batched policy step's)
@@ -252,6 +281,33 @@ class CpgaitEnv(gymnasium.Env):
                 + ["roll", "pitch", "roll_rate", "pitch_rate"]
                 + [f"q_{l}_{j}" for l in legs for j in ("coxa", "femur", "tibia")]
                 + [name for name, _ in PARAMETERS] + ["command_speed"])
+
+    def _obs_bounds(self, cfg) -> tuple[np.ndarray, np.ndarray]:
+        """Each full observation entry's bounds where the physics or the action bounds it: cos and
+        sin in [-1, 1], support and contact 0/1, forces >= 0, roll in [-pi, pi], pitch in [-pi/2,
+        pi/2], the CPG parameters within the action's range (the DF also within the loop's
+        ``df_limit_mm`` of it); rates, joint angles and the command unbounded."""
+        n = self.n_legs
+        lo, hi = np.full(8 * n + 12, -np.inf), np.full(8 * n + 12, np.inf)
+        lo[:2 * n], hi[:2 * n] = -1.0, 1.0
+        lo[2 * n:4 * n], hi[2 * n:4 * n] = 0.0, 1.0
+        lo[4 * n:5 * n] = 0.0
+        lo[5 * n:5 * n + 2], hi[5 * n:5 * n + 2] = (-math.pi, -math.pi / 2), (math.pi, math.pi / 2)
+        table = self.action_table if self.action_mode == "cpg" else np.stack([self._c0, self._c0, self._c0])
+        p_lo, p_hi = table.min(axis=0), table.max(axis=0)
+        loop = cfg.df_limit_mm if cfg.pcrg != "none" else 0.0
+        p_lo[4:6] -= loop
+        p_hi[4:6] += loop
+        moves = p_lo < p_hi   # a parameter the policy cannot move is left unbounded (not a zero-width box)
+        lo[8 * n + 4:8 * n + 11] = np.where(moves, p_lo, -np.inf)
+        hi[8 * n + 4:8 * n + 11] = np.where(moves, p_hi, np.inf)
+        return lo, hi
+
+    @property
+    def dt(self) -> float:
+        """Seconds of walking per :meth:`step` (``decimation`` control periods), as Gymnasium's MuJoCo
+        environments have it."""
+        return self.decimation * self._cfg0.dt
 
     def _obs_index(self) -> np.ndarray:
         n = self.n_legs
@@ -374,12 +430,17 @@ class CpgaitEnv(gymnasium.Env):
             self._renderer = None
         self._set_now()
         self._observe(1, 1)
+        if self.render_mode == "human":
+            self.render()
         return self._out.copy(), {"command_speed_mps": self._command, "seed": cfg.seed}
 
     def step(self, action):
         self._begin(action)
         self._advance()
-        return self._finish()
+        out = self._finish()
+        if self.render_mode == "human":   # Gymnasium's convention: a human render follows every step
+            self.render()
+        return out
 
     # a policy step in three parts, so that a vector of environments (:mod:`cpgait.envs.vector`)
     # can run every robot's step loop at once between the first and the last
@@ -442,6 +503,12 @@ class CpgaitEnv(gymnasium.Env):
         self._observe_robot(k0, k1, w.built.cfg.dt, w.built.state, w.built.sense, w.tr, self._work)
 
     def render(self):
+        if self.render_mode == "human" and self._backend is not None:   # MuJoCo's viewer, synced each step
+            if self._viewer is None or not self._viewer.is_running():
+                import mujoco.viewer
+                self._viewer = mujoco.viewer.launch_passive(self._backend.model, self._backend.data)
+            self._viewer.sync()
+            return None
         if self.render_mode != "rgb_array" or self._backend is None:
             return None
         if self._renderer is None:
@@ -454,6 +521,9 @@ class CpgaitEnv(gymnasium.Env):
         return self._renderer.frame(self._backend.data, **self._backend.overlays(w.built.state.cphase[0] < 0.5))
 
     def close(self):
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None
