@@ -481,3 +481,57 @@ def test_model_geometry_of_an_imported_robot_has_its_feet_at_the_fk_feet(tmp_pat
     pos, _ = g.pose(pose[:3], quat_wxyz_rpy(pose[3:]), q)
     fk = to_world(link_points_body(robot, q)[:, -1], pose)
     assert np.abs(pos[[feet[i] for i in range(4)]] - fk).max() < 1e-6
+
+
+@pytest.mark.physics
+def test_the_push_moves_the_mujoco_body_sideways_and_is_refused_on_the_kinematic_walker():
+    from cpgait.viewer.session import PUSH_MPS
+    ends = []
+    for push in (False, True):
+        s = _session(backend="mujoco")
+        s.advance(60)
+        if push:
+            s.request("push")
+            s.apply_pending()
+            assert s.status.startswith(f"pushed: {PUSH_MPS:g} m/s to the left")
+        s.advance(25)
+        ends.append(s.walk.tr.body_pose[s.walk.k - 1].copy())
+        assert s.stopped is None   # the loop recovers: no fall
+        s.close()
+    assert ends[1][1] - ends[0][1] > 0.02   # 20 mm further left after 0.5 s
+    k = _session()
+    k.request("push")
+    k.apply_pending()
+    assert "kinematic walker cannot" in k.status
+    k.close()
+
+
+def test_force_arrows_rise_from_the_feet_by_the_measured_forces_and_switch_off():
+    viser = pytest.importorskip("viser")
+    from cpgait.viewer.scene import FORCE_ARROW_M, SceneView, robot_mass_kg
+    s = _session(backend="mujoco")
+    s.advance(30)
+    a = {k: np.array(v) for k, v in s.arrays().items()}
+    k = len(a["t"]) - 1
+    v = step_view(s.robot, a, k, 10)
+    assert v.forces is not None and np.allclose(v.forces, a["force"][k])
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        scene = SceneView(server, s.robot)
+        scene.draw(v)
+        seg = np.asarray(scene.forces.points)
+        share = robot_mass_kg(s.robot) * 9.81 / s.robot.n_legs
+        assert scene.forces.visible
+        assert np.allclose(seg[:, 0], a["feet_world"][k], atol=1e-6)
+        assert np.allclose(seg[:, 1, 2] - seg[:, 0, 2], FORCE_ARROW_M * np.maximum(a["force"][k], 0) / share, atol=1e-6)
+        scene.show_forces = False
+        scene.draw(v)
+        assert not scene.forces.visible
+        kin = _session()
+        scene.show_forces = True
+        scene.draw(step_view(kin.robot, {kk: np.array(vv) for kk, vv in kin.arrays().items()}, 0, 10))
+        assert not scene.forces.visible   # nothing measured: no arrows
+        kin.close()
+    finally:
+        server.stop()
+        s.close()

@@ -193,3 +193,94 @@ def test_replay_page_scrubs_to_a_time_and_shows_its_pose(browser, tmp_path):
         page.close()
     finally:
         app.stop()
+
+
+def _grid_pixels(img: np.ndarray) -> int:
+    """Pixels of the ground grid's greys (viser's cell and section lines: r = g = b, darker than the
+    page's background) in the lower middle of the scene, under the robot."""
+    h, w = img.shape[:2]
+    low = img[h // 2 + 40:h - 40, 40:w // 2 + 60]
+    r, g, b = low[..., 0], low[..., 1], low[..., 2]
+    return int(np.count_nonzero((np.abs(r - g) < 6) & (np.abs(g - b) < 6) & (r > 90) & (r < 225)))
+
+
+def test_the_grid_is_under_the_robot_after_100_s_and_the_tab_names_cpgait_and_the_robot(browser, tmp_path):
+    from cpgait.cli.walk import write_walk_outputs
+    from cpgait.pipeline.config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.viewer.app import ReplayApp
+    from cpgait.viewer.replay import load
+
+    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", duration_s=110.0))
+    result.metrics["config"] = result.config.to_dict()
+    write_walk_outputs(tmp_path, result)
+    replay = load(tmp_path)
+    far = replay.arrays["body_pose"][replay.index_at(105.0), :2]
+    assert np.linalg.norm(far) > 3.5   # beyond the grid's half side (6 m): a fixed grid would be gone
+    app = ReplayApp(replay, host="127.0.0.1", port=0).start()
+    try:
+        page = _open(browser, app)
+        assert page.title() == "cpgait view: hexapod"
+        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
+        box.fill("105")
+        box.press("Enter")
+        _wait(lambda: app.state()["t"] == pytest.approx(105.0, abs=0.05))
+        page.wait_for_timeout(800)
+        app.scene.robot_drawing.visible = False   # the grid alone under where the robot is
+        page.wait_for_timeout(800)
+        seen = _grid_pixels(_shot(page, "grid-105s"))
+        assert seen > 1500, f"only {seen} grid pixels under the robot at t = 105 s"
+        app.scene.grid.visible = False
+        t0 = time.monotonic()
+        while True:
+            page.wait_for_timeout(300)
+            hidden = _grid_pixels(_shot(page, "grid-105s-hidden"))
+            if hidden < 0.3 * seen or time.monotonic() - t0 > 20.0:
+                break
+        assert hidden < 0.3 * seen, f"{hidden} of the {seen} grid pixels stay when the grid is hidden"
+        page.close()
+    finally:
+        app.stop()
+
+
+def _arrow_pixels(img: np.ndarray) -> int:
+    """Pixels of the force arrows' pink (scene.FORCE_RGB, shaded) left of the panel."""
+    h, w = img.shape[:2]
+    left = img[:, :w // 2 + 60]
+    r, g, b = left[..., 0], left[..., 1], left[..., 2]
+    return int(np.count_nonzero((r > 190) & (g < 110) & (b > 100) & (b < 200) & (r - g > 120)))
+
+
+def test_the_force_arrows_are_drawn_at_the_feet_and_switch_off(browser, tmp_path):
+    from cpgait.cli.walk import write_walk_outputs
+    from cpgait.pipeline.config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.viewer.app import ReplayApp
+    from cpgait.viewer.replay import load
+
+    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", backend="mujoco", duration_s=2.0))
+    result.metrics["config"] = result.config.to_dict()
+    write_walk_outputs(tmp_path, result)
+    app = ReplayApp(load(tmp_path), host="127.0.0.1", port=0).start()
+    try:
+        page = _open(browser, app)
+        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
+        box.fill("1.5")
+        box.press("Enter")
+        _wait(lambda: app.state()["t"] == pytest.approx(1.5, abs=0.05))
+        page.wait_for_timeout(800)
+        seen = _arrow_pixels(_shot(page, "forces"))
+        assert seen > 150, f"only {seen} pixels of the force arrows' colour"
+        page.locator("xpath=//*[text()='force arrows']/ancestor::*[.//input[@type='checkbox']][1]"
+                     "//input[@type='checkbox']").first.click()
+        _wait(lambda: not app.scene.forces.visible, timeout=10.0)
+        t0 = time.monotonic()
+        while True:
+            page.wait_for_timeout(300)
+            off = _arrow_pixels(_shot(page, "forces-off"))
+            if off < 0.2 * seen or time.monotonic() - t0 > 20.0:
+                break
+        assert off < 0.2 * seen, f"{off} of the {seen} arrow pixels stay with the arrows off"
+        page.close()
+    finally:
+        app.stop()

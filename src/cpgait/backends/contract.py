@@ -14,6 +14,9 @@ reads only these.
 - a **real-time** device (SSC-32): ``realtime`` True, stepped once per period on ``clock`` /
   ``sleep`` (None: the monotonic clock) by :func:`cpgait.backends.ssc32.realtime.run_realtime`.
 
+A backend that can be pushed (MuJoCo: a body velocity change, ``cpgait view``'s push button) has
+``can_push`` True and ``push(dv_world)``.
+
 Every backend has ``name``, ``start(q0)`` (the start pose ``(N, 3)`` [rad]), ``metrics()`` (what it
 adds to ``metrics.json``) and ``close()`` (idempotent).
 """
@@ -32,6 +35,7 @@ class Backend:
     sleep = None
     pending_stop = None
     next_frame_t: float = -1.0
+    can_push: bool = False
 
     def start(self, q0) -> None:   # pragma: no cover - every backend defines it
         raise NotImplementedError
@@ -45,6 +49,10 @@ class Backend:
 
     def capture(self, t: float, planned=None) -> None:
         """Render the video frame of time ``t`` [s] (``planned``: each leg's planned support)."""
+
+    def push(self, dv_world) -> float:
+        """Change the body's velocity by ``dv_world`` (3,) [m/s]; returns the impulse [N s]."""
+        raise NotImplementedError(f"backend {self.name!r} cannot be pushed")
 
     def metrics(self) -> dict:
         """What the backend adds to the run's ``metrics.json``."""

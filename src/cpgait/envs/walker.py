@@ -138,8 +138,10 @@ class CpgaitEnv(gymnasium.Env):
     finite where the physics or the action bounds an entry (:meth:`_obs_bounds`).
     """
 
-    #: "human" where a window can open (:func:`_has_display`), so that Gymnasium's checker tries only what works
-    metadata = {"render_modes": (["human"] if _has_display() else []) + ["rgb_array"], "render_fps": int(POLICY_HZ)}
+    #: Both modes (``gymnasium.make`` reads the class's: without "human" it would wrap the env in its
+    #: pygame window instead of refusing); an instance lists "human" only where a window can open, so
+    #: that Gymnasium's checker tries only what works here.
+    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": int(POLICY_HZ)}
 
     def __init__(self, robot: str = "quadruped", backend: str = "kinematic", walk: dict | None = None, *,
                  action_mode: str = "cpg", obs_mode: str = "full", decimation: int | None = None,

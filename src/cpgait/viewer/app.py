@@ -66,6 +66,18 @@ def _server(host: str, port: int):
     return server
 
 
+def set_page_title(server, title: str) -> None:
+    """The browser tab's title. viser's page is always titled "Viser"; its message that runs a
+    script on each client (which it sends to clients that connect later too) sets it. The message
+    is viser's own, not its public API: where a viser release drops it, the title stays "Viser"."""
+    import json
+    try:
+        from viser import _messages
+        server.scene._websock_interface.queue_message(_messages.RunJavascriptMessage(source=f"document.title = {json.dumps(title)};"))
+    except (ImportError, AttributeError, TypeError):   # pragma: no cover - another viser's internals
+        pass
+
+
 class ViewerApp:
     """The server and the scene (the robot drawn as ``drawing``, :data:`~cpgait.viewer.scene.DRAWINGS`,
     None = the default; ``payload`` a payload TOML string of the run's, drawn by the model);
@@ -84,6 +96,8 @@ class ViewerApp:
             self.server.stop()
             raise
         self.robot = robot
+        self.title = f"cpgait view: {robot.name}"
+        set_page_title(self.server, self.title)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self._frames: list[float] = []
@@ -163,7 +177,14 @@ class LiveApp(ViewerApp):
         self.save_dir = Path(save_dir)
         self.saved: Path | None = None
         self.panel = LivePanel(self.server, session, self._save)
+        self.panel.forces.on_update(lambda _e: self._redraw_forces())
         self._draw_now()
+
+    def _redraw_forces(self) -> None:
+        """The arrows on or off at once, also while the walk is paused."""
+        self.scene.show_forces = bool(self.panel.forces.value)
+        if self.shown is not None:
+            self.scene.draw(self.shown)
 
     def _save(self, event) -> None:
         text = self.session.config_toml()
@@ -183,6 +204,7 @@ class LiveApp(ViewerApp):
         s = self.session
         a = s.arrays()
         k = len(a["t"]) - 1
+        self.scene.show_forces = bool(self.panel.forces.value)
         self._draw(step_view(s.robot, a, k, int(TRAIL_S * s.cfg.control_hz)), bool(self.panel.follow.value))
 
     def state(self) -> dict:
@@ -228,12 +250,14 @@ class ReplayApp(ViewerApp):
         self.replay = replay
         self.panel = ReplayPanel(self.server, replay)
         self.panel.time.on_update(lambda _e: self.show(self.panel.time.value))
+        self.panel.forces.on_update(lambda _e: self.show(self.panel.time.value))   # redrawn when paused too
         self.show(float(replay.t[0]))
 
     def show(self, t_s: float) -> None:
         """Draw the row at time ``t_s`` [s] (:meth:`Replay.index_at`) and the plots up to it."""
         r = self.replay
         k = r.index_at(t_s)
+        self.scene.show_forces = bool(self.panel.forces.value)
         self._draw(step_view(r.robot, r.arrays, k, int(TRAIL_S * r.rows_per_s)), bool(self.panel.follow.value))
         self.panel.plots.update(plot_window(r.arrays, k, int(PLOT_S * r.rows_per_s)))
         self.panel.status.content = f"t = {r.t[k]:.2f} s (step {k} of {len(r.t) - 1})"

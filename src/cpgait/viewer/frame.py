@@ -83,7 +83,9 @@ class StepView:
     joint, tibia joint, foot per leg); ``body_xyz`` ``(3,)`` and ``body_wxyz`` ``(4,)`` the body's pose; ``contact`` / ``stance``
     ``(N,)`` measured / planned support; ``support`` ``(M, 3)`` the support polygon of the feet in
     contact at ``ground_z``; ``com`` ``(3,)``; ``cop`` / ``pcrg`` ``(3,)`` on the ground or None;
-    ``trails`` ``(N, T, 3)`` the feet's paths over the last :data:`TRAIL_S`.
+    ``trails`` ``(N, T, 3)`` the feet's paths over the last :data:`TRAIL_S`; ``feet`` ``(N, 3)``
+    the foot points; ``forces`` ``(N,)`` [N] the measured foot normal forces, or None where
+    nothing is measured.
     """
 
     t: float
@@ -99,6 +101,8 @@ class StepView:
     cop: np.ndarray | None
     pcrg: np.ndarray | None
     trails: np.ndarray
+    feet: np.ndarray | None = None
+    forces: np.ndarray | None = None
 
 
 def step_view(robot: RobotSpec, a: dict, k: int, trail_rows: int) -> StepView:
@@ -122,7 +126,9 @@ def step_view(robot: RobotSpec, a: dict, k: int, trail_rows: int) -> StepView:
                     np.array(pose[:3], dtype=float), quat_wxyz_rpy(pose[3:]), contact,
                     np.asarray(a["stance"][k], dtype=bool), ground, support, com_point(a, k),
                     on_ground("cop"), on_ground("pcrg"),
-                    np.swapaxes(a["feet_world"][max(0, k - trail_rows + 1):k + 1], 0, 1).copy())
+                    np.swapaxes(a["feet_world"][max(0, k - trail_rows + 1):k + 1], 0, 1).copy(),
+                    np.array(feet, dtype=float),
+                    np.array(a["force"][k], dtype=float) if "force" in a and len(a["force"]) > k else None)
 
 
 def com_point(a: dict, k: int) -> np.ndarray:

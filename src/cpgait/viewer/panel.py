@@ -21,6 +21,7 @@ import viser.uplot as uplot
 from ..gaits import gait_names, get_gait
 from ..pipeline.config import MIN_STEPS_PER_CYCLE
 from ..stability.pcrg import PCRG_KINDS
+from .session import PUSH_MPS
 
 #: Seconds of trace the plots show [s].
 PLOT_S = 6.0
@@ -124,6 +125,8 @@ class LivePanel:
             self.reset = gui.add_button("reset")
             self.rtf = gui.add_slider("real-time factor", min=0.1, max=4.0, step=0.1, initial_value=1.0)
             self.follow = gui.add_checkbox("camera follows", True)
+            self.forces = gui.add_checkbox("force arrows", True, disabled=not s.walk.spec.physics)
+            self.push = gui.add_button(f"push ({PUSH_MPS:g} m/s to the left)", disabled=not s.walk.spec.physics)
             self.save = gui.add_button("save config (TOML)")
         self.plots = Plots(gui, s.robot.leg_names, s.walk.spec.physics)
         self._bind()
@@ -141,6 +144,7 @@ class LivePanel:
         self.pause.on_click(lambda _e: self._toggle_pause())
         self.step.on_click(lambda _e: s.request("step"))
         self.reset.on_click(lambda _e: s.request("reset"))
+        self.push.on_click(lambda _e: s.request("push"))
 
     def _toggle_pause(self) -> None:
         paused = not self.session.paused
@@ -176,6 +180,7 @@ class ReplayPanel:
         self.play = gui.add_button("play")
         self.speed = gui.add_slider("speed", min=0.1, max=4.0, step=0.1, initial_value=1.0)
         self.follow = gui.add_checkbox("camera follows", True)
+        self.forces = gui.add_checkbox("force arrows", True, disabled="force" not in replay.arrays)
         self.playing = False
         self.play.on_click(lambda _e: self._toggle())
         with gui.add_folder("metrics", expand_by_default=False):

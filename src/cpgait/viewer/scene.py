@@ -7,7 +7,9 @@ node                what
 ==================  =====================================================================
 ``/world``          the parent of the rest, shifted to keep the robot in view (:meth:`follow`)
 ``/world/ground``   flat: a grid on z = 0; slope: the grid tilted rising along +x; uneven:
-                    the height field as a mesh (the MuJoCo model's ground)
+                    the height field as a mesh (the MuJoCo model's ground) and the grid on z = 0
+                    around it. The grid moves with the robot by whole sections (1 m), so it is
+                    under the robot however far it walks (:meth:`follow`)
 ``.../robot/...``   the robot, one of two drawings (:data:`DRAWINGS`, :class:`RobotDrawing`):
                     ``model`` (:class:`ModelDrawing`): the MuJoCo model's visual geoms and feet,
                     posed by MuJoCo's kinematics, one batch of instances per shape; ``links``
@@ -18,7 +20,8 @@ node                what
                     outline), ``com`` the centre of mass (red ball) and its ground point,
                     ``cop`` the measured centre of pressure (magenta, physics runs),
                     ``pcrg`` the loop's reference (green, runs with a loop), ``trails`` the
-                    feet's recent paths
+                    feet's recent paths, ``forces`` the measured foot forces as pink arrows
+                    up from the feet (physics runs; :attr:`SceneView.show_forces`)
 ==================  =====================================================================
 """
 
@@ -43,11 +46,21 @@ COM_RGB = (220, 30, 30)
 COP_RGB = (210, 40, 210)
 PCRG_RGB = (20, 160, 20)
 TRAIL_RGB = (120, 120, 140)
+FORCE_RGB = (255, 40, 150)
+#: A foot force arrow's length [m] for the foot's share of the robot's weight (m g / N).
+FORCE_ARROW_M = 0.1
 #: The robot's drawings: the MuJoCo model's geometry, the kinematic model's links.
 DRAWINGS = ("model", "links")
 #: Ground grid side [m] and cell [m].
 GROUND_SIZE_M = 6.0
 GROUND_CELL_M = 0.1
+#: The grid's section [m]: it follows the robot by whole sections, so its lines do not slide.
+GRID_SECTION_M = 1.0
+
+
+def robot_mass_kg(robot: RobotSpec) -> float:
+    """The robot's mass [kg]: its body and every leg's links."""
+    return float(robot.body_mass_kg + robot.n_legs * (robot.coxa_mass_kg + robot.femur_mass_kg + robot.tibia_mass_kg))
 
 
 def _rgb(n: int, rgb) -> np.ndarray:
@@ -185,6 +198,12 @@ class SceneView:
         self.cop = sc.add_icosphere("/world/overlay/cop", radius=0.01, color=COP_RGB, visible=False)
         self.pcrg = sc.add_icosphere("/world/overlay/pcrg", radius=0.01, color=PCRG_RGB, visible=False)
         self.trails = sc.add_line_segments("/world/overlay/trails", np.zeros((1, 2, 3)), TRAIL_RGB, thickness=0.003)
+        n = robot.n_legs
+        self.forces = sc.add_line_segments("/world/overlay/forces", np.zeros((n, 2, 3)), FORCE_RGB, thickness=0.008,
+                                           visible=False)
+        #: Draw the measured foot forces as arrows (where the run measured them).
+        self.show_forces = True
+        self._weight_share_n = robot_mass_kg(robot) * 9.81 / n
 
     def _ground(self, terrain) -> None:
         sc = self.server.scene
@@ -199,13 +218,17 @@ class SceneView:
             i = i.ravel()
             faces = np.concatenate([np.stack([i, i + 1, i + n + 1], 1), np.stack([i, i + n + 1, i + n], 1)])
             self.ground = sc.add_mesh_simple("/world/ground", verts, faces, color=(170, 160, 140), flat_shading=True)
-            return
         wxyz = (1.0, 0.0, 0.0, 0.0)
+        self._grid_slope = 0.0
         if kind == "slope":   # rising along +x: a rotation about -y by the slope
             a = 0.5 * terrain.slope_rad
             wxyz = (math.cos(a), 0.0, -math.sin(a), 0.0)
-        self.ground = sc.add_grid("/world/ground", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
-                    section_size=1.0, wxyz=wxyz)
+            self._grid_slope = math.tan(terrain.slope_rad)
+        grid = sc.add_grid("/world/grid", width=GROUND_SIZE_M, height=GROUND_SIZE_M, plane="xy", cell_size=GROUND_CELL_M,
+                           section_size=GRID_SECTION_M, wxyz=wxyz)
+        self.grid = grid
+        if kind != "uneven":
+            self.ground = grid
 
     def draw(self, v: StepView) -> None:
         """Move the scene to the step ``v``."""
@@ -224,11 +247,20 @@ class SceneView:
             handle.visible = point is not None
             if point is not None:
                 handle.position = point
+        on = self.show_forces and v.forces is not None and v.feet is not None
+        if on:   # up from each foot, FORCE_ARROW_M for its share of the weight
+            tip = v.feet.copy()
+            tip[:, 2] += FORCE_ARROW_M * np.maximum(v.forces, 0.0) / self._weight_share_n
+            self.forces.points = np.stack([v.feet, tip], axis=1)
+        self.forces.visible = on
         tr = v.trails
         if tr.shape[1] >= 2:
             self.trails.points = np.stack([tr[:, :-1], tr[:, 1:]], axis=2).reshape(-1, 2, 3)
 
     def follow(self, xy) -> None:
         """Shift the world so that the world point ``xy`` ``(2,)`` [m] is drawn at the origin (the
-        cameras stay where their users put them while the robot walks)."""
+        cameras stay where their users put them while the robot walks), and move the grid under it
+        by whole sections (on a slope along the slope)."""
         self.world.position = (-float(xy[0]), -float(xy[1]), 0.0)
+        gx, gy = (GRID_SECTION_M * round(float(c) / GRID_SECTION_M) for c in xy[:2])
+        self.grid.position = (gx, gy, gx * self._grid_slope)

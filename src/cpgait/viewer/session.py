@@ -34,6 +34,7 @@ each chunk's rows are derived as a run derives them (:func:`cpgait.pipeline.metr
 from __future__ import annotations
 
 import dataclasses
+import math
 import threading
 import time
 
@@ -53,6 +54,9 @@ from ..temporal.schedule import gait_betas
 WINDOW_S = 60.0
 #: Seconds of trace kept when the window is full [s].
 KEEP_S = 20.0
+#: The push button's sideways velocity change of the body [m/s] (an impulse of mass x this; what it
+#: does to the built-in quadruped: docs/view.md).
+PUSH_MPS = 1.0
 #: Most wall time one chunk of steps is planned to take [s]: a control waits at most about this long.
 CHUNK_WALL_S = 0.04
 #: The controls of a live walk (configuration fields) in panel order.
@@ -144,6 +148,7 @@ class LiveSession:
         self._pending: dict = {}
         self._steps_requested = 0
         self._reset_requested = False
+        self._push_requested = False
         self.last_applied: list[str] = []   # the controls the last apply_pending applied
         self.walk: Walk | None = None
         self._start()
@@ -189,7 +194,7 @@ class LiveSession:
     # ---- controls --------------------------------------------------------------------------------
     def request(self, name: str, value=None) -> None:
         """Queue control ``name`` (one of :data:`CONTROLS`, or ``pause``, ``resume``, ``step``,
-        ``reset``, ``rtf``) with ``value``; the stepping thread applies it before its next chunk (the
+        ``reset``, ``rtf``, ``push``: :data:`PUSH_MPS` sideways in MuJoCo) with ``value``; the stepping thread applies it before its next chunk (the
         last value of a control queued twice wins). Thread-safe."""
         with self._lock:
             if name == "pause":
@@ -201,13 +206,15 @@ class LiveSession:
                 self._steps_requested += 1
             elif name == "reset":
                 self._reset_requested = True
+            elif name == "push":
+                self._push_requested = True
             elif name == "rtf":
                 self.pacer.rtf = check_range("real-time factor", value, 0.0, 100.0, lo_open=True)
             elif name in CONTROLS:
                 self._pending[name] = value
             else:
                 raise CpgaitError(f"control {name!r} is unknown; known: {', '.join(CONTROLS)}, pause, resume, "
-                                  "step, reset, rtf")
+                                  "step, reset, rtf, push")
 
     def apply_pending(self) -> list[str]:
         """Apply the queued controls now (the stepping thread); returns the names applied. A control
@@ -215,8 +222,11 @@ class LiveSession:
         with self._lock:
             pending, self._pending = self._pending, {}
             reset, self._reset_requested = self._reset_requested, False
+            push, self._push_requested = self._push_requested, False
         if reset:
             self._start()
+        if push:
+            self._push()
         done: list[str] = []
         self.last_applied = done
         for name, value in pending.items():
@@ -227,6 +237,16 @@ class LiveSession:
             except CpgaitError as exc:
                 self.status = one_line(f"{name} = {value!r}: {exc}")
         return done
+
+    def _push(self) -> None:
+        """Push the body sideways (to its left) by :data:`PUSH_MPS` at once, in MuJoCo."""
+        be = self.walk.backend
+        if be is None or not be.can_push:
+            self.status = "push: the physics backend (--backend mujoco) can be pushed; the kinematic walker cannot"
+            return
+        yaw = float(self.walk.tr.body_pose[max(0, self.walk.k - 1), 5])
+        impulse = be.push((-PUSH_MPS * math.sin(yaw), PUSH_MPS * math.cos(yaw), 0.0))
+        self.status = f"pushed: {PUSH_MPS:g} m/s to the left ({impulse:.2f} N s) at t = {self.t:.2f} s"
 
     def _apply(self, name: str, value) -> None:
         v = FIELD_BY_NAME[name].coerce(value, name)

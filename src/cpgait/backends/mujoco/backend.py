@@ -111,6 +111,7 @@ class MujocoBackend(Backend):
     """
 
     name = "mujoco"
+    can_push = True
 
     def __init__(self, robot: RobotSpec, dt: float, *, terrain: TerrainSpec | None = None,
                  payload: PayloadSpec | None = None, options: PhysicsOptions | None = None,
@@ -302,6 +303,16 @@ class MujocoBackend(Backend):
             self._video = VideoRecorder(m, self._video_path, size=self._video_size, legs=self.robot.leg_names)
         if self._video is not None:
             self.capture(0.0)
+
+    def push(self, dv_world) -> float:
+        """Change the base body's velocity by ``dv_world`` ``(3,)`` [m/s, world frame] at once: an
+        impulse of mass x dv on the robot (between control periods). Returns the impulse's size [N s]."""
+        m = self.model
+        j = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == self._body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
+        dof = int(m.jnt_dofadr[j])
+        dv = np.asarray(dv_world, dtype=float).reshape(3)
+        self.data.qvel[dof:dof + 3] += dv
+        return float(self.mass_kg * np.linalg.norm(dv))
 
     def stand(self, extra_kg: float = 0.0) -> float:
         """Stand the robot in its neutral stance for ``STAND_CHECK_S`` with ``extra_kg`` [kg] added to
