@@ -129,6 +129,29 @@ def _scene_is_drawn(page, app, name: str) -> None:
     assert hidden < 0.2 * seen, f"{hidden} of the {seen} robot pixels stay when the robot is hidden"
 
 
+def _replay_app(tmp_path, **cfg):
+    """A replay app (port 0) of a walk of ``cfg`` written into ``tmp_path``, and its replay."""
+    from cpgait.cli.walk import write_walk_outputs
+    from cpgait.pipeline.config import WalkConfig
+    from cpgait.pipeline.walk import run_walk
+    from cpgait.viewer.app import ReplayApp
+    from cpgait.viewer.replay import load
+
+    result = run_walk(WalkConfig(**cfg))
+    result.metrics["config"] = result.config.to_dict()
+    write_walk_outputs(tmp_path, result)
+    replay = load(tmp_path)
+    return ReplayApp(replay, host="127.0.0.1", port=0).start(), replay
+
+
+def _scrub(page, app, t_s: float, tol: float = 1e-6) -> None:
+    """Type ``t_s`` into the replay's time box, as a user would, and wait until it is shown."""
+    box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
+    box.fill(f"{t_s:g}")
+    box.press("Enter")
+    _wait(lambda: app.state()["t"] == pytest.approx(t_s, abs=tol))
+
+
 def test_live_page_draws_the_robot_and_a_slider_steers_the_walk(browser):
     from cpgait.pipeline.config import WalkConfig
     from cpgait.viewer.app import LiveApp
@@ -165,23 +188,10 @@ def test_live_page_draws_the_robot_and_a_slider_steers_the_walk(browser):
 
 
 def test_replay_page_scrubs_to_a_time_and_shows_its_pose(browser, tmp_path):
-    from cpgait.cli.walk import write_walk_outputs
-    from cpgait.pipeline.config import WalkConfig
-    from cpgait.pipeline.walk import run_walk
-    from cpgait.viewer.app import ReplayApp
-    from cpgait.viewer.replay import load
-
-    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", duration_s=4.0))
-    result.metrics["config"] = result.config.to_dict()
-    write_walk_outputs(tmp_path, result)
-    replay = load(tmp_path)
-    app = ReplayApp(replay, host="127.0.0.1", port=0).start()
+    app, replay = _replay_app(tmp_path, robot="hexapod", gait="tripod", duration_s=4.0)
     try:
         page = _open(browser, app)
-        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
-        box.fill("2.5")
-        box.press("Enter")
-        _wait(lambda: app.state()["t"] == pytest.approx(2.5, abs=1e-6))
+        _scrub(page, app, 2.5)
         k = replay.index_at(2.5)
         st = app.state()
         assert st["row"] == k
@@ -205,26 +215,13 @@ def _grid_pixels(img: np.ndarray) -> int:
 
 
 def test_the_grid_is_under_the_robot_after_100_s_and_the_tab_names_cpgait_and_the_robot(browser, tmp_path):
-    from cpgait.cli.walk import write_walk_outputs
-    from cpgait.pipeline.config import WalkConfig
-    from cpgait.pipeline.walk import run_walk
-    from cpgait.viewer.app import ReplayApp
-    from cpgait.viewer.replay import load
-
-    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", duration_s=110.0))
-    result.metrics["config"] = result.config.to_dict()
-    write_walk_outputs(tmp_path, result)
-    replay = load(tmp_path)
+    app, replay = _replay_app(tmp_path, robot="hexapod", gait="tripod", duration_s=110.0)
     far = replay.arrays["body_pose"][replay.index_at(105.0), :2]
     assert np.linalg.norm(far) > 3.5   # beyond the grid's half side (6 m): a fixed grid would be gone
-    app = ReplayApp(replay, host="127.0.0.1", port=0).start()
     try:
         page = _open(browser, app)
         assert page.title() == "cpgait view: hexapod"
-        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
-        box.fill("105")
-        box.press("Enter")
-        _wait(lambda: app.state()["t"] == pytest.approx(105.0, abs=0.05))
+        _scrub(page, app, 105.0, tol=0.05)
         page.wait_for_timeout(800)
         app.scene.robot_drawing.visible = False   # the grid alone under where the robot is
         page.wait_for_timeout(800)
@@ -252,22 +249,10 @@ def _arrow_pixels(img: np.ndarray) -> int:
 
 
 def test_the_force_arrows_are_drawn_at_the_feet_and_switch_off(browser, tmp_path):
-    from cpgait.cli.walk import write_walk_outputs
-    from cpgait.pipeline.config import WalkConfig
-    from cpgait.pipeline.walk import run_walk
-    from cpgait.viewer.app import ReplayApp
-    from cpgait.viewer.replay import load
-
-    result = run_walk(WalkConfig(robot="hexapod", gait="tripod", backend="mujoco", duration_s=2.0))
-    result.metrics["config"] = result.config.to_dict()
-    write_walk_outputs(tmp_path, result)
-    app = ReplayApp(load(tmp_path), host="127.0.0.1", port=0).start()
+    app, _replay = _replay_app(tmp_path, robot="hexapod", gait="tripod", backend="mujoco", duration_s=2.0)
     try:
         page = _open(browser, app)
-        box = page.locator("xpath=//*[text()='time [s]']/ancestor::*[.//input][1]//input[not(@type='hidden')]").first
-        box.fill("1.5")
-        box.press("Enter")
-        _wait(lambda: app.state()["t"] == pytest.approx(1.5, abs=0.05))
+        _scrub(page, app, 1.5, tol=0.05)
         page.wait_for_timeout(800)
         seen = _arrow_pixels(_shot(page, "forces"))
         assert seen > 150, f"only {seen} pixels of the force arrows' colour"
