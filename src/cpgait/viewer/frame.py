@@ -79,7 +79,8 @@ def to_world(points_body, body_pose) -> np.ndarray:
 class StepView:
     """The scene of one step. Lengths [m, world frame].
 
-    ``t`` [s]; ``q`` ``(N, 3)`` the joint angles [rad]; ``links`` ``(N, 4, 3)`` (coxa joint, femur
+    ``t`` [s]; ``q`` ``(N, 3)`` the joint angles [rad] (measured where the run measured them, else
+    the references); ``links`` ``(N, 4, 3)`` (coxa joint, femur
     joint, tibia joint, foot per leg); ``body_xyz`` ``(3,)`` and ``body_wxyz`` ``(4,)`` the body's pose; ``contact`` / ``stance``
     ``(N,)`` measured / planned support; ``support`` ``(M, 3)`` the support polygon of the feet in
     contact at ``ground_z``; ``com`` ``(3,)``; ``cop`` / ``pcrg`` ``(3,)`` on the ground or None;
@@ -121,7 +122,8 @@ def step_view(robot: RobotSpec, a: dict, k: int, trail_rows: int) -> StepView:
             return None
         return np.array([a[name][k][0], a[name][k][1], ground])
 
-    q = np.array(a["q"][k], dtype=float).reshape(robot.n_legs, 3)
+    measured = "q_meas" in a and len(a["q_meas"]) > k   # physics: the legs as they were, else as commanded
+    q = np.array(a["q_meas" if measured else "q"][k], dtype=float).reshape(robot.n_legs, 3)
     return StepView(float(a["t"][k]), q, to_world(link_points_body(robot, q), pose),
                     np.array(pose[:3], dtype=float), quat_wxyz_rpy(pose[3:]), contact,
                     np.asarray(a["stance"][k], dtype=bool), ground, support, com_point(a, k),
