@@ -451,3 +451,23 @@ def test_calibrate_check_visits_each_range_within_limits(tmp_path):
         trace = np.array([m[4 * (ch // 3) + ch % 3] for m in moves])
         assert trace.min() == 1470 and trace.max() == 1530  # every joint went to both limits
         assert np.all(np.abs(np.diff(trace)) <= per_step)
+
+
+def test_a_dry_run_of_the_calibration_check_takes_seconds_on_a_simulated_clock(tmp_path, capsys):
+    """The hexapod's joint check moves every joint through its range at the start-up speed: over
+    two minutes of moves on the board. Its dry run writes the same stream, timestamped at the
+    control period, in seconds."""
+    import time as _time
+
+    from cpgait.cli import main
+    dry = tmp_path / "check.txt"
+    t0 = _time.perf_counter()
+    assert main(["calibrate", "--robot", "hexapod", "--check", "--dry-run", str(dry)]) == 0
+    wall = _time.perf_counter() - t0
+    rows = [ln.split("\t") for ln in dry.read_text().splitlines() if "\t" in ln]
+    t = np.array([float(r[0]) for r in rows])
+    moves = [r for r in rows if r[1].startswith("#") and "T20" in r[1]]
+    assert t[-1] > 100.0 and wall < 30.0, f"{t[-1]:.0f} s of moves took {wall:.1f} s"
+    dt = np.diff([float(r[0]) for r in moves])
+    assert np.median(dt) == pytest.approx(0.02, abs=1e-9)   # one group move per control period
+    assert "check done" in capsys.readouterr().out

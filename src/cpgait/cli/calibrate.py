@@ -96,8 +96,13 @@ def run(args: argparse.Namespace) -> int:
     dry = output_file(args.dry_run, True, None, flag="--dry-run", worth_keeping=lambda p: bool(opened)) \
         if args.dry_run else None
     with dry or nullcontext():
+        clock = {}
+        if dry:   # a dry run's moves take their time on a simulated clock, not the wall's (the same bytes)
+            from ..backends.ssc32.transport import SimulatedClock
+            sim = SimulatedClock()
+            clock = {"clock": sim.now, "sleep": sim.sleep}
         backend = open_ssc32(session_cal, port=args.port, dry_run=dry.work if dry else None, baud=args.baud,
-                             timeout_s=args.timeout_s, heartbeat_s=0.0)
+                             timeout_s=args.timeout_s, heartbeat_s=0.0, **clock)
         opened.append(True)
         with backend:
             print(f"SSC-32 {backend.version or '(no version)'} on {backend.transport.name}; moving slowly to the "

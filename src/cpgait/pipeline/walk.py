@@ -51,19 +51,6 @@ class WalkResult:
     config: WalkConfig
 
 
-class _SimClock:
-    """A clock that only moves when slept on (SSC-32 dry runs)."""
-
-    def __init__(self):
-        self.t = 0.0
-
-    def now(self) -> float:
-        return self.t
-
-    def sleep(self, dt: float) -> None:
-        self.t += max(0.0, dt)
-
-
 def make_backend(cfg: WalkConfig, robot: RobotSpec):
     """The MuJoCo or SSC-32 backend of the resolved ``cfg`` (None for the kinematic walker)."""
     if cfg.backend == "mujoco":
@@ -72,9 +59,10 @@ def make_backend(cfg: WalkConfig, robot: RobotSpec):
     if cfg.backend == "ssc32":
         from ..backends.ssc32.calibration import default_calibration_path
         from ..backends.ssc32.driver import open_ssc32
+        from ..backends.ssc32.transport import SimulatedClock
         kw = {}
         if cfg.dry_run:   # simulated clock: a dry run writes its byte stream without waiting
-            clock = _SimClock()
+            clock = SimulatedClock()
             kw = {"clock": clock.now, "sleep": clock.sleep}
         return open_ssc32(cfg.calibration or default_calibration_path(robot.name), cfg.port, baud=int(cfg.baud),
                           control_hz=cfg.control_hz, dry_run=cfg.dry_run, n_legs=robot.n_legs,

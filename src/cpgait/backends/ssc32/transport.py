@@ -113,6 +113,20 @@ def _open_error(port: str, exc: Exception) -> str:
     return f"cannot open serial port {port!r}: {text}"
 
 
+class SimulatedClock:
+    """A clock that only moves when slept on: a dry run (``--dry-run FILE``) writes the same byte
+    stream as a real session, with the timestamps it would have had, without waiting for them."""
+
+    def __init__(self):
+        self.t = 0.0
+
+    def now(self) -> float:
+        return self.t
+
+    def sleep(self, dt: float) -> None:
+        self.t += max(0.0, dt)
+
+
 class DryRunTransport:
     """Writes every command with a timestamp to ``path`` instead of a port (module docstring)."""
 
