@@ -178,6 +178,8 @@ NUMBERS = [
      [r"--lead-in-s 1e\+?0?9|--lead-in-s 1000000000.0: out of range"]),
     (["export", "--format", "ros2-trajectory", "{tmp}/nowhere", "--out", "{tmp}/g.yaml"],
      [r"RUN_DIR .*nowhere: no metrics.json; give the --out folder of a cpgait walk"]),
+    (["examples"], [r"one of the arguments --list --copy is required"]),
+    (["examples", "--list", "--copy", "{tmp}/ex"], [r"--copy: not allowed with argument --list"]),
     (["export", "--format", "csv", "{tmp}", "--out", "{tmp}/g.yaml"], [r"--format 'csv': unknown value; one of 'ros2-trajectory'"]),
     (["sweep", str(SWEEP_SMALL), "--out", "{out}", "--workers", "0"], [r"--workers 0: out of range; must be an integer >= 1"]),
     (["sweep", str(SWEEP_SMALL), "--out", "{out}", "--max-trials", "0"], [r"--max-trials 0: out of range"]),

@@ -152,3 +152,20 @@ def test_the_convergence_plot_counts_generations_in_whole_numbers(tmp_path, monk
     locator = ax.xaxis.get_major_locator()
     assert isinstance(locator, MaxNLocator)
     assert all(float(t).is_integer() for t in ax.get_xticks())
+
+
+def test_the_examples_ship_in_the_package_and_copy_out(tmp_path, capsys):
+    from cpgait.cli.examples import FOLDER, example_files
+
+    assert "cpgait" in FOLDER.parts and FOLDER.is_dir()   # inside the installed package
+    names = {str(f) for f in example_files()}
+    assert {"sweep_small.toml", "optimize_fast_crawl.toml", "rl/train_cma_linear.py"} <= names
+    assert main(["examples", "--list"]) == 0
+    listing = capsys.readouterr().out
+    assert all(n in listing for n in names)
+    assert main(["examples", "--copy", str(tmp_path / "ex")]) == 0
+    assert {str(p.relative_to(tmp_path / "ex")) for p in (tmp_path / "ex").rglob("*") if p.is_file()} == names
+    (tmp_path / "ex" / "sweep_small.toml").write_text("# mine\n")
+    assert main(["examples", "--copy", str(tmp_path / "ex")]) == 2   # nothing overwritten without --force
+    assert (tmp_path / "ex" / "sweep_small.toml").read_text() == "# mine\n"
+    assert main(["sweep", str(tmp_path / "ex" / "sweep_conditions.toml"), "--out", str(tmp_path / "s"), "--dry-run"]) == 0

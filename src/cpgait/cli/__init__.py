@@ -36,6 +36,7 @@ COMMAND_MODULES = [
     "calibrate",
     "model",
     "export",
+    "examples",
     "synthesize_ctrnn",
     "reproduce",
     "sweep",
