@@ -53,3 +53,16 @@ def test_the_numba_cache_is_cleared_when_a_source_changes(tmp_path):
     (pkg / "kernel.py").write_text("x = 3\n")                     # a callee edited (same size)
     os.utime(pkg / "kernel.py", ns=(st.st_atime_ns, st.st_mtime_ns + 1_000_000))
     assert refresh(pkg) and not any(f.exists() for f in cached)   # the caller's cache goes too
+
+
+def test_walk_and_robot_from_the_front_door(tmp_path):
+    r = cpgait.walk(robot="hexapod", gait="tripod", duration_s=1.0)
+    assert r.metrics["robot"] == "hexapod" and r.arrays["q"].shape == (51, 6, 3)
+    base = cpgait.WalkConfig(robot="quadruped", duration_s=1.0)
+    assert cpgait.walk(base, beta=0.8).metrics["beta"] == 0.8
+    toml = tmp_path / "c.toml"
+    toml.write_text('[gait]\nbeta = 0.9\n\n[run]\nduration_s = 1.0\n')
+    assert cpgait.walk(toml).metrics["beta"] == 0.9
+    assert cpgait.robot("quadruped").leg_names == ("LF", "RF", "LH", "RH")
+    with pytest.raises(cpgait.CpgaitError):
+        cpgait.walk(duration_s=-1)

@@ -7,8 +7,9 @@ subsystem (where each foot goes: :mod:`cpgait.spatial`, :mod:`cpgait.kinematics`
 The library's front door (each name is imported on first use, so ``import cpgait`` stays light)::
 
     import cpgait
-    result = cpgait.run_walk(cpgait.WalkConfig(robot="hexapod", gait="tripod", backend="mujoco", duration_s=10))
+    result = cpgait.walk(robot="hexapod", gait="tripod", backend="mujoco", duration_s=10)
     result.metrics["speed_mps"], result.arrays["feet_world"]     # docs/output.md
+    cpgait.robot("quadruped").leg_names                          # a robot: built-in, or a TOML path
     walk = cpgait.Walk(cpgait.build(cfg), cpgait.make_backend(cfg, cpgait.get_robot(cfg.robot)))  # step by step
     cpgait.write_walk_bag("runs/bag", result)                   # a ROS 2 bag (the ros extra)
 """
@@ -31,7 +32,7 @@ _EXPORTS = {
     "CpgaitError": "cpgait.errors",
 }
 
-__all__ = sorted([*_EXPORTS, "optimize", "__version__"])
+__all__ = sorted([*_EXPORTS, "walk", "robot", "optimize", "__version__"])
 
 
 def __getattr__(name: str):
@@ -47,6 +48,28 @@ def __getattr__(name: str):
 
 def __dir__():
     return __all__
+
+
+def walk(config=None, **fields):
+    """Run one walk and return its :class:`~cpgait.pipeline.walk.WalkResult` (``.metrics``,
+    ``.arrays``): ``config`` a :class:`~cpgait.pipeline.config.WalkConfig`, a configuration file
+    (a TOML or a run's metrics.json) or None, and any field of the configuration as a keyword in its
+    unit (``robot="hexapod"``, ``duration_s=10``, ``backend="mujoco"``; ``cpgait walk --help``
+    lists them); nothing is written."""
+    from .pipeline.config import FIELDS, WalkConfig, from_dict, read_config_file, resolve
+    from .pipeline.walk import run_walk
+    if isinstance(config, WalkConfig):
+        base = {spec.name: getattr(config, spec.name) for spec in FIELDS}
+    else:
+        base = read_config_file(config) if config is not None else {}
+    return run_walk(resolve(from_dict({**base, **fields})))
+
+
+def robot(name: str):
+    """A robot by name (``quadruped``, ``hexapod``, ...) or robot TOML path: its
+    :class:`~cpgait.robots.spec.RobotSpec` (legs, geometry, masses, servos)."""
+    from .robots import get_robot
+    return get_robot(name)
 
 
 def optimize(space, out_dir, **kwargs):

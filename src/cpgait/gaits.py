@@ -5,7 +5,7 @@ cycles, in [0, 1). The temporal subsystem locks its oscillators to those offsets
 factor beta (how long each foot is down, as a fraction of the cycle) is applied afterwards by the
 companding curve (Eq. 4.1), so one offset pattern serves a range of beta.
 
-The *wave gait* family works for any even number of legs (DESIGN.md section 3): successive
+The *wave gait* family works for any even number of legs (docs/conventions.md): successive
 ipsilateral legs, front to back, lag by beta; contralateral legs differ by half a cycle.
 beta = 0.75 gives the quadruped crawl and beta = 0.5 the hexapod tripod.
 Offsets of the other gaits are in leg order of :func:`cpgait.legs.leg_names`.

@@ -1,4 +1,4 @@
-"""Leg numbering, the one place it is defined (DESIGN.md section 3).
+"""Leg numbering, the one place it is defined (docs/conventions.md).
 
 Legs are numbered as in the chapter: odd legs (1, 3, 5, ...) on the left, even legs on the right,
 front to back. In code legs are 0-based: index ``i`` is chapter leg ``i + 1``; index ``2k`` is the

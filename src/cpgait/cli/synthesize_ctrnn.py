@@ -5,7 +5,7 @@
 
 Writes ``{"tau": [..], "weights": [[..], [..]], "bias": [..], "input": [..], "frequency_hz": f,
 "synthesis": {...}}`` with ``weights[i][j]`` from neuron j into neuron i and the CTRNN equation of
-DESIGN.md's errata (``tau_i dy_i/dt = -y_i + sum_j w_ij sigma(y_j + theta_j) + I_i``);
+the errata of docs/conventions.md (``tau_i dy_i/dt = -y_i + sum_j w_ij sigma(y_j + theta_j) + I_i``);
 ``frequency_hz`` is the winner's re-measured frequency. The fitness is documented in
 :mod:`cpgait.temporal.ga`. A frequency the GA cannot reach within its bounds (within
 ``--max-error-pct``, default 5 %) is an error naming the best network found; nothing is written.

@@ -9,7 +9,7 @@ its least joint margin; the gait defaults that follow the robot's size
 (:mod:`cpgait.robots.similarity`) and the leg compliance measured at import; the check walk: a crawl
 (wave, beta :data:`CHECK_BETA`) on flat ground at the robot's defaults for :data:`CHECK_S` s or
 :data:`CHECK_CYCLES` gait cycles, whichever is longer (the metrics start after the first cycle, so
-the speed is measured over whole cycles), with DESIGN.md 5a's checks (:data:`CHECKS`).
+the speed is measured over whole cycles), with docs/physics-walk.md's checks (:data:`CHECKS`).
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from ..legs import JOINTS
 CHECK_S = 5.0
 CHECK_CYCLES = 3
 CHECK_BETA = 0.8
-#: DESIGN.md 5a's checks of a physics walk: swing contact at most 2 %, stance unloaded at most 5
+#: docs/physics-walk.md's checks of a physics walk: swing contact at most 2 %, stance unloaded at most 5
 #: points over statics, the body within 5 mm of its planned height, the speed within 10 % of
 #: stroke x frequency / beta (the bounds of issue 24's corpus table).
 CHECKS = {"swing_contact_max": 0.02, "stance_unloaded_over_statics_max": 0.05, "body_height_error_mm_max": 5.0,

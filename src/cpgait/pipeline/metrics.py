@@ -1,4 +1,4 @@
-"""The summary of a run (``metrics.json``, DESIGN.md section 5) from its arrays.
+"""The summary of a run (``metrics.json``, docs/output.md) from its arrays.
 
 Definitions, in full: ``docs/output.md``. Margins and speed are taken after the first gait cycle.
 """
@@ -32,10 +32,10 @@ def add_margins(a: dict) -> None:
 
 
 def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
-    """The summary of DESIGN.md section 5 from the arrays ``a`` of a run of the resolved ``cfg`` on
+    """The summary of docs/output.md from the arrays ``a`` of a run of the resolved ``cfg`` on
     ``robot`` (its :class:`~cpgait.robots.spec.RobotSpec`). Physics runs (``force`` recorded) add
     the contact metrics of :func:`cpgait.pipeline.metrics_contact.physics_contact_metrics`: does the
-    robot walk the commanded gait (DESIGN.md 5a)?"""
+    robot walk the commanded gait (docs/physics-walk.md)?"""
     t = a["t"]
     settled = t >= min(1.0 / cfg.frequency_hz, t[-1] / 2)
     x = a["body_pose"][:, 0]

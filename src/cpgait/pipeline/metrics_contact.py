@@ -1,4 +1,4 @@
-"""Does the physics robot walk the commanded gait? Contact metrics from a walk's trace (DESIGN.md 5a).
+"""Does the physics robot walk the commanded gait? Contact metrics from a walk's trace (docs/physics-walk.md).
 
 All functions are numpy (and scipy for the indeterminate statics) over the trace arrays, time first:
 

@@ -1,7 +1,7 @@
 """Robot descriptions: the 3-DOF leg (:class:`LegSpec`), servos (:class:`ServoSpec`) and the whole
 robot (:class:`RobotSpec`), frozen and validated on construction.
 
-Frames (DESIGN.md section 3): the **body frame** has x forward, y left, z up, origin at the body's
+Frames (docs/conventions.md): the **body frame** has x forward, y left, z up, origin at the body's
 geometric centre. Leg ``i`` is mounted at ``mount_xyz_m[i]`` with its coxa pointing along
 ``mount_yaw_rad[i]`` at coxa angle 0; its **hip frame** is the body frame moved there and turned by
 that yaw (see :mod:`cpgait.kinematics` for the joint convention). Legs are ordered as

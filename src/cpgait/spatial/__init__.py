@@ -1,4 +1,4 @@
-"""The spatial subsystem: where each foot goes (DESIGN.md section 1).
+"""The spatial subsystem: where each foot goes (docs/architecture.md).
 
 * :mod:`cpgait.spatial.trajectories` - parametric foot paths (Model 3, shapes of section 3.1).
 * :mod:`cpgait.spatial.ffnn` - the feed-forward network of Models 1 and 2 (pure math);

@@ -1,6 +1,6 @@
 """Parametric foot paths: the spatial subsystem of Model 3 (chapter section 5, shapes of section 3.1).
 
-A foot path maps the companded phase ``c`` in [0, 1) (Eq. 4.1; DESIGN.md section 3) to a foot
+A foot path maps the companded phase ``c`` in [0, 1) (Eq. 4.1; docs/conventions.md) to a foot
 offset from the leg's neutral foot position:
 
 * **support**, ``c`` in [0, 0.5): the foot is on the ground (``z = 0``) and moves backward in a
@@ -70,7 +70,7 @@ SHAPES: tuple[str, ...] = ("triangle", "rectangle", "rounded", "bezier")
 """The foot-path shapes :class:`FootPath` knows."""
 
 SUPPORT_END: float = 0.5
-"""The companded phase at which support ends and transfer begins (DESIGN.md section 3)."""
+"""The companded phase at which support ends and transfer begins (docs/conventions.md)."""
 
 
 @dataclass(frozen=True)

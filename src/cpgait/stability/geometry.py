@@ -18,7 +18,7 @@ Pressure-centre reference generators (PCRG), chapter section 5.1
                                       also the measured centre of pressure (COP), see
                                       :func:`centre_of_pressure`
     :func:`area_centroid`             Eq. 5.2, centroid of the polygon's area (AC)
-    :func:`contour_centroid`          Eq. 5.3 (with DESIGN.md's erratum), centroid of the
+    :func:`contour_centroid`          Eq. 5.3 (with the erratum of docs/conventions.md), centroid of the
                                       polygon's perimeter (CC)
     :func:`pcrg_reference`, :func:`pcrg_reference_batch`  the reference of a PCRG kind
 
@@ -253,7 +253,7 @@ def area_centroid(polygon) -> np.ndarray:
 
 
 def contour_centroid(polygon) -> np.ndarray:
-    """Contour centroid, Eq. 5.3 as corrected in DESIGN.md: (contour integral of r dl) / (of dl).
+    """Contour centroid, Eq. 5.3 as corrected in docs/conventions.md: (contour integral of r dl) / (of dl).
 
     The centroid of the polygon's perimeter: each edge's midpoint weighted by its length.
     polygon: (m, 2) [m] vertices in order, m >= 1. Returns (2,) [m]. A segment (m = 2; its contour

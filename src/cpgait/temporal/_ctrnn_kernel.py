@@ -1,4 +1,4 @@
-"""Numba kernels of the CTRNN (Eq. 1.1-1.2, DESIGN.md's errata form) and its pacemaker read-outs.
+"""Numba kernels of the CTRNN (Eq. 1.1-1.2, the errata form of docs/conventions.md) and its pacemaker read-outs.
 
 These kernels *are* the CTRNN stage: :mod:`.ctrnn` wraps them (``ctrnn_derivative``, ``simulate``,
 ``measure_oscillation``, :class:`~.ctrnn.CTRNNPacemaker`'s ``step``, ``phase``, ``signal`` and

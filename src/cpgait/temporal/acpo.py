@@ -1,7 +1,7 @@
 """ACPO coupled oscillators (Buchli 2004; the chapter's Eq. 1.3-1.5, sections 1.1, 4.1, 5.1, Fig. 12).
 
 Each node is a 2-D limit-cycle oscillator q = (x, y), Eq. 1.4 with the sign of the printed
-equation fixed (DESIGN.md errata)::
+equation fixed (docs/conventions.md, errata)::
 
     dx/dt = g (r0 / r - 1) x - omega y
     dy/dt = g (r0 / r - 1) y + omega x,      r = sqrt(x^2 + y^2)

@@ -1,6 +1,6 @@
 """Continuous-time recurrent neural networks (Beer; the chapter's Eq. 1.1-1.2, section 3.1).
 
-Standard form (DESIGN.md errata: the printed Eq. 1.1 has the sigmoid's index wrong)::
+Standard form (docs/conventions.md, errata: the printed Eq. 1.1 has the sigmoid's index wrong)::
 
     tau_i dy_i/dt = -y_i + sum_j w_ij sigma(y_j + theta_j) + I_i,      sigma(x) = 1 / (1 + e^-x)
 

@@ -13,7 +13,7 @@ vectorised batch: the whole population is integrated at once by the batched RK4 
 
 **Genome** (8 genes in [0, 1], mapped onto :class:`GABounds`): ``tau_1, tau_2`` (log-uniform in
 ``tau_s``), ``w_11, w_12, w_21, w_22`` (``weight``; ``weights[i][j]`` from neuron j into neuron i,
-DESIGN.md's errata form of Eq. 1.1), ``theta_1, theta_2`` (``bias``). External inputs are 0.
+the errata form of docs/conventions.md of Eq. 1.1), ``theta_1, theta_2`` (``bias``). External inputs are 0.
 Half of the initial population is *centre-crossing* (Mathayomchan & Beer 2002:
 ``theta_i = -sum_j w_ij / 2``, where the richest dynamics, oscillations included, lie); the other
 half is uniform. Randomness only from ``numpy.random.default_rng(seed)``.
