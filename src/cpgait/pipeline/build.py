@@ -212,12 +212,11 @@ SWAY_SLEW_SHARE = 0.5
 
 #: The fields a sway plan's nominal walk resets: the plan is the controller's, on ideal servos,
 #: flat ground, without the run's start perturbation, gait switch or outputs.
-_NOMINAL = dict(pcrg="none", backend="kinematic", terrain="flat", roughness_mm=None, terrain_seed=None,
-                slope_rad=None, payload=None, video=None, port=None, calibration=None, baud=None, dry_run=None,
-                safe_mode=None, timestep_s=None, settle_s=None, leg_compliance_mm_n=None, load_feedback=0.0,
-                attitude_reflex=0.0, placement_gain_s=0.0,
-                phase_jitter=0.0,
-                pose_jitter_mm=0.0, yaw_jitter_deg=0.0, switch_to=None, switch_at_s=None, switch_beta=None)
+def _nominal_fields() -> dict:
+    """The fields the gait's nominal plan sets (:attr:`~cpgait.pipeline.config.FieldSpec.nominal`):
+    the kinematic walker without a loop, flat ground, no feedback, jitter, gait switch or outputs."""
+    from .config import FIELDS, KEEP
+    return {spec.name: spec.nominal for spec in FIELDS if spec.nominal is not KEEP}
 
 
 def sway_table(cfg: WalkConfig) -> np.ndarray:
@@ -225,7 +224,7 @@ def sway_table(cfg: WalkConfig) -> np.ndarray:
     [m, body], at leg 0's raw phases ``k / SWAY_SAMPLES``, the point of the DF = 0 feet where the
     centre of mass should stand.
 
-    The plan comes from a nominal walk of the same controller (``_NOMINAL``: the kinematic walker,
+    The plan comes from a nominal walk of the same controller (the fields' ``nominal`` values: the kinematic walker,
     no loop) over two cycles; its second cycle (the planned feet less the DF, the supports, the
     centre of mass in the body frame) goes into :func:`cpgait.stability.sway.optimal_sway` with the
     loop's DF range (``df_mm`` +- ``df_limit_mm``) and :data:`SWAY_SLEW_SHARE` of its slew rate
@@ -235,14 +234,11 @@ def sway_table(cfg: WalkConfig) -> np.ndarray:
 
     from ..stability.sway import optimal_sway, resample_cycle
     from .config import resolve
-    from .trace import arrays_of
-    from .walk import Walk
+    from .rollout import kinematic_rollout
 
     cycle_s = 1.0 / cfg.frequency_hz
-    walk = Walk(build(resolve(dataclasses.replace(cfg, duration_s=2.0 * cycle_s, **_NOMINAL))))
-    walk.start()
-    walk.run_to(walk.n_steps)
-    a = arrays_of(walk.tr, walk.k)   # the plan's arrays only: no metrics, no margins
+    nominal = resolve(dataclasses.replace(cfg, duration_s=2.0 * cycle_s, **_nominal_fields()))
+    a = kinematic_rollout(build(nominal), nominal.n_steps + 1)   # the plan's arrays only: no metrics, no margins
     k = max(2, int(round(cycle_s * cfg.control_hz)))
     sl = slice(len(a["t"]) - k, len(a["t"]))
     idx = resample_cycle(k)

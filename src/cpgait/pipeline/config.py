@@ -79,6 +79,17 @@ DEFAULT_WORD = "default"
 
 _HARDWARE = ("port", "calibration", "baud", "dry_run", "safe_mode")
 
+class _Keep:
+    """The :attr:`FieldSpec.nominal` of a field the nominal plan takes from the run."""
+
+    def __repr__(self) -> str:
+        return "KEEP"
+
+
+#: :attr:`FieldSpec.nominal` of a field the nominal plan takes from the run (its robot, gait, foot path).
+KEEP = _Keep()
+
+
 def _fmt(v) -> str:
     return f"{v:g}" if isinstance(v, float) else repr(v)
 
@@ -104,6 +115,9 @@ class FieldSpec:
         part: index of this field in a flag shared by a pair of fields (``--pi-gains KP,KI``).
         const: the value of the flag given without one (``--video``).
         check: extra validation ``check(value, label) -> value`` (e.g. the payload's form).
+        nominal: the field's value in the gait's nominal plan (the kinematic walker without a loop,
+            over which the ``sway`` reference is planned: :func:`cpgait.pipeline.build.sway_table`),
+            or :data:`KEEP` for the run's own value (what shapes the gait: its robot, gait, foot path).
         similar: the built-ins' value of a field whose default follows the robot's size (default
             ``None``: :func:`resolve` scales it by its unit, :mod:`cpgait.robots.similarity`), or
             a function of the configuration giving it (the frequency: the gait's).
@@ -128,6 +142,7 @@ class FieldSpec:
     const: Any = None
     check: Callable | None = None
     similar: float | Callable | None = None
+    nominal: Any = KEEP
 
     # ---- what is allowed ------------------------------------------------------------------
     def choice_list(self) -> tuple | None:
@@ -345,12 +360,12 @@ class WalkConfig:
                                     "str", optional=True, default_help="Beer's 1995 oscillator",
                                     flag="--ctrnn", metavar="FILE.json")
     switch_to: str | None = _field("gait", None, "change gait at --switch-at", "str", choices=_gait_names,
-                                   optional=True, metavar="GAIT")
+                                   optional=True, metavar="GAIT", nominal=None)
     switch_at_s: float | None = _field("gait", None, "time of the gait switch", unit="s", lo=0.0, optional=True,
-                                       flag="--switch-at", metavar="S")
+                                       flag="--switch-at", metavar="S", nominal=None)
     switch_beta: float | None = _field("gait", None, "beta after the switch (each leg takes it at its next "
                                        "touch-down)", lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
-                                       default_help="unchanged if the new gait allows it, else its default")
+                                       default_help="unchanged if the new gait allows it, else its default", nominal=None)
     transition_s: float = _field("gait", 0.0, "soft transition: the target phases blend over this time",
                                  unit="s", lo=0.0, hi=1000.0, flag="--transition", metavar="S")
     # ---- spatial subsystem --------------------------------------------------------------------
@@ -372,7 +387,7 @@ class WalkConfig:
     turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
     # ---- stability loop (section 5.1) -----------------------------------------------------------
     pcrg: str = _field("stability", "bfp", "pressure-centre reference of the loop (cpgait.stability.pcrg); "
-                       "none = no loop", "str", choices=PCRG_KINDS)
+                       "none = no loop", "str", choices=PCRG_KINDS, nominal='none')
     pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
                           flag="--pi-gains", metavar="KP,KI", part=0)
     pi_ki: float | None = _similar("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s",
@@ -400,75 +415,75 @@ class WalkConfig:
         "stability", None, "servo-compliance feedforward: each planned-support foot commanded this far below its "
         "path per newton of its planned load (cpgait.spatial.compliance), 0 = off", unit="mm/N", lo=0.0, hi=10.0,
         optional=True, metavar="MM_PER_N",
-        default_help="0 on the kinematic walker (ideal servos), the MuJoCo model's measured 0.385 otherwise")
+        default_help="0 on the kinematic walker (ideal servos), the MuJoCo model's measured 0.385 otherwise", nominal=None)
     force_slope: float = _field("stability", 0.1, "width of the reference-force ramps after touch-down and "
                                 "before lift-off (companded phase)", lo=0.0, hi=0.25)
     # ---- sensory feedback (cpgait.temporal.feedback) -----------------------------------------------
     load_feedback: float = _field("feedback", 0.0, "local load feedback on each ACPO oscillator's phase (Tegotae, "
                                   "Owaki and Ishiguro 2017): a loaded foot delays its lift-off and hastens its "
                                   "touch-down, sigma per unit of its weight share; 0 = off", unit="rad/s", lo=0.0,
-                                  hi=100.0, metavar="SIGMA")
+                                  hi=100.0, metavar="SIGMA", nominal=0.0)
     attitude_reflex: float = _field("feedback", 0.0, "vestibular reflex (Tekken, Fukuoka, Kimura and Cohen 2003): "
                                     "the body's roll and pitch (IMU) extend the support legs on the falling side and "
                                     "shorten them on the other, each foot gain x (roll y - pitch x); 1 levels the "
-                                    "body over its feet; 0 = off", lo=0.0, hi=2.0, metavar="GAIN")
+                                    "body over its feet; 0 = off", lo=0.0, hi=2.0, metavar="GAIN", nominal=0.0)
     placement_gain_s: float = _field("feedback", 0.0, "foot placement from body velocity (Raibert): each transfer "
                                      "foot's touch-down point moves sideways by this gain x the body's measured "
                                      "lateral velocity (and stays there in support); 0 = off", unit="s", lo=0.0,
-                                     hi=1.0, flag="--foot-placement", metavar="S")
+                                     hi=1.0, flag="--foot-placement", metavar="S", nominal=0.0)
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
-                          "str", choices=TERRAINS)
+                          "str", choices=TERRAINS, nominal='flat')
     roughness_mm: float | None = _field("terrain", None, "uneven terrain: height range", unit="mm", lo=0.0,
                                         hi=1e3 * MAX_ROUGHNESS_M, optional=True,
-                                        default_help=f"{1e3 * TerrainSpec.roughness_m:g} on uneven terrain")
+                                        default_help=f"{1e3 * TerrainSpec.roughness_m:g} on uneven terrain", nominal=None)
     terrain_seed: int | None = _field("terrain", None, "uneven terrain: seed of the height field", "int", lo=0,
-                                      optional=True, default_help="--seed on uneven terrain")
+                                      optional=True, default_help="--seed on uneven terrain", nominal=None)
     slope_rad: float | None = _field("terrain", None, "slope terrain: rising along +x", unit="rad",
                                      lo=-MAX_SLOPE_RAD, hi=MAX_SLOPE_RAD, optional=True,
-                                     default_help=f"{TerrainSpec.slope_rad:g} on slope terrain")
+                                     default_help=f"{TerrainSpec.slope_rad:g} on slope terrain", nominal=None)
     payload: str | None = _field("terrain", None, "a mass fixed on the body, e.g. 0.3@40,30 (the chapter's "
                                  "uneven weight)", "str", optional=True, metavar="KG@X_MM,Y_MM", check=_payload,
-                                 default_help="none")
+                                 default_help="none", nominal=None)
     # ---- run ------------------------------------------------------------------------------------
     duration_s: float = _field("run", 10.0, "duration of the walk", unit="s", lo=0.0, lo_open=True,
                                flag="--duration", metavar="S")
     control_hz: float = _field("run", 50.0, "control rate (50 Hz: a hobby servo's 20 ms pulse frame)", unit="Hz",
                                lo=0.0, hi=MAX_CONTROL_HZ, lo_open=True)
-    backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS)
+    backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS, nominal='kinematic')
     seed: int = _field("run", 0, "seed (terrain, initial states)", "int", lo=0)
     phase_jitter: float = _field("run", 0.0, "start: each oscillator's phase offset drawn uniformly in +-this "
-                                 "from --seed (cpgait.pipeline.perturb)", unit="cycle", lo=0.0, hi=0.25)
+                                 "from --seed (cpgait.pipeline.perturb)", unit="cycle", lo=0.0, hi=0.25, nominal=0.0)
     pose_jitter_mm: float = _field("run", 0.0, "MuJoCo start: the body set down off its home position by an offset "
-                                   "drawn uniformly in +-this in x and y from --seed", unit="mm", lo=0.0, hi=50.0)
+                                   "drawn uniformly in +-this in x and y from --seed", unit="mm", lo=0.0, hi=50.0, nominal=0.0)
     yaw_jitter_deg: float = _field("run", 0.0, "MuJoCo start: the body's heading drawn uniformly in +-this "
-                                   "from --seed", unit="deg", lo=0.0, hi=30.0)
+                                   "from --seed", unit="deg", lo=0.0, hi=30.0, nominal=0.0)
     timestep_s: float | None = _field("run", None, "physics timestep (MuJoCo)", unit="s", lo=TIMESTEP_RANGE_S[0], hi=TIMESTEP_RANGE_S[1],
                                       optional=True, flag="--timestep", metavar="S",
-                                      default_help=f"{DEFAULT_TIMESTEP_S:g} with --backend mujoco")
+                                      default_help=f"{DEFAULT_TIMESTEP_S:g} with --backend mujoco", nominal=None)
     settle_s: float | None = _field("run", None, "MuJoCo: settling time holding the start pose before the run",
                                     unit="s", lo=0.0, hi=10.0, optional=True, metavar="S",
-                                    default_help=f"{DEFAULT_SETTLE_S:g} with --backend mujoco")
+                                    default_help=f"{DEFAULT_SETTLE_S:g} with --backend mujoco", nominal=None)
     # ---- real robot (SSC-32) ----------------------------------------------------------------------
     port: str | None = _field("hardware", None, "serial port of the SSC-32, e.g. /dev/ttyUSB0", "str",
-                              optional=True, metavar="PORT")
+                              optional=True, metavar="PORT", nominal=None)
     calibration: str | None = _field("hardware", None, "servo calibration (cpgait calibrate)", "str",
-                                     optional=True, metavar="FILE.toml", default_help="the shipped one for the robot")
+                                     optional=True, metavar="FILE.toml", default_help="the shipped one for the robot", nominal=None)
     baud: int | None = _field("hardware", None, "SSC-32 link rate", "int", choices=BAUD_RATES, optional=True,
-                              default_help=f"{DEFAULT_BAUD} with --backend ssc32")
+                              default_help=f"{DEFAULT_BAUD} with --backend ssc32", nominal=None)
     dry_run: str | None = _field("hardware", None, "write the exact byte stream with timestamps to FILE instead "
-                                 "of opening a port", "str", optional=True, metavar="FILE")
+                                 "of opening a port", "str", optional=True, metavar="FILE", nominal=None)
     safe_mode: str | None = _field("hardware", None, "on stop: move to the stance pose or turn the servos off",
                                    "str", choices=("stance", "off"), optional=True,
-                                   default_help="the calibration's")
+                                   default_help="the calibration's", nominal=None)
     # ---- output ----------------------------------------------------------------------------------
     video: str | None = _field("output", None, "render a video (30 fps, camera following the robot; MuJoCo); "
                                "a bare file name goes into --out DIR", "str", optional=True, metavar="FILE.mp4",
-                               const=DEFAULT_VIDEO, default_help=f"none; --video alone: DIR/{DEFAULT_VIDEO}")
+                               const=DEFAULT_VIDEO, default_help=f"none; --video alone: DIR/{DEFAULT_VIDEO}", nominal=None)
     rosbag: str | None = _field("output", None, "write the walk as a ROS 2 bag (MCAP storage, for ros2 bag play, "
                                 "RViz and Foxglove; pip install 'cpgait[ros]') into the new folder DIR; a bare name "
                                 "goes into --out DIR", "str", optional=True, metavar="DIR", const=DEFAULT_ROSBAG,
-                                default_help=f"none; --rosbag alone: DIR/{DEFAULT_ROSBAG}")
+                                default_help=f"none; --rosbag alone: DIR/{DEFAULT_ROSBAG}", nominal=None)
 
     def __post_init__(self):
         for spec in FIELDS:

@@ -27,6 +27,7 @@ from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
 from .fastcall import FixedCall
+from .rollout import trace_spec
 from .notice import compile_notice
 from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
 from .config import WalkConfig, resolve
@@ -80,12 +81,7 @@ class Walk:
         physics = backend is not None and backend.plant is not None   # a compiled plant of its own senses forces
         if physics:
             built.with_plant(backend.plant, backend.sense)
-        p = built.params
-        loop = p.loop.kind > 0
-        self.spec = trace.TraceSpec(physics=physics, loop=loop, admittance=loop and physics and p.admittance.active,
-                                    load_feedback=p.feedback.load_sigma > 0.0, attitude=p.feedback.attitude_gain > 0.0,
-                                    placement=p.feedback.placement_gain_s > 0.0,
-                                    servos=backend is not None and backend.realtime)
+        self.spec = trace_spec(built.params, physics=physics, servos=backend is not None and backend.realtime)
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run
