@@ -32,7 +32,7 @@ def _commands(path: Path) -> list[tuple[str, str]]:
     redirection or pipe dropped; a command's error output (``cpgait walk: error: ...``) skipped."""
     out = []
     for block in _blocks(path.read_text()):
-        for line in block.replace("\\\n", " ").splitlines():
+        for line in re.sub(r"\s*\\\n\s*", " ", block).splitlines():
             for part in re.split(r"\s*(?:&&|;)\s*", line.strip()):
                 part = re.sub(r"\s+#.*$", "", part)
                 part = re.split(r"\s{2,}", part)[0]

@@ -168,3 +168,18 @@ def test_in_physics_a_placed_foot_stays_where_it_landed(tmp_path):
         assert steps.max() < 1e-6, leg
         moved = moved or np.abs(dy).max() > 1e-4
     assert moved
+
+
+def test_switch_frequency_changes_the_stepping_frequency_at_the_switch():
+    import cpgait
+    r = cpgait.walk(duration_s=8, switch_to="trot", switch_at_s=4.0, switch_frequency_hz=2.0, switch_beta=0.55)
+    t, ph = r.arrays["t"], r.arrays["phase"][:, 0]
+    rate = np.diff(ph) % 1.0 / np.diff(t)
+    k = int(round(4.0 / (t[1] - t[0])))
+    assert rate[10:k - 1] == pytest.approx(0.5, abs=1e-6)       # the crawl's 0.5 Hz up to the switch
+    assert rate[k + 100:] == pytest.approx(2.0, abs=1e-2)       # the trot's 2 Hz once the network has re-locked (2 s)
+    assert rate[k + 1:k + 10].mean() > 1.4                      # and faster at once
+    same = cpgait.walk(duration_s=8, switch_to="trot", switch_at_s=4.0, switch_beta=0.55)
+    assert np.array_equal(same.arrays["phase"][:k], r.arrays["phase"][:k])   # nothing changes before it
+    with pytest.raises(cpgait.CpgaitError, match="needs a gait switch"):
+        cpgait.walk(duration_s=2, switch_frequency_hz=2.0)

@@ -366,6 +366,10 @@ class WalkConfig:
     switch_beta: float | None = _field("gait", None, "beta after the switch (each leg takes it at its next "
                                        "touch-down)", lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
                                        default_help="unchanged if the new gait allows it, else its default", nominal=None)
+    switch_frequency_hz: float | None = _field("gait", None, "stepping frequency from the gait switch on (a trot is "
+                                               "faster than a crawl)", unit="Hz", lo=0.0, hi=20.0, lo_open=True,
+                                               optional=True, flag="--switch-frequency", metavar="HZ",
+                                               default_help="unchanged", nominal=None)
     transition_s: float = _field("gait", 0.0, "soft transition: the target phases blend over this time",
                                  unit="s", lo=0.0, hi=1000.0, flag="--transition", metavar="S")
     # ---- spatial subsystem --------------------------------------------------------------------
@@ -578,6 +582,11 @@ def _check_rules(c: WalkConfig) -> None:
                                     f"({L('temporal')} acpo); {c.temporal!r} is free-running")
     _need(c.switch_beta is None or c.switch_to is not None,
           f"{L('switch_beta')} needs a gait switch ({L('switch_to')})")
+    _need(c.switch_frequency_hz is None or c.switch_to is not None,
+          f"{L('switch_frequency_hz')} needs a gait switch ({L('switch_to')})")
+    _need(c.switch_frequency_hz is None or c.control_hz / c.switch_frequency_hz >= MIN_STEPS_PER_CYCLE,
+          f"{L('switch_frequency_hz')} = {c.switch_frequency_hz} Hz: at most {c.control_hz / MIN_STEPS_PER_CYCLE:g} Hz "
+          f"at {L('control_hz')} {c.control_hz:g} Hz ({MIN_STEPS_PER_CYCLE} control steps a cycle)")
     # sensory feedback: each kind on the backends that sense what it needs
     if c.load_feedback > 0.0:
         _need(c.backend == "mujoco", f"{L('load_feedback')} {c.load_feedback:g} needs measured foot loads: "

@@ -85,6 +85,9 @@ class Walk:
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run
+        #: the step at which --switch-frequency takes over (the first at or after --switch-at), or None
+        self._frequency_switch = (None if cfg.switch_frequency_hz is None else
+                                  (max(1, math.ceil(cfg.switch_at_s / cfg.dt - 1e-9)), cfg.switch_frequency_hz))
         #: the step loop for this walk's stages and trace (k0, k1, P, S, se, scr, tr, pause_t, progress)
         self._run_chunk = FixedCall(step.run_chunk, fixed=(2, 3, 4, 5, 6, 8))
 
@@ -105,9 +108,14 @@ class Walk:
         if k_end > self.n_steps:   # the compiled loop writes the trace's rows unchecked
             raise ValueError(f"run_to({k_end}): the trace holds {self.n_steps} steps; grow() it first")
         while self.k < k_end:
+            if self._frequency_switch is not None and self.k >= self._frequency_switch[0]:
+                self.set_frequency(self._frequency_switch[1])   # between two chunks, at the switch's step
+                self._frequency_switch = None
             if self.k > 0 and be is not None and be.pending_stop is not None:
                 be.apply(b.state.q_ref.reshape(b.robot.n_legs, 3))   # raises the stop found while settling
             k1, pause = k_end, -1.0
+            if self._frequency_switch is not None:   # end the chunk where the frequency changes
+                k1 = min(k1, max(self.k + 1, self._frequency_switch[0]))
             frame_t = -1.0 if be is None else be.next_frame_t
             if frame_t >= 0.0:   # end the chunk at the step whose period holds the next frame
                 pause = frame_t
