@@ -324,3 +324,32 @@ def test_an_output_place_that_becomes_read_only_mid_run_says_what_was_kept(tmp_p
             subprocess.run(["umount", "-l", str(parent)], capture_output=True)
         else:
             parent.chmod(0o755)
+
+
+def test_a_signal_while_the_output_folder_is_made_removes_it_and_says_nothing_was_kept(tmp_path, monkeypatch):
+    """The window between making the temporary folder and entering the run: the interrupt is raised
+    from the folder's own set-up (no ``__exit__`` runs), which must undo it and say so."""
+    from cpgait.cli import interrupts
+    from cpgait.cli.common import output_folder
+
+    out = _old_results(tmp_path / "walk")
+    real_mkdir = Path.mkdir
+
+    def mkdir_then_signal(self, *a, **k):
+        real_mkdir(self, *a, **k)
+        if self.name.startswith(".walk.partial"):
+            os.kill(os.getpid(), signal.SIGTERM)   # deferred by the folder's set-up, raised at its end
+
+    installed = interrupts.install()
+    try:
+        monkeypatch.setattr(Path, "mkdir", mkdir_then_signal)
+        with pytest.raises(KeyboardInterrupt) as exc:
+            with output_folder(str(out), True, worth_keeping=lambda d: (d / "metrics.json").exists()):
+                pytest.fail("the run must not start after the interrupt")
+    finally:
+        monkeypatch.undo()
+        if installed:
+            interrupts.uninstall()
+    assert any("nothing was kept" in n and "untouched" in n for n in getattr(exc.value, "__notes__", []))
+    _old_untouched(out)
+    assert _siblings(out) == []

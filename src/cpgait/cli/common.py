@@ -93,19 +93,25 @@ class Output:
 
     def __enter__(self) -> Path:
         from .interrupts import deferred
-        with deferred():   # what is created here is also removed on an interrupt
-            missing = [p for p in reversed(self.path.absolute().parents) if not p.exists()]
-            try:
-                for p in missing:
-                    p.mkdir()
-                    self._made.append(p)
-                if self.folder and not (self.in_place and self.work.exists()):
-                    self.work.mkdir()
-                    self._made.append(self.work)
-                self._before = _snapshot(self.work)   # an in-place folder: what it held, to tell a change
-            except OSError as exc:
-                self._remove_made()
-                raise CpgaitError(f"{self.flag} {str(self.path)!r} cannot be created: {exc.strerror}") from None
+        try:
+            with deferred():   # a signal that arrives while the folders are made is raised at the end
+                missing = [p for p in reversed(self.path.absolute().parents) if not p.exists()]
+                try:
+                    for p in missing:
+                        p.mkdir()
+                        self._made.append(p)
+                    if self.folder and not (self.in_place and self.work.exists()):
+                        self.work.mkdir()
+                        self._made.append(self.work)
+                    self._before = _snapshot(self.work)   # an in-place folder: what it held, to tell a change
+                except OSError as exc:
+                    self._remove_made()
+                    raise CpgaitError(f"{self.flag} {str(self.path)!r} cannot be created: {exc.strerror}") from None
+        except KeyboardInterrupt as exc:   # raised here, __exit__ never runs: undo what was made, say so
+            old = not self.in_place and _has_content(self.path)
+            self._discard()
+            self._raise_with(exc, "nothing was kept" + (f"; the old {str(self.path)!r} is untouched" if old else ""))
+            raise
         return self.work
 
     def __exit__(self, et, exc, tb):
