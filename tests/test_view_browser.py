@@ -109,6 +109,17 @@ def _wait(cond, timeout: float = 5.0) -> float:
     return time.monotonic() - t0
 
 
+def _until_fewer(page, count, name: str, below: float, timeout_s: float = 20.0) -> int:
+    """Screenshots until ``count(image)`` falls below ``below`` (software WebGL under load draws a
+    frame a second or slower) or ``timeout_s`` passes; returns the last count."""
+    t0 = time.monotonic()
+    while True:
+        page.wait_for_timeout(300)
+        n = count(_shot(page, name))
+        if n < below or time.monotonic() - t0 > timeout_s:
+            return n
+
+
 def _robot_visible(app, on: bool) -> None:
     app.scene.robot_drawing.visible = on
 
@@ -119,12 +130,7 @@ def _scene_is_drawn(page, app, name: str) -> None:
     seen = _robot_pixels(img)
     assert seen > 300, f"only {seen} pixels of the robot's colour in the middle of the scene"
     _robot_visible(app, False)
-    t0 = time.monotonic()   # software WebGL under load draws a frame a second or slower: wait for one
-    while True:
-        page.wait_for_timeout(300)
-        hidden = _robot_pixels(_shot(page, name + "-hidden"))
-        if hidden < 0.1 * seen or time.monotonic() - t0 > 20.0:
-            break
+    hidden = _until_fewer(page, _robot_pixels, name + "-hidden", 0.1 * seen)
     _robot_visible(app, True)
     assert hidden < 0.2 * seen, f"{hidden} of the {seen} robot pixels stay when the robot is hidden"
 
@@ -228,12 +234,7 @@ def test_the_grid_is_under_the_robot_after_100_s_and_the_tab_names_cpgait_and_th
         seen = _grid_pixels(_shot(page, "grid-105s"))
         assert seen > 1500, f"only {seen} grid pixels under the robot at t = 105 s"
         app.scene.grid.visible = False
-        t0 = time.monotonic()
-        while True:
-            page.wait_for_timeout(300)
-            hidden = _grid_pixels(_shot(page, "grid-105s-hidden"))
-            if hidden < 0.3 * seen or time.monotonic() - t0 > 20.0:
-                break
+        hidden = _until_fewer(page, _grid_pixels, "grid-105s-hidden", 0.3 * seen)
         assert hidden < 0.3 * seen, f"{hidden} of the {seen} grid pixels stay when the grid is hidden"
         page.close()
     finally:
@@ -259,12 +260,7 @@ def test_the_force_arrows_are_drawn_at_the_feet_and_switch_off(browser, tmp_path
         page.locator("xpath=//*[text()='force arrows']/ancestor::*[.//input[@type='checkbox']][1]"
                      "//input[@type='checkbox']").first.click()
         _wait(lambda: not app.scene.forces.visible, timeout=10.0)
-        t0 = time.monotonic()
-        while True:
-            page.wait_for_timeout(300)
-            off = _arrow_pixels(_shot(page, "forces-off"))
-            if off < 0.2 * seen or time.monotonic() - t0 > 20.0:
-                break
+        off = _until_fewer(page, _arrow_pixels, "forces-off", 0.2 * seen)
         assert off < 0.2 * seen, f"{off} of the {seen} arrow pixels stay with the arrows off"
         page.close()
     finally:

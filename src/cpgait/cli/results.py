@@ -168,8 +168,9 @@ DIGITS = 4
 
 
 def _finite(v) -> bool:
-    import math
-    return isinstance(v, float) and math.isfinite(v)
+    """A finite float (not a bool or an int: those print as they are)."""
+    from ..experiments.tables import as_number
+    return isinstance(v, float) and as_number(v) is not None
 
 
 #: Magnitudes below this print as 0 whatever the column: rounding noise of a quantity that is 0
