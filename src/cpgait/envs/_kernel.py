@@ -1,14 +1,7 @@
 """The environment's per-step arithmetic, compiled: the action's mapping onto the CPG's parameters,
 the observation and the reward's measurements after a policy step (the layouts of
-:class:`cpgait.envs.walker.CpgaitEnv`'s docstring), and the batched policy step: the control steps
-and the observations of many kinematic robots in one call (:func:`policy_steps`), so a policy step
-costs the step loop and little else.
-
-The batch is a numba typed ``List`` of one tuple per robot, ``(P, S, se, scr, tr, progress,
-work)``: the step loop's arguments (:func:`cpgait.pipeline.step.run_chunk`) and the robot's
-:class:`ObsWork`. It lives on the compiled side between calls, so a call passes one object
-instead of unboxing every robot's named tuples of arrays (about 30 us a robot); a robot whose
-stages change (a new ``Params``, a grown trace, a new episode) is put in again (:func:`put_robot`).
+:class:`cpgait.envs.walker.CpgaitEnv`'s docstring), read from one robot
+(:class:`cpgait.pipeline.robot.Robot`, the step loop's own argument) by :func:`observe_robot`.
 """
 
 from __future__ import annotations
@@ -18,9 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 from numba import njit
-from numba.typed import List
 
-from ..pipeline.step import OK, run_chunk
 from ..stability._geometry_kernel import ssm_rows
 from ..stability.geometry import NO_SUPPORT_SSM_M
 
@@ -106,45 +97,13 @@ class ObsWork(NamedTuple):
     result: np.ndarray    # (2,) the policy step's speed [m/s] and mean SSM [m]
 
 
-@njit(cache=True)
-def new_batch(robot):
-    """A typed ``List`` holding ``robot`` (the module docstring's tuple) as its entry 0."""
-    robots = List()
-    robots.append(robot)
-    return robots
-
-
-@njit(cache=True)
-def put_robot(robots, i, robot):
-    """Entry ``i`` of ``robots`` becomes ``robot`` (``i == len(robots)``: appended)."""
-    if i == len(robots):
-        robots.append(robot)
-    else:
-        robots[i] = robot
-
-
 @njit(cache=True, nogil=True)
-def policy_steps(robots, steps, active):
-    """One policy step of every robot ``i`` with ``active[i]`` (bool): control steps ``k0 <= k <
-    k0 + steps`` from its ``progress[0]`` (the step loop, :func:`cpgait.pipeline.step.run_chunk`, no
-    video pause), then, when they all ran (``progress[1] == OK``), its observation into ``work.out``
-    and its speed [m/s] and mean SSM [m] into ``work.result`` (:func:`observe`). Releases the GIL."""
-    for i in range(len(robots)):
-        if not active[i]:
-            continue
-        P, S, se, scr, tr, progress, work = robots[i]
-        k0 = progress[0]
-        run_chunk(k0, k0 + steps, P, S, se, scr, tr, -1.0, progress)
-        if progress[1] == OK:
-            observe_robot(k0, progress[0], P.temporal.dt, S, se, tr, work)
-
-
-@njit(cache=True)
-def observe_robot(k0, k1, dt, S, se, tr, work):
-    """:func:`observe` of one walk after its steps ``k0 <= k < k1`` (``dt`` [s]): from its state
-    ``S``, sensing ``se`` and trace ``tr`` into ``work`` (:class:`ObsWork`: the observation in
-    ``out``, the speed [m/s] and mean SSM [m] in ``result``); the margin of the measured COP with
-    physics (the trace has forces), of the centre of mass without."""
+def observe_robot(k0, k1, robot, work):
+    """:func:`observe` of one walk after its steps ``k0 <= k < k1``: from the state, sensing and
+    trace of ``robot`` (:class:`cpgait.pipeline.robot.Robot`) into ``work`` (:class:`ObsWork`: the
+    observation in ``out``, the speed [m/s] and mean SSM [m] in ``result``); the margin of the
+    measured COP with physics (the trace has forces), of the centre of mass without. Releases the GIL."""
+    S, se, tr, dt = robot.state, robot.sense, robot.trace, robot.params.temporal.dt
     points = tr.cop if tr.force.shape[0] > 0 else tr.com_world
     work.result[0], work.result[1] = observe(
         k0, k1, dt, tr.cphase, tr.stance, tr.contact, tr.force, tr.body_pose, se.q, S.beta[0, 0], S.df, work.now,

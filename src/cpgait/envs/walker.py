@@ -14,7 +14,6 @@ from ..errors import CpgaitError
 from ..gaits import get_gait
 from ..pipeline.build import build, prepare_tables, tables_pending
 from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
-from ..pipeline.fastcall import FixedCall
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
@@ -250,7 +249,6 @@ class CpgaitEnv(gymnasium.Env):
         #: (:mod:`cpgait.envs.batch`), its observation included; in MuJoCo the walk's ``run_to``.
         self.batched = cfg.backend == "kinematic"
         self._batch = RobotBatch([self]) if self.batched else None
-        self._observe_robot = FixedCall(_kernel.observe_robot, fixed=(3, 4, 5, 6))
         self._backend = None
         self._walk = None
         self._renderer = None
@@ -502,7 +500,7 @@ class CpgaitEnv(gymnasium.Env):
         ``self._work.result`` (:func:`cpgait.envs._kernel.observe_robot`, as the batched
         controller does)."""
         w = self._walk
-        self._observe_robot(k0, k1, w.built.cfg.dt, w.built.state, w.built.sense, w.tr, self._work)
+        _kernel.observe_robot(k0, k1, w.robot(), self._work)
 
     def render(self):
         if self.render_mode == "human" and self._backend is not None:   # MuJoCo's viewer, synced each step

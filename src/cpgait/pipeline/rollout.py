@@ -12,6 +12,7 @@ import numpy as np
 
 from ..backends.kinematic import kinematic_start
 from . import step, trace
+from .robot import StepLoop
 
 
 def trace_spec(params, physics: bool = False, servos: bool = False) -> trace.TraceSpec:
@@ -32,8 +33,9 @@ def kinematic_rollout(built, n_steps: int) -> dict:
     b = built
     tr = trace.allocate(n_steps, b.robot.n_legs, trace_spec(b.params))
     progress = np.zeros(2, dtype=np.int64)
-    step.run_chunk(step.START_STEP, 0, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
+    loop = StepLoop()
+    loop(step.START_STEP, 0, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
     q0 = b.state.q_ref.reshape(b.robot.n_legs, 3).copy()
     kinematic_start(q0, b.params.plant.kin_state, b.params.plant.kin_consts)
-    step.run_chunk(0, n_steps, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
+    loop(0, n_steps, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
     return trace.arrays_of(tr, int(progress[0]))

@@ -597,12 +597,14 @@ def _cop(se, physics):
 
 
 @njit(cache=True, nogil=True)
-def run_chunk(k0, k1, P, S, se, scr, tr, pause_t, progress):
-    """Run steps ``k0 <= k < k1`` (module docstring); ``pause_t`` [s]: a physics time inside a step
-    at which to pause (a video frame), or a negative number. Step :data:`START_STEP` (``k0 = -1,
-    k1 = 0``) only puts the start pose's joint references (the initial state's outputs) into
-    ``S.q_ref``, for the plant to start in. Releases the GIL: robots of their own
-    step in parallel threads (:mod:`cpgait.envs.vector`)."""
+def run_chunk(k0, k1, robot, pause_t):
+    """Run steps ``k0 <= k < k1`` (module docstring) of ``robot`` (a
+    :class:`cpgait.pipeline.robot.Robot`: its params, state, sensing, scratch, trace and progress);
+    ``pause_t`` [s]: a physics time inside a step at which to pause (a video frame), or a negative
+    number. Step :data:`START_STEP` (``k0 = -1, k1 = 0``) only puts the start pose's joint
+    references (the initial state's outputs) into ``S.q_ref``, for the plant to start in. Releases
+    the GIL: robots of their own step in parallel threads (:mod:`cpgait.envs.vector`)."""
+    P, S, se, scr, tr, progress = robot.params, robot.state, robot.sense, robot.scratch, robot.trace, robot.progress
     progress[0], progress[1] = k0, OK
     physics = tr.force.shape[0] > 0
     tp, lp = P.temporal, P.loop

@@ -26,7 +26,7 @@ from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from . import step, trace
-from .fastcall import FixedCall
+from .robot import StepLoop
 from .rollout import trace_spec
 from .notice import compile_notice
 from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
@@ -89,7 +89,13 @@ class Walk:
         self._frequency_switch = (None if cfg.switch_frequency_hz is None else
                                   (max(1, math.ceil(cfg.switch_at_s / cfg.dt - 1e-9)), cfg.switch_frequency_hz))
         #: the step loop for this walk's stages and trace (k0, k1, P, S, se, scr, tr, pause_t, progress)
-        self._run_chunk = FixedCall(step.run_chunk, fixed=(2, 3, 4, 5, 6, 8))
+        self._run_chunk = StepLoop()
+
+    def robot(self):
+        """The :class:`cpgait.pipeline.robot.Robot` of this walk's stages, trace and progress as
+        they are now (the step loop's argument)."""
+        b = self.built
+        return self._run_chunk.robot(b.params, b.state, b.sense, b.scratch, self.tr, self.progress)
 
     def start(self) -> None:
         """Put the plant in the start pose of the initial state (MuJoCo: reset and settle)."""

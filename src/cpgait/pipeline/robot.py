@@ -1,0 +1,97 @@
+"""One robot's step-loop arguments as one compiled object: what Python passes to the step loop.
+
+The step loop (:func:`cpgait.pipeline.step.run_chunk`) works on a robot's named tuples of arrays:
+:class:`~cpgait.pipeline.step.Params`, :class:`~cpgait.pipeline.step.State`, the plant's sensing,
+:class:`~cpgait.pipeline.step.Scratch`, the trace and ``progress``, some 190 arrays. Passed from
+Python one by one, every call would unbox each of them, and each compiled caller would need code
+for all of them. A :class:`Robot` holds them once, on the compiled side (numba's ``structref``: a
+reference-counted struct whose fields are the tuples), so a call passes one pointer. The walk
+(:class:`cpgait.pipeline.walk.Walk`), the kinematic rollout and the environments' batched
+controller (:mod:`cpgait.envs.batch`) call the same compiled step loop with it: one compile serves
+them all.
+
+A :class:`StepLoop` keeps a robot's :class:`Robot` and makes a new one when one of its objects is
+replaced (a stage rebuilt by a run-time change, a grown trace): by identity, in a few
+microseconds. With ``NUMBA_DISABLE_JIT=1`` a :class:`Robot` is a plain named tuple and the step
+loop plain Python.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import config, njit, types
+from numba.experimental import structref
+
+from .fastcall import entry_point
+from .step import run_chunk
+
+#: The fields of a :class:`Robot`, in the order of :func:`new_robot`'s arguments.
+FIELDS = ("params", "state", "sense", "scratch", "trace", "progress")
+
+
+@structref.register
+class RobotType(types.StructRef):
+    """numba's type of a :class:`Robot`: a struct of the robot's step-loop tuples (their types are
+    its fields' types)."""
+
+    def preprocess_fields(self, fields):
+        return tuple((name, types.unliteral(t)) for name, t in fields)
+
+
+class _RobotTuple(NamedTuple):
+    """A :class:`Robot` without numba's JIT (``NUMBA_DISABLE_JIT=1``)."""
+
+    params: object
+    state: object
+    sense: object
+    scratch: object
+    trace: object
+    progress: np.ndarray
+
+
+if config.DISABLE_JIT:
+    Robot = _RobotTuple
+
+    def new_robot(params, state, sense, scratch, trace, progress):
+        """The :class:`Robot` of these objects (plain Python)."""
+        return _RobotTuple(params, state, sense, scratch, trace, progress)
+else:
+    class Robot(structref.StructRefProxy):
+        """One robot's step-loop arguments on the compiled side (:data:`FIELDS`). Made by
+        :func:`new_robot`; compiled code reads ``robot.params``, ``robot.state``, ... ."""
+
+    structref.define_constructor(Robot, RobotType, list(FIELDS))
+    structref.define_boxing(RobotType, Robot)
+
+    @njit(cache=True)
+    def new_robot(params, state, sense, scratch, trace, progress):
+        """The :class:`Robot` holding these objects (references to the same arrays: the step loop
+        writes into them). ``progress``: (2,) int64."""
+        return Robot(params, state, sense, scratch, trace, progress)
+
+
+class StepLoop:
+    """The compiled step loop for one robot whose objects may be replaced between calls: a call
+    ``loop(k0, k1, params, state, sense, scratch, trace, pause_t, progress)`` runs
+    :func:`cpgait.pipeline.step.run_chunk` on the :class:`Robot` of those objects, made anew only
+    when one of them is another object than at the last call."""
+
+    def __init__(self):
+        self._objects: tuple = ()
+        self._robot = None
+
+    def robot(self, params, state, sense, scratch, trace, progress):
+        """The :class:`Robot` of these objects (the last one when they are the same objects)."""
+        objects = (params, state, sense, scratch, trace, progress)
+        known = self._objects
+        if len(known) != len(objects) or any(a is not b for a, b in zip(objects, known)):
+            # through the compiled entry point (pipeline.fastcall): numba's dispatcher would type
+            # the named tuples of arrays on every new robot
+            self._robot = entry_point(new_robot, objects)(*objects)
+            self._objects = objects
+        return self._robot
+
+    def __call__(self, k0: int, k1: int, params, state, sense, scratch, trace, pause_t: float, progress) -> None:
+        run_chunk(k0, k1, self.robot(params, state, sense, scratch, trace, progress), pause_t)
