@@ -65,7 +65,7 @@ else:
     structref.define_constructor(Robot, RobotType, list(FIELDS))
     structref.define_boxing(RobotType, Robot)
 
-    @njit(cache=True)
+    @njit(cache=True, no_cfunc_wrapper=True)
     def new_robot(params, state, sense, scratch, trace, progress):
         """The :class:`Robot` holding these objects (references to the same arrays: the step loop
         writes into them). ``progress``: (2,) int64."""
