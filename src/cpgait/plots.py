@@ -266,6 +266,36 @@ def plot_convergence(path: Path, generations, best, population_mean, title: str 
     _save(fig, path)
 
 
+def plot_pareto(path: Path, names, directions, objectives, feasible, front, title: str = "") -> None:
+    """``pareto.png`` of a Pareto search: every evaluation (``objectives`` (n, k), ``feasible`` (n,)
+    bools: infeasible ones grey crosses) and the front (``front`` (m, k)) highlighted and joined, in
+    one panel for 2 objectives, in one panel per pair of objectives for more. ``names``,
+    ``directions``: each objective's metric and ``maximize`` / ``minimize`` (the axis labels)."""
+    k = len(names)
+    pairs = [(i, j) for i in range(k) for j in range(i + 1, k)]
+    cols = min(3, len(pairs))
+    rows = -(-len(pairs) // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(5.2 * cols, 4.2 * rows), squeeze=False)
+    for ax in axes.flat[len(pairs):]:
+        ax.axis("off")
+    objectives, front = np.asarray(objectives, float), np.asarray(front, float)
+    feasible = np.asarray(feasible, bool)
+    for ax, (i, j) in zip(axes.flat, pairs):
+        ax.plot(objectives[~feasible, i], objectives[~feasible, j], "x", color="0.6", markersize=4,
+                label="infeasible")
+        ax.plot(objectives[feasible, i], objectives[feasible, j], "o", color="tab:blue", alpha=0.45,
+                markersize=4, label="feasible")
+        if len(front):
+            order = np.argsort(front[:, i])
+            line = "-o" if k == 2 else "o"   # a 2-D front is a staircase of points; a projection is not a line
+            ax.plot(front[order, i], front[order, j], line, color="tab:red", markersize=6, label="Pareto front")
+        ax.set_xlabel(f"{names[i]} ({directions[i]})")
+        ax.set_ylabel(f"{names[j]} ({directions[j]})")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    _save(fig, path, title)
+
+
 #: Cell colours of the gait atlas (:func:`plot_gait_atlas`).
 ATLAS_COLOURS = {"executed": "#2e7d32", "walked": "#f9a825", "fell": "#c62828"}
 

@@ -1,6 +1,8 @@
-"""``cpgait optimize SPACE.toml --out DIR``: find the best gait for a robot by CMA-ES (:mod:`cpgait.experiments.optimize`).
+"""``cpgait optimize SPACE.toml --out DIR``: find the best gait for a robot by CMA-ES (:mod:`cpgait.experiments.optimize`),
+or the Pareto front of two or more objectives by NSGA-II (:mod:`cpgait.experiments.pareto`).
 
     cpgait optimize examples/optimize_fast_crawl.toml --out results/fast --budget 200
+    cpgait optimize examples/pareto_crawl.toml --out results/front --budget 48
     cpgait optimize space.toml --out results/big --backend ray --address auto
 
 Every evaluation is committed to ``DIR/results.sqlite`` at once and the optimiser's state is saved
@@ -17,7 +19,8 @@ from ..errors import CpgaitError, WriteError
 from .common import add_executor_arguments, add_set_argument
 
 NAME = "optimize"
-HELP = "find the best gait parameters by CMA-ES (local processes or Ray) into a resumable results store"
+HELP = ("find the best gait parameters by CMA-ES, or a Pareto front by NSGA-II (local processes or Ray), "
+        "into a resumable results store")
 
 
 def add_arguments(p) -> None:
@@ -26,7 +29,7 @@ def add_arguments(p) -> None:
     p.add_argument("--out", required=True, metavar="DIR", help="results folder (re-run the same command to continue)")
     p.add_argument("--budget", type=int, default=200, metavar="N", help="candidates to evaluate (default 200)")
     p.add_argument("--popsize", type=int, default=None, metavar="N",
-                   help="candidates per generation (default CMA-ES's 4 + 3 ln d)")
+                   help="candidates per generation (default CMA-ES's 4 + 3 ln d; NSGA-II's 4 d, at least 8)")
     add_executor_arguments(p, "walks")
     p.add_argument("--seed", type=int, default=0, metavar="N", help="seed of the search (default 0)")
     p.add_argument("--resume", action="store_true",
@@ -76,7 +79,13 @@ def run(args) -> int:
                 if where is not None else "no evaluation had finished: nothing was kept")
         print(f"cpgait optimize: {what}; {kept}", file=sys.stderr)
         return getattr(exc, "exit_status", 130)
-    if not args.quiet:
+    if not args.quiet and "best_trials" in record:
+        front = record["best_trials"]
+        ranges = "; ".join(f"{m} {min(p['objectives'][m] for p in front):.4g} .. {max(p['objectives'][m] for p in front):.4g}"
+                           for m in record["objectives"]) if front else "no feasible candidate"
+        print(f"optimize: {record['evaluations']} evaluations, {record['feasible']} feasible, {len(front)} on the "
+              f"Pareto front ({ranges}) -> {out.path}/pareto.csv, pareto.png, pareto/*.toml")
+    elif not args.quiet:
         best = record["best"]
         res = "no feasible candidate" if best is None else (
             f"best {record['objective']} = {best['objective']:.4g} at " +

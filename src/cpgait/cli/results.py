@@ -7,6 +7,8 @@
     cpgait results results/fast_crawl --sort speed_mps --desc --top 10    # the ten fastest trials
     cpgait results results/fast_crawl --columns frequency_hz,beta,speed_mps,objective
     cpgait results results/fast_crawl --best > best.toml                 # a --config file of the best trial
+    cpgait results results/front --pareto                                # a Pareto search's front
+    cpgait results results/front --pareto --sort speed_mps --desc --best > fastest.toml   # one front point
 
 The text table shows the configuration keys that vary between trials and the chosen metrics
 (default ``ssm_mean_mm, ssm_min_mm, speed_mps, fell``), or the ``--columns`` given (configuration
@@ -14,7 +16,9 @@ keys and metrics). The results of ``cpgait optimize`` add each trial's ``objecti
 is ``feasible`` (its constraints met), sorted best first. ``--sort KEY`` orders the rows (ascending,
 ``--desc`` for descending; trials without the value last), ``--top N`` keeps the first N, and
 ``--best`` prints the best trial (the optimisation's best feasible one, or the first by ``--sort``)
-as a TOML configuration for ``cpgait walk --config``. Numbers are printed at 4 significant digits,
+as a TOML configuration for ``cpgait walk --config``. A Pareto search (lists of objectives) adds
+``feasible`` and ``pareto`` (no other feasible trial dominates it) and sorts the front first;
+``--pareto`` keeps only the front, and ``--best`` then needs ``--sort`` (which front point). Numbers are printed at 4 significant digits,
 and a value below what the column's largest shows at that precision (or below 1e-9) as 0. ``--csv`` writes every
 configuration key and every metric (see :func:`cpgait.experiments.tables.flat_row` for the column
 names).
@@ -55,6 +59,8 @@ def add_arguments(p) -> None:
     p.add_argument("--best", action="store_true",
                    help="print the best trial's configuration as TOML (for cpgait walk --config): an optimisation's "
                         "best feasible trial, or the first by --sort")
+    p.add_argument("--pareto", action="store_true",
+                   help="a Pareto search's front only: the trials no other feasible trial dominates")
     p.add_argument("--csv", action="store_true", help="one CSV row per trial (all configuration and metrics) on stdout")
 
 
@@ -89,6 +95,10 @@ def run(args) -> int:
     space = _optimisation_space(definition)
     if space is not None:
         _add_objective(rows, space)
+    multi = space is not None and space.multi
+    if args.pareto and not multi:
+        raise CpgaitError(f"--pareto: {args.dir} is not a Pareto search (its [objective] has no lists of metrics, "
+                          f"e.g. maximize = [\"speed_mps\"], minimize = [\"cost_of_transport\"])")
     if args.top is not None and args.top < 1:
         raise CpgaitError(f"--top {args.top}: out of range; must be an integer >= 1")
     if (args.desc or args.asc) and args.sort is None:
@@ -96,8 +106,14 @@ def run(args) -> int:
     if args.sort is not None:
         check_keys(rows, [args.sort], "--sort key")
         rows = _sorted(rows, args.sort, descending=args.desc)
+    elif multi:   # the front first, then the other feasible trials, each by the first objective in its sense
+        (m, sense), = space.objectives[:1]
+        rows = _sorted(rows, m, descending=sense > 0,
+                       first=lambda r: (not r["metrics"].get("pareto"), not r["metrics"].get("feasible")))
     elif space is not None:   # best first: feasible trials by the objective in its sense, then the rest
         rows = _sorted(rows, "objective", descending=space.sense > 0, first=lambda r: not r["metrics"].get("feasible"))
+    if args.pareto:
+        rows = [r for r in rows if r["metrics"].get("pareto")]
     if args.best:
         return _print_best(rows, args, space)
     if args.top is not None:
@@ -147,7 +163,8 @@ def run(args) -> int:
         columns = _split("--columns", args.columns)
         check_keys(rows, columns, "--columns name")
     else:
-        columns = varying_keys(rows) + (["objective", "feasible"] if space is not None else []) + metrics
+        scored = (space.goal_names + ["feasible", "pareto"] if multi else ["objective", "feasible"]) if space else []
+        columns = varying_keys(rows) + scored + [m for m in metrics if m not in scored]
     any_error = any(r["error"] for r in rows)
     header = ["id", "status"] + columns + (["error"] if any_error else [])
     values = [[value_of(r, k) for k in columns] for r in rows]
@@ -195,12 +212,24 @@ def _optimisation_space(definition: dict):
 
 
 def _add_objective(rows: list[dict], space) -> None:
-    """Each finished trial's ``objective`` and ``feasible`` (its constraints met), as metrics."""
+    """Each finished trial's ``objective`` and ``feasible`` (its constraints met), as metrics; for a
+    Pareto search ``feasible`` and ``pareto`` (no other feasible trial dominates it: each walk on its
+    own, where ``pareto.csv`` aggregates a candidate's ``[[case]]`` walks)."""
     from ..experiments.optimize import evaluate
+    scored = []
     for r in rows:
         if r["status"] in ("ok", "fell") and r["metrics"]:
             ev = evaluate(space, [r["metrics"]])
-            r["metrics"]["objective"], r["metrics"]["feasible"] = ev["objective"], bool(ev["feasible"])
+            if space.multi:
+                r["metrics"]["feasible"], r["metrics"]["pareto"] = bool(ev["feasible"]), False
+                if ev["feasible"]:
+                    scored.append((r, ev["objectives"]))
+            else:
+                r["metrics"]["objective"], r["metrics"]["feasible"] = ev["objective"], bool(ev["feasible"])
+    if scored:
+        from ..experiments.pareto import minimised, non_dominated
+        for i in non_dominated([minimised(space, o) for _r, o in scored]):
+            scored[i][0]["metrics"]["pareto"] = True
 
 
 def _sorted(rows: list[dict], key: str, descending: bool, first=None) -> list[dict]:
@@ -225,6 +254,10 @@ def _print_best(rows: list[dict], args, space) -> int:
     if space is None and args.sort is None:
         raise CpgaitError("--best needs --sort KEY for a sweep (what 'best' means), e.g. --sort speed_mps --desc; "
                           "an optimisation's best is its objective's")
+    if space is not None and space.multi and args.sort is None:
+        raise CpgaitError(f"--best: {args.dir} is a Pareto search, with no single best: give --sort METRIC to pick a "
+                          f"point, e.g. --pareto --sort {space.objectives[0][0]} --desc --best "
+                          f"(or run one of {args.dir}/pareto/*.toml)")
     done = [r for r in rows if r["status"] in ("ok", "fell")]
     if space is not None:
         done = [r for r in done if r["metrics"].get("feasible")]

@@ -12,6 +12,8 @@ A search file (TOML)::
     shape = ["bezier", "rectangle"]
     [objective]
     maximize = "speed_mps"        # or minimize = "..."; a weighted sum: maximize = {speed_mps = 1.0, ssm_mean_mm = 0.001}
+                                  # lists make a Pareto search (NSGA-II, :mod:`.pareto`):
+                                  # maximize = ["speed_mps"], minimize = ["cost_of_transport"]
     aggregate = "mean"            # over the [[case]] tables: "mean" (default) or "worst"
     [[constraint]]
     metric = "ssm_com_min_mm"
@@ -20,14 +22,16 @@ A search file (TOML)::
     [[case]]                      # optional: each candidate runs on every case (overrides of [base])
     seed = 0
 
-**The search** is CMA-ES (the ``cma`` package, Hansen's reference implementation) on the searched
+**The search** of one objective is CMA-ES (the ``cma`` package, Hansen's reference implementation) on the searched
 fields scaled to [0, 1] (bounds handled by ``cma``; an integer field rounds, a choice takes the
 value whose slice of [0, 1] the coordinate falls in). It starts from the base configuration's own
 values (a field missing from ``[base]`` from its default), which is also the first candidate
 evaluated, with a step of :data:`SIGMA0`. A
 candidate's loss is its (aggregated) objective, negated to maximise; a candidate that breaks a
 constraint, whose walk failed, or that fell where ``fell`` is constrained, ranks behind every
-feasible one, by how far it breaks them (:func:`loss`).
+feasible one, by how far it breaks them (:func:`evaluate`). Two or more objectives (the lists) are
+searched by NSGA-II over the same coordinates, constraints and machinery (:mod:`.pareto`): the
+outputs are then the Pareto front (``pareto.csv``, ``pareto.png``, ``pareto/*.toml``).
 
 **Evaluations** are trials of the sweep machinery (:mod:`cpgait.experiments.sweep`): resolved,
 keyed by the id of their resolved configuration, run on the local process pool or Ray, and written
@@ -38,7 +42,7 @@ written whole), so an interrupted run, even a killed one, continues with the sam
 same generation and evaluates none twice. The store remembers the search file: another one is
 refused, naming the difference.
 
-Outputs (:func:`optimize`): ``best.toml`` (the best feasible candidate's resolved configuration, as
+Outputs of one objective (:func:`optimize`): ``best.toml`` (the best feasible candidate's resolved configuration, as
 ``cpgait walk --config best.toml`` runs it), ``history.csv``, ``convergence.png``, ``summary.md`` and
 ``summary.json``.
 """
@@ -116,6 +120,25 @@ class Space:
     aggregate: str
     source: str = ""
     definition: dict = field(default_factory=dict, compare=False)
+    objectives: tuple = ()      # a Pareto search: ((metric, +1 maximise | -1 minimise), ...); else ()
+
+    @property
+    def multi(self) -> bool:
+        """Two or more objectives: a Pareto search (NSGA-II)."""
+        return bool(self.objectives)
+
+    @property
+    def goals(self) -> tuple:
+        """The quantities scored: ((terms ((metric, weight), ...), sense), ...): the one weighted
+        objective, or each metric of a Pareto search."""
+        if self.multi:
+            return tuple((((m, 1.0),), s) for m, s in self.objectives)
+        return ((self.objective, self.sense),)
+
+    @property
+    def goal_names(self) -> list[str]:
+        """The columns of the scored quantities: ``objective``, or each metric of a Pareto search."""
+        return [m for m, _s in self.objectives] if self.multi else ["objective"]
 
     def values(self, x) -> dict:
         """The searched fields' values at the scaled point ``x`` (d,)."""
@@ -187,13 +210,16 @@ def load_space(spec, source: str | None = None) -> Space:
     dims = []
     for key, bounds in flatten(dict(space), _where(source, "space", "").strip()).items():
         dims.extend(_dims(source, base, key, bounds))
-    if len(dims) < 2:   # cma's CMA-ES is for 2 or more dimensions (one breaks inside its tell)
+    objective, sense, aggregate, objectives = _objective(source, spec.get("objective"))
+    if len(dims) < 2 and not objectives:   # cma's CMA-ES is for 2 or more dimensions (one breaks inside its tell)
         raise CpgaitError(f"{source}: [space] searches 1 field ({dims[0].name}); CMA-ES needs at least 2: add a field, "
                           f"or sweep this one on a grid with `cpgait sweep`")
-    objective, sense, aggregate = _objective(source, spec.get("objective"))
     constraints = tuple(_constraint(source, i, c) for i, c in enumerate(_as_list(source, spec.get("constraint", []))))
     definition = {t: spec[t] for t in TABLES if t in spec}
-    return Space(base, tuple(dims), objective, sense, constraints, cases, aggregate, source, definition)
+    if objectives:
+        from .pareto import require_pymoo
+        require_pymoo()
+    return Space(base, tuple(dims), objective, sense, constraints, cases, aggregate, source, definition, objectives)
 
 
 def _as_list(source, v) -> list:
@@ -255,15 +281,23 @@ def _range(where, lo, hi) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
-def _objective(source, obj) -> tuple[tuple, float, str]:
+def _objective(source, obj) -> tuple[tuple, float, str, tuple]:
+    """(terms, sense, aggregate, Pareto objectives) of the ``[objective]`` table; lists of metric
+    names in ``maximize`` / ``minimize`` (one or both) make a Pareto search of 2 or more objectives."""
     where = f"{source} [objective]".strip()
     if not isinstance(obj, dict):
         raise CpgaitError(f"{where} is missing; give maximize = \"METRIC\" or minimize = \"METRIC\"")
     unknown = [k for k in obj if k not in ("maximize", "minimize", "aggregate")]
     if unknown:
         raise CpgaitError(f"{where} {unknown[0]}: unknown key; known: maximize, minimize, aggregate")
+    aggregate = obj.get("aggregate", "mean")
+    if aggregate not in ("mean", "worst"):
+        raise CpgaitError(f"{where} aggregate = {aggregate!r}: must be \"mean\" or \"worst\"")
+    if any(isinstance(obj.get(k), list) for k in ("maximize", "minimize")):
+        return (), 0.0, aggregate, _pareto_objectives(where, obj)
     if ("maximize" in obj) == ("minimize" in obj):
-        raise CpgaitError(f"{where}: give exactly one of maximize and minimize")
+        raise CpgaitError(f"{where}: give exactly one of maximize and minimize (or lists of metric names in "
+                          f"either or both, for a Pareto front)")
     key = "maximize" if "maximize" in obj else "minimize"
     v = obj[key]
     if isinstance(v, str):
@@ -272,10 +306,36 @@ def _objective(source, obj) -> tuple[tuple, float, str]:
         terms = tuple((m, float(w)) for m, w in v.items())
     else:
         raise CpgaitError(f"{where} {key} = {v!r}: a metric name or a table of metric = weight is required")
-    aggregate = obj.get("aggregate", "mean")
-    if aggregate not in ("mean", "worst"):
-        raise CpgaitError(f"{where} aggregate = {aggregate!r}: must be \"mean\" or \"worst\"")
-    return terms, (1.0 if key == "maximize" else -1.0), aggregate
+    return terms, (1.0 if key == "maximize" else -1.0), aggregate, ()
+
+
+def _pareto_objectives(where, obj) -> tuple:
+    """((metric, sense), ...) of ``maximize = [...]`` and ``minimize = [...]``: lists of distinct
+    metric names, 2 or more in all, none in both."""
+    out: list = []
+    seen: dict = {}   # metric -> the list it is in
+    for key, sense in (("maximize", 1.0), ("minimize", -1.0)):
+        if key not in obj:
+            continue
+        v = obj[key]
+        if not isinstance(v, list):
+            raise CpgaitError(f"{where} {key} = {v!r}: with a list in the other, {key} is a list of metric names "
+                              f"too, e.g. {key} = [\"speed_mps\"]")
+        if not v:
+            raise CpgaitError(f"{where} {key} = []: an empty list; give metric names, e.g. {key} = [\"speed_mps\"], "
+                              f"or leave {key} out")
+        for m in v:
+            if not isinstance(m, str) or not m:
+                raise CpgaitError(f"{where} {key} = {v!r}: {m!r} is not a metric name; a list of names is required")
+            if m in seen:
+                twice = f"twice in {key}" if seen[m] == key else "in both maximize and minimize"
+                raise CpgaitError(f"{where} {key}: {m!r} is {twice}; each metric is one objective in one direction")
+            seen[m] = key
+            out.append((m, sense))
+    if len(out) < 2:
+        raise CpgaitError(f"{where}: a Pareto front needs at least 2 objectives, {len(out)} given ({out[0][0]}); "
+                          f"one objective is maximize = \"{out[0][0]}\" (CMA-ES), or add a metric to the lists")
+    return tuple(out)
 
 
 def _constraint(source, i, c) -> tuple:
@@ -325,9 +385,11 @@ def check_metrics(space: Space) -> None:
         known = set(run_walk(probe).metrics)
     except CpgaitError:   # the base itself cannot walk: the evaluations will say why; skip the names check
         return
-    for m, _w in space.objective:
+    named = [("", m) for m, _w in space.objective] + [("maximize " if s > 0 else "minimize ", m)
+                                                        for m, s in space.objectives]
+    for key, m in named:
         if m not in known:
-            raise CpgaitError(f"{space.source} [objective] {m!r}: not a metric of this walk; known: "
+            raise CpgaitError(f"{space.source} [objective] {key}{m!r}: not a metric of this walk; known: "
                               f"{', '.join(sorted(known))}")
     for i, (m, _op, _v) in enumerate(space.constraints):
         if m not in known:
@@ -356,17 +418,26 @@ def _aggregate(values, how: str, worse) -> float | None:
     return float(np.mean(xs)) if how == "mean" else float(worse(xs))
 
 
+def _goal(space: Space, terms, sense: float, case_metrics: list[dict]) -> float | None:
+    """One scored quantity (a weighted sum of metrics) aggregated over the cases; None if not finite."""
+    per_case = [sum(w * (as_number(m.get(name)) if as_number(m.get(name)) is not None else math.nan)
+                    for name, w in terms) for m in case_metrics]
+    per_case = [None if not math.isfinite(t) else t for t in per_case]
+    return _aggregate(per_case, space.aggregate, min if sense > 0 else max)
+
+
 def evaluate(space: Space, case_metrics: list[dict | None]) -> dict:
-    """Objective, constraint values, feasibility and loss of one candidate from the metrics of its
+    """Objective(s), constraint values, feasibility and loss of one candidate from the metrics of its
     cases (None: the walk failed). ``worst`` aggregation takes each quantity's least favourable
-    case (the objective's worst for its sense, each constraint's most violating)."""
+    case (an objective's worst for its sense, each constraint's most violating). ``objectives``: the
+    values of :attr:`Space.goals` (None if a walk failed or one is not finite); ``violation``: the
+    constraints' summed violation (inf for a failed walk); ``loss``: CMA-ES's (a Pareto search
+    ranks by ``objectives`` and ``violation``, :mod:`.pareto`)."""
+    failed = {"objective": None, "objectives": None, "constraints": {}, "feasible": False, "violation": math.inf,
+              "loss": FAILED_LOSS}
     if any(m is None for m in case_metrics):
-        return {"objective": None, "constraints": {}, "feasible": False, "loss": FAILED_LOSS}
-    terms = [sum(w * (as_number(m.get(name)) if as_number(m.get(name)) is not None else math.nan)
-                 for name, w in space.objective) for m in case_metrics]
-    terms = [None if not math.isfinite(t) else t for t in terms]
-    worse_obj = min if space.sense > 0 else max
-    obj = _aggregate(terms, space.aggregate, worse_obj)
+        return failed
+    goals = [_goal(space, terms, sense, case_metrics) for terms, sense in space.goals]
     cons, violation = {}, 0.0
     for metric, op, bound in space.constraints:
         vals = [as_number(m.get(metric)) for m in case_metrics]
@@ -374,11 +445,13 @@ def evaluate(space: Space, case_metrics: list[dict | None]) -> dict:
         v = _aggregate(vals, space.aggregate, worst)
         cons[metric] = v
         violation += _violation(v, op, bound)
-    if obj is None:
-        return {"objective": None, "constraints": cons, "feasible": False, "loss": FAILED_LOSS}
+    if any(g is None for g in goals):
+        return {**failed, "constraints": cons}
     feasible = violation == 0.0
-    loss = -space.sense * obj if feasible else INFEASIBLE_LOSS * (1.0 + min(violation, 1e3))
-    return {"objective": obj, "constraints": cons, "feasible": feasible, "loss": loss}
+    obj = None if space.multi else goals[0]
+    loss = (0.0 if space.multi else -space.sense * obj) if feasible else INFEASIBLE_LOSS * (1.0 + min(violation, 1e3))
+    return {"objective": obj, "objectives": goals, "constraints": cons, "feasible": feasible, "violation": violation,
+            "loss": loss}
 
 
 # ---- the run ------------------------------------------------------------------------------------
@@ -410,16 +483,46 @@ def _load_state(path: Path) -> dict | None:
         raise CpgaitError(f"{str(path)!r}: the optimiser state cannot be read ({exc}); use a new --out") from None
 
 
+class CmaSearch:
+    """CMA-ES (``cma``) by ask and tell: the search of one objective, on the loss of :func:`evaluate`."""
+
+    def __init__(self, es):
+        self.es = es
+
+    @classmethod
+    def new(cls, space: Space, seed: int, popsize: int) -> "CmaSearch":
+        import cma
+        opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9}
+        ints = [i for i, dm in enumerate(space.dims) if dm.kind != "real"]
+        if ints:
+            opts["integer_variables"] = ints
+        es = cma.CMAEvolutionStrategy(space.start().tolist(), SIGMA0, opts)
+        es.inject([space.start()], force=True)   # the first candidate: the starting configuration itself
+        return cls(es)
+
+    def ask(self) -> list[list[float]]:
+        return [list(map(float, xi)) for xi in self.es.ask()]
+
+    def tell(self, cands: list, rows: list[dict]) -> None:
+        self.es.tell([np.asarray(c) for c in cands], [r["loss"] for r in rows])
+
+
+def default_popsize(space: Space) -> int:
+    """Candidates per generation: CMA-ES's 4 + 3 ln d; NSGA-II's 4 d, at least 8."""
+    d = len(space.dims)
+    return max(8, 4 * d) if space.multi else 4 + int(3 * math.log(max(d, 1)))
+
+
 def optimize(space, out_dir, budget: int = 200, workers: int | None = None, backend: str = "local",
              address: str | None = None, seed: int = 0, popsize: int | None = None, progress: bool = True) -> dict:
     """Run (or continue) the search of ``space`` (a :class:`Space`, a search-file path or its dict)
     into ``out_dir`` for ``budget`` candidates; returns the summary record (also ``summary.json``).
 
-    ``popsize``: candidates per generation (default ``cma``'s, 4 + 3 ln d). Re-running with the same
-    search continues from the saved state: finished evaluations are read, not run again.
+    ``popsize``: candidates per generation (default :func:`default_popsize`). Re-running with the
+    same search continues from the saved state: finished evaluations are read, not run again. One
+    objective is searched by CMA-ES (:class:`CmaSearch`), two or more by NSGA-II
+    (:class:`cpgait.experiments.pareto.Nsga2Search`), both by ask and tell in the same loop.
     """
-    import cma
-
     from ..errors import check_int
     from .executors import make_executor
     from .store import Store, creation_interrupted, store_path
@@ -428,9 +531,8 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
         space = load_space(space)
     budget = check_int("budget", budget, lo=1, hi=MAX_BUDGET)
     seed = check_int("seed", seed, lo=0)
-    d = len(space.dims)
     popsize = max(2, check_int("popsize", popsize, lo=2, hi=10_000) if popsize is not None
-                  else 4 + int(3 * math.log(max(d, 1))))
+                  else default_popsize(space))
     out = Path(out_dir)
     executor = make_executor(backend, workers, address)
     sid = space_id(space, seed, popsize)
@@ -446,13 +548,14 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
     try:
         state = _load_state(state_path)
         if state is None:
-            opts = {"bounds": [0.0, 1.0], "popsize": popsize, "seed": seed + 1, "verbose": -9}
-            ints = [i for i, dm in enumerate(space.dims) if dm.kind != "real"]
-            if ints:
-                opts["integer_variables"] = ints
-            es = cma.CMAEvolutionStrategy(space.start().tolist(), SIGMA0, opts)
-            es.inject([space.start()], force=True)   # the first candidate: the starting configuration itself
-            state = {"es": es, "generation": 0, "pending": None, "history": []}
+            if space.multi:
+                from .pareto import Nsga2Search
+                search = Nsga2Search.new(space, seed, popsize)
+            else:
+                search = CmaSearch.new(space, seed, popsize)
+            state = {"es": search, "generation": 0, "pending": None, "history": []}
+        if not hasattr(state["es"], "tell"):   # a state saved before the searches were wrapped: a bare cma object
+            state["es"] = CmaSearch(state["es"])
         es, history = state["es"], state["history"]
         bar = None
         if len(history) >= budget:
@@ -465,22 +568,20 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
         try:
             while len(history) < budget:
                 if state["pending"] is None:   # ask, and save the candidates before any of them runs
-                    n = min(popsize, budget - len(history))
                     x = es.ask()
-                    state["pending"] = [list(map(float, xi)) for xi in x[:n]]
+                    state["pending"] = x[:budget - len(history)]
+                    state["asked"] = len(x)
                     _save_state(state_path, state)
                 cands = state["pending"]
                 gen = state["generation"]
                 rows = _evaluate_generation(space, cands, store, executor, len(history), gen)
-                if len(cands) == popsize:
-                    es.tell([np.asarray(c) for c in cands], [r["loss"] for r in rows])
+                if len(cands) == state.get("asked", popsize):   # a whole generation (a budget's last may not be)
+                    es.tell(cands, rows)
                 history.extend(rows)
                 state.update(generation=gen + 1, pending=None, history=history)
                 _save_state(state_path, state)
                 if bar is not None:
-                    best = _best(history)
-                    bar.set_postfix({"gen": gen + 1, "best": "-" if best is None else f"{best['objective']:.4g}"},
-                                    refresh=False)
+                    bar.set_postfix({"gen": gen + 1, **_progress(space, history)}, refresh=False)
                     bar.update(len(rows))
         finally:
             if bar is not None:
@@ -519,22 +620,28 @@ def _evaluate_generation(space, cands, store, executor, first_index, gen) -> lis
     return out
 
 
+def _progress(space: Space, history: list[dict]) -> dict:
+    """The progress bar's figure: the best objective so far, or the size of the Pareto front."""
+    if space.multi:
+        from .pareto import front
+        return {"front": len(front(space, history))}
+    best = _best(history)
+    return {"best": "-" if best is None else f"{best['objective']:.4g}"}
+
+
 def _best(history: list[dict]) -> dict | None:
     feas = [h for h in history if h["feasible"]]
     return min(feas, key=lambda h: h["loss"]) if feas else None
 
 
-def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -> dict:
-    """``best.toml``, ``history.csv``, ``convergence.png``, ``summary.md``, ``summary.json``."""
-    from ..io import sections_to_toml, write_csv, write_json
-    from ..pipeline.config import resolve
-    from ..plots import plot_convergence
-
-    best = _best(history)
+def history_columns(space: Space, history: list[dict]) -> dict:
+    """The columns of ``history.csv`` for the rows ``history``: ``evaluation``, ``generation``, each
+    searched coordinate, the objective (or each objective of a Pareto search, by its metric's name),
+    ``constraint:<metric>``, ``feasible``, ``status``; text columns as object arrays."""
     cols: dict = {"evaluation": [], "generation": []}
     for dm in space.dims:
         cols[dm.label] = []
-    cols.update({"objective": [], **{f"constraint:{m}": [] for m, _o, _v in space.constraints},
+    cols.update({**{g: [] for g in space.goal_names}, **{f"constraint:{m}": [] for m, _o, _v in space.constraints},
                  "feasible": [], "status": []})
     for h in history:
         cols["evaluation"].append(h["evaluation"])
@@ -542,14 +649,43 @@ def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -
         for dm in space.dims:
             v = h["values"][dm.name]
             cols[dm.label].append(v if dm.index is None else v[dm.index])
-        cols["objective"].append(math.nan if h["objective"] is None else h["objective"])
+        goals = h["objectives"] if space.multi else [h["objective"]]
+        for g, v in zip(space.goal_names, goals or [None] * len(space.goal_names)):
+            cols[g].append(math.nan if v is None else v)
         for m, _o, _v in space.constraints:
             v = h["constraints"].get(m)
             cols[f"constraint:{m}"].append(math.nan if v is None else v)
         cols["feasible"].append(float(h["feasible"]))
         cols["status"].append(h["status"])
     text = {dm.label for dm in space.dims if dm.kind == "choice"} | {"status"}
-    write_csv(out / "history.csv", {k: np.asarray(v, dtype=object if k in text else float) for k, v in cols.items()})
+    return {k: np.asarray(v, dtype=object if k in text else float) for k, v in cols.items()}
+
+
+def write_config(path: Path, space: Space, values: dict, header: str) -> None:
+    """A candidate's resolved configuration (its first case) as a ``cpgait walk --config`` TOML."""
+    from ..io import sections_to_toml
+    from ..pipeline.config import resolve
+    cfg = resolve(from_dict(space.configs(values)[0]))
+    path.write_text(sections_to_toml(cfg.to_dict(), header))
+
+
+def start_row(space: Space, history: list[dict]) -> dict | None:
+    """The evaluation of the starting configuration (the first candidate), or the first."""
+    start = space.start()
+    return next((h for h in history if np.allclose(h["x"], start)), history[0] if history else None)
+
+
+def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -> dict:
+    """``history.csv``, ``summary.md``, ``summary.json``; for one objective ``best.toml`` and
+    ``convergence.png``, for a Pareto search the front's (:func:`cpgait.experiments.pareto.write_front`)."""
+    from ..io import write_csv, write_json
+    from ..plots import plot_convergence
+
+    write_csv(out / "history.csv", history_columns(space, history))
+    if space.multi:
+        from .pareto import write_front
+        return write_front(space, out, history, wall_s)
+    best = _best(history)
     gens = sorted({h["generation"] for h in history})
     best_so_far, pop_mean, running = [], [], None
     for g in gens:
@@ -562,8 +698,7 @@ def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -
     name = " + ".join(f"{w:g} {m}" if w != 1.0 else m for m, w in space.objective)
     plot_convergence(out / "convergence.png", gens, best_so_far, pop_mean,
                      f"{'maximize' if space.sense > 0 else 'minimize'} {name}")
-    start = space.start()
-    first = next((h for h in history if np.allclose(h["x"], start)), history[0] if history else None)
+    first = start_row(space, history)
     record = {"evaluations": len(history), "generations": len(gens), "wall_s": wall_s,
               "objective": name, "sense": "maximize" if space.sense > 0 else "minimize",
               "feasible": sum(h["feasible"] for h in history),
@@ -575,11 +710,10 @@ def write_outputs(space: Space, out: Path, history: list[dict], wall_s: float) -
              f"{len(history)} evaluations ({len(space.cases)} case(s) each) in {len(gens)} generations, "
              f"{record['feasible']} feasible; objective: {record['sense']} {name} ({space.aggregate} over cases).", ""]
     if best is not None:
-        cfg = resolve(from_dict(space.configs(best["values"])[0]))
-        (out / "best.toml").write_text(sections_to_toml(
-            cfg.to_dict(), f"cpgait optimize: the best of {len(history)} evaluations of {space.source or 'a search'}\n"
-                           f"objective ({record['sense']} {name}) = {best['objective']:.6g}\n"
-                           f"cpgait walk --config best.toml --out DIR runs it"))
+        write_config(out / "best.toml", space, best["values"],
+                     f"cpgait optimize: the best of {len(history)} evaluations of {space.source or 'a search'}\n"
+                     f"objective ({record['sense']} {name}) = {best['objective']:.6g}\n"
+                     f"cpgait walk --config best.toml --out DIR runs it")
         lines += ["| | " + " | ".join(dm.label for dm in space.dims) + " | objective | " +
                   " | ".join(f"{m} {o} {v:g}" for m, o, v in space.constraints) + " |",
                   "|---" * (len(space.dims) + 2 + len(space.constraints)) + "|"]
