@@ -5,9 +5,10 @@
 (1) Evaluations per minute of a search (quadruped, 4 searched fields, ``--duration`` s walks on
 ``--walk``, MuJoCo by default as the examples) with 1 and 2 local workers, each into a fresh folder
 after a warm-up, best of 2 interleaved runs, and the speedup (target >= 1.7 x on this project's
-2-core machine). (2) The optimiser's own cost per generation:
-CMA-ES's ask and tell and the state file written twice (what :func:`cpgait.experiments.optimize.optimize`
-does per generation besides running the walks), against the wall time of one evaluation.
+2-core machine). (2) The optimiser's own cost per generation, of CMA-ES and of NSGA-II (a Pareto
+search of speed against margin, the same space): the search's ask and tell and the state file
+written twice (what :func:`cpgait.experiments.optimize.optimize` does per generation besides running
+the walks), against the wall time of one evaluation.
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cpgait.experiments.optimize import _save_state, load_space, optimize
+from cpgait.experiments.optimize import CmaSearch, _save_state, load_space, optimize
+from cpgait.experiments.pareto import Nsga2Search
 
 SPACE = {
     "base": {"robot": "quadruped", "backend": "kinematic", "duration_s": 10.0},
@@ -56,21 +58,23 @@ def main() -> None:
               f"{walls[workers]:.1f} s: {rates[workers]:.0f} evaluations/min (best of 2)")
     print(f"speedup 2 / 1 workers: {rates[2] / rates[1]:.2f} x (target >= 1.7)")
 
-    import cma
-    es = cma.CMAEvolutionStrategy([0.5] * len(space.dims), 0.25, {"bounds": [0, 1], "verbose": -9, "seed": 1})
-    with tempfile.TemporaryDirectory() as tmp:
-        state = Path(tmp) / "state.pkl"
-        times = []
-        for _ in range(30):
-            t0 = time.perf_counter()
-            x = es.ask()
-            _save_state(state, {"es": es, "pending": x})
-            es.tell(x, [float(np.sum((np.asarray(xi) - 0.3) ** 2)) for xi in x])
-            _save_state(state, {"es": es, "pending": None})
-            times.append(time.perf_counter() - t0)
-    gen = float(np.median(times))
-    print(f"optimiser overhead per generation (ask, tell, state saved twice; popsize {es.popsize}): "
-          f"{gen * 1e3:.1f} ms median, {gen / per_eval:.3f} of one evaluation ({per_eval:.2f} s on 1 worker)")
+    pareto = load_space({**spec, "objective": {"maximize": ["speed_mps", "ssm_mean_mm"]}}, "bench")
+    for name, search in (("CMA-ES", CmaSearch.new(space, 0, 8)), ("NSGA-II", Nsga2Search.new(pareto, 0, 8))):
+        with tempfile.TemporaryDirectory() as tmp:
+            state = Path(tmp) / "state.pkl"
+            times = []
+            for _ in range(30):
+                t0 = time.perf_counter()
+                x = search.ask()
+                _save_state(state, {"es": search, "pending": x})
+                a, b = (np.asarray(x) - 0.3) ** 2, (np.asarray(x) - 0.7) ** 2   # two conflicting made-up objectives
+                search.tell(x, [{"loss": float(np.sum(ai)), "objectives": [-float(np.sum(ai)), -float(np.sum(bi))],
+                                 "violation": 0.0} for ai, bi in zip(a, b)])
+                _save_state(state, {"es": search, "pending": None})
+                times.append(time.perf_counter() - t0)
+        gen = float(np.median(times))
+        print(f"{name} overhead per generation (ask, tell, state saved twice; popsize {len(x)}): "
+              f"{gen * 1e3:.1f} ms median, {gen / per_eval:.3f} of one evaluation ({per_eval:.2f} s on 1 worker)")
 
 
 if __name__ == "__main__":
