@@ -143,6 +143,29 @@ def test_a_resumed_search_is_the_uninterrupted_one_and_runs_nothing_twice(search
     assert (out / "pareto.csv").read_text() == (whole / "pareto.csv").read_text()
 
 
+def test_an_interruption_inside_a_generation_resumes_with_its_asked_candidates(search, tmp_path, monkeypatch):
+    """Ctrl-C after NSGA-II asked the second generation (saved) and before it ran: the same command
+    runs those candidates, and the search ends as the uninterrupted one."""
+    import cpgait.experiments.optimize as opt
+    _tmp, whole = search
+    real = opt._evaluate_generation
+
+    def interrupted(space, cands, store, executor, first_index, gen):
+        if gen == 1:
+            raise KeyboardInterrupt
+        return real(space, cands, store, executor, first_index, gen)
+
+    space, out = write(tmp_path, SPACE), tmp_path / "interrupted"
+    monkeypatch.setattr(opt, "_evaluate_generation", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        cpgait.optimize(space, out, budget=16, popsize=8, workers=2, progress=False)
+    assert len(read_csv(out / "history.csv")) == 8 and (out / "pareto.csv").exists()   # the first generation's outputs
+    monkeypatch.setattr(opt, "_evaluate_generation", real)
+    record = cpgait.optimize(space, out, budget=16, popsize=8, workers=2, progress=False)
+    assert record["evaluations"] == 16
+    assert (out / "history.csv").read_text() == (whole / "history.csv").read_text()
+
+
 def test_three_objectives_through_the_library_one_field_allowed(tmp_path):
     import tomllib
     spec = tomllib.loads(SPACE.replace("stroke_mm = [20.0, 90.0]\n", "").replace(

@@ -175,8 +175,8 @@ def write_front(space, out: Path, history: list[dict], wall_s: float) -> dict:
         labels = [dm.label for dm in space.dims]
         lines += ["| evaluation | " + " | ".join(labels + names) + " | config |", "|---" * (len(labels) + len(names) + 2)
                   + "|"]
-        for h in points:
-            vals = [cols[k][points.index(h)] for k in labels] + list(h["objectives"])
+        for i, h in enumerate(points):
+            vals = [cols[k][i] for k in labels] + list(h["objectives"])
             lines.append(f"| {h['evaluation']} | " + " | ".join(f"{v:.4g}" if isinstance(v, float) else str(v)
                                                                  for v in vals) + f" | `{config_name(h)}` |")
         lines += ["", "`cpgait walk --config DIR/pareto/eval_NNNN.toml --out RUN` runs a point; `pareto.png` "
