@@ -150,6 +150,22 @@ def test_sigkill_mid_generation_loses_nothing_and_runs_nothing_twice(tmp_path):
     assert summary["evaluations"] == 21 and len(after) <= 21     # each candidate once (equal ones share a trial)
 
 
+def test_a_state_saved_before_the_search_was_wrapped_continues(tmp_path):
+    """An optimizer.pkl of the earlier layout (the bare ``cma`` object as ``es``) continues."""
+    import pickle
+    out = tmp_path / "opt"
+    args = ["optimize", str(write(tmp_path, SPACE)), "--out", str(out), "--popsize", "7", "--workers", "1", "--quiet"]
+    assert main([*args, "--budget", "7"]) == 0
+    state = pickle.loads((out / "optimizer.pkl").read_bytes())
+    state["es"] = state["es"].es
+    state.pop("asked", None)
+    (out / "optimizer.pkl").write_bytes(pickle.dumps(state))
+    assert type(state["es"]).__name__ == "CMAEvolutionStrategy"
+    assert main([*args, "--budget", "14"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["evaluations"] == 14 and summary["generations"] == 2
+
+
 def test_the_example_search_files_parse():
     root = Path(__file__).resolve().parents[1] / "examples"
     files = sorted(root.glob("optimize_*.toml"))

@@ -554,7 +554,7 @@ def optimize(space, out_dir, budget: int = 200, workers: int | None = None, back
             else:
                 search = CmaSearch.new(space, seed, popsize)
             state = {"es": search, "generation": 0, "pending": None, "history": []}
-        if not hasattr(state["es"], "tell"):   # a state saved before the searches were wrapped: a bare cma object
+        if type(state["es"]).__name__ == "CMAEvolutionStrategy":   # saved before the searches were wrapped
             state["es"] = CmaSearch(state["es"])
         es, history = state["es"], state["history"]
         bar = None
