@@ -166,7 +166,11 @@ def test_an_interruption_inside_a_generation_resumes_with_its_asked_candidates(s
     assert (out / "history.csv").read_text() == (whole / "history.csv").read_text()
 
 
-def test_three_objectives_through_the_library_one_field_allowed(tmp_path):
+def png_width(path) -> int:
+    return int.from_bytes(Path(path).read_bytes()[16:20], "big")   # the IHDR chunk's width
+
+
+def test_three_objectives_through_the_library_one_field_allowed(search, tmp_path):
     import tomllib
     spec = tomllib.loads(SPACE.replace("stroke_mm = [20.0, 90.0]\n", "").replace(
         'maximize = ["speed_mps", "ssm_mean_mm"]', 'maximize = ["speed_mps", "ssm_mean_mm"]\nminimize = ["distance_m"]'))
@@ -174,7 +178,8 @@ def test_three_objectives_through_the_library_one_field_allowed(tmp_path):
     assert record["directions"] == ["maximize", "maximize", "minimize"] and record["evaluations"] == 8
     front = read_csv(tmp_path / "three" / "pareto.csv")
     assert {"speed_mps", "ssm_mean_mm", "distance_m"} <= set(front[0]) and len(front) == len(record["best_trials"])
-    assert (tmp_path / "three" / "pareto.png").stat().st_size > 10_000   # one panel per pair of objectives
+    # one panel per pair of objectives: three side by side, each as wide as the two-objective plot's one
+    assert png_width(tmp_path / "three" / "pareto.png") > 2.5 * png_width(search[1] / "pareto.png")
 
 
 @pytest.mark.parametrize("edit,needle", [
@@ -216,3 +221,13 @@ def test_without_pymoo_a_pareto_search_says_which_extra_to_install(tmp_path, cap
 def test_the_pareto_example_parses_as_speed_against_cost_of_transport():
     s = load_space(Path(__file__).resolve().parents[1] / "examples" / "pareto_crawl.toml")
     assert s.multi and s.objectives == (("speed_mps", 1.0), ("cost_of_transport", -1.0)) and s.constraints
+
+
+def test_a_single_objective_search_and_the_cli_never_import_pymoo(tmp_path):
+    import subprocess
+    single = write(tmp_path, SPACE.replace('maximize = ["speed_mps", "ssm_mean_mm"]', 'maximize = "speed_mps"'))
+    code = ("import sys, cpgait.cli, cpgait.experiments.optimize as o; cpgait.cli.build_parser(); "
+            f"s = o.load_space({str(single)!r}); o.evaluate(s, [{{'speed_mps': 1.0, 'ssm_min_mm': 9.0}}]); "
+            "print(sorted(m for m in sys.modules if m.split('.')[0] == 'pymoo'))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "[]"
