@@ -2,7 +2,7 @@
 or the Pareto front of two or more objectives by NSGA-II (:mod:`cpgait.experiments.pareto`).
 
     cpgait optimize examples/optimize_fast_crawl.toml --out results/fast --budget 200
-    cpgait optimize examples/pareto_crawl.toml --out results/front --budget 48
+    cpgait optimize examples/pareto_crawl.toml --out results/front --budget 160
     cpgait optimize space.toml --out results/big --backend ray --address auto
 
 Every evaluation is committed to ``DIR/results.sqlite`` at once and the optimiser's state is saved
