@@ -149,7 +149,7 @@ def rigid_fit_2d_into(src, dst, work):
         bx, by = dst[k, 0] - cdx, dst[k, 1] - cdy
         work[k] = ax * by - ay * bx
         work[k_n + k] = ax * bx + ay * by
-    yaw = math.atan2(_np_sum(work, 0, k_n), _np_sum(work, k_n, k_n))
+    yaw = math.atan2(_np_sum(work, np.int64(0), k_n), _np_sum(work, k_n, k_n))   # one _np_sum (int64, not a literal)
     c, s = math.cos(yaw), math.sin(yaw)
     return yaw, cdx - (c * csx - s * csy), cdy - (s * csx + c * csy)
 

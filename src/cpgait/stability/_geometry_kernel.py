@@ -64,8 +64,9 @@ def _hull(px, py, m):
             j -= 1
     diag2 = _diag2(px, py, m)
     tol, dup2 = _CROSS_TOL * diag2, _DUP_TOL2 * diag2
-    lx, ly, nl = _chain(px, py, order, 0, m, 1, tol)
-    ux, uy, nu = _chain(px, py, order, m - 1, -1, -1, tol)
+    # int64s, not literals: one compiled _chain for both calls (a literal argument compiles its own)
+    lx, ly, nl = _chain(px, py, order, np.int64(0), m, np.int64(1), tol)
+    ux, uy, nu = _chain(px, py, order, m - 1, np.int64(-1), np.int64(-1), tol)
     h = 0
     for i in range(nl - 1):
         hx[h], hy[h] = lx[i], ly[i]
@@ -249,7 +250,7 @@ def best_margin(hx, hy, m, no_support):
 def _active_hull(feet, active, r, px, py):
     """The hull of the active feet of row ``r`` of feet (R, N, 2), active (R, N), using the
     scratch ``px``, ``py`` (N,): ``(hx, hy, h)``."""
-    m = 0
+    m = np.int64(0)   # not the literal 0, for which numba would compile a _hull of its own
     for i in range(active.shape[1]):
         if active[r, i]:
             px[m], py[m] = feet[r, i, 0], feet[r, i, 1]

@@ -67,7 +67,7 @@ def pcrg_point(kind, feet, ref_f):
         return rx, ry
     px = np.empty(n)
     py = np.empty(n)
-    m = 0
+    m = np.int64(0)   # not the literal 0, for which numba would compile a _hull of its own
     for i in range(n):
         if ref_f[i] > 0.0:
             px[m], py[m] = feet[i, 0], feet[i, 1]
