@@ -203,6 +203,32 @@ def test_sigkill_of_a_sweeps_parent_leaves_no_process_and_resume_completes(tmp_p
     assert _final(out) == _final(tmp_path / "clean")            # the same results as an uninterrupted sweep
 
 
+OPTIMIZE = ('[base]\nrobot = "quadruped"\nbackend = "kinematic"\nduration_s = 4.0\n'
+            '[space]\nfrequency_hz = [0.3, 1.0]\nbeta = [0.75, 0.9]\n[objective]\nmaximize = "speed_mps"\n')
+
+
+@pytest.mark.parametrize("command", ["sweep", "optimize"])
+def test_sigterm_of_a_process_pool_mid_run_prints_only_cpgait_s_line(tmp_path, command):
+    """The workers terminated mid-trial leave no semaphore behind: after the command's one line,
+    multiprocessing's resource tracker has nothing to warn about ("resource_tracker: There appear
+    to be 2 leaked semaphore objects to clean up at shutdown": numba's thread-launch lock in each
+    worker, before the workers took the 'spawn' start method)."""
+    spec = tmp_path / "spec.toml"
+    spec.write_text(GRID if command == "sweep" else OPTIMIZE)
+    out = tmp_path / "out"
+    budget = ["--budget", "16"] if command == "optimize" else []
+    proc = subprocess.Popen([*CLI, command, str(spec), "--out", str(out), "--workers", "2", "--quiet", *budget],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    _wait_for(lambda: (out / STORE_FILE).exists() and _count_rows(out) >= 1, proc, what="a finished trial")
+    proc.send_signal(signal.SIGTERM)   # trials of both workers in flight: the pool terminates them
+    # read to the end of the pipe: the tracker, which writes its warning once the command has exited, holds it too
+    err = proc.communicate(timeout=120)[1].decode()
+    assert proc.returncode == 130, err
+    assert "leaked" not in err and "resource_tracker" not in err and "Traceback" not in err, err
+    assert _last_line(err.encode()).startswith(f"cpgait {command}: interrupted"), err
+    assert [ln for ln in err.splitlines() if not ln.startswith("cpgait: compiling")] == [_last_line(err.encode())]
+
+
 def _final(store_dir) -> dict:
     """id -> (status, error, config, metrics): everything of a store except timings."""
     with Store.read(store_dir) as s:
@@ -278,9 +304,9 @@ def test_a_disk_that_fills_mid_sweep_keeps_the_store_and_resume_completes(tmp_pa
             pass
         err = proc.communicate(timeout=120)[1].decode()
         assert proc.returncode == 1, err   # 6 trials x 4 s on one worker: it cannot have finished
-        lines = [ln for ln in err.strip().splitlines() if ln.startswith("cpgait")]   # (not multiprocessing's tracker)
+        lines = [ln for ln in err.strip().splitlines() if not ln.startswith("cpgait: compiling")]
         assert len(lines) == 1 and "disk is full" in lines[0] and "trials are safe in" in lines[0], err
-        assert "Traceback" not in err
+        assert "Traceback" not in err and "resource_tracker" not in err   # no leaked semaphore of a terminated worker
         n = _count_rows(out)   # the store is consistent and keeps what finished
         assert 1 <= n < 6 and f"{n} of 6 trials are safe" in lines[0]
         os.close(filler)

@@ -100,6 +100,12 @@ def _worker_init(sweep_pid: int | None = None) -> None:
     if sweep_pid is not None:
         die_with_parent()
         _watch(sweep_pid)
+    # A worker starts no process of its own. Under the start method it inherits ('forkserver'), numba's
+    # thread launch below guards its set-up with a multiprocessing RLock, a named POSIX semaphore
+    # registered with the resource tracker, which a worker terminated mid-trial (a stopped sweep) never
+    # unlinks: the tracker then warns of "leaked semaphore objects" after cpgait's own last line. Under
+    # 'spawn' numba takes a process-local no-op lock (nothing forks while this worker launches threads).
+    mp.set_start_method("spawn", force=True)
     try:   # the pool is the parallelism: one thread per worker, no oversubscription by batch kernels
         import numba
         numba.set_num_threads(1)
