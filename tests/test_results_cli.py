@@ -159,7 +159,7 @@ def test_the_examples_ship_in_the_package_and_copy_out(tmp_path, capsys):
 
     assert "cpgait" in FOLDER.parts and FOLDER.is_dir()   # inside the installed package
     names = {str(f) for f in example_files()}
-    assert {"sweep_small.toml", "optimize_fast_crawl.toml", "rl/train_cma_linear.py"} <= names
+    assert {"sweep_small.toml", "optimize_fast_crawl.toml", "rl/train_cma_linear.py", "rl/train_ppo.py"} <= names
     assert main(["examples", "--list"]) == 0
     listing = capsys.readouterr().out
     assert all(n in listing for n in names)
