@@ -181,7 +181,7 @@ def pytest_report_header(config):
     from pathlib import Path
 
     versions = []
-    for name in ("numpy", "numba", "mujoco", "gymnasium", "ray"):
+    for name in ("numpy", "numba", "mujoco", "gymnasium", "ray", "stable-baselines3", "torch"):
         try:
             versions.append(f"{name} {md.version(name)}")
         except md.PackageNotFoundError:
