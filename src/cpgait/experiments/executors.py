@@ -10,9 +10,11 @@ results store: the sweep's own process writes each result as it is yielded.
   kernels loaded. Workers ignore SIGINT: a Ctrl-C reaches the parent,
   which stops submitting and terminates the workers. Workers and the forkserver end when the sweep
   process ends however it ends (SIGKILL too: :func:`die_with_parent` and a watchdog thread), so no
-  process goes on with trials whose results nobody would store. A worker that dies (a segfault, the OOM killer)
-  breaks the pool; the trials in flight are then re-run one at a time in a fresh pool, and the one
-  that kills its worker again is recorded as an ``error``, so the sweep goes on.
+  process goes on with trials whose results nobody would store. A terminated worker leaves no named
+  semaphore for multiprocessing's resource tracker to warn about (:func:`_worker_init`). A worker
+  that dies (a segfault, the OOM killer) breaks the pool; the trials in flight are then re-run one
+  at a time in a fresh pool, and the one that kills its worker again is recorded as an ``error``,
+  so the sweep goes on.
 - :class:`RayExecutor`: one ``@ray.remote`` task per trial (``num_cpus=1``, no retries), on the
   cluster at ``address`` or on a local Ray instance started for the sweep. The cluster's workers
   need cpgait installed (and any robot TOML or CTRNN file a trial names, at the same path).
