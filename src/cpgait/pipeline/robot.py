@@ -24,8 +24,9 @@ import numpy as np
 from numba import config, njit, types
 from numba.experimental import structref
 
+from .ahead import CompileAhead
 from .fastcall import entry_point
-from .step import run_chunk
+from .step import run_chunk, stage_calls
 
 #: The fields of a :class:`Robot`, in the order of :func:`new_robot`'s arguments.
 FIELDS = ("params", "state", "sense", "scratch", "trace", "progress")
@@ -72,6 +73,27 @@ else:
         return Robot(params, state, sense, scratch, trace, progress)
 
 
+#: The stage kernels compiled on another core while this process compiles the others
+#: (:func:`cpgait.pipeline.step.stage_calls`' names; about half the step loop's compile each).
+AHEAD = ("_controller",)
+
+
+def compile_step_loop(objects: tuple) -> None:
+    """Compile (or load from the cache) the step loop for a :class:`Robot` of ``objects``' types
+    (:data:`FIELDS`' order) on two cores: :func:`new_robot` and the stages of :data:`AHEAD` in a
+    helper process (:class:`cpgait.pipeline.ahead.CompileAhead`), the other stages here, then the
+    loop itself, which finds every stage compiled. On a warm cache everything loads."""
+    ty = new_robot.typeof_pyval
+    sig = tuple(ty(o) for o in objects)
+    stages = stage_calls(*objects[:5], typeof=ty)
+    with CompileAhead([(new_robot, sig)] + [stages[name] for name in AHEAD]) as ahead:
+        for name, (kernel, args) in stages.items():
+            if name not in AHEAD:
+                kernel.compile(args)
+    ahead.wait()
+    run_chunk.compile((types.int64, types.int64, RobotType(list(zip(FIELDS, sig))), types.float64))
+
+
 class StepLoop:
     """The compiled step loop for one robot whose objects may be replaced between calls: a call
     ``loop(k0, k1, params, state, sense, scratch, trace, pause_t, progress)`` runs
@@ -81,12 +103,16 @@ class StepLoop:
     def __init__(self):
         self._objects: tuple = ()
         self._robot = None
+        self._compiled = False   # the step loop compiled (or loaded) for this robot's types
 
     def robot(self, params, state, sense, scratch, trace, progress):
         """The :class:`Robot` of these objects (the last one when they are the same objects)."""
         objects = (params, state, sense, scratch, trace, progress)
         known = self._objects
         if len(known) != len(objects) or any(a is not b for a, b in zip(objects, known)):
+            if not config.DISABLE_JIT and not self._compiled:
+                compile_step_loop(objects)
+                self._compiled = True
             # through the compiled entry point (pipeline.fastcall): numba's dispatcher would type
             # the named tuples of arrays on every new robot
             self._robot = entry_point(new_robot, objects)(*objects)

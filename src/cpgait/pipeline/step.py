@@ -37,7 +37,7 @@ import math
 from typing import NamedTuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from .._control_kernel import _compand_serial, _phase_serial
 from ..backends.plants import PAUSED, plant_period, plant_sense
@@ -637,6 +637,24 @@ def run_chunk(k0, k1, robot, pause_t):
         _attitude(P.feedback, S, se, scr)
         _placement(P.feedback, tp.dt, S, se)
         progress[0] = k + 1
+
+
+def stage_calls(P, S, se, scr, tr, typeof) -> dict:
+    """The stage kernels :func:`run_chunk` calls, each with the argument types of its call there
+    (``typeof``: numba's type of a Python value), by name: what lets them be compiled before the
+    step loop, some on another core (:func:`cpgait.pipeline.robot.compile_step_loop`). A type
+    that drifted from the call only costs a second compile of that stage."""
+    i64, f64 = types.int64, types.float64
+    tS, tscr, tse, tsp = typeof(S), typeof(scr), typeof(se), typeof(P.spatial)
+    return {
+        "_controller": (_controller, (typeof(P.temporal), typeof(P.feedback), tsp, i64, typeof(P.horizons), f64,
+                                      tS, tscr, i64)),
+        "_references": (_references, (tsp, typeof(P.compliance), types.boolean, tS, tscr)),
+        "plant_sense": (plant_sense, (typeof(P.plant), typeof(S.q_ref), tse)),
+        "plant_period": (plant_period, (typeof(P.plant), typeof(S.q_ref), f64, f64, typeof(S.resume), tse)),
+        "_feedback": (_feedback, (typeof(P.loop), i64, typeof(P.admittance), f64, tS, tse, tscr, typeof(tr), i64,
+                                  f64, f64)),
+    }
 
 
 def empty_scratch(n_legs: int, n_horizons: int) -> Scratch:
