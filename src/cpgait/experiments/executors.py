@@ -108,6 +108,8 @@ def _worker_init(sweep_pid: int | None = None) -> None:
     # unlinks: the tracker then warns of "leaked semaphore objects" after cpgait's own last line. Under
     # 'spawn' numba takes a process-local no-op lock (nothing forks while this worker launches threads).
     mp.set_start_method("spawn", force=True)
+    from ..pipeline.ahead import SWITCH   # nor a compile helper (pipeline.ahead): the pool is the parallelism
+    os.environ[SWITCH] = "0"
     try:   # the pool is the parallelism: one thread per worker, no oversubscription by batch kernels
         import numba
         numba.set_num_threads(1)
