@@ -38,7 +38,17 @@ def _fingerprint(x, typeof):
     return t
 
 
-def entry_point(kernel, args: tuple):
+def types_key(args: tuple):
+    """A hashable key that two argument tuples share exactly when numba types them alike (each
+    value's :func:`_fingerprint`), or None for a value numba types its own way."""
+    from numba.core.typing.typeof import Purpose, typeof
+    try:
+        return tuple([_fingerprint(a, lambda v: typeof(v, Purpose.argument)) for a in args])
+    except (TypeError, ValueError):
+        return None
+
+
+def entry_point(kernel, args: tuple, key=False):
     """The compiled version of ``kernel`` (a numba dispatcher) for the types of ``args``, as a
     callable taking the same arguments (compiled, or loaded from the cache, on first use); the
     kernel itself when numba's JIT is disabled.
@@ -46,14 +56,12 @@ def entry_point(kernel, args: tuple):
     numba's ``typeof`` of a namedtuple of some hundred arrays costs milliseconds (it builds and
     interns a type per array), paid whenever a walk's stage is rebuilt (an environment's action
     changing the gait); the arguments' :func:`_fingerprint` is a fraction of that, so the entry
-    point found for a set of types is kept under their fingerprint and typeof runs once per set."""
+    point found for a set of types is kept under their fingerprint and typeof runs once per set.
+    ``key``: the arguments' :func:`types_key` where the caller has it already."""
     if not hasattr(kernel, "overloads"):   # NUMBA_DISABLE_JIT: a plain function
         return kernel
-    from numba.core.typing.typeof import Purpose, typeof
-    try:
-        key = tuple([_fingerprint(a, lambda v: typeof(v, Purpose.argument)) for a in args])
-    except (TypeError, ValueError):   # something numba types its own way: no shortcut
-        key = None
+    if key is False:   # not given: worked out here
+        key = types_key(args)
     known = _ENTRIES.setdefault(kernel, {})
     if key is not None and key in known:
         return known[key]

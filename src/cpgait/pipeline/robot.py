@@ -25,7 +25,7 @@ from numba import config, njit, types
 from numba.experimental import structref
 
 from .ahead import CompileAhead
-from .fastcall import entry_point
+from .fastcall import entry_point, types_key
 from .step import run_chunk, stage_calls
 
 #: The fields of a :class:`Robot`, in the order of :func:`new_robot`'s arguments.
@@ -73,6 +73,10 @@ else:
         return Robot(params, state, sense, scratch, trace, progress)
 
 
+#: The argument types (:func:`cpgait.pipeline.fastcall.types_key`) the step loop was compiled, or
+#: loaded, for in this process (:func:`compile_step_loop`).
+_COMPILED: set = set()
+
 #: The stage kernels compiled on another core while this process compiles the others
 #: (:func:`cpgait.pipeline.step.stage_calls`' names; about half the step loop's compile each).
 AHEAD = ("_controller",)
@@ -103,19 +107,19 @@ class StepLoop:
     def __init__(self):
         self._objects: tuple = ()
         self._robot = None
-        self._compiled = False   # the step loop compiled (or loaded) for this robot's types
 
     def robot(self, params, state, sense, scratch, trace, progress):
         """The :class:`Robot` of these objects (the last one when they are the same objects)."""
         objects = (params, state, sense, scratch, trace, progress)
         known = self._objects
         if len(known) != len(objects) or any(a is not b for a, b in zip(objects, known)):
-            if not config.DISABLE_JIT and not self._compiled:
+            key = False if config.DISABLE_JIT else types_key(objects)
+            if key is not False and (key is None or key not in _COMPILED):
                 compile_step_loop(objects)
-                self._compiled = True
+                _COMPILED.add(key)
             # through the compiled entry point (pipeline.fastcall): numba's dispatcher would type
             # the named tuples of arrays on every new robot
-            self._robot = entry_point(new_robot, objects)(*objects)
+            self._robot = entry_point(new_robot, objects, key)(*objects)
             self._objects = objects
         return self._robot
 
