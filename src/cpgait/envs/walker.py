@@ -17,6 +17,7 @@ from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, MIN_STEPS_PER_CYCLE, fro
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
+from ..spatial import SUPPORT_END
 from . import _kernel
 from .batch import RobotBatch
 
@@ -518,7 +519,7 @@ class CpgaitEnv(gymnasium.Env):
                                            legs=self._walk.built.robot.leg_names,
                                            strip_frames=round(4 * self.metadata["render_fps"]))
         w = self._walk
-        return self._renderer.frame(self._backend.data, **self._backend.overlays(w.built.state.cphase[0] < 0.5))
+        return self._renderer.frame(self._backend.data, **self._backend.overlays(w.built.state.cphase[0] < SUPPORT_END))
 
     def close(self):
         if self._viewer is not None:

@@ -25,6 +25,7 @@ from ..backends.kinematic import kinematic_start
 from ..backends.plants import PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
+from ..spatial import SUPPORT_END
 from . import step, trace
 from .robot import StepLoop
 from .rollout import trace_spec
@@ -136,11 +137,11 @@ class Walk:
                     be.advanced(max(0, self.k - max(k0, 1)) + (1 if status > 0 else 0))
             if status == PAUSED:
                 be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * b.params.plant.mujoco.timestep,
-                           b.state.cphase[0] < 0.5)
+                           b.state.cphase[0] < SUPPORT_END)
             elif status > 0:
                 be.stop_for(status)
             elif frame_t >= 0.0:
-                be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0, b.state.cphase[0] < 0.5)
+                be.capture((self.k - 1) * b.cfg.dt if self.k > 0 else 0.0, b.state.cphase[0] < SUPPORT_END)
 
     def grow(self, n_steps: int) -> None:
         """Make room for ``n_steps`` steps in all (the trace keeps the steps that ran)."""
