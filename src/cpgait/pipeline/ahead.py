@@ -43,20 +43,25 @@ class CompileAhead(event.Listener):
         super().__init__()
         self.kernels = [(d.py_func.__module__, d.py_func.__qualname__, tuple(sig)) for d, sig in kernels]
         self.process: subprocess.Popen | None = None
+        self._on = False        # listening for numba's compile events (within the block)
+        self._tried = False     # the helper was started, or could not be: once per block
 
     def __enter__(self):
-        if _enabled():
+        self._on = _enabled()
+        if self._on:
             event.register("numba:compile", self)
         return self
 
     def __exit__(self, *exc):
-        if _enabled():
+        if self._on:
             event.unregister("numba:compile", self)
+            self._on = False
         return False
 
     def on_start(self, ev):
-        if self.process is not None:
+        if self._tried:
             return
+        self._tried = True
         try:
             # numba's own pickler (what its cache writes signatures with): a signature may hold
             # ctypes function types (a plant's simulator entry points) that pickle cannot
@@ -67,24 +72,24 @@ class CompileAhead(event.Listener):
             self.process.stdin.write(payload)
             self.process.stdin.close()
         except (OSError, pickle.PicklingError, TypeError, AttributeError):   # not ahead, then: compiled here
+            self.wait(timeout_s=0.0)
             self.process = None
 
     def on_end(self, ev):
         pass
 
-    def wait(self) -> None:
-        """Wait for the helper, if it started (at most :data:`WAIT_S`; it is stopped after that)."""
+    def wait(self, timeout_s: float = WAIT_S) -> None:
+        """Wait for the helper, if it started, at most ``timeout_s`` (default :data:`WAIT_S`); it is
+        stopped after that, or when this wait is interrupted (Ctrl-C)."""
         if self.process is None:
             return
         try:
-            self.process.wait(timeout=WAIT_S)
-        except subprocess.TimeoutExpired:
+            self.process.wait(timeout=timeout_s)
+        except BaseException as exc:
             self.process.kill()
             self.process.wait()
-        except BaseException:   # Ctrl-C while waiting: the helper goes too
-            self.process.kill()
-            self.process.wait()
-            raise
+            if not isinstance(exc, subprocess.TimeoutExpired):
+                raise
 
 
 def main() -> int:

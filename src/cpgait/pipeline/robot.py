@@ -99,10 +99,10 @@ def compile_step_loop(objects: tuple) -> None:
 
 
 class StepLoop:
-    """The compiled step loop for one robot whose objects may be replaced between calls: a call
-    ``loop(k0, k1, params, state, sense, scratch, trace, pause_t, progress)`` runs
-    :func:`cpgait.pipeline.step.run_chunk` on the :class:`Robot` of those objects, made anew only
-    when one of them is another object than at the last call."""
+    """The step-loop argument of one robot whose objects may be replaced between calls:
+    :meth:`robot` gives the :class:`Robot` of the objects it is given, made anew only when one of
+    them is another object than at the last call (and the step loop compiled, or loaded, for their
+    types once per process), for :func:`cpgait.pipeline.step.run_chunk`."""
 
     def __init__(self):
         self._objects: tuple = ()
@@ -122,6 +122,3 @@ class StepLoop:
             self._robot = entry_point(new_robot, objects, key)(*objects)
             self._objects = objects
         return self._robot
-
-    def __call__(self, k0: int, k1: int, params, state, sense, scratch, trace, pause_t: float, progress) -> None:
-        run_chunk(k0, k1, self.robot(params, state, sense, scratch, trace, progress), pause_t)

@@ -33,9 +33,9 @@ def kinematic_rollout(built, n_steps: int) -> dict:
     b = built
     tr = trace.allocate(n_steps, b.robot.n_legs, trace_spec(b.params))
     progress = np.zeros(2, dtype=np.int64)
-    loop = StepLoop()
-    loop(step.START_STEP, 0, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
+    robot = StepLoop().robot(b.params, b.state, b.sense, b.scratch, tr, progress)
+    step.run_chunk(step.START_STEP, 0, robot, -1.0)
     q0 = b.state.q_ref.reshape(b.robot.n_legs, 3).copy()
     kinematic_start(q0, b.params.plant.kin_state, b.params.plant.kin_consts)
-    loop(0, n_steps, b.params, b.state, b.sense, b.scratch, tr, -1.0, progress)
+    step.run_chunk(0, n_steps, robot, -1.0)
     return trace.arrays_of(tr, int(progress[0]))

@@ -89,19 +89,19 @@ class Walk:
         #: the step at which --switch-frequency takes over (the first at or after --switch-at), or None
         self._frequency_switch = (None if cfg.switch_frequency_hz is None else
                                   (max(1, math.ceil(cfg.switch_at_s / cfg.dt - 1e-9)), cfg.switch_frequency_hz))
-        #: the step loop for this walk's stages and trace (k0, k1, P, S, se, scr, tr, pause_t, progress)
-        self._run_chunk = StepLoop()
+        #: this walk's step-loop argument (:meth:`robot`), made anew when a stage or the trace is replaced
+        self._loop = StepLoop()
 
     def robot(self):
         """The :class:`cpgait.pipeline.robot.Robot` of this walk's stages, trace and progress as
         they are now (the step loop's argument)."""
         b = self.built
-        return self._run_chunk.robot(b.params, b.state, b.sense, b.scratch, self.tr, self.progress)
+        return self._loop.robot(b.params, b.state, b.sense, b.scratch, self.tr, self.progress)
 
     def start(self) -> None:
         """Put the plant in the start pose of the initial state (MuJoCo: reset and settle)."""
         b = self.built
-        self._run_chunk(step.START_STEP, 0, b.params, b.state, b.sense, b.scratch, self.tr, -1.0, self.progress)
+        step.run_chunk(step.START_STEP, 0, self.robot(), -1.0)
         q0 = b.state.q_ref.reshape(b.robot.n_legs, 3).copy()
         if b.params.plant.kind == PLANT_KINEMATIC:
             kinematic_start(q0, b.params.plant.kin_state, b.params.plant.kin_consts)
@@ -129,7 +129,7 @@ class Walk:
                 k1 = min(k1, max(self.k + 1, math.ceil(frame_t / b.cfg.dt - 1e-9) + 1))
             k0 = self.k
             try:
-                self._run_chunk(k0, k1, b.params, b.state, b.sense, b.scratch, self.tr, float(pause), self.progress)
+                step.run_chunk(k0, k1, self.robot(), float(pause))
             finally:   # also when Ctrl-C arrived during the call: the steps it ran are kept
                 self.k = int(self.progress[0])
                 status = int(self.progress[1])
