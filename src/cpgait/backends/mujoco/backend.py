@@ -66,7 +66,8 @@ from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of, s
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
 from . import kernel as K
-from .geometry import joint_addresses, robot_model
+from .addresses import joint_addresses
+from .geometry import robot_model
 from ..events import BackendStop
 from ...stability.geometry import CONTACT_THRESHOLD_N
 from ..kinematic import Sensing, kinematic_consts, kinematic_state
@@ -202,7 +203,7 @@ class MujocoBackend(Backend):
             body=int(self._body), belly_adr=adr("body_touch"),
             touch_adr=np.array([adr(f"{k}_touch") for k in names], dtype=np.int64),
             foot_site=np.asarray(self._foot_sites, dtype=np.int64),
-            acc_adr=np.array([adr(f"{k}_shoulder_acc") for k in names], dtype=np.int64),
+            acc_adr=np.array([adr(f"{k}_shoulder_acc") + np.arange(3) for k in names], dtype=np.int64),
             qpos_adr=per_joint(self._qadr), qvel_adr=per_joint([m.jnt_dofadr[j] for j in joint]),
             actuator=per_joint(servo), joint_sign=np.ascontiguousarray(sign, dtype=float),
             joint_offset=np.ascontiguousarray(offset, dtype=float),
@@ -265,12 +266,11 @@ class MujocoBackend(Backend):
             self._check_stands()
         mujoco.mj_resetDataKeyframe(m, d, self._home)
         dx, dy, dyaw = self.start_offset
-        f = self._free
         if dx or dy or dyaw:   # set down off the home pose (cpgait.pipeline.perturb.pose_offset)
-            d.qpos[f] += dx
-            d.qpos[f + 1] += dy
+            d.qpos[self._free.pos] += (dx, dy, 0.0)
+            quat = d.qpos[self._free.quat]   # a view
             turn = np.array([math.cos(0.5 * dyaw), 0.0, 0.0, math.sin(0.5 * dyaw)])
-            mujoco.mju_mulQuat(d.qpos[f + 3:f + 7], turn, d.qpos[f + 3:f + 7].copy())
+            mujoco.mju_mulQuat(quat, turn, quat.copy())
         q_model = (q - self._offset) * self._sign
         d.qpos[self._qadr] = q_model
         d.ctrl[self._cadr] = q_model
@@ -307,11 +307,8 @@ class MujocoBackend(Backend):
     def push(self, dv_world) -> float:
         """Change the base body's velocity by ``dv_world`` ``(3,)`` [m/s, world frame] at once: an
         impulse of mass x dv on the robot (between control periods). Returns the impulse's size [N s]."""
-        m = self.model
-        j = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == self._body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
-        dof = int(m.jnt_dofadr[j])
         dv = np.asarray(dv_world, dtype=float).reshape(3)
-        self.data.qvel[dof:dof + 3] += dv
+        self.data.qvel[self._free.vel] += dv
         return float(self.mass_kg * np.linalg.norm(dv))
 
     def stand(self, extra_kg: float = 0.0) -> float:

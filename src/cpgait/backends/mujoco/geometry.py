@@ -1,5 +1,5 @@
 """The robot's MuJoCo model as a MuJoCo run builds it (:func:`robot_model`), its joint addresses
-(:func:`joint_addresses`, the mapping of cpgait's joint angles onto ``qpos``) and its visual
+(:func:`cpgait.backends.mujoco.addresses.joint_addresses`, the mapping of cpgait's joint angles onto ``qpos``) and its visual
 geometry posed from a body pose and joint angles (:class:`ModelGeometry`, what ``cpgait view``
 draws).
 
@@ -27,9 +27,9 @@ import mujoco
 import numpy as np
 
 from ...errors import CpgaitError
-from ...legs import JOINTS
 from ...robots.mjcf import PhysicsOptions, build_mjcf, start_height_m
 from ...robots.spec import RobotSpec
+from .addresses import joint_addresses
 
 #: Geom groups drawn (MuJoCo's viewer shows 0-2 by default; cpgait's collision geoms are group 3).
 VISIBLE_GROUPS = (0, 1, 2)
@@ -67,28 +67,6 @@ def robot_model(robot: RobotSpec, terrain=None, payload=None, options: PhysicsOp
     sc = imported_scene(robot, options.timestep_s, start_height_m(robot, terrain, options), robot.neutral_q(), terrain,
                         payload)
     return RobotModel(sc.model, None, sc.sign, sc.offset, sc.home, sc.base)
-
-
-class JointAddresses(NamedTuple):
-    """Where a robot's state lives in ``qpos``: ``body`` (the base body's id), ``free`` (the
-    first ``qpos`` index of its free joint: x, y, z, then the quaternion w, x, y, z), ``qpos``
-    ``(3N,)`` the leg joints' indices and ``servo`` ``(3N,)`` their actuators, leg order, coxa,
-    femur, tibia."""
-
-    body: int
-    free: int
-    qpos: np.ndarray
-    servo: np.ndarray
-
-
-def joint_addresses(model: mujoco.MjModel, robot: RobotSpec, base: str) -> JointAddresses:
-    """The :class:`JointAddresses` of ``robot`` in ``model`` (servos named ``<leg>_<joint>``)."""
-    m = model
-    body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, base)
-    free = next(j for j in range(m.njnt) if m.jnt_bodyid[j] == body and m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE)
-    servo = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"{k}_{j}") for k in robot.leg_names for j in JOINTS]
-    qpos = [int(m.jnt_qposadr[int(m.actuator_trnid[a, 0])]) for a in servo]
-    return JointAddresses(int(body), int(m.jnt_qposadr[free]), np.array(qpos), np.array(servo))
 
 
 def _round(n: int, th: np.ndarray):
@@ -224,8 +202,8 @@ class ModelGeometry:
         returns the world positions ``(G, 3)`` [m] and quaternions ``(G, 4)`` of :attr:`geoms`
         (``data`` then holds MuJoCo's ``geom_xpos`` / ``geom_xmat``)."""
         d, a = self.data, self.adr
-        d.qpos[a.free:a.free + 3] = body_xyz
-        d.qpos[a.free + 3:a.free + 7] = body_wxyz
+        d.qpos[a.free.pos] = body_xyz
+        d.qpos[a.free.quat] = body_wxyz
         d.qpos[a.qpos] = self.sign * (np.ravel(q) - self.offset)
         mujoco.mj_kinematics(self.model, d)
         return d.geom_xpos[self.geom_ids].copy(), _quat_mul(d.xquat[self._body], self._quat)

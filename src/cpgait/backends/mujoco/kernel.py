@@ -115,7 +115,7 @@ def control_period(mp, n_substeps, account, q_ref, se):
             se.effort[i, k] = mp.act_force[mp.actuator[i, k]] * sgn[3 * i + k]
             se.feet[i, k] = mp.site_xpos[site, k]
         a = mp.acc_adr[i]
-        az = sensordata[a] * r20 + sensordata[a + 1] * r21 + sensordata[a + 2] * r22 - g
+        az = sensordata[a[0]] * r20 + sensordata[a[1]] * r21 + sensordata[a[2]] * r22 - g
         se.acc[i] = az
         if account == 1:
             mp.acc_sq[i] += az * az
@@ -198,7 +198,7 @@ class MujocoPlant(NamedTuple):
     belly_adr: "i8"           # sensordata address of the belly's touch sensor
     touch_adr: "i8[N]"        # sensordata address of each foot's touch sensor
     foot_site: "i8[N]"        # each foot site's id
-    acc_adr: "i8[N]"          # sensordata address of each shoulder accelerometer (3 values)
+    acc_adr: "i8[N,3]"        # sensordata addresses of each shoulder accelerometer's x, y, z
     qpos_adr: "i8[N,3]"       # each joint's qpos address
     qvel_adr: "i8[N,3]"       # each joint's qvel (dof) address
     actuator: "i8[N,3]"       # each joint's servo (actuator index)

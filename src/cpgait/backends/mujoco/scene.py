@@ -40,6 +40,7 @@ import numpy as np
 
 from ...legs import JOINTS
 from ...robots.mjcf import scene_parts_mjcf
+from .addresses import free_joint
 from .model_file import compile_spec, load_spec
 
 SPEED_MAX_RAD_S = 10.0
@@ -180,10 +181,9 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
                     objname="belly")
     m = compile_spec(spec, path)
     qpos = m.qpos0.copy()
-    free = next(j for j in range(m.njnt) if m.jnt_type[j] == mujoco.mjtJoint.mjJNT_FREE
-                and m.jnt_bodyid[j] == m.body(ref.base).id)
-    a0 = m.jnt_qposadr[free]
-    qpos[a0:a0 + 7] = [0.0, 0.0, start_height_m, 1.0, 0.0, 0.0, 0.0]
+    free = free_joint(m, m.body(ref.base).id)
+    qpos[free.pos] = [0.0, 0.0, start_height_m]
+    qpos[free.quat] = [1.0, 0.0, 0.0, 0.0]
     q_model = sign * (np.ravel(q_neutral) - offset)
     ctrl = np.zeros(m.nu)
     servos = [f"{leg}_{joint}" for leg in robot.leg_names for joint in JOINTS]
