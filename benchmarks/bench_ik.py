@@ -25,6 +25,8 @@ from numba import njit
 
 from cpgait import kinematics as K
 from cpgait.cli import main as cli
+from cpgait.kinematics.frames import _hip_from_body
+from cpgait.kinematics.limits import _branch_limits
 from cpgait.pipeline.config import WalkConfig, resolve
 from cpgait.pipeline.walk import run_walk
 from cpgait.robots import get_robot, load_robot_toml
@@ -38,7 +40,7 @@ def _walk_ik(frames, c, feet, q, bad, max_iter):
     """Every step ``feet (T, N, 3)`` [m, body], every leg, warm from ``q (N, 3)``; ``bad (T, N)``."""
     for k in range(feet.shape[0]):
         for i in range(feet.shape[1]):
-            hx, hy, hz = K._hip_from_body(frames, i, feet[k, i, 0], feet[k, i, 1], feet[k, i, 2])
+            hx, hy, hz = _hip_from_body(frames, i, feet[k, i, 0], feet[k, i, 1], feet[k, i, 2])
             b, _m = K.ik_leg_into(frames, i, hx, hy, hz, c, q[i], max_iter)
             bad[k, i] = b
 
@@ -48,7 +50,7 @@ def _walk_exact(frames, c, feet, q, bad):
     """The closed form's exact IK called directly (``ik_hip_into``, no topology dispatch)."""
     for k in range(feet.shape[0]):
         for i in range(feet.shape[1]):
-            hx, hy, hz = K._hip_from_body(frames, i, feet[k, i, 0], feet[k, i, 1], feet[k, i, 2])
+            hx, hy, hz = _hip_from_body(frames, i, feet[k, i, 0], feet[k, i, 1], feet[k, i, 2])
             b, _m = K.ik_hip_into(hx, hy, hz, c, q[i])
             bad[k, i] = b
 
@@ -96,7 +98,7 @@ def _walk_figures(name, spec, feet, q_plan):
             _walk_ik(frames, c, feet, q, bad, cap)
             print(f"    with at most {cap} iteration(s): {100 * bad.mean():6.2f} % of the solves short of 1e-9 m")
     else:
-        lo, hi = K._branch_limits(spec.leg, spec.leg.knee)
+        lo, hi = _branch_limits(spec.leg, spec.leg.knee)
         xyz, yaw = spec.mounts()
         args = (np.ascontiguousarray(xyz), np.cos(yaw), np.sin(yaw), K.topology_code(spec.leg),
                 np.array([spec.leg.coxa_m, spec.leg.femur_m, spec.leg.tibia_m]), lo, hi, spec.leg.knee == "up",

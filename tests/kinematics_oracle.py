@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from cpgait.kinematics import _transforms
+from cpgait.kinematics.frames import _transforms
 
 # --------------------------------------------------------------------------------------------
 # oracle: the vectorised numpy implementation of cpgait.kinematics before the kernels

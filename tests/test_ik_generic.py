@@ -20,6 +20,7 @@ import pytest
 from cpgait import kinematics as K
 from cpgait.cli import main
 from cpgait.errors import CpgaitError
+from cpgait.kinematics.generic import _chain
 from cpgait.robots import get_robot, load_robot_toml
 
 import cpgait.backends.mujoco  # noqa: F401  (picks the offscreen GL before mujoco loads)
@@ -80,10 +81,10 @@ def _round_trip_errors(frames, c, q_true, q_start, max_iter):
     err = np.empty((n, legs))
     for k in range(n):
         for i in range(legs):
-            target = K._chain(frames.axes[i], frames.links[i], *q_true[k, i])[0]
+            target = _chain(frames.axes[i], frames.links[i], *q_true[k, i])[0]
             q1, q2, q3, bad, miss = K.dls_ik(frames.axes[i], frames.links[i], *target, c.lo, c.hi, *q_start[k, i],
                                              max_iter)
-            err[k, i] = np.linalg.norm(np.subtract(K._chain(frames.axes[i], frames.links[i], q1, q2, q3)[0], target))
+            err[k, i] = np.linalg.norm(np.subtract(_chain(frames.axes[i], frames.links[i], q1, q2, q3)[0], target))
             assert bad == (miss > 0.0) and (not bad or miss == pytest.approx(err[k, i]))
     return err
 
@@ -139,7 +140,7 @@ def test_dls_on_closed_form_chains_agrees_with_the_closed_form(name, tmp_path):
         to_hip = np.array([[math.cos(yaw), math.sin(yaw), 0], [-math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
         for k in range(q.shape[0]):
             target = to_hip @ (feet[k, i] - mount[i])
-            np.testing.assert_allclose(K._chain(axes, links, *q[k, i])[0], target, atol=1e-12)   # FK
+            np.testing.assert_allclose(_chain(axes, links, *q[k, i])[0], target, atol=1e-12)   # FK
             if clamped[k, i]:
                 continue
             start = np.clip(q_closed[k, i] + rng.uniform(-0.05, 0.05, 3), c.lo, c.hi)

@@ -10,6 +10,7 @@ import pytest
 from scipy.spatial import cKDTree
 
 from cpgait import kinematics as K
+from cpgait.kinematics.workspace import _solve
 from cpgait.robots import LegSpec, get_robot
 from kinematics_oracle import (o_body_from_hip, o_branch_limits, o_fk_hip, o_hip_from_body, o_lengths,
                                o_planar_consts, o_solve)
@@ -97,7 +98,7 @@ def test_kernel_ik_equals_the_numpy_implementation(custom_robot, name, knee):
     leg, knee = leg_and_knee(custom_robot, name, knee)
     rng = np.random.default_rng(11)
     p = targets(leg, knee, rng)
-    q, bad, miss = K._solve(leg, p, knee)
+    q, bad, miss = _solve(leg, p, knee)
     q_o, bad_o, miss_o = o_solve(leg, p, knee)
     assert 0.2 < bad.mean() < 0.8          # both kinds in the data
     np.testing.assert_array_equal(bad, bad_o)
@@ -118,7 +119,7 @@ def test_fk_of_kernel_ik_is_the_target_inside_the_workspace(custom_robot, name, 
     rng = np.random.default_rng(12)
     q_in = sample_q(leg, knee, 3000, rng)
     p = o_fk_hip(leg, q_in)
-    q, bad, miss = K._solve(leg, p, knee)
+    q, bad, miss = _solve(leg, p, knee)
     assert not bad.any() and not miss.any()
     lo, hi = o_branch_limits(leg, knee)
     assert np.all(q >= lo - 1e-9) and np.all(q <= hi + 1e-9)
@@ -136,7 +137,7 @@ def test_clamped_point_is_nearer_than_every_sampled_reachable_point(custom_robot
     rng = np.random.default_rng(13)
     cloud = o_fk_hip(leg, sample_q(leg, knee, 300_000, rng))
     p = rng.uniform(-0.3, 0.3, size=(300, 3))
-    q, bad, miss = K._solve(leg, p, knee)
+    q, bad, miss = _solve(leg, p, knee)
     assert bad.sum() > 100
     reached = o_fk_hip(leg, q)
     d_clamp = np.linalg.norm(reached - p, axis=-1)

@@ -26,6 +26,8 @@ import numpy as np
 from numba import njit
 
 from .. import kinematics
+from ..kinematics.body import _foot_body
+from ..kinematics.frames import _check_legs
 from ..robots.mass import MassModel, com_body_into, mass_model
 from ..robots.spec import RobotSpec
 
@@ -170,7 +172,7 @@ def kinematic_start(q, state, consts):
     for i in range(q.shape[0]):
         for j in range(3):
             state.q[i, j] = q[i, j]
-        feet[i, 0], feet[i, 1], feet[i, 2] = kinematics._foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
+        feet[i, 0], feet[i, 1], feet[i, 2] = _foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
 
 
 @njit(cache=True)
@@ -185,7 +187,7 @@ def kinematic_apply(q, state, consts):
     n = q.shape[0]
     nxt = state.feet_next
     for i in range(n):
-        nxt[i, 0], nxt[i, 1], nxt[i, 2] = kinematics._foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
+        nxt[i, 0], nxt[i, 1], nxt[i, 2] = _foot_body(consts.frames, i, q[i, 0], q[i, 1], q[i, 2])
     k = 0
     for i in range(n):
         if state.feet_body[i, 2] + h <= tol and state.feet_next[i, 2] + h <= tol:
@@ -246,7 +248,7 @@ class KinematicBackend:
 
     def _q(self, q_ref) -> np.ndarray:
         q = np.ascontiguousarray(q_ref, dtype=float)
-        kinematics._check_legs(self.robot, "q_ref", q)
+        _check_legs(self.robot, "q_ref", q)
         return q
 
     def start(self, q_ref: np.ndarray) -> None:

@@ -17,6 +17,7 @@ from ..backends.kinematic import kinematic_consts, kinematic_state
 from ..backends.mujoco.kernel import placeholder as mujoco_placeholder
 from ..backends.plants import PLANT_KINEMATIC, Plant, Sense, empty_sense
 from ..errors import CpgaitError
+from ..kinematics.limits import _branch_limits, _knee_of
 from ..robots import get_robot
 from ..robots.spec import RobotSpec
 from ..spatial.compliance import compliance_params
@@ -131,8 +132,8 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
     from ..spatial._neural_kernel import scratch_size
     n = robot.n_legs
     leg = robot.leg
-    knee = kinematics._knee_of(leg, getattr(sp, "knee", None))
-    lo, hi = kinematics._branch_limits(leg, knee)
+    knee = _knee_of(leg, getattr(sp, "knee", None))
+    lo, hi = _branch_limits(leg, knee)
     xyz, yaw = robot.mounts()
     betas = sp._betas
     if kind == "parametric":

@@ -41,7 +41,9 @@ from numba import njit, types
 
 from .._control_kernel import _compand_serial, _phase_serial
 from ..backends.plants import PAUSED, plant_period, plant_sense
-from ..kinematics import DLS_MAX_ITER, GENERIC, _hip_from_body, foot_body_into, ik_leg_into
+from ..kinematics.body import foot_body_into, ik_leg_into
+from ..kinematics.constants import DLS_MAX_ITER, GENERIC
+from ..kinematics.frames import _hip_from_body
 from ..layout import allocate
 from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
 from ..spatial._neural_kernel import ffnn_offsets_into

@@ -55,6 +55,7 @@ import numpy as np
 
 from .. import kinematics
 from ..errors import CpgaitError
+from ..kinematics import closed_form, generic
 from ..legs import JOINTS, leg_names
 
 AXIS_TOL = 1e-6          # |cos| tolerance for parallel / normal axes
@@ -384,7 +385,7 @@ def _generic_fit(chain: Chain, home: dict | None) -> LegFit:
     mount = p1 + ((p2 - p1) @ axes[0]) * axes[0]
     links = np.array([p2 - mount, p3 - p2, chain.foot_m - p3])
     h = None if home is None else np.array([home.get(j, 0.0) for j in chain.joints])
-    foot = chain.foot_m if h is None else mount + np.array(kinematics._chain(axes, links, *h)[0])
+    foot = chain.foot_m if h is None else mount + np.array(generic._chain(axes, links, *h)[0])
     reach = float(np.sum(np.linalg.norm(links, axis=1)))
     for d in (foot - mount, p2 - mount, np.array([0.0, np.sign(p1[1]), 0.0])):
         if math.hypot(d[0], d[1]) > 1e-3 * reach:
@@ -533,8 +534,8 @@ def home_stance(path, fits: dict[str, LegFit], leg: dict) -> tuple[float, float]
 def _foot_hip(fit: LegFit, leg: dict, q) -> tuple[float, float, float]:
     """The foot [m, hip frame] of leg ``fit`` at cpgait angles ``q (3,)`` [rad]."""
     if fit.topology == "generic":
-        return kinematics._chain(fit.axes, fit.links, *q)[0]
-    return kinematics._fk(*leg["lengths"], *q)
+        return generic._chain(fit.axes, fit.links, *q)[0]
+    return closed_form._fk(*leg["lengths"], *q)
 
 
 def default_stance(leg: dict, fits: dict[str, LegFit]) -> tuple[float, float]:

@@ -15,6 +15,9 @@ import numpy as np
 from numba import njit
 
 from .. import kinematics
+from ..kinematics.closed_form import _closed_form
+from ..kinematics.frames import _body_from_hip, _check_legs
+from ..kinematics.generic import _chain
 from .spec import RobotSpec
 
 
@@ -73,7 +76,7 @@ def com_body_into(q, model, out):
     sx = sy = sz = 0.0
     for i in range(q.shape[0]):
         if fr.topology == kinematics.GENERIC:   # each link's centre midway between its joints (foot)
-            f, j2, j3, _a2, _a3 = kinematics._chain(fr.axes[i], fr.links[i], q[i, 0], q[i, 1], q[i, 2])
+            f, j2, j3, _a2, _a3 = _chain(fr.axes[i], fr.links[i], q[i, 0], q[i, 1], q[i, 2])
             hx = (0.5 * j2[0] * m0 + 0.5 * (j2[0] + j3[0]) * m1 + 0.5 * (j3[0] + f[0]) * m2) / msum
             hy = (0.5 * j2[1] * m0 + 0.5 * (j2[1] + j3[1]) * m1 + 0.5 * (j3[1] + f[1]) * m2) / msum
             hz = (0.5 * j2[2] * m0 + 0.5 * (j2[2] + j3[2]) * m1 + 0.5 * (j3[2] + f[2]) * m2) / msum
@@ -83,7 +86,7 @@ def com_body_into(q, model, out):
             hx = (r0 * c1 * m0 + r1 * c1 * m1 + r2 * c1 * m2) / msum
             hy = (r0 * s1 * m0 + r1 * s1 * m1 + r2 * s1 * m2) / msum
             hz = (z0 * m0 + z1 * m1 + z2 * m2) / msum
-        bx, by, bz = kinematics._body_from_hip(fr, i, hx, hy, hz)
+        bx, by, bz = _body_from_hip(fr, i, hx, hy, hz)
         if i == 0:
             sx, sy, sz = bx, by, bz
         else:
@@ -110,7 +113,7 @@ def link_centres_hip(robot: RobotSpec, q: np.ndarray) -> np.ndarray:
 
     ``q``: ``(..., N, 3)`` [rad]; the last-but-one axis of the result is the link, the last the coordinate.
     """
-    kinematics._closed_form(robot.leg, "link_centres_hip")
+    _closed_form(robot.leg, "link_centres_hip")
     q = np.asarray(q, dtype=float)
     flat = np.ascontiguousarray(q).reshape(-1, 3)
     out = np.empty((flat.shape[0], 3, 3))
@@ -125,7 +128,7 @@ def com_body(robot: RobotSpec, q: np.ndarray) -> np.ndarray:
     The body's own mass sits at the body-frame origin; each link's at its centre.
     """
     q = np.asarray(q, dtype=float)
-    kinematics._check_legs(robot, "q", q)
+    _check_legs(robot, "q", q)
     flat = np.ascontiguousarray(q).reshape(-1, robot.n_legs, 3)
     out = np.empty((flat.shape[0], 3))
     _com_many(flat, mass_model(robot), out)

@@ -23,6 +23,7 @@ import numpy as np
 
 from .. import kinematics
 from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range, show_value
+from ..kinematics.frames import _transforms
 from ..legs import JOINTS, check_leg_count, leg_names, leg_side
 
 
@@ -338,7 +339,7 @@ class RobotSpec:
 
     def mount_transforms(self) -> np.ndarray:
         """Homogeneous transforms ``(n_legs, 4, 4)`` mapping hip-frame points to the body frame."""
-        return kinematics._transforms(self.mount_xyz_m, self.mount_yaw_rad, self.leg.topology)
+        return _transforms(self.mount_xyz_m, self.mount_yaw_rad, self.leg.topology)
 
     @functools.cached_property
     def hip_frames(self) -> tuple[np.ndarray, np.ndarray]:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..kinematics import JOINTS
+from ..legs import JOINTS
 
 #: The fixed frame of the walk's world (REP 105's ``odom``: continuous, drifting with the robot).
 ODOM_FRAME = "odom"

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ..errors import CpgaitError
-from ..kinematics import JOINTS
+from ..legs import JOINTS
 from .frames import urdf_joints
 
 #: The controller's name in the parameter file and in its command topic.

@@ -31,7 +31,7 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-from ..kinematics import fk_hip_into
+from ..kinematics.closed_form import fk_hip_into
 from ..temporal._ctrnn_kernel import cycle_index
 
 TWO_PI = 2.0 * np.pi

@@ -49,7 +49,7 @@ def _leg_ik(i, px, py, pz, mount, yaw_c, yaw_s, topology, l1, l2, l3, lo, hi, kn
         q3 = -q3
         s3 = -s3
     # q2 = atan2(hz, d) - atan2(l3 s3, l2 + l3 c3), as one atan2 of the angle difference
-    # (already wrapped to (-pi, pi], as kinematics._analytic_ik wraps it)
+    # (already wrapped to (-pi, pi], as cpgait.kinematics.closed_form._planar_ik wraps it)
     u = l3 * s3
     v = l2 + l3 * c3
     q2 = np.arctan2(hz * v - d * u, d * v + hz * u)

@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import kinematics
+from ..kinematics.limits import _branch_limits, _knee_of
 from ..robots.spec import RobotSpec
 from . import _parametric_kernel
 from .trajectories import FootPath, foot_targets_body
@@ -92,7 +93,7 @@ class ParametricSpatial:
         leg = self.robot.leg
         self._lengths = np.array([leg.coxa_m, leg.femur_m, leg.tibia_m])
         knee = leg.knee if self.knee is None else self.knee
-        lo, hi = kinematics._branch_limits(leg, kinematics._knee_of(leg, knee))
+        lo, hi = _branch_limits(leg, _knee_of(leg, knee))
         self._lo, self._hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
         self._knee_up = knee == "up"
 

@@ -21,6 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kinematics
+from ..kinematics.body import _foot_body_many
 from ..robots.spec import RobotSpec
 from ..stability.geometry import support_polygon
 
@@ -64,7 +65,7 @@ def link_points_body(robot: RobotSpec, q) -> np.ndarray:
     for k in range(4):
         keep = (np.arange(3) < k).astype(float)
         cut = frames._replace(lengths=frames.lengths * keep, links=frames.links * keep[:, None])
-        kinematics._foot_body_many(cut, q, out[k:k + 1])
+        _foot_body_many(cut, q, out[k:k + 1])
     return out.transpose(1, 0, 2).copy()
 
 
