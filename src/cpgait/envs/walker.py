@@ -11,27 +11,23 @@ from gymnasium import spaces
 
 from ..backends.events import BackendStop
 from ..errors import CpgaitError
-from ..gaits import get_gait
-from ..pipeline.build import build, prepare_tables, tables_pending
-from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, MIN_STEPS_PER_CYCLE, from_dict, resolve
+from ..pipeline.build import build
+from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, from_dict, resolve
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
 from ..spatial import SUPPORT_END
 from . import _kernel
+from .action import ACTION_MODES, CpgAction, ResidualAction, check_corners, configured_parameters, cpg_table
+from .action import PARAMETERS  # noqa: F401  (cpgait.envs.walker.PARAMETERS, as before the action had its module)
 from .batch import RobotBatch
+from .observation import OBS_MODES, obs_bounds, obs_names, obs_rows, obs_work, set_now
+from .reward import episode_command, reward
 
 #: Rate the policy acts at when ``decimation`` is not given [Hz].
 POLICY_HZ = 10.0
 #: Policy steps the walk's trace is first sized for when ``horizon`` is not given (it grows past them).
 DEFAULT_HORIZON = 250
-#: The CPG parameters a ``"cpg"`` action sets, in order (the class docstring's table), with their units.
-PARAMETERS = (("frequency", "Hz"), ("stroke", "mm"), ("step_height", "mm"), ("beta", "1"), ("df_x", "mm"),
-              ("df_y", "mm"), ("turn_rate", "1"))
-#: Each parameter's rounding step (0: none): every distinct foot path or beta tabulates its path once.
-STEPS = np.array([0.0, 1.0, 1.0, 0.01, 0.0, 0.0, 0.01])
-ACTION_MODES = ("cpg", "residual")
-OBS_MODES = ("full", "blind", "cpg")
 
 
 def _bad(name: str, value, allowed: str) -> ValueError:
@@ -82,7 +78,8 @@ class CpgaitEnv(gymnasium.Env):
     joint references from the next step on; the CPG walks its configured parameters.
 
     **Observation** (``obs_mode``), a ``Box`` of float32 (bounded where the physics or the action
-    bounds an entry, :meth:`_obs_bounds`) after the policy step's last control step; ``"full"`` (the default) has ``8 N + 12`` entries:
+    bounds an entry, :func:`cpgait.envs.observation.obs_bounds`) after the policy step's last control
+    step; ``"full"`` (the default) has ``8 N + 12`` entries:
 
     ==============  ===================================  =============================
     index           name                                 unit
@@ -135,7 +132,7 @@ class CpgaitEnv(gymnasium.Env):
     ``render_mode="human"`` (MuJoCo, where a display exists; refused in one line elsewhere) opens
     MuJoCo's own viewer on the walk's model and syncs it after every reset and step. ``dt`` is the
     walking time of a step [s] and ``metadata["render_fps"]`` its rate; the observation space is
-    finite where the physics or the action bounds an entry (:meth:`_obs_bounds`).
+    finite where the physics or the action bounds an entry (:func:`cpgait.envs.observation.obs_bounds`).
     """
 
     #: Both modes (``gymnasium.make`` reads the class's: without "human" it would wrap the env in its
@@ -215,36 +212,26 @@ class CpgaitEnv(gymnasium.Env):
         self.track_scale_mps = float(track_scale_mps)
         self._command0 = command_speed_mps
         self.n_legs = n = get_robot(cfg.robot).n_legs
-        self._c0 = np.array([cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, float(cfg.beta), cfg.df_mm[0],
-                             cfg.df_mm[1], cfg.turn_rate])
+        self._c0 = configured_parameters(cfg)
         if action_mode == "cpg":
-            c = self._c0
-            lo_b, hi_b = get_gait(cfg.gait).beta_range
             #: (3, 7): each parameter's value at -1, 0 and +1.
-            self.action_table = np.array([
-                [c[0] * (1 - frequency_span), c[1] * (1 - stroke_span), c[2] * (1 - height_span),
-                 max(lo_b, c[3] - beta_span), c[4] - df_span_mm, c[5] - df_span_mm, max(-1.0, c[6] - turn_span)],
-                c,
-                [min(c[0] * (1 + frequency_span), cfg.control_hz / MIN_STEPS_PER_CYCLE), c[1] * (1 + stroke_span),
-                 c[2] * (1 + height_span), min(hi_b, c[3] + beta_span), c[4] + df_span_mm, c[5] + df_span_mm,
-                 min(1.0, c[6] + turn_span)]])
-            self._check_corners(cfg)
-            self.action_space = spaces.Box(-1.0, 1.0, (len(PARAMETERS),), np.float32)
+            self.action_table = cpg_table(cfg, self._c0, frequency_span=frequency_span, stroke_span=stroke_span,
+                                          height_span=height_span, beta_span=beta_span, df_span_mm=df_span_mm,
+                                          turn_span=turn_span)
+            check_corners(cfg, self.action_table)
+            self._action = CpgAction(self.action_table, self._c0, self.decimation)
         else:
             self.residual_scale_rad = float(residual_scale_rad)
-            self.action_space = spaces.Box(-1.0, 1.0, (3 * n,), np.float32)
-        self._obs_rows = self._obs_index()
+            self._action = ResidualAction(n, self.residual_scale_rad, self._c0)
+        self.action_space = self._action.space
+        self._obs_rows = obs_rows(obs_mode, n)
         #: The name of each observation entry (the class docstring's table).
-        self.obs_names = [self._obs_names(n)[i] for i in self._obs_rows]
-        lo, hi = self._obs_bounds(cfg)
+        self.obs_names = [obs_names(n)[i] for i in self._obs_rows]
+        lo, hi = obs_bounds(n, self._action.table, cfg)
         self.observation_space = spaces.Box(lo[self._obs_rows].astype(np.float32), hi[self._obs_rows].astype(np.float32),
                                             dtype=np.float32)
-        # the parameters in force, and the last action and its parameters
-        self._applied, self._a, self._v = self._c0.copy(), np.empty(len(PARAMETERS)), np.empty(len(PARAMETERS))
         # the observation kernel's work arrays (_observe, and the batched policy step's)
-        self._work = _kernel.ObsWork(np.empty(5), np.empty(self.decimation + 1), np.empty(8 * n + 12),
-                                     self._obs_rows.astype(np.int64), np.empty(len(self._obs_rows), dtype=np.float32),
-                                     np.zeros(2))
+        self._work = obs_work(n, self.decimation, self._obs_rows)
         self._out = self._work.out
         #: On the kinematic walker a policy step is one call of the batched controller
         #: (:mod:`cpgait.envs.batch`), its observation included; in MuJoCo the walk's ``run_to``.
@@ -254,144 +241,15 @@ class CpgaitEnv(gymnasium.Env):
         self._walk = None
         self._renderer = None
 
-    def _check_corners(self, cfg) -> None:
-        """Refuse action ranges whose foot paths leave a leg's workspace (longest stroke, highest
-        step, sharpest turn, at the DF set-point's corners)."""
-        from ..spatial.parametric import ParametricSpatial
-        from ..spatial.trajectories import FootPath
-        t = self.action_table
-        robot = get_robot(cfg.robot)
-        for turn in {t[0, 6], t[2, 6]}:
-            sp = ParametricSpatial(robot, FootPath(cfg.shape, t[2, 1] * 1e-3, t[2, 2] * 1e-3), turn)
-            for beta in {t[0, 3], t[2, 3]}:
-                for dx in (t[0, 4], t[2, 4]):
-                    for dy in (t[0, 5], t[2, 5]):
-                        try:
-                            sp.check_reachable(beta, (dx * 1e-3, dy * 1e-3))
-                        except CpgaitError as exc:
-                            raise ValueError(f"stroke_span/height_span/turn_span/df_span_mm: the action's corner "
-                                             f"(stroke {t[2, 1]:g} mm, step height {t[2, 2]:g} mm, turn {turn:g}, "
-                                             f"beta {beta:g}, DF {dx:g},{dy:g} mm) leaves the workspace; "
-                                             f"narrow the spans ({exc})") from None
-
-    @staticmethod
-    def _obs_names(n: int) -> list[str]:
-        legs = [f"leg{i}" for i in range(n)]
-        return ([f"cos_phase_{l}" for l in legs] + [f"sin_phase_{l}" for l in legs] + [f"planned_{l}" for l in legs]
-                + [f"contact_{l}" for l in legs] + [f"force_{l}" for l in legs]
-                + ["roll", "pitch", "roll_rate", "pitch_rate"]
-                + [f"q_{l}_{j}" for l in legs for j in ("coxa", "femur", "tibia")]
-                + [name for name, _ in PARAMETERS] + ["command_speed"])
-
-    def _obs_bounds(self, cfg) -> tuple[np.ndarray, np.ndarray]:
-        """Each full observation entry's bounds where the physics or the action bounds it: cos and
-        sin in [-1, 1], support and contact 0/1, forces >= 0, roll in [-pi, pi], pitch in [-pi/2,
-        pi/2], the CPG parameters within the action's range (the DF also within the loop's
-        ``df_limit_mm`` of it); rates, joint angles and the command unbounded."""
-        n = self.n_legs
-        lo, hi = np.full(8 * n + 12, -np.inf), np.full(8 * n + 12, np.inf)
-        lo[:2 * n], hi[:2 * n] = -1.0, 1.0
-        lo[2 * n:4 * n], hi[2 * n:4 * n] = 0.0, 1.0
-        lo[4 * n:5 * n] = 0.0
-        lo[5 * n:5 * n + 2], hi[5 * n:5 * n + 2] = (-math.pi, -math.pi / 2), (math.pi, math.pi / 2)
-        table = self.action_table if self.action_mode == "cpg" else np.stack([self._c0, self._c0, self._c0])
-        p_lo, p_hi = table.min(axis=0), table.max(axis=0)
-        loop = cfg.df_limit_mm if cfg.pcrg != "none" else 0.0
-        p_lo[4:6] -= loop
-        p_hi[4:6] += loop
-        moves = p_lo < p_hi   # a parameter the policy cannot move is left unbounded (not a zero-width box)
-        lo[8 * n + 4:8 * n + 11] = np.where(moves, p_lo, -np.inf)
-        hi[8 * n + 4:8 * n + 11] = np.where(moves, p_hi, np.inf)
-        return lo, hi
-
     @property
     def dt(self) -> float:
         """Seconds of walking per :meth:`step` (``decimation`` control periods), as Gymnasium's MuJoCo
         environments have it."""
         return self.decimation * self._cfg0.dt
 
-    def _obs_index(self) -> np.ndarray:
-        n = self.n_legs
-        full = np.arange(8 * n + 12)
-        if self.obs_mode == "full":
-            return full
-        if self.obs_mode == "blind":
-            return np.concatenate([full[:3 * n], full[5 * n:]])
-        return np.concatenate([full[:3 * n], full[8 * n + 4:]])
-
-    # ---- actions ---------------------------------------------------------------------------
-    def _refuse(self, action) -> ValueError:
-        return ValueError(f"action {np.array2string(np.asarray(action), threshold=12)}: expected "
-                          f"{self.action_space.shape[0]} finite numbers in [-1, 1]")
-
-    def _checked(self, action) -> np.ndarray:
-        a = np.asarray(action, dtype=float)
-        if a.shape != self.action_space.shape or not np.isfinite(a).all() or np.abs(a).max(initial=0.0) > 1.0 + 1e-6:
-            raise self._refuse(action)
-        return a
-
-    def _map(self, action) -> int:
-        """The ``"cpg"`` action's parameters into ``self._v``; returns how many differ from those
-        applied. Raises on an action outside the space."""
-        try:
-            if np.shape(action) != self.action_space.shape:
-                raise ValueError
-            self._a[:] = action
-        except (ValueError, TypeError):
-            raise self._refuse(action) from None
-        changed = _kernel.cpg_parameters(self._a, self.action_table, STEPS, self._applied, self._v)
-        if changed == _kernel.BAD_ACTION:
-            raise self._refuse(action)
-        return changed
-
     def parameters(self, action) -> np.ndarray:
         """The CPG parameters ``(7,)`` of a ``"cpg"`` ``action`` (the class docstring's order and units)."""
-        self._map(action)
-        return self._v.copy()
-
-    def _apply(self, action) -> None:
-        w = self._walk
-        if self.action_mode == "residual":
-            w.set_joint_offsets(self.residual_scale_rad * self._checked(action).reshape(self.n_legs, 3))
-            return
-        if not (self._map(action) or self._pending):
-            return
-        v = self._v
-        changed = v != self._applied
-        b = w.built
-        lift, touch = self._near_events(b)
-        if self._pending:   # the legs near an event whose table is not there yet
-            up, down = tables_pending(b)
-            if np.any(up & lift) or np.any(down & touch):
-                prepare_tables(b, up & lift, down & touch)
-            self._pending = bool(up.any() or down.any())
-        if not changed.any():
-            return
-        if changed[0]:
-            w.set_frequency(v[0])
-        # a leg takes a new path at its lift-off and a new beta at its touch-down: each is handed to
-        # the walk in the policy steps where a leg can reach that event (the phase advance of the
-        # step, with a margin), tabulated for those legs only, so a policy that changes them every
-        # step tabulates only the paths the legs take
-        if (changed[1] or changed[2] or changed[6]) and lift.any():
-            w.set_foot_path(v[1], v[2], v[6], prepare=(lift, touch), check=False)   # the box checked at make
-            self._applied[[1, 2, 6]] = v[[1, 2, 6]]
-        if changed[3] and touch.any():
-            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz, prepare=(lift, touch),
-                          check=False)
-            self._applied[3] = v[3]
-        if changed[4] or changed[5]:
-            w.set_df(v[4:6])
-        self._applied[[0, 4, 5]] = v[[0, 4, 5]]
-        self._pending = True
-
-    def _near_events(self, b) -> tuple[np.ndarray, np.ndarray]:
-        """``(lifting, landing)`` ``(N,)`` bool: the legs whose lift-off or touch-down can fall in
-        this policy step (its phase advance, with a margin)."""
-        s = b.state
-        adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
-        phase, beta = s.phase[0], s.beta[0]
-        return (phase < beta) & (phase + adv >= beta), phase + adv >= 1.0
+        return self._action.parameters(action)
 
     # ---- Gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
@@ -415,16 +273,8 @@ class CpgaitEnv(gymnasium.Env):
         with compile_notice(STEP_LOOP_NOTICE):
             self._walk.start()
             self._walk.run_to(1)   # the start row
-        self._applied[:] = self._c0
-        self._pending = False
-        if "command_speed_mps" in options:
-            self._command = float(options["command_speed_mps"])
-        elif self._command_range is not None:
-            self._command = float(self.np_random.uniform(*self._command_range))
-        elif self._command0 is not None:
-            self._command = float(self._command0)
-        else:
-            self._command = cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta)
+        self._action.reset()
+        self._command = episode_command(options, self._command_range, self._command0, self.np_random, cfg)
         self._steps = 0
         if self._renderer is not None:   # a new episode's gait strip
             self._renderer.close()
@@ -455,7 +305,7 @@ class CpgaitEnv(gymnasium.Env):
         w = self._walk
         if w.k + self.decimation > w.n_steps:
             w.grow(min(2 * w.n_steps, MAX_STEPS))
-        self._apply(action)
+        self._action.apply(w, action)
         self._k0, self._e0, self._stop = w.k, self._energy(), None
         self._set_now()
 
@@ -477,23 +327,18 @@ class CpgaitEnv(gymnasium.Env):
             self._observe(self._k0, self._walk.k)
         v, ssm = float(self._work.result[0]), float(self._work.result[1])
         terminated = self._stop is not None
-        track = self.weights["track"] * math.exp(-((v - self._command) / self.track_scale_mps) ** 2)
-        info = {"reward_track": track, "reward_energy": -self.weights["energy"] * energy,
-                "reward_margin": self.weights["margin"] * ssm, "speed_mps": v, "energy_j": energy, "ssm_m": ssm,
-                "command_speed_mps": self._command}
+        r, info = reward(self.weights, self.track_scale_mps, self._command, v, energy, ssm)
         if terminated:
             info["stop"] = self._stop
         truncated = not terminated and self._steps >= self._limit
-        return self._out.copy(), track + info["reward_energy"] + info["reward_margin"], terminated, truncated, info
+        return self._out.copy(), r, terminated, truncated, info
 
     def _energy(self) -> float:
         return float(getattr(self._backend, "energy_j", 0.0))
 
     def _set_now(self) -> None:
         """The CPG parameters in force that the observation reports from the walk's configuration."""
-        cfg, now = self._walk.built.cfg, self._work.now
-        now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
-                                                  self._command)
+        set_now(self._work, self._walk.built.cfg, self._command)
 
     def _observe(self, k0: int, k1: int) -> None:
         """The observation after the steps ``k0 <= k < k1`` into ``self._out`` (the parameters in
