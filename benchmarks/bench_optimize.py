@@ -20,8 +20,9 @@ from pathlib import Path
 
 import numpy as np
 
-from cpgait.experiments.optimize import CmaSearch, _save_state, load_space, optimize
+from cpgait.experiments.optimize import CmaSearch, _save_state, optimize
 from cpgait.experiments.pareto import Nsga2Search
+from cpgait.experiments.search_space import load_space
 
 SPACE = {
     "base": {"robot": "quadruped", "backend": "kinematic", "duration_s": 10.0},

@@ -12,7 +12,8 @@ from pathlib import Path
 import pytest
 
 from cpgait.cli import main
-from cpgait.experiments.optimize import Space, evaluate, load_space
+from cpgait.experiments.search_score import evaluate
+from cpgait.experiments.search_space import Space, load_space
 from cpgait.experiments.store import Store
 
 SPACE = """

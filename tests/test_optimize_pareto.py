@@ -12,7 +12,7 @@ import pytest
 
 import cpgait
 from cpgait.cli import main
-from cpgait.experiments.optimize import load_space
+from cpgait.experiments.search_space import load_space
 from cpgait.experiments.store import Store
 
 SPACE = """

@@ -75,7 +75,7 @@ def robot(name: str):
 def optimize(space, out_dir, **kwargs):
     """Find the best gait parameters by CMA-ES, or with lists of objectives the Pareto front by NSGA-II
     (the ``pareto`` extra): :func:`cpgait.experiments.optimize.optimize`
-    (``space`` a search-file path, its dict or a parsed :class:`~cpgait.experiments.optimize.Space`;
+    (``space`` a search-file path, its dict or a parsed :class:`~cpgait.experiments.search_space.Space`;
     the keyword arguments ``budget``, ``workers``, ``backend``, ``address``, ``seed``, ``popsize``,
     ``progress``). Returns the summary record; the outputs are in ``out_dir``."""
     from .experiments.optimize import optimize as _optimize

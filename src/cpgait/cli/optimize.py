@@ -42,7 +42,8 @@ def add_arguments(p) -> None:
 def run(args) -> int:
     from ..errors import check_int, check_seed
     from ..experiments.executors import make_executor
-    from ..experiments.optimize import MAX_BUDGET, check_corners, check_metrics, load_space, optimize
+    from ..experiments.optimize import MAX_BUDGET, optimize
+    from ..experiments.search_space import check_corners, check_metrics, load_space
     from ..experiments.store import STORE_FILE
     from .common import holds_finished_trials, output_folder, parse_sets
 

@@ -207,7 +207,7 @@ def _optimisation_space(definition: dict):
     """The search space of an optimisation's store (its definition's ``optimize``), else None."""
     if not isinstance(definition, dict) or "optimize" not in definition:
         return None
-    from ..experiments.optimize import load_space
+    from ..experiments.search_space import load_space
     return load_space(definition["optimize"], "the optimisation's search file")
 
 
@@ -215,7 +215,7 @@ def _add_objective(rows: list[dict], space) -> None:
     """Each finished trial's ``objective`` and ``feasible`` (its constraints met), as metrics; for a
     Pareto search ``feasible`` and ``pareto`` (no other feasible trial dominates it: each walk on its
     own, where ``pareto.csv`` aggregates a candidate's ``[[case]]`` walks)."""
-    from ..experiments.optimize import evaluate
+    from ..experiments.search_score import evaluate
     scored = []
     for r in rows:
         if r["status"] in ("ok", "fell") and r["metrics"]:

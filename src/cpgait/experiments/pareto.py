@@ -126,7 +126,7 @@ def write_front(space, out: Path, history: list[dict], wall_s: float) -> dict:
     ``summary.md`` and ``summary.json``; returns the summary record."""
     from ..io import write_csv, write_json
     from ..plots import plot_pareto
-    from .optimize import history_columns, start_row, write_config
+    from .search_outputs import history_columns, start_row, write_config
 
     names = space.goal_names
     directions = ["maximize" if s > 0 else "minimize" for _m, s in space.objectives]
