@@ -17,7 +17,7 @@ from .constants import _MISS_TOL_M, DLS_DAMPING, DLS_TOL_M
 
 def generic_chains(spec) -> list:
     """Per leg ``(axes (3, 3), links (3, 3) [m], seed (3,) [rad])`` of a generic-topology robot,
-    from its :class:`~cpgait.robots.spec.ModelLeg` entries (:class:`LegFrames`)."""
+    from its :class:`~cpgait.robots.spec.ModelLeg` entries (:class:`~cpgait.kinematics.frames.LegFrames`)."""
     legs = getattr(getattr(spec, "model", None), "legs", None)
     if not legs or any(getattr(ml, "axes", None) is None for ml in legs):
         raise CpgaitError(f"robot {spec.name!r}: leg.topology = 'generic' needs every [[model.leg]] to give its "
