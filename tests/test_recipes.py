@@ -1,0 +1,106 @@
+"""The "How to add" recipes of docs/architecture.md, carried out.
+
+Each recipe is a patch under ``tests/recipes/`` that adds a dummy kind exactly as the recipe says.
+A test copies ``src/cpgait`` to a temporary folder, applies the patch there (``git apply``),
+checks that the patch edits the files the recipe's numbered steps name and as many as the recipe
+claims (at most 3 where issue 26 asks it), and walks the patched copy in a subprocess as plain
+Python (``NUMBA_DISABLE_JIT=1``: no compile, a few control steps) with the dummy kind selected by
+its name, checking the number the dummy defines against the default's.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+RECIPES = Path(__file__).resolve().parent / "recipes"
+ARCHITECTURE = ROOT / "docs" / "architecture.md"
+
+#: The short walk every recipe runs (the kinematic crawl, a few control steps).
+SHORT = {"duration_s": 0.1}
+
+#: Run walks of the patched copy and save the named arrays of each (plain Python, no compile).
+_WALKS = """
+import json, sys
+import numpy as np
+import cpgait
+walks, names, out = json.loads(sys.argv[1]), json.loads(sys.argv[2]), sys.argv[3]
+saved = {}
+for j, fields in enumerate(walks):
+    r = cpgait.walk(**fields)
+    for name in names:
+        saved[f"{j}/{name}"] = r.arrays[name]
+np.savez(out, **saved)
+"""
+
+
+def recipe(title: str) -> str:
+    """The text of the section ``## How to add <title>`` of docs/architecture.md."""
+    text = ARCHITECTURE.read_text()
+    m = re.search(rf"^## How to add {re.escape(title)}\n(.*?)(?=^## )", text, re.S | re.M)
+    assert m, f"docs/architecture.md has no section 'How to add {title}'"
+    return m.group(1)
+
+
+def claimed(section: str) -> tuple[str, int, list[str]]:
+    """The recipe's patch, its claimed file count and the file each numbered step edits."""
+    m = re.search(r"\*\*(\d+) files?\*\*, carried out by `tests/recipes/([\w.]+\.patch)`", section)
+    assert m, "the recipe says how many files it edits and which patch carries it out"
+    steps = re.findall(r"^\d+\. `cpgait/([\w/]+\.py)`", section, re.M)
+    return m.group(2), int(m.group(1)), steps
+
+
+def apply_recipe(title: str, tmp_path: Path) -> Path:
+    """Copy ``src/cpgait`` under ``tmp_path``, apply the recipe's patch there, check the files it
+    touches against the recipe's text; returns the copy's ``src`` folder."""
+    patch, count, steps = claimed(recipe(title))
+    shutil.copytree(ROOT / "src" / "cpgait", tmp_path / "src" / "cpgait",
+                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+    env = {**os.environ, "GIT_CEILING_DIRECTORIES": str(tmp_path.parent)}
+    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True, env=env)
+    numstat = subprocess.run(["git", "apply", "--numstat", str(RECIPES / patch)], cwd=tmp_path, check=True,
+                             capture_output=True, text=True, env=env).stdout
+    touched = sorted({line.split("\t")[2].removeprefix("src/cpgait/") for line in numstat.splitlines()})
+    done = subprocess.run(["git", "apply", str(RECIPES / patch)], cwd=tmp_path, capture_output=True, text=True,
+                          env=env)
+    assert done.returncode == 0, f"{patch} no longer applies: update it with the recipe ({done.stderr.strip()})"
+    assert touched == sorted(set(steps)), f"{patch} edits {touched}; the recipe's steps name {sorted(set(steps))}"
+    assert len(touched) == count, f"{patch} edits {len(touched)} files; the recipe says {count}"
+    return tmp_path / "src"
+
+
+def walks(src: Path, tmp_path: Path, runs: list[dict], names: list[str]) -> list[dict]:
+    """The arrays ``names`` of one walk per field set in ``runs`` (each over :data:`SHORT`), run
+    on the copy at ``src`` as plain Python in one subprocess."""
+    out = tmp_path / "walks.npz"
+    env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_DISABLE_JIT": "1"}
+    done = subprocess.run([sys.executable, "-c", _WALKS, json.dumps([{**SHORT, **r} for r in runs]),
+                           json.dumps(names), str(out)], env=env, capture_output=True, text=True, timeout=120)
+    assert done.returncode == 0, done.stderr[-3000:]
+    with np.load(out) as z:
+        return [{n: z[f"{j}/{n}"] for n in names} for j in range(len(runs))]
+
+
+def to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
+    """Body-frame points (T, 2) in the world at the body poses (T, 6)."""
+    c, s = np.cos(pose[:, 5]), np.sin(pose[:, 5])
+    return np.stack([c * xy[:, 0] - s * xy[:, 1] + pose[:, 0], s * xy[:, 0] + c * xy[:, 1] + pose[:, 1]], axis=1)
+
+
+def test_pcrg_kind(tmp_path):
+    """``--pcrg mean``: the loop's reference is the mean of every planned foot."""
+    src = apply_recipe("a PCRG kind", tmp_path)
+    mean, bfp = walks(src, tmp_path, [{"pcrg": "mean", "ref_window_s": 0.0}, {"pcrg": "bfp", "ref_window_s": 0.0}],
+                      ["pcrg", "feet_body", "body_pose"])
+    want = to_world(mean["feet_body"][:, :, :2].mean(axis=1), mean["body_pose"])
+    np.testing.assert_allclose(mean["pcrg"], want, rtol=0, atol=1e-12)
+    assert np.abs(bfp["pcrg"] - to_world(bfp["feet_body"][:, :, :2].mean(axis=1), bfp["body_pose"])).max() > 1e-3
