@@ -53,6 +53,9 @@ def test_the_step_loop_s_tuples_have_their_declared_types():
     assert mismatches(empty_scratch(6, 5), {"N": 6, "M": 5}) == []
     b = build(resolve(WalkConfig(robot="hexapod", duration_s=0.5)))
     assert mismatches(b.scratch, {"N": 6}) == []
+    for source in ("acpo", "uv", "ramp", "ctrnn"):   # each source's own fields, the others' placeholders
+        tp = build(resolve(WalkConfig(robot="hexapod", temporal=source, duration_s=0.5))).params.temporal
+        assert mismatches(tp, {"N": 6, "C": 0, "S": 1}) == []
 
 
 @pytest.mark.physics

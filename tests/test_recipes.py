@@ -104,3 +104,36 @@ def test_pcrg_kind(tmp_path):
     want = to_world(mean["feet_body"][:, :, :2].mean(axis=1), mean["body_pose"])
     np.testing.assert_allclose(mean["pcrg"], want, rtol=0, atol=1e-12)
     assert np.abs(bfp["pcrg"] - to_world(bfp["feet_body"][:, :, :2].mean(axis=1), bfp["body_pose"])).max() > 1e-3
+
+
+def test_temporal_source(tmp_path):
+    """``--temporal half``: each leg's phase turns at half the stepping frequency."""
+    src = apply_recipe("a temporal source", tmp_path)
+    half, acpo = walks(src, tmp_path, [{"temporal": "half", "frequency_hz": 0.5}, {"frequency_hz": 0.5}],
+                       ["t", "phase"])
+    step = np.diff(half["phase"], axis=0) % 1.0
+    dt = np.broadcast_to(np.diff(half["t"])[:, None], step.shape)
+    np.testing.assert_allclose(step, 0.25 * dt, rtol=0, atol=1e-12)
+    assert (np.abs(np.diff(acpo["phase"], axis=0) % 1.0 - 0.25 * dt) > 0.1 * dt).all()
+
+
+#: A loop whose next DF is its P term alone (kp 1): no integral, feedforward, slew limit, COP filter or preview.
+P_LOOP = {"pi_kp": 1.0, "pi_ki": 0.0, "feedforward": 0.0, "df_rate_mm_s": 0.0, "cop_filter_s": 0.0,
+          "ref_window_s": 0.0, "df_limit_mm": 30.0}
+
+
+def test_loop_term(tmp_path):
+    """``--deadband-mm 33``: the P loop's next DF is its COP error on each axis less 33 mm, and 0
+    within 33 mm."""
+    src = apply_recipe("a stability-loop term", tmp_path)
+    names = ["df", "com_world", "pcrg", "body_pose"]
+    band, plain = walks(src, tmp_path, [{**P_LOOP, "deadband_mm": 33.0}, P_LOOP], names)
+    for a, d in ((band, 33e-3), (plain, 0.0)):   # the COP (the COM here) less the reference, in the body frame
+        c, s = np.cos(a["body_pose"][:-1, 5]), np.sin(a["body_pose"][:-1, 5])
+        w = a["com_world"][:-1, :2] - a["pcrg"][:-1]
+        e = np.stack([c * w[:, 0] + s * w[:, 1], -s * w[:, 0] + c * w[:, 1]], axis=1)
+        np.testing.assert_allclose(a["df"][1:], np.clip(np.sign(e) * np.maximum(np.abs(e) - d, 0.0), -0.03, 0.03),
+                                   rtol=0, atol=1e-12)
+        if d > 0.0:   # errors on both sides of the band
+            assert (np.abs(e) < d).any() and (np.abs(e) > d).any()
+

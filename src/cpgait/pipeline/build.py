@@ -27,7 +27,8 @@ from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
 from .perturb import phase_offsets
 from ..stability.loop import LoopParams, initial_integral, loop_params, preview_horizons
-from ..temporal.acpo import coupling_from_offsets
+from ..layout import allocate
+from ..temporal._source_kernel import Temporal
 from ..temporal.schedule import GaitSchedule, gait_schedule
 from ..temporal.sources import SOURCE_CODES, make_source
 from . import step
@@ -75,29 +76,15 @@ def load_ctrnn(path: str | None, frequency_hz: float):
     return CTRNNPacemaker.from_params(params, frequency_hz)
 
 
-def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSchedule, beta0: float) -> step.Temporal:
-    """The temporal source and the schedule as the step loop reads them."""
-    n = robot.n_legs
+def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSchedule, beta0: float) -> Temporal:
+    """The temporal source and the schedule as the step loop reads them: the source's own fields
+    (``source.kernel_fields``), the others placeholders."""
     times, transitions, betas, sets = schedule.kernel_arrays()
-    terms_c = np.zeros((len(sets), n, n))
-    terms_s = np.zeros((len(sets), n, n))
-    weights = np.zeros((n, n))
-    r0 = g = 0.0
-    if source.kind == "acpo":
-        r0, g = source.params.r0, source.params.g
-        weights = coupling_from_offsets(sets[0], source.topology, source.coupling).weights
-        for j, off in enumerate(sets):
-            terms_c[j], terms_s[j] = coupling_from_offsets(off, source.topology, source.coupling).rotation_terms()
-    ct = (np.ones((1, 2)), np.zeros((1, 2, 2)), np.zeros((1, 2)), np.zeros((1, 2)), np.zeros(2), 1.0)
-    if source.kind == "ctrnn":
-        pk = source.pacemaker.kernel
-        ct = (pk.tau, pk.weights, pk.bias, pk.inputs, pk.center, float(pk.direction))
-    return step.Temporal(
-        SOURCE_CODES[source.kind], float(cfg.dt), 2.0 * np.pi * float(cfg.frequency_hz), float(r0), float(g),
-        bool(getattr(source, "normalised", False)), *(np.ascontiguousarray(a, dtype=float) for a in ct[:5]), ct[5],
-        times, transitions, betas, sets,
-        terms_c, terms_s, np.array(weights, dtype=float), float(beta0), float(cfg.force_slope),
-        float(robot.total_mass_kg * GRAVITY))
+    return allocate(Temporal, {"N": robot.n_legs, "C": len(times), "S": len(sets)},
+                    kind=SOURCE_CODES[source.kind], dt=float(cfg.dt), omega=2.0 * np.pi * float(cfg.frequency_hz),
+                    change_t=times, change_transition=transitions, change_beta=betas, offsets=sets,
+                    beta0=float(beta0), force_slope=float(cfg.force_slope),
+                    weight_n=float(robot.total_mass_kg * GRAVITY), **source.kernel_fields(sets))
 
 
 def spatial_stage(cfg: WalkConfig, robot: RobotSpec, betas, df0: np.ndarray):
@@ -150,6 +137,14 @@ def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
                         np.zeros(scratch_size(ffnn)))
 
 
+def stability_loop(cfg: WalkConfig, df0, sway=None, df_shift=(0.0, 0.0)) -> LoopParams:
+    """The stability loop of ``cfg`` (:func:`cpgait.stability.loop.loop_params`, every term in SI)
+    with its DF window about ``df0`` (2,) [m]; ``sway``: the table of kind ``sway``; ``df_shift``:
+    the set-point's move since the start (:func:`set_df`)."""
+    return loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0, cfg.cop_filter_s,
+                       cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway, df_shift=df_shift)
+
+
 def _feedback(cfg: WalkConfig, robot):
     """The sensory feedback stages' parameters of ``cfg`` (cpgait.temporal.feedback)."""
     return feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, robot.n_legs, cfg.attitude_reflex,
@@ -170,9 +165,7 @@ def build(cfg: WalkConfig) -> Built:
     df0 = np.array(cfg.df_mm, dtype=float) * 1e-3
     betas = [beta0] + [c.beta for c in schedule.changes if c.beta is not None and c.beta != beta0]
     sp = spatial_stage(cfg, robot, betas, df0)
-    lp: LoopParams = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, df0,
-                                 cfg.cop_filter_s, cfg.feedforward, cfg.df_rate_mm_s * 1e-3,
-                                 sway=sway_table(cfg) if cfg.pcrg == "sway" else None)
+    lp = stability_loop(cfg, df0, sway=sway_table(cfg) if cfg.pcrg == "sway" else None)
     horizons = preview_horizons(cfg.pcrg, cfg.ref_window_s, cfg.ref_lead_s)
     adm = ForceDistribution(cfg.force_ki_mm_ns * 1e-3, cfg.force_limit_mm * 1e-3, cfg.force_decay_s, cfg.dt,
                             cfg.force_min_feet).params()
@@ -432,8 +425,7 @@ def set_df(b: Built, df_m) -> None:
     s = b.state
     if lp.kind > 0:
         sway = lp.sway if lp.sway.shape[0] else None
-        lp = loop_params(cfg.pcrg, cfg.pi_kp, cfg.pi_ki, cfg.df_limit_mm * 1e-3, cfg.dt, new, cfg.cop_filter_s,
-                         cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway, df_shift=lp.df_shift + delta)
+        lp = stability_loop(cfg, new, sway=sway, df_shift=lp.df_shift + delta)
         s.integral[:] = np.where(lp.has_i, s.integral + delta / lp.safe_ki, s.integral)
         s.df[0] = np.clip(s.df[0] + delta, lp.lo, lp.hi)
         b.params = b.params._replace(loop=lp)

@@ -39,7 +39,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit, types
 
-from .._control_kernel import _compand_serial, _phase_serial
+from .._control_kernel import _compand_serial
+from .._stage import STAGE
 from ..backends.plants import PAUSED, plant_period, plant_sense
 from ..kinematics.body import foot_body_into, ik_leg_into
 from ..kinematics.constants import DLS_MAX_ITER, GENERIC
@@ -53,50 +54,18 @@ from ..spatial.compliance import lower_feet_into
 from ..stability.admittance import admittance_step
 from ..stability.loop import loop_step
 from ..stability.pcrg import PCRG_SWAY, pcrg_point, sway_point
-from ..temporal._acpo_kernel import step_into as acpo_step_into
-from ..temporal._ctrnn_kernel import phase_into as ctrnn_phase_into
-from ..temporal._ctrnn_kernel import rk4_step_into as ctrnn_rk4_into
+from ..temporal._source_kernel import Temporal, readout
+from ..temporal._source_kernel import advance as advance_source
+from ..temporal._source_kernel import signal as source_signal
 from ..temporal.feedback import attitude_offsets_into, latch_touchdowns, load_feedback_into, placement_offsets_into
-from ..temporal.schedule import beta_at_touchdown, beta_target, blend_into, schedule_index
-from ..temporal.sources import SOURCE_ACPO, SOURCE_CTRNN, SOURCE_RAMP, SOURCE_UV
+from ..temporal.schedule import beta_at_touchdown, beta_target
+from ..temporal.sources import SOURCE_ACPO
 
-#: Options of the stage kernels below, which only the compiled step loop calls (never Python):
-#: numba builds no CPython or C wrapper for them, which for a kernel taking named tuples of tens of
-#: arrays is a large part of its cold compile (docs/benchmarks.md#cold-start-issue-23). :func:`run_chunk`
-#: keeps its wrappers.
-_STAGE = dict(cache=True, no_cpython_wrapper=True, no_cfunc_wrapper=True)
 
 #: Status of a chunk that ran to its end (the plant's stop codes are > 0; PAUSED: a video frame).
 OK = 0
 #: The step before the start row: the start pose's references only (:func:`run_chunk`).
 START_STEP = -1
-
-
-class Temporal(NamedTuple):
-    """The temporal source and the gait schedule. ``N`` legs, ``C`` scheduled changes."""
-
-    kind: int                 # SOURCE_* code of cpgait.temporal.sources
-    dt: float                 # control period [s]
-    omega: float              # [rad/s]
-    r0: float                 # ACPO radius
-    g: float                  # ACPO convergence gain [1/s]
-    normalise: bool           # ACPO: the signal at radius r0 (section 4.2)
-    ctrnn_tau: np.ndarray     # (1, 2) [s], the pacemaker at the run's frequency
-    ctrnn_w: np.ndarray       # (1, 2, 2)
-    ctrnn_bias: np.ndarray    # (1, 2)
-    ctrnn_input: np.ndarray   # (1, 2)
-    ctrnn_center: np.ndarray  # (2,) limit-cycle centre of the phase read-out
-    ctrnn_direction: float    # +1 counter-clockwise
-    change_t: np.ndarray      # (C,) [s] change times
-    change_transition: np.ndarray  # (C,) [s] soft-transition times
-    change_beta: np.ndarray   # (C,) beta after each change, NaN = unchanged
-    offsets: np.ndarray       # (C + 1, N) phase offsets: initial, then after each change
-    terms_c: np.ndarray       # (C + 1, N, N) ACPO coupling w cos(theta) of each offset set
-    terms_s: np.ndarray       # (C + 1, N, N) w sin(theta)
-    weights: np.ndarray       # (N, N) coupling weights w_ij [1/s] (blended offsets)
-    beta0: float              # initial support factor
-    force_slope: float        # reference-force ramp width [companded phase]
-    weight_n: float           # robot weight [N]
 
 
 class Spatial(NamedTuple):
@@ -127,7 +96,7 @@ class Spatial(NamedTuple):
 class Params(NamedTuple):
     """Everything constant over a chunk."""
 
-    temporal: Temporal
+    temporal: Temporal        # cpgait.temporal._source_kernel.Temporal
     spatial: Spatial
     loop: object              # cpgait.stability.loop.LoopParams
     horizons: np.ndarray      # (M,) [s] reference preview times ahead (M = 0: the current reference)
@@ -201,7 +170,7 @@ class Scratch(NamedTuple):
 
 # ---- temporal ----------------------------------------------------------------------------
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _copy2(src, dst):
     """``dst[:] = src`` for 2-D float arrays of one shape (an explicit loop: numba's broadcasting
     slice assignment costs seconds of compile time)."""
@@ -210,61 +179,7 @@ def _copy2(src, dst):
             dst[i, j] = src[i, j]
 
 
-@njit(**_STAGE)
-def _blended_coupling(tp, j, s, wc, ws):
-    """The ACPO coupling terms (N, N) into ``wc``, ``ws`` of the offsets a fraction ``s`` of the way
-    from set ``j`` to set ``j + 1`` along the shorter arc (a soft transition)."""
-    n = wc.shape[0]
-    off = np.empty(n)
-    blend_into(tp.offsets[j], tp.offsets[j + 1], s, off)
-    for i in range(n):
-        for m in range(n):
-            th = 2.0 * np.pi * (off[m] - off[i])
-            wc[i, m] = tp.weights[i, m] * np.cos(th)
-            ws[i, m] = tp.weights[i, m] * np.sin(th)
-
-
-@njit(**_STAGE)
-def _readout(tp, osc, phase):
-    """Raw phase (1, N) of the source state ``osc`` (1, N, 2)."""
-    n = osc.shape[1]
-    if tp.kind == SOURCE_ACPO:
-        _phase_serial(osc, phase)
-    elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
-        for i in range(n):
-            phase[0, i] = (osc[0, i, 0] / (2.0 * np.pi)) % 1.0
-    elif tp.kind == SOURCE_CTRNN:
-        ctrnn_phase_into(osc[0], tp.ctrnn_center, tp.ctrnn_direction, phase[0])
-    else:
-        raise ValueError("unknown temporal source code")
-
-
-@njit(**_STAGE)
-def _advance_source(tp, osc, t, scr):
-    """The source state one control period after ``t`` into ``scr.new_osc``."""
-    n = osc.shape[1]
-    dt = tp.dt
-    out = scr.new_osc
-    if tp.kind == SOURCE_ACPO:   # the coupling of the offsets in force at t
-        k = scr.k
-        j, s = schedule_index(tp.change_t, tp.change_transition, t)
-        if s < 0.0:
-            acpo_step_into(osc[0], dt, tp.r0, tp.omega, tp.g, tp.terms_c[j], tp.terms_s[j], out[0], k[0], k[1], k[2],
-                           k[3], k[4])
-        else:
-            _blended_coupling(tp, j, s, scr.wc, scr.ws)
-            acpo_step_into(osc[0], dt, tp.r0, tp.omega, tp.g, scr.wc, scr.ws, out[0], k[0], k[1], k[2], k[3], k[4])
-    elif tp.kind == SOURCE_UV or tp.kind == SOURCE_RAMP:
-        for i in range(n):
-            out[0, i, 0] = osc[0, i, 0] + tp.omega * dt
-            out[0, i, 1] = 0.0
-    elif tp.kind == SOURCE_CTRNN:   # Eq. 1.1, RK4
-        ctrnn_rk4_into(osc[0], dt, tp.ctrnn_tau, tp.ctrnn_w, tp.ctrnn_bias, tp.ctrnn_input, scr.k, out[0])
-    else:
-        raise ValueError("unknown temporal source code")
-
-
-@njit(**_STAGE)
+@njit(**STAGE)
 def _load_feedback(fb, tp, S, scr):
     """The load feedback (:mod:`cpgait.temporal.feedback`) on the new source state ``scr.new_osc``:
     each ACPO node turned by its foot's last measured load ``S.load`` at its companded phase
@@ -274,7 +189,7 @@ def _load_feedback(fb, tp, S, scr):
     load_feedback_into(scr.new_osc[0], S.cphase[0], S.load, fb.load_sigma, fb.load_ref_n, tp.dt, S.fb_rate)
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _table_of(sp, beta, path):
     """The table of ``beta`` on foot path ``path`` (-1: none yet)."""
     for j in range(sp.table_beta.shape[0]):
@@ -285,24 +200,7 @@ def _table_of(sp, beta, path):
 
 # ---- spatial -----------------------------------------------------------------------------
 
-@njit(**_STAGE)
-def _signal(tp, osc, out):
-    """The source's output vector per leg (N, 2) that a neural spatial stage reads (its magnitude):
-    the ACPO node (at radius r0 when normalised), the UV circle, for the ramp and the CTRNN unused."""
-    for i in range(osc.shape[1]):
-        if tp.kind == SOURCE_ACPO:
-            x, y = osc[0, i, 0], osc[0, i, 1]
-            if tp.normalise:
-                r = max(math.sqrt(x * x + y * y), 1e-12)
-                x, y = tp.r0 * x / r, tp.r0 * y / r
-            out[i, 0], out[i, 1] = x, y
-        elif tp.kind == SOURCE_UV:
-            out[i, 0], out[i, 1] = math.sin(osc[0, i, 0]), math.cos(osc[0, i, 0])
-        else:   # the ramp's and the CTRNN's references do not depend on it (the FFNN reads the phase)
-            out[i, 0], out[i, 1] = 1.0, 0.0
-
-
-@njit(**_STAGE)
+@njit(**STAGE)
 def _clamp_leg(sp, i, feet, q):
     """The exact IK of leg ``i``'s target ``feet`` (3,) [m, body] into ``q`` (3,); a target outside
     the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved.
@@ -314,7 +212,7 @@ def _clamp_leg(sp, i, feet, q):
     return moved
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
     """Foot targets (M, N, 3) [m, body] with DF (M, 2), their joints (M, N, 3) and clamp flags (M, N)
     for companded phases (M, N) on tables ``tab`` (M, N) (parametric) or the source's ``signal``
@@ -342,16 +240,16 @@ def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
 
 # ---- the steps ---------------------------------------------------------------------------
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
     """Temporal source (with its load feedback ``fb``), schedule, companding and spatial stage: the
     step's outputs into ``S`` (``advance`` 0: the outputs of the current state, the start row)."""
     n = S.phase.shape[1]
     if advance > 0:
         t0 = S.t[0]
-        _advance_source(tp, S.osc, t0, scr)
+        advance_source(tp, S.osc, t0, scr)
         _load_feedback(fb, tp, S, scr)
-        _readout(tp, scr.new_osc, scr.new_phase)
+        readout(tp, scr.new_osc, scr.new_phase)
         target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
         beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
         for i in range(n):   # a new beta (at touch-down) on the leg's path; the current path at lift-off,
@@ -369,12 +267,12 @@ def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
                     scr.new_tab[0, i] = j
     else:
         _copy2(S.osc[0], scr.new_osc[0])
-        _readout(tp, S.osc, scr.new_phase)
+        readout(tp, S.osc, scr.new_phase)
         _copy2(S.beta, scr.new_beta)
         for i in range(n):
             scr.new_tab[0, i] = S.tab[0, i]
     _compand_serial(scr.new_phase, scr.new_beta, tp.force_slope, tp.weight_n, S.cphase, S.ref)
-    _signal(tp, scr.new_osc, scr.signal)
+    source_signal(tp, scr.new_osc, scr.signal)
     _spatial(sp, S.cphase, scr.new_tab, S.df, scr.signal, S.feet, S.q, S.bad)
     n_h = horizons.shape[0]
     if loop_kind > 0 and n_h > 0:   # the planned references ahead (DF = 0)
@@ -393,7 +291,7 @@ def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
         S.tab[0, i] = scr.new_tab[0, i]
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _compliance(cp, sp, S):
     """The servo-compliance feedforward (:mod:`cpgait.spatial.compliance`): every planned-support
     foot of this step ``compliance * planned load`` below its path, into ``cp.feet_low`` (N, 3)
@@ -413,7 +311,7 @@ def _compliance(cp, sp, S):
     return True
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _references(sp, cp, offsets_on, S, scr):
     """The joint references of this step into ``S.q_ref``: the spatial stage's targets, lowered by
     the servo-compliance feedforward (:func:`_compliance`) where it acts, with the foot height
@@ -453,20 +351,20 @@ def _references(sp, cp, offsets_on, S, scr):
         S.q_ref[j] += S.q_offset[j]
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _to_body(px, py, pose):
     c, s = np.cos(pose[5]), np.sin(pose[5])
     dx, dy = px - pose[0], py - pose[1]
     return c * dx + s * dy, -s * dx + c * dy
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _to_world(bx, by, pose):
     c, s = np.cos(pose[5]), np.sin(pose[5])
     return c * bx - s * by + pose[0], s * bx + c * by + pose[1]
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _record(S, se, tr, k, cop_x, cop_y):
     """Row ``k`` of every recorded array (cpgait.pipeline.trace.TRACE_SCHEMA)."""
     n = S.dz.shape[0]
@@ -504,7 +402,7 @@ def _record(S, se, tr, k, cop_x, cop_y):
         tr.cop[k, 0], tr.cop[k, 1] = cop_x, cop_y
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
     """The stability loop after step ``k``: DF (and the admittance's offsets) for the next step;
     ``n_h`` preview samples (0: the current reference), ``ap`` the admittance."""
@@ -545,7 +443,7 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
             tr.foot_dz[k, i] = scr.dz_new[i]
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _attitude(fb, S, se, scr):
     """The attitude reflex (:mod:`cpgait.temporal.feedback`) after a step: the next step's foot
     height offsets ``S.att_dz`` of the planned-support feet from the body's measured roll and pitch
@@ -557,7 +455,7 @@ def _attitude(fb, S, se, scr):
     attitude_offsets_into(S.feet[0], scr.stance, se.pose[3], se.pose[4], fb.attitude_gain, S.att_dz)
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _placement(fb, dt, S, se):
     """The foot placement (:mod:`cpgait.temporal.feedback`) after a step: the body's velocity
     (``S.vel``: low-passed from ``se.pose``'s change over the period), the touch-downs latched, the
@@ -577,7 +475,7 @@ def _placement(fb, dt, S, se):
         S.place_c[i] = S.cphase[0, i]
 
 
-@njit(**_STAGE)
+@njit(**STAGE)
 def _cop(se, physics):
     """Eq. 5.1 over the loaded feet [m, world]: the force-weighted mean of the feet that carry load
     (``se.contact``: force above the plant's ``contact_n`` =

@@ -9,6 +9,9 @@ source offers the same four calls (the array API; the step loop runs each kind b
     source.phase(state)   -> (..., N)   raw phase in [0, 1), leg i = phase of LF - offset_i
     source.signal(state)  -> (..., N, d) what a neural spatial subsystem reads (d = 2, ramp 1)
 
+and ``source.kernel_fields(offset_sets)``: its own fields of the compiled step loop's
+:class:`cpgait.temporal._source_kernel.Temporal` (the others are placeholders).
+
 Only the ACPO network is coupled: it re-locks to new ``offsets`` smoothly while running (a gait
 change). The other sources are free-running per leg (Model 1's fixed offsets): they take the
 offsets at ``init_state`` only, and ``coupled`` is False so a gait change is refused.
@@ -80,6 +83,16 @@ class ACPOSource:
             self._cache["last"] = (offsets, hit)
         return hit
 
+    def kernel_fields(self, offset_sets: np.ndarray) -> dict:
+        """Its fields of the step loop's ``Temporal``: the node parameters, the coupling weights and
+        the coupling terms of each of the schedule's offset sets ``(S, N)``."""
+        graphs = [coupling_from_offsets(off, self.topology, self.coupling) for off in offset_sets]
+        terms = [g.rotation_terms() for g in graphs]
+        return {"r0": float(self.params.r0), "g": float(self.params.g), "normalise": bool(self.normalised),
+                "weights": np.array(graphs[0].weights, dtype=float),
+                "terms_c": np.array([c for c, _ in terms], dtype=float),
+                "terms_s": np.array([s for _, s in terms], dtype=float)}
+
     def with_frequency(self, frequency_hz: float) -> "ACPOSource":
         """The same network turning at ``frequency_hz`` (its state stays valid: phases continue)."""
         return dataclasses.replace(self, params=dataclasses.replace(self.params, omega=2.0 * np.pi * frequency_hz))
@@ -130,6 +143,10 @@ class _AngleSource:
     def with_frequency(self, frequency_hz: float):
         return dataclasses.replace(self, omega=2.0 * np.pi * frequency_hz)
 
+    def kernel_fields(self, offset_sets) -> dict:
+        """None of its own: the step loop turns the angle at ``Temporal.omega``."""
+        return {}
+
     def step(self, state, dt, offsets=None):
         return state + self.omega * dt
 
@@ -173,6 +190,15 @@ class CTRNNSource:
         if rng is not None:
             off = off + rng.uniform(0.0, 1.0, off.shape[:-1] + (1,))
         return self.pacemaker.state_at_phase(-off)
+
+    def kernel_fields(self, offset_sets) -> dict:
+        """Its fields of the step loop's ``Temporal``: the pacemaker's kernel rows, its limit cycle's
+        centre and direction."""
+        pk = self.pacemaker.kernel
+        rows = {"ctrnn_tau": pk.tau, "ctrnn_w": pk.weights, "ctrnn_bias": pk.bias, "ctrnn_input": pk.inputs,
+                "ctrnn_center": pk.center}
+        return {**{k: np.ascontiguousarray(v, dtype=float) for k, v in rows.items()},
+                "ctrnn_direction": float(pk.direction)}
 
     def with_frequency(self, frequency_hz: float) -> "CTRNNSource":
         """The same network time-scaled to ``frequency_hz`` (the state stays on its limit cycle)."""
