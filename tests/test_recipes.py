@@ -38,7 +38,8 @@ saved = {}
 for j, fields in enumerate(walks):
     r = cpgait.walk(**fields)
     for name in names:
-        saved[f"{j}/{name}"] = r.arrays[name]
+        if name in r.arrays:
+            saved[f"{j}/{name}"] = r.arrays[name]
 np.savez(out, **saved)
 """
 
@@ -79,15 +80,15 @@ def apply_recipe(title: str, tmp_path: Path) -> Path:
 
 
 def walks(src: Path, tmp_path: Path, runs: list[dict], names: list[str]) -> list[dict]:
-    """The arrays ``names`` of one walk per field set in ``runs`` (each over :data:`SHORT`), run
-    on the copy at ``src`` as plain Python in one subprocess."""
+    """The arrays ``names`` of one walk per field set in ``runs`` (each over :data:`SHORT`; those
+    the walk records), run on the copy at ``src`` as plain Python in one subprocess."""
     out = tmp_path / "walks.npz"
     env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_DISABLE_JIT": "1"}
     done = subprocess.run([sys.executable, "-c", _WALKS, json.dumps([{**SHORT, **r} for r in runs]),
                            json.dumps(names), str(out)], env=env, capture_output=True, text=True, timeout=120)
     assert done.returncode == 0, done.stderr[-3000:]
     with np.load(out) as z:
-        return [{n: z[f"{j}/{n}"] for n in names} for j in range(len(runs))]
+        return [{n: z[f"{j}/{n}"] for n in names if f"{j}/{n}" in z} for j in range(len(runs))]
 
 
 def to_world(xy: np.ndarray, pose: np.ndarray) -> np.ndarray:
@@ -136,4 +137,16 @@ def test_loop_term(tmp_path):
                                    rtol=0, atol=1e-12)
         if d > 0.0:   # errors on both sides of the band
             assert (np.abs(e) < d).any() and (np.abs(e) > d).any()
+
+
+def test_plant(tmp_path):
+    """``--backend stand``: the body stays at the origin, lifted 0.1 m above the walker's stance
+    height, with no foot on the ground; the kinematic walker walks on."""
+    src = apply_recipe("a plant", tmp_path)
+    stand, walker = walks(src, tmp_path, [{"backend": "stand"}, {}], ["body_pose", "contact", "force"])
+    np.testing.assert_array_equal(stand["body_pose"][:, :2], 0.0)
+    np.testing.assert_allclose(stand["body_pose"][:, 2], walker["body_pose"][:, 2] + 0.1, rtol=0, atol=1e-12)
+    assert not stand["contact"].any() and stand["contact"].shape == walker["contact"].shape
+    assert stand["force"].shape == walker["contact"].shape and "force" not in walker   # the physics arrays on
+    assert walker["body_pose"][-1, 0] > 1e-3 and walker["contact"].any()
 

@@ -12,8 +12,6 @@ Backends are context managers (``with backend: ...`` closes them). Leg order is
 :func:`cpgait.legs.leg_names`, joint order :data:`cpgait.legs.JOINTS`.
 
 Packages: :mod:`.kinematic` (the ideal walker), :mod:`.mujoco` (physics), :mod:`.ssc32` (Lynxmotion SSC-32 / SSC-32U servo controller: driver, wire protocol,
-serial and dry-run transports, calibration, real-time loop).
+serial and dry-run transports, calibration, real-time loop). The backends a walk can drive
+(``--backend``) and how each is made: :data:`cpgait.backends.plants.BACKEND_KINDS`.
 """
-
-#: Every backend a walk can drive (``--backend``): the kinematic walker, MuJoCo physics, SSC-32 servos.
-BACKEND_KINDS = {"kinematic": "the ideal walker", "mujoco": "MuJoCo physics", "ssc32": "SSC-32 servos"}

@@ -11,9 +11,10 @@ plant          code  a control period
 =============  ====  ==========================================================================
 
 The SSC-32 servos are driven next to the kinematic plant (which supplies what they cannot
-sense). A :class:`Plant` carries every plant's data; the ones a run does not use are
-placeholders of the same types, so the compiled step loop has one type for every run. This module
-does not import ``mujoco``.
+sense). A :class:`Plant` carries every plant's data; :func:`make_plant` fills the ones a run does
+not use with placeholders of the same types (:data:`PLACEHOLDERS`), so the compiled step loop has
+one type for every run. :data:`BACKEND_KINDS` lists the backends a walk can drive (``--backend``)
+and how each is made. This module does not import ``mujoco``.
 """
 
 from __future__ import annotations
@@ -25,8 +26,9 @@ from numba import njit
 
 import numpy as np
 
-from .kinematic import kinematic_apply, kinematic_sense
+from .kinematic import kinematic_apply, kinematic_sense, kinematic_state
 from .mujoco.kernel import OK, control_period
+from .mujoco.kernel import placeholder as mujoco_placeholder
 
 PLANT_KINEMATIC, PLANT_MUJOCO = 0, 1
 
@@ -37,6 +39,23 @@ PLANT_CODES = {"kinematic": PLANT_KINEMATIC, "mujoco": PLANT_MUJOCO}
 PAUSED = -2
 
 
+class BackendKind(NamedTuple):
+    """A backend a walk can drive: ``help`` says what it is; ``make``: ``"module:callable"`` that
+    makes it from the resolved configuration and the robot, ``(cfg, robot)``, imported when a walk
+    needs it (None: no backend, the kinematic walker alone)."""
+
+    help: str
+    make: str | None
+
+
+#: Every backend a walk can drive (``--backend``), by name.
+BACKEND_KINDS = {
+    "kinematic": BackendKind("the ideal walker", None),
+    "mujoco": BackendKind("MuJoCo physics", "cpgait.backends.mujoco.backend:MujocoBackend.from_config"),
+    "ssc32": BackendKind("SSC-32 servos", "cpgait.backends.ssc32.driver:from_config"),
+}
+
+
 class Plant(NamedTuple):
     """The plant of a run: its code and every plant's data (the unused ones placeholders)."""
 
@@ -44,6 +63,19 @@ class Plant(NamedTuple):
     mujoco: object       # cpgait.backends.mujoco.kernel.MujocoPlant
     kin_state: object    # cpgait.backends.kinematic.KinematicState
     kin_consts: object   # cpgait.backends.kinematic.KinematicConsts
+
+
+#: The :class:`Plant` fields a plant may leave out, each a function of the leg count that makes the
+#: field's placeholder (the kinematic walker's state is zeroed until its start).
+PLACEHOLDERS = {"mujoco": mujoco_placeholder, "kin_state": kinematic_state}
+
+
+def make_plant(kind: str, n_legs: int, kin_consts, **data) -> Plant:
+    """The :class:`Plant` of ``kind`` (a key of :data:`PLANT_CODES`) for ``n_legs`` legs: its own
+    fields ``data`` by name, ``kin_consts`` (the robot's, which every plant carries), every other
+    field a placeholder (:data:`PLACEHOLDERS`)."""
+    fields = {name: make(n_legs) for name, make in PLACEHOLDERS.items()} | data
+    return Plant(kind=PLANT_CODES[kind], kin_consts=kin_consts, **fields)
 
 
 class Sense(NamedTuple):

@@ -13,9 +13,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import kinematics
-from ..backends.kinematic import kinematic_consts, kinematic_state
-from ..backends.mujoco.kernel import placeholder as mujoco_placeholder
-from ..backends.plants import PLANT_KINEMATIC, Plant, Sense, empty_sense
+from ..backends.kinematic import kinematic_consts
+from ..backends.plants import Plant, Sense, empty_sense, make_plant
 from ..errors import CpgaitError
 from ..kinematics.limits import _branch_limits, _knee_of
 from ..robots import get_robot
@@ -172,7 +171,7 @@ def build(cfg: WalkConfig) -> Built:
     # the FFNN's sub-millimetre ripple on the support line (Fig. 8) would lift support feet off an exact
     # ground: its kinematic walks count a foot within 1 mm of the ground as in contact
     tol = 1e-3 if cfg.spatial == "ffnn" else 1e-6
-    plant = Plant(PLANT_KINEMATIC, mujoco_placeholder(n), kinematic_state(n), kinematic_consts(robot, tol))
+    plant = make_plant("kinematic", n, kinematic_consts(robot, tol))
     law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
                                           "exponent": robot.model.leg_compliance_exponent}
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)

@@ -34,7 +34,7 @@ from ..backends.ssc32.protocol import BAUD_RATES
 from ..robots.mjcf import DEFAULT_TIMESTEP_S, TIMESTEP_RANGE_S
 from ..robots.similarity import REFERENCE_STEP_HEIGHT_MM, REFERENCE_STROKE_MM
 from ..spatial.trajectories import SHAPES
-from ..backends import BACKEND_KINDS
+from ..backends.plants import BACKEND_KINDS
 from ..spatial import SPATIAL_CODES
 from ..stability.pcrg import PCRG_KINDS
 from ..temporal.sources import SOURCE_KINDS

@@ -13,6 +13,7 @@ that arrives before the first step is re-raised: there is nothing to return).
 
 from __future__ import annotations
 
+import importlib
 import math
 import warnings
 from contextlib import nullcontext
@@ -22,7 +23,7 @@ import numpy as np
 
 from ..backends.events import BackendStop
 from ..backends.kinematic import kinematic_start
-from ..backends.plants import PAUSED, PLANT_KINEMATIC
+from ..backends.plants import BACKEND_KINDS, PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
 from ..spatial import SUPPORT_END
@@ -54,22 +55,16 @@ class WalkResult:
 
 
 def make_backend(cfg: WalkConfig, robot: RobotSpec):
-    """The MuJoCo or SSC-32 backend of the resolved ``cfg`` (None for the kinematic walker)."""
-    if cfg.backend == "mujoco":
-        from ..backends.mujoco.backend import MujocoBackend
-        return MujocoBackend.from_config(cfg, robot)
-    if cfg.backend == "ssc32":
-        from ..backends.ssc32.calibration import default_calibration_path
-        from ..backends.ssc32.driver import open_ssc32
-        from ..backends.ssc32.transport import SimulatedClock
-        kw = {}
-        if cfg.dry_run:   # simulated clock: a dry run writes its byte stream without waiting
-            clock = SimulatedClock()
-            kw = {"clock": clock.now, "sleep": clock.sleep}
-        return open_ssc32(cfg.calibration or default_calibration_path(robot.name), cfg.port, baud=int(cfg.baud),
-                          control_hz=cfg.control_hz, dry_run=cfg.dry_run, n_legs=robot.n_legs,
-                          safe_mode=cfg.safe_mode, **kw)
-    return None
+    """The backend of the resolved ``cfg``, made as its :data:`cpgait.backends.plants.BACKEND_KINDS`
+    entry says (None for the kinematic walker)."""
+    make = BACKEND_KINDS[cfg.backend].make
+    if make is None:
+        return None
+    module, _, name = make.partition(":")
+    maker = importlib.import_module(module)
+    for part in name.split("."):
+        maker = getattr(maker, part)
+    return maker(cfg, robot)
 
 
 class Walk:

@@ -70,8 +70,8 @@ from .addresses import joint_addresses
 from .geometry import robot_model
 from ..events import BackendStop
 from ...stability.geometry import CONTACT_THRESHOLD_N
-from ..kinematic import Sensing, kinematic_consts, kinematic_state
-from ..plants import PAUSED, PLANT_MUJOCO, Plant, empty_sense, plant_period
+from ..kinematic import Sensing, kinematic_consts
+from ..plants import PAUSED, empty_sense, make_plant, plant_period
 from ..contract import Backend
 
 GRAVITY = 9.81
@@ -213,7 +213,7 @@ class MujocoBackend(Backend):
             hfield=hfield, h_x0=h_x0, h_cell=h_cell, h_lim=h_lim, warn0=np.zeros(1, dtype=np.int64),
             acc_sq=np.zeros(n), energy=np.zeros(1), diag=np.zeros(3), force_acc=np.zeros(n + 1))
         #: The plant the step loop drives (:mod:`cpgait.backends.plants`).
-        self.plant = Plant(PLANT_MUJOCO, self._mp, kinematic_state(n), kinematic_consts(robot))
+        self.plant = make_plant("mujoco", n, kinematic_consts(robot), mujoco=self._mp)
         #: The sensing buffers the plant writes after every step.
         self.sense = empty_sense(n)
         self._q_ref = np.zeros(3 * n)

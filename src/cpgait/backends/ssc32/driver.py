@@ -40,12 +40,12 @@ from typing import Callable
 
 import numpy as np
 
-from .calibration import Calibration, load_calibration
+from .calibration import Calibration, default_calibration_path, load_calibration
 from ...errors import CpgaitError, check_choice, check_range, check_shape
 from ...legs import JOINTS, leg_names
 from .protocol import (BITS_PER_BYTE, CR, PULSE_OFF, TIME_MAX_MS, check_baud, command_bytes_per_second,
                              group_move, query_pulse, query_status, query_version)
-from .transport import DryRunTransport, SerialTransport, Transport
+from .transport import DryRunTransport, SerialTransport, SimulatedClock, Transport
 from ..contract import Backend
 
 
@@ -438,6 +438,19 @@ def check_link_capacity(n_servos: int, control_hz: float, baud: int) -> None:
         raise CpgaitError(f"--control-hz {control_hz:g} with {n_servos} servos needs up to {need:.0f} bytes/s, "
                           f"more than 80 % of what {baud} baud carries ({have:.0f} bytes/s); "
                           f"use a higher baud rate or a lower rate")
+
+
+def from_config(cfg, robot) -> Ssc32Backend:
+    """The backend of a resolved :class:`~cpgait.pipeline.config.WalkConfig` on ``robot``: its
+    calibration (default the robot's), port or dry-run file, baud, control rate and safe mode; a dry
+    run on a simulated clock, which writes its byte stream without waiting."""
+    kw = {}
+    if cfg.dry_run:
+        clock = SimulatedClock()
+        kw = {"clock": clock.now, "sleep": clock.sleep}
+    return open_ssc32(cfg.calibration or default_calibration_path(robot.name), cfg.port, baud=int(cfg.baud),
+                      control_hz=cfg.control_hz, dry_run=cfg.dry_run, n_legs=robot.n_legs,
+                      safe_mode=cfg.safe_mode, **kw)
 
 
 def open_ssc32(calibration: Calibration | str | os.PathLike, port: str | None = None, *, baud: int = 115200,
