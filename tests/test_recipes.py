@@ -25,6 +25,10 @@ ROOT = Path(__file__).resolve().parents[1]
 RECIPES = Path(__file__).resolve().parent / "recipes"
 ARCHITECTURE = ROOT / "docs" / "architecture.md"
 
+#: Most files a recipe may edit (issue 26: a plant, a temporal source, a loop term and a PCRG kind each
+#: in 3 files or fewer; the spatial stage is held to it too).
+MOST_FILES = 3
+
 #: The short walk every recipe runs (the kinematic crawl, a few control steps).
 SHORT = {"duration_s": 0.1}
 
@@ -76,6 +80,7 @@ def apply_recipe(title: str, tmp_path: Path) -> Path:
     assert done.returncode == 0, f"{patch} no longer applies: update it with the recipe ({done.stderr.strip()})"
     assert touched == sorted(set(steps)), f"{patch} edits {touched}; the recipe's steps name {sorted(set(steps))}"
     assert len(touched) == count, f"{patch} edits {len(touched)} files; the recipe says {count}"
+    assert count <= MOST_FILES, f"the recipe edits {count} files; at most {MOST_FILES} are the target"
     return tmp_path / "src"
 
 
@@ -150,3 +155,28 @@ def test_plant(tmp_path):
     assert stand["force"].shape == walker["contact"].shape and "force" not in walker   # the physics arrays on
     assert walker["body_pose"][-1, 0] > 1e-3 and walker["contact"].any()
 
+
+def test_spatial_stage(tmp_path):
+    """``--spatial neutral``: every foot stays at its neutral point moved by DF; the parametric
+    stage's feet follow their path."""
+    from cpgait.robots import get_robot
+
+    src = apply_recipe("a spatial stage", tmp_path)
+    fields = {"df_mm": (5.0, -3.0), "pcrg": "none"}
+    neutral, parametric = walks(src, tmp_path, [{**fields, "spatial": "neutral"}, fields], ["feet_body", "body_pose"])
+    want = get_robot("quadruped").neutral_feet_body() + np.array([5e-3, -3e-3, 0.0])
+    np.testing.assert_allclose(neutral["feet_body"], np.broadcast_to(want, neutral["feet_body"].shape), rtol=0,
+                               atol=1e-12)
+    np.testing.assert_array_equal(neutral["body_pose"][:, :2], 0.0)   # the ideal walker does not move
+    assert np.abs(parametric["feet_body"] - want).max() > 1e-3
+
+
+def test_every_registry_entry_names_its_maker():
+    """The backends' and the spatial stages' registry entries name callables that exist."""
+    from cpgait._lazy import named
+    from cpgait.backends.plants import BACKEND_KINDS
+    from cpgait.spatial import SPATIAL_CODES, SPATIAL_STAGES
+
+    assert set(SPATIAL_STAGES) == set(SPATIAL_CODES)
+    for path in [*SPATIAL_STAGES.values(), *(k.make for k in BACKEND_KINDS.values() if k.make is not None)]:
+        assert callable(named(path)), path

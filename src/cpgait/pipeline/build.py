@@ -26,7 +26,11 @@ from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
 from .perturb import phase_offsets
 from ..stability.loop import LoopParams, initial_integral, loop_params, preview_horizons
+from .._lazy import named
 from ..layout import allocate
+from ..spatial import SPATIAL_CODES, SPATIAL_STAGES
+from ..spatial._neural_kernel import scratch_size
+from ..spatial._stage_kernel import Spatial, placeholders
 from ..temporal._source_kernel import Temporal
 from ..temporal.schedule import GaitSchedule, gait_schedule
 from ..temporal.sources import SOURCE_CODES, make_source
@@ -87,53 +91,32 @@ def temporal_params(cfg: WalkConfig, robot: RobotSpec, source, schedule: GaitSch
 
 
 def spatial_stage(cfg: WalkConfig, robot: RobotSpec, betas, df0: np.ndarray):
-    """The spatial stage object (its tables for every beta the run can use), checked reachable."""
-    if cfg.spatial == "ffnn":   # Models 1 and 2: the trained network
-        from ..spatial.neural import build_ffnn_spatial
-        sp = build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode)
-        sp.check_reachable(betas[0], df0)
-        for b in betas:
-            sp.table_index(b)
-        return sp
-    sp = ParametricSpatial(robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3), cfg.turn_rate)
+    """The spatial stage object of ``cfg.spatial`` (made as its ``SPATIAL_STAGES`` entry says), with
+    its tables for every beta the run can use, checked reachable."""
+    sp = named(SPATIAL_STAGES[cfg.spatial])(cfg, robot)
     for b in betas:
         sp.check_reachable(b, df0)
         sp.table_index(b)
     return sp
 
 
-def _ffnn_placeholder():
-    """An FFNN stage of the right types for the parametric runs (never evaluated)."""
-    from ..spatial._neural_kernel import FFNNStageParams
-    z = np.zeros
-    return FFNNStageParams(z((1, 1)), z(1), z((3, 1)), z(3), z(1), np.ones(1), z(3), np.ones(3), False, False, False,
-                           0, 0.0, z(3), z(3), np.eye(3), z((1, 2)))
-
-
-def spatial_params(robot: RobotSpec, kind: str, sp) -> step.Spatial:
-    """The spatial stage ``sp`` of ``kind`` (a key of SPATIAL_CODES) as the step loop reads it (the
-    parametric kernel's leg constants, the IK with the exact clamp, and the FFNN's container or a
-    placeholder)."""
-    from ..spatial import SPATIAL_CODES
-    from ..spatial._neural_kernel import scratch_size
-    n = robot.n_legs
+def spatial_params(robot: RobotSpec, kind: str, sp) -> Spatial:
+    """The spatial stage ``sp`` of ``kind`` (a key of SPATIAL_CODES) as the step loop reads it: its
+    own fields (``sp.kernel_fields``), the others placeholders, the legs' constants and the IK with
+    the exact clamp."""
     leg = robot.leg
     knee = _knee_of(leg, getattr(sp, "knee", None))
     lo, hi = _branch_limits(leg, knee)
     xyz, yaw = robot.mounts()
     betas = sp._betas
-    if kind == "parametric":
-        tables, ffnn, paths, now = sp._tables, _ffnn_placeholder(), sp.table_paths, sp.path_id
-    else:
-        tables, ffnn = np.zeros((len(betas), 1, n, 3)), sp.kernel
-        paths, now = np.zeros(len(betas), dtype=np.int64), 0
-    return step.Spatial(SPATIAL_CODES[kind], tables, np.array(betas, dtype=float), paths, int(now),
-                        np.ascontiguousarray(sp.neutral_body),
-                        np.ascontiguousarray(xyz, dtype=float), np.cos(yaw), np.sin(yaw), kinematics.topology_code(leg),
-                        np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), np.ascontiguousarray(lo),
-                        np.ascontiguousarray(hi), knee == "up", kinematics.REACH_TOL_M, kinematics.LIMIT_TOL_RAD,
-                        kinematics.leg_frames(robot), kinematics.ik_consts(leg, knee), ffnn,
-                        np.zeros(scratch_size(ffnn)))
+    own = placeholders(len(betas), robot.n_legs) | sp.kernel_fields()
+    return Spatial(kind=SPATIAL_CODES[kind], table_beta=np.array(betas, dtype=float),
+                   neutral=np.ascontiguousarray(sp.neutral_body), mount=np.ascontiguousarray(xyz, dtype=float),
+                   yaw_c=np.cos(yaw), yaw_s=np.sin(yaw), topology=kinematics.topology_code(leg),
+                   lengths=np.array([leg.coxa_m, leg.femur_m, leg.tibia_m], dtype=float), lo=np.ascontiguousarray(lo),
+                   hi=np.ascontiguousarray(hi), knee_up=knee == "up", reach_tol=kinematics.REACH_TOL_M,
+                   limit_tol=kinematics.LIMIT_TOL_RAD, frames=kinematics.leg_frames(robot),
+                   ik=kinematics.ik_consts(leg, knee), ffnn_scratch=np.zeros(scratch_size(own["ffnn"])), **own)
 
 
 def stability_loop(cfg: WalkConfig, df0, sway=None, df_shift=(0.0, 0.0)) -> LoopParams:

@@ -42,14 +42,13 @@ from numba import njit, types
 from .._control_kernel import _compand_serial
 from .._stage import STAGE
 from ..backends.plants import PAUSED, plant_period, plant_sense
-from ..kinematics.body import foot_body_into, ik_leg_into
+from ..kinematics.body import ik_leg_into
 from ..kinematics.constants import DLS_MAX_ITER, GENERIC
 from ..kinematics.frames import _hip_from_body
 from ..layout import allocate
-from ..spatial import SPATIAL_FFNN, SPATIAL_PARAMETRIC
-from ..spatial._neural_kernel import ffnn_offsets_into
-from ..spatial._parametric_kernel import _serial as _table_path
 from ..spatial._parametric_kernel import feet_ik
+from ..spatial._stage_kernel import Spatial, clamp_leg
+from ..spatial._stage_kernel import targets as spatial_targets
 from ..spatial.compliance import lower_feet_into
 from ..stability.admittance import admittance_step
 from ..stability.loop import loop_step
@@ -68,36 +67,11 @@ OK = 0
 START_STEP = -1
 
 
-class Spatial(NamedTuple):
-    """The spatial stage and the legs' IK. ``T`` foot-path tables (one per beta) of ``K`` samples."""
-
-    kind: int                 # SPATIAL_* code of cpgait.spatial
-    tables: np.ndarray        # (T, K, N, 3) [m, body] parametric paths (FFNN: unused)
-    table_beta: np.ndarray    # (T,) the beta of each table
-    table_path: np.ndarray    # (T,) int64 the foot path (number) of each table
-    path_now: int             # the current path's number: a leg moves to it at its lift-off
-    neutral: np.ndarray       # (N, 3) [m, body] neutral feet
-    mount: np.ndarray         # (N, 3) [m] coxa mounts
-    yaw_c: np.ndarray         # (N,) cos of the mount yaws
-    yaw_s: np.ndarray         # (N,)
-    topology: int             # leg topology code (cpgait.kinematics.TOPOLOGIES)
-    lengths: np.ndarray       # (3,) [m] coxa, femur, tibia
-    lo: np.ndarray            # (3,) [rad] joint limits of the knee branch
-    hi: np.ndarray            # (3,)
-    knee_up: bool
-    reach_tol: float          # [m]
-    limit_tol: float          # [rad]
-    frames: object            # cpgait.kinematics.LegFrames
-    ik: object                # cpgait.kinematics.IKConsts: the IK with the exact workspace clamp
-    ffnn: object              # cpgait.spatial._neural_kernel.FFNNStageParams (parametric: a placeholder)
-    ffnn_scratch: np.ndarray  # its work array
-
-
 class Params(NamedTuple):
     """Everything constant over a chunk."""
 
     temporal: Temporal        # cpgait.temporal._source_kernel.Temporal
-    spatial: Spatial
+    spatial: Spatial          # cpgait.spatial._stage_kernel.Spatial
     loop: object              # cpgait.stability.loop.LoopParams
     horizons: np.ndarray      # (M,) [s] reference preview times ahead (M = 0: the current reference)
     preview_hz: float         # the stepping frequency the preview advances the phases at
@@ -198,46 +172,6 @@ def _table_of(sp, beta, path):
     return -1
 
 
-# ---- spatial -----------------------------------------------------------------------------
-
-@njit(**STAGE)
-def _clamp_leg(sp, i, feet, q):
-    """The exact IK of leg ``i``'s target ``feet`` (3,) [m, body] into ``q`` (3,); a target outside
-    the workspace moves to the nearest reachable point (``feet`` rewritten). Returns whether it moved.
-    A generic leg: the damped least squares warm-started from ``q`` (its angles of the last step)."""
-    hx, hy, hz = _hip_from_body(sp.frames, i, feet[0], feet[1], feet[2])
-    moved, _miss = ik_leg_into(sp.frames, i, hx, hy, hz, sp.ik, q, DLS_MAX_ITER)
-    if moved:
-        foot_body_into(sp.frames, i, q, feet)
-    return moved
-
-
-@njit(**STAGE)
-def _spatial(sp, cphase, tab, df, signal, feet, q, bad):
-    """Foot targets (M, N, 3) [m, body] with DF (M, 2), their joints (M, N, 3) and clamp flags (M, N)
-    for companded phases (M, N) on tables ``tab`` (M, N) (parametric) or the source's ``signal``
-    (N, 2) (FFNN)."""
-    m_n, n = cphase.shape
-    if sp.kind == SPATIAL_PARAMETRIC:   # table look-up, DF, analytic IK; the rare misses clamped exactly
-        _table_path(cphase, tab, sp.tables, df, sp.mount, sp.yaw_c, sp.yaw_s, sp.topology, sp.lengths, sp.lo, sp.hi, sp.knee_up,
-                    sp.reach_tol, sp.limit_tol, feet, q, bad)
-        for m in range(m_n):
-            for i in range(n):
-                if bad[m, i]:
-                    bad[m, i] = _clamp_leg(sp, i, feet[m, i], q[m, i])
-    elif sp.kind == SPATIAL_FFNN:   # the network's path offsets, + neutral + DF, IK (clamped)
-        for m in range(m_n):
-            ffnn_offsets_into(cphase[m], signal, sp.ffnn, sp.ffnn_scratch, feet[m])
-            for i in range(n):
-                for j in range(3):
-                    feet[m, i, j] = sp.neutral[i, j] + feet[m, i, j]
-                feet[m, i, 0] += df[m, 0]
-                feet[m, i, 1] += df[m, 1]
-                bad[m, i] = _clamp_leg(sp, i, feet[m, i], q[m, i])
-    else:
-        raise ValueError("unknown spatial stage code")
-
-
 # ---- the steps ---------------------------------------------------------------------------
 
 @njit(**STAGE)
@@ -273,7 +207,7 @@ def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
             scr.new_tab[0, i] = S.tab[0, i]
     _compand_serial(scr.new_phase, scr.new_beta, tp.force_slope, tp.weight_n, S.cphase, S.ref)
     source_signal(tp, scr.new_osc, scr.signal)
-    _spatial(sp, S.cphase, scr.new_tab, S.df, scr.signal, S.feet, S.q, S.bad)
+    spatial_targets(sp, S.cphase, scr.new_tab, S.df, scr.signal, S.feet, S.q, S.bad)
     n_h = horizons.shape[0]
     if loop_kind > 0 and n_h > 0:   # the planned references ahead (DF = 0)
         for h in range(n_h):
@@ -281,7 +215,7 @@ def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
                 scr.p_phase[h, i] = (scr.new_phase[0, i] + preview_hz * horizons[h]) % 1.0
                 scr.p_beta[h, i], scr.p_tab[h, i] = scr.new_beta[0, i], scr.new_tab[0, i]
         _compand_serial(scr.p_phase, scr.p_beta, tp.force_slope, tp.weight_n, scr.p_cphase, scr.p_ref)
-        _spatial(sp, scr.p_cphase, scr.p_tab, scr.p_df, scr.unit_signal, scr.p_feet, scr.p_q, scr.p_bad)
+        spatial_targets(sp, scr.p_cphase, scr.p_tab, scr.p_df, scr.unit_signal, scr.p_feet, scr.p_q, scr.p_bad)
     if advance > 0:
         S.t[0] = S.t[0] + tp.dt
     _copy2(scr.new_osc[0], S.osc[0])
@@ -306,7 +240,7 @@ def _compliance(cp, sp, S):
             sp.limit_tol, cp.q_low, cp.ok_low)
     for i in range(n):
         if not cp.ok_low[i]:
-            if _clamp_leg(sp, i, cp.feet_low[i], cp.q_low[i]):
+            if clamp_leg(sp, i, cp.feet_low[i], cp.q_low[i]):
                 S.bad[0, i] = True
     return True
 

@@ -13,7 +13,6 @@ that arrives before the first step is re-raised: there is nothing to return).
 
 from __future__ import annotations
 
-import importlib
 import math
 import warnings
 from contextlib import nullcontext
@@ -21,6 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._lazy import named
 from ..backends.events import BackendStop
 from ..backends.kinematic import kinematic_start
 from ..backends.plants import BACKEND_KINDS, PAUSED, PLANT_KINEMATIC
@@ -58,13 +58,7 @@ def make_backend(cfg: WalkConfig, robot: RobotSpec):
     """The backend of the resolved ``cfg``, made as its :data:`cpgait.backends.plants.BACKEND_KINDS`
     entry says (None for the kinematic walker)."""
     make = BACKEND_KINDS[cfg.backend].make
-    if make is None:
-        return None
-    module, _, name = make.partition(":")
-    maker = importlib.import_module(module)
-    for part in name.split("."):
-        maker = getattr(maker, part)
-    return maker(cfg, robot)
+    return None if make is None else named(make)(cfg, robot)
 
 
 class Walk:

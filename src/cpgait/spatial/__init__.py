@@ -11,6 +11,10 @@ SPATIAL_PARAMETRIC, SPATIAL_FFNN = 0, 1
 #: Every spatial stage and the code the compiled step loop (:mod:`cpgait.pipeline.step`) runs it by.
 SPATIAL_CODES = {"parametric": SPATIAL_PARAMETRIC, "ffnn": SPATIAL_FFNN}
 
+#: Every spatial stage's ``"module:callable"`` that makes it from ``(cfg, robot)`` (imported on use).
+SPATIAL_STAGES = {"parametric": "cpgait.spatial.parametric:ParametricSpatial.from_config",
+                  "ffnn": "cpgait.spatial.neural:FFNNSpatial.from_config"}
+
 from .ffnn import FFNN, INPUT_KINDS, OUTPUTS  # noqa: E402
 from .trajectories import (
     SHAPES,

@@ -117,6 +117,16 @@ class FFNNSpatial:
         self._neutral_hip = self.robot.neutral_feet_hip()[self._leg_index]
         self.kernel = stage_params(self)
 
+    @classmethod
+    def from_config(cls, cfg, robot: RobotSpec) -> "FFNNSpatial":
+        """The stage of a resolved :class:`~cpgait.pipeline.config.WalkConfig` on ``robot``: its
+        weights file, the temporal source it is driven by and its mode (:func:`build_ffnn_spatial`)."""
+        return build_ffnn_spatial(robot, cfg.weights_file, cfg.temporal, cfg.mode)
+
+    def kernel_fields(self) -> dict:
+        """Its field of the step loop's ``Spatial``: the network's container."""
+        return {"ffnn": self.kernel}
+
     @property
     def input_dim(self) -> int:
         """d, the dimension of the network's reference input."""

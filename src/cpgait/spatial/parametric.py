@@ -97,6 +97,16 @@ class ParametricSpatial:
         self._lo, self._hi = np.ascontiguousarray(lo), np.ascontiguousarray(hi)
         self._knee_up = knee == "up"
 
+    @classmethod
+    def from_config(cls, cfg, robot: RobotSpec) -> "ParametricSpatial":
+        """The stage of a resolved :class:`~cpgait.pipeline.config.WalkConfig` on ``robot``: its foot
+        path (shape, stroke, step height) and turn rate."""
+        return cls(robot, FootPath(cfg.shape, cfg.stroke_mm * 1e-3, cfg.step_height_mm * 1e-3), cfg.turn_rate)
+
+    def kernel_fields(self) -> dict:
+        """Its fields of the step loop's ``Spatial``: the path tables, each table's path, the current path."""
+        return {"tables": self._tables, "table_path": self.table_paths, "path_now": int(self.path_id)}
+
     @property
     def neutral_body(self) -> np.ndarray:
         """Neutral foot positions ``(N, 3)`` [m, body frame]."""
