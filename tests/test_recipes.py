@@ -64,14 +64,16 @@ def claimed(section: str) -> tuple[str, int, list[str]]:
     return m.group(2), int(m.group(1)), steps
 
 
-def apply_recipe(title: str, tmp_path: Path) -> Path:
-    """Copy ``src/cpgait`` under ``tmp_path``, apply the recipe's patch there, check the files it
-    touches against the recipe's text; returns the copy's ``src`` folder."""
+def apply_recipe(title: str, tmp_path: Path, copy: bool = True) -> Path:
+    """Copy ``src/cpgait`` under ``tmp_path`` (``copy`` False: the copy is there), apply the
+    recipe's patch there, check the files it touches against the recipe's text; returns the copy's
+    ``src`` folder."""
     patch, count, steps = claimed(recipe(title))
-    shutil.copytree(ROOT / "src" / "cpgait", tmp_path / "src" / "cpgait",
-                    ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
     env = {**os.environ, "GIT_CEILING_DIRECTORIES": str(tmp_path.parent)}
-    subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True, env=env)
+    if copy:
+        shutil.copytree(ROOT / "src" / "cpgait", tmp_path / "src" / "cpgait",
+                        ignore=shutil.ignore_patterns("__pycache__", "*.pyc"))
+        subprocess.run(["git", "init", "-q"], cwd=tmp_path, check=True, env=env)
     numstat = subprocess.run(["git", "apply", "--numstat", str(RECIPES / patch)], cwd=tmp_path, check=True,
                              capture_output=True, text=True, env=env).stdout
     touched = sorted({line.split("\t")[2].removeprefix("src/cpgait/") for line in numstat.splitlines()})
@@ -84,13 +86,17 @@ def apply_recipe(title: str, tmp_path: Path) -> Path:
     return tmp_path / "src"
 
 
-def walks(src: Path, tmp_path: Path, runs: list[dict], names: list[str]) -> list[dict]:
+def walks(src: Path, tmp_path: Path, runs: list[dict], names: list[str], jit: bool = False) -> list[dict]:
     """The arrays ``names`` of one walk per field set in ``runs`` (each over :data:`SHORT`; those
-    the walk records), run on the copy at ``src`` as plain Python in one subprocess."""
+    the walk records), run on the copy at ``src`` in one subprocess: as plain Python, or compiled
+    (``jit``)."""
     out = tmp_path / "walks.npz"
-    env = {**os.environ, "PYTHONPATH": str(src), "NUMBA_DISABLE_JIT": "1"}
+    env = {**os.environ, "PYTHONPATH": str(src)}
+    if not jit:
+        env["NUMBA_DISABLE_JIT"] = "1"
     done = subprocess.run([sys.executable, "-c", _WALKS, json.dumps([{**SHORT, **r} for r in runs]),
-                           json.dumps(names), str(out)], env=env, capture_output=True, text=True, timeout=120)
+                           json.dumps(names), str(out)], env=env, capture_output=True, text=True,
+                          timeout=900 if jit else 120)
     assert done.returncode == 0, done.stderr[-3000:]
     with np.load(out) as z:
         return [{n: z[f"{j}/{n}"] for n in names if f"{j}/{n}" in z} for j in range(len(runs))]
@@ -180,3 +186,23 @@ def test_every_registry_entry_names_its_maker():
     assert set(SPATIAL_STAGES) == set(SPATIAL_CODES)
     for path in [*SPATIAL_STAGES.values(), *(k.make for k in BACKEND_KINDS.values() if k.make is not None)]:
         assert callable(named(path)), path
+
+
+#: Every recipe with a walk of its dummy kind.
+DUMMIES = {"a PCRG kind": {"pcrg": "mean"}, "a stability-loop term": {"deadband_mm": 33.0},
+           "a temporal source": {"temporal": "half"}, "a spatial stage": {"spatial": "neutral"},
+           "a plant": {"backend": "stand"}}
+
+
+@pytest.mark.skipif(os.environ.get("CPGAIT_RECIPES_JIT") != "1",
+                    reason="a cold compile of the patched step loop (about 2 min): CPGAIT_RECIPES_JIT=1 runs it")
+def test_the_recipes_compile(tmp_path):
+    """Every patch applied to one copy (they edit different files), one compiled walk per dummy kind:
+    numba types what plain Python does not check. Each dummy's walk is the plain-Python one."""
+    for k, title in enumerate(DUMMIES):
+        src = apply_recipe(title, tmp_path, copy=k == 0)
+    names = ["phase", "feet_body", "body_pose", "df"]
+    runs = list(DUMMIES.values())
+    for compiled, plain in zip(walks(src, tmp_path, runs, names, jit=True), walks(src, tmp_path, runs, names)):
+        for name in names:
+            np.testing.assert_allclose(compiled[name], plain[name], rtol=0, atol=1e-9)
