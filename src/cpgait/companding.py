@@ -14,6 +14,10 @@ import numpy as np
 
 from .errors import check_range
 
+SUPPORT_END: float = 0.5
+"""The companded phase at which support ends and transfer begins: a leg is in support while its
+companded phase ``c < SUPPORT_END`` (the chapter's Eq. 4.1; docs/conventions.md)."""
+
 
 def check_beta(beta: float, name: str = "beta") -> float:
     """Validate a support factor: finite and strictly inside (0, 1)."""
@@ -51,4 +55,4 @@ def expand(c, beta: float):
 
 def in_stance(cphase):
     """Stance flag: True where the companded phase is in support, ``c < 0.5`` (same shape)."""
-    return np.asarray(cphase) < 0.5
+    return np.asarray(cphase) < SUPPORT_END

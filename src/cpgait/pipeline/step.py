@@ -42,6 +42,7 @@ from numba import njit, types
 from .._control_kernel import _compand_serial
 from .._stage import STAGE
 from ..backends.plants import PAUSED, plant_period, plant_sense
+from ..companding import SUPPORT_END
 from ..kinematics.body import ik_leg_into
 from ..kinematics.constants import DLS_MAX_ITER, GENERIC
 from ..kinematics.frames import _hip_from_body
@@ -307,7 +308,7 @@ def _record(S, se, tr, k, cop_x, cop_y):
     for i in range(n):
         tr.phase[k, i] = S.phase[0, i]
         tr.cphase[k, i] = S.cphase[0, i]
-        tr.stance[k, i] = S.cphase[0, i] < 0.5
+        tr.stance[k, i] = S.cphase[0, i] < SUPPORT_END
         tr.ref_force[k, i] = S.ref[0, i]
         tr.clamped[k, i] = S.bad[0, i]
         tr.contact[k, i] = se.contact[i]
@@ -362,7 +363,7 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
     mx, my = _to_body(se.com[0], se.com[1], pose)
     n_stance = 0
     for i in range(n):
-        scr.stance[i] = S.cphase[0, i] < 0.5
+        scr.stance[i] = S.cphase[0, i] < SUPPORT_END
         n_stance += scr.stance[i]
     v = scr.vec2
     v[1, 0], v[1, 1] = rx, ry
@@ -385,7 +386,7 @@ def _attitude(fb, S, se, scr):
     if fb.attitude_gain <= 0.0:
         return
     for i in range(S.dz.shape[0]):
-        scr.stance[i] = S.cphase[0, i] < 0.5
+        scr.stance[i] = S.cphase[0, i] < SUPPORT_END
     attitude_offsets_into(S.feet[0], scr.stance, se.pose[3], se.pose[4], fb.attitude_gain, S.att_dz)
 
 

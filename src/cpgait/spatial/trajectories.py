@@ -64,13 +64,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..companding import SUPPORT_END
 from ..errors import CpgaitError, check_choice, check_finite, check_positive, check_range, check_shape
 
 SHAPES: tuple[str, ...] = ("triangle", "rectangle", "rounded", "bezier")
 """The foot-path shapes :class:`FootPath` knows."""
 
-SUPPORT_END: float = 0.5
-"""The companded phase at which support ends and transfer begins (docs/conventions.md)."""
 
 
 @dataclass(frozen=True)

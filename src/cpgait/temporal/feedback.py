@@ -57,6 +57,8 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+from ..companding import SUPPORT_END
+
 
 class FeedbackParams(NamedTuple):
     """The sensory feedback stages' parameters (``Params.feedback``)."""
@@ -96,7 +98,7 @@ def latch_touchdowns(cphase_before, cphase_now, dy, latched):
     """Keep each foot's offset ``dy`` (N,) [m] in ``latched`` (N,) when it touches down (in transfer
     at ``cphase_before``, in support at ``cphase_now``)."""
     for i in range(dy.shape[0]):
-        if cphase_before[i] >= 0.5 and cphase_now[i] < 0.5:
+        if cphase_before[i] >= SUPPORT_END and cphase_now[i] < SUPPORT_END:
             latched[i] = dy[i]
 
 
