@@ -1,7 +1,8 @@
 """The architecture's static rules (docs/architecture.md, "Import rules" and "Named parameters"),
 read from the source files: no import cycle in ``src/cpgait`` counting the imports inside
-functions, and no integer offset into MuJoCo's state and sensor arrays outside the module that
-resolves the model's names. Each checker is also run on a small made-up package that breaks its
+functions, no stage importing what comes later in the flow and no backend the pipeline, mujoco and
+matplotlib imported by their owners alone, and no integer offset into MuJoCo's state and sensor
+arrays outside the module that resolves the model's names. Each checker is also run on a small made-up package that breaks its
 rule, so a checker that stopped finding anything would fail here."""
 
 from __future__ import annotations
@@ -85,6 +86,40 @@ def import_cycles(graph: dict[str, set[str]]) -> list[list[str]]:
     return found
 
 
+#: Packages that are stages of the flow, and what comes after them in it.
+STAGES = ("cpgait.temporal", "cpgait.spatial", "cpgait.kinematics", "cpgait.stability", "cpgait.companding",
+          "cpgait.gaits")
+LATER = ("cpgait.pipeline", "cpgait.experiments", "cpgait.cli")
+#: Third-party packages that one part of cpgait alone imports.
+OWNERS = {"mujoco": ("cpgait.backends.mujoco",), "matplotlib": ("cpgait.plots", "cpgait.data.examples")}
+
+
+def layering_breaches(root: Path) -> list[str]:
+    """``module -> module`` of every import against the flow: a stage importing the pipeline, the
+    experiments or the CLI, a backend importing the pipeline."""
+    out = []
+    for name, deps in sorted(import_graph(root).items()):
+        for dep in sorted(deps):
+            if (name.startswith(STAGES) and dep.startswith(LATER)) or \
+                    (name.startswith("cpgait.backends") and dep.startswith("cpgait.pipeline")):
+                out.append(f"{name} -> {dep}")
+    return out
+
+
+def foreign_imports(root: Path) -> list[str]:
+    """``module imports package`` for every :data:`OWNERS` package imported outside its owners."""
+    out = []
+    for name, (path, _package) in sorted(_modules(root).items()):
+        tops = set()
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Import):
+                tops.update(a.name.split(".")[0] for a in node.names)
+            elif isinstance(node, ast.ImportFrom) and node.level == 0 and node.module:
+                tops.add(node.module.split(".")[0])
+        out += [f"{name} imports {pkg}" for pkg, owners in OWNERS.items() if pkg in tops and not name.startswith(owners)]
+    return out
+
+
 def _int_outside_lookups(node: ast.AST) -> bool:
     """An integer literal in an index expression, not inside a nested look-up (``adr[i, 0]``)."""
     if isinstance(node, ast.Constant):
@@ -130,6 +165,24 @@ def test_the_cycle_check_finds_a_cycle_through_a_function_level_import(tmp_path)
     graph = import_graph(tmp_path)
     assert graph["pkg.sub.c"] == {"pkg.a", "pkg.sub.d"} and graph["pkg.sub.d"] == {"pkg.a"}
     assert import_cycles(graph) == [["pkg.a", "pkg.b"]]
+
+
+def test_no_stage_imports_what_comes_later_and_no_backend_the_pipeline():
+    assert layering_breaches(SRC) == []
+
+
+def test_mujoco_and_matplotlib_are_imported_by_their_owners_alone():
+    assert foreign_imports(SRC) == []
+
+
+def test_the_layering_and_owner_checks_find_breaches(tmp_path):
+    _write(tmp_path, {"cpgait/__init__.py": "", "cpgait/pipeline/__init__.py": "", "cpgait/pipeline/walk.py": "",
+                      "cpgait/temporal/__init__.py": "", "cpgait/temporal/src.py": "def f():\n    from ..pipeline import walk\n",
+                      "cpgait/backends/__init__.py": "", "cpgait/backends/x.py": "from ..pipeline.walk import W\n",
+                      "cpgait/envs.py": "import mujoco.viewer\n", "cpgait/plots.py": "import matplotlib.pyplot\n"})
+    assert layering_breaches(tmp_path) == ["cpgait.backends.x -> cpgait.pipeline.walk",
+                                           "cpgait.temporal.src -> cpgait.pipeline.walk"]
+    assert foreign_imports(tmp_path) == ["cpgait.envs imports mujoco"]
 
 
 def test_no_integer_offset_into_mujoco_arrays_outside_the_name_resolution():

@@ -97,7 +97,7 @@ def _check_bag(out: Path, physics: bool, tmp_path: Path) -> None:
     assert t_desc == min(t for msgs in topics.values() for t, _m in msgs)
     names, sign, offset = _mapping(robot)
     assert sorted(_movable_joints(urdf)) == sorted(names)
-    from cpgait.ros.frames import kinematic_tree
+    from cpgait.backends.mujoco.urdf_kinematics import kinematic_tree
     mujoco.MjModel.from_xml_string(urdf if robot.model is None else kinematic_tree(urdf))
     per_step = ["/clock", "/joint_states", "/tf", "/markers", "/stability/ssm"]
     if physics:

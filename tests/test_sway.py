@@ -11,7 +11,7 @@ from cpgait.errors import CpgaitError
 from cpgait.experiments.table2 import DEFAULT_TARGET_PCT, gain_target
 from cpgait.experiments.tables import paired_change
 from cpgait.pipeline.config import WalkConfig
-from cpgait.pipeline.perturb import phase_offsets, pose_offset
+from cpgait.perturb import phase_offsets, pose_offset
 from cpgait.pipeline.walk import run_walk
 from cpgait.stability import geometry
 from cpgait.stability.sway import optimal_sway

@@ -181,7 +181,6 @@ class CpgaitEnv(gymnasium.Env):
                        "nor WAYLAND_DISPLAY is set here); render_mode='rgb_array' draws offscreen")
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise _bad("render_mode", render_mode, "must be None, or 'human' or 'rgb_array' with backend 'mujoco'")
-        self._viewer = None
         self.render_mode, self.render_size = render_mode, tuple(int(v) for v in render_size)
         if decimation is not None and (not isinstance(decimation, (int, np.integer)) or decimation < 1):
             raise _bad("decimation", decimation, "must be an integer >= 1")
@@ -267,7 +266,7 @@ class CpgaitEnv(gymnasium.Env):
         if self._backend is None:
             self._backend = make_backend(cfg, build(cfg).robot)
         elif cfg.backend == "mujoco":   # the reset's pose jitter on the same model
-            from ..pipeline.perturb import pose_offset
+            from ..perturb import pose_offset
             self._backend.start_offset = pose_offset(cfg.seed, cfg.pose_jitter_mm, cfg.yaw_jitter_deg)
         self._walk = Walk(build(cfg), self._backend)
         with compile_notice(STEP_LOOP_NOTICE):
@@ -350,10 +349,7 @@ class CpgaitEnv(gymnasium.Env):
 
     def render(self):
         if self.render_mode == "human" and self._backend is not None:   # MuJoCo's viewer, synced each step
-            if self._viewer is None or not self._viewer.is_running():
-                import mujoco.viewer
-                self._viewer = mujoco.viewer.launch_passive(self._backend.model, self._backend.data)
-            self._viewer.sync()
+            self._backend.show()
             return None
         if self.render_mode != "rgb_array" or self._backend is None:
             return None
@@ -367,9 +363,6 @@ class CpgaitEnv(gymnasium.Env):
         return self._renderer.frame(self._backend.data, **self._backend.overlays(w.built.state.cphase[0] < SUPPORT_END))
 
     def close(self):
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
         if self._renderer is not None:
             self._renderer.close()
             self._renderer = None

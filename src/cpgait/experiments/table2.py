@@ -9,7 +9,7 @@ when run again on the same folder.
 **Repeats.** Flat-ground physics is deterministic, so repeats that agree exactly would say nothing:
 repeat ``r`` runs with ``seed = r``, which draws a start perturbation a real run has (each
 oscillator's start phase, the body's start position and heading: the table's ``phase_jitter``,
-``pose_jitter_mm``, ``yaw_jitter_deg``, :mod:`cpgait.pipeline.perturb`) and the uneven terrain's
+``pose_jitter_mm``, ``yaw_jitter_deg``, :mod:`cpgait.perturb`) and the uneven terrain's
 height field. Repeat ``r`` of every controller of a row shares that start, so each controller's
 change against no control is paired by repeat, with a Student's t interval
 (:func:`cpgait.experiments.tables.paired_change`).

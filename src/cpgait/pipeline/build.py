@@ -24,7 +24,7 @@ from ..temporal.feedback import feedback_params
 from ..spatial.parametric import ParametricSpatial, path_beta
 from ..spatial.trajectories import FootPath
 from ..stability.admittance import ForceDistribution
-from .perturb import phase_offsets
+from ..perturb import phase_offsets
 from ..stability.loop import LoopParams, initial_integral, loop_params, preview_horizons
 from .._lazy import named
 from ..layout import allocate

@@ -457,7 +457,7 @@ class WalkConfig:
     backend: str = _field("run", "kinematic", "where the joint references go", "str", choices=BACKENDS, nominal='kinematic')
     seed: int = _field("run", 0, "seed (terrain, initial states)", "int", lo=0)
     phase_jitter: float = _field("run", 0.0, "start: each oscillator's phase offset drawn uniformly in +-this "
-                                 "from --seed (cpgait.pipeline.perturb)", unit="cycle", lo=0.0, hi=0.25, nominal=0.0)
+                                 "from --seed (cpgait.perturb)", unit="cycle", lo=0.0, hi=0.25, nominal=0.0)
     pose_jitter_mm: float = _field("run", 0.0, "MuJoCo start: the body set down off its home position by an offset "
                                    "drawn uniformly in +-this in x and y from --seed", unit="mm", lo=0.0, hi=50.0, nominal=0.0)
     yaw_jitter_deg: float = _field("run", 0.0, "MuJoCo start: the body's heading drawn uniformly in +-this "

@@ -41,7 +41,7 @@ import numpy as np
 
 from ..errors import CpgaitError
 from .messages import typestore
-from .frames import ODOM_FRAME, UrdfKinematics, euler_to_matrix, euler_to_quaternion, urdf_joints
+from .frames import ODOM_FRAME, euler_to_matrix, euler_to_quaternion, urdf_joints
 
 #: The extra that provides the bag writer.
 EXTRA = "ros"
@@ -259,6 +259,7 @@ def write_walk_bag(path, result) -> Path:
             cols = {f"position.{j}": ("<f8", q_meas[:, j]) for j in range(3 * n)}
             cols.update({f"effort.{j}": ("<f8", effort[:, j]) for j in range(3 * n)})
             add("/measured/joint_states", "sensor_msgs/msg/JointState", tpl["measured"], cols)
+            from ..backends.mujoco.urdf_kinematics import UrdfKinematics
             kin = UrdfKinematics(urdf, joints)
             rot_body = euler_to_matrix(pose[:, 3], pose[:, 4], pose[:, 5])
             up = np.empty((n_steps, n, 3))   # the world vertical in each foot link's frame

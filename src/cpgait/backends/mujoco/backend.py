@@ -60,7 +60,7 @@ import os
 import mujoco
 import numpy as np
 
-from ...pipeline.perturb import pose_offset
+from ...perturb import pose_offset
 from ...errors import CpgaitError, check_range
 from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of, start_height_m
 from ...robots.spec import RobotSpec
@@ -148,6 +148,7 @@ class MujocoBackend(Backend):
         self._pending = None
         self._closed = False
         self._video = None
+        self._viewer = None   # MuJoCo's interactive viewer (show)
         self._video_path = video
         self._video_size = video_size
 
@@ -266,7 +267,7 @@ class MujocoBackend(Backend):
             self._check_stands()
         mujoco.mj_resetDataKeyframe(m, d, self._home)
         dx, dy, dyaw = self.start_offset
-        if dx or dy or dyaw:   # set down off the home pose (cpgait.pipeline.perturb.pose_offset)
+        if dx or dy or dyaw:   # set down off the home pose (cpgait.perturb.pose_offset)
             d.qpos[self._free.pos] += (dx, dy, 0.0)
             quat = d.qpos[self._free.quat]   # a view
             turn = np.array([math.cos(0.5 * dyaw), 0.0, 0.0, math.sin(0.5 * dyaw)])
@@ -424,6 +425,16 @@ class MujocoBackend(Backend):
         return dict(support_xyz=ground, cop_xy=cop, com_xy=s.com[:2].copy(), contact=s.contact.copy(),
                     planned=None if planned is None else np.array(planned, dtype=bool))
 
+    def show(self) -> None:
+        """MuJoCo's interactive viewer of this run's model and data (a window: needs a display),
+        opened at the first call, again if its window was closed, and brought up to the current state
+        at every call."""
+        viewer = self._viewer
+        if viewer is None or not viewer.is_running():
+            import mujoco.viewer
+            self._viewer = viewer = mujoco.viewer.launch_passive(self.model, self.data)
+        viewer.sync()
+
     def metrics(self) -> dict:
         """Physics entries of ``metrics.json``: ``fell`` and ``stop`` (reason, time, detail, or None),
         ``energy_j``, ``mass_kg``, ``cost_of_transport`` (energy / (m g distance), NaN if the body did
@@ -452,12 +463,15 @@ class MujocoBackend(Backend):
         return out
 
     def close(self) -> None:
-        """Finish the video (if any). Idempotent."""
+        """Finish the video (if any) and close the viewer's window (if open). Idempotent."""
         if self._closed:
             return
         self._closed = True
         if self._video is not None:
             self._video.close()
+        if self._viewer is not None:
+            self._viewer.close()
+            self._viewer = None
 
     def __enter__(self):
         return self
