@@ -53,7 +53,7 @@ def _latencies(app: LiveApp, seconds: float) -> list[float]:
         value = 0.6 if value == 0.5 else 0.5
         t0 = time.monotonic()
         s.request("frequency_hz", value)
-        while s.walk.built.cfg.frequency_hz != value and time.monotonic() - t0 < 2.0:
+        while s.walk.setpoints.frequency_hz != value and time.monotonic() - t0 < 2.0:
             time.sleep(0.0005)
         out.append(time.monotonic() - t0)
         time.sleep(0.5)

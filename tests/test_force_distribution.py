@@ -60,7 +60,7 @@ def test_reference_preview_is_the_plan_the_walk_then_follows(robot, beta):
     w.start()
     k0 = 40
     w.run_to(k0 + 1)
-    scr, p = w.built.scratch, w.built.params
+    scr, p = w.built.scratch, w.params
     planned = scr.p_feet.copy()
     w.run_to(w.n_steps)
     feet = w.arrays()["feet_body"]

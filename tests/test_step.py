@@ -3,6 +3,7 @@ renders without changing it, the plain-Python run of the same source agrees, Ctr
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import os
 import signal
@@ -119,7 +120,7 @@ def test_an_unknown_stage_code_is_an_error_not_a_silent_default():
     with pytest.raises(Exception, match="unknown PCRG code"):
         pcrg_point(max(PCRG_CODES.values()) + 1, np.zeros((3, 3)), np.ones(3))
     b = build(resolve(WalkConfig(duration_s=0.2)))
-    b.params = b.params._replace(temporal=b.params.temporal._replace(kind=99))
+    b = dataclasses.replace(b, params=b.params._replace(temporal=b.params.temporal._replace(kind=99)))
     with pytest.raises(Exception, match="unknown temporal source"):
         Walk(b).start()
 

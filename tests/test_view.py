@@ -56,9 +56,9 @@ def test_frequency_control_lands_at_the_next_chunk_and_speeds_the_walk_up():
     s.advance(100)
     v_before = _speed(s, 100)
     s.request("frequency_hz", 1.0)
-    assert s.walk.built.cfg.frequency_hz == 0.5      # queued, not yet applied
+    assert s.walk.setpoints.frequency_hz == 0.5      # queued, not yet applied
     s.advance(1)
-    assert s.walk.built.cfg.frequency_hz == 1.0 and s.controls()["frequency_hz"] == 1.0
+    assert s.walk.setpoints.frequency_hz == 1.0 and s.controls()["frequency_hz"] == 1.0
     s.advance(50)
     v_after = _speed(s, 100)
     # the kinematic walker's speed is stroke x frequency / beta: doubled
@@ -77,8 +77,9 @@ def test_beta_change_reaches_every_leg_at_its_touch_down_and_gait_change_keeps_t
     t = s.t
     s.request("gait", "trot")   # the trot's range excludes 0.85 on 4 legs: its default beta
     s.advance(1)
-    b = s.walk.built
-    assert s.cfg.gait == "trot" and s.cfg.beta == b.schedule.beta_at(s.t, b.beta0) != 0.85
+    p = s.walk.setpoints
+    assert s.cfg.gait == "trot" and s.cfg.beta == p.schedule.beta_at(s.t, p.beta0) != 0.85 and p.gait == "trot"
+    assert s.walk.built.cfg.gait == "wave"   # the configuration the walk was built from stays
     assert s.t == pytest.approx(t + s.cfg.dt)
 
 
@@ -115,7 +116,7 @@ def test_foot_path_control_changes_the_stroke():
     walk = s.walk
     s.request("stroke_mm", 30.0)
     s.advance(int(2 / s.cfg.frequency_hz / s.cfg.dt))
-    assert s.cfg.stroke_mm == 30.0 and s.walk.built.cfg.stroke_mm == 30.0
+    assert s.cfg.stroke_mm == 30.0 and s.walk.setpoints.stroke_mm == 30.0
     assert s.walk is walk   # Walk.set_foot_path on the running walk, not a rebuild
     assert _speed(s, 100) == pytest.approx(0.5 * v0, rel=0.08)
 

@@ -179,7 +179,7 @@ def test_live_page_draws_the_robot_and_a_slider_steers_the_walk(browser):
         latency = _wait(lambda: app.state()["controls"]["frequency_hz"] == pytest.approx(0.7))
         assert latency < 10.0   # the browser under load; the app side lands within a chunk (docs/benchmarks.md)
         s = app.session
-        assert s.walk.built.cfg.frequency_hz == pytest.approx(0.7)   # what the step loop runs
+        assert s.walk.setpoints.frequency_hz == pytest.approx(0.7)   # what the step loop runs
         t_change = s.t
         _wait(lambda: s.t > t_change + 1.0 / 0.7 + 0.3, timeout=20.0)   # a whole cycle at the new frequency
         a = {k: v.copy() for k, v in s.arrays().items() if k in ("t", "body_pose")}

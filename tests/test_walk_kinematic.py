@@ -129,7 +129,41 @@ def test_run_time_foot_path_change_is_taken_at_lift_off_and_scales_the_speed():
     # the old path's tables are dropped once no leg uses them
     w.set_foot_path(turn_rate=0.0)   # unchanged: nothing happens
     w.set_foot_path(stroke_mm=80.0)
-    assert set(w.built.params.spatial.table_path.tolist()) <= {1, 2}
+    assert set(w.params.spatial.table_path.tolist()) <= {1, 2}
+
+
+def test_run_time_changes_are_the_walks_set_points_and_leave_its_build_as_built():
+    import dataclasses
+
+    from cpgait.pipeline.build import build
+    from cpgait.pipeline.config import resolve
+    from cpgait.pipeline.walk import Walk
+    from cpgait.stability.loop import LoopParams
+    cfg = resolve(WalkConfig(robot="quadruped", pcrg="cc", pi_ki=0.2, feedforward=0.5, df_rate_mm_s=40.0,
+                             duration_s=2.0))
+    b = build(cfg)
+    params, source, schedule = b.params, b.source, b.schedule
+    w = Walk(b)
+    w.start()
+    w.run_to(20)
+    w.set_frequency(0.6)
+    w.set_foot_path(stroke_mm=50.0)
+    w.change_gait(beta=0.8)
+    w.set_df((4.0, -2.0))
+    w.set_joint_offsets(np.full((4, 3), 0.01))
+    p = w.setpoints
+    assert (p.frequency_hz, p.stroke_mm, p.beta) == (0.6, 50.0, 0.8) and p.df_mm == pytest.approx((4.0, -2.0))
+    assert np.all(p.q_offset_rad == 0.01) and not p.q_offset_rad.flags.writeable
+    assert w.source is not source and w.params.preview_hz == 0.6
+    # the build is as it was built: its configuration, stages and tuples (only its state steps on)
+    assert b.cfg == cfg and b.params is params and b.source is source and b.schedule is schedule
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        b.cfg = cfg
+    # set_df makes the loop as the build makes it, every term of the configuration included
+    moved = build(cfg.replace(df_mm=(4.0, -2.0))).params.loop
+    for name in LoopParams._fields:
+        want = np.array([4e-3, -2e-3]) if name == "df_shift" else getattr(moved, name)
+        np.testing.assert_allclose(getattr(w.params.loop, name), want, rtol=0, atol=1e-15, err_msg=name)
 
 
 def test_foot_path_change_out_of_reach_is_refused_and_changes_nothing():
@@ -141,7 +175,7 @@ def test_foot_path_change_out_of_reach_is_refused_and_changes_nothing():
     w.start()
     with pytest.raises(CpgaitError, match="stroke"):
         w.set_foot_path(stroke_mm=400.0)
-    assert w.built.cfg.stroke_mm == 60.0 and w.built.spatial.path_id == 0
+    assert w.setpoints.stroke_mm == 60.0 and w.built.spatial.path_id == 0
 
 
 @pytest.mark.parametrize("shape", ["triangle", "rectangle", "rounded", "bezier"])

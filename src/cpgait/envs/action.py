@@ -10,7 +10,7 @@ from gymnasium import spaces
 
 from ..errors import CpgaitError
 from ..gaits import get_gait
-from ..pipeline.build import prepare_tables, tables_pending
+from ..pipeline.setpoints import prepare_tables, tables_pending
 from ..pipeline.config import MIN_STEPS_PER_CYCLE
 from ..robots import get_robot
 from . import _kernel
@@ -110,12 +110,11 @@ class CpgAction:
             return
         v = self._v
         changed = v != self._applied
-        b = w.built
-        lift, touch = self._near_events(b)
+        lift, touch = self._near_events(w)
         if self._pending:   # the legs near an event whose table is not there yet
-            up, down = tables_pending(b)
+            up, down = tables_pending(w)
             if np.any(up & lift) or np.any(down & touch):
-                prepare_tables(b, up & lift, down & touch)
+                prepare_tables(w, up & lift, down & touch)
             self._pending = bool(up.any() or down.any())
         if not changed.any():
             return
@@ -129,7 +128,7 @@ class CpgAction:
             w.set_foot_path(v[1], v[2], v[6], prepare=(lift, touch), check=False)   # the box checked at make
             self._applied[[1, 2, 6]] = v[[1, 2, 6]]
         if changed[3] and touch.any():
-            w.change_gait(b.cfg.gait, float(v[3]), transition_s=1.0 / b.cfg.frequency_hz, prepare=(lift, touch),
+            w.change_gait(w.setpoints.gait, float(v[3]), transition_s=1.0 / w.setpoints.frequency_hz, prepare=(lift, touch),
                           check=False)
             self._applied[3] = v[3]
         if changed[4] or changed[5]:
@@ -137,11 +136,11 @@ class CpgAction:
         self._applied[[0, 4, 5]] = v[[0, 4, 5]]
         self._pending = True
 
-    def _near_events(self, b) -> tuple[np.ndarray, np.ndarray]:
-        """``(lifting, landing)`` ``(N,)`` bool: the legs whose lift-off or touch-down can fall in
-        this policy step (its phase advance, with a margin)."""
-        s = b.state
-        adv = 1.25 * b.cfg.frequency_hz * (self.decimation + 1) * b.cfg.dt
+    def _near_events(self, w) -> tuple[np.ndarray, np.ndarray]:
+        """``(lifting, landing)`` ``(N,)`` bool: the legs of the walk ``w`` whose lift-off or
+        touch-down can fall in this policy step (its phase advance at the set frequency, with a margin)."""
+        s = w.built.state
+        adv = 1.25 * w.setpoints.frequency_hz * (self.decimation + 1) * w.built.cfg.dt
         phase, beta = s.phase[0], s.beta[0]
         return (phase < beta) & (phase + adv >= beta), phase + adv >= 1.0
 

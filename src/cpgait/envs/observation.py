@@ -62,9 +62,9 @@ def obs_work(n: int, decimation: int, rows: np.ndarray) -> _kernel.ObsWork:
                            np.empty(len(rows), dtype=np.float32), np.zeros(2))
 
 
-def set_now(work: _kernel.ObsWork, cfg, command_mps: float) -> None:
-    """The CPG parameters in force that the observation reports from the walk's configuration ``cfg``,
-    and the command [m/s], into ``work.now``."""
+def set_now(work: _kernel.ObsWork, points, command_mps: float) -> None:
+    """The CPG parameters in force that the observation reports, from the walk's set-points
+    ``points`` (a :class:`cpgait.pipeline.setpoints.SetPoints`), and the command [m/s], into ``work.now``."""
     now = work.now
-    now[0], now[1], now[2], now[3], now[4] = (cfg.frequency_hz, cfg.stroke_mm, cfg.step_height_mm, cfg.turn_rate,
-                                              command_mps)
+    now[0], now[1], now[2], now[3], now[4] = (points.frequency_hz, points.stroke_mm, points.step_height_mm,
+                                              points.turn_rate, command_mps)

@@ -71,7 +71,7 @@ class CpgaitEnv(gymnasium.Env):
     that each leg takes at its next lift-off; a new beta each leg takes at its next touch-down (the
     gait's offsets for it blended over a cycle); a new frequency and DF act at the next step. With
     the stability loop on (``pcrg``, default ``bfp``) the loop sets the DF within ``set-point +-
-    df_limit_mm``, and the DF action moves that window (:func:`cpgait.pipeline.build.set_df`).
+    df_limit_mm``, and the DF action moves that window (:func:`cpgait.pipeline.setpoints.set_df`).
 
     **Action, ``action_mode="residual"``**: ``Box(-1, 1, (3 N,))`` for ``N`` legs: leg by leg
     (coxa, femur, tibia), ``residual_scale_rad`` (0.2) rad times the entry is added to the CPG's
@@ -263,12 +263,13 @@ class CpgaitEnv(gymnasium.Env):
         cfg = self._cfg0
         cfg = resolve(cfg.replace(seed=int(self.np_random.integers(2**31)),
                                   duration_s=(sized * self.decimation + 1) / cfg.control_hz))
+        built = build(cfg)
         if self._backend is None:
-            self._backend = make_backend(cfg, build(cfg).robot)
+            self._backend = make_backend(cfg, built.robot)
         elif cfg.backend == "mujoco":   # the reset's pose jitter on the same model
             from ..perturb import pose_offset
             self._backend.start_offset = pose_offset(cfg.seed, cfg.pose_jitter_mm, cfg.yaw_jitter_deg)
-        self._walk = Walk(build(cfg), self._backend)
+        self._walk = Walk(built, self._backend)
         with compile_notice(STEP_LOOP_NOTICE):
             self._walk.start()
             self._walk.run_to(1)   # the start row
@@ -333,11 +334,11 @@ class CpgaitEnv(gymnasium.Env):
         return self._out.copy(), r, terminated, truncated, info
 
     def _energy(self) -> float:
-        return float(getattr(self._backend, "energy_j", 0.0))
+        return 0.0 if self._backend is None else float(self._backend.energy_j)
 
     def _set_now(self) -> None:
-        """The CPG parameters in force that the observation reports from the walk's configuration."""
-        set_now(self._work, self._walk.built.cfg, self._command)
+        """The CPG parameters in force that the observation reports, the walk's set-points."""
+        set_now(self._work, self._walk.setpoints, self._command)
 
     def _observe(self, k0: int, k1: int) -> None:
         """The observation after the steps ``k0 <= k < k1`` into ``self._out`` (the parameters in

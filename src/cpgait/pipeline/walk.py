@@ -31,7 +31,8 @@ from . import step, trace
 from .robot import StepLoop
 from .rollout import trace_spec
 from .notice import compile_notice
-from .build import Built, build, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
+from .build import Built, build
+from .setpoints import SetPoints, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -62,16 +63,26 @@ def make_backend(cfg: WalkConfig, robot: RobotSpec):
 
 
 class Walk:
-    """One run being stepped: the built stages, the trace buffers and the plant's backend."""
+    """One run being stepped: the built stages, the trace buffers and the plant's backend.
+
+    ``built``: the :class:`~cpgait.pipeline.build.Built` it steps (read, never rebound; the step loop
+    updates its state in place); ``setpoints``: the :class:`~cpgait.pipeline.setpoints.SetPoints` it
+    runs at now; ``source``: the temporal source at the set frequency; ``params`` and ``sense``: the
+    step loop's stages and sensing buffers, the build's with a backend's compiled plant in place of
+    the kinematic walker (a backend whose ``plant`` is not None) and the run-time
+    changes of the set-points.
+    """
 
     def __init__(self, built: Built, backend=None):
         self.built, self.backend = built, backend
         cfg, robot = built.cfg, built.robot
         self.n_steps = cfg.n_steps + 1
         physics = backend is not None and backend.plant is not None   # a compiled plant of its own senses forces
-        if physics:
-            built.with_plant(backend.plant, backend.sense)
-        self.spec = trace_spec(built.params, physics=physics, servos=backend is not None and backend.realtime)
+        self.params = built.params._replace(plant=backend.plant) if physics else built.params
+        self.sense = backend.sense if physics else built.sense
+        self.source = built.source
+        self.setpoints = SetPoints.of(built)
+        self.spec = trace_spec(self.params, physics=physics, servos=backend is not None and backend.realtime)
         self.tr = trace.allocate(self.n_steps, robot.n_legs, self.spec)
         self.progress = np.zeros(2, dtype=np.int64)
         self.k = 0   # the next step to run
@@ -85,15 +96,16 @@ class Walk:
         """The :class:`cpgait.pipeline.robot.Robot` of this walk's stages, trace and progress as
         they are now (the step loop's argument)."""
         b = self.built
-        return self._loop.robot(b.params, b.state, b.sense, b.scratch, self.tr, self.progress)
+        return self._loop.robot(self.params, b.state, self.sense, b.scratch, self.tr, self.progress)
 
     def start(self) -> None:
         """Put the plant in the start pose of the initial state (MuJoCo: reset and settle)."""
         b = self.built
         step.run_chunk(step.START_STEP, 0, self.robot(), -1.0)
         q0 = b.state.q_ref.reshape(b.robot.n_legs, 3).copy()
-        if b.params.plant.kind == PLANT_KINEMATIC:
-            kinematic_start(q0, b.params.plant.kin_state, b.params.plant.kin_consts)
+        plant = self.params.plant
+        if plant.kind == PLANT_KINEMATIC:
+            kinematic_start(q0, plant.kin_state, plant.kin_consts)
         if self.backend is not None:
             self.backend.start(q0)
 
@@ -125,7 +137,7 @@ class Walk:
                 if be is not None:
                     be.advanced(max(0, self.k - max(k0, 1)) + (1 if status > 0 else 0))
             if status == PAUSED:
-                be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * b.params.plant.mujoco.timestep,
+                be.capture((self.k - 1) * b.cfg.dt + int(b.state.resume[0]) * self.params.plant.mujoco.timestep,
                            b.state.cphase[0] < SUPPORT_END)
             elif status > 0:
                 be.stop_for(status)
@@ -139,29 +151,30 @@ class Walk:
             self.n_steps = int(n_steps)
 
     def set_frequency(self, frequency_hz: float) -> None:
-        """Change the stepping frequency from the next step on (the phases stay continuous)."""
-        set_frequency(self.built, frequency_hz)
+        """Change the stepping frequency from the next step on (the phases stay continuous;
+        :func:`cpgait.pipeline.setpoints.set_frequency`)."""
+        set_frequency(self, frequency_hz)
 
     def set_df(self, df_mm) -> None:
         """Move the displacement factor's set-point to ``df_mm`` (x, y) [mm] from the next step on
-        (:func:`cpgait.pipeline.build.set_df`: with a loop, its DF window moves with it)."""
-        set_df(self.built, np.asarray(df_mm, dtype=float) * 1e-3)
+        (:func:`cpgait.pipeline.setpoints.set_df`: with a loop, its DF window moves with it)."""
+        set_df(self, np.asarray(df_mm, dtype=float) * 1e-3)
 
     def set_foot_path(self, stroke_mm: float | None = None, step_height_mm: float | None = None,
                       turn_rate: float | None = None, prepare=None, check: bool = True) -> None:
         """A new stroke [mm], step height [mm] and/or turn rate [-1, 1]; each leg takes it at its next
-        lift-off (:func:`cpgait.pipeline.build.set_foot_path`)."""
-        set_foot_path(self.built, stroke_mm, step_height_mm, turn_rate, prepare, check)
+        lift-off (:func:`cpgait.pipeline.setpoints.set_foot_path`)."""
+        set_foot_path(self, stroke_mm, step_height_mm, turn_rate, prepare, check)
 
     def set_joint_offsets(self, q_offset_rad) -> None:
         """Add ``q_offset_rad`` ``(N, 3)`` [rad] to the joint references from the next step on."""
-        set_joint_offsets(self.built, q_offset_rad)
+        set_joint_offsets(self, q_offset_rad)
 
     def change_gait(self, gait: str | None = None, beta: float | None = None, transition_s: float = 0.0,
                     prepare=None, check: bool = True) -> None:
         """Switch to ``gait`` and/or ``beta`` now (offsets blended over ``transition_s`` [s]; each leg
-        takes the new beta at its next touch-down; ``prepare``: :func:`cpgait.pipeline.build.prepare_tables`)."""
-        change_gait(self.built, float(self.built.state.t[0]), gait, beta, transition_s, prepare, check)
+        takes the new beta at its next touch-down; ``prepare``: :func:`cpgait.pipeline.setpoints.prepare_tables`)."""
+        change_gait(self, float(self.built.state.t[0]), gait, beta, transition_s, prepare, check)
 
     def step_once(self, k: int, t_s: float):
         """Step ``k`` alone (the real-time loop's step function): its joint references ``(N, 3)`` [rad]."""

@@ -76,7 +76,7 @@ def loop_params(kind: str, kp: float, ki: float, df_limit_m: float, dt: float, d
     """The loop of PCRG ``kind`` whose DF stays within ``df0 +- df_limit_m`` [m] on each axis.
     ``sway``: the table (M, 2) of kind ``sway`` (:func:`cpgait.pipeline.build.sway_table`), whose
     planned DF the feedforward applies in full (gain 1 on every support, whatever ``feedforward``).
-    ``df_shift`` (2,) [m]: how far a run-time set-point (:func:`cpgait.pipeline.build.set_df`) moved
+    ``df_shift`` (2,) [m]: how far a run-time set-point (:func:`cpgait.pipeline.setpoints.set_df`) moved
     ``df0`` from the run's start; the reference is held that far the other way in the feet's frame,
     so the loop settles with the DF moved by it."""
     check_choice("pcrg", kind, PCRG_KINDS)

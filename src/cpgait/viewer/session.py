@@ -181,7 +181,7 @@ class LiveSession:
             sn.df[0] = np.clip(so.df[0], lp.lo, lp.hi)
             sn.integral[:] = initial_integral(lp, sn.df[0])
         if old.backend is None:   # the kinematic walker: its pose and feet
-            for src, dst in zip(old.built.params.plant.kin_state, built.params.plant.kin_state):
+            for src, dst in zip(old.params.plant.kin_state, built.params.plant.kin_state):
                 np.copyto(dst, src)
         walk = Walk(built, old.backend)   # MuJoCo: the same physics goes on
         for name in trace.RECORDED:
@@ -260,12 +260,11 @@ class LiveSession:
             gait = v if name == "gait" else cfg.gait
             beta = gait_betas(cfg.gait, cfg.beta, w.built.robot.n_legs, gait, v if name == "beta" else None)[1]
             new = cfg.replace(gait=gait, beta=beta)
-            b = w.built
-            saved = (b.schedule, b.beta0, b.params, b.cfg)
+            saved = (w.setpoints, w.params)
             try:
                 w.change_gait(gait if name == "gait" else None, beta, cfg.transition_s)
             except CpgaitError:
-                b.schedule, b.beta0, b.params, b.cfg = saved
+                w.setpoints, w.params = saved
                 raise
         elif name == "df_mm":
             new = cfg.replace(df_mm=v)
