@@ -1,6 +1,6 @@
 """Oracle for the compiled kinematics and plant kernels: the numpy implementations of
-:mod:`cpgait.kinematics`, :mod:`cpgait.robots.mass` and :class:`cpgait.backends.kinematic.KinematicBackend`
-as they were before the kernels replaced them (copied unchanged, renamed ``o_*``). Only the tests use it."""
+:mod:`cpgait.kinematics`, :mod:`cpgait.robots.mass` and the kinematic walker
+(:mod:`cpgait.backends.kinematic`) as they were before the kernels replaced them (copied unchanged, renamed ``o_*``). Only the tests use it."""
 
 from __future__ import annotations
 
@@ -229,7 +229,7 @@ def o_rigid_fit_2d(src, dst):
 
 
 class OKinematicBackend:
-    """The ideal walker as it was (returns a dict instead of a Sensing)."""
+    """The ideal walker as it was (a class with ``start`` / ``apply`` / ``read``, ``read`` a dict)."""
 
     def __init__(self, robot, dt, contact_tol_m=1e-6):
         self.robot = robot

@@ -1,9 +1,10 @@
 """The architecture's static rules (docs/architecture.md, "Import rules" and "Named parameters"),
 read from the source files: no import cycle in ``src/cpgait`` counting the imports inside
 functions, no stage importing what comes later in the flow and no backend the pipeline, mujoco and
-matplotlib imported by their owners alone, and no integer offset into MuJoCo's state and sensor
-arrays outside the module that resolves the model's names. Each checker is also run on a small made-up package that breaks its
-rule, so a checker that stopped finding anything would fail here."""
+matplotlib imported by their owners alone, no integer offset into MuJoCo's state and sensor arrays
+outside the module that resolves the model's names, and no ``getattr`` / ``hasattr`` on a backend
+(the backend contract, :mod:`cpgait.backends.contract`). Each checker is also run on a small
+made-up package that breaks its rule, so a checker that stopped finding anything would fail here."""
 
 from __future__ import annotations
 
@@ -196,3 +197,32 @@ def test_the_offset_check_finds_offsets_and_passes_resolved_addresses(tmp_path):
                       "ok.py": "d.qpos[f + 3] = 0\n"})
     hits = integer_offsets(tmp_path, {"ok.py"})
     assert [h.split(": ", 1)[1] for h in hits] == ["d.qpos[f + 3:f + 7]", "sensordata[a + 1]", "d.ctrl[2]"]
+
+
+def duck_typed_backends(root: Path) -> list[str]:
+    """``file:line: call`` of every ``getattr`` / ``hasattr`` on a backend (a name or attribute
+    ``backend``, ``_backend`` or ``be``): what a backend offers is the contract's
+    (:mod:`cpgait.backends.contract`), not which attributes it happens to have."""
+    hits = []
+    for path in sorted(root.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if not (isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+                    and node.func.id in ("getattr", "hasattr") and node.args):
+                continue
+            obj = node.args[0]
+            name = obj.attr if isinstance(obj, ast.Attribute) else getattr(obj, "id", "")
+            if name in ("backend", "_backend", "be"):
+                hits.append(f"{path.relative_to(root).as_posix()}:{node.lineno}: {ast.unparse(node)}")
+    return hits
+
+
+def test_no_backend_is_duck_typed():
+    hits = duck_typed_backends(SRC)
+    assert hits == [], "backends asked for attributes outside the contract:\n" + "\n".join(hits)
+
+
+def test_the_duck_typing_check_finds_getattr_and_hasattr_on_a_backend(tmp_path):
+    _write(tmp_path, {"m.py": "a = getattr(backend, 'x', None)\nb = hasattr(self._backend, 'y')\n"
+                              "c = getattr(cfg, 'z')\nd = backend.watchdog_s\n"})
+    assert [h.split(": ", 1)[1] for h in duck_typed_backends(tmp_path)] == [
+        "getattr(backend, 'x', None)", "hasattr(self._backend, 'y')"]

@@ -49,69 +49,45 @@ def random_walk_q(spec, n_steps, rng):
     return out
 
 
+def _sensed(state, consts, n):
+    """What the kinematic plant senses now, by the oracle's names (:func:`kinematic_sense` into fresh arrays)."""
+    out = {"feet_world": np.empty((n, 3)), "contact": np.empty(n, dtype=np.bool_), "body_pose": np.empty(6),
+           "com_world": np.empty(3), "q": np.empty((n, 3))}
+    KB.kinematic_sense(state, consts, *(out[f] for f in ("feet_world", "contact", "body_pose", "com_world", "q")))
+    return out
+
+
 @pytest.mark.parametrize("name,tol", [("quadruped", 1e-6), ("hexapod", 1e-6), ("hexapod", 1e-3),
                                       ("octopod", 1e-6)])
 def test_plant_equals_the_numpy_walker_over_500_steps(name, tol):
     spec = get_robot(name)
     rng = np.random.default_rng(21)
     qs = random_walk_q(spec, 501, rng)
-    old, new = OKinematicBackend(spec, 0.02, tol), KB.KinematicBackend(spec, 0.02, tol)
+    old = OKinematicBackend(spec, 0.02, tol)
+    consts, state = KB.kinematic_consts(spec, tol), KB.kinematic_state(spec.n_legs)
+    assert isinstance(consts.mass, MassModel) and consts.frames is K.leg_frames(spec)
     old.start(qs[0])
-    new.start(qs[0])
+    KB.kinematic_start(qs[0], state, consts)
     n_fit = n_single = 0
     worst = max_yaw = max_xy = 0.0
     for k in range(501):
         if k:
             old.apply(qs[k])
-            new.apply(qs[k])
-        a, b = old.read(), new.read()
-        assert b.t == pytest.approx(a["t"], abs=1e-12)
-        np.testing.assert_array_equal(b.contact, a["contact"])
+            KB.kinematic_apply(qs[k], state, consts)
+        a, b = old.read(), _sensed(state, consts, spec.n_legs)
+        np.testing.assert_array_equal(b["contact"], a["contact"])
         for f in FIELDS:
-            np.testing.assert_allclose(getattr(b, f), a[f], rtol=0, atol=1e-12, err_msg=f"{f} at step {k}")
-            worst = max(worst, float(np.max(np.abs(getattr(b, f).astype(float) - a[f]))))
-        held = int(np.count_nonzero(b.contact))
+            np.testing.assert_allclose(b[f], a[f], rtol=0, atol=1e-12, err_msg=f"{f} at step {k}")
+            worst = max(worst, float(np.max(np.abs(b[f].astype(float) - a[f]))))
+        held = int(np.count_nonzero(b["contact"]))
         n_fit += held >= 2
         n_single += held == 1
-        max_yaw = max(max_yaw, abs(b.body_pose[5]))
-        max_xy = max(max_xy, float(np.linalg.norm(b.body_pose[:2])))
+        max_yaw = max(max_yaw, abs(b["body_pose"][5]))
+        max_xy = max(max_xy, float(np.linalg.norm(b["body_pose"][:2])))
     assert n_fit > 100 and n_single > 5
     assert max_yaw > 1e-2 and max_xy > 1e-2  # the body moved
     assert worst < 1e-13
-
-
-def test_the_kernels_on_caller_owned_arrays_are_the_backend():
-    spec = get_robot("hexapod")
-    qs = random_walk_q(spec, 120, np.random.default_rng(22))
-    backend = KB.KinematicBackend(spec, 0.01)
-    consts, state = KB.kinematic_consts(spec), KB.kinematic_state(spec.n_legs)
-    assert isinstance(consts.mass, MassModel) and consts.frames is K.leg_frames(spec)
-    n = spec.n_legs
-    feet, contact, pose, com, q = np.empty((n, 3)), np.empty(n, dtype=bool), np.empty(6), np.empty(3), np.empty((n, 3))
-    backend.start(qs[0])
-    KB.kinematic_start(qs[0], state, consts)
-    for k in range(1, 120):
-        backend.apply(qs[k])
-        KB.kinematic_apply(qs[k], state, consts)
-        KB.kinematic_sense(state, consts, feet, contact, pose, com, q)
-        s = backend.read()
-        for f, v in (("feet_world", feet), ("contact", contact), ("body_pose", pose), ("com_world", com), ("q", q)):
-            np.testing.assert_array_equal(getattr(s, f), v)
     np.testing.assert_array_equal(state.feet_body, K.foot_body_from_q(spec, qs[-1]))
-
-
-def test_read_returns_fresh_arrays_and_refuses_wrong_shapes():
-    spec = get_robot("quadruped")
-    backend = KB.KinematicBackend(spec, 0.02)
-    backend.start(spec.neutral_q())
-    s1 = backend.read()
-    s1.q[:] = 0.0
-    s1.feet_world[:] = 0.0
-    s2 = backend.read()
-    np.testing.assert_array_equal(s2.q, spec.neutral_q())
-    assert s2.contact.all() and s2.contact.dtype == bool
-    with pytest.raises(ValueError, match=r"q_ref.*\(\.\.\., 4, 3\)"):
-        backend.apply(np.zeros((6, 3)))
 
 
 @pytest.mark.parametrize("k_pts", [1, 2, 3, 5, 7, 8, 9, 12, 17])

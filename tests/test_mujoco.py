@@ -71,6 +71,29 @@ def _backend(robot="quadruped", dt=0.01, **kw):
     return MujocoBackend(get_robot(robot), dt, **kw)
 
 
+def _period(be, q):
+    """One control period of ``q`` ``(N, 3)`` [rad] on the backend's compiled plant, as the step loop
+    runs it (:func:`cpgait.backends.plants.plant_period`, with the contract's ``pending_stop``,
+    ``advanced``, ``stop_for`` and the video's ``next_frame_t`` / ``capture``); returns the
+    backend's ``sense`` (:class:`cpgait.backends.plants.Sense`) after it."""
+    from cpgait.backends.plants import OK, PAUSED, plant_period
+    if be.pending_stop is not None:
+        raise be.pending_stop
+    t, resume = be._k * be.dt, np.zeros(1, dtype=np.int64)
+    q_ref = np.array(q, dtype=float).ravel()
+    while True:
+        pause = be.next_frame_t
+        status = plant_period(be.plant, q_ref, t, pause, resume, be.sense)
+        if status != PAUSED:
+            break
+        be.capture(pause)
+    be.advanced(1)
+    if status != OK:
+        be.stop_for(status)
+    be.capture(be._k * be.dt)
+    return be.sense
+
+
 def _load(xml):
     import cpgait.backends.mujoco.backend  # noqa: F401  (GL selection before mujoco loads)
     import mujoco as mj
@@ -132,15 +155,14 @@ def test_standing_cop_matches_com(robot, payload):
     spec = be.robot
     be.start(spec.neutral_q())
     for _ in range(50):
-        be.apply(spec.neutral_q())
-    s = be.read()
+        s = _period(be, spec.neutral_q())
     assert s.contact.all()
-    cop = centre_of_pressure(s.feet_world[:, :2], s.forces)
-    assert np.linalg.norm(cop - s.com_world[:2]) < 0.005
+    cop = centre_of_pressure(s.feet[:, :2], s.forces)
+    assert np.linalg.norm(cop - s.com[:2]) < 0.005
     assert s.forces.sum() == pytest.approx(be.mass_kg * 9.81, rel=0.02)
-    assert np.abs(s.shoulder_acc_z).max() < 0.05       # at rest: gravity removed
+    assert np.abs(s.acc).max() < 0.05       # at rest: gravity removed
     if payload is not None:   # the payload moves the COM towards it
-        assert s.com_world[0] > 0.005 and s.com_world[1] > 0.003
+        assert s.com[0] > 0.005 and s.com[1] > 0.003
 
 
 @pytest.mark.physics
@@ -161,7 +183,7 @@ def test_touch_sensor_equals_contact_normal_forces():
             if hit.size:
                 mj.mj_contactForce(m, d, c, f6)
                 per_foot[hit[0]] += f6[0]
-        np.testing.assert_allclose(be.read().forces, per_foot, atol=1e-6)
+        np.testing.assert_allclose(be.sense.forces, per_foot, atol=1e-6)
 
 
 def _stepped(cfg, backend):
@@ -245,10 +267,10 @@ def test_divergence_is_detected(tmp_path, monkeypatch):
     be = _backend()
     q = be.robot.neutral_q()
     be.start(q)
-    be.apply(q)
+    _period(be, q)
     be.data.qvel[8] = np.nan
     with pytest.raises(BackendStop) as info:
-        be.apply(q)
+        _period(be, q)
     assert info.value.reason == "diverged" and "MuJoCo warning" in info.value.detail
     assert info.value.t_s == pytest.approx(0.02)
 
@@ -269,7 +291,7 @@ def test_video_renders_30_fps(tmp_path):
     except CpgaitError as exc:   # no OpenGL on this machine: the message says what to install
         pytest.skip(str(exc))
     for _ in range(100):   # 1 s
-        be.apply(q)
+        _period(be, q)
     be.close()
     import imageio.v2 as imageio
     frames = imageio.mimread(str(tmp_path / "walk.mp4"))
@@ -336,21 +358,20 @@ def test_compiled_control_period_steps_and_senses_as_the_python_api_does():
     body = be._body
     for _ in range(40):
         q = q0 + rng.uniform(-0.15, 0.15, q0.shape)
-        be.apply(q)
+        s = _period(be, q)
         ref.ctrl[:] = q.ravel()
         mj.mj_step(m, ref, nstep=be.n_substeps)
         np.testing.assert_array_equal(d.qpos, ref.qpos)
-        s = be.read()
         # the angles of the state the positions were computed from (before mj_step integrated them)
         np.testing.assert_array_equal(s.q, (ref.qpos[7:] - m.opt.timestep * ref.qvel[6:]).reshape(-1, 3))
-        np.testing.assert_array_equal(s.feet_world, ref.site_xpos[be._foot_sites])
-        np.testing.assert_allclose(s.body_pose[:3], ref.xpos[body], atol=0)
-        np.testing.assert_allclose(s.body_pose[3:], quat_to_rpy(ref.xquat[body]), atol=1e-9)
-        np.testing.assert_allclose(s.com_world, ref.subtree_com[body], atol=0)
+        np.testing.assert_array_equal(s.feet, ref.site_xpos[be._foot_sites])
+        np.testing.assert_allclose(s.pose[:3], ref.xpos[body], atol=0)
+        np.testing.assert_allclose(s.pose[3:], quat_to_rpy(ref.xquat[body]), atol=1e-9)
+        np.testing.assert_allclose(s.com, ref.subtree_com[body], atol=0)
         touch = [ref.sensor(f"{k}_touch").data[0] for k in robot.leg_names]
         np.testing.assert_array_equal(s.forces, touch)
         acc = np.array([ref.sensor(f"{k}_shoulder_acc").data for k in robot.leg_names])
-        np.testing.assert_allclose(s.shoulder_acc_z, acc @ ref.xmat[body].reshape(3, 3)[2] - GRAVITY, atol=1e-9)
+        np.testing.assert_allclose(s.acc, acc @ ref.xmat[body].reshape(3, 3)[2] - GRAVITY, atol=1e-9)
     assert be.energy_j > 0
 
 
@@ -369,13 +390,12 @@ def test_sensed_forces_are_the_mean_over_the_control_period():
     rng = np.random.default_rng(1)
     for _ in range(10):
         q = q0 + rng.uniform(-0.1, 0.1, q0.shape)
-        be.apply(q)
+        s = _period(be, q)
         ref.ctrl[:] = q.ravel()
         acc = np.zeros(robot.n_legs)
         for _ in range(be.n_substeps):
             mj.mj_step(m, ref)
             acc += [ref.sensor(f"{k}_touch").data[0] for k in robot.leg_names]
-        s = be.read()
         np.testing.assert_allclose(s.forces, acc / be.n_substeps, rtol=1e-12, atol=1e-12)
         np.testing.assert_array_equal(s.contact, s.forces > be.contact_threshold_n)
 

@@ -345,7 +345,10 @@ def test_watchdog_sends_safe_pose_while_the_step_hangs(board):
 def test_deadline_misses_are_counted_on_a_simulated_clock():
     now = [0.0]
 
-    class Dummy:
+    from cpgait.backends.contract import Backend
+
+    class Dummy(Backend):   # a real-time device of the contract that sends nothing
+        realtime = True
         applied = 0
 
         def apply(self, q):

@@ -1,12 +1,14 @@
 """Backends: where joint references go.
 
-Every backend offers the same small interface, so a walk does not care whether it drives
-an ideal kinematic model, a MuJoCo simulation or real servos:
+Every backend keeps the one contract of :mod:`.contract`: a subclass of its ``Backend`` that says
+by four capabilities what it offers (a compiled plant that senses forces, a video, a push, a
+real-time device), so a walk reads the contract instead of asking which methods a backend defines:
 
-    start(q_stance)   move safely to the stance pose q_stance, shape (n_legs, 3) [rad]
-    apply(q_ref)      send one control step's references, shape (n_legs, 3) [rad]
-    read()            a small dataclass with what the backend measured or sent
+    start(q0)         move to the start pose q0, shape (n_legs, 3) [rad]
+    metrics()         what it adds to metrics.json
     close()           stop safely and release resources (idempotent)
+
+The kinematic walker needs none: its plant is compiled into the step loop.
 
 Backends are context managers (``with backend: ...`` closes them). Leg order is
 :func:`cpgait.legs.leg_names`, joint order :data:`cpgait.legs.JOINTS`.

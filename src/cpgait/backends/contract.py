@@ -1,41 +1,61 @@
 """The one contract between a walk and the backend of its plant.
 
-The kinematic walker needs no backend (its plant is compiled into the step loop); every other
-plant has a backend, a subclass of :class:`Backend`, that says what it offers by these attributes
-and methods instead of by which of them it happens to define. :class:`cpgait.pipeline.walk.Walk`
-reads only these.
+The kinematic walker needs no backend (its plant is compiled into the step loop: a walk without a
+backend, ``None``); every other plant has a backend, a subclass of :class:`Backend`, that says what
+it offers by four capabilities, class attributes a walk reads instead of asking which methods a
+backend happens to define (:class:`cpgait.pipeline.walk.Walk` and
+:func:`cpgait.backends.ssc32.realtime.run_realtime` read only this contract):
 
-- a **compiled plant** (MuJoCo): ``plant`` (a :class:`cpgait.backends.plants.Plant` the step loop
-  drives) and ``sense`` (its :class:`~cpgait.backends.plants.Sense` buffers); the run then records
-  the physics arrays. ``advanced(n)`` is told how many control periods the loop took, a stop code
-  of the loop goes to ``stop_for(status)``, a stop found before the loop ran is ``pending_stop``
-  (raised by ``apply``), and a video asks for frames at ``next_frame_t`` [s] (-1: none), rendered by
-  ``capture(t, planned)``;
-- a **real-time** device (SSC-32): ``realtime`` True, stepped once per period on ``clock`` /
-  ``sleep`` (None: the monotonic clock) by :func:`cpgait.backends.ssc32.realtime.run_realtime`.
+- ``compiled_plant`` (MuJoCo; True for a backend that sets ``plant``): ``plant``, a
+  :class:`cpgait.backends.plants.Plant` the step loop drives in place of the kinematic walker, and
+  ``sense``, its :class:`~cpgait.backends.plants.Sense` buffers; it senses forces, so the run
+  records the physics arrays. ``advanced(n)`` is told how many control periods the loop took, a stop code of the loop
+  goes to ``stop_for(status)`` (which raises), and a stop found before the loop ran (while
+  settling) is ``pending_stop``, which the walk raises at its first step.
+- ``renders`` (MuJoCo): a video when one was asked for; frames due at ``next_frame_t`` [s] (-1:
+  none due), rendered by ``capture(t, planned)``.
+- ``can_push`` (MuJoCo): ``push(dv_world)`` changes the body's velocity (``cpgait view``'s push).
+- ``realtime`` (SSC-32): a device stepped once per period, beside the kinematic walker, on
+  ``clock`` / ``sleep`` (None: the monotonic clock) by
+  :func:`~cpgait.backends.ssc32.realtime.run_realtime`: ``apply(q_ref)`` sends one step's joint
+  references ``(N, 3)`` [rad], ``last_pulses_us`` ``(N, 3)`` int [us] is what it sent (the trace's
+  ``pulses``), ``watchdog_s`` [s] is the longest it may go without a step (None: no watchdog).
 
-A backend that can be pushed (MuJoCo: a body velocity change, ``cpgait view``'s push button) has
-``can_push`` True and ``push(dv_world)``.
-
-Every backend has ``name``, ``start(q0)`` (the start pose ``(N, 3)`` [rad]), ``metrics()`` (what it
-adds to ``metrics.json``) and ``close()`` (idempotent).
+Every backend has ``name``, ``start(q0)`` (the start pose ``(N, 3)`` [rad]), ``energy_j`` (the
+servos' positive work since the start [J], 0 where it is not measured), ``metrics()`` (what it adds
+to ``metrics.json``) and ``close()`` (idempotent). The defaults below are those of a backend
+without the capability.
 """
 
 from __future__ import annotations
 
 
 class Backend:
-    """The defaults of the contract (module docstring): no compiled plant, not real time, no video."""
+    """The defaults of the contract (module docstring): no capability."""
 
     name: str = ""
+    #: A video: ``next_frame_t``, ``capture``.
+    renders: bool = False
+    #: A push of the body: ``push``.
+    can_push: bool = False
+    #: A real-time device: ``apply``, ``clock``, ``sleep``, ``last_pulses_us``, ``watchdog_s``.
+    realtime: bool = False
+
     plant = None
     sense = None
-    realtime: bool = False
-    clock = None
-    sleep = None
     pending_stop = None
     next_frame_t: float = -1.0
-    can_push: bool = False
+    clock = None
+    sleep = None
+    last_pulses_us = None
+    watchdog_s: float | None = None
+    energy_j: float = 0.0
+
+    @property
+    def compiled_plant(self) -> bool:
+        """A compiled plant of its own, which senses forces (``plant`` set): ``plant``, ``sense``,
+        ``advanced``, ``stop_for``, ``pending_stop``."""
+        return self.plant is not None
 
     def start(self, q0) -> None:   # pragma: no cover - every backend defines it
         raise NotImplementedError
@@ -53,6 +73,10 @@ class Backend:
     def push(self, dv_world) -> float:
         """Change the body's velocity by ``dv_world`` (3,) [m/s]; returns the impulse [N s]."""
         raise NotImplementedError(f"backend {self.name!r} cannot be pushed")
+
+    def apply(self, q_ref):
+        """Send one real-time step's joint references ``q_ref`` ``(N, 3)`` [rad]."""
+        raise NotImplementedError(f"backend {self.name!r} is not a real-time device")
 
     def metrics(self) -> dict:
         """What the backend adds to the run's ``metrics.json``."""

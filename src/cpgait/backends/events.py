@@ -6,7 +6,7 @@ from __future__ import annotations
 class BackendStop(Exception):
     """The backend ended the run: ``reason`` (``"fell"``, ``"diverged"``), ``t_s`` the run time [s]
     when it happened, ``detail`` a one-line explanation. The trace recorded before the event is valid
-    (after a divergence MuJoCo has reset its state, so ``backend.read()`` no longer shows the robot)."""
+    (after a divergence MuJoCo has reset its state, so the backend's ``sense`` no longer shows the robot)."""
 
     def __init__(self, reason: str, t_s: float, detail: str):
         super().__init__(f"{reason} at t = {t_s:.3f} s: {detail}")

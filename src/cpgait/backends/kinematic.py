@@ -1,4 +1,4 @@
-"""The kinematic backend: an ideal walker without physics (issue 3 section 6).
+"""The kinematic walker: an ideal walker without physics (issue 3 section 6).
 
 Feet that touch the ground stay where they touched down and the body moves with them: at every
 step the body's planar motion is the rigid transform (rotation about z and translation, a 2-D
@@ -6,20 +6,18 @@ Kabsch fit) that keeps the feet in contact at the world positions they had the s
 body height is the neutral stance height, its roll and pitch zero; the ground is the plane z = 0.
 A foot is in contact when its height above the ground is at most ``contact_tol_m``.
 
-Backend interface (shared with the MuJoCo and SSC-32 backends):
-``start(q_ref)``, ``apply(q_ref)`` with ``q_ref`` ``(N, 3)`` [rad], ``read() -> Sensing``, ``close()``.
-
-The plant is the compiled kernels (numba; plain Python with ``NUMBA_DISABLE_JIT=1``), which
-:class:`KinematicBackend` wraps: :func:`kinematic_start` ``(q, state, consts)``,
-:func:`kinematic_apply` ``(q, state, consts)`` and :func:`kinematic_sense` ``(state, consts,
-feet_world, contact, body_pose, com_world, q_out)``, with the :class:`KinematicState` of
-:func:`kinematic_state` and the :class:`KinematicConsts` of :func:`kinematic_consts`.
+The walker needs no backend (:mod:`cpgait.backends.contract`): its plant is the compiled kernels
+(numba; plain Python with ``NUMBA_DISABLE_JIT=1``) that the step loop calls
+(:mod:`cpgait.backends.plants`): :func:`kinematic_start` ``(q, state, consts)``,
+:func:`kinematic_apply` ``(q, state, consts)`` with ``q`` ``(N, 3)`` [rad] and
+:func:`kinematic_sense` ``(state, consts, feet_world, contact, body_pose, com_world, q_out)``, with
+the :class:`KinematicState` of :func:`kinematic_state` and the :class:`KinematicConsts` of
+:func:`kinematic_consts`.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
@@ -27,34 +25,8 @@ from numba import njit
 
 from .. import kinematics
 from ..kinematics.body import _foot_body
-from ..kinematics.frames import _check_legs
 from ..robots.mass import MassModel, com_body_into, mass_model
 from ..robots.spec import RobotSpec
-
-
-@dataclass(frozen=True)
-class Sensing:
-    """What a backend reports after a step (``None`` where the backend cannot sense it).
-
-    Attributes:
-        t: time [s].
-        q: ``(N, 3)`` [rad] joint angles (measured, or the applied references for ideal backends).
-        feet_world: ``(N, 3)`` [m] foot positions in the world frame.
-        contact: ``(N,)`` bool, foot on the ground.
-        body_pose: ``(6,)`` x, y, z [m], roll, pitch, yaw [rad] of the body frame in the world.
-        com_world: ``(3,)`` [m] whole-robot centre of mass.
-        forces: ``(N,)`` [N] measured foot normal forces, or None.
-        shoulder_acc_z: ``(N,)`` [m/s^2] vertical acceleration at each shoulder, or None.
-    """
-
-    t: float
-    q: np.ndarray
-    feet_world: np.ndarray
-    contact: np.ndarray
-    body_pose: np.ndarray
-    com_world: np.ndarray
-    forces: np.ndarray | None = None
-    shoulder_acc_z: np.ndarray | None = None
 
 
 class KinematicConsts(NamedTuple):
@@ -229,52 +201,3 @@ def rigid_fit_2d(src: np.ndarray, dst: np.ndarray) -> tuple[float, np.ndarray]:
     src = np.ascontiguousarray(src, dtype=float)
     yaw, tx, ty = rigid_fit_2d_into(src, np.ascontiguousarray(dst, dtype=float), np.empty(2 * len(src)))
     return float(yaw), np.array([tx, ty])
-
-
-class KinematicBackend:
-    """Ideal walker for one robot. ``dt`` is the control period [s]. The compiled kernels
-    :func:`kinematic_start`, :func:`kinematic_apply` and :func:`kinematic_sense` are the plant; this
-    class holds its :class:`KinematicState` (``state``) and :class:`KinematicConsts` (``consts``)."""
-
-    name = "kinematic"
-
-    def __init__(self, robot: RobotSpec, dt: float, contact_tol_m: float = 1e-6):
-        self.robot = robot
-        self.dt = dt
-        self.contact_tol_m = contact_tol_m
-        self.consts = kinematic_consts(robot, contact_tol_m)
-        self.state = kinematic_state(robot.n_legs)
-        self._t = 0.0
-
-    def _q(self, q_ref) -> np.ndarray:
-        q = np.ascontiguousarray(q_ref, dtype=float)
-        _check_legs(self.robot, "q_ref", q)
-        return q
-
-    def start(self, q_ref: np.ndarray) -> None:
-        """Place the robot at the world origin, heading +x, with joint angles ``q_ref`` ``(N, 3)``."""
-        self._t = 0.0
-        kinematic_start(self._q(q_ref), self.state, self.consts)
-
-    def apply(self, q_ref: np.ndarray) -> None:
-        """Move the joints to ``q_ref`` ``(N, 3)`` [rad] and advance one control period."""
-        kinematic_apply(self._q(q_ref), self.state, self.consts)
-        self._t += self.dt
-
-    def read(self) -> Sensing:
-        """The state after the last :meth:`apply`."""
-        n = self.robot.n_legs
-        feet, contact, pose, com, q = np.empty((n, 3)), np.empty(n, dtype=np.bool_), np.empty(6), np.empty(3), \
-            np.empty((n, 3))
-        kinematic_sense(self.state, self.consts, feet, contact, pose, com, q)
-        return Sensing(self._t, q, feet, contact, pose, com, None, None)
-
-    def close(self) -> None:
-        """Nothing to release."""
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, *exc):
-        self.close()
-        return False

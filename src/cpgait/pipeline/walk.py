@@ -69,7 +69,7 @@ class Walk:
     updates its state in place); ``setpoints``: the :class:`~cpgait.pipeline.setpoints.SetPoints` it
     runs at now; ``source``: the temporal source at the set frequency; ``params`` and ``sense``: the
     step loop's stages and sensing buffers, the build's with a backend's compiled plant in place of
-    the kinematic walker (a backend whose ``plant`` is not None) and the run-time
+    the kinematic walker (:attr:`cpgait.backends.contract.Backend.compiled_plant`) and the run-time
     changes of the set-points.
     """
 
@@ -77,7 +77,7 @@ class Walk:
         self.built, self.backend = built, backend
         cfg, robot = built.cfg, built.robot
         self.n_steps = cfg.n_steps + 1
-        physics = backend is not None and backend.plant is not None   # a compiled plant of its own senses forces
+        physics = backend is not None and backend.compiled_plant   # it senses forces: the physics arrays
         self.params = built.params._replace(plant=backend.plant) if physics else built.params
         self.sense = backend.sense if physics else built.sense
         self.source = built.source
@@ -120,11 +120,11 @@ class Walk:
                 self.set_frequency(self._frequency_switch[1])   # between two chunks, at the switch's step
                 self._frequency_switch = None
             if self.k > 0 and be is not None and be.pending_stop is not None:
-                be.apply(b.state.q_ref.reshape(b.robot.n_legs, 3))   # raises the stop found while settling
+                raise be.pending_stop   # found while settling: the trace keeps the start row
             k1, pause = k_end, -1.0
             if self._frequency_switch is not None:   # end the chunk where the frequency changes
                 k1 = min(k1, max(self.k + 1, self._frequency_switch[0]))
-            frame_t = -1.0 if be is None else be.next_frame_t
+            frame_t = be.next_frame_t if be is not None and be.renders else -1.0
             if frame_t >= 0.0:   # end the chunk at the step whose period holds the next frame
                 pause = frame_t
                 k1 = min(k1, max(self.k + 1, math.ceil(frame_t / b.cfg.dt - 1e-9) + 1))

@@ -1,14 +1,12 @@
 """The MuJoCo physics backend: the robot of a :class:`RobotSpec` in the model of
 :func:`cpgait.robots.mjcf.build_mjcf`, its position servos driven by the controller's references.
 
-Interface (shared with the kinematic backend): ``start(q_ref)``, ``apply(q_ref)`` with ``q_ref``
-``(N, 3)`` [rad] advancing one control period = ``n_substeps`` physics steps (the control period
-must be an integer multiple of the timestep, checked), ``read() -> Sensing``, ``close()``.
-
-Each control period is one call of the compiled :func:`.kernel.control_period` through the plant
-(:attr:`MujocoBackend.plant`, :mod:`cpgait.backends.plants`): servo commands, the physics steps
-(MuJoCo's own ``mj_step``), servo work, accelerometers, sensing and the fall / divergence checks.
-The step loop drives the plant directly; :meth:`MujocoBackend.apply` runs one period of it.
+A backend of the contract (:mod:`cpgait.backends.contract`) with a compiled plant, a video and a
+push: ``start(q_ref)``, then the step loop drives :attr:`MujocoBackend.plant` directly
+(:mod:`cpgait.backends.plants`), each control period (``n_substeps`` physics steps; the control
+period must be an integer multiple of the timestep, checked) one call of the compiled
+:func:`.kernel.control_period`: servo commands, the physics steps (MuJoCo's own ``mj_step``), servo
+work, accelerometers, sensing and the fall / divergence checks.
 
 ``start`` resets to the ``home`` keyframe with the joints at ``q_ref``, lets the robot drop the start
 clearance and settle for ``settle_s`` holding ``q_ref``, then zeroes the run clock and the body's
@@ -20,28 +18,29 @@ stance for ``STAND_CHECK_S`` (2 s, or ``settle_s`` if longer): a fall, a body mo
 ``STAND_HEIGHT_TOL`` (15 %) of the stance height off its planned height, or a foot without load
 is a :class:`~cpgait.errors.CpgaitError` naming the reason, before the walk starts.
 
-Sensing (one :class:`~cpgait.backends.kinematic.Sensing` per control step):
+Sensing (the :attr:`MujocoBackend.sense` buffers, a :class:`~cpgait.backends.plants.Sense`, after
+every control period):
 
 =================  =========  ================================================================
 field              unit       source
 =================  =========  ================================================================
 ``q``              rad        joint positions ``qpos`` (N, 3)
-``feet_world``     m          foot sites (the FK foot point, the foot sphere's centre) (N, 3)
+``feet``           m          foot sites (the FK foot point, the foot sphere's centre) (N, 3)
 ``forces``         N          touch sensors around each foot: summed contact normal force (N,),
                               the mean over the control period's physics steps (``force_period_mean``,
                               default; False: the sample at the period's end; :func:`.kernel.control_period`)
 ``contact``        bool       ``forces > contact_threshold_n`` (``CONTACT_THRESHOLD_N`` = 0.5 N, ~3 % of a
                               foot's share; the one threshold of the polygon, the COP and the metrics)
-``body_pose``      m, rad     body origin x, y, z; roll, pitch, yaw (z-y-x Euler angles)
-``com_world``      m          true whole-robot centre of mass (``subtree_com`` of the body)
-``shoulder_acc_z`` m/s^2      world-vertical acceleration of each shoulder site (accelerometer
+``pose``           m, rad     body origin x, y, z; roll, pitch, yaw (z-y-x Euler angles)
+``com``            m          true whole-robot centre of mass (``subtree_com`` of the body)
+``acc``            m/s^2      world-vertical acceleration of each shoulder site (accelerometer
                               reading turned into the world frame, gravity removed: 0 at rest)
 =================  =========  ================================================================
 
 **Fall criterion** (checked after every control period; the run stops with
-:class:`~cpgait.backends.events.BackendStop` ``reason="fell"``; a fall while settling is raised by
-the first ``apply``, so the trace keeps its t = 0 row): the body box touches the ground (touch
-sensor ``body_touch`` > 0), or
+:class:`~cpgait.backends.events.BackendStop` ``reason="fell"``; a fall while settling is
+:attr:`~MujocoBackend.pending_stop`, raised by the walk's first step, so the trace keeps its t = 0
+row): the body box touches the ground (touch sensor ``body_touch`` > 0), or
 the body origin is less than ``fall_height_fraction`` (0.5) of the stance height above the ground
 under it, or ``|roll|`` or ``|pitch|`` exceeds ``fall_tilt_rad`` (0.6 rad, 34°) relative to the
 terrain's slope. **Divergence** (``reason="diverged"``): any MuJoCo warning (bad qacc, which makes
@@ -70,8 +69,8 @@ from .addresses import joint_addresses
 from .geometry import robot_model
 from ..events import BackendStop
 from ...stability.geometry import CONTACT_THRESHOLD_N
-from ..kinematic import Sensing, kinematic_consts
-from ..plants import PAUSED, empty_sense, make_plant, plant_period
+from ..kinematic import kinematic_consts
+from ..plants import empty_sense, make_plant
 from ..contract import Backend
 
 GRAVITY = 9.81
@@ -112,6 +111,7 @@ class MujocoBackend(Backend):
     """
 
     name = "mujoco"
+    renders = True
     can_push = True
 
     def __init__(self, robot: RobotSpec, dt: float, *, terrain: TerrainSpec | None = None,
@@ -146,6 +146,7 @@ class MujocoBackend(Backend):
         self._k = 0
         self._stop = None
         self._pending = None
+        self._start_xy = np.zeros(2)
         self._closed = False
         self._video = None
         self._viewer = None   # MuJoCo's interactive viewer (show)
@@ -180,7 +181,6 @@ class MujocoBackend(Backend):
 
         self._home = mujoco.mj_name2id(m, obj.mjOBJ_KEY, home)
         self.mass_kg = float(m.body_subtreemass[self._body])
-        self._nu = 3 * n
         servo = [int(a) for a in self._cadr]
         joint = [int(m.actuator_trnid[a, 0]) for a in servo]
         self._sign, self._offset = sign, offset
@@ -218,7 +218,6 @@ class MujocoBackend(Backend):
         #: The sensing buffers the plant writes after every step.
         self.sense = empty_sense(n)
         self._q_ref = np.zeros(3 * n)
-        self._resume = np.zeros(1, dtype=np.int64)
 
     @property
     def video_path(self) -> str | None:
@@ -237,8 +236,8 @@ class MujocoBackend(Backend):
 
     @property
     def stopped(self) -> BackendStop | None:
-        """The stop that ended the run, if any."""
-        return self._stop
+        """The stop that ended the run (a fall while settling included), if any."""
+        return self._stop if self._stop is not None else self._pending
 
     def advanced(self, n_periods: int) -> None:
         """Count ``n_periods`` control periods stepped through :attr:`plant` by the step loop."""
@@ -285,7 +284,6 @@ class MujocoBackend(Backend):
         self._mp.energy[0] = 0.0
         self._mp.acc_sq[:] = 0.0
         self._mp.force_acc[:] = 0.0
-        self._resume[0] = 0
         self._stop = None
         self._start_xy = d.xpos[self._body, :2].copy()
         self._mp.warn0[0] = 0            # settling: any warning at all is a divergence
@@ -356,31 +354,6 @@ class MujocoBackend(Backend):
             raise CpgaitError(f"q_ref has shape {q.shape}; expected ({self.robot.n_legs}, 3)")
         return q.ravel()
 
-    def apply(self, q_ref: np.ndarray) -> None:
-        """Command ``q_ref`` ``(N, 3)`` [rad] to the servos and advance one control period (the
-        plant's period, video frames inside it rendered at their times).
-
-        Raises :class:`BackendStop` when the robot fell or the simulation diverged (module docstring).
-        """
-        if self._pending is not None:
-            self._stop, self._pending = self._pending, None
-            raise self._stop
-        if self._stop is not None:
-            raise self._stop
-        self._q_ref[:] = np.reshape(q_ref, self._nu)   # NaN here: MuJoCo's BADCTRL warning -> "diverged"
-        t = self._k * self.dt
-        while True:
-            pause = self.next_frame_t
-            status = plant_period(self.plant, self._q_ref, t, pause, self._resume, self.sense)
-            if status != PAUSED:
-                break
-            self.capture(pause)
-        self._k += 1
-        if status != K.OK:
-            self.stop_for(status)
-        if self._video is not None:
-            self.capture(self._k * self.dt)
-
     def _raise_for(self, status: int, phase: str) -> None:
         """The :class:`BackendStop` of a kernel status (none for ``OK``)."""
         if status == K.OK:
@@ -398,13 +371,6 @@ class MujocoBackend(Backend):
                                          f"{self.fall_height_fraction:g} x stance height")
         raise BackendStop("fell", t, f"body tilted (roll {roll:.2f}, pitch {pitch:.2f} rad) beyond "
                                      f"{self.fall_tilt_rad:g} rad")
-
-    def read(self) -> Sensing:
-        """The measured state after the last step (module docstring table)."""
-        s = self.sense
-        return Sensing(t=self._k * self.dt, q=s.q.copy(), feet_world=s.feet.copy(), contact=s.contact.copy(),
-                       body_pose=s.pose.copy(), com_world=s.com.copy(), forces=s.forces.copy(),
-                       shoulder_acc_z=s.acc.copy())
 
     def capture(self, t: float, planned=None) -> None:
         """Render the video frame due at ``t`` [s] (if one is due) from the current state;
@@ -441,12 +407,12 @@ class MujocoBackend(Backend):
         not move), ``acc_rms_<leg>`` [m/s^2] (RMS of ``shoulder_acc_z`` over the control steps), the
         physics set-up (``physics_timestep_s``, ``physics_substeps``, ``terrain``, ``payload``) and the
         video's ``video_frames`` / ``video_render_fps`` when one was rendered."""
-        stop = self._stop if self._stop is not None else getattr(self, "_pending", None)
+        stop = self.stopped
         out = {"fell": bool(stop is not None and stop.reason == "fell"),
                "stop": stop.as_dict() if stop is not None else None,
                "energy_j": self.energy_j, "mass_kg": self.mass_kg}
         if stop is None or stop.reason != "diverged":
-            dist = float(np.linalg.norm(self.data.xpos[self._body, :2] - getattr(self, "_start_xy", 0.0)))
+            dist = float(np.linalg.norm(self.data.xpos[self._body, :2] - self._start_xy))
         else:
             dist = float("nan")
         out["cost_of_transport"] = self.energy_j / (self.mass_kg * GRAVITY * dist) if dist > 1e-3 else float("nan")

@@ -92,8 +92,9 @@ class Ssc32Backend(Backend):
     """
 
     name = "ssc32"
-    realtime = True  # driven on the monotonic clock by cpgait.backends.ssc32.realtime.run_realtime
-    senses = False   # reports pulses only: walk shadows it with the kinematic model for the trace
+    #: Driven on the monotonic clock by :func:`cpgait.backends.ssc32.realtime.run_realtime`; it
+    #: senses nothing (the walk runs the kinematic walker beside it for the trace).
+    realtime = True
 
     def __init__(self, calibration: Calibration, transport: Transport, control_hz: float = 50.0, *,
                  baud: int | None = None, clock: Callable[[], float] = time.monotonic,

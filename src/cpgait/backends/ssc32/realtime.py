@@ -1,4 +1,4 @@
-"""A fixed-rate control loop on the monotonic clock, for any backend.
+"""A fixed-rate control loop on the monotonic clock, for any real-time backend (:mod:`cpgait.backends.contract`).
 
     stats = run_realtime(step_fn, period_s=0.02, n_steps=1500, backend=backend, on_step=record)
 
@@ -29,6 +29,7 @@ from dataclasses import dataclass
 from typing import Any, Callable
 
 from ...errors import CpgaitError, check_positive
+from ..contract import Backend
 
 
 @dataclass(frozen=True)
@@ -86,20 +87,21 @@ class Watchdog:
                 return
 
 
-def run_realtime(step_fn: Callable[[int, float], Any], period_s: float, n_steps: int, backend,
+def run_realtime(step_fn: Callable[[int, float], Any], period_s: float, n_steps: int, backend: Backend,
                  on_step: Callable[[int, float, Any], None] | None = None, *, watchdog_s: float | None = None,
                  clock: Callable[[], float] = time.monotonic,
                  sleep: Callable[[float], None] = time.sleep) -> RealtimeStats:
     """Run ``n_steps`` steps at ``period_s`` (module docstring); return :class:`RealtimeStats`.
 
-    ``watchdog_s``: defaults to ``backend.watchdog_s`` when the backend has one; None and no such
-    attribute means no watchdog. It must exceed two periods.
+    ``backend``: a real-time device of the contract (:mod:`cpgait.backends.contract`: ``apply``,
+    ``close(reason)``, ``watchdog_s``). ``watchdog_s``: default the backend's; None there too means
+    no watchdog. It must exceed two periods.
     """
     period = check_positive("period_s", period_s)
     if int(n_steps) != n_steps or n_steps < 0:
         raise CpgaitError(f"n_steps = {n_steps!r} is not allowed; an integer >= 0 is required")
     if watchdog_s is None:
-        watchdog_s = getattr(backend, "watchdog_s", None)
+        watchdog_s = backend.watchdog_s
     if watchdog_s is not None and watchdog_s <= 2 * period:
         raise CpgaitError(f"watchdog_s = {watchdog_s:g} s is not allowed; more than two periods "
                           f"({2 * period:g} s) is required")
