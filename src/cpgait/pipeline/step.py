@@ -183,7 +183,8 @@ def _controller(tp, fb, sp, loop_kind, horizons, preview_hz, S, scr, advance):
     if advance > 0:
         t0 = S.t[0]
         advance_source(tp, S.osc, t0, scr)
-        _load_feedback(fb, tp, S, scr)
+        if fb.load_sigma > 0.0:
+            _load_feedback(fb, tp, S, scr)
         readout(tp, scr.new_osc, scr.new_phase)
         target = beta_target(tp.beta0, tp.change_t, tp.change_beta, t0 + tp.dt)
         beta_at_touchdown(S.phase[0], scr.new_phase[0], S.beta[0], target, scr.new_beta[0])
@@ -445,7 +446,8 @@ def run_chunk(k0, k1, robot, pause_t):
     tp, lp = P.temporal, P.loop
     n_h = P.horizons.shape[0]
     fb = P.feedback
-    offsets_on = (lp.kind > 0 and P.admittance.active) or fb.attitude_gain > 0.0 or fb.placement_gain_s > 0.0
+    attitude_on, placement_on = fb.attitude_gain > 0.0, fb.placement_gain_s > 0.0
+    offsets_on = (lp.kind > 0 and P.admittance.active) or attitude_on or placement_on
     for k in range(k0, k1):
         if S.resume[0] == 0:
             _controller(tp, P.feedback, P.spatial, lp.kind, P.horizons, P.preview_hz, S, scr, min(max(k, 0), 1))
@@ -468,9 +470,12 @@ def run_chunk(k0, k1, robot, pause_t):
         if physics:   # the measured loads, for the next step's load feedback
             for i in range(S.load.shape[0]):
                 S.load[i] = se.forces[i]
-        _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
-        _attitude(P.feedback, S, se, scr)
-        _placement(P.feedback, tp.dt, S, se)
+        if lp.kind > 0:
+            _feedback(lp, n_h, P.admittance, tp.dt, S, se, scr, tr, k, cop_x, cop_y)
+        if attitude_on:   # a stage call passes its tuples' every array: none while a stage is off
+            _attitude(P.feedback, S, se, scr)
+        if placement_on:
+            _placement(P.feedback, tp.dt, S, se)
         progress[0] = k + 1
 
 
