@@ -151,6 +151,30 @@ def test_pcrg_kernel_matches_shapely_and_the_weighted_mean_on_random_and_degener
             np.testing.assert_allclose(got, want[kind], rtol=0, atol=1e-12, err_msg=(kind, feet, f))
 
 
+def test_without_numba_s_dispatcher_internals_the_entry_point_is_the_kernel_itself():
+    """cpgait.pipeline.fastcall on a numba release whose dispatcher lacks the internals it reads: the
+    kernel comes back (numba's own dispatch), and calling it gives what the compiled entry gives."""
+    from numba import njit
+
+    from cpgait.pipeline.fastcall import entry_point
+
+    @njit
+    def add(a, b):
+        return a + b
+
+    class Reduced:   # a dispatcher with overloads but without typeof_pyval
+        overloads = {}
+
+        def __call__(self, *args):
+            return add(*args)
+
+    reduced = Reduced()
+    args = (np.arange(3.0), np.ones(3))
+    assert entry_point(reduced, args) is reduced
+    np.testing.assert_array_equal(entry_point(reduced, args)(*args), entry_point(add, args)(*args))
+    assert entry_point(add, args) is not add   # the real dispatcher: its compiled entry point
+
+
 def test_the_entry_point_shortcut_keys_exactly_what_numba_types():
     """cpgait.pipeline.fastcall: two argument values share a fingerprint exactly when numba's typeof
     gives them the same type, so an entry point kept under a fingerprint takes the arguments it was

@@ -41,10 +41,10 @@ def _fingerprint(x, typeof):
 def types_key(args: tuple):
     """A hashable key that two argument tuples share exactly when numba types them alike (each
     value's :func:`_fingerprint`), or None for a value numba types its own way."""
-    from numba.core.typing.typeof import Purpose, typeof
     try:
+        from numba.core.typing.typeof import Purpose, typeof
         return tuple([_fingerprint(a, lambda v: typeof(v, Purpose.argument)) for a in args])
-    except (TypeError, ValueError):
+    except (ImportError, AttributeError, TypeError, ValueError):   # (a numba without these internals: no key)
         return None
 
 
@@ -57,7 +57,11 @@ def entry_point(kernel, args: tuple, key=False):
     interns a type per array), paid whenever a walk's stage is rebuilt (an environment's action
     changing the gait); the arguments' :func:`_fingerprint` is a fraction of that, so the entry
     point found for a set of types is kept under their fingerprint and typeof runs once per set.
-    ``key``: the arguments' :func:`types_key` where the caller has it already."""
+    ``key``: the arguments' :func:`types_key` where the caller has it already.
+
+    The look-up reads numba's dispatcher internals (``typeof_pyval``, ``overloads``, the compile
+    result's ``entry_point``; tested with numba 0.68); where a numba release lacks them the kernel
+    itself is returned, so a walk runs the same, through numba's own dispatch."""
     if not hasattr(kernel, "overloads"):   # NUMBA_DISABLE_JIT: a plain function
         return kernel
     if key is False:   # not given: worked out here
@@ -65,9 +69,12 @@ def entry_point(kernel, args: tuple, key=False):
     known = _ENTRIES.setdefault(kernel, {})
     if key is not None and key in known:
         return known[key]
-    sig = tuple(kernel.typeof_pyval(a) for a in args)
-    found = kernel.overloads.get(sig)
-    call = found.entry_point if found is not None else kernel.compile(sig)
+    try:
+        sig = tuple(kernel.typeof_pyval(a) for a in args)
+        found = kernel.overloads.get(sig)
+        call = found.entry_point if found is not None else kernel.compile(sig)
+    except AttributeError:   # a numba whose dispatcher lacks these internals: its own dispatch, slower, the same result
+        call = kernel
     if key is not None:
         known[key] = call
     return call
