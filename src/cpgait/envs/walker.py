@@ -16,7 +16,7 @@ from ..pipeline.config import FIELD_BY_NAME, MAX_STEPS, from_dict, resolve
 from ..pipeline.notice import compile_notice
 from ..pipeline.walk import STEP_LOOP_NOTICE, Walk, make_backend
 from ..robots import get_robot
-from ..spatial import SUPPORT_END
+from ..companding import SUPPORT_END
 from . import _kernel
 from .action import ACTION_MODES, CpgAction, ResidualAction, check_corners, configured_parameters, cpg_table
 from .action import PARAMETERS  # noqa: F401  (cpgait.envs.walker.PARAMETERS, as before the action had its module)

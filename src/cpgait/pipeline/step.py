@@ -158,8 +158,9 @@ def _copy2(src, dst):
 def _load_feedback(fb, tp, S, scr):
     """The load feedback (:mod:`cpgait.temporal.feedback`) on the new source state ``scr.new_osc``:
     each ACPO node turned by its foot's last measured load ``S.load`` at its companded phase
-    ``S.cphase``; the rates into ``S.fb_rate``. Off (nothing done) for sigma 0 or another source."""
-    if fb.load_sigma <= 0.0 or tp.kind != SOURCE_ACPO:
+    ``S.cphase``; the rates into ``S.fb_rate``. Called for sigma > 0 only (:func:`_controller`);
+    nothing done for another source."""
+    if tp.kind != SOURCE_ACPO:
         return
     load_feedback_into(scr.new_osc[0], S.cphase[0], S.load, fb.load_sigma, fb.load_ref_n, tp.dt, S.fb_rate)
 
@@ -341,9 +342,8 @@ def _record(S, se, tr, k, cop_x, cop_y):
 @njit(**STAGE)
 def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
     """The stability loop after step ``k``: DF (and the admittance's offsets) for the next step;
-    ``n_h`` preview samples (0: the current reference), ``ap`` the admittance."""
-    if lp.kind <= 0:
-        return
+    ``n_h`` preview samples (0: the current reference), ``ap`` the admittance. Called with a loop
+    only (``lp.kind > 0``, :func:`run_chunk`)."""
     n = S.dz.shape[0]
     kind = lp.kind
     if kind == PCRG_SWAY:   # the planned sway at this phase, a point of the DF = 0 feet: moved with DF
@@ -383,9 +383,7 @@ def _feedback(lp, n_h, ap, dt, S, se, scr, tr, k, cop_x, cop_y):
 def _attitude(fb, S, se, scr):
     """The attitude reflex (:mod:`cpgait.temporal.feedback`) after a step: the next step's foot
     height offsets ``S.att_dz`` of the planned-support feet from the body's measured roll and pitch
-    (``se.pose``) and this step's planned feet. Off (nothing done) for gain 0."""
-    if fb.attitude_gain <= 0.0:
-        return
+    (``se.pose``) and this step's planned feet. Called for gain > 0 only (:func:`run_chunk`)."""
     for i in range(S.dz.shape[0]):
         scr.stance[i] = S.cphase[0, i] < SUPPORT_END
     attitude_offsets_into(S.feet[0], scr.stance, se.pose[3], se.pose[4], fb.attitude_gain, S.att_dz)
@@ -395,9 +393,7 @@ def _attitude(fb, S, se, scr):
 def _placement(fb, dt, S, se):
     """The foot placement (:mod:`cpgait.temporal.feedback`) after a step: the body's velocity
     (``S.vel``: low-passed from ``se.pose``'s change over the period), the touch-downs latched, the
-    next step's lateral offsets ``S.place_dy``. Off (nothing done) for gain 0."""
-    if fb.placement_gain_s <= 0.0:
-        return
+    next step's lateral offsets ``S.place_dy``. Called for gain > 0 only (:func:`run_chunk`)."""
     pose, v = se.pose, S.vel
     if v[4] > 0.0:   # a previous position: the velocity over this period, low-passed
         a = dt / (fb.velocity_filter_s + dt)

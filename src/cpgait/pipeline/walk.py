@@ -26,7 +26,7 @@ from ..backends.kinematic import kinematic_start
 from ..backends.plants import BACKEND_KINDS, PAUSED, PLANT_KINEMATIC
 from ..errors import CpgaitError
 from ..robots.spec import RobotSpec
-from ..spatial import SUPPORT_END
+from ..companding import SUPPORT_END
 from . import step, trace
 from .robot import StepLoop
 from .rollout import trace_spec
