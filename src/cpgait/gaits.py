@@ -81,6 +81,14 @@ class GaitSpec:
             raise CpgaitError(f"{name} = {b:g} is outside the range [{lo:g}, {hi:g}] of gait {self.name!r}")
         return b
 
+    def min_feet_down(self, beta: float | None = None, n_legs: int = 4, samples: int = 1000) -> int:
+        """The fewest feet in planned support over a cycle at ``beta`` (default: ``default_beta``),
+        sampled at ``samples`` phases: 2 or fewer is a gait that balances only dynamically."""
+        b = self.default_beta if beta is None else beta
+        t = (np.arange(samples)[:, None] + 0.5) / samples   # mid-samples: no lift-off exactly on one
+        down = np.mod(t - self.offsets(b, n_legs)[None, :], 1.0) < b
+        return int(down.sum(axis=1).min())
+
     def offsets(self, beta: float | None = None, n_legs: int = 4) -> np.ndarray:
         """Validated per-leg offsets ``(n_legs,)`` in [0, 1) for this beta (default: ``default_beta``)."""
         b = self.check(self.default_beta if beta is None else beta, n_legs)

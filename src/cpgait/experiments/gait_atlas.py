@@ -36,8 +36,8 @@ DURATION_S, QUICK_DURATION_S = 20.0, 4.0
 REPEATS, QUICK_REPEATS = 3, 1
 #: The feedback settings of the columns: name -> walk fields.
 FEEDBACK = {"off": {}, "load": {"load_feedback": 2.0}, "attitude": {"attitude_reflex": 0.5},
-            "placement": {"placement_gain_s": 0.2},
-            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.2}}
+            "placement": {"placement_gain_s": 0.1},
+            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.1}}
 #: Start perturbations of every repeat (as Table 2's: the start phases, position and heading).
 PERTURBATION = {"phase_jitter": 0.02, "pose_jitter_mm": 2.0, "yaw_jitter_deg": 1.0}
 #: Issue 25's trot targets, the colour of an executed cell.

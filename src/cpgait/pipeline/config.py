@@ -68,6 +68,9 @@ MIN_STEPS_PER_CYCLE = 4
 MAX_TRACE_BYTES = 4 * 2**30
 #: The MuJoCo backend's settling time before the run [s] when none is given.
 DEFAULT_SETTLE_S = 0.5
+#: The start ramp of a gait with two feet or fewer down, in its stepping cycles, when none is given:
+#: from a stand, a full stroke at once pitches the body on its first pair of feet (docs/gaits.md).
+START_RAMP_CYCLES = 2.0
 #: The SSC-32 link rate when none is given.
 DEFAULT_BAUD = 115200
 #: ``--video`` without a file name: this file in the output folder.
@@ -389,6 +392,11 @@ class WalkConfig:
                                         "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
                                         metavar="X,Y")
     turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
+    start_ramp_s: float | None = _field("spatial", None, "start: the stroke and step height grow from 0 to their values over this "
+                                        "time (a standing robot breaking into a dynamic gait)", unit="s", lo=0.0,
+                                        hi=60.0, optional=True, flag="--start-ramp", metavar="S",
+                                        default_help="2 cycles for a gait with 2 feet or fewer down (trot, pace, "
+                                        "bound, gallops), else 0")
     # ---- stability loop (section 5.1) -----------------------------------------------------------
     pcrg: str = _field("stability", "bfp", "pressure-centre reference of the loop (cpgait.stability.pcrg); "
                        "none = no loop", "str", choices=PCRG_KINDS, nominal='none')
@@ -702,6 +710,10 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
                 ch[spec.name] = scaled(builtin, spec.unit, s)
         if cfg.frequency_hz is None:   # the robot's frequency, checked as a given one is at construction
             check_run_size(cfg.duration_s, cfg.control_hz, ch["frequency_hz"])
+        if cfg.start_ramp_s is None:   # a gait that balances by stepping starts with short steps
+            from ..gaits import get_gait
+            dynamic = cfg.spatial == "parametric" and get_gait(cfg.gait).min_feet_down(beta, robot.n_legs) <= 2
+            ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if dynamic else 0.0
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm

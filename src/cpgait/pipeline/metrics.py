@@ -1,6 +1,7 @@
 """The summary of a run (``metrics.json``, docs/output.md) from its arrays.
 
-Definitions, in full: ``docs/output.md``. Margins and speed are taken after the first gait cycle.
+Definitions, in full: ``docs/output.md``. Margins and speed are taken after the first gait cycle (after the start ramp's end and one
+cycle more, where a walk starts with one).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
     the contact metrics of :func:`cpgait.pipeline.metrics_contact.physics_contact_metrics`: does the
     robot walk the commanded gait (docs/physics-walk.md)?"""
     t = a["t"]
-    settled = t >= min(1.0 / cfg.frequency_hz, t[-1] / 2)
+    settled = t >= min((cfg.start_ramp_s or 0.0) + 1.0 / cfg.frequency_hz, t[-1] / 2)
     x = a["body_pose"][:, 0]
     xy = a["body_pose"][:, :2]
     t_s = t[settled]

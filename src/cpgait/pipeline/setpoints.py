@@ -256,6 +256,18 @@ def set_foot_path(w, stroke_mm: float | None = None, step_height_mm: float | Non
     w.params = _with_sway(b, points, w.params)
 
 
+def start_on_current_path(w) -> None:
+    """Put every leg of the walk ``w`` on the current foot path now, not at its next lift-off: for
+    a walk that has not started (no foot has moved, so none jumps)."""
+    b = w.built
+    sp, s = b.spatial, b.state
+    if not isinstance(sp, ParametricSpatial):
+        return
+    for i in range(b.robot.n_legs):
+        s.tab[0, i] = sp.table_index(float(s.beta[0, i]))
+    prepare_tables(w)
+
+
 def set_joint_offsets(w, q_offset_rad) -> None:
     """Add ``q_offset_rad`` ``(N, 3)`` [rad] (coxa, femur, tibia per leg) to the joint references of
     the walk ``w`` from the next step on (0: the CPG's references alone)."""

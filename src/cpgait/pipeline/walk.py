@@ -32,7 +32,8 @@ from .robot import StepLoop
 from .rollout import trace_spec
 from .notice import compile_notice
 from .build import Built, build
-from .setpoints import SetPoints, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets
+from .setpoints import (SetPoints, change_gait, set_df, set_foot_path, set_frequency, set_joint_offsets,
+                        start_on_current_path)
 from .config import WalkConfig, resolve
 from .metrics import add_margins, walk_metrics
 
@@ -91,6 +92,13 @@ class Walk:
                                   (max(1, math.ceil(cfg.switch_at_s / cfg.dt - 1e-9)), cfg.switch_frequency_hz))
         #: this walk's step-loop argument (:meth:`robot`), made anew when a stage or the trace is replaced
         self._loop = StepLoop()
+        #: the start ramp while it runs: (its steps, the stroke and step height [mm] it grows to), else None
+        self._ramp = None
+        n_ramp = math.ceil((cfg.start_ramp_s or 0.0) / cfg.dt - 1e-9)
+        if n_ramp > 1 and cfg.spatial == "parametric":
+            self._ramp = (n_ramp, self.setpoints.stroke_mm, self.setpoints.step_height_mm)
+            self._ramp_path(0)
+            start_on_current_path(self)   # the start pose: every foot down, on the ramp's first path
 
     def robot(self):
         """The :class:`cpgait.pipeline.robot.Robot` of this walk's stages, trace and progress as
@@ -116,12 +124,14 @@ class Walk:
         if k_end > self.n_steps:   # the compiled loop writes the trace's rows unchecked
             raise ValueError(f"run_to({k_end}): the trace holds {self.n_steps} steps; grow() it first")
         while self.k < k_end:
+            if self._ramp is not None:   # the start ramp's path for this step (each leg takes it at its lift-off)
+                self._ramp_path(self.k)
             if self._frequency_switch is not None and self.k >= self._frequency_switch[0]:
                 self.set_frequency(self._frequency_switch[1])   # between two chunks, at the switch's step
                 self._frequency_switch = None
             if self.k > 0 and be is not None and be.pending_stop is not None:
                 raise be.pending_stop   # found while settling: the trace keeps the start row
-            k1, pause = k_end, -1.0
+            k1, pause = (k_end if self._ramp is None else self.k + 1), -1.0
             if self._frequency_switch is not None:   # end the chunk where the frequency changes
                 k1 = min(k1, max(self.k + 1, self._frequency_switch[0]))
             frame_t = be.next_frame_t if be is not None and be.renders else -1.0
@@ -163,8 +173,22 @@ class Walk:
     def set_foot_path(self, stroke_mm: float | None = None, step_height_mm: float | None = None,
                       turn_rate: float | None = None, prepare=None, check: bool = True) -> None:
         """A new stroke [mm], step height [mm] and/or turn rate [-1, 1]; each leg takes it at its next
-        lift-off (:func:`cpgait.pipeline.setpoints.set_foot_path`)."""
+        lift-off (:func:`cpgait.pipeline.setpoints.set_foot_path`). It ends a start ramp
+        (``start_ramp_s``) still running: the stroke is the one given here, or the ramp's full one."""
+        if self._ramp is not None:
+            stroke_mm = self._ramp[1] if stroke_mm is None else stroke_mm
+            step_height_mm = self._ramp[2] if step_height_mm is None else step_height_mm
+            self._ramp = None
         set_foot_path(self, stroke_mm, step_height_mm, turn_rate, prepare, check)
+
+    def _ramp_path(self, k: int) -> None:
+        """The start ramp's foot path at step ``k``: stroke and step height ``min(1, (k + 1) / n)``
+        of their set values over its ``n`` steps (the last ends the ramp)."""
+        n_ramp, stroke, height = self._ramp
+        r = min(1.0, (k + 1) / n_ramp)
+        if k + 1 >= n_ramp:
+            self._ramp = None
+        set_foot_path(self, stroke_mm=stroke * r, step_height_mm=height * r, check=False)
 
     def set_joint_offsets(self, q_offset_rad) -> None:
         """Add ``q_offset_rad`` ``(N, 3)`` [rad] to the joint references from the next step on."""

@@ -14,12 +14,16 @@ Added (names as in :mod:`cpgait.robots.mjcf`, so the backend reads both alike):
   sloped (the model's own planes are then removed), and the payload box on the base; a light and
   the tracking camera ``track``; the physics timestep of the run and the ``implicitfast`` integrator;
 * per leg joint a **position servo** ``<leg>_<joint>`` (the model's own actuators on the leg joints
-  are removed: torque motors cannot follow joint references). Stated gains, the built-in servo's
-  rules with the model's torque: ``forcerange = ± tau_max``, ``kp = tau_max / 3 deg`` (full torque at
-  a 3° error), ``kv = tau_max / speed_max`` (the motor's torque-speed line), with ``tau_max`` the
-  joint's actuator force range in the model (an actuator's force or control range times its gear,
-  else the joint's ``actuatorfrcrange``, a URDF's ``effort``), else ``M g (L2 + L3) / 2`` (half the
-  robot's weight at the femur + tibia length), and ``speed_max`` 10 rad/s;
+  are removed: torque motors cannot follow joint references), a PD on the joint angle whose gains
+  come from the model's weight ``W``, leg length ``L`` (femur + tibia) and torques (:func:`servo_gains`):
+  ``forcerange = ± tau_max``, with ``tau_max`` the joint's actuator force range in the model (an
+  actuator's force or control range times its gear, else the joint's ``actuatorfrcrange``, a
+  URDF's ``effort``), else ``W L / 2``; the stiffness ``kp`` that lets half the weight at half the
+  leg length (a pair of feet carrying the body, as in a trot) bend the joint by :data:`SAG_RAD`,
+  and at most ``tau_max / 3°`` (full torque at a 3° error); the derivative gain ``kv`` that gives
+  the joint with half the mass at half the leg length the damping ratio :data:`DAMPING_RATIO`. Both
+  numbers are design choices measured on the corpus' trot and crawl (docs/gaits.md); the model's
+  own joint damping, armature and friction stay as it states them;
 * per leg the sites ``<leg>_foot`` (the foot point), ``<leg>_touch`` (a sphere of 1.5 foot radii,
   at least 15 mm, around it: the touch sensor ``<leg>_touch``, the summed normal force) and
   ``<leg>_shoulder`` at the mount (accelerometer ``<leg>_shoulder_acc``); on the base the site
@@ -43,8 +47,14 @@ from ...robots.mjcf import scene_parts_mjcf
 from .addresses import free_joint
 from .model_file import compile_spec, load_spec
 
+#: [rad/s] the joint speed limit a URDF export states (the model has none of its own).
 SPEED_MAX_RAD_S = 10.0
+#: [rad] the servo error at which its torque saturates: the stiffest servo is ``tau_max`` over it.
 SATURATION_RAD = math.radians(3.0)
+#: [rad] how far half the robot's weight at half the leg length bends a servo (its stiffness).
+SAG_RAD = math.radians(4.0)
+#: The servo's damping ratio with half the robot's mass at half the leg length on it.
+DAMPING_RATIO = 0.2
 GRAVITY = 9.81
 #: The geom groups MuJoCo's renderer and viewer draw by default (``mjvOption.geomgroup``), and the
 #: one a model's collision geoms are moved to when it has no visual geoms (cpgait's visual group).
@@ -110,6 +120,19 @@ def _show_collision_if_no_visual(geoms) -> None:
             g.group = VISIBLE_GROUP
 
 
+def servo_gains(tau_max: np.ndarray, weight_n: float, leg_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(kp, kv)`` (3N,) [N m/rad, N m s/rad] of the position servos of a robot of weight
+    ``weight_n`` [N] and leg length ``leg_m`` [m] (femur + tibia) whose joints' torque limits are
+    ``tau_max`` (3N,) [N m] (module docstring): ``kp = min(tau_max / SATURATION_RAD, tau_load /
+    SAG_RAD)`` with ``tau_load = (weight / 2) (leg / 2)``, half the weight at half the leg length
+    (a pair of feet carrying the body); ``kv = 2 DAMPING_RATIO sqrt(kp m r^2)`` with ``m`` half the
+    mass at ``r`` half the leg length, the joint's damping ratio with that load on it."""
+    tau_load = 0.5 * weight_n * 0.5 * leg_m
+    kp = np.minimum(tau_max / SATURATION_RAD, tau_load / SAG_RAD)
+    kv = 2.0 * DAMPING_RATIO * np.sqrt(kp * 0.5 * weight_n / GRAVITY * (0.5 * leg_m) ** 2)
+    return kp, kv
+
+
 def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: np.ndarray, terrain=None,
                    payload=None) -> Scene:
     """The :class:`Scene` of ``robot`` (a :class:`~cpgait.robots.spec.RobotSpec` with a ``model``),
@@ -126,7 +149,7 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
     offset = np.array([o for leg in ref.legs for o in leg.offset_rad])
     weight = float(user.body_subtreemass[user.body(ref.base).id]) * GRAVITY
     tau = _torque_limits(user, joints, 0.5 * weight * (robot.leg.femur_m + robot.leg.tibia_m))
-    kp, kv = tau / SATURATION_RAD, tau / SPEED_MAX_RAD_S
+    kp, kv = servo_gains(tau, weight, robot.leg.femur_m + robot.leg.tibia_m)
     spec = load_spec(path)
     spec.option.timestep = timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
