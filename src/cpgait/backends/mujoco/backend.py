@@ -90,6 +90,18 @@ def quat_to_rpy(q) -> np.ndarray:
     return np.array([roll, pitch, yaw])
 
 
+def servo_lead(m: mujoco.MjModel, actuators) -> np.ndarray:
+    """``kv / kp`` [s] of each position servo in ``actuators`` (ids, leg order), from the model's
+    actuator parameters (``gainprm[0] = kp``, ``biasprm = (0, -kp, -kv)``); 0 for a servo without a
+    derivative term (:func:`cpgait.backends.mujoco.kernel.control_period`)."""
+    out = np.zeros(len(actuators))
+    for k, a in enumerate(actuators):
+        kp, kv = float(m.actuator_gainprm[a, 0]), -float(m.actuator_biasprm[a, 2])
+        if m.actuator_biastype[a] == mujoco.mjtBias.mjBIAS_AFFINE and kp > 0.0 and kv > 0.0:
+            out[k] = kv / kp
+    return out
+
+
 def substeps(control_dt: float, timestep: float) -> int:
     """Physics steps per control period; raises unless ``control_dt`` is an integer multiple of ``timestep``."""
     n = int(round(control_dt / timestep))
@@ -207,7 +219,7 @@ class MujocoBackend(Backend):
             acc_adr=np.array([adr(f"{k}_shoulder_acc") + np.arange(3) for k in names], dtype=np.int64),
             qpos_adr=per_joint(self._qadr), qvel_adr=per_joint([m.jnt_dofadr[j] for j in joint]),
             actuator=per_joint(servo), joint_sign=np.ascontiguousarray(sign, dtype=float),
-            joint_offset=np.ascontiguousarray(offset, dtype=float),
+            joint_offset=np.ascontiguousarray(offset, dtype=float), ref_lead=servo_lead(m, servo), q_last=np.zeros(3 * n),
             gravity=float(GRAVITY), contact_n=float(self.contact_threshold_n), force_mean=bool(self.force_period_mean),
             ground=int(ground), tan_slope=float(self._tan_slope), cos_slope=float(self._cos_slope),
             fall_height=float(self._fall_height_m), fall_tilt=float(self.fall_tilt_rad), pitch_ref=float(self._pitch_ref),
@@ -275,6 +287,7 @@ class MujocoBackend(Backend):
         d.qpos[self._qadr] = q_model
         d.ctrl[self._cadr] = q_model
         self._q_ref[:] = q
+        self._mp.q_last[:] = q
         mujoco.mj_forward(m, d)
         n_settle = int(round(self.settle_s / m.opt.timestep))
         if n_settle:

@@ -66,7 +66,13 @@ def control_period(mp, n_substeps, account, q_ref, se):
             inside it) or for sensing only; 2 for the settling check (divergence and fall checks only).
         q_ref: ``(3N,)`` [rad] servo references, written to ``ctrl`` when ``n_substeps > 0``. Joint
             angles map to the model's as ``q_model = sign (q - offset)`` (``mp.joint_sign``,
-            ``mp.joint_offset``: 1 and 0 for cpgait's own models).
+            ``mp.joint_offset``: 1 and 0 for cpgait's own models). A PD servo (one with a
+            derivative gain ``kv``: an imported robot's, :mod:`cpgait.backends.mujoco.scene`)
+            follows the references as a trajectory: over the period its reference moves linearly
+            from the last period's to this one, at the velocity ``v`` that takes, which enters its
+            derivative term (``ctrl = q + (kv / kp) v``: torque ``kp (q - q_joint) + kv (v -
+            qdot)``); a servo without ``kv`` (the built-ins', whose damping is the motor's own)
+            holds each reference over its period (``mp.ref_lead`` 0).
         se: the sensing buffers (:class:`cpgait.backends.plants.Sense`), written: forces [N], q [rad],
             feet [m, world], body pose (x, y, z [m], roll, pitch, yaw [rad], z-y-x Euler), COM [m],
             shoulder world-vertical accelerations [m/s^2] (gravity removed), the servos' joint torques
@@ -88,12 +94,17 @@ def control_period(mp, n_substeps, account, q_ref, se):
     n = mp.acc_sq.shape[0]
     sgn, off = mp.joint_sign, mp.joint_offset
     if n_substeps > 0:
-        for i in range(n):
-            for k in range(3):
-                j = 3 * i + k
-                mp.ctrl[mp.actuator[i, k]] = (q_ref[j] - off[j]) * sgn[j]
         acc = mp.force_acc
+        lead, last = mp.ref_lead, mp.q_last
         for _ in range(n_substeps):
+            w = (acc[n] + 1.0) / mp.n_substeps   # the period's share done after this physics step
+            for i in range(n):
+                for k in range(3):
+                    j = 3 * i + k
+                    q = q_ref[j]
+                    if lead[j] > 0.0:   # a PD servo: the reference as a trajectory over the period
+                        q = last[j] + w * (q_ref[j] - last[j]) + lead[j] * (q_ref[j] - last[j]) / mp.dt
+                    mp.ctrl[mp.actuator[i, k]] = (q - off[j]) * sgn[j]
             mp.mj_step(mp.model_ptr, mp.data_ptr)
             for i in range(n):
                 acc[i] += sensordata[mp.touch_adr[i]]
@@ -133,6 +144,8 @@ def control_period(mp, n_substeps, account, q_ref, se):
     if account == 1:   # the period ended: the next one averages its own physics steps
         for i in range(n + 1):
             mp.force_acc[i] = 0.0
+        for j in range(3 * n):   # and its references start from this one's
+            mp.q_last[j] = q_ref[j]
     if account == 0:
         return OK
     if account == 1:
@@ -204,6 +217,8 @@ class MujocoPlant(NamedTuple):
     actuator: "i8[N,3]"       # each joint's servo (actuator index)
     joint_sign: "f8[3N]"      # q_model = sign (q - offset), leg order
     joint_offset: "f8[3N]"    # [rad]
+    ref_lead: "f8[3N]"        # [s] kv / kp of each PD servo (0: a servo without a derivative term)
+    q_last: "f8[3N]"          # [rad] the references of the last control period (cpgait angles)
     # sensing
     gravity: "f8"             # [m/s^2]
     contact_n: "f8"           # [N] contact threshold (CONTACT_THRESHOLD_N)
