@@ -106,8 +106,12 @@ def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, 
     for name, leg in zip(robot.leg_names, m.legs):
         at = "-" if leg.foot_xyz_m is None else ", ".join(f"{1e3 * v:.1f}" for v in leg.foot_xyz_m)
         lines.append(f"| {name} | {leg.foot} | {at} |")
-    lines += ["", f"foot radius {1e3 * m.foot_radius_m:.1f} mm; the servos: force limit the model's, kp = force limit "
-                  f"/ 3 deg, kv = force limit / 10 rad/s (cpgait.backends.mujoco.scene)", ""]
+    from ..backends.mujoco.scene import DAMPING_RATIO, SAG_RAD, SATURATION_RAD
+    lines += ["", f"foot radius {1e3 * m.foot_radius_m:.1f} mm; the servos: force limit the model's; kp: half the "
+                  f"weight at half the leg length bends a joint {math.degrees(SAG_RAD):g} deg, at most the force limit "
+                  f"at {math.degrees(SATURATION_RAD):g} deg; kv: damping ratio {DAMPING_RATIO:g} with half the mass at "
+                  f"half the leg length; the references followed as a trajectory "
+                  f"(cpgait.backends.mujoco.scene.servo_gains)", ""]
     lines += ["## Masses", "",
               f"total {robot.total_mass_kg:.3f} kg: body {robot.body_mass_kg:.3f} kg, per leg coxa "
               f"{robot.coxa_mass_kg:.3f}, femur {robot.femur_mass_kg:.3f}, tibia {robot.tibia_mass_kg:.3f} kg", ""]
