@@ -7,8 +7,8 @@ beta 0.6, no stability loop, flat ground, ``--duration`` s. Over the last ``--wi
 each leg's phase relative to LF (the circular mean of the phase difference, in cycles), how tightly
 it holds (the mean resultant length R, 1 = locked), and names the registry gait whose offsets are
 nearest. ``--repeats`` seeded repeats per cell (repeat ``r``: ``seed = r`` and the start
-perturbations of Table 2, as the gait atlas's); no start ramp, so that every start gait begins
-alike. Prints a markdown table (per cell: the repeats' circular mean, the lowest R, and the
+perturbations of Table 2, as the gait atlas's); no start ramp and no foot placement, so that
+every start gait begins alike and the load feedback acts alone. Prints a markdown table (per cell: the repeats' circular mean, the lowest R, and the
 nearest gait of each repeat) and draws ``--figure`` (one panel per start gait: each repeat's
 relative phases against the frequency, with the feedback and without).
 
@@ -63,6 +63,7 @@ def one(args: tuple) -> dict:
 
     r = cpgait.walk(robot="quadruped", gait=gait, beta=BETA, frequency_hz=hz, coupling=coupling,
                     load_feedback=sigma, pcrg="none", backend="mujoco", duration_s=duration, start_ramp_s=0.0,
+                    placement_gain_s=0.0,
                     seed=seed, **PERTURBATION)
     a, m = r.arrays, r.metrics
     rel, hold = relative_phases(a["phase"][a["t"] >= duration - window])

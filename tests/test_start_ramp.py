@@ -98,3 +98,13 @@ def test_servo_gains_stiffness_from_the_weight_capped_by_the_torque():
     assert kp[1] == pytest.approx(0.5 / SATURATION_RAD)     # weak motor: full torque at 3 deg
     m, r = 0.5 * weight / GRAVITY, 0.5 * leg
     assert kv == pytest.approx(2.0 * DAMPING_RATIO * np.sqrt(kp * m * r * r))
+
+
+def test_the_foot_placement_is_on_by_default_for_a_dynamic_gait_where_the_velocity_is_sensed():
+    from cpgait.pipeline.config import DYNAMIC_PLACEMENT_GAIN_S
+    assert resolve(WalkConfig(gait="trot", backend="mujoco")).placement_gain_s == DYNAMIC_PLACEMENT_GAIN_S
+    assert resolve(WalkConfig(gait="trot")).placement_gain_s == 0.0                      # kinematic: not sensed
+    assert resolve(WalkConfig(gait="wave", backend="mujoco")).placement_gain_s == 0.0    # the crawl: off
+    assert resolve(WalkConfig(gait="trot", backend="mujoco", placement_gain_s=0.0)).placement_gain_s == 0.0
+    with pytest.raises(cpgait.CpgaitError, match="placement_gain_s"):
+        WalkConfig(gait="trot", placement_gain_s=0.1)                                    # asked for, not sensed

@@ -35,7 +35,8 @@ SWEEP = True
 DURATION_S, QUICK_DURATION_S = 20.0, 4.0
 REPEATS, QUICK_REPEATS = 3, 1
 #: The feedback settings of the columns: name -> walk fields.
-FEEDBACK = {"off": {}, "load": {"load_feedback": 2.0}, "attitude": {"attitude_reflex": 0.5},
+FEEDBACK = {"off": {"placement_gain_s": 0.0}, "load": {"load_feedback": 2.0, "placement_gain_s": 0.0},
+            "attitude": {"attitude_reflex": 0.5, "placement_gain_s": 0.0},
             "placement": {"placement_gain_s": 0.1},
             "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.1}}
 #: Start perturbations of every repeat (as Table 2's: the start phases, position and heading).

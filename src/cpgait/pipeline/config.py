@@ -71,6 +71,9 @@ DEFAULT_SETTLE_S = 0.5
 #: The start ramp of a gait with two feet or fewer down, in its stepping cycles, when none is given:
 #: from a stand, a full stroke at once pitches the body on its first pair of feet (docs/gaits.md).
 START_RAMP_CYCLES = 2.0
+#: The foot placement's gain [s] of a gait with two feet or fewer down in MuJoCo when none is given:
+#: with it every corpus quadruped trots 20 s without a fall (docs/gaits.md); 0 for the others.
+DYNAMIC_PLACEMENT_GAIN_S = 0.1
 #: The SSC-32 link rate when none is given.
 DEFAULT_BAUD = 115200
 #: ``--video`` without a file name: this file in the output folder.
@@ -439,10 +442,12 @@ class WalkConfig:
                                     "the body's roll and pitch (IMU) extend the support legs on the falling side and "
                                     "shorten them on the other, each foot gain x (roll y - pitch x); 1 levels the "
                                     "body over its feet; 0 = off", lo=0.0, hi=2.0, metavar="GAIN", nominal=0.0)
-    placement_gain_s: float = _field("feedback", 0.0, "foot placement from body velocity (Raibert): each transfer "
-                                     "foot's touch-down point moves sideways by this gain x the body's measured "
-                                     "lateral velocity (and stays there in support); 0 = off", unit="s", lo=0.0,
-                                     hi=1.0, flag="--foot-placement", metavar="S", nominal=0.0)
+    placement_gain_s: float | None = _field("feedback", None, "foot placement from body velocity (Raibert): each "
+                                            "transfer foot's touch-down point moves sideways by this gain x the body's "
+                                            "measured lateral velocity (and stays there in support); 0 = off", unit="s",
+                                            lo=0.0, hi=1.0, flag="--foot-placement", metavar="S", nominal=0.0,
+                                            optional=True, default_help="0.1 in MuJoCo for a gait with 2 feet or "
+                                            "fewer down (trot, pace, bound, gallops), else 0 (off)")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS, nominal='flat')
@@ -601,8 +606,8 @@ def _check_rules(c: WalkConfig) -> None:
                                      f"{L('backend')} mujoco, not {c.backend!r}")
         _need(c.temporal == "acpo", f"{L('load_feedback')} acts on the ACPO oscillators' phases: {L('temporal')} "
                                     f"acpo, not {c.temporal!r}")
-    _need(c.placement_gain_s <= 0.0 or c.backend == "mujoco",
-          f"{L('placement_gain_s')} {c.placement_gain_s:g} needs the body's measured velocity: {L('backend')} "
+    _need(c.placement_gain_s is None or c.placement_gain_s <= 0.0 or c.backend == "mujoco",
+          f"{L('placement_gain_s')} {c.placement_gain_s or 0.0:g} needs the body's measured velocity: {L('backend')} "
           f"mujoco, not {c.backend!r}")
     _need(c.attitude_reflex <= 0.0 or c.backend == "mujoco",
           f"{L('attitude_reflex')} {c.attitude_reflex:g} needs the body's measured roll and pitch (an IMU): "
@@ -710,10 +715,13 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
                 ch[spec.name] = scaled(builtin, spec.unit, s)
         if cfg.frequency_hz is None:   # the robot's frequency, checked as a given one is at construction
             check_run_size(cfg.duration_s, cfg.control_hz, ch["frequency_hz"])
-        if cfg.start_ramp_s is None:   # a gait that balances by stepping starts with short steps
-            from ..gaits import get_gait
-            dynamic = cfg.spatial == "parametric" and get_gait(cfg.gait).min_feet_down(beta, robot.n_legs) <= 2
-            ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if dynamic else 0.0
+        from ..gaits import get_gait
+        dynamic = get_gait(cfg.gait).min_feet_down(beta, robot.n_legs) <= 2   # it balances only by stepping
+        if cfg.start_ramp_s is None:   # ... so it starts with short steps
+            ramp = dynamic and cfg.spatial == "parametric"
+            ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if ramp else 0.0
+        if cfg.placement_gain_s is None:   # ... and places its feet by the body's velocity where it is sensed
+            ch["placement_gain_s"] = DYNAMIC_PLACEMENT_GAIN_S if dynamic and cfg.backend == "mujoco" else 0.0
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm
