@@ -135,8 +135,15 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--duration", type=float, default=20.0, help="simulated seconds per measurement")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved timings of each figure (the best is kept)")
-    ap.add_argument("--video-seconds", type=float, default=4.0)
+    ap.add_argument("--video-seconds", type=float, default=4.0, help="simulated seconds of each video figure "
+                    "(0: no video figures)")
     args = ap.parse_args()
+    if not 0.0 < args.duration <= 600.0:
+        ap.error(f"--duration {args.duration:g}: must be in (0, 600] s")
+    if not 1 <= args.repeats <= 100:
+        ap.error(f"--repeats {args.repeats}: must be in [1, 100]")
+    if not 0.0 <= args.video_seconds <= 600.0:
+        ap.error(f"--video-seconds {args.video_seconds:g}: must be in [0, 600] s (0: no video figures)")
     print(f"MuJoCo {mujoco.__version__}, MUJOCO_GL={os.environ.get('MUJOCO_GL')}, timestep 2 ms, control 50 Hz, "
           f"load average before {os.getloadavg()[0]:.2f}; best of {args.repeats}")
     print(f"{'robot':<10} {'walk':<8} {'bare RTF':>9} {'loop RTF':>9} {'ratio':>6} {'whole-run RTF':>14} "
@@ -162,7 +169,7 @@ def main() -> None:
                 physics_us = 0.02 / replay * 1e6   # one 20 ms control period of the walk's physics
                 print(f"{robot:<10} {name:<8} {bare:9.1f} {loop:9.1f} {loop / bare:6.2f} {whole:14.1f} "
                       f"{replay:11.1f} {loop / replay:12.2f} {ctl[name]:14.1f} {ctl[name] / physics_us:6.2f}")
-    for robot in GAITS:
+    for robot in GAITS if args.video_seconds > 0 else ():
         print(f"video, {robot}: {video_fps(robot, args.video_seconds):.1f} frames/s (render + encode, 640 x 480)")
 
 
