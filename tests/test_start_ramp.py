@@ -108,3 +108,8 @@ def test_the_foot_placement_is_on_by_default_for_a_dynamic_gait_where_the_veloci
     assert resolve(WalkConfig(gait="trot", backend="mujoco", placement_gain_s=0.0)).placement_gain_s == 0.0
     with pytest.raises(cpgait.CpgaitError, match="placement_gain_s"):
         WalkConfig(gait="trot", placement_gain_s=0.1)                                    # asked for, not sensed
+
+
+def test_a_start_ramp_without_the_parametric_foot_path_is_refused():
+    with pytest.raises(cpgait.CpgaitError, match="start_ramp_s 1 .* spatial parametric, not 'ffnn'"):
+        WalkConfig(gait="trot", spatial="ffnn", weights_file="w.npz", start_ramp_s=1.0)

@@ -18,7 +18,7 @@ from typing import Callable
 
 import numpy as np
 
-from .companding import check_beta
+from .companding import check_beta, compand, in_stance
 from .errors import CpgaitError, check_choice
 from .legs import check_leg_count, leg_names
 
@@ -86,8 +86,8 @@ class GaitSpec:
         sampled at ``samples`` phases: 2 or fewer is a gait that balances only dynamically."""
         b = self.default_beta if beta is None else beta
         t = (np.arange(samples)[:, None] + 0.5) / samples   # mid-samples: no lift-off exactly on one
-        down = np.mod(t - self.offsets(b, n_legs)[None, :], 1.0) < b
-        return int(down.sum(axis=1).min())
+        raw = np.mod(t - self.offsets(b, n_legs)[None, :], 1.0)   # each leg's phase: LF's less its offset
+        return int(in_stance(compand(raw, b)).sum(axis=1).min())
 
     def offsets(self, beta: float | None = None, n_legs: int = 4) -> np.ndarray:
         """Validated per-leg offsets ``(n_legs,)`` in [0, 1) for this beta (default: ``default_beta``)."""

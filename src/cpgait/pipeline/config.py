@@ -609,6 +609,9 @@ def _check_rules(c: WalkConfig) -> None:
     _need(c.placement_gain_s is None or c.placement_gain_s <= 0.0 or c.backend == "mujoco",
           f"{L('placement_gain_s')} {c.placement_gain_s or 0.0:g} needs the body's measured velocity: {L('backend')} "
           f"mujoco, not {c.backend!r}")
+    _need(not c.start_ramp_s or c.spatial == "parametric",
+          f"{L('start_ramp_s')} {c.start_ramp_s or 0.0:g} grows the foot path's stroke and step height: "
+          f"{L('spatial')} parametric, not {c.spatial!r}")
     _need(c.attitude_reflex <= 0.0 or c.backend == "mujoco",
           f"{L('attitude_reflex')} {c.attitude_reflex:g} needs the body's measured roll and pitch (an IMU): "
           f"{L('backend')} mujoco, not {c.backend!r}")

@@ -95,7 +95,7 @@ class Walk:
         #: the start ramp while it runs: (its steps, the stroke and step height [mm] it grows to), else None
         self._ramp = None
         n_ramp = math.ceil((cfg.start_ramp_s or 0.0) / cfg.dt - 1e-9)
-        if n_ramp > 1 and cfg.spatial == "parametric":
+        if n_ramp > 1:   # (a configuration's ramp needs the parametric stage: checked)
             self._ramp = (n_ramp, self.setpoints.stroke_mm, self.setpoints.step_height_mm)
             self._ramp_path(0)
             start_on_current_path(self)   # the start pose: every foot down, on the ramp's first path

@@ -96,15 +96,21 @@ def control_period(mp, n_substeps, account, q_ref, se):
     if n_substeps > 0:
         acc = mp.force_acc
         lead, last = mp.ref_lead, mp.q_last
+        trajectory = False   # a PD servo among them: its reference moves at every physics step
+        for i in range(n):
+            for k in range(3):
+                j = 3 * i + k
+                mp.ctrl[mp.actuator[i, k]] = (q_ref[j] - off[j]) * sgn[j]
+                trajectory = trajectory or lead[j] > 0.0
         for _ in range(n_substeps):
-            w = (acc[n] + 1.0) / mp.n_substeps   # the period's share done after this physics step
-            for i in range(n):
-                for k in range(3):
-                    j = 3 * i + k
-                    q = q_ref[j]
-                    if lead[j] > 0.0:   # a PD servo: the reference as a trajectory over the period
-                        q = last[j] + w * (q_ref[j] - last[j]) + lead[j] * (q_ref[j] - last[j]) / mp.dt
-                    mp.ctrl[mp.actuator[i, k]] = (q - off[j]) * sgn[j]
+            if trajectory:
+                w = (acc[n] + 1.0) / mp.n_substeps   # the period's share done after this physics step
+                for i in range(n):
+                    for k in range(3):
+                        j = 3 * i + k
+                        if lead[j] > 0.0:   # the reference as a trajectory over the period, with its velocity
+                            dq = q_ref[j] - last[j]
+                            mp.ctrl[mp.actuator[i, k]] = (last[j] + w * dq + lead[j] * dq / mp.dt - off[j]) * sgn[j]
             mp.mj_step(mp.model_ptr, mp.data_ptr)
             for i in range(n):
                 acc[i] += sensordata[mp.touch_adr[i]]

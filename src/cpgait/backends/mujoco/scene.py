@@ -148,8 +148,9 @@ def imported_scene(robot, timestep_s: float, start_height_m: float, q_neutral: n
     sign = np.array([s for leg in ref.legs for s in leg.sign], dtype=float)
     offset = np.array([o for leg in ref.legs for o in leg.offset_rad])
     weight = float(user.body_subtreemass[user.body(ref.base).id]) * GRAVITY
-    tau = _torque_limits(user, joints, 0.5 * weight * (robot.leg.femur_m + robot.leg.tibia_m))
-    kp, kv = servo_gains(tau, weight, robot.leg.femur_m + robot.leg.tibia_m)
+    leg = robot.leg.femur_m + robot.leg.tibia_m
+    tau = _torque_limits(user, joints, 0.5 * weight * leg)
+    kp, kv = servo_gains(tau, weight, leg)
     spec = load_spec(path)
     spec.option.timestep = timestep_s
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
