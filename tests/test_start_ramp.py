@@ -100,9 +100,22 @@ def test_servo_gains_stiffness_from_the_weight_capped_by_the_torque():
     assert kv == pytest.approx(2.0 * DAMPING_RATIO * np.sqrt(kp * m * r * r))
 
 
-def test_the_foot_placement_is_on_by_default_for_a_dynamic_gait_where_the_velocity_is_sensed():
-    from cpgait.pipeline.config import DYNAMIC_PLACEMENT_GAIN_S
-    assert resolve(WalkConfig(gait="trot", backend="mujoco")).placement_gain_s == DYNAMIC_PLACEMENT_GAIN_S
+def _tall_quadruped(tmp_path):
+    """The built-in quadruped with twice its leg, standing 180 mm high (a robot TOML)."""
+    from cpgait.robots import get_robot, robot_to_toml
+    q = get_robot("quadruped")
+    big = q.replace(leg=q.leg.__class__(coxa_m=0.066, femur_m=0.140, tibia_m=0.226, lower_rad=q.leg.lower_rad,
+                                        upper_rad=q.leg.upper_rad), stance_height_m=0.18, foot_reach_m=0.24)
+    path = tmp_path / "tall.toml"
+    path.write_text(robot_to_toml(big))
+    return path
+
+
+def test_the_foot_placement_is_on_by_default_for_a_dynamic_gait_where_the_velocity_is_sensed(tmp_path):
+    # the capture point's time sqrt(h / g) of the robot's own stance height: 0.0958 s on the built-ins' 90 mm
+    assert resolve(WalkConfig(gait="trot", backend="mujoco")).placement_gain_s == pytest.approx(0.0958, abs=1e-4)
+    tall = resolve(WalkConfig(gait="trot", backend="mujoco", robot=str(_tall_quadruped(tmp_path))))
+    assert tall.placement_gain_s == pytest.approx(np.sqrt(0.18 / 9.81), rel=1e-6)
     assert resolve(WalkConfig(gait="trot")).placement_gain_s == 0.0                      # kinematic: not sensed
     assert resolve(WalkConfig(gait="wave", backend="mujoco")).placement_gain_s == 0.0    # the crawl: off
     assert resolve(WalkConfig(gait="trot", backend="mujoco", placement_gain_s=0.0)).placement_gain_s == 0.0

@@ -5,9 +5,12 @@ Terrains (``--terrain``):
 * ``flat``: the plane z = 0.
 * ``uneven``: a height field over a square ``size_m`` wide centred on the start, heights drawn
   i.i.d. uniform in ``[0, roughness_m]`` at grid points ``cell_m`` apart (``--roughness-mm``,
-  ``--terrain-seed``), the triangulated surface between them as MuJoCo's ``hfield`` renders it.
-  A disc of radius ``start_flat_m`` around the start (the robot's neutral footprint) is flat at
-  height 0 so every run starts on level ground; outside the field the ground is the plane z = 0.
+  ``--terrain-seed``), the triangulated surface between them as MuJoCo's ``hfield`` renders it,
+  on a base :data:`FIELD_BASE_M` deep (a soft foot that sinks into it must not reach its bottom
+  face, which pushes down). A walk's field is wide enough for its planned distance
+  (:func:`field_size_m`). A disc of radius ``start_flat_m`` around the start (the robot's neutral
+  footprint) is flat at height 0 so every run starts on level ground; outside the field the ground
+  is the plane z = 0.
 * ``slope``: a plane through the origin rising by ``slope_rad`` in the walking direction (+x):
   ``z = x tan(slope_rad)``.
 
@@ -28,6 +31,29 @@ from .errors import CpgaitError, check_choice, check_positive, check_range
 TERRAINS = ("flat", "uneven", "slope")
 MAX_SLOPE_RAD = 0.5
 MAX_ROUGHNESS_M = 0.1
+#: [m] depth of the height field's base below z = 0: deeper than any foot sinks into the ground (a
+#: 10 mm base let Menagerie's Go2, whose soft feet sink ~18 mm, through its bottom face: 4 kN on a
+#: foot, the trot stalled at 0.3 x plan on 2 mm of roughness).
+FIELD_BASE_M = 0.1
+#: [m] the side of a walk's height field: at least this, more for a longer walk (:func:`field_size_m`).
+MIN_FIELD_SIZE_M = 6.0
+#: [m] the side of the largest height field (1000 cells of the default 40 mm).
+MAX_FIELD_SIZE_M = 40.0
+#: [m] the field reaches this far beyond the planned walk on every side.
+FIELD_MARGIN_M = 1.0
+
+
+def field_size_m(distance_m: float) -> float:
+    """The side [m] of a height field centred on the start that holds a walk of ``distance_m`` [m]
+    (its planned distance) with :data:`FIELD_MARGIN_M` to spare, in [MIN_FIELD_SIZE_M,
+    MAX_FIELD_SIZE_M]; a longer walk leaves the field onto the plane (a warning says when)."""
+    need = 2.0 * (abs(float(distance_m)) + FIELD_MARGIN_M)
+    if need > MAX_FIELD_SIZE_M:
+        import warnings
+        warnings.warn(f"the walk plans {distance_m:.1f} m; the uneven ground's field is {MAX_FIELD_SIZE_M:g} m wide "
+                      f"at most, so the walk leaves it onto flat ground after {MAX_FIELD_SIZE_M / 2 - FIELD_MARGIN_M:g} m",
+                      stacklevel=3)
+    return min(max(need, MIN_FIELD_SIZE_M), MAX_FIELD_SIZE_M)
 
 
 @dataclass(frozen=True)
@@ -118,8 +144,10 @@ class TerrainSpec:
 
 
 def make_terrain(kind: str = "flat", *, roughness_mm: float | None = None, terrain_seed: int | None = None,
-                 slope_rad: float | None = None) -> TerrainSpec:
-    """A :class:`TerrainSpec` from the CLI's values (None = default); options of another terrain kind raise."""
+                 slope_rad: float | None = None, distance_m: float | None = None) -> TerrainSpec:
+    """A :class:`TerrainSpec` from the CLI's values (None = default); options of another terrain kind
+    raise. ``distance_m`` [m]: the walk's planned distance, which sizes an uneven field
+    (:func:`field_size_m`; None: the default size)."""
     check_choice("terrain", kind, TERRAINS)
     if kind != "uneven" and (roughness_mm is not None or terrain_seed is not None):
         raise CpgaitError(f"--roughness-mm / --terrain-seed apply to --terrain uneven, not {kind!r}")
@@ -132,6 +160,8 @@ def make_terrain(kind: str = "flat", *, roughness_mm: float | None = None, terra
         kw["seed"] = terrain_seed
     if slope_rad is not None:
         kw["slope_rad"] = slope_rad
+    if kind == "uneven" and distance_m is not None:
+        kw["size_m"] = field_size_m(distance_m)
     return TerrainSpec(**kw)
 
 

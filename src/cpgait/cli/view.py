@@ -49,7 +49,7 @@ def _terrain(cfg):
     if cfg.terrain == "flat":
         return None
     return make_terrain(cfg.terrain, roughness_mm=cfg.roughness_mm, terrain_seed=cfg.terrain_seed,
-                        slope_rad=cfg.slope_rad)
+                        slope_rad=cfg.slope_rad, distance_m=cfg.planned_distance_m)
 
 
 def run(args) -> int:

@@ -9,7 +9,7 @@ import math
 
 def expected_speed_mps(cfg) -> float:
     """The walk's expected speed [m/s]: stroke x frequency / beta of its configuration ``cfg``."""
-    return cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta)
+    return cfg.planned_speed_mps
 
 
 def episode_command(options: dict, command_range_mps, command_speed_mps, np_random, cfg) -> float:

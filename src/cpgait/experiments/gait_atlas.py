@@ -34,11 +34,13 @@ NAME = "gaits"
 SWEEP = True
 DURATION_S, QUICK_DURATION_S = 20.0, 4.0
 REPEATS, QUICK_REPEATS = 3, 1
-#: The feedback settings of the columns: name -> walk fields.
+#: The feedback settings of the columns: name -> walk fields. ``PLACEMENT``: the robot's own foot
+#: placement gain, its capture point's time (:func:`cpgait.temporal.feedback.capture_time_s`).
+PLACEMENT = "capture"
 FEEDBACK = {"off": {"placement_gain_s": 0.0}, "load": {"load_feedback": 2.0, "placement_gain_s": 0.0},
             "attitude": {"attitude_reflex": 0.5, "placement_gain_s": 0.0},
-            "placement": {"placement_gain_s": 0.1},
-            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": 0.1}}
+            "placement": {"placement_gain_s": PLACEMENT},
+            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": PLACEMENT}}
 #: Start perturbations of every repeat (as Table 2's: the start phases, position and heading).
 PERTURBATION = {"phase_jitter": 0.02, "pose_jitter_mm": 2.0, "yaw_jitter_deg": 1.0}
 #: Issue 25's trot targets, the colour of an executed cell.
@@ -51,14 +53,17 @@ def atlas_trials(robots, repeats: int, duration_s: float) -> tuple[list[dict], l
     """The trials (walk-config dicts) and their labels ``(robot, gait, feedback, repeat)``."""
     from ..gaits import gait_names, get_gait
     from ..robots import get_robot
+    from ..temporal.feedback import capture_time_s
     configs, labels = [], []
     for name in robots:
         robot = get_robot(name)
+        capture = round(capture_time_s(robot.stance_height_m), 4)
         for gait in gait_names():
             spec = get_gait(gait)
             if spec.legs is not None and robot.n_legs not in spec.legs:
                 continue
             for fb, fields in FEEDBACK.items():
+                fields = {k: capture if v == PLACEMENT else v for k, v in fields.items()}
                 for r in range(repeats):
                     configs.append({"robot": str(name), "gait": gait, "backend": "mujoco", "duration_s": duration_s,
                                     "seed": r, **PERTURBATION, **fields})

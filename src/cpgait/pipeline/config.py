@@ -71,9 +71,6 @@ DEFAULT_SETTLE_S = 0.5
 #: The start ramp of a gait with two feet or fewer down, in its stepping cycles, when none is given:
 #: from a stand, a full stroke at once pitches the body on its first pair of feet (docs/gaits.md).
 START_RAMP_CYCLES = 2.0
-#: The foot placement's gain [s] of a gait with two feet or fewer down in MuJoCo when none is given:
-#: with it every corpus quadruped trots 20 s without a fall (docs/gaits.md); 0 for the others.
-DYNAMIC_PLACEMENT_GAIN_S = 0.1
 #: The SSC-32 link rate when none is given.
 DEFAULT_BAUD = 115200
 #: ``--video`` without a file name: this file in the output folder.
@@ -446,8 +443,9 @@ class WalkConfig:
                                             "transfer foot's touch-down point moves sideways by this gain x the body's "
                                             "measured lateral velocity (and stays there in support); 0 = off", unit="s",
                                             lo=0.0, hi=1.0, flag="--foot-placement", metavar="S", nominal=0.0,
-                                            optional=True, default_help="0.1 in MuJoCo for a gait with 2 feet or "
-                                            "fewer down (trot, pace, bound, gallops), else 0 (off)")
+                                            optional=True, default_help="sqrt(stance height / g) (the capture "
+                                            "point's time) in MuJoCo for a gait with 2 feet or fewer down (trot, pace, "
+                                            "bound, gallops), else 0 (off)")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS, nominal='flat')
@@ -516,6 +514,16 @@ class WalkConfig:
     def n_steps(self) -> int:
         """Control steps after the initial one: ``round(duration_s * control_hz)``."""
         return int(round(self.duration_s * self.control_hz))
+
+    @property
+    def planned_speed_mps(self) -> float:
+        """The speed [m/s] the gait plans, ``stroke x frequency / beta`` (a resolved configuration)."""
+        return self.stroke_mm * 1e-3 * self.frequency_hz / float(self.beta)
+
+    @property
+    def planned_distance_m(self) -> float:
+        """The distance [m] the walk plans: :attr:`planned_speed_mps` over ``duration_s``."""
+        return self.planned_speed_mps * self.duration_s
 
     @property
     def extra(self) -> dict:
@@ -724,7 +732,9 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
             ramp = dynamic and cfg.spatial == "parametric"
             ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if ramp else 0.0
         if cfg.placement_gain_s is None:   # ... and places its feet by the body's velocity where it is sensed
-            ch["placement_gain_s"] = DYNAMIC_PLACEMENT_GAIN_S if dynamic and cfg.backend == "mujoco" else 0.0
+            from ..temporal.feedback import capture_time_s   # (the robot's own pendulum time; docs/gaits.md)
+            on = dynamic and cfg.backend == "mujoco"
+            ch["placement_gain_s"] = capture_time_s(robot.stance_height_m) if on else 0.0
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
             ch["roughness_mm"] = 1e3 * TerrainSpec.roughness_m if cfg.roughness_mm is None else cfg.roughness_mm

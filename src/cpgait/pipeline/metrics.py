@@ -79,7 +79,7 @@ def walk_metrics(a: dict, cfg: WalkConfig, robot) -> dict:
         **best,
         **com_based,
         "speed_mps": speed,
-        "expected_speed_mps": cfg.stroke_mm * 1e-3 * cfg.frequency_hz / float(cfg.beta),
+        "expected_speed_mps": cfg.planned_speed_mps,
         "distance_m": float(np.linalg.norm(xy[-1] - xy[0])),
         "path_length_m": path_len,
         "heading_drift_rad": float(a["body_pose"][-1, 5] - a["body_pose"][0, 5]),

@@ -88,7 +88,7 @@ import numpy as np
 from .. import kinematics
 from ..errors import CpgaitError, check_range
 from ..legs import JOINTS
-from ..terrain import PayloadSpec, TerrainSpec
+from ..terrain import FIELD_BASE_M, PayloadSpec, TerrainSpec
 from .spec import RobotSpec
 
 DEFAULT_TIMESTEP_S = 0.002
@@ -276,7 +276,7 @@ def _ground(world, asset, terrain: TerrainSpec | None):
         half = (n - 1) * terrain.cell_m / 2
         data = (h / top if top > 0 else h)[::-1]   # MuJoCo's first elevation row lies at +y
         _sub(asset, "hfield", name="terrain", nrow=str(n), ncol=str(n),
-             size=_f(half, half, max(top, 1e-6), 0.01), elevation=" ".join(f"{v:.6g}" for v in data.ravel()))
+             size=_f(half, half, max(top, 1e-6), FIELD_BASE_M), elevation=" ".join(f"{v:.6g}" for v in data.ravel()))
         _sub(world, "geom", name="floor", type="plane", size="0 0 0.05", **attrs)
         _sub(world, "geom", name="terrain", type="hfield", hfield="terrain", rgba="0.6 0.55 0.45 1",
              **{k: v for k, v in attrs.items() if k != "material"})

@@ -44,7 +44,11 @@ time constant of a quarter stepping cycle, and each foot's lateral offset is
     dy_i = L_i + s_i (k v - L_i)   in transfer (s_i in [0, 1] its progress),   dy_i = L_i in support,
 
 with ``L_i`` the offset it touched down with (so a placed foot stays where it was placed until it
-lifts again) and ``k`` [s] the gain; 0 is off. Placing the feet forward by the excess over the
+lifts again) and ``k`` [s] the gain; 0 is off. The gain a gait with two feet or fewer down gets in
+MuJoCo when none is given is the body's pendulum time ``sqrt(h / g)`` (:func:`capture_time_s`,
+``h`` the stance height): a linear inverted pendulum of height ``h`` drifting at ``v`` comes to rest
+over a foot put ``v sqrt(h / g)`` ahead of it, its capture point (Pratt, Carff, Drakunov and
+Goswami, Humanoids 2006); the built-in quadruped's 0.096 s, Go2's 0.165 s. Placing the feet forward by the excess over the
 plan's speed as well made the A1's trot fall sooner (docs/gaits.md), so the rule is the lateral one
 the issue asks for.
 """
@@ -58,6 +62,15 @@ import numpy as np
 from numba import njit
 
 from ..companding import SUPPORT_END
+
+
+GRAVITY = 9.81
+
+
+def capture_time_s(stance_height_m: float) -> float:
+    """``sqrt(h / g)`` [s] of a body ``stance_height_m`` [m] above the ground: the foot placement
+    gain that puts a foot at the capture point of the body's lateral drift (module docstring)."""
+    return math.sqrt(float(stance_height_m) / GRAVITY)
 
 
 class FeedbackParams(NamedTuple):

@@ -170,7 +170,7 @@ class MujocoBackend(Backend):
         """A backend from a resolved :class:`~cpgait.pipeline.config.WalkConfig`: its terrain,
         payload, timestep, settling time and video fields."""
         terrain = make_terrain(cfg.terrain, roughness_mm=cfg.roughness_mm, terrain_seed=cfg.terrain_seed,
-                               slope_rad=cfg.slope_rad)
+                               slope_rad=cfg.slope_rad, distance_m=cfg.planned_distance_m)
         payload = parse_payload(cfg.payload) if cfg.payload is not None else None
         return cls(robot, cfg.dt, terrain=terrain, payload=payload, options=PhysicsOptions(timestep_s=cfg.timestep_s),
                    settle_s=cfg.settle_s, video=cfg.video,
