@@ -183,3 +183,18 @@ def test_switch_frequency_changes_the_stepping_frequency_at_the_switch():
     assert np.array_equal(same.arrays["phase"][:k], r.arrays["phase"][:k])   # nothing changes before it
     with pytest.raises(cpgait.CpgaitError, match="needs a gait switch"):
         cpgait.walk(duration_s=2, switch_frequency_hz=2.0)
+
+
+@pytest.mark.parametrize("control_hz, frequency_hz", [(50.0, 3.0), (100.0, 1.0)])
+def test_the_placement_velocity_is_low_passed_over_one_control_period_whatever_the_gait(control_hz, frequency_hz):
+    """The velocity filter is the control period's (a filter of a quarter stepping cycle lagged the
+    placement into a slow sway of the corpus robots, docs/gaits.md): the same at any frequency and
+    after a frequency change."""
+    import cpgait
+    from cpgait.pipeline.config import resolve
+    cfg = resolve(WalkConfig(gait="trot", backend="mujoco", control_hz=control_hz, frequency_hz=frequency_hz))
+    built = cpgait.build(cfg)
+    w = cpgait.Walk(built, None)
+    assert w.params.feedback.velocity_filter_s == pytest.approx(1.0 / control_hz)
+    w.set_frequency(2.0 * frequency_hz)
+    assert w.params.feedback.velocity_filter_s == pytest.approx(1.0 / control_hz)

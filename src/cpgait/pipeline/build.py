@@ -125,11 +125,10 @@ def stability_loop(cfg: WalkConfig, df0, sway=None, df_shift=(0.0, 0.0)) -> Loop
                        cfg.feedforward, cfg.df_rate_mm_s * 1e-3, sway=sway, df_shift=df_shift)
 
 
-def sensory_feedback(cfg: WalkConfig, robot: RobotSpec, frequency_hz: float):
-    """The sensory feedback stages' parameters of ``cfg`` (:mod:`cpgait.temporal.feedback`) at the
-    stepping frequency ``frequency_hz`` [Hz]."""
+def sensory_feedback(cfg: WalkConfig, robot: RobotSpec):
+    """The sensory feedback stages' parameters of ``cfg`` (:mod:`cpgait.temporal.feedback`)."""
     return feedback_params(cfg.load_feedback, robot.total_mass_kg * GRAVITY, robot.n_legs, cfg.attitude_reflex,
-                           cfg.placement_gain_s, frequency_hz)
+                           cfg.placement_gain_s, cfg.dt)
 
 
 def build(cfg: WalkConfig) -> Built:
@@ -156,7 +155,7 @@ def build(cfg: WalkConfig) -> Built:
     law = {} if robot.model is None else {"load_n": robot.model.leg_compliance_load_n,
                                           "exponent": robot.model.leg_compliance_exponent}
     cp = compliance_params(cfg.leg_compliance_mm_n, robot.total_mass_kg * GRAVITY, n, **law)
-    fb = sensory_feedback(cfg, robot, cfg.frequency_hz)
+    fb = sensory_feedback(cfg, robot)
     params = step.Params(temporal_params(cfg, robot, source, schedule, beta0), spatial_params(robot, cfg.spatial, sp), lp, horizons,
                          float(cfg.frequency_hz), adm, plant, cp, fb)
     raw = source.init_state(np.asarray(schedule.initial, dtype=float)[None, :],

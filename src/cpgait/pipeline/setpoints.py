@@ -40,7 +40,7 @@ from ..gaits import get_gait
 from ..spatial.parametric import ParametricSpatial, path_beta
 from ..spatial.trajectories import FootPath
 from ..temporal.schedule import GaitChange, GaitSchedule
-from .build import Built, sensory_feedback, spatial_params, stability_loop, sway_table, temporal_params
+from .build import Built, spatial_params, stability_loop, sway_table, temporal_params
 from .config import FIELD_BY_NAME, MIN_STEPS_PER_CYCLE, WalkConfig, label
 
 #: The configuration fields a walk's set-points start from, and that :meth:`SetPoints.config` sets.
@@ -126,7 +126,7 @@ def set_frequency(w, frequency_hz: float) -> None:
         temporal = _temporal(b, points, source)
     else:   # the other sources turn at omega
         temporal = w.params.temporal._replace(omega=2.0 * np.pi * hz)
-    params = w.params._replace(temporal=temporal, preview_hz=hz, feedback=sensory_feedback(b.cfg, b.robot, hz))
+    params = w.params._replace(temporal=temporal, preview_hz=hz)
     w.setpoints, w.source, w.params = points, source, _with_sway(b, points, params)
 
 

@@ -39,7 +39,9 @@ of reach keeps its target. Transfer feet keep their paths.
 balance by where they put the next foot: a body drifting sideways at ``v`` puts it ``k v`` further
 that way, and the support then pushes the drift back. Here the body's lateral velocity ``v`` [m/s,
 body frame] is the measured body position's change over each control period, low-passed with the
-time constant of a quarter stepping cycle, and each foot's lateral offset is
+time constant of one control period (the least smoothing of a differentiated position: a filter of a
+quarter stepping cycle lagged enough to let the heavier corpus robots sway at a third of their
+stride frequency, docs/gaits.md), and each foot's lateral offset is
 
     dy_i = L_i + s_i (k v - L_i)   in transfer (s_i in [0, 1] its progress),   dy_i = L_i in support,
 
@@ -80,15 +82,16 @@ class FeedbackParams(NamedTuple):
     load_ref_n: float         # [N] the load that counts 1: the robot's weight / legs
     attitude_gain: float      # [1] the attitude reflex's gain, 0 = off
     placement_gain_s: float   # [s] the foot placement's gain, 0 = off
-    velocity_filter_s: float  # [s] its velocity's low-pass time constant: a quarter stepping cycle
+    velocity_filter_s: float  # [s] its velocity's low-pass time constant: one control period
 
 
 def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int, attitude_reflex: float = 0.0,
-                    placement_gain_s: float = 0.0, frequency_hz: float = 0.5) -> FeedbackParams:
+                    placement_gain_s: float = 0.0, control_period_s: float = 0.02) -> FeedbackParams:
     """The parameters for the configuration's ``load_feedback`` [rad/s], ``attitude_reflex`` [1] and
-    ``placement_gain_s`` [s] on a robot of this weight [N] and leg count stepping at ``frequency_hz``."""
+    ``placement_gain_s`` [s] on a robot of this weight [N] and leg count controlled every
+    ``control_period_s`` [s]."""
     return FeedbackParams(float(load_feedback_rad_s), float(weight_n) / int(n_legs), float(attitude_reflex),
-                          float(placement_gain_s), 0.25 / float(frequency_hz))
+                          float(placement_gain_s), float(control_period_s))
 
 
 @njit(cache=True)
