@@ -8,7 +8,7 @@ held, as the metrics count it), the roll and pitch extremes and the speed. The w
 switches are the 2 s after the switch to the trot (6 trot cycles) and the 3 s after the switch
 back (1.5 crawl cycles).
 
-    python benchmarks/gait_transitions.py [--sigma 2] [--transition 0.5]
+    python benchmarks/gait_transitions.py [--sigma 2] [--transition 0.5] [--foot-placement 0]
 """
 
 from __future__ import annotations
@@ -31,8 +31,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sigma", type=float, default=2.0, help="load feedback [rad/s], 0 = off")
     ap.add_argument("--transition", type=float, default=0.5, help="soft transition of each switch [s]")
+    ap.add_argument("--foot-placement", type=float, default=0.0, metavar="S",
+                    help="foot placement gain [s] throughout, 0 = off (the trot's default: the capture-point time)")
     args = ap.parse_args()
-    cfg = resolve(WalkConfig(backend="mujoco", gait="wave", beta=0.85, duration_s=30.0, load_feedback=args.sigma))
+    cfg = resolve(WalkConfig(backend="mujoco", gait="wave", beta=0.85, duration_s=30.0, load_feedback=args.sigma,
+                             placement_gain_s=args.foot_placement))
     b = build(cfg)
     walk = Walk(b, make_backend(cfg, b.robot))
     walk.start()
@@ -50,7 +53,7 @@ def main() -> None:
     a = walk.arrays()
     t, stance, force, pose = a["t"], a["stance"], a["force"], a["body_pose"]
     held = held_plan(stance)
-    print(f"load feedback {args.sigma:g} rad/s, transitions {args.transition:g} s: "
+    print(f"load feedback {args.sigma:g} rad/s, foot placement {args.foot_placement:g} s, transitions {args.transition:g} s: "
           f"{'fell at %.2f s' % t[-1] if walk.k < walk.n_steps else 'no fall'}")
     print(f"{'window':<20} {'swing contact %':>16} {'roll max deg':>13} {'pitch max deg':>14} {'speed mm/s':>11}")
     for lo, hi, name in WINDOWS:

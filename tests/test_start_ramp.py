@@ -118,6 +118,9 @@ def test_the_foot_placement_is_on_by_default_for_a_dynamic_gait_where_the_veloci
     assert tall.placement_gain_s == pytest.approx(np.sqrt(0.18 / 9.81), rel=1e-6)
     assert resolve(WalkConfig(gait="trot")).placement_gain_s == 0.0                      # kinematic: not sensed
     assert resolve(WalkConfig(gait="wave", backend="mujoco")).placement_gain_s == 0.0    # the crawl: off
+    to_trot = resolve(WalkConfig(gait="wave", backend="mujoco", switch_to="trot", switch_at_s=5.0, switch_beta=0.5))
+    assert to_trot.placement_gain_s == pytest.approx(0.0958, abs=1e-4) and to_trot.start_ramp_s == 0.0  # trots later
+    assert resolve(WalkConfig(gait="wave", backend="mujoco", switch_to="wave", switch_at_s=5.0, switch_beta=0.8)).placement_gain_s == 0.0
     assert resolve(WalkConfig(gait="trot", backend="mujoco", placement_gain_s=0.0)).placement_gain_s == 0.0
     with pytest.raises(cpgait.CpgaitError, match="placement_gain_s"):
         WalkConfig(gait="trot", placement_gain_s=0.1)                                    # asked for, not sensed

@@ -445,7 +445,7 @@ class WalkConfig:
                                             lo=0.0, hi=1.0, flag="--foot-placement", metavar="S", nominal=0.0,
                                             optional=True, default_help="sqrt(stance height / g) (the capture "
                                             "point's time) in MuJoCo for a gait with 2 feet or fewer down (trot, pace, "
-                                            "bound, gallops), else 0 (off)")
+                                            "bound, gallops) or a switch to one, else 0 (off)")
     # ---- terrain and payload ------------------------------------------------------------------
     terrain: str = _field("terrain", "flat", "ground: flat, uneven (a height field) or slope (rising along +x)",
                           "str", choices=TERRAINS, nominal='flat')
@@ -731,9 +731,11 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         if cfg.start_ramp_s is None:   # ... so it starts with short steps
             ramp = dynamic and cfg.spatial == "parametric"
             ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if ramp else 0.0
-        if cfg.placement_gain_s is None:   # ... and places its feet by the body's velocity where it is sensed
-            from ..temporal.feedback import capture_time_s   # (the robot's own pendulum time; docs/gaits.md)
-            on = dynamic and cfg.backend == "mujoco"
+        if cfg.placement_gain_s is None:   # ... and a walk that switches to one or starts in one places its
+            from ..temporal.feedback import capture_time_s   # feet by the body's velocity where it is sensed
+            switch_dynamic = (cfg.switch_to is not None   # (gain: the robot's own pendulum time; docs/gaits.md)
+                              and get_gait(cfg.switch_to).min_feet_down(switch_beta, robot.n_legs) <= 2)
+            on = (dynamic or switch_dynamic) and cfg.backend == "mujoco"
             ch["placement_gain_s"] = capture_time_s(robot.stance_height_m) if on else 0.0
         if cfg.terrain == "uneven":
             ch["terrain_seed"] = cfg.seed if cfg.terrain_seed is None else cfg.terrain_seed
