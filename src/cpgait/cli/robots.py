@@ -158,7 +158,8 @@ def _import(args) -> int:
         data = imported.robot_data(tree, base, named, **common, **stance)
         spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
         law = measure_compliance(spec)
-        data["model"].update({k: float(f"{v:.4g}") for k, v in law.items()})
+        data["model"].update({k: [float(f"{x:.4g}") for x in v] if isinstance(v, list) else float(f"{v:.4g}")
+                              for k, v in law.items()})
         return data
 
     try:

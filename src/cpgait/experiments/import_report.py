@@ -117,10 +117,13 @@ def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, 
               f"{robot.coxa_mass_kg:.3f}, femur {robot.femur_mass_kg:.3f}, tibia {robot.tibia_mass_kg:.3f} kg", ""]
     q = robot.neutral_q()
     margin = float(np.degrees(joint_margin_rad(robot.leg, q).min()))
+    com = 1e3 * np.asarray(m.com_offset_m)
     lines += ["## Neutral stance", "",
               f"body origin {1e3 * robot.stance_height_m:.1f} mm above the ground, feet {1e3 * robot.foot_reach_m:.1f} mm "
               f"out ({robot.description.split('neutral stance: ')[-1].rstrip(')')}); least joint margin "
-              f"{margin:.1f} deg", ""]
+              f"{margin:.1f} deg",
+              f"centre of mass {com[0]:+.1f} mm ahead, {com[1]:+.1f} mm left of the feet's centre (measured standing "
+              f"in MuJoCo; the walk's displacement factor starts there, the feet's centre under it)", ""]
     g = gait_defaults(robot)
     lines += ["## Gait defaults and leg compliance", "",
               f"size factor {size_factor(robot):.3f} (femur + tibia over the built-ins' 183 mm): stroke {g['stroke_mm']:g} mm, "
@@ -129,7 +132,7 @@ def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, 
               f"{m.leg_compliance_exponent:.3g} (measured standing in MuJoCo)", ""]
     data = {"robot": robot.name, "model": m.file, "legs": legs, "mass_kg": robot.total_mass_kg,
             "stance": {"height_m": robot.stance_height_m, "foot_reach_m": robot.foot_reach_m,
-                       "joint_margin_deg": margin}, "gait_defaults": g,
+                       "joint_margin_deg": margin, "com_offset_mm": com.tolist()}, "gait_defaults": g,
             "compliance": {"mm_n": m.leg_compliance_mm_n, "load_n": m.leg_compliance_load_n,
                            "exponent": m.leg_compliance_exponent}}
     if walk:

@@ -388,9 +388,11 @@ class WalkConfig:
                                        unit="mm", lo=0.0, hi=1000.0, lo_open=True)
     step_height_mm: float | None = _similar("spatial", REFERENCE_STEP_HEIGHT_MM, "step height in transfer", unit="mm",
                                             lo=0.0, hi=1000.0, lo_open=True)
-    df_mm: tuple[float, float] = _field("spatial", (0.0, 0.0), "displacement factor: every foot target moved "
-                                        "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
-                                        metavar="X,Y")
+    df_mm: tuple[float, float] | None = _field("spatial", None, "displacement factor: every foot target moved "
+                                               "by (x, y) (section 4.1)", "pair", unit="mm", lo=-1000.0, hi=1000.0,
+                                               metavar="X,Y", optional=True,
+                                               default_help="the feet's centre under the centre of mass: 0,0 on the "
+                                               "built-ins, an imported robot's offset measured at its import")
     turn_rate: float = _field("spatial", 0.0, "turning, + = left", lo=-1.0, hi=1.0)
     start_ramp_s: float | None = _field("spatial", None, "start: the stroke and step height grow from 0 to their values over this "
                                         "time (a standing robot breaking into a dynamic gait)", unit="s", lo=0.0,
@@ -728,6 +730,11 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
             check_run_size(cfg.duration_s, cfg.control_hz, ch["frequency_hz"])
         from ..gaits import get_gait
         dynamic = get_gait(cfg.gait).min_feet_down(beta, robot.n_legs) <= 2   # it balances only by stepping
+        if cfg.df_mm is None:   # the feet centred under the centre of mass (a trot's diagonals cross there)
+            com = (0.0, 0.0) if robot.model is None else robot.model.com_offset_m
+            ch["df_mm"] = (float(f"{1e3 * com[0]:.4g}"), float(f"{1e3 * com[1]:.4g}"))
+        if cfg.pi_ki is None and dynamic:   # ... where the centre of pressure of a support line is no static
+            ch["pi_ki"] = 0.0                # balance point: the loop's integral off, its feedforward kept
         if cfg.start_ramp_s is None:   # ... so it starts with short steps
             ramp = dynamic and cfg.spatial == "parametric"
             ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if ramp else 0.0

@@ -169,7 +169,10 @@ class ModelRef:
     MuJoCo at import (:func:`cpgait.backends.mujoco.backend.measure_compliance`; the default of the
     walk's servo-compliance feedforward on MuJoCo and SSC-32): the secant at ``leg_compliance_load_n``
     [N] (the standing foot load), with the deflection growing as the load to the power
-    ``leg_compliance_exponent`` (1: a linear leg; below 1 a leg that stiffens, a soft contact)."""
+    ``leg_compliance_exponent`` (1: a linear leg; below 1 a leg that stiffens, a soft contact);
+    ``com_offset_m`` ``(x, y)`` [m, body frame] of the centre of mass from the centre of the feet,
+    measured standing at import alike (the start of the walk's displacement factor: the feet centred
+    under the centre of mass; ``(0, 0)`` for a robot file without it)."""
 
     file: str
     base: str
@@ -178,6 +181,7 @@ class ModelRef:
     leg_compliance_mm_n: float = 0.0
     leg_compliance_load_n: float = 1.0
     leg_compliance_exponent: float = 1.0
+    com_offset_m: tuple = (0.0, 0.0)
 
     def __post_init__(self):
         object.__setattr__(self, "leg_compliance_mm_n",
@@ -188,6 +192,11 @@ class ModelRef:
         object.__setattr__(self, "leg_compliance_exponent",
                            check_range("model.leg_compliance_exponent", self.leg_compliance_exponent, 0.05, 1.0))
         object.__setattr__(self, "legs", tuple(self.legs))
+        com = tuple(float(v) for v in self.com_offset_m)
+        if len(com) != 2 or not all(math.isfinite(v) and abs(v) <= 1.0 for v in com):
+            raise CpgaitError(f"model.com_offset_m = {show_value(self.com_offset_m)}: two numbers within +-1 m are "
+                              f"required")
+        object.__setattr__(self, "com_offset_m", com)
         object.__setattr__(self, "foot_radius_m", check_range("model.foot_radius_m", self.foot_radius_m, 0.0, 1.0))
 
 

@@ -54,6 +54,7 @@ a ``[model]`` table naming the file (relative to the TOML file's folder) and eac
     base = "torso"
     foot_radius_m = 0.02
     leg_compliance_mm_n = 0.05       # measured standing in MuJoCo at import
+    com_offset_m = [-0.01, 0.0]      # the centre of mass from the feet's centre, measured alike
 
     [[model.leg]]                    # one per leg, in cpgait.legs order
     leg = "LF"
@@ -86,7 +87,7 @@ from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spac
 
 _TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
 _MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg_compliance_load_n",
-               "leg_compliance_exponent", "leg"}
+               "leg_compliance_exponent", "com_offset_m", "leg"}
 _MODEL_LEG_KEYS = {"leg", "joints", "foot", "foot_xyz_m", "sign", "offset_deg", "axes", "links_m", "seed_deg"}
 _BODY_KEYS = {"length_m", "width_m", "thickness_m", "mass_kg"}
 _STANCE_KEYS = {"height_m", "foot_reach_m"}
@@ -259,7 +260,8 @@ def _read_model(top: _Reader, n: int, base_dir: Path | None) -> ModelRef | None:
                                                tuple(math.radians(v) for v in offset), **chain)))
     return _wrap(top, lambda: ModelRef(str(file), r.string("base"), r.number("foot_radius_m", 0.0), tuple(legs),
                                        r.number("leg_compliance_mm_n", 0.0), r.number("leg_compliance_load_n", 1.0),
-                                       r.number("leg_compliance_exponent", 1.0)))
+                                       r.number("leg_compliance_exponent", 1.0),
+                                       r.numbers("com_offset_m", 2, (0.0, 0.0), "(x, y of the centre of mass, metres) ")))
 
 
 def _wrap(top: _Reader, build):
@@ -343,6 +345,7 @@ def _model_dict(spec: RobotSpec) -> dict:
     return {"file": m.file, "base": m.base, "foot_radius_m": _num(m.foot_radius_m),
             "leg_compliance_mm_n": _num(m.leg_compliance_mm_n), "leg_compliance_load_n": _num(m.leg_compliance_load_n),
             "leg_compliance_exponent": _num(m.leg_compliance_exponent),
+            "com_offset_m": [_num(v) for v in m.com_offset_m],
             "leg": [{"leg": name, "joints": list(ml.joints), "foot": ml.foot,
                      **({} if ml.foot_xyz_m is None else {"foot_xyz_m": [_num(v) for v in ml.foot_xyz_m]}),
                      "sign": list(ml.sign),

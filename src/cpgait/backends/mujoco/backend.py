@@ -336,6 +336,14 @@ class MujocoBackend(Backend):
             m.body_mass[self._body] = base_mass
         return float(self.sense.pose[2])
 
+    def com_offset_m(self) -> np.ndarray:
+        """``(x, y)`` [m, body frame] of the centre of mass from the centre of the feet, as sensed at
+        the last control step (a trot's diagonals cross at the feet's centre)."""
+        s = self.sense
+        d = s.com[:2] - s.feet[:, :2].mean(axis=0)
+        c, sn = math.cos(s.pose[5]), math.sin(s.pose[5])
+        return np.array([c * d[0] + sn * d[1], -sn * d[0] + c * d[1]])
+
     def _check_stands(self) -> None:
         """Refuse an imported robot that does not stand in its neutral stance (module docstring)."""
         m, d, robot, s = self.model, self.data, self.robot, self.sense
@@ -472,11 +480,14 @@ def measure_compliance(robot: RobotSpec) -> dict:
     stands per newton of ``F0``, and ``p`` the slope over the secant, from the body's drop with
     ``COMPLIANCE_LOAD_FRACTION`` more weight (``d'(F0) = c p``). A soft, stiffening contact (MuJoCo
     Menagerie's ``solimp`` feet) gives ``p`` well below 1, servo springs alone about 1. Returns
-    ``{"leg_compliance_mm_n", "leg_compliance_load_n", "leg_compliance_exponent"}``; ``c`` 0 for a
-    robot that stands at or above its plan, ``p`` in [0.05, 1]. Refuses a robot that cannot stand
+    ``{"leg_compliance_mm_n", "leg_compliance_load_n", "leg_compliance_exponent", "com_offset_m"}``;
+    ``c`` 0 for a robot that stands at or above its plan, ``p`` in [0.05, 1]; ``com_offset_m`` ``[x,
+    y]`` [m, body frame] the centre of mass from the centre of the feet as it stands
+    (:meth:`MujocoBackend.com_offset_m`). Refuses a robot that cannot stand
     (:meth:`MujocoBackend.stand`)."""
     with MujocoBackend(robot, 10 * DEFAULT_TIMESTEP_S) as be:
         h0 = be.stand()
+        com = be.com_offset_m()
         extra = COMPLIANCE_LOAD_FRACTION * be.mass_kg
         h1 = be.stand(extra)
         planned = start_height_m(robot, be.terrain, be.options) - be.options.start_clearance_m
@@ -484,4 +495,5 @@ def measure_compliance(robot: RobotSpec) -> dict:
     secant = max(0.0, 1e3 * (planned - h0) / load)
     slope = max(0.0, 1e3 * (h0 - h1) / (extra * GRAVITY / robot.n_legs))
     exponent = 1.0 if secant <= 0.0 else min(1.0, max(0.05, slope / secant))
-    return {"leg_compliance_mm_n": secant, "leg_compliance_load_n": load, "leg_compliance_exponent": exponent}
+    return {"leg_compliance_mm_n": secant, "leg_compliance_load_n": load, "leg_compliance_exponent": exponent,
+            "com_offset_m": [float(v) for v in com]}
