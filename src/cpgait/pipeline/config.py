@@ -405,6 +405,7 @@ class WalkConfig:
     pi_kp: float = _field("stability", 0.0, "PI proportional gain on the displacement factor", lo=0.0,
                           flag="--pi-gains", metavar="KP,KI", part=0)
     pi_ki: float | None = _similar("stability", 0.05, "PI integral gain on the displacement factor", unit="1/s",
+                                   builtin_help="0.05 (0 for a gait with 2 feet or fewer down)",
                                    lo=0.0, flag="--pi-gains", metavar="KP,KI", part=1)
     df_limit_mm: float | None = _similar("stability", 30.0, "PI output limit around --df-mm on each axis", unit="mm",
                                          lo=0.0, hi=1000.0, lo_open=True)
