@@ -22,6 +22,7 @@ from ..backends.plants import Sense, empty_sense, make_plant
 from ..errors import CpgaitError
 from ..kinematics.limits import _branch_limits, _knee_of
 from ..robots import get_robot
+from ..robots.mass import GRAVITY
 from ..robots.spec import RobotSpec
 from ..spatial.compliance import compliance_params
 from ..temporal.feedback import feedback_params
@@ -39,7 +40,6 @@ from ..temporal.sources import SOURCE_CODES, make_source
 from . import step
 from .config import WalkConfig
 
-GRAVITY = 9.81
 
 
 @dataclass(frozen=True)

@@ -49,7 +49,7 @@ from itertools import combinations
 import numpy as np
 
 from ..errors import CpgaitError
-from ..robots.mass import com_body
+from ..robots.mass import GRAVITY, com_body
 from ..stability.geometry import CONTACT_THRESHOLD_N  # noqa: F401  (the one threshold, re-exported)
 
 
@@ -339,7 +339,7 @@ def physics_contact_metrics(a: dict, robot, rows, planned_height_m: float,
     out = contact_metrics(stance, a["force"], threshold, rows, held)
     com = com_body(robot, a["q"])[..., :2]
     out["statics_unloaded_fraction"] = statics_unloaded_fraction(
-        stance, com, a["feet_body"][..., :2], robot.total_mass_kg * 9.81, threshold, rows, held)
+        stance, com, a["feet_body"][..., :2], robot.total_mass_kg * GRAVITY, threshold, rows, held)
     out["planned_body_height_m"] = float(planned_height_m)
     out["body_height_error_mm"] = body_height_error_mm(a["body_pose"][:, 2], planned_height_m, rows)
     return out

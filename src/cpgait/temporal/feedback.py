@@ -64,9 +64,7 @@ import numpy as np
 from numba import njit
 
 from ..companding import SUPPORT_END
-
-
-GRAVITY = 9.81
+from ..robots.mass import GRAVITY
 
 
 def capture_time_s(stance_height_m: float) -> float:

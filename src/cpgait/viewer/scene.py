@@ -34,6 +34,7 @@ from typing import Protocol
 import numpy as np
 
 from ..errors import CpgaitError
+from ..robots.mass import GRAVITY
 from ..robots.spec import RobotSpec
 from .frame import StepView
 
@@ -203,7 +204,7 @@ class SceneView:
                                            visible=False)
         #: Draw the measured foot forces as arrows (where the run measured them).
         self.show_forces = True
-        self._weight_share_n = robot_mass_kg(robot) * 9.81 / n
+        self._weight_share_n = robot_mass_kg(robot) * GRAVITY / n
 
     def _ground(self, terrain) -> None:
         sc = self.server.scene

@@ -61,6 +61,7 @@ import numpy as np
 
 from ...perturb import pose_offset
 from ...errors import CpgaitError, check_range
+from ...robots.mass import GRAVITY
 from ...robots.mjcf import DEFAULT_TIMESTEP_S, PhysicsOptions, foot_radius_of, start_height_m
 from ...robots.spec import RobotSpec
 from ...terrain import PayloadSpec, TerrainSpec, make_terrain, parse_payload
@@ -73,7 +74,6 @@ from ..kinematic import kinematic_consts
 from ..plants import empty_sense, make_plant
 from ..contract import Backend
 
-GRAVITY = 9.81
 WARNING_NAMES = [n for n in dir(mujoco.mjtWarning) if n.startswith("mjWARN_")]
 _WARNING_BY_INDEX = {int(getattr(mujoco.mjtWarning, n)): n[len("mjWARN_"):] for n in WARNING_NAMES}
 

@@ -43,6 +43,7 @@ import mujoco
 import numpy as np
 
 from ...legs import JOINTS
+from ...robots.mass import GRAVITY
 from ...robots.mjcf import scene_parts_mjcf
 from .addresses import free_joint
 from .model_file import compile_spec, load_spec
@@ -55,7 +56,6 @@ SATURATION_RAD = math.radians(3.0)
 SAG_RAD = math.radians(4.0)
 #: The servo's damping ratio with half the robot's mass at half the leg length on it.
 DAMPING_RATIO = 0.2
-GRAVITY = 9.81
 #: The geom groups MuJoCo's renderer and viewer draw by default (``mjvOption.geomgroup``), and the
 #: one a model's collision geoms are moved to when it has no visual geoms (cpgait's visual group).
 DRAWN_GROUPS = (0, 1, 2)
