@@ -22,6 +22,10 @@ from .companding import check_beta, compand, in_stance
 from .errors import CpgaitError, check_choice
 from .legs import check_leg_count, leg_names
 
+#: A gait with this many feet or fewer in planned support at some phase of its cycle balances only
+#: dynamically (a trot's or a pace's pair, a bound's): it gets the start ramp, the foot placement
+#: and no stability-loop integral by default (:func:`cpgait.pipeline.config.resolve`).
+DYNAMIC_MAX_FEET_DOWN = 2
 
 def wave_offsets(beta: float, n_legs: int) -> np.ndarray:
     """Wave-gait offsets ``(n_legs,)`` in [0, 1): left leg of pair k lags ``k * beta``; right = left + 0.5."""
@@ -88,6 +92,11 @@ class GaitSpec:
         t = (np.arange(samples)[:, None] + 0.5) / samples   # mid-samples: no lift-off exactly on one
         raw = np.mod(t - self.offsets(b, n_legs)[None, :], 1.0)   # each leg's phase: LF's less its offset
         return int(in_stance(compand(raw, b)).sum(axis=1).min())
+
+    def is_dynamic(self, beta: float | None = None, n_legs: int = 4) -> bool:
+        """Whether the gait at ``beta`` has :data:`DYNAMIC_MAX_FEET_DOWN` feet or fewer in planned
+        support at some phase (:meth:`min_feet_down`): it balances only by stepping."""
+        return self.min_feet_down(beta, n_legs) <= DYNAMIC_MAX_FEET_DOWN
 
     def offsets(self, beta: float | None = None, n_legs: int = 4) -> np.ndarray:
         """Validated per-leg offsets ``(n_legs,)`` in [0, 1) for this beta (default: ``default_beta``)."""

@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -49,7 +50,6 @@ def field_size_m(distance_m: float) -> float:
     MAX_FIELD_SIZE_M]; a longer walk leaves the field onto the plane (a warning says when)."""
     need = 2.0 * (abs(float(distance_m)) + FIELD_MARGIN_M)
     if need > MAX_FIELD_SIZE_M:
-        import warnings
         warnings.warn(f"the walk plans {distance_m:.1f} m; the uneven ground's field is {MAX_FIELD_SIZE_M:g} m wide "
                       f"at most, so the walk leaves it onto flat ground after {MAX_FIELD_SIZE_M / 2 - FIELD_MARGIN_M:g} m",
                       stacklevel=3)

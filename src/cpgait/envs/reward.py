@@ -7,22 +7,17 @@ from __future__ import annotations
 import math
 
 
-def expected_speed_mps(cfg) -> float:
-    """The walk's expected speed [m/s]: stroke x frequency / beta of its configuration ``cfg``."""
-    return cfg.planned_speed_mps
-
-
 def episode_command(options: dict, command_range_mps, command_speed_mps, np_random, cfg) -> float:
     """The command speed [m/s] of an episode: the reset's ``options["command_speed_mps"]``, else one
     drawn from ``command_range_mps`` (low, high) with ``np_random``, else ``command_speed_mps``, else
-    :func:`expected_speed_mps` of ``cfg``."""
+    the speed ``cfg`` plans (``WalkConfig.planned_speed_mps``: stroke x frequency / beta)."""
     if "command_speed_mps" in options:
         return float(options["command_speed_mps"])
     if command_range_mps is not None:
         return float(np_random.uniform(*command_range_mps))
     if command_speed_mps is not None:
         return float(command_speed_mps)
-    return expected_speed_mps(cfg)
+    return cfg.planned_speed_mps
 
 
 def reward(weights: dict, track_scale_mps: float, command_mps: float, speed_mps: float, energy_j: float,

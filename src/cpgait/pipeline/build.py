@@ -41,7 +41,6 @@ from . import step
 from .config import WalkConfig
 
 
-
 @dataclass(frozen=True)
 class Built:
     """A run ready to step: its robot, schedule and stage objects, and the step loop's tuples, its

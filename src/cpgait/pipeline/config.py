@@ -730,7 +730,7 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         if cfg.frequency_hz is None:   # the robot's frequency, checked as a given one is at construction
             check_run_size(cfg.duration_s, cfg.control_hz, ch["frequency_hz"])
         from ..gaits import get_gait
-        dynamic = get_gait(cfg.gait).min_feet_down(beta, robot.n_legs) <= 2   # it balances only by stepping
+        dynamic = get_gait(cfg.gait).is_dynamic(beta, robot.n_legs)   # it balances only by stepping
         if cfg.df_mm is None:   # the feet centred under the centre of mass (a trot's diagonals cross there)
             com = (0.0, 0.0) if robot.model is None else robot.model.com_offset_m
             ch["df_mm"] = (float(f"{1e3 * com[0]:.4g}"), float(f"{1e3 * com[1]:.4g}"))
@@ -742,7 +742,7 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         if cfg.placement_gain_s is None:   # ... and a walk that switches to one or starts in one places its
             from ..temporal.feedback import capture_time_s   # feet by the body's velocity where it is sensed
             switch_dynamic = (cfg.switch_to is not None   # (gain: the robot's own pendulum time; docs/gaits.md)
-                              and get_gait(cfg.switch_to).min_feet_down(switch_beta, robot.n_legs) <= 2)
+                              and get_gait(cfg.switch_to).is_dynamic(switch_beta, robot.n_legs))
             on = (dynamic or switch_dynamic) and cfg.backend == "mujoco"
             ch["placement_gain_s"] = capture_time_s(robot.stance_height_m) if on else 0.0
         if cfg.terrain == "uneven":

@@ -18,10 +18,10 @@ from .. import kinematics
 from ..kinematics.closed_form import _closed_form
 from ..kinematics.frames import _body_from_hip, _check_legs
 from ..kinematics.generic import _chain
+from .spec import RobotSpec
 
 #: [m/s^2] standard gravity: the one value every weight in cpgait is made with.
 GRAVITY = 9.81
-from .spec import RobotSpec
 
 
 class MassModel(NamedTuple):
