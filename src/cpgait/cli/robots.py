@@ -6,9 +6,11 @@
     cpgait robots --import dog.xml --out dog.toml    # a robot from a MuJoCo MJCF or a URDF file
     cpgait robots --check dog.toml                   # its import report again, with a check walk
 
-An import prints its report (the legs, masses, actuators and servos, the stance, the gait defaults
-and a 5 s check walk in MuJoCo: :mod:`cpgait.experiments.import_report`) and writes it beside the
-robot file (``dog.report.md``); ``--no-check-walk`` leaves the walk out.
+An import of a quadruped measures the default beta of its trot in MuJoCo (a few dozen seconds of
+walks, :mod:`cpgait.experiments.gait_beta`; the robot file's ``[gait_beta]``), prints its report (the
+legs, masses, actuators and servos, the stance, the gait defaults, the beta search and a 5 s check
+walk in MuJoCo: :mod:`cpgait.experiments.import_report`) and writes it beside the robot file
+(``dog.report.md``); ``--no-check-walk`` leaves the walks out.
 """
 
 from __future__ import annotations
@@ -54,7 +56,9 @@ def add_arguments(parser) -> None:
     imp.add_argument("--name", help="the robot's name; default: the output file's name")
     imp.add_argument("--force", action="store_true", help="overwrite an existing --out file")
     imp.add_argument("--no-check-walk", action="store_true",
-                     help="leave the 5 s check walk out of the import report")
+                     help="leave the walks out: the import report's 5 s check walk and the measurement of the "
+                          "trot's default beta (a quadruped's, [gait_beta] of the robot file; without it the "
+                          "registry's 0.5)")
 
 
 def _summary(spec) -> str:
@@ -100,11 +104,12 @@ def _show(spec) -> str:
 _IMPORT_ONLY = ("out", "base", "legs", "knee", "stance_height_mm", "foot_reach_mm", "name")
 
 
-def _report(spec, robot_file, notes=(), walk: bool = True) -> None:
-    """Print the import report of ``spec`` and write it beside ``robot_file`` (atomically)."""
+def _report(spec, robot_file, notes=(), walk: bool = True, searches=()) -> None:
+    """Print the import report of ``spec`` (with the gait-beta ``searches`` of its import) and write
+    it beside ``robot_file`` (atomically)."""
     from ..experiments.import_report import import_report, report_path
     from .common import output_file
-    text, _data = import_report(spec, robot_file, notes, walk=walk)
+    text, _data = import_report(spec, robot_file, notes, walk=walk, searches=searches)
     with output_file(str(report_path(robot_file)), True, ".md") as work:
         work.write_text(text + "\n")
     print(text)
@@ -171,12 +176,21 @@ def _import(args) -> int:
             raise exc from None
         raise CpgaitError(f"{exc}; {_stance_advice((stance['height_m'], stance['foot_reach_m']), standing)}") from None
     spec = robot_from_dict(data, source=str(args.import_file), base_dir=folder)
+    searches = []
     with out as work:
         work.write_text(robot_data_to_toml(data))
+        if not args.no_check_walk:   # the robot's own beta of its dynamic gaits, walked from the file as written
+            from ..experiments.gait_beta import SEARCHED_GAITS, search_beta
+            from ..gaits import get_gait
+            searches = [search_beta(str(work), g) for g in SEARCHED_GAITS
+                        if get_gait(g).legs is None or spec.n_legs in get_gait(g).legs]
+            if searches:
+                data = {**data, "gait_beta": {s.gait: s.beta for s in searches}}
+                work.write_text(robot_data_to_toml(data))
     print(f"{spec.name}: {spec.n_legs} {spec.leg.topology} legs ({', '.join(spec.leg_names)}), "
           f"{spec.total_mass_kg:.2f} kg, stance {1e3 * spec.stance_height_m:.0f} mm high, stands in MuJoCo "
           f"(leg compliance {spec.model.leg_compliance_mm_n:.3g} mm/N) -> {out.path}")
-    _report(get_robot(str(out.path)), out.path, tree.notes, walk=not args.no_check_walk)
+    _report(get_robot(str(out.path)), out.path, tree.notes, walk=not args.no_check_walk, searches=searches)
     return 0
 
 

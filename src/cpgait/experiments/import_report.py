@@ -6,7 +6,8 @@ Sections: the legs (each joint's model name, axis in the base frame at the model
 limits in the model's angles, and the foot); the masses; the actuators (the model's own on each leg
 joint, and the position servo the walk drives it with: force limit, kp, kv); the neutral stance and
 its least joint margin; the gait defaults that follow the robot's size
-(:mod:`cpgait.robots.similarity`) and the leg compliance measured at import; the check walk: a crawl
+(:mod:`cpgait.robots.similarity`), the leg compliance measured at import and the robot's own
+default betas (the import's search of them, :mod:`cpgait.experiments.gait_beta`); the check walk: a crawl
 (wave, beta :data:`CHECK_BETA`) on flat ground at the robot's defaults for :data:`CHECK_S` s or
 :data:`CHECK_CYCLES` gait cycles, whichever is longer (the metrics start after the first cycle, so
 the speed is measured over whole cycles), with docs/physics-walk.md's checks (:data:`CHECKS`).
@@ -74,10 +75,12 @@ def _servos(robot):
     return tree, sc
 
 
-def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, dict]:
+def import_report(robot, robot_file, notes=(), walk: bool = True, searches=()) -> tuple[str, dict]:
     """``(text, data)``: the report of the imported ``robot`` (a
     :class:`~cpgait.robots.spec.RobotSpec` with a ``model``) written at ``robot_file``, with the
-    importer's ``notes`` and, with ``walk``, the check walk (module docstring)."""
+    importer's ``notes``, the gait-beta ``searches`` of the import
+    (:class:`cpgait.experiments.gait_beta.BetaSearch`) and, with ``walk``, the check walk (module
+    docstring)."""
     from ..kinematics import joint_margin_rad
     from ..robots.similarity import gait_defaults, size_factor
     m = robot.model
@@ -129,12 +132,18 @@ def import_report(robot, robot_file, notes=(), walk: bool = True) -> tuple[str, 
               f"size factor {size_factor(robot):.3f} (femur + tibia over the built-ins' 183 mm): stroke {g['stroke_mm']:g} mm, "
               f"step height {g['step_height_mm']:g} mm, frequency {g['frequency_hz']:g} Hz (cpgait.robots.similarity)",
               f"leg compliance {m.leg_compliance_mm_n:.4g} mm/N at {m.leg_compliance_load_n:.4g} N, exponent "
-              f"{m.leg_compliance_exponent:.3g} (measured standing in MuJoCo)", ""]
+              f"{m.leg_compliance_exponent:.3g} (measured standing in MuJoCo)",
+              "own default beta: " + (", ".join(f"{g} {b:g}" for g, b in robot.gait_beta) or "none (the registry's)")
+              + " ([gait_beta] of the robot file)", ""]
+    from .gait_beta import report_lines
+    for search in searches:
+        lines += report_lines(search)
     data = {"robot": robot.name, "model": m.file, "legs": legs, "mass_kg": robot.total_mass_kg,
             "stance": {"height_m": robot.stance_height_m, "foot_reach_m": robot.foot_reach_m,
                        "joint_margin_deg": margin, "com_offset_mm": com.tolist()}, "gait_defaults": g,
             "compliance": {"mm_n": m.leg_compliance_mm_n, "load_n": m.leg_compliance_load_n,
-                           "exponent": m.leg_compliance_exponent}}
+                           "exponent": m.leg_compliance_exponent}, "gait_beta": dict(robot.gait_beta),
+            "beta_searches": [{"gait": s.gait, "beta": s.beta, "met": s.met, "candidates": s.rows} for s in searches]}
     if walk:
         metrics = check_walk(robot_file)
         checks = verdicts(metrics)

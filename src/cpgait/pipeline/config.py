@@ -704,7 +704,8 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
 
     Fills: every field with a ``similar`` value (stroke, step height, frequency, the stability
     loop's lengths, times and rates: the built-ins' values scaled to the robot's size,
-    :mod:`cpgait.robots.similarity`), ``beta`` (the gait's default) and ``switch_beta`` (the beta in force when the new gait
+    :mod:`cpgait.robots.similarity`), ``beta`` (the robot's own default of the gait, its
+    ``gait_beta``, else the gait's) and ``switch_beta`` (the beta in force when the new gait
     allows it, else its default), both checked against their gait's range on this robot; on uneven
     terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
     ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
@@ -720,7 +721,7 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         robot = get_robot(cfg.robot)
         check_trace_size(cfg, robot)
         beta, switch_beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, cfg.switch_to, cfg.switch_beta,
-                                       names=(label("beta"), label("switch_beta")))
+                                       names=(label("beta"), label("switch_beta")), own=dict(robot.gait_beta))
         ch: dict = {"beta": beta, "switch_beta": switch_beta}
         s = size_factor(robot)
         for spec in FIELDS:   # the robot's own: the built-ins' values scaled (cpgait.robots.similarity)

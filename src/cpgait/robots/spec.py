@@ -200,6 +200,25 @@ class ModelRef:
         object.__setattr__(self, "foot_radius_m", check_range("model.foot_radius_m", self.foot_radius_m, 0.0, 1.0))
 
 
+def _checked_gait_betas(value, n_legs: int) -> tuple:
+    """``gait_beta`` as ``((gait, beta), ...)`` sorted by gait, each gait registered for ``n_legs``
+    legs and its beta within the gait's range (:meth:`cpgait.gaits.GaitSpec.check`)."""
+    from ..gaits import gait_names, get_gait
+    pairs = value.items() if isinstance(value, dict) else value
+    try:
+        pairs = [(str(g), b) for g, b in pairs]
+    except (TypeError, ValueError):
+        raise CpgaitError(f"gait_beta = {value!r}: a table of gait = beta is required") from None
+    for g, _b in pairs:
+        if g not in gait_names():
+            raise CpgaitError(f"gait_beta.{g}: unknown gait; known: {', '.join(gait_names())}")
+        legs = get_gait(g).legs
+        if legs is not None and n_legs not in legs:
+            raise CpgaitError(f"gait_beta.{g}: gait {g!r} is for {', '.join(map(str, legs))} legs, not this robot's "
+                              f"{n_legs}")
+    return tuple(sorted((g, get_gait(g).check(b, n_legs, f"gait_beta.{g}")) for g, b in pairs))
+
+
 def evenly_spaced_mounts(n_legs: int, body_length_m: float, body_width_m: float, *,
                          corner_splay_rad: float = math.pi / 4, mount_z_m: float = 0.0):
     """Mounts of an ``n_legs`` robot spaced evenly along the body's long sides.
@@ -235,7 +254,10 @@ class RobotSpec:
     ``leg``; the neutral stance ``stance_height_m`` (body origin above flat ground) and ``foot_reach_m``
     (coxa axis -> foot, horizontally along the mount direction); masses ``body_mass_kg`` (chassis,
     electronics, battery and the coxa servos), ``coxa_mass_kg``, ``femur_mass_kg``, ``tibia_mass_kg``
-    (per link, each link carrying the servo that drives the next joint); ``servo``.
+    (per link, each link carrying the servo that drives the next joint); ``servo``; ``gait_beta``
+    ``((gait, beta), ...)`` the robot's own default beta of those gaits (the registry's default
+    elsewhere; an import measures the trot's, :mod:`cpgait.experiments.gait_beta`), each checked
+    against its gait's range on this robot.
 
     Validation: leg count, positive sizes and masses, left legs at y > 0 and right legs at y < 0, pairs
     ordered front to back, the body clear of the ground, and the neutral stance inside every leg's
@@ -259,6 +281,7 @@ class RobotSpec:
     tibia_mass_kg: float
     servo: ServoSpec = field(default_factory=ServoSpec)
     model: ModelRef | None = None
+    gait_beta: tuple = ()
 
     def __post_init__(self):
         if not isinstance(self.name, str) or not self.name.strip():
@@ -301,6 +324,7 @@ class RobotSpec:
             if xyz[i + 2, 0] > xyz[i, 0]:
                 raise CpgaitError(f"mount_xyz_m of leg {names[i + 2]} (x = {xyz[i + 2, 0]:g} m) is in front "
                                   f"of leg {names[i]} (x = {xyz[i, 0]:g} m); legs go front to back")
+        object.__setattr__(self, "gait_beta", _checked_gait_betas(self.gait_beta, n))
         if self.stance_height_m <= self.body_thickness_m / 2:
             raise CpgaitError(f"stance_height_m = {self.stance_height_m:g} leaves the body on the ground; "
                               f"more than body_thickness_m / 2 = {self.body_thickness_m / 2:g} is required")
@@ -308,6 +332,10 @@ class RobotSpec:
             kinematics.check_reachable(self, self.neutral_feet_body(), what="neutral stance foot")
         except kinematics.WorkspaceError as exc:
             raise CpgaitError(f"the neutral stance (stance height / foot reach): {exc}") from None
+
+    def own_beta(self, gait: str) -> float | None:
+        """This robot's own default beta of ``gait`` (``gait_beta``), else None."""
+        return dict(self.gait_beta).get(gait)
 
     @staticmethod
     def _mount_array(name, value, shape):

@@ -56,6 +56,9 @@ a ``[model]`` table naming the file (relative to the TOML file's folder) and eac
     leg_compliance_mm_n = 0.05       # measured standing in MuJoCo at import
     com_offset_m = [-0.01, 0.0]      # the centre of mass from the feet's centre, measured alike
 
+    [gait_beta]                      # optional, any robot: its own default beta of a gait
+    trot = 0.6                       # (an import measures the trot's: cpgait.experiments.gait_beta)
+
     [[model.leg]]                    # one per leg, in cpgait.legs order
     leg = "LF"
     joints = ["lf_abduct", "lf_hip", "lf_knee"]
@@ -85,7 +88,8 @@ from .builtin import (DEFAULT_CORNER_SPLAY_RAD, DEFAULT_FOOT_REACH_M, DEFAULT_LI
                       DEFAULT_STANCE_HEIGHT_M, DEFAULT_THICKNESS_M, LYNXMOTION_LEG, body_mass_model_kg)
 from .spec import LegSpec, ModelLeg, ModelRef, RobotSpec, ServoSpec, evenly_spaced_mounts
 
-_TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model"}
+_TOP_KEYS = {"name", "description", "n_legs", "body", "stance", "leg", "servo", "mounts", "mount", "model",
+             "gait_beta"}
 _MODEL_KEYS = {"file", "base", "foot_radius_m", "leg_compliance_mm_n", "leg_compliance_load_n",
                "leg_compliance_exponent", "com_offset_m", "leg"}
 _MODEL_LEG_KEYS = {"leg", "joints", "foot", "foot_xyz_m", "sign", "offset_deg", "axes", "links_m", "seed_deg"}
@@ -297,11 +301,14 @@ def robot_from_dict(data: dict, source: str = "<robot>", default_name: str = "ro
     xyz, yaw = _read_mounts(top, n, length, width)
     model = _read_model(top, n, None if base_dir is None else Path(base_dir))
     description = top.string("description", f"{n}-legged robot from {source}")
+    gait_beta = top.data.get("gait_beta", {})
+    if not isinstance(gait_beta, dict):
+        top.fail(f"gait_beta = {gait_beta!r}: a table [gait_beta] of gait = beta is required")
     return _wrap(top, lambda: RobotSpec(
         name=name, description=description, n_legs=n, body_length_m=length, body_width_m=width,
         body_thickness_m=thickness, mount_xyz_m=xyz, mount_yaw_rad=yaw, leg=leg, stance_height_m=height,
         foot_reach_m=reach, body_mass_kg=body_mass, coxa_mass_kg=m_coxa, femur_mass_kg=m_femur,
-        tibia_mass_kg=m_tibia, servo=servo, model=model))
+        tibia_mass_kg=m_tibia, servo=servo, model=model, gait_beta=gait_beta))
 
 
 def load_robot_toml(path) -> RobotSpec:
@@ -336,6 +343,7 @@ def robot_to_dict(spec: RobotSpec) -> dict:
                   "speed_rad_s": _num(spec.servo.speed_rad_s), "mass_kg": _num(spec.servo.mass_kg)},
         "mount": [{"leg": name, "xyz_m": [_num(v) for v in xyz], "yaw_deg": _num(math.degrees(yaw))}
                   for name, xyz, yaw in zip(spec.leg_names, spec.mount_xyz_m, spec.mount_yaw_rad)],
+        **({"gait_beta": {g: _num(b) for g, b in spec.gait_beta}} if spec.gait_beta else {}),
         **({} if spec.model is None else {"model": _model_dict(spec)}),
     }
 

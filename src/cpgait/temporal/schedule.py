@@ -180,19 +180,21 @@ def beta_at_touchdown(prev_phase, phase, beta, target, out):
 
 
 def gait_betas(gait: str, beta: float | None, n_legs: int, switch_to: str | None = None,
-               switch_beta: float | None = None, names: tuple[str, str] = ("beta", "switch_beta")
-               ) -> tuple[float, float | None]:
+               switch_beta: float | None = None, names: tuple[str, str] = ("beta", "switch_beta"),
+               own: dict | None = None) -> tuple[float, float | None]:
     """The support factors a gait (and an optional switch) will use on ``n_legs`` legs, checked
     against each gait's range: ``(beta, switch_beta)``.
 
-    ``beta``: the given one, else the gait's default. ``switch_beta`` (``None`` without a switch): the
-    given one, else ``beta`` when ``switch_to`` allows it, else that gait's default. ``names``: how
-    the messages call the two values (field names or CLI flags).
+    ``beta``: the given one, else the robot's own default of the gait (``own``: gait -> beta, a
+    robot's ``gait_beta``), else the gait's. ``switch_beta`` (``None`` without a switch): the given
+    one, else ``beta`` when ``switch_to`` allows it, else that gait's default (the robot's own
+    first). ``names``: how the messages call the two values (field names or CLI flags).
     """
     from ..gaits import get_gait
 
+    own = own or {}
     g = get_gait(gait)
-    b = g.check(g.default_beta if beta is None else beta, n_legs, names[0])
+    b = g.check(own.get(gait, g.default_beta) if beta is None else beta, n_legs, names[0])
     if switch_to is None:
         if switch_beta is not None:
             raise CpgaitError(f"{names[1]} = {switch_beta!r} needs a gait switch (switch_to)")
@@ -200,7 +202,7 @@ def gait_betas(gait: str, beta: float | None, n_legs: int, switch_to: str | None
     new = get_gait(switch_to)
     if switch_beta is None:
         lo, hi = new.beta_range
-        switch_beta = b if lo <= b <= hi else new.default_beta
+        switch_beta = b if lo <= b <= hi else own.get(switch_to, new.default_beta)
     return b, new.check(switch_beta, n_legs, names[1])
 
 

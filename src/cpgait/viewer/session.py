@@ -258,7 +258,9 @@ class LiveSession:
             w.set_frequency(v)
         elif name in ("gait", "beta"):
             gait = v if name == "gait" else cfg.gait
-            beta = gait_betas(cfg.gait, cfg.beta, w.built.robot.n_legs, gait, v if name == "beta" else None)[1]
+            robot = w.built.robot
+            beta = gait_betas(cfg.gait, cfg.beta, robot.n_legs, gait, v if name == "beta" else None,
+                              own=dict(robot.gait_beta))[1]
             new = cfg.replace(gait=gait, beta=beta)
             saved = (w.setpoints, w.params)
             try:
