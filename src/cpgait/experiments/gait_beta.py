@@ -15,8 +15,10 @@ perturbations of the gait atlas, :data:`cpgait.experiments.gait_atlas.PERTURBATI
 **score** is its worst ratio of measured to allowed over issue 25's trot targets
 (:data:`cpgait.experiments.gait_atlas.TARGETS`: swing contact, roll and pitch extremes, the speed's
 error; infinite for a fall); a candidate's score is its worst walk's. The robot's beta is the first
-candidate that scores at most 1 (every walk meets every target: the shortest support at which it
-trots as planned), else the candidate with the least score, recorded as missing the targets.
+candidate that scores at most :data:`SCORE_MAX` (every walk meets every target with a margin for
+the seeds and ground the search did not walk: the shortest support at which the robot trots as
+planned), else the candidate with the least score, recorded as missing the targets when that is
+over 1.
 
 Only the trot is searched (:data:`SEARCHED_GAITS`): the pace, bound and gallops fall or drag on
 every robot of the corpus at any beta (docs/gaits.md), so a search would choose nothing.
@@ -37,11 +39,15 @@ BETA_STEP, BETA_MAX = 0.05, 0.7
 WALK_S = 30.0
 TERRAINS = ("flat", "uneven")
 SEEDS = (0, 1)
+#: The largest score a candidate is taken at: its worst walk within 90 % of every target (Go2 at beta
+#: 0.5 scored 0.96 on seeds 0 and 1 and missed the roll on three others: docs/gaits.md).
+SCORE_MAX = 0.9
 
 
 @dataclass(frozen=True)
 class BetaSearch:
-    """The search of one gait on one robot: the chosen ``beta``, whether it ``met`` every target,
+    """The search of one gait on one robot: the chosen ``beta``, whether it ``met`` every target
+    (score at most 1),
     per candidate tried ``rows``: ``{"beta", "score", "fell", "walks", "speed_ratio", "swing_contact",
     "roll_deg", "pitch_deg"}`` (the worst over its walks; speed ratio the one farthest from 1), and
     the ``warnings`` its walks gave (each once)."""
@@ -96,13 +102,11 @@ def search_beta(robot_file: str, gait: str = "trot", progress: bool = True) -> B
                     ms.append(run_walk(cfg).metrics)
                     bar.update(1)
             rows.append(_row(beta, ms))
-            if rows[-1]["score"] <= 1.0:
+            if rows[-1]["score"] <= SCORE_MAX:
                 break
     notes = tuple(dict.fromkeys(str(w.message) for w in said))
-    if rows[-1]["score"] <= 1.0:
-        return BetaSearch(gait, rows[-1]["beta"], True, rows, notes)
-    best = min(rows, key=lambda r: r["score"])   # the first of equal scores: the shorter support
-    return BetaSearch(gait, best["beta"], False, rows, notes)
+    chosen = rows[-1] if rows[-1]["score"] <= SCORE_MAX else min(rows, key=lambda r: r["score"])   # ties: the first
+    return BetaSearch(gait, chosen["beta"], chosen["score"] <= 1.0, rows, notes)
 
 
 def _row(beta: float, ms: list[dict]) -> dict:
@@ -119,7 +123,8 @@ def report_lines(search: BetaSearch) -> list[str]:
     lines = [f"## Default beta of the {search.gait}", "",
              f"each candidate {len(TERRAINS) * len(SEEDS)} walks of {WALK_S:g} s (flat and 10 mm uneven ground, seeds "
              f"{', '.join(str(s) for s in SEEDS)}), the worst of them; score: the worst ratio of measured to allowed over "
-             f"issue 25's trot targets (cpgait.experiments.gait_beta)", "",
+             f"issue 25's trot targets; the first candidate scoring at most {SCORE_MAX:g} is taken "
+             f"(cpgait.experiments.gait_beta)", "",
              "| beta | fell | speed / plan | swing contact | roll max [deg] | pitch max [deg] | score |",
              "|---|---|---|---|---|---|---|"]
     lines += [f"| {r['beta']:g} | {r['fell']} of {r['walks']} | {r['speed_ratio']:.2f} | {100 * r['swing_contact']:.1f} % "

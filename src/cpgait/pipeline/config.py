@@ -349,7 +349,7 @@ class WalkConfig:
                        choices=_gait_names)
     beta: float | None = _field("gait", None, "support factor: the fraction of the cycle each foot is down",
                                 lo=0.0, hi=1.0, lo_open=True, hi_open=True, optional=True,
-                                default_help="the gait's (wave 0.75)")
+                                default_help="the robot's own ([gait_beta] of its file), else the gait's (wave 0.75)")
     frequency_hz: float | None = _similar("gait", _gait_frequency, "stepping frequency", unit="Hz", lo=0.0,
                                           hi=20.0, lo_open=True, flag="--frequency", metavar="HZ",
                                           builtin_help="the gait's (0.5; trot, pace, bound, gallops 3)")
