@@ -126,19 +126,20 @@ def test_an_atlas_cell_is_executed_only_when_no_repeat_fell_and_the_trot_targets
 
 @pytest.mark.physics
 def test_reproduce_gaits_writes_the_atlas(tmp_path, capsys):
-    """``cpgait reproduce gaits`` on one robot: every gait its legs allow x the four feedback
-    settings, in atlas.csv / atlas.md / atlas.png; the crawl executed without feedback and with the
-    attitude reflex (the load feedback slows its stepping below the nominal plan's speed)."""
+    """``cpgait reproduce gaits`` on one robot: every gait its legs allow x the six feedback
+    settings, in atlas.csv / atlas.md / atlas.png; the crawl executed without feedback, with the
+    attitude reflex and at the defaults (the load feedback slows its stepping below the nominal
+    plan's speed)."""
     out = tmp_path / "atlas"
     assert main(["reproduce", "gaits", "--quick", "--robots", "quadruped", "--duration", "8", "--workers", "1",
                  "--out", str(out)]) == 0
     for f in ("atlas.csv", "atlas.md", "atlas.png", "summary.md", "summary.json"):
         assert (out / f).exists(), f
     rows = np.genfromtxt(out / "atlas.csv", delimiter=",", names=True, dtype=None, encoding="utf-8")
-    assert len(rows) == 7 * 5   # the quadruped's 7 gaits x off, load, attitude, placement, all
+    assert len(rows) == 7 * 6   # the quadruped's 7 gaits x off, load, attitude, placement, all, defaults
     crawl = {fb: v for g, fb, v in zip(rows["gait"], rows["feedback"], rows["verdict"]) if g == "crawl"}
-    assert crawl["off"] == crawl["attitude"] == "executed"
-    assert set(crawl) == {"off", "load", "attitude", "placement", "all"}
+    assert crawl["off"] == crawl["attitude"] == crawl["defaults"] == "executed"
+    assert set(crawl) == {"off", "load", "attitude", "placement", "all", "defaults"}
     assert main(["reproduce", "table2", "--robots", "quadruped", "--out", str(tmp_path / "t2")]) == 2
     assert "--robots is only for reproduce gaits" in capsys.readouterr().err
 

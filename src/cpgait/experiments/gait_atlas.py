@@ -5,7 +5,7 @@ Each cell is a gait (at its default beta; the frequency, stroke and step height 
 defaults, :mod:`cpgait.robots.similarity`, the dynamic gaits at
 :data:`cpgait.gaits.DYNAMIC_FREQUENCY_HZ` on the built-ins) x a robot (the built-in quadruped and
 hexapod, and any robot files given with ``--robots``) x a feedback setting (:data:`FEEDBACK`: off,
-each kind on, all on),
+each kind on, all on, the defaults),
 walked :data:`DURATION_S` s on flat ground, :data:`REPEATS` seeded repeats (repeat ``r`` runs with
 ``seed = r`` and the start perturbations of Table 2, so repeats differ). Every walk is a trial of a
 sweep (:func:`cpgait.experiments.sweep.run_sweep`: a process pool or Ray, resumable).
@@ -36,11 +36,15 @@ DURATION_S, QUICK_DURATION_S = 20.0, 4.0
 REPEATS, QUICK_REPEATS = 3, 1
 #: The feedback settings of the columns: name -> walk fields. ``PLACEMENT``: the robot's own foot
 #: placement gain, its capture point's time (:func:`cpgait.temporal.feedback.capture_time_s`).
+#: ``defaults``: none given, what a walk gets (for a gait with 2 feet or fewer down the load
+#: feedback and the placement on at the robot's own values, else off).
 PLACEMENT = "capture"
-FEEDBACK = {"off": {"placement_gain_s": 0.0}, "load": {"load_feedback": 2.0, "placement_gain_s": 0.0},
-            "attitude": {"attitude_reflex": 0.5, "placement_gain_s": 0.0},
-            "placement": {"placement_gain_s": PLACEMENT},
-            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": PLACEMENT}}
+FEEDBACK = {"off": {"load_feedback": 0.0, "placement_gain_s": 0.0},
+            "load": {"load_feedback": 2.0, "placement_gain_s": 0.0},
+            "attitude": {"attitude_reflex": 0.5, "load_feedback": 0.0, "placement_gain_s": 0.0},
+            "placement": {"load_feedback": 0.0, "placement_gain_s": PLACEMENT},
+            "all": {"load_feedback": 2.0, "attitude_reflex": 0.5, "placement_gain_s": PLACEMENT},
+            "defaults": {}}
 #: Start perturbations of every repeat (as Table 2's: the start phases, position and heading).
 PERTURBATION = {"phase_jitter": 0.02, "pose_jitter_mm": 2.0, "yaw_jitter_deg": 1.0}
 #: Issue 25's trot targets, the colour of an executed cell.
@@ -96,7 +100,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     """Run the atlas (module docstring); returns the summary record."""
     from ..plots import plot_gait_atlas
     from .common import md_table, write_summary
-    from .sweep import sweep_rows
+    from .sweep import labelled_rows, sweep_rows
 
     repeats = (QUICK_REPEATS if quick else REPEATS) if repeats is None else int(repeats)
     if repeats < 1:
@@ -107,10 +111,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     rows = sweep_rows(NAME, configs, out_dir, workers=workers, backend=backend, address=address, progress=progress,
                       rosbag=rosbag)
     cells: dict = {}
-    for row in rows:   # the store's index is the trial's place in ``configs`` (as Table 2 reads it)
-        if row["status"] == "error":   # a fall is a result
-            continue
-        robot, gait, fb, _r = labels[row["index"]]
+    for (robot, gait, fb, _r), row in labelled_rows(configs, labels, rows):   # the crawl's `defaults` is its `off`
         cells.setdefault((robot, gait, fb), []).append(row["metrics"])
     table, csv_rows = {}, {k: [] for k in ("robot", "gait", "feedback", "n", "fell", "speed_ratio",
                                             "swing_contact_fraction", "roll_abs_max_deg", "pitch_abs_max_deg",

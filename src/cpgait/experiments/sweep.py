@@ -278,6 +278,19 @@ def resolve_trials(configs: list[dict], first_index: int = 0) -> tuple[list[Tria
     return trials, ids
 
 
+def labelled_rows(configs: list[dict], labels: list, rows: list[dict]) -> list[tuple]:
+    """``(label, row)`` of each of ``configs`` (with its ``labels``, parallel) whose trial finished
+    without an error, from a sweep's ``rows``: equal configurations share one trial
+    (:func:`resolve_trials`), so each label reads its trial by id, not by place."""
+    by_id = {row["id"]: row for row in rows}
+    out = []
+    for tid, label in zip(resolve_trials(configs)[1], labels):
+        row = by_id.get(tid)
+        if row is not None and row["status"] != "error":   # a fall is a result
+            out.append((label, row))
+    return out
+
+
 def sweep_rows(name: str, configs: list, out_dir, rosbag: bool = False, **kw) -> list[dict]:
     """:func:`run_sweep` of a reproduction's trial ``configs`` (its definition ``{name: configs}``),
     then every finished trial's row (:meth:`~.store.Store.rows`); ``rosbag``: each trial writes its

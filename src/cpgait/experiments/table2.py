@@ -109,13 +109,11 @@ def gain_target(published: dict, name: str, ctrl: str, bound_gain: float | None,
     return target
 
 
-def collect(rows: list[dict], labels: list) -> dict:
+def collect(configs: list[dict], labels: list, rows: list[dict]) -> dict:
     """Per (condition, controller): ``{metric: {repeat: value}}`` of the trials that ran."""
+    from .sweep import labelled_rows
     out: dict = {}
-    for r in rows:
-        cond, ctrl, rep = labels[r["index"]]
-        if r["status"] == "error":
-            continue
+    for (cond, ctrl, rep), r in labelled_rows(configs, labels, rows):
         cell = out.setdefault((cond, ctrl), {m: {} for m in METRICS})
         for m in METRICS:
             cell[m][rep] = as_number(r["metrics"].get(m))
@@ -148,7 +146,7 @@ def run(out_dir: Path, quick: bool = False, *, repeats: int | None = None, durat
     configs, labels = table2_trials(spec, repeats, duration, conditions)
     rows = sweep_rows("table2", configs, out_dir, workers=workers, backend=backend, address=address, progress=progress,
                       rosbag=rosbag)
-    cells = collect(rows, labels)
+    cells = collect(configs, labels, rows)
 
     names = [c["name"] for c in spec["condition"] if conditions is None or c["name"] in conditions]
     ctrls = list(spec["controllers"])

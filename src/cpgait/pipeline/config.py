@@ -434,10 +434,13 @@ class WalkConfig:
     force_slope: float = _field("stability", 0.1, "width of the reference-force ramps after touch-down and "
                                 "before lift-off (companded phase)", lo=0.0, hi=0.25)
     # ---- sensory feedback (cpgait.temporal.feedback) -----------------------------------------------
-    load_feedback: float = _field("feedback", 0.0, "local load feedback on each ACPO oscillator's phase (Tegotae, "
-                                  "Owaki and Ishiguro 2017): a loaded foot delays its lift-off and hastens its "
-                                  "touch-down, sigma per unit of its weight share; 0 = off", unit="rad/s", lo=0.0,
-                                  hi=100.0, metavar="SIGMA", nominal=0.0)
+    load_feedback: float | None = _field("feedback", None, "local load feedback on each ACPO oscillator's phase "
+                                         "(Tegotae, Owaki and Ishiguro 2017): a loaded foot delays its lift-off and "
+                                         "hastens its touch-down, sigma per unit of its weight share; 0 = off",
+                                         unit="rad/s", lo=0.0, hi=100.0, metavar="SIGMA", nominal=0.0, optional=True,
+                                         default_help="in MuJoCo with the ACPO oscillators, for a gait with 2 feet "
+                                         "or fewer down: 1.5 on the built-ins, scaled to the robot's leg length "
+                                         "(Froude); else 0 (off)")
     attitude_reflex: float = _field("feedback", 0.0, "vestibular reflex (Tekken, Fukuoka, Kimura and Cohen 2003): "
                                     "the body's roll and pitch (IMU) extend the support legs on the falling side and "
                                     "shorten them on the other, each foot gain x (roll y - pitch x); 1 levels the "
@@ -612,7 +615,7 @@ def _check_rules(c: WalkConfig) -> None:
           f"{L('switch_frequency_hz')} = {c.switch_frequency_hz} Hz: at most {c.control_hz / MIN_STEPS_PER_CYCLE:g} Hz "
           f"at {L('control_hz')} {c.control_hz:g} Hz ({MIN_STEPS_PER_CYCLE} control steps a cycle)")
     # sensory feedback: each kind on the backends that sense what it needs
-    if c.load_feedback > 0.0:
+    if (c.load_feedback or 0.0) > 0.0:
         _need(c.backend == "mujoco", f"{L('load_feedback')} {c.load_feedback:g} needs measured foot loads: "
                                      f"{L('backend')} mujoco, not {c.backend!r}")
         _need(c.temporal == "acpo", f"{L('load_feedback')} acts on the ACPO oscillators' phases: {L('temporal')} "
@@ -707,7 +710,9 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
     :mod:`cpgait.robots.similarity`), ``beta`` (the robot's own default of the gait, its
     ``gait_beta``, else the gait's) and ``switch_beta`` (the beta in force when the new gait
     allows it, else its default), both checked against their gait's range on this robot; on uneven
-    terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); on a slope ``slope_rad``; with MuJoCo
+    terrain ``roughness_mm`` and ``terrain_seed`` (= ``seed``); for a gait with 2 feet or fewer down
+    (in MuJoCo) ``load_feedback`` and ``placement_gain_s`` (else 0), ``df_mm``, ``pi_ki`` and
+    ``start_ramp_s``; on a slope ``slope_rad``; with MuJoCo
     ``timestep_s`` (the model's) and ``settle_s``, and checks that the control period is a whole
     number of timesteps; with the SSC-32 ``baud``; ``leg_compliance_mm_n`` (0 on the kinematic walker,
     :data:`cpgait.spatial.compliance.MUJOCO_LEG_COMPLIANCE_MM_N` on MuJoCo and SSC-32). ``timestep_s`` / ``settle_s`` are dropped (None)
@@ -740,6 +745,10 @@ def resolve(cfg: WalkConfig, labels: dict[str, str] | None = None) -> WalkConfig
         if cfg.start_ramp_s is None:   # ... so it starts with short steps
             ramp = dynamic and cfg.spatial == "parametric"
             ch["start_ramp_s"] = START_RAMP_CYCLES / ch.get("frequency_hz", cfg.frequency_hz) if ramp else 0.0
+        if cfg.load_feedback is None:   # ... its oscillators feel their feet's loads where they are sensed
+            from ..temporal.feedback import DYNAMIC_LOAD_FEEDBACK_RAD_S
+            on = dynamic and cfg.backend == "mujoco" and cfg.temporal == "acpo"
+            ch["load_feedback"] = scaled(DYNAMIC_LOAD_FEEDBACK_RAD_S, "1/s", s) if on else 0.0
         if cfg.placement_gain_s is None:   # ... and a walk that switches to one or starts in one places its
             from ..temporal.feedback import capture_time_s   # feet by the body's velocity where it is sensed
             switch_dynamic = (cfg.switch_to is not None   # (gain: the robot's own pendulum time; docs/gaits.md)

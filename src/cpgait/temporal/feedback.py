@@ -83,6 +83,12 @@ class FeedbackParams(NamedTuple):
     velocity_filter_s: float  # [s] its velocity's low-pass time constant: one control period
 
 
+#: The built-ins' load feedback [rad/s] of a gait with 2 feet or fewer down in MuJoCo (the walk's
+#: default; an imported robot's is scaled by its size, ``1/s`` in :mod:`cpgait.robots.similarity`:
+#: about 1 on the A1-sized corpus robots). Measured in docs/gaits.md.
+DYNAMIC_LOAD_FEEDBACK_RAD_S = 1.5
+
+
 def feedback_params(load_feedback_rad_s: float, weight_n: float, n_legs: int, attitude_reflex: float = 0.0,
                     placement_gain_s: float = 0.0, control_period_s: float = 0.02) -> FeedbackParams:
     """The parameters for the configuration's ``load_feedback`` [rad/s], ``attitude_reflex`` [1] and
