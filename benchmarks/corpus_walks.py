@@ -1,7 +1,9 @@
 """Walk every model of the development corpus (``tests/models/corpus``) as a new user would: import
-it with no options, then walk the crawl (wave, beta 0.8) and the trot (beta 0.5) on a quadruped,
-the tripod and the wave (beta 0.8) on a hexapod, 20 s each in MuJoCo at the robot's own default
-frequency, stroke and step height (:mod:`cpgait.robots.similarity`). Prints a markdown table with
+it with no options (a quadruped's import measures its trot's beta,
+:mod:`cpgait.experiments.gait_beta`), then walk the crawl (wave, beta 0.8) and the trot (at the
+robot's own beta) on a quadruped, the tripod and the wave (beta 0.8) on a hexapod, 20 s each in
+MuJoCo at the robot's own default frequency, stroke and step height
+(:mod:`cpgait.robots.similarity`). Prints each import's time and a markdown table with
 the DESIGN.md 5a checks, measured after the first gait cycle, and the reason of every cell that
 misses (issue 24):
 
@@ -42,7 +44,8 @@ MODELS = {   # name -> model file under CORPUS (the project's own test robots la
     "own bug6": "../bug6.urdf",
     "own tilt6": "../tilt6.xml",
 }
-GAITS = {4: (("wave", 0.8, True), ("trot", 0.5, False)), 6: (("tripod", 0.5, True), ("wave", 0.8, True))}
+#: Per leg count: (gait, beta or None for the robot's own default, checked by the 5a checks).
+GAITS = {4: (("wave", 0.8, True), ("trot", None, False)), 6: (("tripod", 0.5, True), ("wave", 0.8, True))}
 SWING_MAX, STANCE_EXTRA, HEIGHT_MM, SPEED_REL = 0.02, 0.05, 5.0, 0.10
 
 
@@ -54,19 +57,20 @@ def _quiet_main(argv):
     return rc, out.getvalue(), err.getvalue()
 
 
-def import_model(name: str, folder: Path) -> tuple[str | None, str]:
-    """``(robot TOML path or None, the importer's last line)``."""
+def import_model(name: str, folder: Path) -> tuple[str | None, str, float]:
+    """``(robot TOML path or None, the importer's last line, its wall time [s])``."""
     toml = folder / f"{name.replace(' ', '_')}.toml"
-    rc, out, err = _quiet_main(["robots", "--import", str(CORPUS / MODELS[name]), "--out", str(toml), "--force",
-                                "--no-check-walk"])
+    t0 = time.perf_counter()
+    rc, out, err = _quiet_main(["robots", "--import", str(CORPUS / MODELS[name]), "--out", str(toml), "--force"])
     text = (out + err).strip().splitlines()
-    return (str(toml) if rc == 0 else None), (text[-1] if text else f"exit {rc}")
+    return (str(toml) if rc == 0 else None), (text[-1] if text else f"exit {rc}"), time.perf_counter() - t0
 
 
 def walk(args) -> dict:
     toml, gait, beta, duration, folder = args
     out = Path(folder) / f"{Path(toml).stem}_{gait}_{beta}"
-    rc, so, se = _quiet_main(["walk", "--robot", toml, "--backend", "mujoco", "--gait", gait, "--beta", str(beta),
+    given = [] if beta is None else ["--beta", str(beta)]
+    rc, so, se = _quiet_main(["walk", "--robot", toml, "--backend", "mujoco", "--gait", gait, *given,
                               "--duration", str(duration), "--out", str(out), "--force", "--quiet"])
     if rc != 0:
         return {"error": (so + se).strip().splitlines()[-1]}
@@ -115,9 +119,10 @@ def main() -> None:
     rows = []
     t0 = time.time()
     with tempfile.TemporaryDirectory(prefix="cpgait-corpus-") as tmp:
-        jobs, meta = [], []
+        jobs, meta, took = [], [], []
         for name in names:
-            toml, line = import_model(name, Path(tmp))
+            toml, line, seconds = import_model(name, Path(tmp))
+            took.append(f"{name} {seconds:.1f} s")
             if toml is None:
                 why = line.split("error: ")[-1].replace(str(CORPUS.parents[2]) + "/", "")
                 rows.append(f"| {name} | - | - | - | - | - | - | - | - | - | refused at import: {why} |")
@@ -128,7 +133,9 @@ def main() -> None:
             g = gait_defaults(robot)
             for gait, beta, checked in GAITS[robot.n_legs]:
                 jobs.append((toml, gait, beta, args.duration, tmp))
-                meta.append((name, robot, g, gait, beta, checked))
+                from cpgait.gaits import get_gait
+                own = robot.own_beta(gait) or get_gait(gait).default_beta
+                meta.append((name, robot, g, gait, own if beta is None else beta, checked))
         with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:
             results = list(pool.map(walk, jobs))
     for (name, robot, g, gait, beta, checked), m in zip(meta, results):
@@ -146,7 +153,9 @@ def main() -> None:
     table = ["| model | robot (imported, its defaults) | gait, beta | fell | speed / planned | swing contact % | "
              "stance unloaded % (statics) | body height error mm | roll / pitch max deg | IK clamped steps | verdict |",
              "|---|---|---|---|---|---|---|---|---|---|---|", *rows]
-    text = head + f"; the table took {time.time() - t0:.0f} s\n\n" + "\n".join(table) + "\n"
+    imports = "imports (one process, with their walks): " + ", ".join(took)
+    text = head + f"; the table took {time.time() - t0:.0f} s\n\n{imports}\n\n" + "\n".join(table) + "\n"
+    print(imports)
     print("\n".join(table))
     if args.out:
         Path(args.out).write_text(text, encoding="utf-8")

@@ -68,3 +68,17 @@ def test_an_import_measures_where_the_centre_of_mass_stands(tmp_path):
                  "--no-check-walk"]) == 0
     x, y = get_robot(str(out)).model.com_offset_m
     assert -0.025 < x < -0.005 and abs(y) < 0.005
+
+
+def test_the_load_feedback_is_on_by_default_for_a_dynamic_gait_in_mujoco_only(dog12):
+    assert resolve(WalkConfig(gait="trot", backend="mujoco")).load_feedback == 1.5      # the built-ins'
+    assert resolve(WalkConfig(gait="bound", backend="mujoco")).load_feedback == 1.5
+    assert resolve(WalkConfig(gait="wave", backend="mujoco")).load_feedback == 0.0      # static: off
+    assert resolve(WalkConfig(gait="trot")).load_feedback == 0.0                        # no loads sensed
+    assert resolve(WalkConfig(gait="trot", backend="mujoco", temporal="ramp")).load_feedback == 0.0  # no oscillator
+    assert resolve(WalkConfig(gait="trot", backend="mujoco", load_feedback=0.0)).load_feedback == 0.0  # given
+    # an imported robot's: the built-ins' scaled as a rate by its size (Froude), 1.5 / sqrt(s)
+    from cpgait.robots.similarity import size_factor
+    s = size_factor(get_robot(str(dog12)))
+    got = resolve(WalkConfig(robot=str(dog12), gait="trot", backend="mujoco")).load_feedback
+    assert got == pytest.approx(1.5 / s ** 0.5, rel=1e-3) and got < 1.5

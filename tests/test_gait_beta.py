@@ -85,7 +85,7 @@ def test_an_import_measures_a_longer_support_for_a_torque_bound_trot(tmp_path):
     first = next(line for line in report.splitlines() if line.startswith("| 0.5 |"))
     assert float(first.split("|")[-2]) > 1.0                                # 0.5 itself misses
     r = cpgait.walk(robot=str(out), gait="trot", backend="mujoco", duration_s=10.0)
-    assert r.config.beta == beta
+    assert r.config.beta == beta and r.config.load_feedback > 0.0   # its own beta, the feedback on
     m = r.metrics
     assert not m["fell"] and m["swing_contact_fraction"] <= 0.05
     assert m["speed_mps"] == pytest.approx(m["expected_speed_mps"], rel=0.15)

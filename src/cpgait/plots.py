@@ -325,7 +325,7 @@ def plot_gait_atlas(path: Path, table: dict, robots: list[str], feedback: list[s
                         ha="center", va="center", fontsize=7, color="white")
         ax.set_xlim(0, len(feedback))
         ax.set_ylim(len(gaits), 0)
-        ax.set_xticks([j + 0.47 for j in range(len(feedback))], feedback)
+        ax.set_xticks([j + 0.47 for j in range(len(feedback))], feedback, rotation=30, ha="right")
         ax.set_yticks([i + 0.45 for i in range(len(gaits))], gaits, fontsize=8)
         ax.set_title(Path(robot).stem, fontsize=10)
         ax.set_xlabel("feedback")
