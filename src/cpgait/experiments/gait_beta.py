@@ -9,7 +9,8 @@ torque limit at beta 0.5 and it drags its feet; at 0.6 it trots within every tar
 measured on the robot's own model:
 
 The candidates run from the gait's default in steps of :data:`BETA_STEP` up to :data:`BETA_MAX`
-(within the gait's range). Each walks :data:`WALK_S` s at the robot's defaults otherwise, on flat
+(within the gait's range). Each walks :data:`WALK_S` s at the robot's defaults otherwise (the
+load feedback and the foot placement on, :func:`cpgait.pipeline.config.resolve`), on flat
 and on uneven ground (the default 10 mm roughness), once with each of :data:`SEEDS` (the start
 perturbations of the gait atlas, :data:`cpgait.experiments.gait_atlas.PERTURBATION`). A walk's
 **score** is its worst ratio of measured to allowed over issue 25's trot targets
