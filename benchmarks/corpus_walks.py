@@ -127,13 +127,13 @@ def main() -> None:
                 why = line.split("error: ")[-1].replace(str(CORPUS.parents[2]) + "/", "")
                 rows.append(f"| {name} | - | - | - | - | - | - | - | - | - | refused at import: {why} |")
                 continue
+            from cpgait.gaits import get_gait
             from cpgait.robots import get_robot
             from cpgait.robots.similarity import gait_defaults
             robot = get_robot(toml)
             g = gait_defaults(robot)
             for gait, beta, checked in GAITS[robot.n_legs]:
                 jobs.append((toml, gait, beta, args.duration, tmp))
-                from cpgait.gaits import get_gait
                 own = robot.own_beta(gait) or get_gait(gait).default_beta
                 meta.append((name, robot, g, gait, own if beta is None else beta, checked))
         with ProcessPoolExecutor(max_workers=max(1, args.workers)) as pool:

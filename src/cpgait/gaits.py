@@ -72,11 +72,15 @@ class GaitSpec:
     offsets_fn: Callable[[float, int], np.ndarray] = field(repr=False)
     default_frequency_hz: float = 0.5
 
+    def allows(self, n_legs: int) -> bool:
+        """Whether the gait is defined for ``n_legs`` legs (``legs`` None: for any count)."""
+        return self.legs is None or n_legs in self.legs
+
     def check(self, beta: float, n_legs: int, name: str = "beta") -> float:
         """Validate ``beta`` and ``n_legs`` for this gait; returns beta as float. ``name``: how the
         message calls the value (a CLI flag such as ``--switch-beta``)."""
         n = check_leg_count(n_legs)
-        if self.legs is not None and n not in self.legs:
+        if not self.allows(n):
             allowed = ", ".join(str(k) for k in self.legs)
             raise CpgaitError(f"gait {self.name!r} is defined for {allowed} legs, not legs = {n}")
         b = check_beta(beta, name)

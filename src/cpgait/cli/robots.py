@@ -182,8 +182,7 @@ def _import(args) -> int:
         if not args.no_check_walk:   # the robot's own beta of its dynamic gaits, walked from the file as written
             from ..experiments.gait_beta import SEARCHED_GAITS, search_beta
             from ..gaits import get_gait
-            searches = [search_beta(str(work), g) for g in SEARCHED_GAITS
-                        if get_gait(g).legs is None or spec.n_legs in get_gait(g).legs]
+            searches = [search_beta(str(work), g) for g in SEARCHED_GAITS if get_gait(g).allows(spec.n_legs)]
             if searches:
                 data = {**data, "gait_beta": {s.gait: s.beta for s in searches}}
                 work.write_text(robot_data_to_toml(data))

@@ -64,7 +64,7 @@ def atlas_trials(robots, repeats: int, duration_s: float) -> tuple[list[dict], l
         capture = round(capture_time_s(robot.stance_height_m), 4)
         for gait in gait_names():
             spec = get_gait(gait)
-            if spec.legs is not None and robot.n_legs not in spec.legs:
+            if not spec.allows(robot.n_legs):
                 continue
             for fb, fields in FEEDBACK.items():
                 fields = {k: capture if v == PLACEMENT else v for k, v in fields.items()}

@@ -106,7 +106,8 @@ def search_beta(robot_file: str, gait: str = "trot", progress: bool = True) -> B
             if rows[-1]["score"] <= SCORE_MAX:
                 break
     notes = tuple(dict.fromkeys(str(w.message) for w in said))
-    chosen = rows[-1] if rows[-1]["score"] <= SCORE_MAX else min(rows, key=lambda r: r["score"])   # ties: the first
+    taken = [r for r in rows if r["score"] <= SCORE_MAX]   # the last one tried, if any
+    chosen = taken[0] if taken else min(rows, key=lambda r: r["score"])   # ties: the first, the shorter support
     return BetaSearch(gait, chosen["beta"], chosen["score"] <= 1.0, rows, notes)
 
 

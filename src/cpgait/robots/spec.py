@@ -212,10 +212,9 @@ def _checked_gait_betas(value, n_legs: int) -> tuple:
     for g, _b in pairs:
         if g not in gait_names():
             raise CpgaitError(f"gait_beta.{g}: unknown gait; known: {', '.join(gait_names())}")
-        legs = get_gait(g).legs
-        if legs is not None and n_legs not in legs:
-            raise CpgaitError(f"gait_beta.{g}: gait {g!r} is for {', '.join(map(str, legs))} legs, not this robot's "
-                              f"{n_legs}")
+        if not get_gait(g).allows(n_legs):
+            raise CpgaitError(f"gait_beta.{g}: gait {g!r} is for {', '.join(map(str, get_gait(g).legs))} legs, not "
+                              f"this robot's {n_legs}")
     return tuple(sorted((g, get_gait(g).check(b, n_legs, f"gait_beta.{g}")) for g, b in pairs))
 
 

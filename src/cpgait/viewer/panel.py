@@ -50,7 +50,7 @@ _X = {"x": uplot.Scale(time=False)}
 
 def robot_gaits(n_legs: int) -> list[str]:
     """The gaits defined for an ``n_legs`` robot."""
-    return [g for g in gait_names() if get_gait(g).legs is None or n_legs in get_gait(g).legs]
+    return [g for g in gait_names() if get_gait(g).allows(n_legs)]
 
 
 def _slider(gui, name: str, value: float, hi: float | None = None):
